@@ -1,0 +1,63 @@
+//! Steps per second of the native closed loop: 10 s at 1 kHz on a white-noise road with the
+//! time-varying delay 1 + 4|sin t| ms, for the quarter, half and full car.
+
+use criterion::{criterion_group, criterion_main, Criterion, Throughput};
+use nalgebra::DMatrix;
+use susp_core::control::Controller;
+use susp_core::delay::DelayProfile;
+use susp_core::model::{ConstraintLimits, FullCar, HalfCar, QuarterCar, Vehicle};
+use susp_core::road::{NoiseScaling, RoadProfile};
+use susp_core::sim::{run, PlantSpec, RunSpec, Settings};
+
+fn spec(vehicle: Vehicle, delayed: bool) -> RunSpec {
+    let dims = vehicle.dims();
+    RunSpec {
+        plant: PlantSpec::new(vehicle, ConstraintLimits::default()),
+        controller: Controller::state_feedback(DMatrix::zeros(dims.inputs, dims.states), None),
+        road: RoadProfile::WhiteNoise {
+            g_q: 64e-6,
+            speed: 25.0 / 3.6,
+            sample_dt: 1e-3,
+            scaling: NoiseScaling::Psd,
+            seed: 1,
+            independent_tracks: true,
+        },
+        delay: if delayed {
+            DelayProfile::Sinusoidal {
+                offset: 1e-3,
+                amplitude: 4e-3,
+                omega: 1.0,
+                absolute: true,
+            }
+        } else {
+            DelayProfile::None
+        },
+        delay_bound: None,
+        settings: Settings {
+            duration: 10.0,
+            record_every: 0,
+            ..Settings::default()
+        },
+    }
+}
+
+fn bench(c: &mut Criterion) {
+    let mut group = c.benchmark_group("rk4_10s_1kHz");
+    group.throughput(Throughput::Elements(10_000));
+    group.sample_size(20);
+    for (name, vehicle) in [
+        ("quarter", Vehicle::Quarter(QuarterCar::default())),
+        ("half", Vehicle::Half(HalfCar::default())),
+        ("full", Vehicle::Full(FullCar::default())),
+    ] {
+        for delayed in [false, true] {
+            let s = spec(vehicle, delayed);
+            let label = format!("{name}/{}", if delayed { "delay" } else { "no_delay" });
+            group.bench_function(label, |b| b.iter(|| run(&s).expect("runs")));
+        }
+    }
+    group.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

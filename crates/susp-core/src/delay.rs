@@ -1,0 +1,262 @@
+//! Actuator delay d(t) (Sections 3.2.3, 3.3.3, 5.5) and the ring buffer that reads the delayed
+//! control u(t - d(t)) from past commands by linear interpolation.
+
+use crate::error::{finite, non_negative, Error, Kind, Result};
+use crate::tabulated::Tabulated;
+
+/// A delay profile, in seconds.
+#[derive(Debug, Clone, PartialEq)]
+pub enum DelayProfile {
+    None,
+    Constant(f64),
+    /// offset + amplitude sin(omega t), or offset + amplitude |sin(omega t)| when `absolute`
+    /// (the thesis's 1 + 4|sin t| ms); omega in rad/s.
+    Sinusoidal {
+        offset: f64,
+        amplitude: f64,
+        omega: f64,
+        absolute: bool,
+    },
+    Samples(Tabulated),
+}
+
+impl DelayProfile {
+    pub fn at(&self, t: f64) -> f64 {
+        match self {
+            DelayProfile::None => 0.0,
+            DelayProfile::Constant(d) => *d,
+            DelayProfile::Sinusoidal {
+                offset,
+                amplitude,
+                omega,
+                absolute,
+            } => {
+                let s = (omega * t).sin();
+                offset + amplitude * if *absolute { s.abs() } else { s }
+            }
+            DelayProfile::Samples(s) => s.value(t),
+        }
+    }
+
+    /// The smallest and largest value the profile can take.
+    fn range(&self) -> (f64, f64) {
+        match self {
+            DelayProfile::None => (0.0, 0.0),
+            DelayProfile::Constant(d) => (*d, *d),
+            DelayProfile::Sinusoidal {
+                offset,
+                amplitude,
+                absolute,
+                ..
+            } => {
+                if *absolute {
+                    (offset + amplitude.min(0.0), offset + amplitude.max(0.0))
+                } else {
+                    (offset - amplitude.abs(), offset + amplitude.abs())
+                }
+            }
+            DelayProfile::Samples(s) => s
+                .values()
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+                    (lo.min(*v), hi.max(*v))
+                }),
+        }
+    }
+}
+
+/// A validated delay: a profile and the bound the history buffer is sized for (eta_M).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Delay {
+    pub profile: DelayProfile,
+    pub bound: f64,
+}
+
+impl Delay {
+    /// Checks the profile is non-negative, at most `bound` (default: its own maximum) and, for
+    /// samples, spans exactly the run [0, duration].
+    pub fn new(profile: DelayProfile, bound: Option<f64>, duration: f64, dt: f64) -> Result<Self> {
+        if let DelayProfile::Sinusoidal {
+            offset,
+            amplitude,
+            omega,
+            ..
+        } = &profile
+        {
+            finite(Kind::Delay, "delay offset", *offset)?;
+            finite(Kind::Delay, "delay amplitude", *amplitude)?;
+            finite(Kind::Delay, "delay omega", *omega)?;
+        }
+        if let DelayProfile::Constant(d) = &profile {
+            finite(Kind::Delay, "delay", *d)?;
+        }
+        if let DelayProfile::Samples(s) = &profile {
+            s.check_covers(Kind::Delay, "delay samples", duration, 0.5 * dt)?;
+        }
+        let (lo, hi) = profile.range();
+        if lo < 0.0 {
+            return Err(Error::invalid(
+                Kind::Delay,
+                "delay",
+                format!(
+                    "the delay reaches {:.6} ms; expected a non-negative delay",
+                    lo * 1e3
+                ),
+            ));
+        }
+        let bound = match bound {
+            Some(b) => non_negative(Kind::Delay, "delay bound", b)?,
+            None => hi,
+        };
+        if hi > bound * (1.0 + 1e-12) {
+            return Err(Error::invalid(
+                Kind::Delay,
+                "delay",
+                format!(
+                    "the delay reaches {:.6} ms, above its bound {:.6} ms",
+                    hi * 1e3,
+                    bound * 1e3
+                ),
+            ));
+        }
+        Ok(Delay { profile, bound })
+    }
+
+    pub fn is_zero(&self) -> bool {
+        self.bound == 0.0
+    }
+}
+
+/// Past commanded controls on the integration grid t_j = j h, newest last.
+///
+/// Before t = 0 the actuator has produced nothing: u(t) = 0 for t < 0.
+#[derive(Debug, Clone)]
+pub struct ControlHistory {
+    inputs: usize,
+    step: f64,
+    capacity: usize,
+    data: Vec<f64>,
+    /// Index j of the newest entry; -1 before the first push.
+    newest: i64,
+}
+
+impl ControlHistory {
+    pub fn new(inputs: usize, step: f64, bound: f64) -> Self {
+        let capacity = (bound / step).ceil() as usize + 3;
+        ControlHistory {
+            inputs,
+            step,
+            capacity,
+            data: vec![0.0; capacity * inputs],
+            newest: -1,
+        }
+    }
+
+    /// Appends the command of the next grid point.
+    pub fn push(&mut self, u: &[f64]) {
+        self.newest += 1;
+        let slot = (self.newest as usize % self.capacity) * self.inputs;
+        self.data[slot..slot + self.inputs].copy_from_slice(u);
+    }
+
+    fn entry(&self, j: i64) -> &[f64] {
+        let slot = (j as usize % self.capacity) * self.inputs;
+        &self.data[slot..slot + self.inputs]
+    }
+
+    /// u(tau) for tau <= t_stage: linear interpolation between grid points, and between the
+    /// newest grid point and the current stage command `u_stage` at `t_stage` beyond it.
+    pub fn read(&self, tau: f64, t_stage: f64, u_stage: &[f64], out: &mut [f64]) {
+        if tau < 0.0 || self.newest < 0 {
+            out.fill(0.0);
+            return;
+        }
+        let t_newest = self.newest as f64 * self.step;
+        if tau >= t_newest {
+            let u_new = self.entry(self.newest);
+            let span = t_stage - t_newest;
+            let s = if span > 0.0 {
+                ((tau - t_newest) / span).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            for ((o, a), b) in out.iter_mut().zip(u_new).zip(u_stage) {
+                *o = a + s * (b - a);
+            }
+            return;
+        }
+        let x = tau / self.step;
+        let oldest = (self.newest - self.capacity as i64 + 1).max(0);
+        let j = (x.floor() as i64).clamp(oldest, self.newest - 1);
+        let s = (x - j as f64).clamp(0.0, 1.0);
+        let (a, b) = (self.entry(j), self.entry(j + 1));
+        for ((o, a), b) in out.iter_mut().zip(a).zip(b) {
+            *o = a + s * (b - a);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn thesis_profiles() {
+        // 1 + 4|sin t| ms of Section 3.2.3
+        let d = DelayProfile::Sinusoidal {
+            offset: 1e-3,
+            amplitude: 4e-3,
+            omega: 1.0,
+            absolute: true,
+        };
+        assert!((d.at(std::f64::consts::FRAC_PI_2) - 5e-3).abs() < 1e-15);
+        assert!((d.at(-std::f64::consts::FRAC_PI_2) - 5e-3).abs() < 1e-15);
+        let delay = Delay::new(d.clone(), None, 10.0, 1e-3).unwrap();
+        assert!((delay.bound - 5e-3).abs() < 1e-15);
+        let above = Delay::new(d, Some(4e-3), 10.0, 1e-3).unwrap_err();
+        assert!(above.to_string().contains("above its bound"), "{above}");
+    }
+
+    #[test]
+    fn negative_delays_are_rejected() {
+        let d = DelayProfile::Sinusoidal {
+            offset: 1e-3,
+            amplitude: 4e-3,
+            omega: 1.0,
+            absolute: false,
+        };
+        assert!(Delay::new(d, None, 1.0, 1e-3).is_err());
+        assert!(Delay::new(DelayProfile::Constant(-1e-3), None, 1.0, 1e-3).is_err());
+    }
+
+    #[test]
+    fn samples_must_span_the_run() {
+        let s = Tabulated::new(Kind::Delay, "d", vec![0.0, 0.5], vec![1e-3, 2e-3]).unwrap();
+        let e = Delay::new(DelayProfile::Samples(s), None, 1.0, 1e-3).unwrap_err();
+        assert!(e.to_string().contains("spans [0, 1] s"), "{e}");
+    }
+
+    #[test]
+    fn history_reads_whole_steps_exactly_and_interpolates_between() {
+        let h = 1e-3;
+        let mut hist = ControlHistory::new(1, h, 5e-3);
+        for j in 0..20 {
+            hist.push(&[j as f64]);
+        }
+        let t_new = 19.0 * h;
+        let mut out = [0.0];
+        hist.read(t_new - 3.0 * h, t_new, &[19.0], &mut out);
+        assert!((out[0] - 16.0).abs() < 1e-9);
+        hist.read(t_new - 2.5 * h, t_new, &[19.0], &mut out);
+        assert!((out[0] - 16.5).abs() < 1e-9);
+        // beyond the newest grid point: toward the stage command
+        hist.read(t_new + 0.25 * h, t_new + 0.5 * h, &[21.0], &mut out);
+        assert!((out[0] - 20.0).abs() < 1e-9);
+        // no delay: the stage command itself
+        hist.read(t_new + h, t_new + h, &[42.0], &mut out);
+        assert_eq!(out[0], 42.0);
+        // before the start: nothing
+        hist.read(-1e-4, t_new, &[19.0], &mut out);
+        assert_eq!(out[0], 0.0);
+    }
+}

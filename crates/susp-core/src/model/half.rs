@@ -1,0 +1,184 @@
+//! Half car, eqs (2.6)-(2.17); parameters of Table 2.2.
+
+use super::{
+    check_non_negative, check_positive, ConstraintLimits, Dims, StateSpace, TyreRows, GRAVITY,
+};
+use crate::error::Result;
+
+/// Half-car parameters (SI units).
+///
+/// x = [z_sf - z_uf, z_sr - z_ur, z_uf - z_rf, z_ur - z_rr, z_sf', z_sr', z_uf', z_ur'],
+/// w = [z_rf', z_rr'], u = [u_f, u_r].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HalfCar {
+    /// Sprung (body) mass, kg.
+    pub m_s: f64,
+    /// Pitch moment of inertia, kg m^2.
+    pub i_phi: f64,
+    /// Front and rear unsprung masses, kg.
+    pub m_uf: f64,
+    pub m_ur: f64,
+    /// Front and rear suspension stiffnesses, N/m.
+    pub k_sf: f64,
+    pub k_sr: f64,
+    /// Front and rear tyre stiffnesses, N/m.
+    pub k_tf: f64,
+    pub k_tr: f64,
+    /// Front and rear suspension damping, N s/m.
+    pub c_sf: f64,
+    pub c_sr: f64,
+    /// Distances from the centre of mass to the front and rear axles, m.
+    pub l1: f64,
+    pub l2: f64,
+    /// Gravitational acceleration, m/s^2.
+    pub g: f64,
+}
+
+impl Default for HalfCar {
+    /// Table 2.2.
+    fn default() -> Self {
+        HalfCar {
+            m_s: 690.0,
+            i_phi: 1222.0,
+            m_uf: 40.0,
+            m_ur: 45.0,
+            k_sf: 18000.0,
+            k_sr: 22000.0,
+            k_tf: 200000.0,
+            k_tr: 200000.0,
+            c_sf: 1000.0,
+            c_sr: 1000.0,
+            l1: 1.3,
+            l2: 1.5,
+            g: GRAVITY,
+        }
+    }
+}
+
+impl HalfCar {
+    pub const DIMS: Dims = Dims {
+        states: 8,
+        inputs: 2,
+        disturbances: 2,
+        performance: 2,
+        constraints: 4,
+    };
+    pub const STATES: &'static [&'static str] = &[
+        "front_stroke",
+        "rear_stroke",
+        "front_tyre_deflection",
+        "rear_tyre_deflection",
+        "front_body_velocity",
+        "rear_body_velocity",
+        "front_wheel_velocity",
+        "rear_wheel_velocity",
+    ];
+
+    pub fn validate(&self) -> Result<()> {
+        check_positive(&[
+            ("m_s", self.m_s),
+            ("I_phi", self.i_phi),
+            ("m_uf", self.m_uf),
+            ("m_ur", self.m_ur),
+            ("k_sf", self.k_sf),
+            ("k_sr", self.k_sr),
+            ("k_tf", self.k_tf),
+            ("k_tr", self.k_tr),
+            ("l1", self.l1),
+            ("l2", self.l2),
+            ("g", self.g),
+        ])?;
+        check_non_negative(&[("c_sf", self.c_sf), ("c_sr", self.c_sr)])
+    }
+
+    /// Static tyre loads (F_f, F_r) of (2.14)-(2.15), N.
+    pub fn static_tyre_loads(&self) -> (f64, f64) {
+        let wheelbase = self.l1 + self.l2;
+        let f_r = (self.m_s * self.g * self.l1 + self.m_ur * self.g * wheelbase) / wheelbase;
+        let f_f = (self.m_s + self.m_uf + self.m_ur) * self.g - f_r;
+        (f_f, f_r)
+    }
+
+    pub(super) fn fill(&self, limits: &ConstraintLimits, ss: &mut StateSpace) {
+        let HalfCar {
+            m_s,
+            i_phi,
+            m_uf,
+            m_ur,
+            k_sf,
+            k_sr,
+            k_tf,
+            k_tr,
+            c_sf,
+            c_sr,
+            l1,
+            l2,
+            ..
+        } = *self;
+        // eq. (2.9)
+        let a1 = 1.0 / m_s + l1 * l1 / i_phi;
+        let a2 = 1.0 / m_s - l1 * l2 / i_phi;
+        let a3 = 1.0 / m_s + l2 * l2 / i_phi;
+        // eq. (2.11)
+        let a = &mut ss.a;
+        a[(0, 4)] = 1.0;
+        a[(0, 6)] = -1.0;
+        a[(1, 5)] = 1.0;
+        a[(1, 7)] = -1.0;
+        a[(2, 6)] = 1.0;
+        a[(3, 7)] = 1.0;
+        for (row, (front, rear)) in [(4, (a1, a2)), (5, (a2, a3))] {
+            a[(row, 0)] = -front * k_sf;
+            a[(row, 1)] = -rear * k_sr;
+            a[(row, 4)] = -front * c_sf;
+            a[(row, 5)] = -rear * c_sr;
+            a[(row, 6)] = front * c_sf;
+            a[(row, 7)] = rear * c_sr;
+        }
+        a[(6, 0)] = k_sf / m_uf;
+        a[(6, 2)] = -k_tf / m_uf;
+        a[(6, 4)] = c_sf / m_uf;
+        a[(6, 6)] = -c_sf / m_uf;
+        a[(7, 1)] = k_sr / m_ur;
+        a[(7, 3)] = -k_tr / m_ur;
+        a[(7, 5)] = c_sr / m_ur;
+        a[(7, 7)] = -c_sr / m_ur;
+        let b = &mut ss.b;
+        b[(4, 0)] = a1;
+        b[(5, 0)] = a2;
+        b[(6, 0)] = -1.0 / m_uf;
+        b[(4, 1)] = a2;
+        b[(5, 1)] = a3;
+        b[(7, 1)] = -1.0 / m_ur;
+        ss.b1[(2, 0)] = -1.0;
+        ss.b1[(3, 1)] = -1.0;
+        // eq. (2.17): z1 = [heave acceleration, pitch acceleration]
+        let c1 = &mut ss.c1;
+        c1[(0, 0)] = -k_sf / m_s;
+        c1[(0, 1)] = -k_sr / m_s;
+        c1[(0, 4)] = -c_sf / m_s;
+        c1[(0, 5)] = -c_sr / m_s;
+        c1[(0, 6)] = c_sf / m_s;
+        c1[(0, 7)] = c_sr / m_s;
+        c1[(1, 0)] = l1 * k_sf / i_phi;
+        c1[(1, 1)] = -l2 * k_sr / i_phi;
+        c1[(1, 4)] = l1 * c_sf / i_phi;
+        c1[(1, 5)] = -l2 * c_sr / i_phi;
+        c1[(1, 6)] = -l1 * c_sf / i_phi;
+        c1[(1, 7)] = l2 * c_sr / i_phi;
+        ss.d1[(0, 0)] = 1.0 / m_s;
+        ss.d1[(0, 1)] = 1.0 / m_s;
+        ss.d1[(1, 0)] = -l1 / i_phi;
+        ss.d1[(1, 1)] = l2 / i_phi;
+        // eq. (2.17): z2 = [strokes / z_max, dynamic tyre loads / static tyre loads]
+        let (f_f, f_r) = self.static_tyre_loads();
+        let (k_front, k_rear) = match limits.tyre_rows {
+            TyreRows::Physical => (k_tf, k_tr),
+            TyreRows::Printed => (k_sf, k_sr),
+        };
+        ss.c2[(0, 0)] = 1.0 / limits.stroke[0];
+        ss.c2[(1, 1)] = 1.0 / limits.stroke[1];
+        ss.c2[(2, 2)] = k_front / f_f;
+        ss.c2[(3, 3)] = k_rear / f_r;
+    }
+}

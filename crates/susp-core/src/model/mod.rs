@@ -1,0 +1,344 @@
+//! Vehicle models of Chapter 2: parameters -> state space in the thesis's state order.
+//!
+//! Every model produces
+//!   x' = A x + B u + B1 w,   z1 = C1 x + D1 u,   z2 = C2 x + D2 w,
+//! with z1 the performance output (body accelerations) and z2 the constraint outputs,
+//! normalised so that |z2_q| <= 1 is the hard limit. SI units throughout.
+
+mod full;
+mod half;
+mod quarter;
+
+pub use full::FullCar;
+pub use half::HalfCar;
+pub use quarter::QuarterCar;
+
+use crate::error::{positive, Kind, Result};
+use nalgebra::DMatrix;
+
+/// The thesis's gravitational acceleration (it reproduces F_f = 4014.5 N, F_r = 3580.5 N).
+pub const GRAVITY: f64 = 9.8;
+
+/// State-space matrices of one vehicle model.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StateSpace {
+    pub a: DMatrix<f64>,
+    pub b: DMatrix<f64>,
+    pub b1: DMatrix<f64>,
+    pub c1: DMatrix<f64>,
+    pub d1: DMatrix<f64>,
+    pub c2: DMatrix<f64>,
+    /// Feedthrough of w into z2: zero where w is a road velocity (quarter and half car),
+    /// the tyre-load rows where w is a road displacement (full car).
+    pub d2: DMatrix<f64>,
+}
+
+impl StateSpace {
+    pub fn zeros(d: Dims) -> Self {
+        StateSpace {
+            a: DMatrix::zeros(d.states, d.states),
+            b: DMatrix::zeros(d.states, d.inputs),
+            b1: DMatrix::zeros(d.states, d.disturbances),
+            c1: DMatrix::zeros(d.performance, d.states),
+            d1: DMatrix::zeros(d.performance, d.inputs),
+            c2: DMatrix::zeros(d.constraints, d.states),
+            d2: DMatrix::zeros(d.constraints, d.disturbances),
+        }
+    }
+
+    fn clear(&mut self) {
+        for m in [
+            &mut self.a,
+            &mut self.b,
+            &mut self.b1,
+            &mut self.c1,
+            &mut self.d1,
+            &mut self.c2,
+            &mut self.d2,
+        ] {
+            m.fill(0.0);
+        }
+    }
+}
+
+/// Sizes of a model's signals.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Dims {
+    pub states: usize,
+    pub inputs: usize,
+    pub disturbances: usize,
+    pub performance: usize,
+    pub constraints: usize,
+}
+
+/// What the disturbance w of a model is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Disturbance {
+    /// w = road vertical velocity at each wheel (quarter car (2.2), half car (2.10)).
+    RoadVelocity,
+    /// w = road vertical displacement at each wheel (full car (2.20)).
+    RoadDisplacement,
+}
+
+/// Which wheel track a wheel runs on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Track {
+    Left,
+    Right,
+}
+
+/// A wheel: where it meets the road, relative to the front axle.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Wheel {
+    pub name: &'static str,
+    /// Distance behind the front axle, m (the wheelbase for rear wheels).
+    pub offset: f64,
+    pub track: Track,
+}
+
+/// How the tyre-load rows of the half car's C2 (2.17) are built.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum TyreRows {
+    /// k_tf / F_f and k_tr / F_r: the dynamic tyre load, physically meant.
+    #[default]
+    Physical,
+    /// k_sf / F_f and k_sr / F_r as (2.17) prints them; the thesis's Theorem 3.2 and 6.1
+    /// numbers were computed with these rows.
+    Printed,
+}
+
+/// Limits that normalise the constraint output z2.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ConstraintLimits {
+    /// Maximum suspension stroke, m: [front, rear] (the quarter car uses the first).
+    pub stroke: [f64; 2],
+    pub tyre_rows: TyreRows,
+}
+
+impl ConstraintLimits {
+    pub fn new(front: f64, rear: f64, tyre_rows: TyreRows) -> Result<Self> {
+        positive(Kind::Model, "stroke_limit (front)", front)?;
+        positive(Kind::Model, "stroke_limit (rear)", rear)?;
+        Ok(ConstraintLimits {
+            stroke: [front, rear],
+            tyre_rows,
+        })
+    }
+}
+
+impl Default for ConstraintLimits {
+    fn default() -> Self {
+        ConstraintLimits {
+            stroke: [0.08, 0.08],
+            tyre_rows: TyreRows::Physical,
+        }
+    }
+}
+
+/// One of the thesis's vehicle models.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Vehicle {
+    Quarter(QuarterCar),
+    Half(HalfCar),
+    Full(FullCar),
+}
+
+impl Vehicle {
+    pub fn validate(&self) -> Result<()> {
+        match self {
+            Vehicle::Quarter(m) => m.validate(),
+            Vehicle::Half(m) => m.validate(),
+            Vehicle::Full(m) => m.validate(),
+        }
+    }
+
+    pub fn dims(&self) -> Dims {
+        match self {
+            Vehicle::Quarter(_) => QuarterCar::DIMS,
+            Vehicle::Half(_) => HalfCar::DIMS,
+            Vehicle::Full(_) => FullCar::DIMS,
+        }
+    }
+
+    /// Writes the model's matrices into `ss` (which has this model's dimensions).
+    /// Allocates nothing, so the simulator can re-evaluate it as masses vary.
+    pub fn fill(&self, limits: &ConstraintLimits, ss: &mut StateSpace) {
+        ss.clear();
+        match self {
+            Vehicle::Quarter(m) => m.fill(limits, ss),
+            Vehicle::Half(m) => m.fill(limits, ss),
+            Vehicle::Full(m) => m.fill(limits, ss),
+        }
+    }
+
+    /// The model's state space, after validating its parameters.
+    pub fn state_space(&self, limits: &ConstraintLimits) -> Result<StateSpace> {
+        self.validate()?;
+        let mut ss = StateSpace::zeros(self.dims());
+        self.fill(limits, &mut ss);
+        Ok(ss)
+    }
+
+    pub fn disturbance(&self) -> Disturbance {
+        match self {
+            Vehicle::Full(_) => Disturbance::RoadDisplacement,
+            _ => Disturbance::RoadVelocity,
+        }
+    }
+
+    pub fn wheels(&self) -> Vec<Wheel> {
+        match self {
+            Vehicle::Quarter(_) => vec![Wheel {
+                name: "wheel",
+                offset: 0.0,
+                track: Track::Left,
+            }],
+            Vehicle::Half(m) => vec![
+                Wheel {
+                    name: "front",
+                    offset: 0.0,
+                    track: Track::Left,
+                },
+                Wheel {
+                    name: "rear",
+                    offset: m.l1 + m.l2,
+                    track: Track::Left,
+                },
+            ],
+            Vehicle::Full(m) => {
+                let base = m.l_f + m.l_r;
+                vec![
+                    Wheel {
+                        name: "front left",
+                        offset: 0.0,
+                        track: Track::Left,
+                    },
+                    Wheel {
+                        name: "front right",
+                        offset: 0.0,
+                        track: Track::Right,
+                    },
+                    Wheel {
+                        name: "rear left",
+                        offset: base,
+                        track: Track::Left,
+                    },
+                    Wheel {
+                        name: "rear right",
+                        offset: base,
+                        track: Track::Right,
+                    },
+                ]
+            }
+        }
+    }
+
+    /// Names of the masses that may follow a schedule, in the order of `masses()`.
+    pub fn mass_names(&self) -> &'static [&'static str] {
+        match self {
+            Vehicle::Quarter(_) => &["m_s", "m_u"],
+            Vehicle::Half(_) | Vehicle::Full(_) => &["m_s", "m_uf", "m_ur"],
+        }
+    }
+
+    pub fn masses(&self) -> Vec<f64> {
+        match self {
+            Vehicle::Quarter(m) => vec![m.m_s, m.m_u],
+            Vehicle::Half(m) => vec![m.m_s, m.m_uf, m.m_ur],
+            Vehicle::Full(m) => vec![m.m_s, m.m_uf, m.m_ur],
+        }
+    }
+
+    /// A copy with the schedulable masses replaced (same order as `mass_names`).
+    pub fn with_masses(&self, masses: &[f64]) -> Vehicle {
+        match *self {
+            Vehicle::Quarter(m) => Vehicle::Quarter(QuarterCar {
+                m_s: masses[0],
+                m_u: masses[1],
+                ..m
+            }),
+            Vehicle::Half(m) => Vehicle::Half(HalfCar {
+                m_s: masses[0],
+                m_uf: masses[1],
+                m_ur: masses[2],
+                ..m
+            }),
+            Vehicle::Full(m) => Vehicle::Full(FullCar {
+                m_s: masses[0],
+                m_uf: masses[1],
+                m_ur: masses[2],
+                ..m
+            }),
+        }
+    }
+
+    pub fn state_names(&self) -> &'static [&'static str] {
+        match self {
+            Vehicle::Quarter(_) => QuarterCar::STATES,
+            Vehicle::Half(_) => HalfCar::STATES,
+            Vehicle::Full(_) => FullCar::STATES,
+        }
+    }
+
+    pub fn performance_names(&self) -> &'static [&'static str] {
+        match self {
+            Vehicle::Quarter(_) => &["body_acceleration"],
+            Vehicle::Half(_) => &["heave_acceleration", "pitch_acceleration"],
+            Vehicle::Full(_) => &[
+                "heave_acceleration",
+                "pitch_acceleration",
+                "roll_acceleration",
+            ],
+        }
+    }
+
+    pub fn constraint_names(&self) -> &'static [&'static str] {
+        match self {
+            Vehicle::Quarter(_) => &["suspension_stroke", "tyre_load"],
+            Vehicle::Half(_) => &[
+                "front_stroke",
+                "rear_stroke",
+                "front_tyre_load",
+                "rear_tyre_load",
+            ],
+            Vehicle::Full(_) => &[
+                "front_left_stroke",
+                "front_right_stroke",
+                "rear_left_stroke",
+                "rear_right_stroke",
+                "front_left_tyre_load",
+                "front_right_tyre_load",
+                "rear_left_tyre_load",
+                "rear_right_tyre_load",
+            ],
+        }
+    }
+
+    pub fn input_names(&self) -> &'static [&'static str] {
+        match self {
+            Vehicle::Quarter(_) => &["force"],
+            Vehicle::Half(_) => &["front_force", "rear_force"],
+            Vehicle::Full(_) => &[
+                "front_left_force",
+                "front_right_force",
+                "rear_left_force",
+                "rear_right_force",
+            ],
+        }
+    }
+}
+
+/// Validates the physical parameters common to every model.
+pub(crate) fn check_positive(params: &[(&str, f64)]) -> Result<()> {
+    for (name, value) in params {
+        positive(Kind::Model, name, *value)?;
+    }
+    Ok(())
+}
+
+pub(crate) fn check_non_negative(params: &[(&str, f64)]) -> Result<()> {
+    for (name, value) in params {
+        crate::error::non_negative(Kind::Model, name, *value)?;
+    }
+    Ok(())
+}

@@ -1,0 +1,590 @@
+//! Road inputs: the bump of (3.41), the sine sum of (5.30), and random roads with the PSD
+//! (3.80)-(3.82), as white-noise ground velocity or as a spatial sum of sinusoids.
+//!
+//! Every wheel reads the same profile, shifted by its distance behind the front axle
+//! (the rear wheels of the half car see the front profile (l1 + l2)/V later); left and right
+//! tracks are one profile unless the random road asks for independent tracks.
+
+use crate::error::{finite, positive, Error, Kind, Result};
+use crate::model::{Track, Wheel};
+use rand::SeedableRng;
+use rand_distr::{Distribution, StandardNormal, Uniform};
+use rand_xoshiro::Xoshiro256PlusPlus;
+use std::f64::consts::PI;
+
+/// Reference spatial frequency n0 of (3.80), cycles/m.
+pub const N0: f64 = 0.1;
+
+/// Road roughness G_q(n0) of ISO 8608 class A..H (k = 0..7), m^3: 16e-6 * 4^k.
+pub fn iso8608_roughness(class_index: u32) -> f64 {
+    16e-6 * 4f64.powi(class_index as i32)
+}
+
+/// How the white-noise ground velocity is scaled.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum NoiseScaling {
+    /// Piecewise-constant samples whose one-sided PSD is G_q'(f) = 4 pi^2 G_q(n0) n0^2 V,
+    /// eq. (3.82) with the square of 2 pi restored: sigma = sqrt(G_q' / (2 ts)).
+    Psd,
+    /// The convention that reproduces the thesis's RMS tables: sigma = 2 pi n0 sqrt(G_q(n0) V)
+    /// per sample, with no 1/sqrt(ts) (docs/reproduction.md).
+    Thesis,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub enum RoadProfile {
+    Flat,
+    /// z_r = height/2 (1 - cos(2 pi V t / length)) for 0 <= t <= length / V, eq. (3.41).
+    Bump {
+        height: f64,
+        length: f64,
+        speed: f64,
+    },
+    /// z_r = sum a_i sin(omega_i t), eq. (5.30); `speed` shifts the rear axle.
+    SineSum {
+        components: Vec<(f64, f64)>,
+        speed: Option<f64>,
+    },
+    /// White-noise ground velocity, one sample per `sample_dt`.
+    WhiteNoise {
+        g_q: f64,
+        speed: f64,
+        sample_dt: f64,
+        scaling: NoiseScaling,
+        seed: u64,
+        independent_tracks: bool,
+    },
+    /// Spatial sum of sinusoids with the displacement PSD G_q(n) = G_q(n0) (n / n0)^-waviness
+    /// of (3.80), log-spaced spatial frequencies in [n_min, n_max], random phases.
+    SpatialSines {
+        g_q: f64,
+        speed: f64,
+        n_min: f64,
+        n_max: f64,
+        count: usize,
+        waviness: f64,
+        seed: u64,
+        independent_tracks: bool,
+    },
+}
+
+impl RoadProfile {
+    /// The same road with another random seed (identity for deterministic roads).
+    pub fn with_seed(&self, new_seed: u64) -> RoadProfile {
+        let mut road = self.clone();
+        match &mut road {
+            RoadProfile::WhiteNoise { seed, .. } | RoadProfile::SpatialSines { seed, .. } => {
+                *seed = new_seed
+            }
+            _ => {}
+        }
+        road
+    }
+
+    pub fn seed(&self) -> Option<u64> {
+        match self {
+            RoadProfile::WhiteNoise { seed, .. } | RoadProfile::SpatialSines { seed, .. } => {
+                Some(*seed)
+            }
+            _ => None,
+        }
+    }
+
+    fn speed(&self) -> Option<f64> {
+        match self {
+            RoadProfile::Flat => None,
+            RoadProfile::Bump { speed, .. }
+            | RoadProfile::WhiteNoise { speed, .. }
+            | RoadProfile::SpatialSines { speed, .. } => Some(*speed),
+            RoadProfile::SineSum { speed, .. } => *speed,
+        }
+    }
+
+    pub fn validate(&self) -> Result<()> {
+        let k = Kind::Road;
+        match self {
+            RoadProfile::Flat => {}
+            RoadProfile::Bump {
+                height,
+                length,
+                speed,
+            } => {
+                finite(k, "height", *height)?;
+                positive(k, "length", *length)?;
+                positive(k, "speed", *speed)?;
+            }
+            RoadProfile::SineSum { components, speed } => {
+                for (i, (a, w)) in components.iter().enumerate() {
+                    finite(k, &format!("components[{i}] amplitude"), *a)?;
+                    finite(k, &format!("components[{i}] omega"), *w)?;
+                }
+                if let Some(v) = speed {
+                    positive(k, "speed", *v)?;
+                }
+            }
+            RoadProfile::WhiteNoise {
+                g_q,
+                speed,
+                sample_dt,
+                ..
+            } => {
+                positive(k, "g_q", *g_q)?;
+                positive(k, "speed", *speed)?;
+                positive(k, "sample_dt", *sample_dt)?;
+            }
+            RoadProfile::SpatialSines {
+                g_q,
+                speed,
+                n_min,
+                n_max,
+                count,
+                waviness,
+                ..
+            } => {
+                positive(k, "g_q", *g_q)?;
+                positive(k, "speed", *speed)?;
+                positive(k, "n_min", *n_min)?;
+                positive(k, "n_max", *n_max)?;
+                finite(k, "waviness", *waviness)?;
+                if n_max <= n_min {
+                    return Err(Error::invalid(
+                        k,
+                        "n_max",
+                        format!("expected n_max > n_min, got {n_max} <= {n_min}"),
+                    ));
+                }
+                if *count == 0 {
+                    return Err(Error::invalid(k, "count", "expected at least one sinusoid"));
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// White-noise ground velocity of one track: samples v_i on [i ts, (i + 1) ts) and the
+/// road displacement Z_i = ts sum_{j < i} v_j at the sample boundaries, kept in a ring.
+#[derive(Debug, Clone)]
+struct NoiseTrack {
+    rng: Xoshiro256PlusPlus,
+    sigma: f64,
+    ts: f64,
+    capacity: usize,
+    /// (Z_i, v_i) for the last `capacity` indices.
+    ring: Vec<(f64, f64)>,
+    newest: i64,
+}
+
+impl NoiseTrack {
+    fn new(seed: u64, sigma: f64, ts: f64, capacity: usize) -> Self {
+        NoiseTrack {
+            rng: Xoshiro256PlusPlus::seed_from_u64(seed),
+            sigma,
+            ts,
+            capacity,
+            ring: vec![(0.0, 0.0); capacity],
+            newest: -1,
+        }
+    }
+
+    fn sample(&mut self, i: i64) -> (f64, f64) {
+        while self.newest < i {
+            let (z_prev, v_prev) = if self.newest >= 0 {
+                self.ring[self.newest as usize % self.capacity]
+            } else {
+                (0.0, 0.0)
+            };
+            let v: f64 = StandardNormal.sample(&mut self.rng);
+            self.newest += 1;
+            self.ring[self.newest as usize % self.capacity] =
+                (z_prev + self.ts * v_prev, self.sigma * v);
+        }
+        debug_assert!(i > self.newest - self.capacity as i64);
+        self.ring[i as usize % self.capacity]
+    }
+
+    /// Road displacement at track time s (zero before the start).
+    fn displacement(&mut self, s: f64) -> f64 {
+        if s <= 0.0 {
+            return 0.0;
+        }
+        let i = (s / self.ts).floor() as i64;
+        let (z, v) = self.sample(i);
+        z + (s - i as f64 * self.ts) * v
+    }
+}
+
+/// Phases and amplitudes of one track of the spatial sum of sinusoids.
+#[derive(Debug, Clone)]
+struct SineTrack {
+    /// (amplitude m, angular spatial frequency 2 pi n rad/m, phase rad)
+    components: Vec<(f64, f64, f64)>,
+}
+
+#[derive(Debug, Clone)]
+enum Source {
+    Flat,
+    Bump {
+        height: f64,
+        length: f64,
+        speed: f64,
+    },
+    SineSum(Vec<(f64, f64)>),
+    Noise(Vec<NoiseTrack>),
+    Sines {
+        speed: f64,
+        tracks: Vec<SineTrack>,
+    },
+}
+
+/// A road as the simulator reads it: for each integration step, the displacement and the
+/// velocity under every wheel at the three RK4 stage times t, t + h/2, t + h.
+#[derive(Debug, Clone)]
+pub struct RoadState {
+    source: Source,
+    /// Per wheel: time lag behind the front axle (s) and track index.
+    lags: Vec<(f64, usize)>,
+    displacement: Vec<f64>,
+    velocity: Vec<f64>,
+}
+
+/// Derives an independent 64-bit seed from (seed, stream) (SplitMix64 finaliser).
+pub fn derive_seed(seed: u64, stream: u64) -> u64 {
+    let mut z = seed
+        .wrapping_add(0x9E37_79B9_7F4A_7C15u64.wrapping_mul(stream.wrapping_add(1)))
+        .wrapping_add(0xD1B5_4A32_D192_ED69);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+impl RoadState {
+    pub fn new(profile: &RoadProfile, wheels: &[Wheel], step: f64) -> Result<Self> {
+        profile.validate()?;
+        let max_offset = wheels.iter().map(|w| w.offset).fold(0.0, f64::max);
+        let speed = profile.speed();
+        if max_offset > 0.0 && speed.is_none() && !matches!(profile, RoadProfile::Flat) {
+            return Err(Error::invalid(
+                Kind::Road,
+                "speed_kmh",
+                "a model with front and rear axles needs the vehicle speed to delay the \
+                 rear wheels; give speed_kmh",
+            ));
+        }
+        let independent = matches!(
+            profile,
+            RoadProfile::WhiteNoise {
+                independent_tracks: true,
+                ..
+            } | RoadProfile::SpatialSines {
+                independent_tracks: true,
+                ..
+            }
+        );
+        let lags = wheels
+            .iter()
+            .map(|w| {
+                let lag = speed.map_or(0.0, |v| w.offset / v);
+                let track = if independent && w.track == Track::Right {
+                    1
+                } else {
+                    0
+                };
+                (lag, track)
+            })
+            .collect::<Vec<_>>();
+        let tracks = if independent { 2 } else { 1 };
+        let max_lag = lags.iter().map(|l| l.0).fold(0.0, f64::max);
+        let source = match profile {
+            RoadProfile::Flat => Source::Flat,
+            RoadProfile::Bump {
+                height,
+                length,
+                speed,
+            } => Source::Bump {
+                height: *height,
+                length: *length,
+                speed: *speed,
+            },
+            RoadProfile::SineSum { components, .. } => Source::SineSum(components.clone()),
+            RoadProfile::WhiteNoise {
+                g_q,
+                speed,
+                sample_dt,
+                scaling,
+                seed,
+                ..
+            } => {
+                let sigma = match scaling {
+                    NoiseScaling::Psd => {
+                        let psd = 4.0 * PI * PI * g_q * N0 * N0 * speed; // eq. (3.82)
+                        (psd / (2.0 * sample_dt)).sqrt()
+                    }
+                    NoiseScaling::Thesis => 2.0 * PI * N0 * (g_q * speed).sqrt(),
+                };
+                let capacity = ((max_lag + step) / sample_dt).ceil() as usize + 4;
+                Source::Noise(
+                    (0..tracks)
+                        .map(|j| {
+                            NoiseTrack::new(
+                                derive_seed(*seed, j as u64),
+                                sigma,
+                                *sample_dt,
+                                capacity,
+                            )
+                        })
+                        .collect(),
+                )
+            }
+            RoadProfile::SpatialSines {
+                g_q,
+                speed,
+                n_min,
+                n_max,
+                count,
+                waviness,
+                seed,
+                ..
+            } => {
+                let ratio = (n_max / n_min).powf(1.0 / *count as f64);
+                let tracks = (0..tracks)
+                    .map(|j| {
+                        let mut rng =
+                            Xoshiro256PlusPlus::seed_from_u64(derive_seed(*seed, j as u64));
+                        let phase = Uniform::new(0.0, 2.0 * PI).expect("valid range");
+                        let components = (0..*count)
+                            .map(|k| {
+                                let lo = n_min * ratio.powi(k as i32);
+                                let hi = lo * ratio;
+                                let n = (lo * hi).sqrt();
+                                let psd = g_q * (n / N0).powf(-waviness); // eq. (3.80)
+                                let amplitude = (2.0 * psd * (hi - lo)).sqrt();
+                                (amplitude, 2.0 * PI * n, phase.sample(&mut rng))
+                            })
+                            .collect();
+                        SineTrack { components }
+                    })
+                    .collect();
+                Source::Sines {
+                    speed: *speed,
+                    tracks,
+                }
+            }
+        };
+        Ok(RoadState {
+            source,
+            displacement: vec![0.0; 3 * lags.len()],
+            velocity: vec![0.0; 3 * lags.len()],
+            lags,
+        })
+    }
+
+    pub fn wheels(&self) -> usize {
+        self.lags.len()
+    }
+
+    /// Evaluates the road for the step [t, t + h]. White-noise velocity is held at its mean
+    /// over the step, so the integrated displacement is exact at the step ends.
+    pub fn prepare_step(&mut self, t: f64, h: f64) {
+        let wheels = self.lags.len();
+        for (w, &(lag, track)) in self.lags.iter().enumerate() {
+            for stage in 0..3 {
+                let s = t + 0.5 * h * stage as f64 - lag;
+                let (z, v) = match &mut self.source {
+                    Source::Flat => (0.0, 0.0),
+                    Source::Bump {
+                        height,
+                        length,
+                        speed,
+                    } => bump(*height, *length, *speed, s),
+                    Source::SineSum(components) => {
+                        components.iter().fold((0.0, 0.0), |acc, (a, om)| {
+                            let (sin, cos) = (om * s).sin_cos();
+                            (acc.0 + a * sin, acc.1 + a * om * cos)
+                        })
+                    }
+                    Source::Noise(tracks) => {
+                        let tr = &mut tracks[track];
+                        let z = tr.displacement(s);
+                        let v = (tr.displacement(t + h - lag) - tr.displacement(t - lag)) / h;
+                        (z, v)
+                    }
+                    Source::Sines { speed, tracks } => {
+                        let x = *speed * s;
+                        tracks[track]
+                            .components
+                            .iter()
+                            .fold((0.0, 0.0), |acc, (a, k, phi)| {
+                                let (sin, cos) = (k * x + phi).sin_cos();
+                                (acc.0 + a * cos, acc.1 - a * k * *speed * sin)
+                            })
+                    }
+                };
+                self.displacement[stage * wheels + w] = z;
+                self.velocity[stage * wheels + w] = v;
+            }
+        }
+    }
+
+    /// Road displacement under each wheel at stage 0, 1, 2 (t, t + h/2, t + h).
+    pub fn displacement(&self, stage: usize) -> &[f64] {
+        let n = self.lags.len();
+        &self.displacement[stage * n..(stage + 1) * n]
+    }
+
+    /// Road velocity under each wheel at stage 0, 1, 2.
+    pub fn velocity(&self, stage: usize) -> &[f64] {
+        let n = self.lags.len();
+        &self.velocity[stage * n..(stage + 1) * n]
+    }
+}
+
+/// Displacement and velocity of the bump (3.41) at time s after the wheel reaches it.
+fn bump(height: f64, length: f64, speed: f64, s: f64) -> (f64, f64) {
+    let passage = length / speed;
+    if !(0.0..=passage).contains(&s) {
+        return (0.0, 0.0);
+    }
+    let omega = 2.0 * PI * speed / length;
+    let (sin, cos) = (omega * s).sin_cos();
+    (0.5 * height * (1.0 - cos), 0.5 * height * omega * sin)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::Vehicle;
+
+    fn half_wheels() -> Vec<Wheel> {
+        Vehicle::Half(Default::default()).wheels()
+    }
+
+    #[test]
+    fn iso_classes() {
+        assert_eq!(iso8608_roughness(0), 16e-6);
+        assert!((iso8608_roughness(1) - 64e-6).abs() < 1e-18);
+        assert!((iso8608_roughness(4) - 16e-6 * 256.0).abs() < 1e-15);
+    }
+
+    #[test]
+    fn rear_wheel_sees_the_bump_a_wheelbase_later() {
+        let speed = 10.0 / 3.6;
+        let road = RoadProfile::Bump {
+            height: 0.1,
+            length: 2.0,
+            speed,
+        };
+        let mut state = RoadState::new(&road, &half_wheels(), 1e-3).unwrap();
+        let lag = 2.8 / speed;
+        state.prepare_step(0.3, 1e-3);
+        let front = state.displacement(0)[0];
+        state.prepare_step(0.3 + lag, 1e-3);
+        let rear = state.displacement(0)[1];
+        assert!(front > 0.0);
+        assert!((front - rear).abs() < 1e-12);
+        // the front bump ends after length / V
+        state.prepare_step(2.0 / speed + 1e-3, 1e-3);
+        assert_eq!(state.displacement(0)[0], 0.0);
+    }
+
+    #[test]
+    fn white_noise_velocity_integrates_to_its_displacement() {
+        let road = RoadProfile::WhiteNoise {
+            g_q: 64e-6,
+            speed: 25.0 / 3.6,
+            sample_dt: 1e-3,
+            scaling: NoiseScaling::Psd,
+            seed: 3,
+            independent_tracks: false,
+        };
+        let h = 1e-3;
+        let mut state = RoadState::new(&road, &half_wheels(), h).unwrap();
+        let mut z = 0.0;
+        for k in 0..5000 {
+            state.prepare_step(k as f64 * h, h);
+            assert!((state.displacement(0)[0] - z).abs() < 1e-12);
+            z += h * state.velocity(0)[0];
+        }
+    }
+
+    #[test]
+    fn white_noise_variance_matches_the_psd() {
+        let (g_q, speed, ts) = (256e-6, 20.0, 1e-3);
+        let road = RoadProfile::WhiteNoise {
+            g_q,
+            speed,
+            sample_dt: ts,
+            scaling: NoiseScaling::Psd,
+            seed: 11,
+            independent_tracks: false,
+        };
+        let mut state = RoadState::new(&road, &[half_wheels()[0]], ts).unwrap();
+        let n = 200_000;
+        let mut sum_sq = 0.0;
+        for k in 0..n {
+            state.prepare_step(k as f64 * ts, ts);
+            sum_sq += state.velocity(0)[0].powi(2);
+        }
+        let expected = 4.0 * PI * PI * g_q * N0 * N0 * speed / (2.0 * ts);
+        let ratio = sum_sq / n as f64 / expected;
+        // the sample variance of n normals has relative standard error sqrt(2 / n) = 0.3 %
+        assert!((ratio - 1.0).abs() < 0.015, "{ratio}");
+    }
+
+    #[test]
+    fn seeds_are_deterministic_and_distinct() {
+        let road = |seed| RoadProfile::WhiteNoise {
+            g_q: 64e-6,
+            speed: 10.0,
+            sample_dt: 1e-3,
+            scaling: NoiseScaling::Thesis,
+            seed,
+            independent_tracks: false,
+        };
+        let first = |seed| {
+            let mut s = RoadState::new(&road(seed), &half_wheels(), 1e-3).unwrap();
+            s.prepare_step(0.0, 1e-3);
+            s.velocity(0)[0]
+        };
+        assert_eq!(first(1), first(1));
+        assert_ne!(first(1), first(2));
+        assert_ne!(derive_seed(1, 0), derive_seed(1, 1));
+        assert_ne!(derive_seed(1, 0), derive_seed(2, 0));
+    }
+
+    #[test]
+    fn spatial_sines_have_the_band_variance() {
+        let road = RoadProfile::SpatialSines {
+            g_q: 64e-6,
+            speed: 10.0,
+            n_min: 0.05,
+            n_max: 2.0,
+            count: 400,
+            waviness: 2.0,
+            seed: 5,
+            independent_tracks: false,
+        };
+        let RoadState { source, .. } = RoadState::new(&road, &half_wheels(), 1e-3).unwrap();
+        let Source::Sines { tracks, .. } = source else {
+            panic!("expected sines")
+        };
+        let variance: f64 = tracks[0].components.iter().map(|c| c.0 * c.0 / 2.0).sum();
+        // integral of G_q(n0) (n/n0)^-2 over [n_min, n_max]
+        let exact = 64e-6 * N0 * N0 * (1.0 / 0.05 - 1.0 / 2.0);
+        assert!(
+            (variance / exact - 1.0).abs() < 1e-3,
+            "{}",
+            variance / exact
+        );
+    }
+
+    #[test]
+    fn a_two_axle_sine_sum_needs_a_speed() {
+        let road = RoadProfile::SineSum {
+            components: vec![(0.0254, 2.0 * PI)],
+            speed: None,
+        };
+        let e = RoadState::new(&road, &half_wheels(), 1e-3).unwrap_err();
+        assert!(e.to_string().starts_with("speed_kmh"), "{e}");
+    }
+}

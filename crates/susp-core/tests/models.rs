@@ -1,0 +1,96 @@
+//! Physical checks of the Chapter 2 models.
+
+use nalgebra::DMatrix;
+use susp_core::model::{ConstraintLimits, FullCar, HalfCar, QuarterCar, TyreRows, Vehicle};
+
+fn eigen_frequencies_hz(a: &DMatrix<f64>) -> Vec<(f64, f64)> {
+    // (real part, damped frequency in Hz) of each eigenvalue
+    a.complex_eigenvalues()
+        .iter()
+        .map(|l| (l.re, l.im.abs() / (2.0 * std::f64::consts::PI)))
+        .collect()
+}
+
+#[test]
+fn half_car_static_tyre_loads_match_section_3_2_3() {
+    let (f_f, f_r) = HalfCar::default().static_tyre_loads();
+    assert!((f_f - 4014.5).abs() < 1e-9, "{f_f}");
+    assert!((f_r - 3580.5).abs() < 1e-9, "{f_r}");
+}
+
+#[test]
+fn quarter_car_body_mode_near_1_hz_and_wheel_hop_between_5_and_15_hz() {
+    let ss = Vehicle::Quarter(QuarterCar::default())
+        .state_space(&ConstraintLimits::default())
+        .unwrap();
+    let mut f: Vec<f64> = eigen_frequencies_hz(&ss.a)
+        .into_iter()
+        .inspect(|(re, _)| assert!(*re < 0.0))
+        .map(|(_, f)| f)
+        .collect();
+    f.sort_by(f64::total_cmp);
+    // conjugate pairs: [body, body, hop, hop]
+    assert!((0.7..1.3).contains(&f[0]), "body mode {} Hz", f[0]);
+    assert!((5.0..15.0).contains(&f[3]), "wheel hop {} Hz", f[3]);
+}
+
+#[test]
+fn full_car_has_14_states_and_stable_modes() {
+    let ss = Vehicle::Full(FullCar::default())
+        .state_space(&ConstraintLimits::default())
+        .unwrap();
+    assert_eq!(ss.a.shape(), (14, 14));
+    assert_eq!(ss.b.shape(), (14, 4));
+    assert_eq!(ss.b1.shape(), (14, 4));
+    let modes = eigen_frequencies_hz(&ss.a);
+    assert_eq!(modes.len(), 14);
+    for (re, _) in &modes {
+        assert!(*re < 0.0, "unstable eigenvalue with real part {re}");
+    }
+    let oscillating = modes.iter().filter(|(_, f)| *f > 0.0).count();
+    assert_eq!(oscillating, 14, "seven underdamped conjugate pairs");
+}
+
+#[test]
+fn full_car_is_left_right_symmetric_in_heave() {
+    // equal forces on the four corners excite no roll
+    let ss = Vehicle::Full(FullCar::default())
+        .state_space(&ConstraintLimits::default())
+        .unwrap();
+    let roll_response: f64 = (0..4).map(|i| ss.d1[(2, i)]).sum();
+    assert!(roll_response.abs() < 1e-15);
+    let heave: f64 = (0..4).map(|i| ss.d1[(0, i)]).sum();
+    assert!((heave - 4.0 / 1400.0).abs() < 1e-15);
+}
+
+#[test]
+fn half_car_tyre_rows_printed_or_physical() {
+    let car = Vehicle::Half(HalfCar::default());
+    let phys = car
+        .state_space(&ConstraintLimits::new(0.08, 0.08, TyreRows::Physical).unwrap())
+        .unwrap();
+    let printed = car
+        .state_space(&ConstraintLimits::new(0.08, 0.08, TyreRows::Printed).unwrap())
+        .unwrap();
+    assert!((phys.c2[(2, 2)] - 200000.0 / 4014.5).abs() < 1e-12);
+    assert!((printed.c2[(2, 2)] - 18000.0 / 4014.5).abs() < 1e-12);
+    assert!((printed.c2[(3, 3)] - 22000.0 / 3580.5).abs() < 1e-12);
+    assert_eq!(phys.c2[(0, 0)], 1.0 / 0.08);
+}
+
+#[test]
+fn invalid_parameters_name_the_argument() {
+    let car = Vehicle::Quarter(QuarterCar {
+        m_s: -973.0,
+        ..Default::default()
+    });
+    let e = car.state_space(&ConstraintLimits::default()).unwrap_err();
+    assert!(e.to_string().starts_with("m_s: expected a positive number"), "{e}");
+    let car = Vehicle::Half(HalfCar {
+        k_tr: f64::NAN,
+        ..Default::default()
+    });
+    let e = car.state_space(&ConstraintLimits::default()).unwrap_err();
+    assert!(e.to_string().starts_with("k_tr: expected a finite number"), "{e}");
+    assert!(ConstraintLimits::new(0.0, 0.08, TyreRows::Physical).is_err());
+}
