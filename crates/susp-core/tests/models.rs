@@ -85,12 +85,18 @@ fn invalid_parameters_name_the_argument() {
         ..Default::default()
     });
     let e = car.state_space(&ConstraintLimits::default()).unwrap_err();
-    assert!(e.to_string().starts_with("m_s: expected a positive number"), "{e}");
+    assert!(
+        e.to_string().starts_with("m_s: expected a positive number"),
+        "{e}"
+    );
     let car = Vehicle::Half(HalfCar {
         k_tr: f64::NAN,
         ..Default::default()
     });
     let e = car.state_space(&ConstraintLimits::default()).unwrap_err();
-    assert!(e.to_string().starts_with("k_tr: expected a finite number"), "{e}");
+    assert!(
+        e.to_string().starts_with("k_tr: expected a finite number"),
+        "{e}"
+    );
     assert!(ConstraintLimits::new(0.0, 0.08, TyreRows::Physical).is_err());
 }

@@ -17,7 +17,10 @@ fn k_s() -> DMatrix<f64> {
 
 fn bump_spec(dt: f64, controller: Controller) -> RunSpec {
     RunSpec {
-        plant: PlantSpec::new(Vehicle::Quarter(QuarterCar::default()), ConstraintLimits::default()),
+        plant: PlantSpec::new(
+            Vehicle::Quarter(QuarterCar::default()),
+            ConstraintLimits::default(),
+        ),
         controller,
         road: RoadProfile::Bump {
             height: 0.06,
@@ -47,20 +50,34 @@ fn checkpoints(spec: &RunSpec) -> Vec<f64> {
 }
 
 fn max_error(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max)
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max)
 }
 
 #[test]
 fn rk4_converges_at_fourth_order() {
-    for controller in [Controller::passive(), Controller::state_feedback(k_s(), None)] {
+    for controller in [
+        Controller::passive(),
+        Controller::state_feedback(k_s(), None),
+    ] {
         let reference = checkpoints(&bump_spec(1.25e-4, controller.clone()));
         let e: Vec<f64> = [4e-3, 2e-3, 1e-3]
             .iter()
-            .map(|dt| max_error(&checkpoints(&bump_spec(*dt, controller.clone())), &reference))
+            .map(|dt| {
+                max_error(
+                    &checkpoints(&bump_spec(*dt, controller.clone())),
+                    &reference,
+                )
+            })
             .collect();
         for pair in e.windows(2) {
             let order = (pair[0] / pair[1]).log2();
-            assert!((3.7..4.4).contains(&order), "observed order {order}, errors {e:?}");
+            assert!(
+                (3.7..4.4).contains(&order),
+                "observed order {order}, errors {e:?}"
+            );
         }
     }
 }
@@ -82,7 +99,11 @@ fn a_zero_constant_delay_is_no_delay_and_a_delay_changes_the_response() {
     zero.delay = DelayProfile::Constant(0.0);
     let mut delayed = base.clone();
     delayed.delay = DelayProfile::Constant(10e-3);
-    let (a, b, c) = (run(&base).unwrap(), run(&zero).unwrap(), run(&delayed).unwrap());
+    let (a, b, c) = (
+        run(&base).unwrap(),
+        run(&zero).unwrap(),
+        run(&delayed).unwrap(),
+    );
     assert_eq!(a.trace.z1, b.trace.z1);
     assert!(max_error(&a.trace.z1, &c.trace.z1) > 1e-3);
     // the applied force is the command 10 steps earlier (whole-step delay)
@@ -124,7 +145,10 @@ fn an_unstable_loop_reports_when_and_which_state_diverged() {
 
 fn random_spec(seed: u64) -> RunSpec {
     RunSpec {
-        plant: PlantSpec::new(Vehicle::Half(HalfCar::default()), ConstraintLimits::default()),
+        plant: PlantSpec::new(
+            Vehicle::Half(HalfCar::default()),
+            ConstraintLimits::default(),
+        ),
         controller: Controller::passive(),
         road: RoadProfile::WhiteNoise {
             g_q: 256e-6,
@@ -160,7 +184,10 @@ fn batches_are_identical_for_one_and_two_threads() {
         let (a, b) = (a.as_ref().unwrap(), b.as_ref().unwrap());
         assert_eq!(a, b);
     }
-    assert_ne!(one[0].as_ref().unwrap().trace.z1, one[1].as_ref().unwrap().trace.z1);
+    assert_ne!(
+        one[0].as_ref().unwrap().trace.z1,
+        one[1].as_ref().unwrap().trace.z1
+    );
 }
 
 #[test]

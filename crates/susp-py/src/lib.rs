@@ -1,1 +1,333 @@
-// placeholder
+//! Python bindings of susp-core: convert plain Python specs (dicts of numbers and numpy
+//! arrays, in SI units) to the core's types, run, and convert the results back. Nothing else.
+
+mod convert;
+
+use convert::{limits, plant, run_spec, vehicle};
+use numpy::{PyArray1, PyArrayMethods};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::time::Duration;
+use susp_core::model::Vehicle;
+use susp_core::sim::{run_batch, SimOutput, Simulation};
+use susp_core::{Error, Kind};
+
+pyo3::import_exception!(suspension.errors, SuspensionError);
+pyo3::import_exception!(suspension.errors, ModelError);
+pyo3::import_exception!(suspension.errors, RoadError);
+pyo3::import_exception!(suspension.errors, DelayError);
+pyo3::import_exception!(suspension.errors, ControllerError);
+pyo3::import_exception!(suspension.errors, SettingsError);
+pyo3::import_exception!(suspension.errors, SimulationError);
+
+/// Maps a core error to the Python exception of its kind.
+pub(crate) fn to_py(py: Python<'_>, e: Error) -> PyErr {
+    let text = e.to_string();
+    match e {
+        Error::Invalid { kind, .. } => match kind {
+            Kind::Model => ModelError::new_err(text),
+            Kind::Road => RoadError::new_err(text),
+            Kind::Delay => DelayError::new_err(text),
+            Kind::Controller => ControllerError::new_err(text),
+            Kind::Settings => SettingsError::new_err(text),
+        },
+        Error::Diverged {
+            time,
+            state,
+            state_name,
+            value,
+            ..
+        } => {
+            let err = SimulationError::new_err(text);
+            let value_obj = err.value(py);
+            // attributes for programmatic use; a failure to set them keeps the message
+            let _ = value_obj.setattr("time", time);
+            let _ = value_obj.setattr("state", state);
+            let _ = value_obj.setattr("state_name", state_name);
+            let _ = value_obj.setattr("value", value);
+            err
+        }
+        Error::Cancelled => SimulationError::new_err(text),
+    }
+}
+
+/// Runs `f`, turning a Rust panic into a Python exception instead of unwinding further.
+fn guarded<T>(f: impl FnOnce() -> T) -> PyResult<T> {
+    catch_unwind(AssertUnwindSafe(f)).map_err(|p| {
+        let what = p
+            .downcast_ref::<&str>()
+            .map(|s| s.to_string())
+            .or_else(|| p.downcast_ref::<String>().cloned())
+            .unwrap_or_else(|| "unknown panic".into());
+        SuspensionError::new_err(format!("internal error in the native core: {what}"))
+    })
+}
+
+fn matrix<'py>(py: Python<'py>, m: &nalgebra::DMatrix<f64>) -> PyResult<Bound<'py, PyAny>> {
+    // nalgebra is column-major; numpy rows are the matrix rows
+    let rows = m.nrows();
+    let cols = m.ncols();
+    let data: Vec<f64> = (0..rows)
+        .flat_map(|i| (0..cols).map(move |j| (i, j)))
+        .map(|(i, j)| m[(i, j)])
+        .collect();
+    Ok(PyArray1::from_vec(py, data)
+        .reshape([rows, cols])?
+        .into_any())
+}
+
+/// State-space matrices of a model spec at time `t` (mass schedules evaluated there).
+#[pyfunction]
+#[pyo3(signature = (model, limits_spec, t = 0.0))]
+fn state_space<'py>(
+    py: Python<'py>,
+    model: &Bound<'py, PyDict>,
+    limits_spec: &Bound<'py, PyDict>,
+    t: f64,
+) -> PyResult<Bound<'py, PyDict>> {
+    let spec = plant(model, limits_spec)?;
+    let masses: Vec<f64> = spec.masses.iter().map(|s| s.value(t)).collect();
+    let v = if masses.is_empty() {
+        spec.vehicle
+    } else {
+        for (s, name) in spec.masses.iter().zip(spec.vehicle.mass_names()) {
+            s.validate(name, t.max(0.0), f64::INFINITY)
+                .map_err(|e| to_py(py, e))?;
+        }
+        spec.vehicle.with_masses(&masses)
+    };
+    let ss = guarded(|| v.state_space(&spec.limits))?.map_err(|e| to_py(py, e))?;
+    let out = PyDict::new(py);
+    for (name, m) in [
+        ("A", &ss.a),
+        ("B", &ss.b),
+        ("B1", &ss.b1),
+        ("C1", &ss.c1),
+        ("D1", &ss.d1),
+        ("C2", &ss.c2),
+        ("D2", &ss.d2),
+    ] {
+        out.set_item(name, matrix(py, m)?)?;
+    }
+    Ok(out)
+}
+
+/// Names, sizes, wheels and static tyre loads of a model spec.
+#[pyfunction]
+fn model_info<'py>(py: Python<'py>, model: &Bound<'py, PyDict>) -> PyResult<Bound<'py, PyDict>> {
+    let v = vehicle(model)?;
+    v.validate().map_err(|e| to_py(py, e))?;
+    let out = PyDict::new(py);
+    let d = v.dims();
+    out.set_item("states", v.state_names().to_vec())?;
+    out.set_item("performance", v.performance_names().to_vec())?;
+    out.set_item("constraints", v.constraint_names().to_vec())?;
+    out.set_item("inputs", v.input_names().to_vec())?;
+    out.set_item("masses", v.mass_names().to_vec())?;
+    out.set_item("disturbances", d.disturbances)?;
+    out.set_item(
+        "disturbance",
+        match v.disturbance() {
+            susp_core::model::Disturbance::RoadVelocity => "road_velocity",
+            susp_core::model::Disturbance::RoadDisplacement => "road_displacement",
+        },
+    )?;
+    let wheels: Vec<(String, f64)> = v
+        .wheels()
+        .iter()
+        .map(|w| (w.name.to_string(), w.offset))
+        .collect();
+    out.set_item("wheels", wheels)?;
+    let loads: Vec<f64> = match v {
+        Vehicle::Quarter(q) => vec![q.static_tyre_load()],
+        Vehicle::Half(h) => {
+            let (f, r) = h.static_tyre_loads();
+            vec![f, r]
+        }
+        Vehicle::Full(f) => f.static_tyre_loads().to_vec(),
+    };
+    out.set_item("static_tyre_loads", loads)?;
+    Ok(out)
+}
+
+/// Checks a limits spec (raises on bad stroke limits).
+#[pyfunction]
+fn check_limits(spec: &Bound<'_, PyDict>) -> PyResult<()> {
+    limits(spec).map(|_| ())
+}
+
+fn output_dict<'py>(py: Python<'py>, out: SimOutput) -> PyResult<Bound<'py, PyDict>> {
+    let [n, nz1, nz2, nu, nw] = out.sizes;
+    let tr = out.trace;
+    let rows = tr.t.len();
+    let d = PyDict::new(py);
+    d.set_item("t", PyArray1::from_vec(py, tr.t))?;
+    for (name, data, width) in [
+        ("x", tr.x, n),
+        ("z1", tr.z1, nz1),
+        ("z2", tr.z2, nz2),
+        ("u", tr.u, nu),
+        ("u_applied", tr.u_applied, nu),
+        ("w", tr.w, nw),
+    ] {
+        d.set_item(name, PyArray1::from_vec(py, data).reshape([rows, width])?)?;
+    }
+    let ch = &out.stats.channels;
+    let stats = PyDict::new(py);
+    stats.set_item(
+        "integral_sq",
+        PyArray1::from_vec(py, ch.iter().map(|c| c.integral_sq).collect()),
+    )?;
+    stats.set_item(
+        "integral",
+        PyArray1::from_vec(py, ch.iter().map(|c| c.integral).collect()),
+    )?;
+    stats.set_item(
+        "peak",
+        PyArray1::from_vec(py, ch.iter().map(|c| c.peak).collect()),
+    )?;
+    stats.set_item(
+        "peak_time",
+        PyArray1::from_vec(py, ch.iter().map(|c| c.peak_time).collect()),
+    )?;
+    d.set_item("stats", stats)?;
+    d.set_item("duration", out.stats.duration)?;
+    d.set_item("sizes", out.sizes.to_vec())?;
+    Ok(d)
+}
+
+/// Output steps per chunk of a single run between progress reports and Ctrl-C checks.
+const CHUNK: u64 = 1 << 17;
+
+/// Runs one simulation with the GIL released; `progress(done, total)` after each chunk.
+#[pyfunction]
+#[pyo3(signature = (spec, progress = None))]
+fn simulate<'py>(
+    py: Python<'py>,
+    spec: &Bound<'py, PyDict>,
+    progress: Option<Bound<'py, PyAny>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let spec = run_spec(spec)?;
+    let mut sim = guarded(|| Simulation::new(&spec))?.map_err(|e| to_py(py, e))?;
+    let total = sim.total_steps();
+    while !sim.is_finished() {
+        let step = py
+            .detach(|| guarded(|| sim.advance(CHUNK)))?
+            .map_err(|e| to_py(py, e));
+        step?;
+        if let Some(cb) = &progress {
+            cb.call1((sim.steps_done(), total))?;
+        }
+        py.check_signals()?;
+    }
+    let out = guarded(|| sim.finish())?;
+    output_dict(py, out)
+}
+
+/// Runs independent simulations in parallel (rayon, GIL released). Returns one dict or one
+/// exception instance per run, in order. `progress(done, total)` is called as runs finish.
+#[pyfunction]
+#[pyo3(signature = (specs, threads = 0, progress = None))]
+fn simulate_batch<'py>(
+    py: Python<'py>,
+    specs: &Bound<'py, PyList>,
+    threads: usize,
+    progress: Option<Bound<'py, PyAny>>,
+) -> PyResult<Bound<'py, PyList>> {
+    let specs = specs
+        .iter()
+        .enumerate()
+        .map(|(i, s)| {
+            let d = s.cast::<PyDict>().map_err(|_| {
+                PyValueError::new_err(format!("specs[{i}]: expected a dict run spec"))
+            })?;
+            run_spec(d)
+        })
+        .collect::<PyResult<Vec<_>>>()?;
+    let total = specs.len();
+    let finished = AtomicUsize::new(0);
+    let cancel = AtomicBool::new(false);
+    let progress = progress.map(|p| p.unbind());
+    let mut interrupt: Option<PyErr> = None;
+    let results = py.detach(|| {
+        std::thread::scope(|scope| {
+            let worker = scope.spawn(|| {
+                catch_unwind(AssertUnwindSafe(|| {
+                    run_batch(&specs, threads, &finished, &cancel)
+                }))
+            });
+            let mut reported = usize::MAX;
+            while !worker.is_finished() {
+                std::thread::sleep(Duration::from_millis(20));
+                let done = finished.load(Ordering::Relaxed);
+                Python::attach(|py| {
+                    if let Err(e) = py.check_signals() {
+                        cancel.store(true, Ordering::Relaxed);
+                        interrupt.get_or_insert(e);
+                    }
+                    if let Some(cb) = &progress {
+                        if done != reported {
+                            if let Err(e) = cb.call1(py, (done, total)) {
+                                cancel.store(true, Ordering::Relaxed);
+                                interrupt.get_or_insert(e);
+                            }
+                        }
+                    }
+                });
+                reported = done;
+            }
+            worker.join()
+        })
+    });
+    if let Some(e) = interrupt {
+        return Err(e);
+    }
+    let results = match results {
+        Ok(Ok(r)) => r,
+        _ => {
+            return Err(SuspensionError::new_err(
+                "internal error in the native core: a batch worker panicked",
+            ))
+        }
+    };
+    if let Some(cb) = &progress {
+        cb.call1(py, (total, total))?;
+    }
+    let out = PyList::empty(py);
+    for r in results {
+        match r {
+            Ok(o) => out.append(output_dict(py, o)?)?,
+            Err(e) => out.append(to_py(py, e).value(py))?,
+        }
+    }
+    Ok(out)
+}
+
+/// The seed of run `index` of a batch whose road has seed `seed`.
+#[pyfunction]
+fn derive_seed(seed: u64, index: u64) -> u64 {
+    susp_core::road::derive_seed(seed, index)
+}
+
+/// G_q(n0) of ISO 8608 class index 0..7 (A..H), m^3.
+#[pyfunction]
+fn iso8608_roughness(class_index: u32) -> f64 {
+    susp_core::road::iso8608_roughness(class_index)
+}
+
+#[pymodule]
+fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(state_space, m)?)?;
+    m.add_function(wrap_pyfunction!(model_info, m)?)?;
+    m.add_function(wrap_pyfunction!(check_limits, m)?)?;
+    m.add_function(wrap_pyfunction!(simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(simulate_batch, m)?)?;
+    m.add_function(wrap_pyfunction!(derive_seed, m)?)?;
+    m.add_function(wrap_pyfunction!(iso8608_roughness, m)?)?;
+    m.add("N0", susp_core::road::N0)?;
+    m.add("GRAVITY", susp_core::model::GRAVITY)?;
+    Ok(())
+}

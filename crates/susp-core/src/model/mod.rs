@@ -294,22 +294,22 @@ impl Vehicle {
 
     pub fn constraint_names(&self) -> &'static [&'static str] {
         match self {
-            Vehicle::Quarter(_) => &["suspension_stroke", "tyre_load"],
+            Vehicle::Quarter(_) => &["stroke_ratio", "tyre_load_ratio"],
             Vehicle::Half(_) => &[
-                "front_stroke",
-                "rear_stroke",
-                "front_tyre_load",
-                "rear_tyre_load",
+                "front_stroke_ratio",
+                "rear_stroke_ratio",
+                "front_tyre_load_ratio",
+                "rear_tyre_load_ratio",
             ],
             Vehicle::Full(_) => &[
-                "front_left_stroke",
-                "front_right_stroke",
-                "rear_left_stroke",
-                "rear_right_stroke",
-                "front_left_tyre_load",
-                "front_right_tyre_load",
-                "rear_left_tyre_load",
-                "rear_right_tyre_load",
+                "front_left_stroke_ratio",
+                "front_right_stroke_ratio",
+                "rear_left_stroke_ratio",
+                "rear_right_stroke_ratio",
+                "front_left_tyre_load_ratio",
+                "front_right_tyre_load_ratio",
+                "rear_left_tyre_load_ratio",
+                "rear_right_tyre_load_ratio",
             ],
         }
     }

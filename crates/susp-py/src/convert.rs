@@ -1,0 +1,291 @@
+//! Python spec dicts (built by the `suspension` package, SI units) -> susp-core types.
+//!
+//! The package builds these dicts; a missing or mistyped key is a bug there and raises
+//! TypeError. Out-of-domain values are checked by the core and raise the typed errors.
+
+use crate::to_py;
+use nalgebra::DMatrix;
+use numpy::{PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
+use pyo3::exceptions::PyTypeError;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use susp_core::control::{Controller, Law};
+use susp_core::delay::DelayProfile;
+use susp_core::model::{ConstraintLimits, FullCar, HalfCar, QuarterCar, TyreRows, Vehicle};
+use susp_core::road::{NoiseScaling, RoadProfile};
+use susp_core::schedule::Schedule;
+use susp_core::sim::{PlantSpec, RunSpec, Settings};
+use susp_core::tabulated::Tabulated;
+use susp_core::Kind;
+
+fn item<'py>(d: &Bound<'py, PyDict>, key: &str) -> PyResult<Bound<'py, PyAny>> {
+    d.get_item(key)?
+        .ok_or_else(|| PyTypeError::new_err(format!("spec is missing the key '{key}'")))
+}
+
+fn key_error(key: &str, e: impl Into<PyErr>) -> PyErr {
+    let e: PyErr = e.into();
+    PyTypeError::new_err(format!("spec key '{key}': {e}"))
+}
+
+fn get<'py, T>(d: &Bound<'py, PyDict>, key: &str) -> PyResult<T>
+where
+    T: for<'a> FromPyObject<'a, 'py>,
+{
+    item(d, key)?.extract::<T>().map_err(|e| key_error(key, e))
+}
+
+fn opt<'py, T>(d: &Bound<'py, PyDict>, key: &str) -> PyResult<Option<T>>
+where
+    T: for<'a> FromPyObject<'a, 'py>,
+{
+    match d.get_item(key)? {
+        None => Ok(None),
+        Some(v) if v.is_none() => Ok(None),
+        Some(v) => v.extract::<T>().map(Some).map_err(|e| key_error(key, e)),
+    }
+}
+
+fn dict<'py>(d: &Bound<'py, PyDict>, key: &str) -> PyResult<Bound<'py, PyDict>> {
+    item(d, key)?
+        .cast_into::<PyDict>()
+        .map_err(|_| PyTypeError::new_err(format!("spec key '{key}': expected a dict")))
+}
+
+fn vector<'py>(d: &Bound<'py, PyDict>, key: &str) -> PyResult<Vec<f64>> {
+    let a: PyReadonlyArray1<'py, f64> = get(d, key)?;
+    Ok(a.as_array().to_vec())
+}
+
+fn matrix<'py>(d: &Bound<'py, PyDict>, key: &str) -> PyResult<DMatrix<f64>> {
+    let a: PyReadonlyArray2<'py, f64> = get(d, key)?;
+    let shape = a.shape();
+    let view = a.as_array();
+    Ok(DMatrix::from_fn(shape[0], shape[1], |i, j| view[[i, j]]))
+}
+
+fn tabulated(
+    py: Python<'_>,
+    d: &Bound<'_, PyDict>,
+    kind: Kind,
+    argument: &str,
+) -> PyResult<Tabulated> {
+    Tabulated::new(kind, argument, vector(d, "t")?, vector(d, "values")?).map_err(|e| to_py(py, e))
+}
+
+pub(crate) fn vehicle(d: &Bound<'_, PyDict>) -> PyResult<Vehicle> {
+    let kind: String = get(d, "kind")?;
+    let p = dict(d, "params")?;
+    let f = |k: &str| get::<f64>(&p, k);
+    Ok(match kind.as_str() {
+        "quarter" => Vehicle::Quarter(QuarterCar {
+            m_s: f("m_s")?,
+            m_u: f("m_u")?,
+            k_s: f("k_s")?,
+            k_t: f("k_t")?,
+            c_s: f("c_s")?,
+            c_t: f("c_t")?,
+            g: f("g")?,
+        }),
+        "half" => Vehicle::Half(HalfCar {
+            m_s: f("m_s")?,
+            i_phi: f("I_phi")?,
+            m_uf: f("m_uf")?,
+            m_ur: f("m_ur")?,
+            k_sf: f("k_sf")?,
+            k_sr: f("k_sr")?,
+            k_tf: f("k_tf")?,
+            k_tr: f("k_tr")?,
+            c_sf: f("c_sf")?,
+            c_sr: f("c_sr")?,
+            l1: f("l1")?,
+            l2: f("l2")?,
+            g: f("g")?,
+        }),
+        "full" => Vehicle::Full(FullCar {
+            m_s: f("m_s")?,
+            i_theta: f("I_theta")?,
+            i_phi: f("I_phi")?,
+            m_uf: f("m_uf")?,
+            m_ur: f("m_ur")?,
+            k_sf: f("k_sf")?,
+            k_sr: f("k_sr")?,
+            k_tf: f("k_tf")?,
+            k_tr: f("k_tr")?,
+            c_sf: f("c_sf")?,
+            c_sr: f("c_sr")?,
+            l_f: f("l_f")?,
+            l_r: f("l_r")?,
+            t_f: f("t_f")?,
+            t_r: f("t_r")?,
+            g: f("g")?,
+        }),
+        other => {
+            return Err(PyTypeError::new_err(format!(
+                "unknown model kind '{other}'"
+            )))
+        }
+    })
+}
+
+fn schedule(py: Python<'_>, d: &Bound<'_, PyDict>, name: &str) -> PyResult<Schedule> {
+    let kind: String = get(d, "kind")?;
+    Ok(match kind.as_str() {
+        "constant" => Schedule::Constant(get(d, "value")?),
+        "sinusoid" => Schedule::Sinusoid {
+            offset: get(d, "offset")?,
+            amplitude: get(d, "amplitude")?,
+            omega: get(d, "omega")?,
+            phase: get(d, "phase")?,
+        },
+        "samples" => Schedule::Samples(tabulated(py, d, Kind::Model, name)?),
+        other => {
+            return Err(PyTypeError::new_err(format!(
+                "unknown schedule kind '{other}'"
+            )))
+        }
+    })
+}
+
+pub(crate) fn limits(d: &Bound<'_, PyDict>) -> PyResult<ConstraintLimits> {
+    let stroke: (f64, f64) = get(d, "stroke")?;
+    let rows: String = get(d, "tyre_rows")?;
+    let rows = match rows.as_str() {
+        "physical" => TyreRows::Physical,
+        "printed" => TyreRows::Printed,
+        other => {
+            return Err(PyTypeError::new_err(format!(
+                "tyre_rows: expected 'physical' or 'printed', got '{other}'"
+            )))
+        }
+    };
+    ConstraintLimits::new(stroke.0, stroke.1, rows).map_err(|e| to_py(d.py(), e))
+}
+
+pub(crate) fn plant<'py>(
+    model: &Bound<'py, PyDict>,
+    limits_spec: &Bound<'py, PyDict>,
+) -> PyResult<PlantSpec> {
+    let py = model.py();
+    let vehicle = vehicle(model)?;
+    let mut spec = PlantSpec::new(vehicle, limits(limits_spec)?);
+    if let Some(list) = opt::<Vec<Bound<'py, PyAny>>>(model, "masses")? {
+        for (s, name) in list.iter().zip(vehicle.mass_names()) {
+            let d = s
+                .cast::<PyDict>()
+                .map_err(|_| PyTypeError::new_err("masses: expected schedule dicts"))?;
+            spec.masses.push(schedule(py, d, name)?);
+        }
+    }
+    Ok(spec)
+}
+
+fn controller(d: &Bound<'_, PyDict>) -> PyResult<Controller> {
+    let kind: String = get(d, "kind")?;
+    let law = match kind.as_str() {
+        "passive" => Law::Passive,
+        "state_feedback" => Law::StateFeedback {
+            gain: matrix(d, "K")?,
+        },
+        other => {
+            return Err(PyTypeError::new_err(format!(
+                "unknown controller kind '{other}'"
+            )))
+        }
+    };
+    Ok(Controller {
+        law,
+        u_max: opt(d, "u_max")?,
+    })
+}
+
+fn road(d: &Bound<'_, PyDict>) -> PyResult<RoadProfile> {
+    let kind: String = get(d, "kind")?;
+    Ok(match kind.as_str() {
+        "flat" => RoadProfile::Flat,
+        "bump" => RoadProfile::Bump {
+            height: get(d, "height")?,
+            length: get(d, "length")?,
+            speed: get(d, "speed")?,
+        },
+        "sine_sum" => RoadProfile::SineSum {
+            components: get(d, "components")?,
+            speed: opt(d, "speed")?,
+        },
+        "white_noise" => RoadProfile::WhiteNoise {
+            g_q: get(d, "g_q")?,
+            speed: get(d, "speed")?,
+            sample_dt: get(d, "sample_dt")?,
+            scaling: match get::<String>(d, "scaling")?.as_str() {
+                "psd" => NoiseScaling::Psd,
+                "thesis" => NoiseScaling::Thesis,
+                other => {
+                    return Err(PyTypeError::new_err(format!(
+                        "scaling: expected 'psd' or 'thesis', got '{other}'"
+                    )))
+                }
+            },
+            seed: get(d, "seed")?,
+            independent_tracks: get(d, "independent_tracks")?,
+        },
+        "spatial_sines" => RoadProfile::SpatialSines {
+            g_q: get(d, "g_q")?,
+            speed: get(d, "speed")?,
+            n_min: get(d, "n_min")?,
+            n_max: get(d, "n_max")?,
+            count: get(d, "count")?,
+            waviness: get(d, "waviness")?,
+            seed: get(d, "seed")?,
+            independent_tracks: get(d, "independent_tracks")?,
+        },
+        other => return Err(PyTypeError::new_err(format!("unknown road kind '{other}'"))),
+    })
+}
+
+fn delay(py: Python<'_>, d: &Bound<'_, PyDict>) -> PyResult<DelayProfile> {
+    let kind: String = get(d, "kind")?;
+    Ok(match kind.as_str() {
+        "none" => DelayProfile::None,
+        "constant" => DelayProfile::Constant(get(d, "value")?),
+        "sinusoidal" => DelayProfile::Sinusoidal {
+            offset: get(d, "offset")?,
+            amplitude: get(d, "amplitude")?,
+            omega: get(d, "omega")?,
+            absolute: get(d, "absolute")?,
+        },
+        "samples" => DelayProfile::Samples(tabulated(py, d, Kind::Delay, "delay samples")?),
+        other => {
+            return Err(PyTypeError::new_err(format!(
+                "unknown delay kind '{other}'"
+            )))
+        }
+    })
+}
+
+fn settings(d: &Bound<'_, PyDict>) -> PyResult<Settings> {
+    Ok(Settings {
+        duration: get(d, "duration")?,
+        dt: get(d, "dt")?,
+        substeps: get(d, "substeps")?,
+        record_every: get(d, "record_every")?,
+        x0: match d.get_item("x0")? {
+            Some(v) if !v.is_none() => Some(vector(d, "x0")?),
+            _ => None,
+        },
+        divergence_limit: get(d, "divergence_limit")?,
+    })
+}
+
+/// A full run spec: {model, limits, controller, road, delay, settings}.
+pub(crate) fn run_spec(d: &Bound<'_, PyDict>) -> PyResult<RunSpec> {
+    let py = d.py();
+    let delay_spec = dict(d, "delay")?;
+    Ok(RunSpec {
+        plant: plant(&dict(d, "model")?, &dict(d, "limits")?)?,
+        controller: controller(&dict(d, "controller")?)?,
+        road: road(&dict(d, "road")?)?,
+        delay: delay(py, &delay_spec)?,
+        delay_bound: opt(&delay_spec, "bound")?,
+        settings: settings(&dict(d, "settings")?)?,
+    })
+}

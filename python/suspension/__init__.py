@@ -1,0 +1,53 @@
+"""suspension: robust control design and native-speed simulation of vehicle active suspensions.
+
+The models, roads, delays and the closed-loop simulator of the thesis "Robust Control Design for
+Vehicle Active Suspension Systems with Uncertainty", with the physics and the time stepping in
+Rust (``suspension._native``) and everything else in Python.
+
+    >>> import suspension as s
+    >>> car = s.QuarterCar()
+    >>> res = s.simulate(car, s.Passive(), s.roads.Bump(0.06, 5, 30), duration=3.0)
+    >>> round(res.peak()["body_acceleration"], 2) > 0
+    True
+"""
+
+from . import controllers, delays, roads
+from .controllers import Passive, StateFeedback
+from .errors import (
+    ControllerError,
+    DelayError,
+    ModelError,
+    RoadError,
+    SettingsError,
+    SimulationError,
+    SuspensionError,
+)
+from .models import FullCar, HalfCar, QuarterCar, Samples, Sinusoid, StateSpace
+from .sim import SimulationResult, batch_seed, simulate, simulate_batch
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "ControllerError",
+    "DelayError",
+    "FullCar",
+    "HalfCar",
+    "ModelError",
+    "Passive",
+    "QuarterCar",
+    "RoadError",
+    "Samples",
+    "SettingsError",
+    "SimulationError",
+    "SimulationResult",
+    "Sinusoid",
+    "StateFeedback",
+    "StateSpace",
+    "SuspensionError",
+    "batch_seed",
+    "controllers",
+    "delays",
+    "roads",
+    "simulate",
+    "simulate_batch",
+]

@@ -1,0 +1,29 @@
+"""The exceptions of the library. Each names the argument at fault and the expected form."""
+
+
+class SuspensionError(Exception):
+    """Base class of every error raised by ``suspension``."""
+
+
+class ModelError(SuspensionError, ValueError):
+    """Invalid physical parameters of a vehicle model or a mass schedule."""
+
+
+class RoadError(SuspensionError, ValueError):
+    """Invalid road input."""
+
+
+class DelayError(SuspensionError, ValueError):
+    """Invalid actuator delay: negative, above its bound, or samples not spanning the run."""
+
+
+class ControllerError(SuspensionError, ValueError):
+    """Invalid controller: a gain of the wrong shape, non-finite entries, a bad force limit."""
+
+
+class SettingsError(SuspensionError, ValueError):
+    """Invalid integration settings: duration, step, initial state, threads."""
+
+
+class SimulationError(SuspensionError, RuntimeError):
+    """The closed loop diverged (attributes ``time``, ``state``, ``state_name``, ``value``)."""

@@ -1,0 +1,299 @@
+"""The simulation front end: one run (:func:`simulate`) or many (:func:`simulate_batch`).
+
+Time is in s, forces in N. The native core integrates the closed loop with fixed-step RK4
+(``dt`` the output step, ``substeps`` RK4 steps per output step), with the GIL released.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import _native
+from .controllers import Passive
+from .delays import as_delay
+from .errors import SettingsError, SuspensionError
+from .models import _float_array, _limits_spec, _number, _Vehicle
+from .roads import Flat
+
+GROUPS = ("x", "z1", "z2", "u", "u_applied", "w")
+
+
+@dataclass(frozen=True)
+class SimulationResult:
+    """Traces (rows = stored times) and streaming statistics of one run.
+
+    ``x`` states, ``z1`` performance outputs (body accelerations), ``z2`` constraint outputs
+    (|z2| <= 1 is the limit), ``u`` the commanded force, ``u_applied`` the force the actuator
+    applies u(t - d(t)), ``w`` the disturbance as the model takes it (road velocity; road
+    displacement for the full car). The statistics cover every output step, whatever
+    ``record_every`` stored.
+    """
+
+    t: np.ndarray
+    x: np.ndarray
+    z1: np.ndarray
+    z2: np.ndarray
+    u: np.ndarray
+    u_applied: np.ndarray
+    w: np.ndarray
+    duration: float
+    names: dict
+    _stats: dict
+
+    @classmethod
+    def _from_native(cls, out: dict, model: _Vehicle) -> SimulationResult:
+        wheels = [name.replace(" ", "_") for name, _ in model.wheels]
+        names = {
+            "x": model.state_names,
+            "z1": model.performance_names,
+            "z2": model.constraint_names,
+            "u": model.input_names,
+            "u_applied": tuple(f"applied_{n}" for n in model.input_names),
+            "w": tuple(f"road_{w}" for w in wheels),
+        }
+        return cls(
+            t=out["t"],
+            x=out["x"],
+            z1=out["z1"],
+            z2=out["z2"],
+            u=out["u"],
+            u_applied=out["u_applied"],
+            w=out["w"],
+            duration=out["duration"],
+            names=names,
+            _stats=out["stats"],
+        )
+
+    def _by_name(self, values: np.ndarray, groups) -> dict[str, float]:
+        if isinstance(groups, str):
+            groups = (groups,)
+        out, i = {}, 0
+        for g in GROUPS:
+            n = len(self.names[g])
+            if g in groups:
+                out.update(zip(self.names[g], (float(v) for v in values[i : i + n]), strict=True))
+            i += n
+        return out
+
+    def rms(self, groups=("z1", "z2", "u")) -> dict[str, float]:
+        """sqrt((1/T) int_0^T y^2 dt) of every channel of ``groups`` (trapezoidal rule over
+        every output step), keyed by channel name."""
+        return self._by_name(np.sqrt(self._stats["integral_sq"] / self.duration), groups)
+
+    def mean(self, groups=("z1", "z2", "u")) -> dict[str, float]:
+        return self._by_name(self._stats["integral"] / self.duration, groups)
+
+    def peak(self, groups=("z1", "z2", "u")) -> dict[str, float]:
+        """max |y(t)| over every output step, keyed by channel name."""
+        return self._by_name(self._stats["peak"], groups)
+
+    def peak_time(self, groups=("z1", "z2", "u")) -> dict[str, float]:
+        return self._by_name(self._stats["peak_time"], groups)
+
+    def constraints_ok(self, u_max: float | None = None) -> bool:
+        """True when every constraint output stayed within |z2| <= 1 (and, given ``u_max``,
+        every commanded force within |u| <= u_max)."""
+        ok = all(v <= 1.0 for v in self.peak("z2").values())
+        if u_max is not None:
+            ok = ok and all(v <= u_max for v in self.peak("u").values())
+        return ok
+
+
+def _settings(duration, dt, substeps, record_every, x0, divergence_limit) -> dict:
+    duration = _number(duration, "duration", SettingsError)
+    dt = _number(dt, "dt", SettingsError)
+    for name, v in (("substeps", substeps), ("record_every", record_every)):
+        if isinstance(v, bool) or not isinstance(v, int | np.integer) or v < 0:
+            raise SettingsError(f"{name}: expected a non-negative integer, got {v!r}")
+    return {
+        "duration": duration,
+        "dt": dt,
+        "substeps": int(substeps),
+        "record_every": int(record_every),
+        "x0": None if x0 is None else _float_array(x0, "x0", SettingsError),
+        "divergence_limit": _number(divergence_limit, "divergence_limit", SettingsError),
+    }
+
+
+def _run_spec(model, controller, road, duration, dt, delay, options) -> dict:
+    if not isinstance(model, _Vehicle):
+        raise SettingsError(f"model: expected a QuarterCar, HalfCar or FullCar, got {model!r}")
+    controller = Passive() if controller is None else controller
+    road = Flat() if road is None else road
+    settings = _settings(
+        duration,
+        dt,
+        options["substeps"],
+        options["record_every"],
+        options["x0"],
+        options["divergence_limit"],
+    )
+    return {
+        "model": model._spec(),
+        "limits": _limits_spec(options["stroke_limit"], options["tyre_rows"]),
+        "controller": controller._spec(),
+        "road": road._spec(),
+        "delay": as_delay(delay)._spec(settings["duration"], settings["dt"]),
+        "settings": settings,
+    }
+
+
+def _progress_callback(progress, total_label: str, unit: str):
+    """None, or (callback, close) for progress=True (a tqdm bar) or a callable."""
+    if not progress:
+        return None, lambda: None
+    if callable(progress):
+        return progress, lambda: None
+    from tqdm.auto import tqdm
+
+    bar = tqdm(desc=total_label, unit=unit)
+
+    def update(done, total):
+        bar.total = total
+        bar.n = done
+        bar.refresh()
+
+    return update, bar.close
+
+
+def simulate(
+    model,
+    controller=None,
+    road=None,
+    duration: float = 10.0,
+    dt: float = 1e-3,
+    delay=None,
+    *,
+    substeps: int = 1,
+    record_every: int = 1,
+    x0=None,
+    stroke_limit=0.08,
+    tyre_rows: str = "physical",
+    divergence_limit: float = 1e6,
+    progress: bool | Callable[[int, int], None] = False,
+) -> SimulationResult:
+    """Simulates ``model`` under ``controller`` (passive when None) on ``road`` for ``duration``
+    s with output step ``dt`` s and actuator ``delay`` (None, a number of ms, or a profile from
+    :mod:`suspension.delays`).
+
+    ``record_every=k`` stores every k-th output sample (0: statistics only, constant memory);
+    ``stroke_limit`` (m) and ``tyre_rows`` normalise z2 as in :meth:`state_space`. A diverging
+    closed loop raises :class:`SimulationError` naming the time and the state.
+    """
+    options = dict(
+        substeps=substeps,
+        record_every=record_every,
+        x0=x0,
+        stroke_limit=stroke_limit,
+        tyre_rows=tyre_rows,
+        divergence_limit=divergence_limit,
+    )
+    spec = _run_spec(model, controller, road, duration, dt, delay, options)
+    callback, close = _progress_callback(progress, "simulate", "step")
+    try:
+        out = _native.simulate(spec, callback)
+    finally:
+        close()
+    return SimulationResult._from_native(out, model)
+
+
+def batch_seed(seed: int, index: int) -> int:
+    """The road seed of run ``index`` of a batch whose road has seed ``seed``."""
+    return _native.derive_seed(seed, index)
+
+
+def _per_run(value, n: int, name: str):
+    if isinstance(value, list | tuple):
+        if len(value) != n:
+            raise SettingsError(f"{name}: expected {n} entries (one per run), got {len(value)}")
+        return list(value)
+    return [value] * n
+
+
+def simulate_batch(
+    model,
+    controller=None,
+    road=None,
+    duration: float = 10.0,
+    dt: float = 1e-3,
+    delay=None,
+    *,
+    n_runs: int | None = None,
+    threads: int | None = None,
+    seed_runs: bool = True,
+    errors: str = "raise",
+    progress: bool | Callable[[int, int], None] = False,
+    substeps: int = 1,
+    record_every: int = 0,
+    x0=None,
+    stroke_limit=0.08,
+    tyre_rows: str = "physical",
+    divergence_limit: float = 1e6,
+) -> list[SimulationResult]:
+    """Runs independent simulations in parallel (rayon, GIL released).
+
+    ``model``, ``controller``, ``road`` and ``delay`` are each one object shared by every run or
+    a list with one per run; ``n_runs`` is their common length (or given). With ``seed_runs``,
+    run i's random road uses the seed :func:`batch_seed` (road.seed, i), so the runs differ and
+    results do not depend on ``threads`` (all cores when None). Statistics only by default
+    (``record_every=0``). ``errors="return"`` puts the exception of a failed run in its place
+    instead of raising the first one.
+    """
+    lists = {
+        k: v
+        for k, v in (("model", model), ("controller", controller), ("road", road), ("delay", delay))
+        if isinstance(v, list | tuple)
+    }
+    lengths = {len(v) for v in lists.values()}
+    if n_runs is None:
+        if len(lengths) > 1:
+            raise SettingsError(
+                f"per-run lists have different lengths: { {k: len(v) for k, v in lists.items()} }"
+            )
+        n_runs = lengths.pop() if lengths else 1
+    if isinstance(n_runs, bool) or not isinstance(n_runs, int) or n_runs < 0:
+        raise SettingsError(f"n_runs: expected a non-negative integer, got {n_runs!r}")
+    if threads is None:
+        threads = 0
+    if isinstance(threads, bool) or not isinstance(threads, int) or threads < 0:
+        raise SettingsError(f"threads: expected a positive integer or None, got {threads!r}")
+    if errors not in ("raise", "return"):
+        raise SettingsError(f"errors: expected 'raise' or 'return', got {errors!r}")
+    models = _per_run(model, n_runs, "model")
+    controllers = _per_run(controller, n_runs, "controller")
+    roads = _per_run(road, n_runs, "road")
+    delays = _per_run(delay, n_runs, "delay")
+    options = dict(
+        substeps=substeps,
+        record_every=record_every,
+        x0=x0,
+        stroke_limit=stroke_limit,
+        tyre_rows=tyre_rows,
+        divergence_limit=divergence_limit,
+    )
+    specs = []
+    for i in range(n_runs):
+        r = roads[i]
+        if seed_runs and hasattr(r, "with_seed"):
+            r = r.with_seed(batch_seed(r.seed, i))
+        specs.append(_run_spec(models[i], controllers[i], r, duration, dt, delays[i], options))
+    callback, close = _progress_callback(progress, "simulate_batch", "run")
+    try:
+        outs = _native.simulate_batch(specs, threads, callback)
+    finally:
+        close()
+    results = []
+    for i, out in enumerate(outs):
+        if isinstance(out, SuspensionError):
+            if errors == "raise":
+                raise type(out)(f"run {i}: {out}") from out
+            results.append(out)
+        else:
+            results.append(SimulationResult._from_native(out, models[i]))
+    return results
+
+
+__all__ = ["SimulationResult", "simulate", "simulate_batch", "batch_seed"]
