@@ -142,7 +142,8 @@ pub struct ControlHistory {
 
 impl ControlHistory {
     pub fn new(inputs: usize, step: f64, bound: f64) -> Self {
-        let capacity = (bound / step).ceil() as usize + 3;
+        // a power of two, so that an index wraps with a mask
+        let capacity = ((bound / step).ceil() as usize + 3).next_power_of_two();
         ControlHistory {
             inputs,
             step,
@@ -155,12 +156,12 @@ impl ControlHistory {
     /// Appends the command of the next grid point.
     pub fn push(&mut self, u: &[f64]) {
         self.newest += 1;
-        let slot = (self.newest as usize % self.capacity) * self.inputs;
+        let slot = (self.newest as usize & (self.capacity - 1)) * self.inputs;
         self.data[slot..slot + self.inputs].copy_from_slice(u);
     }
 
     fn entry(&self, j: i64) -> &[f64] {
-        let slot = (j as usize % self.capacity) * self.inputs;
+        let slot = (j as usize & (self.capacity - 1)) * self.inputs;
         &self.data[slot..slot + self.inputs]
     }
 

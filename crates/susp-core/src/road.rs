@@ -169,8 +169,9 @@ struct NoiseTrack {
     rng: Xoshiro256PlusPlus,
     sigma: f64,
     ts: f64,
-    capacity: usize,
-    /// (Z_i, v_i) for the last `capacity` indices.
+    /// Ring size - 1 (a power of two minus one, so an index wraps with a mask).
+    mask: usize,
+    /// (Z_i, v_i) for the last `mask + 1` indices.
     ring: Vec<(f64, f64)>,
     newest: i64,
 }
@@ -181,8 +182,8 @@ impl NoiseTrack {
             rng: Xoshiro256PlusPlus::seed_from_u64(seed),
             sigma,
             ts,
-            capacity,
-            ring: vec![(0.0, 0.0); capacity],
+            mask: capacity.next_power_of_two() - 1,
+            ring: vec![(0.0, 0.0); capacity.next_power_of_two()],
             newest: -1,
         }
     }
@@ -190,17 +191,17 @@ impl NoiseTrack {
     fn sample(&mut self, i: i64) -> (f64, f64) {
         while self.newest < i {
             let (z_prev, v_prev) = if self.newest >= 0 {
-                self.ring[self.newest as usize % self.capacity]
+                self.ring[self.newest as usize & self.mask]
             } else {
                 (0.0, 0.0)
             };
             let v: f64 = StandardNormal.sample(&mut self.rng);
             self.newest += 1;
-            self.ring[self.newest as usize % self.capacity] =
+            self.ring[self.newest as usize & self.mask] =
                 (z_prev + self.ts * v_prev, self.sigma * v);
         }
-        debug_assert!(i > self.newest - self.capacity as i64);
-        self.ring[i as usize % self.capacity]
+        debug_assert!(i > self.newest - self.mask as i64 - 1);
+        self.ring[i as usize & self.mask]
     }
 
     /// Road displacement at track time s (zero before the start).
@@ -388,40 +389,51 @@ impl RoadState {
     pub fn prepare_step(&mut self, t: f64, h: f64) {
         let wheels = self.lags.len();
         for (w, &(lag, track)) in self.lags.iter().enumerate() {
+            let s0 = t - lag;
+            let times = [s0, s0 + 0.5 * h, s0 + h];
+            let mut z = [0.0; 3];
+            let mut v = [0.0; 3];
+            match &mut self.source {
+                Source::Flat => {}
+                Source::Bump {
+                    height,
+                    length,
+                    speed,
+                } => {
+                    for i in 0..3 {
+                        (z[i], v[i]) = bump(*height, *length, *speed, times[i]);
+                    }
+                }
+                Source::SineSum(components) => {
+                    for i in 0..3 {
+                        for (a, om) in components.iter() {
+                            let (sin, cos) = (om * times[i]).sin_cos();
+                            z[i] += a * sin;
+                            v[i] += a * om * cos;
+                        }
+                    }
+                }
+                Source::Noise(tracks) => {
+                    let tr = &mut tracks[track];
+                    for i in 0..3 {
+                        z[i] = tr.displacement(times[i]);
+                    }
+                    v = [(z[2] - z[0]) / h; 3];
+                }
+                Source::Sines { speed, tracks } => {
+                    for i in 0..3 {
+                        let x = *speed * times[i];
+                        for (a, k, phi) in tracks[track].components.iter() {
+                            let (sin, cos) = (k * x + phi).sin_cos();
+                            z[i] += a * cos;
+                            v[i] -= a * k * *speed * sin;
+                        }
+                    }
+                }
+            }
             for stage in 0..3 {
-                let s = t + 0.5 * h * stage as f64 - lag;
-                let (z, v) = match &mut self.source {
-                    Source::Flat => (0.0, 0.0),
-                    Source::Bump {
-                        height,
-                        length,
-                        speed,
-                    } => bump(*height, *length, *speed, s),
-                    Source::SineSum(components) => {
-                        components.iter().fold((0.0, 0.0), |acc, (a, om)| {
-                            let (sin, cos) = (om * s).sin_cos();
-                            (acc.0 + a * sin, acc.1 + a * om * cos)
-                        })
-                    }
-                    Source::Noise(tracks) => {
-                        let tr = &mut tracks[track];
-                        let z = tr.displacement(s);
-                        let v = (tr.displacement(t + h - lag) - tr.displacement(t - lag)) / h;
-                        (z, v)
-                    }
-                    Source::Sines { speed, tracks } => {
-                        let x = *speed * s;
-                        tracks[track]
-                            .components
-                            .iter()
-                            .fold((0.0, 0.0), |acc, (a, k, phi)| {
-                                let (sin, cos) = (k * x + phi).sin_cos();
-                                (acc.0 + a * cos, acc.1 - a * k * *speed * sin)
-                            })
-                    }
-                };
-                self.displacement[stage * wheels + w] = z;
-                self.velocity[stage * wheels + w] = v;
+                self.displacement[stage * wheels + w] = z[stage];
+                self.velocity[stage * wheels + w] = v[stage];
             }
         }
     }

@@ -254,7 +254,8 @@ impl Simulation {
         let h = s.dt / s.substeps as f64;
         let road = RoadState::new(&spec.road, &vehicle.wheels(), h)?;
         let delay = Delay::new(spec.delay.clone(), spec.delay_bound, s.duration, s.dt)?;
-        let history = ControlHistory::new(dims.inputs, h, delay.bound);
+        // a delay beyond the run only ever reads the zero history before t = 0
+        let history = ControlHistory::new(dims.inputs, h, delay.bound.min(s.duration + h));
         let n = dims.states;
         let x = match &s.x0 {
             None => vec![0.0; n],

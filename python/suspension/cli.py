@@ -1,0 +1,161 @@
+"""The ``suspension`` command line.
+
+    suspension simulate --model quarter --road bump
+    suspension simulate --model half --road random --grade C --speed-kmh 25 --duration 100
+    suspension simulate --model quarter --road bump --gain="-26.1,3888.6,-5262,-200.3" --u-max 1500
+    suspension model --model half
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+import numpy as np
+
+from . import delays, roads
+from .controllers import Passive, StateFeedback
+from .errors import SuspensionError
+from .models import FullCar, HalfCar, QuarterCar
+from .sim import simulate
+
+MODELS = {"quarter": QuarterCar, "half": HalfCar, "full": FullCar}
+
+# the thesis's bump for each model (Sections 4.4, 3.2.3 and a full-car analogue)
+DEFAULT_BUMPS = {"quarter": (0.06, 5.0, 30.0), "half": (0.1, 2.0, 10.0), "full": (0.1, 2.0, 10.0)}
+
+
+def _gain(text: str) -> np.ndarray:
+    """'k11,k12,...;k21,...' -> a matrix (rows separated by ';')."""
+    try:
+        return np.array([[float(v) for v in row.split(",")] for row in text.split(";")])
+    except ValueError as e:
+        raise SystemExit(f"--gain: expected comma-separated numbers, rows split by ';': {e}")
+
+
+def _road(args) -> object:
+    if args.road == "bump":
+        h, length, v = DEFAULT_BUMPS[args.model]
+        return roads.Bump(
+            args.height if args.height is not None else h,
+            args.length if args.length is not None else length,
+            args.speed_kmh if args.speed_kmh is not None else v,
+        )
+    speed = args.speed_kmh if args.speed_kmh is not None else 25.0
+    if args.road == "sine":
+        return roads.SineSum(speed_kmh=speed if args.model != "quarter" else None)
+    g_q = args.g_q if args.g_q is not None else roads.thesis_grade(args.grade)
+    if args.road == "random":
+        return roads.RandomRoad(
+            g_q, speed, args.seed, convention=args.convention, independent_tracks=args.model == "full"
+        )
+    return roads.SpatialRandomRoad(g_q, speed, args.seed, independent_tracks=args.model == "full")
+
+
+def _delay(args):
+    if args.delay_ms is not None:
+        return delays.Constant(args.delay_ms)
+    if args.thesis_delay:
+        return delays.Sinusoidal(1, 4, 1, absolute=True)  # Section 3.2.3: 1 + 4|sin t| ms
+    return None
+
+
+def _table(rows: list[tuple[str, list[float]]], headers: list[str]) -> str:
+    width = max(len(r[0]) for r in rows) + 2
+    cols = [max(12, len(h)) + 2 for h in headers]
+    lines = [f"{'channel':<{width}}" + "".join(f"{h:>{c}}" for h, c in zip(headers, cols))]
+    for name, values in rows:
+        lines.append(f"{name:<{width}}" + "".join(f"{v:>{c}.5g}" for v, c in zip(values, cols)))
+    return "\n".join(lines)
+
+
+def cmd_simulate(args) -> int:
+    model = MODELS[args.model]()
+    road = _road(args)
+    delay = _delay(args)
+    common = dict(
+        duration=args.duration,
+        dt=args.dt,
+        delay=delay,
+        record_every=0,
+        stroke_limit=args.stroke_limit,
+        progress=args.progress,
+    )
+    runs = {"passive": simulate(model, Passive(), road, **common)}
+    if args.gain:
+        runs["controlled"] = simulate(
+            model, StateFeedback(_gain(args.gain), u_max=args.u_max), road, **common
+        )
+    print(f"{type(model).__name__} on {road}, {args.duration:g} s at dt = {args.dt:g} s")
+    if delay is not None:
+        print(f"actuator delay: {delay}")
+    headers, columns = [], []
+    for label, res in runs.items():
+        headers += [f"RMS {label}", f"peak {label}"]
+        columns += [res.rms(), res.peak()]
+    names = list(columns[0])
+    rows = [(n, [c[n] for c in columns]) for n in names]
+    print(_table(rows, headers))
+    ok = {label: res.constraints_ok(args.u_max) for label, res in runs.items()}
+    print("constraints |z2| <= 1" + (f", |u| <= {args.u_max:g} N" if args.u_max else "") + ": "
+          + ", ".join(f"{k} {'met' if v else 'VIOLATED'}" for k, v in ok.items()))
+    return 0
+
+
+def cmd_model(args) -> int:
+    model = MODELS[args.model]()
+    ss = model.state_space(stroke_limit=args.stroke_limit)
+    np.set_printoptions(precision=5, suppress=False, linewidth=160)
+    print(repr(model))
+    for name in ("A", "B", "B1", "C1", "D1", "C2", "D2"):
+        print(f"{name} =\n{getattr(ss, name)}")
+    eig = np.linalg.eigvals(ss.A)
+    freqs = sorted({round(abs(e.imag) / (2 * np.pi), 4) for e in eig if e.imag > 0})
+    print("passive damped natural frequencies (Hz):", ", ".join(f"{f:g}" for f in freqs))
+    loads = getattr(model, "static_tyre_loads", None) or model.static_tyre_load
+    print("static tyre load(s) (N):", loads())
+    return 0
+
+
+def parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="suspension", description=__doc__.split("\n\n")[0])
+    sub = p.add_subparsers(dest="command", required=True)
+
+    sim = sub.add_parser("simulate", help="simulate a model on a road; print RMS and peaks")
+    sim.add_argument("--model", choices=list(MODELS), default="quarter")
+    sim.add_argument("--road", choices=["bump", "sine", "random", "spatial"], default="bump")
+    sim.add_argument("--height", type=float, help="bump height, m")
+    sim.add_argument("--length", type=float, help="bump length, m")
+    sim.add_argument("--speed-kmh", type=float, help="vehicle speed, km/h")
+    sim.add_argument("--grade", default="C", help="thesis road grade B-E (random roads)")
+    sim.add_argument("--g-q", type=float, help="road roughness G_q(n0), m^3 (overrides --grade)")
+    sim.add_argument("--convention", choices=["psd", "thesis"], default="psd")
+    sim.add_argument("--seed", type=int, default=0)
+    sim.add_argument("--duration", type=float, default=5.0, help="s")
+    sim.add_argument("--dt", type=float, default=1e-3, help="output step, s")
+    sim.add_argument("--delay-ms", type=float, help="constant actuator delay, ms")
+    sim.add_argument("--thesis-delay", action="store_true", help="d(t) = 1 + 4|sin t| ms")
+    sim.add_argument("--gain", help="state-feedback gain K: 'k1,k2,...' (rows split by ';')")
+    sim.add_argument("--u-max", type=float, help="actuator force limit, N")
+    sim.add_argument("--stroke-limit", type=float, default=0.08, help="m")
+    sim.add_argument("--progress", action="store_true")
+    sim.set_defaults(func=cmd_simulate)
+
+    mod = sub.add_parser("model", help="print a model's state-space matrices and modes")
+    mod.add_argument("--model", choices=list(MODELS), default="quarter")
+    mod.add_argument("--stroke-limit", type=float, default=0.08, help="m")
+    mod.set_defaults(func=cmd_model)
+    return p
+
+
+def main(argv=None) -> int:
+    args = parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except SuspensionError as e:
+        print(f"suspension: error: {e}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,94 @@
+"""Parallel batches: determinism across thread counts, per-run seeds, per-run parameters."""
+
+import numpy as np
+import pytest
+
+import suspension as s
+from suspension import delays, roads
+
+K_S = np.array([[-26.1, 3888.6, -5262.0, -200.3]])
+
+
+def batch(threads, **kw):
+    return s.simulate_batch(
+        s.QuarterCar(),
+        s.StateFeedback(K_S),
+        roads.RandomRoad(256e-6, 25, seed=7),
+        20.0,
+        delay=delays.Sinusoidal(1, 4, 1, absolute=True),
+        n_runs=8,
+        threads=threads,
+        record_every=10,
+        **kw,
+    )
+
+
+def test_results_are_bitwise_identical_for_one_and_two_threads():
+    one, two = batch(1), batch(2)
+    assert len(one) == len(two) == 8
+    for a, b in zip(one, two):
+        for name in ("t", "x", "z1", "z2", "u", "u_applied", "w"):
+            assert np.array_equal(getattr(a, name), getattr(b, name))
+        assert a.rms() == b.rms() and a.peak() == b.peak()
+    # the runs differ from each other
+    assert one[0].rms() != one[1].rms()
+
+
+def test_run_i_is_the_single_run_with_the_derived_seed():
+    results = batch(2)
+    road = roads.RandomRoad(256e-6, 25, seed=s.batch_seed(7, 3))
+    single = s.simulate(
+        s.QuarterCar(),
+        s.StateFeedback(K_S),
+        road,
+        20.0,
+        delay=delays.Sinusoidal(1, 4, 1, absolute=True),
+        record_every=10,
+    )
+    assert np.array_equal(results[3].z1, single.z1)
+
+
+def test_per_run_models_and_controllers():
+    masses = [900.0, 973.0, 1050.0]
+    controllers = [s.Passive(), s.StateFeedback(K_S), s.StateFeedback(K_S)]
+    results = s.simulate_batch(
+        [s.QuarterCar(m_s=m) for m in masses],
+        controllers,
+        roads.Bump(0.06, 5, 30),
+        3.0,
+        threads=2,
+    )
+    for m, ctrl, r in zip(masses, controllers, results):
+        single = s.simulate(s.QuarterCar(m_s=m), ctrl, roads.Bump(0.06, 5, 30), 3.0)
+        assert r.rms() == single.rms()
+    assert results[1].peak()["body_acceleration"] < results[0].peak()["body_acceleration"]
+    assert results[0].t.shape == (0,)  # statistics only by default
+
+
+def test_progress_and_failed_runs():
+    seen = []
+    unstable = s.StateFeedback([[0.0, 0.0, 5.0e4, 0.0]])
+    results = s.simulate_batch(
+        s.QuarterCar(),
+        [s.Passive(), unstable, s.Passive()],
+        roads.Bump(0.06, 5, 30),
+        3.0,
+        errors="return",
+        progress=lambda done, total: seen.append((done, total)),
+    )
+    assert isinstance(results[1], s.SimulationError)
+    assert results[0].rms() == results[2].rms()
+    assert seen[-1] == (3, 3)
+    with pytest.raises(s.SimulationError, match="^run 1: the closed loop diverged"):
+        s.simulate_batch(s.QuarterCar(), [s.Passive(), unstable], roads.Bump(), 3.0)
+
+
+def test_batch_argument_errors():
+    with pytest.raises(s.SettingsError, match="different lengths"):
+        s.simulate_batch([s.QuarterCar()] * 2, [s.Passive()] * 3, roads.Bump(), 1.0)
+    with pytest.raises(s.SettingsError, match="^threads"):
+        s.simulate_batch(s.QuarterCar(), s.Passive(), roads.Bump(), 1.0, threads=-1)
+    with pytest.raises(s.SettingsError, match="^model"):
+        s.simulate_batch("quarter", s.Passive(), roads.Bump(), 1.0)
+    with pytest.raises(s.SettingsError, match="^road: expected 2 entries"):
+        s.simulate_batch(s.QuarterCar(), s.Passive(), [roads.Bump()], 1.0, n_runs=2)
