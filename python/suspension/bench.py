@@ -1,0 +1,175 @@
+"""Benchmark: steps per second of the native simulator beside a numpy fixed-step loop and
+``scipy.integrate.solve_ivp``, on the same random-road run, as ratios measured in one run.
+
+    python -m suspension.bench                 # 100 s at 1 kHz, quarter, half and full car
+    python -m suspension.bench --duration 20 --models quarter
+
+The run: white-noise ground velocity (thesis grade C at 25 km/h), state feedback u = K x with a
+zero gain (the law is evaluated, the loop stays passive), and for the native simulator and the
+numpy loop the time-varying actuator delay 1 + 4|sin t| ms read by linear interpolation.
+``solve_ivp`` (RK45, rtol 1e-6, max_step = dt) cannot express the delay and runs without it.
+Single runs are timed in CPU time; batches in wall time.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import platform
+import time
+
+import numpy as np
+
+from . import delays, roads
+from .controllers import StateFeedback
+from .models import FullCar, HalfCar, QuarterCar
+from .sim import simulate, simulate_batch
+
+MODELS = {"quarter": QuarterCar, "half": HalfCar, "full": FullCar}
+DT = 1e-3
+
+
+def _road(model):
+    return roads.RandomRoad(64e-6, 25, seed=1, independent_tracks=isinstance(model, FullCar))
+
+
+def _delay_s(t):
+    return 1e-3 + 4e-3 * abs(math.sin(t))
+
+
+def native(model, duration):
+    n_u, n_x = len(model.input_names), len(model.state_names)
+    start = time.process_time()
+    simulate(
+        model,
+        StateFeedback(np.zeros((n_u, n_x))),
+        _road(model),
+        duration,
+        DT,
+        delays.Sinusoidal(1, 4, 1, absolute=True),
+        record_every=0,
+    )
+    return time.process_time() - start
+
+
+def _road_samples(model, n_steps, rng):
+    """Ground input per step: velocity (quarter, half) or displacement (full car)."""
+    sigma = math.sqrt(_road(model).velocity_psd() / (2 * DT))
+    lag = [round(offset / (25 / 3.6) / DT) for _, offset in model.wheels]
+    v = sigma * rng.standard_normal((n_steps + max(lag) + 1, 2))
+    track = [0 if "right" not in name else 1 for name, _ in model.wheels]
+    w = np.stack(
+        [np.roll(v[:, tr], lg)[: n_steps + 1] for tr, lg in zip(track, lag)], axis=1
+    )
+    if model.disturbance == "road_displacement":
+        w = np.cumsum(w, axis=0) * DT
+    return w
+
+
+def numpy_loop(model, duration):
+    """The same fixed-step RK4 with the delayed force, as a plain numpy loop."""
+    ss = model.state_space()
+    a, b, b1 = ss.A, ss.B, ss.B1
+    n_steps = round(duration / DT)
+    K = np.zeros((b.shape[1], a.shape[0]))
+    w = _road_samples(model, n_steps, np.random.default_rng(1))
+    start = time.process_time()
+    x = np.zeros(a.shape[0])
+    u_hist = np.zeros((n_steps + 1, b.shape[1]))
+
+    def applied(t, u_stage, k):
+        tau = t - _delay_s(t)
+        if tau < 0:
+            return np.zeros_like(u_stage)
+        j = int(tau / DT)
+        if j >= k:
+            span = t - k * DT
+            frac = 0.0 if span <= 0 else min((tau - k * DT) / span, 1.0)
+            return u_hist[k] + frac * (u_stage - u_hist[k])
+        frac = tau / DT - j
+        return u_hist[j] + frac * (u_hist[j + 1] - u_hist[j])
+
+    def f(t, x, wk, k):
+        u = K @ x
+        return a @ x + b @ applied(t, u, k) + b1 @ wk, u
+
+    for k in range(n_steps):
+        t = k * DT
+        k1, u = f(t, x, w[k], k)
+        u_hist[k] = u
+        k2, _ = f(t + DT / 2, x + DT / 2 * k1, w[k], k)
+        k3, _ = f(t + DT / 2, x + DT / 2 * k2, w[k], k)
+        k4, _ = f(t + DT, x + DT * k3, w[k], k)
+        x = x + DT / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+    return time.process_time() - start
+
+
+def scipy_ivp(model, duration):
+    """solve_ivp (RK45) on the delay-free loop with the piecewise-constant road."""
+    from scipy.integrate import solve_ivp
+
+    ss = model.state_space()
+    a, b1 = ss.A, ss.B1
+    n_steps = round(duration / DT)
+    w = _road_samples(model, n_steps, np.random.default_rng(1))
+    start = time.process_time()
+    solve_ivp(
+        lambda t, x: a @ x + b1 @ w[min(int(t / DT), n_steps)],
+        (0.0, duration),
+        np.zeros(a.shape[0]),
+        method="RK45",
+        rtol=1e-6,
+        atol=1e-9,
+        max_step=DT,
+        t_eval=np.arange(n_steps + 1) * DT,
+    )
+    return time.process_time() - start
+
+
+def batch_rate(threads: int, runs: int, duration: float) -> float:
+    model = QuarterCar()
+    start = time.perf_counter()
+    simulate_batch(
+        model,
+        StateFeedback(np.zeros((1, 4))),
+        _road(model),
+        duration,
+        DT,
+        delays.Sinusoidal(1, 4, 1, absolute=True),
+        n_runs=runs,
+        threads=threads,
+    )
+    return runs / (time.perf_counter() - start)
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(prog="python -m suspension.bench", description=__doc__)
+    p.add_argument("--duration", type=float, default=100.0, help="simulated time, s")
+    p.add_argument("--models", nargs="+", choices=list(MODELS), default=list(MODELS))
+    p.add_argument("--batch-runs", type=int, default=16)
+    args = p.parse_args(argv)
+    steps = round(args.duration / DT)
+    print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
+          f"Python {platform.python_version()}, numpy {np.__version__}")
+    print(f"run: {args.duration:g} s at {1 / DT:g} Hz ({steps} steps), random road, "
+          "state feedback, delay 1 + 4|sin t| ms (solve_ivp without delay)\n")
+    header = (f"{'model':<9}{'native':>14}{'numpy loop':>14}{'solve_ivp':>14}"
+              f"{'native/numpy':>15}{'native/ivp':>13}")
+    print(header)
+    print(f"{'':<9}{'steps/s':>14}{'steps/s':>14}{'steps/s':>14}")
+    for name in args.models:
+        model = MODELS[name]()
+        native(model, 1.0)  # warm-up: first-call costs stay out of the timing
+        rates = [steps / f(model, args.duration) for f in (native, numpy_loop, scipy_ivp)]
+        print(f"{name:<9}" + "".join(f"{r:>14.3g}" for r in rates)
+              + f"{rates[0] / rates[1]:>15.1f}{rates[0] / rates[2]:>13.1f}")
+    runs, dur = args.batch_runs, min(args.duration, 20.0)
+    one, two = batch_rate(1, runs, dur), batch_rate(2, runs, dur)
+    print(f"\nbatch of {runs} quarter-car runs of {dur:g} s: {one:.3g} runs/s on 1 thread, "
+          f"{two:.3g} runs/s on 2 threads ({two / one:.2f} x)")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,47 @@
+"""The command line and the benchmark script run end to end (the benchmark is not timed here)."""
+
+import subprocess
+import sys
+
+from suspension import cli
+
+
+def test_simulate_prints_the_rms_and_peak_table(capsys):
+    assert cli.main(["simulate", "--model", "quarter", "--road", "bump",
+                     "--gain=-26.1,3888.6,-5262,-200.3", "--u-max", "1500"]) == 0
+    out = capsys.readouterr().out
+    assert "body_acceleration" in out and "RMS controlled" in out
+    row = next(line for line in out.splitlines() if line.startswith("body_acceleration"))
+    rms_passive, peak_passive, rms_active, peak_active = map(float, row.split()[1:])
+    assert rms_active < rms_passive and peak_active < peak_passive
+    assert "controlled met" in out
+
+
+def test_simulate_half_car_on_a_random_road(capsys):
+    assert cli.main(["simulate", "--model", "half", "--road", "random", "--grade", "D",
+                     "--duration", "2", "--thesis-delay"]) == 0
+    out = capsys.readouterr().out
+    assert "pitch_acceleration" in out and "actuator delay: Sinusoidal" in out
+
+
+def test_errors_are_reported_not_raised(capsys):
+    assert cli.main(["simulate", "--dt", "-1"]) == 2
+    assert "dt: expected a positive number" in capsys.readouterr().err
+
+
+def test_model_prints_matrices(capsys):
+    assert cli.main(["model", "--model", "half"]) == 0
+    out = capsys.readouterr().out
+    assert "C2 =" in out and "4014.5" in out
+
+
+def test_console_script_and_benchmark_run():
+    out = subprocess.run(["suspension", "simulate", "--road", "sine"], capture_output=True,
+                         text=True, check=True).stdout
+    assert "tyre_load_ratio" in out
+    bench = subprocess.run(
+        [sys.executable, "-m", "suspension.bench", "--duration", "0.2", "--batch-runs", "2"],
+        capture_output=True, text=True, check=True, timeout=300,
+    ).stdout
+    for name in ("quarter", "half", "full", "native/numpy", "runs/s"):
+        assert name in bench
