@@ -7,8 +7,21 @@ from suspension import cli
 
 
 def test_simulate_prints_the_rms_and_peak_table(capsys):
-    assert cli.main(["simulate", "--model", "quarter", "--road", "bump",
-                     "--gain=-26.1,3888.6,-5262,-200.3", "--u-max", "1500"]) == 0
+    assert (
+        cli.main(
+            [
+                "simulate",
+                "--model",
+                "quarter",
+                "--road",
+                "bump",
+                "--gain=-26.1,3888.6,-5262,-200.3",
+                "--u-max",
+                "1500",
+            ]
+        )
+        == 0
+    )
     out = capsys.readouterr().out
     assert "body_acceleration" in out and "RMS controlled" in out
     row = next(line for line in out.splitlines() if line.startswith("body_acceleration"))
@@ -18,8 +31,23 @@ def test_simulate_prints_the_rms_and_peak_table(capsys):
 
 
 def test_simulate_half_car_on_a_random_road(capsys):
-    assert cli.main(["simulate", "--model", "half", "--road", "random", "--grade", "D",
-                     "--duration", "2", "--thesis-delay"]) == 0
+    assert (
+        cli.main(
+            [
+                "simulate",
+                "--model",
+                "half",
+                "--road",
+                "random",
+                "--grade",
+                "D",
+                "--duration",
+                "2",
+                "--thesis-delay",
+            ]
+        )
+        == 0
+    )
     out = capsys.readouterr().out
     assert "pitch_acceleration" in out and "actuator delay: Sinusoidal" in out
 
@@ -36,12 +64,16 @@ def test_model_prints_matrices(capsys):
 
 
 def test_console_script_and_benchmark_run():
-    out = subprocess.run(["suspension", "simulate", "--road", "sine"], capture_output=True,
-                         text=True, check=True).stdout
+    out = subprocess.run(
+        ["suspension", "simulate", "--road", "sine"], capture_output=True, text=True, check=True
+    ).stdout
     assert "tyre_load_ratio" in out
     bench = subprocess.run(
         [sys.executable, "-m", "suspension.bench", "--duration", "0.2", "--batch-runs", "2"],
-        capture_output=True, text=True, check=True, timeout=300,
+        capture_output=True,
+        text=True,
+        check=True,
+        timeout=300,
     ).stdout
     for name in ("quarter", "half", "full", "native/numpy", "runs/s"):
         assert name in bench

@@ -12,8 +12,13 @@ from suspension import delays, roads
 
 def run(controller=None, road=None, duration=1.0, dt=1e-3, delay=None, model=None, **kw):
     return s.simulate(
-        model or s.QuarterCar(), controller or s.Passive(), road or roads.Bump(), duration, dt,
-        delay, **kw,
+        model or s.QuarterCar(),
+        controller or s.Passive(),
+        road or roads.Bump(),
+        duration,
+        dt,
+        delay,
+        **kw,
     )
 
 

@@ -36,11 +36,7 @@ def quarter_reference(p, z_max):
         stroke, tyre, v_s, v_u = x  # z_s - z_u, z_u - z_r, z_s', z_u'
         acc_s = (p["c_s"] * (v_u - v_s) - p["k_s"] * stroke + u) / p["m_s"]
         acc_u = (
-            p["c_s"] * (v_s - v_u)
-            + p["k_s"] * stroke
-            - p["k_t"] * tyre
-            + p["c_t"] * (w - v_u)
-            - u
+            p["c_s"] * (v_s - v_u) + p["k_s"] * stroke - p["k_t"] * tyre + p["c_t"] * (w - v_u) - u
         ) / p["m_u"]
         return np.array([v_s - v_u, v_u - w, acc_s, acc_u])
 
@@ -214,8 +210,12 @@ def test_full_car_constraint_outputs():
     q, xu = x[:3], x[3:7]
     lf, lr, tf, tr = 0.96, 1.44, 0.71, 1.44
     corners = np.array(
-        [q[0] + lf * q[1] + tf * q[2], q[0] + lf * q[1] - tf * q[2],
-         q[0] - lr * q[1] + tr * q[2], q[0] - lr * q[1] - tr * q[2]]
+        [
+            q[0] + lf * q[1] + tf * q[2],
+            q[0] + lf * q[1] - tf * q[2],
+            q[0] - lr * q[1] + tr * q[2],
+            q[0] - lr * q[1] - tr * q[2],
+        ]
     )  # (2.18)
     stroke = (corners - xu) / np.array([0.1, 0.1, 0.12, 0.12])
     loads = np.array(car.static_tyre_loads())

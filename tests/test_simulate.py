@@ -237,7 +237,7 @@ def test_random_roads_are_deterministic_per_seed():
     # step-mean of the held samples, since the lag is not a whole number of samples)
     d_front = np.cumsum(a.w[:, 0]) * 1e-3
     d_rear = np.cumsum(a.w[:, 1]) * 1e-3
-    assert np.max(np.abs(d_rear[lag + 1 :] - d_front[1 : -lag])) < 0.02 * np.max(np.abs(d_front))
+    assert np.max(np.abs(d_rear[lag + 1 :] - d_front[1:-lag])) < 0.02 * np.max(np.abs(d_front))
 
 
 def test_full_car_tracks():
@@ -289,12 +289,14 @@ def test_substeps_refine_on_the_same_output_grid():
 
 def test_a_long_streaming_run_uses_constant_memory():
     """10^8 steps with statistics only stay under 100 MB resident."""
+    # VmHWM is the peak resident set of this process image (getrusage's ru_maxrss would carry
+    # the forking parent's peak across exec)
     code = (
-        "import resource, suspension as s\n"
+        "import suspension as s\n"
         "r = s.simulate(s.QuarterCar(), s.Passive(), s.roads.RandomRoad(64e-6, 25, 1),"
         " 1e5, 1e-3, record_every=0)\n"
         "assert r.rms()['body_acceleration'] > 0\n"
-        "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)\n"
+        "print(next(l for l in open('/proc/self/status') if l.startswith('VmHWM')).split()[1])\n"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     rss_mb = int(out.stdout.strip()) / 1024

@@ -59,9 +59,7 @@ def _road_samples(model, n_steps, rng):
     lag = [round(offset / (25 / 3.6) / DT) for _, offset in model.wheels]
     v = sigma * rng.standard_normal((n_steps + max(lag) + 1, 2))
     track = [0 if "right" not in name else 1 for name, _ in model.wheels]
-    w = np.stack(
-        [np.roll(v[:, tr], lg)[: n_steps + 1] for tr, lg in zip(track, lag)], axis=1
-    )
+    w = np.stack([np.roll(v[:, tr], lg)[: n_steps + 1] for tr, lg in zip(track, lag)], axis=1)
     if model.disturbance == "road_displacement":
         w = np.cumsum(w, axis=0) * DT
     return w
@@ -150,24 +148,35 @@ def main(argv=None) -> int:
     p.add_argument("--batch-runs", type=int, default=16)
     args = p.parse_args(argv)
     steps = round(args.duration / DT)
-    print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
-          f"Python {platform.python_version()}, numpy {np.__version__}")
-    print(f"run: {args.duration:g} s at {1 / DT:g} Hz ({steps} steps), random road, "
-          "state feedback, delay 1 + 4|sin t| ms (solve_ivp without delay)\n")
-    header = (f"{'model':<9}{'native':>14}{'numpy loop':>14}{'solve_ivp':>14}"
-              f"{'native/numpy':>15}{'native/ivp':>13}")
+    print(
+        f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
+        f"Python {platform.python_version()}, numpy {np.__version__}"
+    )
+    print(
+        f"run: {args.duration:g} s at {1 / DT:g} Hz ({steps} steps), random road, "
+        "state feedback, delay 1 + 4|sin t| ms (solve_ivp without delay)\n"
+    )
+    header = (
+        f"{'model':<9}{'native':>14}{'numpy loop':>14}{'solve_ivp':>14}"
+        f"{'native/numpy':>15}{'native/ivp':>13}"
+    )
     print(header)
     print(f"{'':<9}{'steps/s':>14}{'steps/s':>14}{'steps/s':>14}")
     for name in args.models:
         model = MODELS[name]()
         native(model, 1.0)  # warm-up: first-call costs stay out of the timing
         rates = [steps / f(model, args.duration) for f in (native, numpy_loop, scipy_ivp)]
-        print(f"{name:<9}" + "".join(f"{r:>14.3g}" for r in rates)
-              + f"{rates[0] / rates[1]:>15.1f}{rates[0] / rates[2]:>13.1f}")
+        print(
+            f"{name:<9}"
+            + "".join(f"{r:>14.3g}" for r in rates)
+            + f"{rates[0] / rates[1]:>15.1f}{rates[0] / rates[2]:>13.1f}"
+        )
     runs, dur = args.batch_runs, min(args.duration, 20.0)
     one, two = batch_rate(1, runs, dur), batch_rate(2, runs, dur)
-    print(f"\nbatch of {runs} quarter-car runs of {dur:g} s: {one:.3g} runs/s on 1 thread, "
-          f"{two:.3g} runs/s on 2 threads ({two / one:.2f} x)")
+    print(
+        f"\nbatch of {runs} quarter-car runs of {dur:g} s: {one:.3g} runs/s on 1 thread, "
+        f"{two:.3g} runs/s on 2 threads ({two / one:.2f} x)"
+    )
     return 0
 
 

@@ -1,9 +1,9 @@
 """The ``suspension`` command line.
 
-    suspension simulate --model quarter --road bump
-    suspension simulate --model half --road random --grade C --speed-kmh 25 --duration 100
-    suspension simulate --model quarter --road bump --gain="-26.1,3888.6,-5262,-200.3" --u-max 1500
-    suspension model --model half
+suspension simulate --model quarter --road bump
+suspension simulate --model half --road random --grade C --speed-kmh 25 --duration 100
+suspension simulate --model quarter --road bump --gain="-26.1,3888.6,-5262,-200.3" --u-max 1500
+suspension model --model half
 """
 
 from __future__ import annotations
@@ -47,7 +47,11 @@ def _road(args) -> object:
     g_q = args.g_q if args.g_q is not None else roads.thesis_grade(args.grade)
     if args.road == "random":
         return roads.RandomRoad(
-            g_q, speed, args.seed, convention=args.convention, independent_tracks=args.model == "full"
+            g_q,
+            speed,
+            args.seed,
+            convention=args.convention,
+            independent_tracks=args.model == "full",
         )
     return roads.SpatialRandomRoad(g_q, speed, args.seed, independent_tracks=args.model == "full")
 
@@ -97,8 +101,12 @@ def cmd_simulate(args) -> int:
     rows = [(n, [c[n] for c in columns]) for n in names]
     print(_table(rows, headers))
     ok = {label: res.constraints_ok(args.u_max) for label, res in runs.items()}
-    print("constraints |z2| <= 1" + (f", |u| <= {args.u_max:g} N" if args.u_max else "") + ": "
-          + ", ".join(f"{k} {'met' if v else 'VIOLATED'}" for k, v in ok.items()))
+    print(
+        "constraints |z2| <= 1"
+        + (f", |u| <= {args.u_max:g} N" if args.u_max else "")
+        + ": "
+        + ", ".join(f"{k} {'met' if v else 'VIOLATED'}" for k, v in ok.items())
+    )
     return 0
 
 

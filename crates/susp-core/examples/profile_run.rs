@@ -7,7 +7,10 @@ use susp_core::sim::{run, PlantSpec, RunSpec, Settings};
 
 fn main() {
     let spec = RunSpec {
-        plant: PlantSpec::new(Vehicle::Quarter(QuarterCar::default()), ConstraintLimits::default()),
+        plant: PlantSpec::new(
+            Vehicle::Quarter(QuarterCar::default()),
+            ConstraintLimits::default(),
+        ),
         controller: Controller::passive(),
         road: RoadProfile::WhiteNoise {
             g_q: 64e-6,
