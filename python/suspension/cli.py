@@ -30,7 +30,7 @@ def _gain(text: str) -> np.ndarray:
     try:
         return np.array([[float(v) for v in row.split(",")] for row in text.split(";")])
     except ValueError as e:
-        raise SystemExit(f"--gain: expected comma-separated numbers, rows split by ';': {e}")
+        raise SystemExit(f"--gain: expected comma-separated numbers, rows split by ';': {e}") from e
 
 
 def _road(args) -> object:
