@@ -11,8 +11,15 @@ Rust (``suspension._native``) and everything else in Python.
     True
 """
 
-from . import controllers, delays, roads
-from .controllers import Passive, StateFeedback
+from . import controllers, delays, faults, roads
+from .controllers import (
+    FuzzyStateFeedback,
+    ModeFeedback,
+    OutputFeedback,
+    Passive,
+    SlidingMode,
+    StateFeedback,
+)
 from .errors import (
     ControllerError,
     DelayError,
@@ -22,6 +29,7 @@ from .errors import (
     SimulationError,
     SuspensionError,
 )
+from .faults import MarkovFaults
 from .models import FullCar, HalfCar, QuarterCar, Samples, Sinusoid, StateSpace
 from .sim import SimulationResult, batch_seed, simulate, simulate_batch
 
@@ -31,6 +39,11 @@ __all__ = [
     "ControllerError",
     "DelayError",
     "FullCar",
+    "FuzzyStateFeedback",
+    "MarkovFaults",
+    "ModeFeedback",
+    "OutputFeedback",
+    "SlidingMode",
     "HalfCar",
     "ModelError",
     "Passive",
@@ -47,6 +60,7 @@ __all__ = [
     "batch_seed",
     "controllers",
     "delays",
+    "faults",
     "roads",
     "simulate",
     "simulate_batch",

@@ -1,4 +1,7 @@
-"""Controller specifications handed to the native simulator as plain numbers."""
+"""Controller specifications handed to the native simulator as plain numbers.
+
+Every law takes ``u_max`` (N): each commanded force is clipped to [-u_max, u_max].
+"""
 
 from __future__ import annotations
 
@@ -9,16 +12,56 @@ import numpy as np
 from .errors import ControllerError
 from .models import _number
 
+THESIS_MEASUREMENT = np.array([[1.0, 1.0, 1.0, 0.0]])
+"""y = C x of Section 3.3 (quarter car): C = [1 1 1 0]."""
+
+TABLE_5_1 = ((0, 0), (0, 1), (1, 0), (1, 1))
+"""Rules of Table 5.1 over (1/m_s, 1/m_u): membership 0 is M1/N1 (the vertex at the smallest
+mass, the largest 1/m), 1 is M2/N2."""
+
+TABLE_6_1 = (
+    (0, 0, 0),
+    (0, 1, 0),
+    (1, 0, 0),
+    (1, 1, 0),
+    (1, 1, 1),
+    (1, 0, 1),
+    (0, 1, 1),
+    (0, 0, 1),
+)
+"""Rules of Table 6.1 over (1/m_s, 1/m_uf, 1/m_ur), in the thesis's order h_1..h_8."""
+
 
 def _u_max(u_max):
     return None if u_max is None else _number(u_max, "u_max", ControllerError)
+
+
+def _matrix(value, name, ndim=2) -> np.ndarray:
+    try:
+        m = np.array(value, dtype=np.float64)
+    except (TypeError, ValueError) as e:
+        raise ControllerError(f"{name}: expected a matrix of numbers, got {value!r}") from e
+    if m.ndim == 1 and ndim == 2:
+        m = m[np.newaxis, :]
+    if m.ndim != ndim:
+        raise ControllerError(f"{name}: expected a {ndim}-D array, got shape {m.shape}")
+    m.setflags(write=False)
+    return m
+
+
+def _gains(gains, name="gains") -> tuple[np.ndarray, ...]:
+    if isinstance(gains, np.ndarray) and gains.ndim == 3:
+        gains = list(gains)
+    if not isinstance(gains, list | tuple) or not gains:
+        raise ControllerError(f"{name}: expected a non-empty list of gain matrices")
+    return tuple(_matrix(k, f"{name}[{i}]") for i, k in enumerate(gains))
 
 
 @dataclass(frozen=True)
 class Passive:
     """u = 0: the passive suspension."""
 
-    def _spec(self) -> dict:
+    def _spec(self, model=None) -> dict:
         return {"kind": "passive", "u_max": None}
 
 
@@ -29,20 +72,176 @@ class StateFeedback:
     """
 
     def __init__(self, K, u_max: float | None = None):
-        try:
-            k = np.array(K, dtype=np.float64)
-        except (TypeError, ValueError) as e:
-            raise ControllerError(f"K: expected a matrix of numbers, got {K!r}") from e
-        if k.ndim == 1:
-            k = k[np.newaxis, :]
-        if k.ndim != 2:
-            raise ControllerError(f"K: expected a 2-D gain (inputs x states), got shape {k.shape}")
-        k.setflags(write=False)
-        self.K = k
+        self.K = _matrix(K, "K")
         self.u_max = _u_max(u_max)
 
-    def _spec(self) -> dict:
+    def _spec(self, model=None) -> dict:
         return {"kind": "state_feedback", "K": np.ascontiguousarray(self.K), "u_max": self.u_max}
 
     def __repr__(self) -> str:
         return f"StateFeedback(K={self.K.tolist()!r}, u_max={self.u_max!r})"
+
+
+class ModeFeedback:
+    """u = K_{r_t} x (Theorem 4.2): one gain per fault mode of the run's
+    :class:`~suspension.MarkovFaults`, switched with the mode."""
+
+    def __init__(self, gains, u_max: float | None = None):
+        self.gains = _gains(gains)
+        self.u_max = _u_max(u_max)
+
+    def _spec(self, model=None) -> dict:
+        return {"kind": "mode_feedback", "gains": list(self.gains), "u_max": self.u_max}
+
+    def __repr__(self) -> str:
+        return f"ModeFeedback({len(self.gains)} gains, u_max={self.u_max!r})"
+
+
+def _rule_base(ranges, rules, clamp, model) -> dict:
+    """Premises (mass index, min, max) in the model's mass order, and the rule table."""
+    if not isinstance(ranges, dict) or not ranges:
+        raise ControllerError(
+            "ranges: expected a dict of premise mass ranges, e.g. "
+            "{'m_s': (873, 1073), 'm_u': (104, 124)}"
+        )
+    names = list(model._mass_names)
+    premises = []
+    for name, rng in ranges.items():
+        if name not in names:
+            raise ControllerError(
+                f"ranges: {name!r} is not a mass of {type(model).__name__} ({', '.join(names)})"
+            )
+        try:
+            lo, hi = (float(v) for v in rng)
+        except (TypeError, ValueError) as e:
+            raise ControllerError(f"ranges[{name!r}]: expected (min, max), got {rng!r}") from e
+        premises.append((names.index(name), lo, hi))
+    premises.sort()
+    if rules is None:
+        if len(premises) == 2:
+            rules = TABLE_5_1
+        elif len(premises) == 3:
+            rules = TABLE_6_1
+        else:
+            rules = tuple(
+                tuple((r >> (len(premises) - 1 - p)) & 1 for p in range(len(premises)))
+                for r in range(2 ** len(premises))
+            )
+    try:
+        rules = [[int(m) for m in rule] for rule in rules]
+    except (TypeError, ValueError) as e:
+        raise ControllerError(f"rules: expected rows of membership indices, got {rules!r}") from e
+    return {"premises": premises, "rules": rules, "clamp": bool(clamp)}
+
+
+class FuzzyStateFeedback:
+    """PDC fuzzy state feedback u = sum_j h_j(xi(t)) K_j x (5.5).
+
+    ``ranges`` maps each premise mass to its (min, max) in kg, e.g. Section 5.5's
+    ``{"m_s": (873, 1073), "m_u": (104, 124)}``; the premise variables are xi = 1/m with the
+    sector memberships of Chapter 5. ``rules`` lists, per rule, the membership index (0: the
+    vertex at the smallest mass, 1: at the largest) of each premise in the model's mass order;
+    by default Table 5.1 for two premises and Table 6.1 for three. One gain per rule. Under an
+    actuator delay the applied force is the delayed command, so it carries h_j(xi(t - d(t))).
+    A mass leaving its range is an error unless ``clamp``.
+    """
+
+    def __init__(self, gains, ranges, rules=None, clamp=False, u_max: float | None = None):
+        self.gains = _gains(gains)
+        self.ranges = dict(ranges) if isinstance(ranges, dict) else ranges
+        self.rules = rules
+        self.clamp = clamp
+        self.u_max = _u_max(u_max)
+
+    def _spec(self, model) -> dict:
+        return {
+            "kind": "fuzzy_state_feedback",
+            "gains": list(self.gains),
+            **_rule_base(self.ranges, self.rules, self.clamp, model),
+            "u_max": self.u_max,
+        }
+
+
+class OutputFeedback:
+    """Dynamic output feedback (3.46): x_c' = Ac x_c + Acd x_c(t - d(t)) + Bc y, y = C x,
+    u = Cc x_c. ``Acd=None`` (or zeros) is the delay-free controller (3.58); ``C`` defaults to
+    the thesis's [1 1 1 0]. The controller state starts at zero, with zero history."""
+
+    def __init__(self, Ac, Acd, Bc, Cc, C=THESIS_MEASUREMENT, u_max: float | None = None):
+        self.Ac = _matrix(Ac, "Ac")
+        self.Acd = np.zeros_like(self.Ac) if Acd is None else _matrix(Acd, "Acd")
+        self.Bc = _matrix(Bc, "Bc")
+        if self.Bc.shape[0] == 1 and self.Ac.shape[0] > 1:
+            self.Bc = self.Bc.T.copy()  # a 1-D Bc is a column
+        self.Cc = _matrix(Cc, "Cc")
+        self.C = _matrix(C, "C")
+        self.u_max = _u_max(u_max)
+
+    def _spec(self, model=None) -> dict:
+        c = np.ascontiguousarray
+        return {
+            "kind": "output_feedback",
+            "Ac": c(self.Ac),
+            "Acd": c(self.Acd),
+            "Bc": c(self.Bc),
+            "Cc": c(self.Cc),
+            "C": c(self.C),
+            "u_max": self.u_max,
+        }
+
+
+class SlidingMode:
+    """Adaptive sliding-mode control of Chapter 6.
+
+    Switching surface (6.4): s = G x - int_0^t G sum_i sum_j h_i h_j (A_i + B_i K_j) x dt, with
+    the rule vertices A_i, B_i of the model at the premise ranges' ends. Law (6.17):
+    u = sum_j h_j K_j x - rho sgn(s), rho = lambda_ + delta_hat ||x||, with the adaptation
+    delta_hat' = eta ||s|| ||x|| from ``delta0``. The thesis prints sgn(x(t)); its proofs need
+    sgn(s) (see docs/reproduction.md). ``boundary_layer=phi`` replaces sgn(s) with sat(s / phi).
+    Section 6.4: G of (6.18), lambda_ = 0.5, eta = 0.1.
+    """
+
+    def __init__(
+        self,
+        gains,
+        ranges,
+        G,
+        lambda_: float = 0.5,
+        eta: float = 0.1,
+        delta0: float = 0.0,
+        boundary_layer: float | None = None,
+        rules=None,
+        clamp=False,
+        u_max: float | None = None,
+    ):
+        self.gains = _gains(gains)
+        self.ranges = dict(ranges) if isinstance(ranges, dict) else ranges
+        self.G = _matrix(G, "G")
+        self.lambda_ = _number(lambda_, "lambda", ControllerError)
+        self.eta = _number(eta, "eta", ControllerError)
+        self.delta0 = _number(delta0, "delta0", ControllerError)
+        self.boundary_layer = (
+            None
+            if boundary_layer is None
+            else _number(boundary_layer, "boundary_layer", ControllerError)
+        )
+        self.rules = rules
+        self.clamp = clamp
+        self.u_max = _u_max(u_max)
+
+    def _spec(self, model) -> dict:
+        return {
+            "kind": "sliding_mode",
+            "gains": list(self.gains),
+            **_rule_base(self.ranges, self.rules, self.clamp, model),
+            "G": np.ascontiguousarray(self.G),
+            "lambda": self.lambda_,
+            "eta": self.eta,
+            "delta0": self.delta0,
+            "boundary_layer": self.boundary_layer,
+            "u_max": self.u_max,
+        }
+
+
+THESIS_SURFACE = np.array([[0, 0, 0, 0, 0, 1, 1, 1], [0, 0, 0, 0, 1, 0, 1, 1]], dtype=float)
+"""G of (6.18) for the half car."""

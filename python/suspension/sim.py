@@ -12,9 +12,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import _native
-from .controllers import Passive
+from .controllers import Passive, SlidingMode
 from .delays import as_delay
-from .errors import SettingsError, SuspensionError
+from .errors import ControllerError, SettingsError, SuspensionError
 from .models import _float_array, _limits_spec, _number, _Vehicle
 from .roads import Flat
 
@@ -39,12 +39,17 @@ class SimulationResult:
     u: np.ndarray
     u_applied: np.ndarray
     w: np.ndarray
+    xc: np.ndarray
+    mode: np.ndarray
+    effectiveness: np.ndarray
     duration: float
     names: dict
     _stats: dict
+    s: np.ndarray | None = None
+    delta_hat: np.ndarray | None = None
 
     @classmethod
-    def _from_native(cls, out: dict, model: _Vehicle) -> SimulationResult:
+    def _from_native(cls, out: dict, model: _Vehicle, controller=None) -> SimulationResult:
         wheels = [name.replace(" ", "_") for name, _ in model.wheels]
         names = {
             "x": model.state_names,
@@ -62,9 +67,13 @@ class SimulationResult:
             u=out["u"],
             u_applied=out["u_applied"],
             w=out["w"],
+            xc=out["xc"],
+            mode=out["mode"].astype(np.int64),
+            effectiveness=out["effectiveness"],
             duration=out["duration"],
             names=names,
             _stats=out["stats"],
+            **_sliding_traces(out, controller),
         )
 
     def _by_name(self, values: np.ndarray, groups) -> dict[str, float]:
@@ -102,6 +111,14 @@ class SimulationResult:
         return ok
 
 
+def _sliding_traces(out: dict, controller) -> dict:
+    if not isinstance(controller, SlidingMode):
+        return {}
+    n_u = controller.G.shape[0]
+    xc = out["xc"]
+    return {"s": out["x"] @ controller.G.T - xc[:, :n_u], "delta_hat": xc[:, n_u].copy()}
+
+
 def _settings(duration, dt, substeps, record_every, x0, divergence_limit) -> dict:
     duration = _number(duration, "duration", SettingsError)
     dt = _number(dt, "dt", SettingsError)
@@ -131,12 +148,20 @@ def _run_spec(model, controller, road, duration, dt, delay, options) -> dict:
         options["x0"],
         options["divergence_limit"],
     )
+    faults = options.get("faults")
+    if faults is not None and not hasattr(faults, "_spec"):
+        raise SettingsError(f"faults: expected a MarkovFaults, got {faults!r}")
+    gamma = options.get("actuator_nonlinearity")
     return {
         "model": model._spec(),
         "limits": _limits_spec(options["stroke_limit"], options["tyre_rows"]),
-        "controller": controller._spec(),
+        "controller": controller._spec(model),
         "road": road._spec(),
         "delay": as_delay(delay)._spec(settings["duration"], settings["dt"]),
+        "faults": None if faults is None else faults._spec(),
+        "actuator_nonlinearity": None
+        if gamma is None
+        else _float_array(gamma, "actuator_nonlinearity", ControllerError, ndim=2),
         "settings": settings,
     }
 
@@ -173,6 +198,8 @@ def simulate(
     stroke_limit=0.08,
     tyre_rows: str = "physical",
     divergence_limit: float = 1e6,
+    faults=None,
+    actuator_nonlinearity=None,
     progress: bool | Callable[[int, int], None] = False,
 ) -> SimulationResult:
     """Simulates ``model`` under ``controller`` (passive when None) on ``road`` for ``duration``
@@ -182,6 +209,9 @@ def simulate(
     ``record_every=k`` stores every k-th output sample (0: statistics only, constant memory);
     ``stroke_limit`` (m) and ``tyre_rows`` normalise z2 as in :meth:`state_space`. A diverging
     closed loop raises :class:`SimulationError` naming the time and the state.
+    ``faults`` (a :class:`MarkovFaults`) scales the applied force by m_a(t);
+    ``actuator_nonlinearity`` (a matrix Gamma, inputs x states) adds g(x) = Gamma x to it
+    (Chapter 6's g(x) = [0.5 x1, 0.5 x2]).
     """
     options = dict(
         substeps=substeps,
@@ -190,6 +220,8 @@ def simulate(
         stroke_limit=stroke_limit,
         tyre_rows=tyre_rows,
         divergence_limit=divergence_limit,
+        faults=faults,
+        actuator_nonlinearity=actuator_nonlinearity,
     )
     spec = _run_spec(model, controller, road, duration, dt, delay, options)
     callback, close = _progress_callback(progress, "simulate", "step")
@@ -197,7 +229,7 @@ def simulate(
         out = _native.simulate(spec, callback)
     finally:
         close()
-    return SimulationResult._from_native(out, model)
+    return SimulationResult._from_native(out, model, controller)
 
 
 def batch_seed(seed: int, index: int) -> int:
@@ -232,19 +264,28 @@ def simulate_batch(
     stroke_limit=0.08,
     tyre_rows: str = "physical",
     divergence_limit: float = 1e6,
+    faults=None,
+    actuator_nonlinearity=None,
 ) -> list[SimulationResult]:
     """Runs independent simulations in parallel (rayon, GIL released).
 
     ``model``, ``controller``, ``road`` and ``delay`` are each one object shared by every run or
     a list with one per run; ``n_runs`` is their common length (or given). With ``seed_runs``,
-    run i's random road uses the seed :func:`batch_seed` (road.seed, i), so the runs differ and
+    run i's random road (and fault path) uses the seed :func:`batch_seed` (seed, i), so the
+    runs differ and
     results do not depend on ``threads`` (all cores when None). Statistics only by default
     (``record_every=0``). ``errors="return"`` puts the exception of a failed run in its place
     instead of raising the first one.
     """
     lists = {
         k: v
-        for k, v in (("model", model), ("controller", controller), ("road", road), ("delay", delay))
+        for k, v in (
+            ("model", model),
+            ("controller", controller),
+            ("road", road),
+            ("delay", delay),
+            ("faults", faults),
+        )
         if isinstance(v, list | tuple)
     }
     lengths = {len(v) for v in lists.values()}
@@ -266,19 +307,24 @@ def simulate_batch(
     controllers = _per_run(controller, n_runs, "controller")
     roads = _per_run(road, n_runs, "road")
     delays = _per_run(delay, n_runs, "delay")
-    options = dict(
-        substeps=substeps,
-        record_every=record_every,
-        x0=x0,
-        stroke_limit=stroke_limit,
-        tyre_rows=tyre_rows,
-        divergence_limit=divergence_limit,
-    )
+    fault_list = _per_run(faults, n_runs, "faults")
     specs = []
     for i in range(n_runs):
-        r = roads[i]
+        r, f = roads[i], fault_list[i]
         if seed_runs and hasattr(r, "with_seed"):
             r = r.with_seed(batch_seed(r.seed, i))
+        if seed_runs and f is not None:
+            f = f.with_seed(batch_seed(f.seed, i))
+        options = dict(
+            substeps=substeps,
+            record_every=record_every,
+            x0=x0,
+            stroke_limit=stroke_limit,
+            tyre_rows=tyre_rows,
+            divergence_limit=divergence_limit,
+            faults=f,
+            actuator_nonlinearity=actuator_nonlinearity,
+        )
         specs.append(_run_spec(models[i], controllers[i], r, duration, dt, delays[i], options))
     callback, close = _progress_callback(progress, "simulate_batch", "run")
     try:
@@ -292,7 +338,7 @@ def simulate_batch(
                 raise type(out)(f"run {i}: {out}") from out
             results.append(out)
         else:
-            results.append(SimulationResult._from_native(out, models[i]))
+            results.append(SimulationResult._from_native(out, models[i], controllers[i]))
     return results
 
 

@@ -33,6 +33,8 @@ fn spec(vehicle: Vehicle, delayed: bool) -> RunSpec {
             DelayProfile::None
         },
         delay_bound: None,
+        faults: None,
+        actuator_nonlinearity: None,
         settings: Settings {
             duration: 10.0,
             record_every: 0,

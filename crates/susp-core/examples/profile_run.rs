@@ -22,6 +22,8 @@ fn main() {
         },
         delay: DelayProfile::None,
         delay_bound: None,
+        faults: None,
+        actuator_nonlinearity: None,
         settings: Settings {
             duration: 100.0,
             record_every: 0,

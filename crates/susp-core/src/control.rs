@@ -1,8 +1,11 @@
-//! Controller laws handed to the simulator as plain numbers: passive (u = 0) and static state
-//! feedback u = K x (3.3), optionally saturated at |u_i| <= u_max.
+//! Controller laws handed to the simulator as plain numbers:
+//! passive (u = 0), state feedback u = K x (3.3), mode-dependent state feedback u = K_{r_t} x
+//! (4.3), fuzzy PDC state feedback u = sum_j h_j K_j x (5.5), dynamic output feedback (3.46) and
+//! the adaptive sliding-mode law (6.4), (6.17). Every law may be saturated at |u_i| <= u_max.
 
-use crate::error::{all_finite, positive, Error, Kind, Result};
-use crate::model::Dims;
+use crate::error::{all_finite, finite, positive, Error, Kind, Result};
+use crate::fuzzy::RuleBase;
+use crate::model::{ConstraintLimits, Dims, Vehicle};
 use nalgebra::DMatrix;
 
 #[derive(Debug, Clone, PartialEq)]
@@ -11,6 +14,42 @@ pub enum Law {
     Passive,
     /// u = K x with K of shape (inputs, states).
     StateFeedback { gain: DMatrix<f64> },
+    /// u = K_{r_t} x: one gain per fault mode of the simulation's fault process.
+    ModeFeedback { gains: Vec<DMatrix<f64>> },
+    /// u = sum_j h_j(xi(t)) K_j x, one gain per rule (5.5). The actuator delay applies the
+    /// past command, so the applied force carries the delayed premise h_j(xi(t - d(t))).
+    FuzzyStateFeedback {
+        gains: Vec<DMatrix<f64>>,
+        rules: RuleBase,
+    },
+    /// x_c' = A_c x_c + A_cd x_c(t - d(t)) + B_c y, y = C x, u = C_c x_c (3.46); A_cd = 0 is
+    /// the delay-free controller (3.58).
+    OutputFeedback {
+        ac: DMatrix<f64>,
+        acd: DMatrix<f64>,
+        bc: DMatrix<f64>,
+        cc: DMatrix<f64>,
+        c: DMatrix<f64>,
+    },
+    /// Adaptive sliding mode (6.4), (6.17): s = G x - sigma with
+    /// sigma' = G sum_i sum_j h_i h_j (A_i + B_i K_j) x, u = sum_j h_j K_j x - rho sgn(s),
+    /// rho = lambda + delta_hat ||x||, delta_hat' = eta ||s|| ||x||. With a boundary layer phi,
+    /// sat(s / phi) replaces sgn(s).
+    SlidingMode(Box<SlidingMode>),
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct SlidingMode {
+    pub gains: Vec<DMatrix<f64>>,
+    pub rules: RuleBase,
+    /// G of (6.4), shape (inputs, states).
+    pub surface: DMatrix<f64>,
+    pub lambda: f64,
+    pub eta: f64,
+    pub delta0: f64,
+    pub boundary_layer: Option<f64>,
+    /// (G A_i, G B_i) at each rule vertex, filled by `Controller::prepare`.
+    pub vertices: Vec<(DMatrix<f64>, DMatrix<f64>)>,
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -18,6 +57,73 @@ pub struct Controller {
     pub law: Law,
     /// Actuator force limit, N: each commanded force is clipped to [-u_max, u_max].
     pub u_max: Option<f64>,
+}
+
+/// What a law may read besides the state: the time, the plant's masses, the fault mode.
+#[derive(Debug, Clone, Copy)]
+pub struct Context<'a> {
+    pub masses: &'a [f64],
+    pub mode: usize,
+}
+
+/// Preallocated work space of a law (the step loop allocates nothing).
+#[derive(Debug, Clone)]
+pub struct Scratch {
+    h: Vec<f64>,
+    gain: DMatrix<f64>,
+    ga: DMatrix<f64>,
+    gb: DMatrix<f64>,
+    s: Vec<f64>,
+    tmp: Vec<f64>,
+}
+
+fn shape_error(argument: &str, want: (usize, usize), got: &DMatrix<f64>) -> Error {
+    Error::invalid(
+        Kind::Controller,
+        argument,
+        format!(
+            "expected shape ({}, {}), got ({}, {})",
+            want.0,
+            want.1,
+            got.nrows(),
+            got.ncols()
+        ),
+    )
+}
+
+fn check_matrix(argument: &str, m: &DMatrix<f64>, want: (usize, usize)) -> Result<()> {
+    if m.shape() != want {
+        return Err(shape_error(argument, want, m));
+    }
+    all_finite(Kind::Controller, argument, m.as_slice())
+}
+
+fn check_gain_list(
+    argument: &str,
+    gains: &[DMatrix<f64>],
+    count: Option<usize>,
+    dims: Dims,
+) -> Result<()> {
+    if gains.is_empty() {
+        return Err(Error::invalid(
+            Kind::Controller,
+            argument,
+            "expected at least one gain",
+        ));
+    }
+    if let Some(n) = count {
+        if gains.len() != n {
+            return Err(Error::invalid(
+                Kind::Controller,
+                argument,
+                format!("expected {n} gains (one per rule), got {}", gains.len()),
+            ));
+        }
+    }
+    for (i, k) in gains.iter().enumerate() {
+        check_matrix(&format!("{argument}[{i}]"), k, (dims.inputs, dims.states))?;
+    }
+    Ok(())
 }
 
 impl Controller {
@@ -35,38 +141,185 @@ impl Controller {
         }
     }
 
-    /// Checks the gain's shape against the model and every number for finiteness.
-    pub fn validate(&self, dims: Dims) -> Result<()> {
+    /// Number of controller states integrated with the plant.
+    pub fn states(&self) -> usize {
+        match &self.law {
+            Law::OutputFeedback { ac, .. } => ac.nrows(),
+            Law::SlidingMode(sm) => sm.surface.nrows() + 1,
+            _ => 0,
+        }
+    }
+
+    /// Controller states whose delayed values the law reads (kept in the delay line).
+    pub fn delayed_states(&self) -> usize {
+        match &self.law {
+            Law::OutputFeedback { ac, .. } => ac.nrows(),
+            _ => 0,
+        }
+    }
+
+    /// Initial controller state.
+    pub fn initial_state(&self, out: &mut [f64]) {
+        out.fill(0.0);
+        if let Law::SlidingMode(sm) = &self.law {
+            out[sm.surface.nrows()] = sm.delta0;
+        }
+    }
+
+    /// Number of fault modes a mode-dependent law needs.
+    pub fn modes(&self) -> Option<usize> {
+        match &self.law {
+            Law::ModeFeedback { gains } => Some(gains.len()),
+            _ => None,
+        }
+    }
+
+    /// Checks shapes and numbers against the model.
+    pub fn validate(&self, dims: Dims, mass_count: usize) -> Result<()> {
         if let Some(u_max) = self.u_max {
             positive(Kind::Controller, "u_max", u_max)?;
         }
-        if let Law::StateFeedback { gain } = &self.law {
-            if gain.shape() != (dims.inputs, dims.states) {
-                return Err(Error::invalid(
-                    Kind::Controller,
-                    "K",
-                    format!(
-                        "expected a gain of shape ({}, {}) (inputs x states) for this model, \
-                         got ({}, {})",
-                        dims.inputs,
-                        dims.states,
-                        gain.nrows(),
-                        gain.ncols()
-                    ),
-                ));
+        match &self.law {
+            Law::Passive => {}
+            Law::StateFeedback { gain } => {
+                if gain.shape() != (dims.inputs, dims.states) {
+                    return Err(Error::invalid(
+                        Kind::Controller,
+                        "K",
+                        format!(
+                            "expected a gain of shape ({}, {}) (inputs x states) for this \
+                             model, got ({}, {})",
+                            dims.inputs,
+                            dims.states,
+                            gain.nrows(),
+                            gain.ncols()
+                        ),
+                    ));
+                }
+                all_finite(Kind::Controller, "K", gain.as_slice())?;
             }
-            all_finite(Kind::Controller, "K", gain.as_slice())?;
+            Law::ModeFeedback { gains } => check_gain_list("gains", gains, None, dims)?,
+            Law::FuzzyStateFeedback { gains, rules } => {
+                rules.validate(mass_count)?;
+                check_gain_list("gains", gains, Some(rules.rule_count()), dims)?;
+            }
+            Law::OutputFeedback { ac, acd, bc, cc, c } => {
+                let nc = ac.nrows();
+                let ny = c.nrows();
+                if nc == 0 || ny == 0 {
+                    return Err(Error::invalid(
+                        Kind::Controller,
+                        "Ac",
+                        "expected at least one controller state and one measurement",
+                    ));
+                }
+                check_matrix("Ac", ac, (nc, nc))?;
+                check_matrix("Acd", acd, (nc, nc))?;
+                check_matrix("Bc", bc, (nc, ny))?;
+                check_matrix("Cc", cc, (dims.inputs, nc))?;
+                check_matrix("C", c, (ny, dims.states))?;
+            }
+            Law::SlidingMode(sm) => {
+                sm.rules.validate(mass_count)?;
+                check_gain_list("gains", &sm.gains, Some(sm.rules.rule_count()), dims)?;
+                check_matrix("G", &sm.surface, (dims.inputs, dims.states))?;
+                positive(Kind::Controller, "lambda", sm.lambda)?;
+                positive(Kind::Controller, "eta", sm.eta)?;
+                finite(Kind::Controller, "delta0", sm.delta0)?;
+                if sm.delta0 < 0.0 {
+                    return Err(Error::invalid(
+                        Kind::Controller,
+                        "delta0",
+                        format!(
+                            "expected a non-negative initial estimate, got {}",
+                            sm.delta0
+                        ),
+                    ));
+                }
+                if let Some(phi) = sm.boundary_layer {
+                    positive(Kind::Controller, "boundary_layer", phi)?;
+                }
+            }
         }
         Ok(())
     }
 
-    /// The commanded force for state `x`, written to `u`.
-    pub fn command(&self, x: &[f64], u: &mut [f64]) {
+    /// Builds what a law needs from the plant: the sliding surface's vertex matrices
+    /// (G A_i, G B_i), with G B_i checked nonsingular (6.18).
+    pub fn prepare(&mut self, vehicle: &Vehicle, limits: &ConstraintLimits) -> Result<()> {
+        if let Law::SlidingMode(sm) = &mut self.law {
+            let nominal = vehicle.masses();
+            sm.vertices.clear();
+            for r in 0..sm.rules.rule_count() {
+                let v = vehicle.with_masses(&sm.rules.vertex_masses(r, &nominal));
+                let ss = v.state_space(limits)?;
+                let ga = &sm.surface * &ss.a;
+                let gb = &sm.surface * &ss.b;
+                let det = gb.determinant();
+                let scale: f64 = gb.iter().map(|v| v.abs()).fold(0.0, f64::max);
+                if det.abs() <= 1e-12 * scale.powi(gb.nrows() as i32) {
+                    return Err(Error::invalid(
+                        Kind::Controller,
+                        "G",
+                        format!("G B_{} is singular; (6.18) needs G B_i nonsingular", r + 1),
+                    ));
+                }
+                sm.vertices.push((ga, gb));
+            }
+        }
+        Ok(())
+    }
+
+    pub fn scratch(&self, dims: Dims) -> Scratch {
+        let rules = match &self.law {
+            Law::FuzzyStateFeedback { rules, .. } => rules.rule_count(),
+            Law::SlidingMode(sm) => sm.rules.rule_count(),
+            _ => 0,
+        };
+        Scratch {
+            h: vec![0.0; rules],
+            gain: DMatrix::zeros(dims.inputs, dims.states),
+            ga: DMatrix::zeros(dims.inputs, dims.states),
+            gb: DMatrix::zeros(dims.inputs, dims.inputs),
+            s: vec![0.0; dims.inputs],
+            tmp: vec![0.0; dims.inputs],
+        }
+    }
+
+    /// The commanded force for plant state `x` and controller state `xc`, written to `u`.
+    pub fn command(
+        &self,
+        ctx: &Context<'_>,
+        x: &[f64],
+        xc: &[f64],
+        scratch: &mut Scratch,
+        u: &mut [f64],
+    ) {
+        u.fill(0.0);
         match &self.law {
-            Law::Passive => u.fill(0.0),
-            Law::StateFeedback { gain } => {
-                u.fill(0.0);
-                mul_add(gain, x, u);
+            Law::Passive => {}
+            Law::StateFeedback { gain } => mul_add(gain, x, u),
+            Law::ModeFeedback { gains } => mul_add(&gains[ctx.mode], x, u),
+            Law::FuzzyStateFeedback { gains, rules } => {
+                rules.weights(ctx.masses, &mut scratch.h);
+                blend(&scratch.h, gains, &mut scratch.gain);
+                mul_add(&scratch.gain, x, u);
+            }
+            Law::OutputFeedback { cc, .. } => mul_add(cc, xc, u),
+            Law::SlidingMode(sm) => {
+                sm.rules.weights(ctx.masses, &mut scratch.h);
+                blend(&scratch.h, &sm.gains, &mut scratch.gain);
+                mul_add(&scratch.gain, x, u);
+                let n_u = u.len();
+                sliding_variable(&sm.surface, x, &xc[..n_u], &mut scratch.s);
+                let rho = sm.lambda + xc[n_u] * norm(x); // rho_hat of (6.17)
+                for (ui, si) in u.iter_mut().zip(&scratch.s) {
+                    let switching = match sm.boundary_layer {
+                        None => signum(*si),
+                        Some(phi) => (si / phi).clamp(-1.0, 1.0),
+                    };
+                    *ui -= rho * switching;
+                }
             }
         }
         if let Some(limit) = self.u_max {
@@ -75,11 +328,100 @@ impl Controller {
             }
         }
     }
+
+    /// Controller state derivative; `xc_delayed` holds x_c(t - d(t)) for laws that read it.
+    pub fn state_derivative(
+        &self,
+        ctx: &Context<'_>,
+        x: &[f64],
+        xc: &[f64],
+        xc_delayed: &[f64],
+        scratch: &mut Scratch,
+        dxc: &mut [f64],
+    ) {
+        match &self.law {
+            Law::OutputFeedback { ac, acd, bc, c, .. } => {
+                // y = C x into the scratch of the controller derivative: dxc = Bc C x + ...
+                dxc.fill(0.0);
+                mul_add(ac, xc, dxc);
+                mul_add(acd, xc_delayed, dxc);
+                // Bc (C x) without a temporary: column j of Bc times (C x)_j
+                for (j, bc_col) in bc.as_slice().chunks_exact(bc.nrows()).enumerate() {
+                    let yj: f64 = (0..c.ncols()).map(|k| c[(j, k)] * x[k]).sum();
+                    for (d, b) in dxc.iter_mut().zip(bc_col) {
+                        *d += b * yj;
+                    }
+                }
+            }
+            Law::SlidingMode(sm) => {
+                let n_u = sm.surface.nrows();
+                // the blended gain is left in scratch by `command` at the same stage
+                sm.rules.weights(ctx.masses, &mut scratch.h);
+                blend(&scratch.h, &sm.gains, &mut scratch.gain);
+                scratch.ga.fill(0.0);
+                scratch.gb.fill(0.0);
+                for (h, (ga, gb)) in scratch.h.iter().zip(&sm.vertices) {
+                    axpy(*h, ga, &mut scratch.ga);
+                    axpy(*h, gb, &mut scratch.gb);
+                }
+                // sigma' = (G A(h) + G B(h) K(h)) x
+                let sigma_dot = &mut dxc[..n_u];
+                sigma_dot.fill(0.0);
+                mul_add(&scratch.ga, x, sigma_dot);
+                scratch.tmp.fill(0.0);
+                mul_add(&scratch.gain, x, &mut scratch.tmp);
+                mul_add(&scratch.gb, &scratch.tmp, sigma_dot);
+                sliding_variable(&sm.surface, x, &xc[..n_u], &mut scratch.s);
+                dxc[n_u] = sm.eta * norm(&scratch.s) * norm(x);
+            }
+            _ => {}
+        }
+    }
+}
+
+/// s = G x - sigma.
+fn sliding_variable(g: &DMatrix<f64>, x: &[f64], sigma: &[f64], s: &mut [f64]) {
+    for (si, sg) in s.iter_mut().zip(sigma) {
+        *si = -sg;
+    }
+    mul_add(g, x, s);
+}
+
+fn signum(v: f64) -> f64 {
+    if v > 0.0 {
+        1.0
+    } else if v < 0.0 {
+        -1.0
+    } else {
+        0.0
+    }
+}
+
+fn norm(v: &[f64]) -> f64 {
+    v.iter().map(|a| a * a).sum::<f64>().sqrt()
+}
+
+/// out = sum_j h_j K_j.
+fn blend(h: &[f64], gains: &[DMatrix<f64>], out: &mut DMatrix<f64>) {
+    out.fill(0.0);
+    for (hj, k) in h.iter().zip(gains) {
+        axpy(*hj, k, out);
+    }
+}
+
+/// out += a M.
+fn axpy(a: f64, m: &DMatrix<f64>, out: &mut DMatrix<f64>) {
+    for (o, v) in out.as_mut_slice().iter_mut().zip(m.as_slice()) {
+        *o += a * v;
+    }
 }
 
 /// out += M v, column by column (nalgebra stores column-major), allocation-free.
 pub(crate) fn mul_add(m: &DMatrix<f64>, v: &[f64], out: &mut [f64]) {
     let rows = m.nrows();
+    if rows == 0 {
+        return;
+    }
     for (col, vj) in m.as_slice().chunks_exact(rows).zip(v) {
         for (o, mij) in out.iter_mut().zip(col) {
             *o += mij * vj;
@@ -92,26 +434,50 @@ mod tests {
     use super::*;
     use crate::model::QuarterCar;
 
+    fn ctx() -> Context<'static> {
+        Context {
+            masses: &[973.0, 114.0],
+            mode: 0,
+        }
+    }
+
     #[test]
     fn state_feedback_saturates() {
         let k = DMatrix::from_row_slice(1, 4, &[1000.0, 0.0, 0.0, 0.0]);
         let c = Controller::state_feedback(k, Some(1500.0));
-        c.validate(QuarterCar::DIMS).unwrap();
+        c.validate(QuarterCar::DIMS, 2).unwrap();
+        let mut scratch = c.scratch(QuarterCar::DIMS);
         let mut u = [0.0];
-        c.command(&[1.0, 0.0, 0.0, 0.0], &mut u);
+        c.command(&ctx(), &[1.0, 0.0, 0.0, 0.0], &[], &mut scratch, &mut u);
         assert_eq!(u[0], 1000.0);
-        c.command(&[-2.0, 0.0, 0.0, 0.0], &mut u);
+        c.command(&ctx(), &[-2.0, 0.0, 0.0, 0.0], &[], &mut scratch, &mut u);
         assert_eq!(u[0], -1500.0);
     }
 
     #[test]
     fn wrong_gain_shape_names_k() {
         let c = Controller::state_feedback(DMatrix::zeros(4, 1), None);
-        let e = c.validate(QuarterCar::DIMS).unwrap_err();
+        let e = c.validate(QuarterCar::DIMS, 2).unwrap_err();
         assert!(
             e.to_string()
                 .starts_with("K: expected a gain of shape (1, 4)"),
             "{e}"
         );
+    }
+
+    #[test]
+    fn output_feedback_shapes_are_checked() {
+        let c = Controller {
+            law: Law::OutputFeedback {
+                ac: DMatrix::zeros(4, 4),
+                acd: DMatrix::zeros(4, 4),
+                bc: DMatrix::zeros(4, 1),
+                cc: DMatrix::zeros(1, 4),
+                c: DMatrix::zeros(1, 3),
+            },
+            u_max: None,
+        };
+        let e = c.validate(QuarterCar::DIMS, 2).unwrap_err();
+        assert!(e.to_string().starts_with("C: expected shape (1, 4)"), "{e}");
     }
 }

@@ -8,6 +8,8 @@
 pub mod control;
 pub mod delay;
 pub mod error;
+pub mod fault;
+pub mod fuzzy;
 pub mod model;
 pub mod road;
 pub mod schedule;

@@ -31,6 +31,22 @@ impl Schedule {
         }
     }
 
+    /// The smallest and largest value the schedule takes.
+    pub fn range(&self) -> (f64, f64) {
+        match self {
+            Schedule::Constant(m) => (*m, *m),
+            Schedule::Sinusoid {
+                offset, amplitude, ..
+            } => (offset - amplitude.abs(), offset + amplitude.abs()),
+            Schedule::Samples(s) => s
+                .values()
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+                    (lo.min(*v), hi.max(*v))
+                }),
+        }
+    }
+
     pub fn is_constant(&self) -> bool {
         matches!(self, Schedule::Constant(_))
     }

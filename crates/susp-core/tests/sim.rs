@@ -29,6 +29,8 @@ fn bump_spec(dt: f64, controller: Controller) -> RunSpec {
         },
         delay: DelayProfile::None,
         delay_bound: None,
+        faults: None,
+        actuator_nonlinearity: None,
         settings: Settings {
             duration: 2.4,
             dt,
@@ -165,6 +167,8 @@ fn random_spec(seed: u64) -> RunSpec {
             absolute: true,
         },
         delay_bound: None,
+        faults: None,
+        actuator_nonlinearity: None,
         settings: Settings {
             duration: 5.0,
             record_every: 10,

@@ -9,8 +9,10 @@ use numpy::{PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use susp_core::control::{Controller, Law};
+use susp_core::control::{Controller, Law, SlidingMode};
 use susp_core::delay::DelayProfile;
+use susp_core::fault::{FaultSpec, Realisation};
+use susp_core::fuzzy::{Premise, RuleBase};
 use susp_core::model::{ConstraintLimits, FullCar, HalfCar, QuarterCar, TyreRows, Vehicle};
 use susp_core::road::{NoiseScaling, RoadProfile};
 use susp_core::schedule::Schedule;
@@ -180,6 +182,29 @@ pub(crate) fn plant<'py>(
     Ok(spec)
 }
 
+fn matrices<'py>(d: &Bound<'py, PyDict>, key: &str) -> PyResult<Vec<DMatrix<f64>>> {
+    let list: Vec<PyReadonlyArray2<'py, f64>> = get(d, key)?;
+    Ok(list
+        .iter()
+        .map(|a| {
+            let v = a.as_array();
+            DMatrix::from_fn(v.nrows(), v.ncols(), |i, j| v[[i, j]])
+        })
+        .collect())
+}
+
+fn rule_base(d: &Bound<'_, PyDict>) -> PyResult<RuleBase> {
+    let premises: Vec<(usize, f64, f64)> = get(d, "premises")?;
+    Ok(RuleBase {
+        premises: premises
+            .into_iter()
+            .map(|(mass, min, max)| Premise { mass, min, max })
+            .collect(),
+        rules: get(d, "rules")?,
+        clamp: get(d, "clamp")?,
+    })
+}
+
 fn controller(d: &Bound<'_, PyDict>) -> PyResult<Controller> {
     let kind: String = get(d, "kind")?;
     let law = match kind.as_str() {
@@ -187,6 +212,30 @@ fn controller(d: &Bound<'_, PyDict>) -> PyResult<Controller> {
         "state_feedback" => Law::StateFeedback {
             gain: matrix(d, "K")?,
         },
+        "mode_feedback" => Law::ModeFeedback {
+            gains: matrices(d, "gains")?,
+        },
+        "fuzzy_state_feedback" => Law::FuzzyStateFeedback {
+            gains: matrices(d, "gains")?,
+            rules: rule_base(d)?,
+        },
+        "output_feedback" => Law::OutputFeedback {
+            ac: matrix(d, "Ac")?,
+            acd: matrix(d, "Acd")?,
+            bc: matrix(d, "Bc")?,
+            cc: matrix(d, "Cc")?,
+            c: matrix(d, "C")?,
+        },
+        "sliding_mode" => Law::SlidingMode(Box::new(SlidingMode {
+            gains: matrices(d, "gains")?,
+            rules: rule_base(d)?,
+            surface: matrix(d, "G")?,
+            lambda: get(d, "lambda")?,
+            eta: get(d, "eta")?,
+            delta0: get(d, "delta0")?,
+            boundary_layer: opt(d, "boundary_layer")?,
+            vertices: Vec::new(),
+        })),
         other => {
             return Err(PyTypeError::new_err(format!(
                 "unknown controller kind '{other}'"
@@ -196,6 +245,31 @@ fn controller(d: &Bound<'_, PyDict>) -> PyResult<Controller> {
     Ok(Controller {
         law,
         u_max: opt(d, "u_max")?,
+    })
+}
+
+pub(crate) fn faults(d: &Bound<'_, PyDict>) -> PyResult<FaultSpec> {
+    let kind: String = get(d, "realisation")?;
+    let realisation = match kind.as_str() {
+        "constant" => Realisation::Constant {
+            fraction: get(d, "fraction")?,
+        },
+        "uniform" => Realisation::UniformPerSojourn,
+        "sinusoid" => Realisation::Sinusoid {
+            omega: get(d, "omega")?,
+        },
+        other => {
+            return Err(PyTypeError::new_err(format!(
+                "unknown effectiveness realisation '{other}'"
+            )))
+        }
+    };
+    Ok(FaultSpec {
+        generator: matrix(d, "generator")?,
+        bounds: get(d, "modes")?,
+        initial_mode: get(d, "initial_mode")?,
+        seed: get(d, "seed")?,
+        realisation,
     })
 }
 
@@ -286,6 +360,14 @@ pub(crate) fn run_spec(d: &Bound<'_, PyDict>) -> PyResult<RunSpec> {
         road: road(&dict(d, "road")?)?,
         delay: delay(py, &delay_spec)?,
         delay_bound: opt(&delay_spec, "bound")?,
+        faults: match d.get_item("faults")? {
+            Some(f) if !f.is_none() => Some(faults(&dict(d, "faults")?)?),
+            _ => None,
+        },
+        actuator_nonlinearity: match d.get_item("actuator_nonlinearity")? {
+            Some(g) if !g.is_none() => Some(matrix(d, "actuator_nonlinearity")?),
+            _ => None,
+        },
         settings: settings(&dict(d, "settings")?)?,
     })
 }

@@ -160,7 +160,7 @@ fn check_limits(spec: &Bound<'_, PyDict>) -> PyResult<()> {
 }
 
 fn output_dict<'py>(py: Python<'py>, out: SimOutput) -> PyResult<Bound<'py, PyDict>> {
-    let [n, nz1, nz2, nu, nw] = out.sizes;
+    let [n, nz1, nz2, nu, nw, nc] = out.sizes;
     let tr = out.trace;
     let rows = tr.t.len();
     let d = PyDict::new(py);
@@ -172,9 +172,12 @@ fn output_dict<'py>(py: Python<'py>, out: SimOutput) -> PyResult<Bound<'py, PyDi
         ("u", tr.u, nu),
         ("u_applied", tr.u_applied, nu),
         ("w", tr.w, nw),
+        ("xc", tr.xc, nc),
     ] {
         d.set_item(name, PyArray1::from_vec(py, data).reshape([rows, width])?)?;
     }
+    d.set_item("mode", PyArray1::from_vec(py, tr.mode))?;
+    d.set_item("effectiveness", PyArray1::from_vec(py, tr.effectiveness))?;
     let ch = &out.stats.channels;
     let stats = PyDict::new(py);
     stats.set_item(
@@ -306,6 +309,26 @@ fn simulate_batch<'py>(
     Ok(out)
 }
 
+/// Jump times and modes of a Markov fault path over [0, duration] (first entry: t = 0).
+#[pyfunction]
+fn sample_markov_path<'py>(
+    py: Python<'py>,
+    spec: &Bound<'py, PyDict>,
+    duration: f64,
+) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
+    let f = convert::faults(spec)?;
+    let path = guarded(|| {
+        susp_core::fault::sample_path(f.generator.clone(), f.initial_mode, f.seed, duration)
+    })?
+    .map_err(|e| to_py(py, e))?;
+    let times: Vec<f64> = path.iter().map(|p| p.0).collect();
+    let modes: Vec<u32> = path.iter().map(|p| p.1 as u32).collect();
+    Ok((
+        PyArray1::from_vec(py, times).into_any(),
+        PyArray1::from_vec(py, modes).into_any(),
+    ))
+}
+
 /// The seed of run `index` of a batch whose road has seed `seed`.
 #[pyfunction]
 fn derive_seed(seed: u64, index: u64) -> u64 {
@@ -326,6 +349,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(simulate_batch, m)?)?;
     m.add_function(wrap_pyfunction!(derive_seed, m)?)?;
+    m.add_function(wrap_pyfunction!(sample_markov_path, m)?)?;
     m.add_function(wrap_pyfunction!(iso8608_roughness, m)?)?;
     m.add("N0", susp_core::road::N0)?;
     m.add("GRAVITY", susp_core::model::GRAVITY)?;

@@ -1,0 +1,191 @@
+//! The closed-loop simulator: fixed-step RK4 of plant + road + actuator delay + controller,
+//! decimated traces, streaming statistics and parallel batches.
+//!
+//! Per internal step h the loop evaluates the road at t, t + h/2, t + h, the commanded force
+//! u = law(x) at every RK4 stage, and the applied force u(t - d(t)) from the history of past
+//! commands (linear interpolation). Without delay the applied force is the stage command, so the
+//! scheme is RK4 of the continuous closed loop.
+
+mod plant;
+mod stepper;
+
+pub use stepper::Simulation;
+
+use crate::control::Controller;
+use crate::delay::DelayProfile;
+use crate::error::{Error, Kind, Result};
+use crate::fault::FaultSpec;
+use crate::model::{ConstraintLimits, Vehicle};
+use crate::road::RoadProfile;
+use crate::schedule::Schedule;
+use nalgebra::DMatrix;
+use rayon::prelude::*;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+
+/// A vehicle with optional mass schedules and the limits that normalise z2.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlantSpec {
+    pub vehicle: Vehicle,
+    /// One schedule per `vehicle.mass_names()`, or empty for constant masses.
+    pub masses: Vec<Schedule>,
+    pub limits: ConstraintLimits,
+}
+
+impl PlantSpec {
+    pub fn new(vehicle: Vehicle, limits: ConstraintLimits) -> Self {
+        PlantSpec {
+            vehicle,
+            masses: Vec::new(),
+            limits,
+        }
+    }
+}
+
+/// Integration and recording settings.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Settings {
+    /// Simulated time, s.
+    pub duration: f64,
+    /// Output step, s: traces and statistics are taken on this grid.
+    pub dt: f64,
+    /// RK4 steps per output step (internal step h = dt / substeps).
+    pub substeps: usize,
+    /// Store every `record_every`-th output sample; 0 stores no trace (statistics only).
+    pub record_every: usize,
+    /// Initial state (zero when None).
+    pub x0: Option<Vec<f64>>,
+    /// A state whose magnitude exceeds this ends the run with `Error::Diverged`.
+    pub divergence_limit: f64,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Settings {
+            duration: 10.0,
+            dt: 1e-3,
+            substeps: 1,
+            record_every: 1,
+            x0: None,
+            divergence_limit: 1e6,
+        }
+    }
+}
+
+/// Everything one run needs, as plain data.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunSpec {
+    pub plant: PlantSpec,
+    pub controller: Controller,
+    pub road: RoadProfile,
+    pub delay: DelayProfile,
+    /// Bound of the delay buffer, s (the delay's own maximum when None).
+    pub delay_bound: Option<f64>,
+    /// Actuator faults u_f = m_a(t) u (Chapters 4, 5); none when None.
+    pub faults: Option<FaultSpec>,
+    /// A linear actuator nonlinearity g(x) = Gamma x added to the applied force (Chapter 6's
+    /// g(x) = [0.5 x1, 0.5 x2]), shape (inputs, states).
+    pub actuator_nonlinearity: Option<DMatrix<f64>>,
+    pub settings: Settings,
+}
+
+/// Recorded samples, row-major (one row per stored time).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Trace {
+    pub t: Vec<f64>,
+    pub x: Vec<f64>,
+    pub z1: Vec<f64>,
+    pub z2: Vec<f64>,
+    /// Commanded force.
+    pub u: Vec<f64>,
+    /// Force the actuator applies, u(t - d(t)).
+    pub u_applied: Vec<f64>,
+    /// Disturbance w as the model takes it (road velocity, or displacement for the full car).
+    pub w: Vec<f64>,
+    /// Controller states (output feedback: x_c; sliding mode: [sigma, delta_hat]).
+    pub xc: Vec<f64>,
+    /// Fault mode index and actuator effectiveness m_a (mode 0, m_a = 1 without faults).
+    pub mode: Vec<u32>,
+    pub effectiveness: Vec<f64>,
+}
+
+/// Streaming statistics of one channel over the output grid.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ChannelStats {
+    /// Trapezoidal integral of the square, so RMS = sqrt(integral / duration).
+    pub integral_sq: f64,
+    /// Trapezoidal integral, so mean = integral / duration.
+    pub integral: f64,
+    /// Largest magnitude and the time it occurred.
+    pub peak: f64,
+    pub peak_time: f64,
+}
+
+/// Statistics of every output channel, in the order x, z1, z2, u, u_applied, w.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Stats {
+    pub channels: Vec<ChannelStats>,
+    pub duration: f64,
+}
+
+impl Stats {
+    pub fn rms(&self, channel: usize) -> f64 {
+        (self.channels[channel].integral_sq / self.duration).sqrt()
+    }
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct SimOutput {
+    pub trace: Trace,
+    pub stats: Stats,
+    /// Sizes of x, z1, z2, u, w, xc (to split the flat rows and the channels).
+    pub sizes: [usize; 6],
+}
+
+/// Runs one simulation to the end.
+pub fn run(spec: &RunSpec) -> Result<SimOutput> {
+    let mut sim = Simulation::new(spec)?;
+    sim.advance(u64::MAX)?;
+    Ok(sim.finish())
+}
+
+/// Output steps per chunk between progress reports and cancellation checks.
+const CHUNK: u64 = 1 << 16;
+
+/// Runs independent simulations in parallel on `threads` threads (all cores when 0). Every
+/// run is deterministic on its own, so results do not depend on the thread count; `finished`
+/// counts completed runs and `cancel` stops the batch between chunks.
+pub fn run_batch(
+    specs: &[RunSpec],
+    threads: usize,
+    finished: &AtomicUsize,
+    cancel: &AtomicBool,
+) -> Vec<Result<SimOutput>> {
+    let job = || {
+        specs
+            .par_iter()
+            .map(|spec| {
+                let mut sim = Simulation::new(spec)?;
+                while !sim.is_finished() {
+                    if cancel.load(Ordering::Relaxed) {
+                        return Err(Error::Cancelled);
+                    }
+                    sim.advance(CHUNK)?;
+                }
+                let out = sim.finish();
+                finished.fetch_add(1, Ordering::Relaxed);
+                Ok(out)
+            })
+            .collect()
+    };
+    match rayon::ThreadPoolBuilder::new().num_threads(threads).build() {
+        Ok(pool) => pool.install(job),
+        Err(e) => vec![
+            Err(Error::invalid(
+                Kind::Settings,
+                "threads",
+                format!("could not start the thread pool: {e}"),
+            ));
+            specs.len()
+        ],
+    }
+}

@@ -1,0 +1,92 @@
+//! The plant as the stepper sees it: matrices re-evaluated at each stage when a mass follows a
+//! schedule, and the current masses (the fuzzy laws' premise variables).
+
+use super::{PlantSpec, Settings};
+use crate::error::{Error, Kind, Result};
+use crate::model::{ConstraintLimits, StateSpace, Vehicle};
+use crate::schedule::Schedule;
+
+#[derive(Debug, Clone)]
+pub(super) struct Plant {
+    pub vehicle: Vehicle,
+    schedules: Vec<Schedule>,
+    limits: ConstraintLimits,
+    pub ss: StateSpace,
+    masses: [f64; 3],
+    mass_count: usize,
+}
+
+impl Plant {
+    pub fn new(spec: &PlantSpec, settings: &Settings) -> Result<Self> {
+        let vehicle = spec.vehicle;
+        let names = vehicle.mass_names();
+        let ss = vehicle.state_space(&spec.limits)?;
+        let mut schedules = Vec::new();
+        if !spec.masses.is_empty() {
+            if spec.masses.len() != names.len() {
+                return Err(Error::invalid(
+                    Kind::Model,
+                    "masses",
+                    format!(
+                        "expected {} schedules ({}), got {}",
+                        names.len(),
+                        names.join(", "),
+                        spec.masses.len()
+                    ),
+                ));
+            }
+            for (s, name) in spec.masses.iter().zip(names) {
+                s.validate(name, settings.duration, 0.5 * settings.dt)?;
+            }
+            if spec.masses.iter().any(|s| !s.is_constant()) {
+                schedules = spec.masses.clone();
+            }
+        }
+        let mass_count = names.len();
+        let mut plant = Plant {
+            vehicle,
+            schedules,
+            limits: spec.limits,
+            ss,
+            masses: [0.0; 3],
+            mass_count,
+        };
+        if !spec.masses.is_empty() {
+            let start: Vec<f64> = spec.masses.iter().map(|s| s.value(0.0)).collect();
+            plant.vehicle = vehicle.with_masses(&start);
+            plant.vehicle.fill(&plant.limits, &mut plant.ss);
+        }
+        plant.masses[..mass_count].copy_from_slice(&plant.vehicle.masses());
+        Ok(plant)
+    }
+
+    /// Smallest and largest value of each schedulable mass over the run.
+    pub fn mass_ranges(spec: &PlantSpec) -> Vec<(f64, f64)> {
+        if spec.masses.is_empty() {
+            spec.vehicle.masses().iter().map(|m| (*m, *m)).collect()
+        } else {
+            spec.masses.iter().map(Schedule::range).collect()
+        }
+    }
+
+    /// Re-evaluates the matrices at time t when a mass follows a schedule.
+    pub fn at(&mut self, t: f64) {
+        if self.schedules.is_empty() {
+            return;
+        }
+        for (m, s) in self.masses.iter_mut().zip(&self.schedules) {
+            *m = s.value(t);
+        }
+        self.vehicle = self.vehicle.with_masses(&self.masses[..self.mass_count]);
+        self.vehicle.fill(&self.limits, &mut self.ss);
+    }
+
+    /// The masses at the last evaluated time, in `Vehicle::mass_names` order.
+    pub fn masses(&self) -> &[f64] {
+        &self.masses[..self.mass_count]
+    }
+
+    pub fn limits(&self) -> &ConstraintLimits {
+        &self.limits
+    }
+}

@@ -1,0 +1,477 @@
+//! One closed-loop run: RK4 of the plant state and the controller state together.
+//!
+//! At every stage the law commands u from the stage state; the delay line (commands and, for
+//! output feedback, the controller state) is read at t - d(t); the actuator applies
+//! u_f = m_a(t) u(t - d(t)) (+ g(x) when an actuator nonlinearity is given).
+
+use super::plant::Plant;
+use super::{ChannelStats, RunSpec, Settings, SimOutput, Stats, Trace};
+use crate::control::{mul_add, Context, Controller, Scratch};
+use crate::delay::{ControlHistory, Delay};
+use crate::error::{all_finite, positive, Error, Kind, Result};
+use crate::fault::FaultProcess;
+use crate::model::Disturbance;
+use crate::road::RoadState;
+use nalgebra::DMatrix;
+
+/// One closed-loop run, advanced in chunks (so callers can report progress or stop it).
+pub struct Simulation {
+    plant: Plant,
+    controller: Controller,
+    scratch: Scratch,
+    road: RoadState,
+    delay: Delay,
+    history: ControlHistory,
+    faults: Option<FaultProcess>,
+    nonlinearity: Option<DMatrix<f64>>,
+    settings: Settings,
+    state_names: &'static [&'static str],
+    disturbance: Disturbance,
+    h: f64,
+    /// Output steps to take, and taken so far.
+    total: u64,
+    done: u64,
+    /// Sizes of x, z1, z2, u, w, xc.
+    sizes: [usize; 6],
+    /// Controller states kept in the delay line.
+    delayed_states: usize,
+    x: Vec<f64>,
+    xc: Vec<f64>,
+    stage_x: Vec<f64>,
+    stage_xc: Vec<f64>,
+    k: [Vec<f64>; 4],
+    kc: [Vec<f64>; 4],
+    /// [commanded u, delayed controller states] at the stage, and the same read at t - d(t).
+    line_now: Vec<f64>,
+    line_delayed: Vec<f64>,
+    u_applied: Vec<f64>,
+    plant_input: Vec<f64>,
+    mode: usize,
+    effectiveness: f64,
+    /// Output sample at the current step start: [x, z1, z2, u, u_applied, w].
+    sample: Vec<f64>,
+    first_sample: Vec<f64>,
+    stats: Vec<ChannelStats>,
+    trace: Trace,
+}
+
+fn check_settings(s: &Settings) -> Result<u64> {
+    positive(Kind::Settings, "duration", s.duration)?;
+    positive(Kind::Settings, "dt", s.dt)?;
+    positive(Kind::Settings, "divergence_limit", s.divergence_limit)?;
+    if s.substeps == 0 {
+        return Err(Error::invalid(
+            Kind::Settings,
+            "substeps",
+            "expected at least one RK4 step per output step",
+        ));
+    }
+    let steps = s.duration / s.dt;
+    let total = steps.round();
+    if (steps - total).abs() > 1e-6 * steps.max(1.0) || total < 1.0 {
+        return Err(Error::invalid(
+            Kind::Settings,
+            "duration",
+            format!(
+                "expected a whole number (at least one) of output steps dt = {} s, got \
+                 duration / dt = {steps}",
+                s.dt
+            ),
+        ));
+    }
+    if total > 1e12 {
+        return Err(Error::invalid(
+            Kind::Settings,
+            "duration",
+            "more than 1e12 output steps",
+        ));
+    }
+    Ok(total as u64)
+}
+
+impl Simulation {
+    pub fn new(spec: &RunSpec) -> Result<Self> {
+        let s = &spec.settings;
+        let total = check_settings(s)?;
+        let plant = Plant::new(&spec.plant, s)?;
+        let vehicle = spec.plant.vehicle;
+        let dims = vehicle.dims();
+        let mut controller = spec.controller.clone();
+        controller.validate(dims, vehicle.mass_names().len())?;
+        check_premise_ranges(&controller, &Plant::mass_ranges(&spec.plant))?;
+        controller.prepare(&plant.vehicle, plant.limits())?;
+        let faults = match &spec.faults {
+            Some(f) => Some(FaultProcess::new(f)?),
+            None => None,
+        };
+        match (controller.modes(), &faults) {
+            (Some(_), None) => {
+                return Err(Error::invalid(
+                    Kind::Controller,
+                    "faults",
+                    "a mode-dependent law needs a fault process (faults=MarkovFaults(...))",
+                ))
+            }
+            (Some(n), Some(f)) if n != f.modes() => {
+                return Err(Error::invalid(
+                    Kind::Controller,
+                    "gains",
+                    format!("expected one gain per fault mode ({}), got {n}", f.modes()),
+                ))
+            }
+            _ => {}
+        }
+        let nonlinearity = match &spec.actuator_nonlinearity {
+            None => None,
+            Some(g) => {
+                if g.shape() != (dims.inputs, dims.states) {
+                    return Err(Error::invalid(
+                        Kind::Controller,
+                        "actuator_nonlinearity",
+                        format!(
+                            "expected a matrix of shape ({}, {}) (g(x) = Gamma x), got ({}, {})",
+                            dims.inputs,
+                            dims.states,
+                            g.nrows(),
+                            g.ncols()
+                        ),
+                    ));
+                }
+                all_finite(Kind::Controller, "actuator_nonlinearity", g.as_slice())?;
+                Some(g.clone())
+            }
+        };
+        let h = s.dt / s.substeps as f64;
+        let road = RoadState::new(&spec.road, &vehicle.wheels(), h)?;
+        let delay = Delay::new(spec.delay.clone(), spec.delay_bound, s.duration, s.dt)?;
+        let delayed_states = controller.delayed_states();
+        let line = dims.inputs + delayed_states;
+        // a delay beyond the run only ever reads the zero history before t = 0
+        let history = ControlHistory::new(line, h, delay.bound.min(s.duration + h));
+        let n = dims.states;
+        let x = match &s.x0 {
+            None => vec![0.0; n],
+            Some(x0) => {
+                if x0.len() != n {
+                    return Err(Error::invalid(
+                        Kind::Settings,
+                        "x0",
+                        format!("expected {n} initial states, got {}", x0.len()),
+                    ));
+                }
+                all_finite(Kind::Settings, "x0", x0)?;
+                x0.clone()
+            }
+        };
+        let nc = controller.states();
+        let mut xc = vec![0.0; nc];
+        controller.initial_state(&mut xc);
+        let sizes = [
+            n,
+            dims.performance,
+            dims.constraints,
+            dims.inputs,
+            dims.disturbances,
+            nc,
+        ];
+        let width = n + dims.performance + dims.constraints + 2 * dims.inputs + dims.disturbances;
+        let mut trace = Trace::default();
+        if s.record_every > 0 {
+            let rows = (total / s.record_every as u64 + 1) as usize;
+            trace.t.reserve_exact(rows);
+            trace.x.reserve_exact(rows * n);
+            trace.z1.reserve_exact(rows * dims.performance);
+            trace.z2.reserve_exact(rows * dims.constraints);
+            trace.u.reserve_exact(rows * dims.inputs);
+            trace.u_applied.reserve_exact(rows * dims.inputs);
+            trace.w.reserve_exact(rows * dims.disturbances);
+            trace.xc.reserve_exact(rows * nc);
+            trace.mode.reserve_exact(rows);
+            trace.effectiveness.reserve_exact(rows);
+        }
+        let scratch = controller.scratch(dims);
+        Ok(Simulation {
+            plant,
+            scratch,
+            controller,
+            road,
+            delay,
+            history,
+            faults,
+            nonlinearity,
+            settings: s.clone(),
+            state_names: vehicle.state_names(),
+            disturbance: vehicle.disturbance(),
+            h,
+            total,
+            done: 0,
+            sizes,
+            delayed_states,
+            stage_x: vec![0.0; n],
+            stage_xc: vec![0.0; nc],
+            k: std::array::from_fn(|_| vec![0.0; n]),
+            kc: std::array::from_fn(|_| vec![0.0; nc]),
+            x,
+            xc,
+            line_now: vec![0.0; line],
+            line_delayed: vec![0.0; line],
+            u_applied: vec![0.0; dims.inputs],
+            plant_input: vec![0.0; dims.inputs],
+            mode: 0,
+            effectiveness: 1.0,
+            sample: vec![0.0; width],
+            first_sample: vec![0.0; width],
+            stats: vec![ChannelStats::default(); width],
+            trace,
+        })
+    }
+
+    /// Output steps of the whole run.
+    pub fn total_steps(&self) -> u64 {
+        self.total
+    }
+
+    pub fn steps_done(&self) -> u64 {
+        self.done
+    }
+
+    pub fn is_finished(&self) -> bool {
+        self.done == self.total
+    }
+
+    /// Derivatives of the plant and controller states at stage time t (stage 0, 1, 2 = t_k,
+    /// t_k + h/2, t_k + h), from the current state or the stage state, into slot `slot`.
+    fn derivative(&mut self, t: f64, stage: usize, use_stage: bool, slot: usize) {
+        self.plant.at(t);
+        if let Some(f) = &mut self.faults {
+            (self.mode, self.effectiveness) = f.at(t);
+        }
+        let (x, xc) = if use_stage {
+            (&self.stage_x, &self.stage_xc)
+        } else {
+            (&self.x, &self.xc)
+        };
+        let ctx = Context {
+            masses: self.plant.masses(),
+            mode: self.mode,
+        };
+        let n_u = self.u_applied.len();
+        self.controller
+            .command(&ctx, x, xc, &mut self.scratch, &mut self.line_now[..n_u]);
+        self.line_now[n_u..].copy_from_slice(&xc[..self.delayed_states]);
+        let tau = t - self.delay.profile.at(t);
+        self.history
+            .read(tau, t, &self.line_now, &mut self.line_delayed);
+        for (ua, ud) in self.u_applied.iter_mut().zip(&self.line_delayed) {
+            *ua = self.effectiveness * ud;
+        }
+        self.plant_input.copy_from_slice(&self.u_applied);
+        if let Some(g) = &self.nonlinearity {
+            mul_add(g, x, &mut self.plant_input);
+        }
+        let w = match self.disturbance {
+            Disturbance::RoadVelocity => self.road.velocity(stage),
+            Disturbance::RoadDisplacement => self.road.displacement(stage),
+        };
+        let ss = &self.plant.ss;
+        let out = &mut self.k[slot];
+        out.fill(0.0);
+        mul_add(&ss.a, x, out);
+        mul_add(&ss.b, &self.plant_input, out);
+        mul_add(&ss.b1, w, out);
+        self.controller.state_derivative(
+            &ctx,
+            x,
+            xc,
+            &self.line_delayed[n_u..],
+            &mut self.scratch,
+            &mut self.kc[slot],
+        );
+    }
+
+    /// Fills `sample` with the outputs at the step start (after stage 0 was evaluated).
+    fn take_sample(&mut self) {
+        let [n, nz1, nz2, nu, nw, _] = self.sizes;
+        let ss = &self.plant.ss;
+        let w = match self.disturbance {
+            Disturbance::RoadVelocity => self.road.velocity(0),
+            Disturbance::RoadDisplacement => self.road.displacement(0),
+        };
+        let (xs, rest) = self.sample.split_at_mut(n);
+        let (z1, rest) = rest.split_at_mut(nz1);
+        let (z2, rest) = rest.split_at_mut(nz2);
+        let (u, rest) = rest.split_at_mut(nu);
+        let (ua, ws) = rest.split_at_mut(nu);
+        debug_assert_eq!(ws.len(), nw);
+        xs.copy_from_slice(&self.x);
+        z1.fill(0.0);
+        mul_add(&ss.c1, &self.x, z1);
+        mul_add(&ss.d1, &self.plant_input, z1);
+        z2.fill(0.0);
+        mul_add(&ss.c2, &self.x, z2);
+        mul_add(&ss.d2, w, z2);
+        u.copy_from_slice(&self.line_now[..nu]);
+        ua.copy_from_slice(&self.u_applied);
+        ws.copy_from_slice(w);
+    }
+
+    /// Accumulates the current sample into the statistics and the trace (output index j).
+    fn record(&mut self, j: u64) {
+        let t = j as f64 * self.settings.dt;
+        let dt = self.settings.dt;
+        if j == 0 {
+            self.first_sample.copy_from_slice(&self.sample);
+        }
+        for (c, v) in self.stats.iter_mut().zip(&self.sample) {
+            c.integral_sq += v * v * dt;
+            c.integral += v * dt;
+            if v.abs() > c.peak {
+                c.peak = v.abs();
+                c.peak_time = t;
+            }
+        }
+        let every = self.settings.record_every as u64;
+        if every > 0 && j.is_multiple_of(every) {
+            let [n, nz1, nz2, nu, _, _] = self.sizes;
+            let s = &self.sample;
+            let tr = &mut self.trace;
+            tr.t.push(t);
+            tr.x.extend_from_slice(&s[..n]);
+            tr.z1.extend_from_slice(&s[n..n + nz1]);
+            tr.z2.extend_from_slice(&s[n + nz1..n + nz1 + nz2]);
+            let o = n + nz1 + nz2;
+            tr.u.extend_from_slice(&s[o..o + nu]);
+            tr.u_applied.extend_from_slice(&s[o + nu..o + 2 * nu]);
+            tr.w.extend_from_slice(&s[o + 2 * nu..]);
+            tr.xc.extend_from_slice(&self.xc);
+            tr.mode.push(self.mode as u32);
+            tr.effectiveness.push(self.effectiveness);
+        }
+    }
+
+    fn diverged(&self, time: f64, index: usize, value: f64) -> Error {
+        let n = self.x.len();
+        let state_name = if index < n {
+            self.state_names[index].to_string()
+        } else {
+            format!("controller state {}", index - n + 1)
+        };
+        Error::Diverged {
+            time,
+            state: index,
+            state_name,
+            value,
+            limit: self.settings.divergence_limit,
+        }
+    }
+
+    /// One RK4 step from internal step index `i`.
+    fn rk4_step(&mut self, i: u64, record_at: Option<u64>) -> Result<()> {
+        let h = self.h;
+        let t = i as f64 * h;
+        self.road.prepare_step(t, h);
+        self.derivative(t, 0, false, 0);
+        if let Some(j) = record_at {
+            self.take_sample();
+            self.record(j);
+        }
+        self.history.push(&self.line_now);
+        for (slot, (stage, c)) in [(1usize, (1usize, 0.5)), (2, (1, 0.5)), (3, (2, 1.0))] {
+            for ((sx, x), k) in self.stage_x.iter_mut().zip(&self.x).zip(&self.k[slot - 1]) {
+                *sx = x + c * h * k;
+            }
+            for ((sx, x), k) in self
+                .stage_xc
+                .iter_mut()
+                .zip(&self.xc)
+                .zip(&self.kc[slot - 1])
+            {
+                *sx = x + c * h * k;
+            }
+            self.derivative(t + c * h, stage, true, slot);
+        }
+        let limit = self.settings.divergence_limit;
+        let n = self.x.len();
+        for (states, k) in [(&mut self.x, &self.k), (&mut self.xc, &self.kc)] {
+            let [k1, k2, k3, k4] = k;
+            for (i_state, x) in states.iter_mut().enumerate() {
+                *x += h / 6.0 * (k1[i_state] + 2.0 * k2[i_state] + 2.0 * k3[i_state] + k4[i_state]);
+            }
+        }
+        let bad = self
+            .x
+            .iter()
+            .chain(&self.xc)
+            .position(|v| v.is_nan() || v.abs() > limit);
+        if let Some(index) = bad {
+            let value = if index < n {
+                self.x[index]
+            } else {
+                self.xc[index - n]
+            };
+            return Err(self.diverged(t + h, index, value));
+        }
+        Ok(())
+    }
+
+    /// Advances at most `max_steps` output steps; returns the number taken.
+    pub fn advance(&mut self, max_steps: u64) -> Result<u64> {
+        let end = self.done.saturating_add(max_steps).min(self.total);
+        let sub = self.settings.substeps as u64;
+        let start = self.done;
+        for j in start..end {
+            for s in 0..sub {
+                let record = if s == 0 { Some(j) } else { None };
+                self.rk4_step(j * sub + s, record)?;
+            }
+            self.done = j + 1;
+        }
+        Ok(end - start)
+    }
+
+    /// Takes the final sample at t = duration and returns the result.
+    pub fn finish(mut self) -> SimOutput {
+        debug_assert!(self.is_finished());
+        let i = self.done * self.settings.substeps as u64;
+        let t = i as f64 * self.h;
+        self.road.prepare_step(t, self.h);
+        self.derivative(t, 0, false, 0);
+        self.take_sample();
+        let j = self.done;
+        self.record(j);
+        // trapezoid: half weight at both ends
+        let dt = self.settings.dt;
+        for ((c, first), last) in self
+            .stats
+            .iter_mut()
+            .zip(&self.first_sample)
+            .zip(&self.sample)
+        {
+            c.integral_sq -= 0.5 * dt * (first * first + last * last);
+            c.integral -= 0.5 * dt * (first + last);
+        }
+        SimOutput {
+            trace: self.trace,
+            stats: Stats {
+                channels: self.stats,
+                duration: self.settings.duration,
+            },
+            sizes: self.sizes,
+        }
+    }
+}
+
+/// A fuzzy law's premise masses must stay inside their ranges over the run (unless clamped).
+fn check_premise_ranges(controller: &Controller, ranges: &[(f64, f64)]) -> Result<()> {
+    use crate::control::Law;
+    let rules = match &controller.law {
+        Law::FuzzyStateFeedback { rules, .. } => rules,
+        Law::SlidingMode(sm) => &sm.rules,
+        _ => return Ok(()),
+    };
+    for (p, prem) in rules.premises.iter().enumerate() {
+        let (lo, hi) = ranges[prem.mass];
+        rules.check_range(p, lo, hi)?;
+    }
+    Ok(())
+}

@@ -1,0 +1,108 @@
+"""Actuator faults (Chapters 4 and 5): the actuator delivers u_f = m_a(t) u.
+
+The fault mode r_t is a continuous-time homogeneous Markov chain with generator Xi (eq. 4.4),
+sampled exactly in the core (exponential sojourns of rate -pi_ii, jumps to j with probability
+pi_ij / -pi_ii); within mode i, m_a(t) lies in that mode's bounds [lo_i, hi_i].
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from . import _native
+from .errors import ControllerError
+from .models import _number
+
+THESIS_GENERATOR = np.array([[-2.0, 1.0, 1.0], [2.0, -4.0, 2.0], [1.0, 2.0, -3.0]])
+"""The transition-rate matrix of Section 4.4."""
+
+THESIS_MODES = ((0.1, 0.9), (0.2, 0.8), (0.3, 0.7))
+"""Faulty models I-III of Section 4.4: m_a in [0.1, 0.9], [0.2, 0.8], [0.3, 0.7]."""
+
+
+def _realisation(effectiveness) -> dict:
+    named = {"low": 0.0, "mid": 0.5, "high": 1.0}
+    if isinstance(effectiveness, str) and effectiveness in named:
+        return {"realisation": "constant", "fraction": named[effectiveness]}
+    if effectiveness == "uniform":
+        return {"realisation": "uniform"}
+    if (
+        isinstance(effectiveness, tuple)
+        and len(effectiveness) == 2
+        and effectiveness[0] == "sinusoid"
+    ):
+        return {
+            "realisation": "sinusoid",
+            "omega": _number(effectiveness[1], "omega", ControllerError),
+        }
+    if isinstance(effectiveness, int | float) and not isinstance(effectiveness, bool):
+        return {"realisation": "constant", "fraction": float(effectiveness)}
+    raise ControllerError(
+        "effectiveness: expected 'low', 'mid', 'high', a fraction in [0, 1] of each mode's "
+        f"bounds, 'uniform' or ('sinusoid', omega), got {effectiveness!r}"
+    )
+
+
+@dataclass(frozen=True)
+class MarkovFaults:
+    """Markov-switching actuator faults, passed to ``simulate(..., faults=...)``.
+
+    ``generator`` is the s x s rate matrix Xi (off-diagonal rates >= 0, rows summing to 0);
+    ``modes`` one (lo, hi) effectiveness interval per mode; ``effectiveness`` how m_a moves
+    inside the current mode's interval: 'mid' (default), 'low', 'high' or a fraction f
+    (m_a = lo + f (hi - lo)), 'uniform' (a fresh uniform draw per sojourn), or
+    ('sinusoid', omega) (mid + half-width sin(omega t)).
+    """
+
+    generator: np.ndarray
+    modes: tuple
+    initial_mode: int = 0
+    seed: int = 0
+    effectiveness: object = "mid"
+
+    @classmethod
+    def fixed(cls, lo: float, hi: float | None = None, effectiveness="low") -> MarkovFaults:
+        """One permanent fault mode m_a in [lo, hi] (Chapter 5: [0.1, 0.5])."""
+        return cls(np.zeros((1, 1)), ((lo, lo if hi is None else hi),), 0, 0, effectiveness)
+
+    def with_seed(self, seed: int) -> MarkovFaults:
+        return replace(self, seed=seed)
+
+    def _spec(self) -> dict:
+        try:
+            gen = np.ascontiguousarray(self.generator, dtype=np.float64)
+        except (TypeError, ValueError) as e:
+            raise ControllerError(
+                f"generator: expected a matrix of rates, got {self.generator!r}"
+            ) from e
+        if gen.ndim != 2:
+            raise ControllerError(f"generator: expected a square matrix, got shape {gen.shape}")
+        try:
+            modes = [(float(lo), float(hi)) for lo, hi in self.modes]
+        except (TypeError, ValueError) as e:
+            raise ControllerError(f"modes: expected (lo, hi) pairs, got {self.modes!r}") from e
+        seed, initial = self.seed, self.initial_mode
+        for name, v in (("seed", seed), ("initial_mode", initial)):
+            if isinstance(v, bool) or not isinstance(v, int | np.integer) or v < 0:
+                raise ControllerError(f"{name}: expected a non-negative integer, got {v!r}")
+        return {
+            "generator": gen,
+            "modes": modes,
+            "initial_mode": int(initial),
+            "seed": int(seed),
+            **_realisation(self.effectiveness),
+        }
+
+    def sample_path(self, duration: float) -> tuple[np.ndarray, np.ndarray]:
+        """Jump times (s, starting at 0) and the mode entered at each, over [0, duration]."""
+        return _native.sample_markov_path(self._spec(), float(duration))
+
+    def stationary_distribution(self) -> np.ndarray:
+        """pi with pi Xi = 0, sum pi = 1."""
+        gen = np.asarray(self.generator, float)
+        a = np.vstack([gen.T, np.ones(len(gen))])
+        b = np.zeros(len(gen) + 1)
+        b[-1] = 1.0
+        return np.linalg.lstsq(a, b, rcond=None)[0]
