@@ -229,6 +229,25 @@ class SlidingMode:
         self.clamp = clamp
         self.u_max = _u_max(u_max)
 
+    def reaching_margin(self, model) -> float:
+        """Smallest eigenvalue of the symmetric part of G B_i over the rule vertices.
+
+        The reaching proofs of Theorems 6.2-6.3 take V = s^T (sum_i h_i G B_i)^-1 s / 2 as a
+        Lyapunov function, which needs this margin to be positive. With (6.18)'s G on the half
+        car it is negative (the wheel rows -1/m_u of B dominate), and the law drives s away
+        from 0; -G restores the condition (docs/reproduction.md)."""
+        spec = _rule_base(self.ranges, self.rules, self.clamp, model)
+        names = model._mass_names
+        margin = np.inf
+        for rule in spec["rules"]:
+            masses = dict(model.params)
+            for (index, lo, hi), which in zip(spec["premises"], rule):
+                masses[names[index]] = lo if which == 0 else hi
+            b = type(model)(**masses).state_space().B
+            gb = self.G @ b
+            margin = min(margin, float(np.min(np.linalg.eigvalsh(0.5 * (gb + gb.T)))))
+        return margin
+
     def _spec(self, model) -> dict:
         return {
             "kind": "sliding_mode",

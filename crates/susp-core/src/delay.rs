@@ -168,8 +168,13 @@ impl ControlHistory {
     /// u(tau) for tau <= t_stage: linear interpolation between grid points, and between the
     /// newest grid point and the current stage command `u_stage` at `t_stage` beyond it.
     pub fn read(&self, tau: f64, t_stage: f64, u_stage: &[f64], out: &mut [f64]) {
-        if tau < 0.0 || self.newest < 0 {
+        if tau < 0.0 {
             out.fill(0.0);
+            return;
+        }
+        if self.newest < 0 {
+            // the very first stage without delay: the command itself
+            out.copy_from_slice(u_stage);
             return;
         }
         let t_newest = self.newest as f64 * self.step;
@@ -235,6 +240,14 @@ mod tests {
         let s = Tabulated::new(Kind::Delay, "d", vec![0.0, 0.5], vec![1e-3, 2e-3]).unwrap();
         let e = Delay::new(DelayProfile::Samples(s), None, 1.0, 1e-3).unwrap_err();
         assert!(e.to_string().contains("spans [0, 1] s"), "{e}");
+    }
+
+    #[test]
+    fn the_first_stage_without_delay_reads_its_own_command() {
+        let hist = ControlHistory::new(1, 1e-3, 0.0);
+        let mut out = [0.0];
+        hist.read(0.0, 0.0, &[3.5], &mut out);
+        assert_eq!(out[0], 3.5);
     }
 
     #[test]
