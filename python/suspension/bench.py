@@ -125,6 +125,67 @@ def scipy_ivp(model, duration):
     return time.process_time() - start
 
 
+def law_costs(duration: float) -> list[tuple[str, float, float]]:
+    """Native steps/s of each controller law on the same random-road run, and its cost
+    relative to plain state feedback on the same model (quarter car with the delay
+    1 + 4|sin t| ms; half car without, as Chapter 6 has none)."""
+    from . import thesis as T
+    from .controllers import (
+        FuzzyStateFeedback,
+        ModeFeedback,
+        OutputFeedback,
+        SlidingMode,
+    )
+    from .faults import MarkovFaults
+    from .models import Sinusoid
+
+    quarter, half = QuarterCar(), HalfCar(m_s=700, m_uf=40.4, m_ur=45)
+    varying = QuarterCar(m_s=Sinusoid(973, 100), m_u=Sinusoid.cosine(114, 10))
+    ss = quarter.state_space()
+    c = np.array([[1.0, 1.0, 1.0, 0.0]])
+    observer = OutputFeedback(
+        ss.A + ss.B @ T.K_4_33 - 0.01 * np.eye(4), 0.01 * np.eye(4), np.zeros((4, 1)), T.K_4_33, c
+    )
+    cases = [
+        ("quarter", "state feedback", quarter, StateFeedback(T.K_4_33), {}),
+        (
+            "quarter",
+            "mode feedback + Markov faults",
+            quarter,
+            ModeFeedback(T.K_4_35),
+            {"faults": MarkovFaults(T.GENERATOR_4_4, T.MODES_4_35, effectiveness="uniform")},
+        ),
+        (
+            "quarter",
+            "fuzzy PDC, varying masses",
+            varying,
+            FuzzyStateFeedback(T.K_5_29, T.RANGES_5_5),
+            {},
+        ),
+        ("quarter", "dynamic output feedback", quarter, observer, {}),
+        ("half", "state feedback", half, StateFeedback(T.K_6_4[0]), {}),
+        (
+            "half",
+            "adaptive sliding mode",
+            half,
+            SlidingMode(T.K_6_4, T.RANGES_6_4, -T.SURFACE_6_18),
+            {"actuator_nonlinearity": T.NONLINEARITY_6_4},
+        ),
+    ]
+    steps = round(duration / DT)
+    rows, base = [], {}
+    for model_name, law, model, ctrl, extra in cases:
+        delay = delays.Sinusoidal(1, 4, 1, absolute=True) if model_name == "quarter" else None
+        run = dict(duration=duration, dt=DT, delay=delay, record_every=0, stroke_limit=0.1, **extra)
+        simulate(model, ctrl, _road(model), **{**run, "duration": 1.0})  # warm-up
+        start = time.process_time()
+        simulate(model, ctrl, _road(model), **run)
+        rate = steps / (time.process_time() - start)
+        base.setdefault(model_name, rate)
+        rows.append((f"{model_name}: {law}", rate, base[model_name] / rate))
+    return rows
+
+
 def batch_rate(threads: int, runs: int, duration: float) -> float:
     model = QuarterCar()
     start = time.perf_counter()
@@ -171,6 +232,9 @@ def main(argv=None) -> int:
             + "".join(f"{r:>14.3g}" for r in rates)
             + f"{rates[0] / rates[1]:>15.1f}{rates[0] / rates[2]:>13.1f}"
         )
+    print(f"\n{'controller law (native, same run)':<45}{'steps/s':>12}{'cost vs K x':>14}")
+    for name, rate, cost in law_costs(args.duration):
+        print(f"{name:<45}{rate:>12.3g}{cost:>14.2f}")
     runs, dur = args.batch_runs, min(args.duration, 20.0)
     one, two = batch_rate(1, runs, dur), batch_rate(2, runs, dur)
     print(
