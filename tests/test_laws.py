@@ -388,7 +388,7 @@ def test_premise_outside_its_range():
 # ------------------------------------------------------------- sliding mode, Chapter 6
 
 
-def sliding_reference_law(model, gains, ranges, G, lam, eta, phi=None):
+def sliding_reference_law(model, gains, ranges, G, lam, eta, phi=None, gamma=None):
     names = list(ranges)
     lo_hi = [ranges[n] for n in names]
     vertex = []
@@ -410,7 +410,10 @@ def sliding_reference_law(model, gains, ranges, G, lam, eta, phi=None):
         sv = G @ x - sigma
         switch = np.sign(sv) if phi is None else np.clip(sv / phi, -1, 1)
         u = K @ x - (lam + delta_hat * np.linalg.norm(x)) * switch
-        dxc = np.concatenate([G @ closed @ x, [eta * np.linalg.norm(sv) * np.linalg.norm(x)]])
+        if gamma is not None:
+            u = u - gamma @ x  # the equivalent control (6.5) subtracts g(x)
+        adapt = 0.0 if eta is None else eta * np.linalg.norm(sv) * np.linalg.norm(x)
+        dxc = np.concatenate([G @ closed @ x, [adapt]])
         return u, dxc
 
     return law
@@ -442,6 +445,41 @@ def test_sliding_mode_matches_numpy(phi, x0, duration):
     close(res.xc, xc)
     close(res.z1, z1)
     np.testing.assert_allclose(res.s, res.x @ T.SURFACE_6_18.T - res.xc[:, :2])
+
+
+def test_non_adaptive_law_with_compensation_matches_numpy():
+    """(6.16) with a known bound (eta=None, delta_hat = delta0) and the g(x) of (6.5)."""
+    car = s.HalfCar(m_s=650, m_uf=40, m_ur=45.2)
+    bump = roads.Bump(0.1, 2.5, 20)
+    ctrl = s.SlidingMode(
+        T.K_6_4,
+        T.RANGES_6_4,
+        -T.SURFACE_6_18,
+        0.5,
+        None,
+        delta0=0.6,
+        boundary_layer=0.01,
+        compensation=T.NONLINEARITY_6_4,
+    )
+    res = s.simulate(
+        car, ctrl, bump, 1.0, stroke_limit=0.1, actuator_nonlinearity=T.NONLINEARITY_6_4
+    )
+    law = sliding_reference_law(
+        car, T.K_6_4, T.RANGES_6_4, -T.SURFACE_6_18, 0.5, None, 0.01, gamma=T.NONLINEARITY_6_4
+    )
+    x, xc, z1, u = reference(
+        car,
+        law,
+        np.array([0.0, 0.0, 0.6]),
+        1.0,
+        1e-3,
+        bump=bump,
+        gamma=T.NONLINEARITY_6_4,
+        stroke_limit=0.1,
+    )
+    close(res.x, x)
+    close(res.z1, z1)
+    assert np.all(res.delta_hat == 0.6)
 
 
 def test_the_printed_surface_fails_the_reaching_condition():

@@ -196,9 +196,12 @@ class SlidingMode:
     Switching surface (6.4): s = G x - int_0^t G sum_i sum_j h_i h_j (A_i + B_i K_j) x dt, with
     the rule vertices A_i, B_i of the model at the premise ranges' ends. Law (6.17):
     u = sum_j h_j K_j x - rho sgn(s), rho = lambda_ + delta_hat ||x||, with the adaptation
-    delta_hat' = eta ||s|| ||x|| from ``delta0``. The thesis prints sgn(x(t)); its proofs need
-    sgn(s) (see docs/reproduction.md). ``boundary_layer=phi`` replaces sgn(s) with sat(s / phi).
-    Section 6.4: G of (6.18), lambda_ = 0.5, eta = 0.1.
+    delta_hat' = eta ||s|| ||x|| from ``delta0``; ``eta=None`` keeps delta_hat = delta0, the
+    non-adaptive law (6.16) for a known bound delta. ``compensation=Gamma`` subtracts a known
+    g(x) = Gamma x, as the equivalent control (6.5) does. The thesis prints sgn(x(t)); its
+    proofs need sgn(s) (see docs/reproduction.md). ``boundary_layer=phi`` replaces sgn(s) with
+    sat(s / phi). Section 6.4: lambda_ = 0.5, eta = 0.1, and G of (6.18), whose sign fails the
+    reaching condition on the half car (:meth:`reaching_margin`); -G satisfies it.
     """
 
     def __init__(
@@ -207,9 +210,10 @@ class SlidingMode:
         ranges,
         G,
         lambda_: float = 0.5,
-        eta: float = 0.1,
+        eta: float | None = 0.1,
         delta0: float = 0.0,
         boundary_layer: float | None = None,
+        compensation=None,
         rules=None,
         clamp=False,
         u_max: float | None = None,
@@ -218,7 +222,8 @@ class SlidingMode:
         self.ranges = dict(ranges) if isinstance(ranges, dict) else ranges
         self.G = _matrix(G, "G")
         self.lambda_ = _number(lambda_, "lambda", ControllerError)
-        self.eta = _number(eta, "eta", ControllerError)
+        self.eta = None if eta is None else _number(eta, "eta", ControllerError)
+        self.compensation = None if compensation is None else _matrix(compensation, "compensation")
         self.delta0 = _number(delta0, "delta0", ControllerError)
         self.boundary_layer = (
             None
@@ -258,6 +263,9 @@ class SlidingMode:
             "eta": self.eta,
             "delta0": self.delta0,
             "boundary_layer": self.boundary_layer,
+            "compensation": None
+            if self.compensation is None
+            else np.ascontiguousarray(self.compensation),
             "u_max": self.u_max,
         }
 

@@ -45,9 +45,14 @@ pub struct SlidingMode {
     /// G of (6.4), shape (inputs, states).
     pub surface: DMatrix<f64>,
     pub lambda: f64,
-    pub eta: f64,
+    /// Adaptation gain of delta_hat (6.17); None keeps delta_hat = delta0 fixed, the
+    /// non-adaptive law (6.16) with a known bound delta.
+    pub eta: Option<f64>,
     pub delta0: f64,
     pub boundary_layer: Option<f64>,
+    /// A known actuator nonlinearity g(x) = Gamma x subtracted from the command, as the
+    /// equivalent control (6.5) does; None for the laws (6.16)/(6.17), which do not know g.
+    pub compensation: Option<DMatrix<f64>>,
     /// (G A_i, G B_i) at each rule vertex, filled by `Controller::prepare`.
     pub vertices: Vec<(DMatrix<f64>, DMatrix<f64>)>,
 }
@@ -224,7 +229,12 @@ impl Controller {
                 check_gain_list("gains", &sm.gains, Some(sm.rules.rule_count()), dims)?;
                 check_matrix("G", &sm.surface, (dims.inputs, dims.states))?;
                 positive(Kind::Controller, "lambda", sm.lambda)?;
-                positive(Kind::Controller, "eta", sm.eta)?;
+                if let Some(eta) = sm.eta {
+                    positive(Kind::Controller, "eta", eta)?;
+                }
+                if let Some(gamma) = &sm.compensation {
+                    check_matrix("compensation", gamma, (dims.inputs, dims.states))?;
+                }
                 finite(Kind::Controller, "delta0", sm.delta0)?;
                 if sm.delta0 < 0.0 {
                     return Err(Error::invalid(
@@ -320,6 +330,14 @@ impl Controller {
                     };
                     *ui -= rho * switching;
                 }
+                if let Some(gamma) = &sm.compensation {
+                    // u_eq of (6.5) subtracts g(x)
+                    scratch.tmp.fill(0.0);
+                    mul_add(gamma, x, &mut scratch.tmp);
+                    for (ui, gi) in u.iter_mut().zip(&scratch.tmp) {
+                        *ui -= gi;
+                    }
+                }
             }
         }
         if let Some(limit) = self.u_max {
@@ -372,7 +390,7 @@ impl Controller {
                 mul_add(&scratch.gain, x, &mut scratch.tmp);
                 mul_add(&scratch.gb, &scratch.tmp, sigma_dot);
                 sliding_variable(&sm.surface, x, &xc[..n_u], &mut scratch.s);
-                dxc[n_u] = sm.eta * norm(&scratch.s) * norm(x);
+                dxc[n_u] = sm.eta.map_or(0.0, |eta| eta * norm(&scratch.s) * norm(x));
             }
             _ => {}
         }

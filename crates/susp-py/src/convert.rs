@@ -231,9 +231,13 @@ fn controller(d: &Bound<'_, PyDict>) -> PyResult<Controller> {
             rules: rule_base(d)?,
             surface: matrix(d, "G")?,
             lambda: get(d, "lambda")?,
-            eta: get(d, "eta")?,
+            eta: opt(d, "eta")?,
             delta0: get(d, "delta0")?,
             boundary_layer: opt(d, "boundary_layer")?,
+            compensation: match d.get_item("compensation")? {
+                Some(g) if !g.is_none() => Some(matrix(d, "compensation")?),
+                _ => None,
+            },
             vertices: Vec::new(),
         })),
         other => {
