@@ -92,3 +92,28 @@ def test_batch_argument_errors():
         s.simulate_batch("quarter", s.Passive(), roads.Bump(), 1.0)
     with pytest.raises(s.SettingsError, match="^road: expected 2 entries"):
         s.simulate_batch(s.QuarterCar(), s.Passive(), [roads.Bump()], 1.0, n_runs=2)
+
+
+def test_fault_paths_are_seeded_per_run():
+    from suspension import thesis as T
+
+    faults = s.MarkovFaults(T.GENERATOR_4_4, T.MODES_4_35, seed=3, effectiveness="uniform")
+    kw = dict(n_runs=4, record_every=50, faults=faults)
+    one = s.simulate_batch(
+        s.QuarterCar(), s.ModeFeedback(T.K_4_35), roads.Bump(), 10.0, threads=1, **kw
+    )
+    two = s.simulate_batch(
+        s.QuarterCar(), s.ModeFeedback(T.K_4_35), roads.Bump(), 10.0, threads=2, **kw
+    )
+    for a, b in zip(one, two):
+        assert np.array_equal(a.mode, b.mode) and np.array_equal(a.effectiveness, b.effectiveness)
+    assert not np.array_equal(one[0].mode, one[1].mode)
+    single = s.simulate(
+        s.QuarterCar(),
+        s.ModeFeedback(T.K_4_35),
+        roads.Bump(),
+        10.0,
+        record_every=50,
+        faults=faults.with_seed(s.batch_seed(3, 2)),
+    )
+    assert np.array_equal(single.z1, one[2].z1)

@@ -308,6 +308,15 @@ def simulate_batch(
     roads = _per_run(road, n_runs, "road")
     delays = _per_run(delay, n_runs, "delay")
     fault_list = _per_run(faults, n_runs, "faults")
+    options = dict(
+        substeps=substeps,
+        record_every=record_every,
+        x0=x0,
+        stroke_limit=stroke_limit,
+        tyre_rows=tyre_rows,
+        divergence_limit=divergence_limit,
+        actuator_nonlinearity=actuator_nonlinearity,
+    )
     specs = []
     for i in range(n_runs):
         r, f = roads[i], fault_list[i]
@@ -315,17 +324,8 @@ def simulate_batch(
             r = r.with_seed(batch_seed(r.seed, i))
         if seed_runs and f is not None:
             f = f.with_seed(batch_seed(f.seed, i))
-        options = dict(
-            substeps=substeps,
-            record_every=record_every,
-            x0=x0,
-            stroke_limit=stroke_limit,
-            tyre_rows=tyre_rows,
-            divergence_limit=divergence_limit,
-            faults=f,
-            actuator_nonlinearity=actuator_nonlinearity,
-        )
-        specs.append(_run_spec(models[i], controllers[i], r, duration, dt, delays[i], options))
+        run_options = {**options, "faults": f}
+        specs.append(_run_spec(models[i], controllers[i], r, duration, dt, delays[i], run_options))
     callback, close = _progress_callback(progress, "simulate_batch", "run")
     try:
         outs = _native.simulate_batch(specs, threads, callback)
