@@ -27,3 +27,12 @@ class SettingsError(SuspensionError, ValueError):
 
 class SimulationError(SuspensionError, RuntimeError):
     """The closed loop diverged (attributes ``time``, ``state``, ``state_name``, ``value``)."""
+
+
+class SynthesisError(SuspensionError, RuntimeError):
+    """An LMI problem was infeasible, the solver failed, or the solution failed the
+    independent verification (attribute ``status``: the solver's status or 'unverified')."""
+
+    def __init__(self, message: str, status: str = ""):
+        super().__init__(message)
+        self.status = status

@@ -1,0 +1,17 @@
+"""LMI synthesis and analysis of the thesis's controllers (cvxpy + Clarabel), each result
+verified independently of the solver."""
+
+from ..errors import SynthesisError
+from .design import Design
+from .lmi import MARGIN, Scaling, Verification
+from .state_feedback import analyze_state_feedback, state_feedback
+
+__all__ = [
+    "MARGIN",
+    "Design",
+    "Scaling",
+    "SynthesisError",
+    "Verification",
+    "analyze_state_feedback",
+    "state_feedback",
+]

@@ -1,0 +1,151 @@
+"""The shared LMI toolkit: symmetric blocks, an exact rescaling of states and forces, the solve
+with Clarabel and status handling, and the verification of every inequality rebuilt in numpy
+from the solved variables in original units.
+
+Clarabel stalls or reports numerical errors on the raw suspension data (entries from 1e-2 to
+1e5) and solves reliably once states and force are rescaled: x = T x_s with T diagonal and
+u = u_scale u_s (w and z1 unscaled, so gamma is unchanged). A strictness margin of ``MARGIN`` in
+scaled units keeps the solution strictly feasible; the verification then requires every rebuilt
+matrix, normalised by its diagonal (which keeps its inertia), to be negative definite.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import cvxpy as cp
+import numpy as np
+
+from ..errors import SynthesisError
+
+MARGIN = 1e-6
+"""Strictness margin of every LMI in scaled units: M <= -MARGIN I."""
+
+ACCEPTED = ("optimal", "optimal_inaccurate")
+
+
+def sym(m):
+    """M + M^T (the thesis's sym(.)), for numpy arrays and cvxpy expressions."""
+    return m + m.T
+
+
+def symmetric(m):
+    """The symmetric part (M + M^T)/2 of a block expression: cvxpy's PSD constraints need an
+    expression it can see is symmetric."""
+    return 0.5 * (m + m.T)
+
+
+@dataclass(frozen=True)
+class Scaling:
+    """x = T x_s (T diagonal), u = u_scale u_s."""
+
+    states: np.ndarray
+    force: float
+
+    @classmethod
+    def for_constraints(cls, c2: np.ndarray, force: float) -> Scaling:
+        """States scaled by their constraint range (1 / largest |C2| entry of the column, for
+        example z_max for a stroke), the others by 1; the force by ``force`` (u_max)."""
+        c2 = np.asarray(c2, float)
+        col = np.max(np.abs(c2), axis=0)
+        t = np.where(col > 0, 1.0 / np.where(col > 0, col, 1.0), 1.0)
+        return cls(t, float(force))
+
+    @property
+    def T(self) -> np.ndarray:
+        return np.diag(self.states)
+
+    def plant(self, A, B, B1, C1, D1, C2):
+        """The scaled plant (A_s, B_s, B1_s, C1_s, D1_s, C2_s)."""
+        t, ti = self.T, np.diag(1.0 / self.states)
+        return (ti @ A @ t, ti @ B * self.force, ti @ B1, C1 @ t, D1 * self.force, C2 @ t)
+
+    def gain_back(self, K_s: np.ndarray) -> np.ndarray:
+        """u = u_scale K_s x_s = (u_scale K_s T^-1) x."""
+        return self.force * K_s @ np.diag(1.0 / self.states)
+
+    def gain_in(self, K: np.ndarray) -> np.ndarray:
+        return K @ self.T / self.force
+
+
+@dataclass
+class Verification:
+    """Largest eigenvalue of each rebuilt inequality, normalised by its diagonal."""
+
+    margins: dict[str, float] = field(default_factory=dict)
+
+    def add(self, name: str, matrix: np.ndarray, sense: str = "neg") -> None:
+        """Records lambda_max of D M D (sense 'neg': M < 0 wanted) or of -D M D ('pos')."""
+        m = 0.5 * (matrix + matrix.T)
+        if sense == "pos":
+            m = -m
+        d = np.sqrt(np.abs(np.diag(m)))
+        d[d == 0] = 1.0
+        normalised = m / np.outer(d, d)
+        self.margins[name] = float(np.max(np.linalg.eigvalsh(normalised)))
+
+    @property
+    def worst(self) -> float:
+        return max(self.margins.values()) if self.margins else -np.inf
+
+    @property
+    def ok(self) -> bool:
+        return self.worst < 0.0
+
+
+@dataclass
+class Solved:
+    problem: cp.Problem
+    status: str
+    compile_time: float
+    solve_time: float
+
+
+def solve(problem: cp.Problem, what: str, **solver_options) -> Solved:
+    """Solves with Clarabel; raises SynthesisError unless the status is (inaccurately) optimal."""
+    start = time.perf_counter()
+    try:
+        problem.solve(solver=cp.CLARABEL, **solver_options)
+    except cp.error.SolverError as e:
+        raise SynthesisError(f"{what}: the solver failed: {e}", status="solver_error") from e
+    total = time.perf_counter() - start
+    stats = problem.solver_stats
+    solve_time = float(stats.solve_time) if stats and stats.solve_time is not None else total
+    status = problem.status
+    if status not in ACCEPTED:
+        raise SynthesisError(
+            f"{what}: no solution, solver status '{status}' (infeasible constraints: the "
+            "requested limits cannot be met with these conditions)",
+            status=status,
+        )
+    return Solved(problem, status, max(total - solve_time, 0.0), solve_time)
+
+
+def check_verified(verification: Verification, what: str, status: str) -> None:
+    if not verification.ok:
+        bad = {k: v for k, v in verification.margins.items() if v >= 0}
+        raise SynthesisError(
+            f"{what}: the solver reported '{status}' but the rebuilt inequalities fail: "
+            f"{bad} (largest eigenvalues after diagonal normalisation)",
+            status="unverified",
+        )
+
+
+def as_matrix(value, name: str, shape=None) -> np.ndarray:
+    """A finite float64 matrix, optionally of a given shape, or a typed error."""
+    from ..errors import SettingsError
+
+    try:
+        m = np.array(value, dtype=np.float64)
+    except (TypeError, ValueError) as e:
+        raise SettingsError(f"{name}: expected a matrix of numbers, got {value!r}") from e
+    if m.ndim == 1:
+        m = m[np.newaxis, :]
+    if m.ndim != 2:
+        raise SettingsError(f"{name}: expected a 2-D matrix, got shape {m.shape}")
+    if shape is not None and m.shape != tuple(shape):
+        raise SettingsError(f"{name}: expected shape {tuple(shape)}, got {m.shape}")
+    if not np.all(np.isfinite(m)):
+        raise SettingsError(f"{name}: expected finite entries")
+    return m
