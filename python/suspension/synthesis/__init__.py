@@ -3,6 +3,7 @@ verified independently of the solver."""
 
 from ..errors import SynthesisError
 from .design import Design
+from .fault_tolerant import analyze_fault_tolerant_state_feedback, fault_tolerant_state_feedback
 from .lmi import MARGIN, Scaling, Verification
 from .state_feedback import analyze_state_feedback, state_feedback
 
@@ -12,6 +13,8 @@ __all__ = [
     "Scaling",
     "SynthesisError",
     "Verification",
+    "analyze_fault_tolerant_state_feedback",
     "analyze_state_feedback",
+    "fault_tolerant_state_feedback",
     "state_feedback",
 ]

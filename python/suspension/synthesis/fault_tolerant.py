@@ -1,0 +1,251 @@
+"""Markov-jump fault-tolerant state feedback: Theorem 4.2 (synthesis) and Theorem 4.1 (analysis).
+
+The actuator delivers u_f = m_a u with m_a in [lo_i, hi_i] in fault mode i, the modes following a
+Markov chain of generator Xi. With M_i = (lo_i + hi_i)/2 and W_i = (hi_i - lo_i)/2 (the thesis's
+M-hat_a0i and M-check_a0i), per mode i, with Pb_i = P_i^-1 and Kb_i = K_i Pb_i:
+
+  (4.27) [Th_i, B1, Ups_i, Kb_i^T, e1 B W_i, Om1_i;
+          -g I ...; -I, e1 D1 W_i; -e1 I; -e1 I; -Om2_i] < 0
+  (4.28) [-u_max^2 Pb_i, sqrt(rho) Kb_i^T M_i, sqrt(rho) Kb_i^T, 0;
+          -I, 0, e2 W_i; -e2 I; -e2 I] < 0
+  (4.29) [-Pb_i, sqrt(rho) Pb_i {C2}_q^T; -1] < 0
+
+Th_i = sym(A Pb_i + B M_i Kb_i) + pi_ii Pb_i, Ups_i = Pb_i C1^T + Kb_i^T M_i D1^T,
+Om1_i = [sqrt(pi_ij) Pb_i]_{j != i}, Om2_i = diag(Pb_j)_{j != i}.
+
+A zero-width mode (W_i = 0: the normal mode m_a = 1 or an outage m_a = 0) has no uncertainty to
+bound: its epsilon rows and columns drop out (with them kept, e-bar would run off to infinity).
+An outage mode's gain never enters the loop; it is reported as zero.
+"""
+
+from __future__ import annotations
+
+import math
+
+import cvxpy as cp
+import numpy as np
+
+from ..analysis import state_feedback_hinf_norm
+from ..errors import SettingsError
+from .design import Design
+from .lmi import MARGIN, Scaling, Verification, as_matrix, check_verified, solve, symmetric
+from .state_feedback import _positive, plant_of
+
+
+def _generator(generator) -> np.ndarray:
+    g = as_matrix(generator, "generator")
+    s = g.shape[0]
+    if g.shape != (s, s):
+        raise SettingsError(f"generator: expected a square matrix, got shape {g.shape}")
+    off = g - np.diag(np.diag(g))
+    if np.any(off < 0):
+        raise SettingsError("generator: off-diagonal rates must be non-negative")
+    if np.any(np.abs(g.sum(axis=1)) > 1e-9 * max(1.0, np.max(np.abs(g)))):
+        raise SettingsError("generator: each row must sum to zero (pi_ii = -sum of the others)")
+    return g
+
+
+def _modes(modes, count) -> list[tuple[float, float]]:
+    try:
+        out = [(float(lo), float(hi)) for lo, hi in modes]
+    except (TypeError, ValueError) as e:
+        raise SettingsError(f"modes: expected (lo, hi) pairs, got {modes!r}") from e
+    if len(out) != count:
+        raise SettingsError(
+            f"modes: expected {count} (lo, hi) pairs (one per mode), got {len(out)}"
+        )
+    for i, (lo, hi) in enumerate(out):
+        if not (0.0 <= lo <= hi <= 1.0):
+            raise SettingsError(f"modes: mode {i}: expected 0 <= lo <= hi <= 1, got ({lo}, {hi})")
+    return out
+
+
+def _mode_lmis(plant, i, Pb, Kb, e1, e2, g, pi, mid, half, u_max, rho, xp):
+    """The blocks of (4.27)-(4.29) for mode i; numpy or cvxpy (``xp``)."""
+    A, B, B1, C1, D1, C2 = plant
+    n, m = B.shape
+    nw, nz = B1.shape[1], C1.shape[0]
+    bmat = cp.bmat if xp is cp else np.block
+    Z = np.zeros
+    s = len(Pb)
+    others = [j for j in range(s) if j != i and pi[i][j] != 0]
+    uncertain = half[i] != 0
+    theta = A @ Pb[i] + Pb[i] @ A.T + mid[i] * (B @ Kb[i] + Kb[i].T @ B.T) + pi[i][i] * Pb[i]
+    ups = Pb[i] @ C1.T + mid[i] * Kb[i].T @ D1.T
+    # block rows: x, w, z1, [eps K, eps B W], [Om1 per other mode]
+    sizes = [n, nw, nz] + ([m, m] if uncertain else []) + [n] * len(others)
+    rows = [[None] * len(sizes) for _ in sizes]
+
+    def put(r, c, block):
+        rows[r][c] = block
+        if r != c:
+            rows[c][r] = block.T
+
+    put(0, 0, theta)
+    put(0, 1, B1 + Z((n, nw)))
+    put(0, 2, ups)
+    put(1, 1, -g * np.eye(nw))
+    put(2, 2, -np.eye(nz))
+    k = 3
+    if uncertain:
+        put(0, k, Kb[i].T)
+        put(0, k + 1, e1[i] * half[i] * B)
+        put(2, k + 1, e1[i] * half[i] * D1)
+        put(k, k, -e1[i] * np.eye(m))
+        put(k + 1, k + 1, -e1[i] * np.eye(m))
+        k += 2
+    for j in others:
+        put(0, k, math.sqrt(pi[i][j]) * Pb[i])
+        put(k, k, -Pb[j])
+        k += 1
+    for r, size_r in enumerate(sizes):
+        for c, size_c in enumerate(sizes):
+            if rows[r][c] is None:
+                rows[r][c] = Z((size_r, size_c))
+    blocks = {f"(4.27) mode {i + 1}": bmat(rows)}
+    if u_max is not None:
+        sr = math.sqrt(rho)
+        if uncertain:
+            force = bmat(
+                [
+                    [-(u_max**2) * Pb[i], sr * mid[i] * Kb[i].T, sr * Kb[i].T, Z((n, m))],
+                    [sr * mid[i] * Kb[i], -np.eye(m), Z((m, m)), e2[i] * half[i] * np.eye(m)],
+                    [sr * Kb[i], Z((m, m)), -e2[i] * np.eye(m), Z((m, m))],
+                    [Z((m, n)), e2[i] * half[i] * np.eye(m), Z((m, m)), -e2[i] * np.eye(m)],
+                ]
+            )
+        else:
+            force = bmat(
+                [
+                    [-(u_max**2) * Pb[i], sr * mid[i] * Kb[i].T],
+                    [sr * mid[i] * Kb[i], -np.eye(m)],
+                ]
+            )
+        blocks[f"(4.28) mode {i + 1}"] = force
+    for q in range(C2.shape[0]):
+        cq = C2[q : q + 1, :]
+        blocks[f"(4.29) mode {i + 1} constraint {q + 1}"] = bmat(
+            [
+                [-Pb[i], math.sqrt(rho) * Pb[i] @ cq.T],
+                [math.sqrt(rho) * cq @ Pb[i], -np.eye(1)],
+            ]
+        )
+    return blocks
+
+
+def _solve_modes(ss, generator, modes, u_max, rho, fixed_gains, margin, what):
+    """Shared by synthesis (fixed_gains None) and analysis (gains given)."""
+    gen = _generator(generator)
+    s = gen.shape[0]
+    modes = _modes(modes, s)
+    rho = _positive(rho, "rho")
+    u = None if u_max is None else _positive(u_max, "u_max")
+    mid = [0.5 * (lo + hi) for lo, hi in modes]
+    half = [0.5 * (hi - lo) for lo, hi in modes]
+    scaling = Scaling.for_constraints(ss.C2, u or 1.0)
+    plant_s = scaling.plant(ss.A, ss.B, ss.B1, ss.C1, ss.D1, ss.C2)
+    n, m = ss.B.shape
+    Pb = [cp.Variable((n, n), symmetric=True) for _ in range(s)]
+    if fixed_gains is None:
+        Kb = [cp.Variable((m, n)) for _ in range(s)]
+    else:
+        Kb = [scaling.gain_in(k) @ p for k, p in zip(fixed_gains, Pb)]
+    e1 = [cp.Variable(pos=True) for _ in range(s)]
+    e2 = [cp.Variable(pos=True) for _ in range(s)]
+    g = cp.Variable(nonneg=True)
+    constraints = []
+    for i in range(s):
+        constraints.append(Pb[i] >> margin * np.eye(n))
+        blocks = _mode_lmis(
+            plant_s, i, Pb, Kb, e1, e2, g, gen, mid, half, None if u is None else 1.0, rho, cp
+        )
+        constraints += [symmetric(M) << -margin * np.eye(M.shape[0]) for M in blocks.values()]
+        if half[i] != 0:
+            constraints += [e1[i] >= margin, e2[i] >= margin]
+    solved = solve(cp.Problem(cp.Minimize(g), constraints), what)
+    T = scaling.T
+    pb = [T @ p.value @ T for p in Pb]
+    if fixed_gains is None:
+        gains = [
+            scaling.gain_back(k.value @ np.linalg.inv(p.value)) if mid[i] != 0 else np.zeros((m, n))
+            for i, (k, p) in enumerate(zip(Kb, Pb))
+        ]
+    else:
+        gains = [np.asarray(k, float) for k in fixed_gains]
+    # rebuild every inequality in original units: Kb_i = K_i Pb_i; the congruence that undoes
+    # the scaling multiplies (4.27)'s epsilon rows by u_scale, so e1 = u_scale^2 e1_s, e2 = e2_s
+    e1v = [e.value * scaling.force**2 if half[i] != 0 else 0.0 for i, e in enumerate(e1)]
+    e2v = [e.value if half[i] != 0 else 0.0 for i, e in enumerate(e2)]
+    kb = [k @ p for k, p in zip(gains, pb)]
+    plant = (ss.A, ss.B, ss.B1, ss.C1, ss.D1, ss.C2)
+    verification = Verification()
+    for i in range(s):
+        verification.add(f"Pb_{i + 1} > 0", pb[i], sense="pos")
+        for name, M in _mode_lmis(
+            plant, i, pb, kb, e1v, e2v, g.value, gen, mid, half, u, rho, np
+        ).items():
+            verification.add(name, M)
+    check_verified(verification, what, solved.status)
+    norms = [state_feedback_hinf_norm(ss, mid[i] * gains[i]) for i in range(s)]
+    return Design(
+        theorem="",
+        K=gains,
+        gamma=math.sqrt(g.value),
+        certificate={"P": [np.linalg.inv(p) for p in pb], "Pbar": pb, "eps1": e1v, "eps2": e2v},
+        status=solved.status,
+        compile_time=solved.compile_time,
+        solve_time=solved.solve_time,
+        verification=verification,
+        hinf_norm=norms,
+        settings={"u_max": u, "rho": rho, "modes": modes, "generator": gen.tolist()},
+    )
+
+
+def fault_tolerant_state_feedback(
+    plant,
+    *,
+    generator,
+    modes,
+    u_max: float,
+    rho: float = 1.0,
+    stroke_limit=None,
+    tyre_rows: str = "physical",
+    margin: float = MARGIN,
+) -> Design:
+    """Theorem 4.2: mode-dependent gains u = K_{r_t} x minimising gamma for the Markov fault
+    modes ``modes`` = [(lo, hi), ...] with generator ``generator``, with |z2_q| <= 1 and
+    |m_a u| <= u_max. ``hinf_norm`` lists, per mode, the delay-free H-infinity norm of the
+    loop frozen in that mode with m_a at its midpoint (not bounded by gamma, which is the
+    jump system's: the outage mode frozen is the passive car). Section 4.4: generator Xi,
+    modes (0.1, 0.9), (0.2, 0.8), (0.3, 0.7), u_max = 1500 N, z_max = 0.08 m (thesis gamma
+    20.0930)."""
+    ss = plant_of(plant, stroke_limit, tyre_rows)
+    if u_max is None:
+        raise SettingsError("u_max: expected the actuator force limit, N")
+    d = _solve_modes(ss, generator, modes, u_max, rho, None, margin, "Theorem 4.2 fault-tolerant")
+    d.theorem = "Theorem 4.2"
+    return d
+
+
+def analyze_fault_tolerant_state_feedback(
+    plant,
+    gains,
+    *,
+    generator,
+    modes,
+    u_max: float | None = None,
+    rho: float = 1.0,
+    stroke_limit=None,
+    tyre_rows: str = "physical",
+    margin: float = MARGIN,
+) -> Design:
+    """Theorem 4.1: the smallest gamma certified for given mode gains K_i (the congruent
+    form (4.27)-(4.29) with Kb_i = K_i Pb_i, linear in Pb_i for fixed gains)."""
+    ss = plant_of(plant, stroke_limit, tyre_rows)
+    n, m = ss.B.shape
+    if not isinstance(gains, list | tuple):
+        raise SettingsError("gains: expected one gain matrix per mode")
+    gains = [as_matrix(k, f"gains[{i}]", (m, n)) for i, k in enumerate(gains)]
+    d = _solve_modes(ss, generator, modes, u_max, rho, gains, margin, "Theorem 4.1 analysis")
+    d.theorem = "Theorem 4.1"
+    return d
