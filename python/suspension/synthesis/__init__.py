@@ -5,6 +5,7 @@ from ..errors import SynthesisError
 from .design import Design
 from .fault_tolerant import analyze_fault_tolerant_state_feedback, fault_tolerant_state_feedback
 from .lmi import MARGIN, Scaling, Verification
+from .sliding import check_surface, sliding_mode_design
 from .state_feedback import analyze_state_feedback, state_feedback
 
 __all__ = [
@@ -15,6 +16,8 @@ __all__ = [
     "Verification",
     "analyze_fault_tolerant_state_feedback",
     "analyze_state_feedback",
+    "check_surface",
+    "sliding_mode_design",
     "fault_tolerant_state_feedback",
     "state_feedback",
 ]

@@ -12,6 +12,7 @@ matrix, normalised by its diagonal (which keeps its inertia), to be negative def
 from __future__ import annotations
 
 import time
+import warnings
 from dataclasses import dataclass, field
 
 import cvxpy as cp
@@ -106,7 +107,10 @@ def solve(problem: cp.Problem, what: str, **solver_options) -> Solved:
     """Solves with Clarabel; raises SynthesisError unless the status is (inaccurately) optimal."""
     start = time.perf_counter()
     try:
-        problem.solve(solver=cp.CLARABEL, **solver_options)
+        with warnings.catch_warnings():
+            # an inaccurate solve is reported by the status and caught by the verification
+            warnings.simplefilter("ignore", UserWarning)
+            problem.solve(solver=cp.CLARABEL, **solver_options)
     except cp.error.SolverError as e:
         raise SynthesisError(f"{what}: the solver failed: {e}", status="solver_error") from e
     total = time.perf_counter() - start

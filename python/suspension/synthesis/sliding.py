@@ -1,0 +1,141 @@
+"""The sliding-surface gains of Theorem 6.1 over the T-S rule vertices, and the surface G.
+
+For the sliding motion (6.6), x' = sum_i sum_j h_i h_j (A_i + B_i K_j) x + B_1i w, with
+Pb = P^-1 and Kb_j = K_j Pb:
+  (6.8)  Psi_ii < 0,   (6.9)  Psi_ij + Psi_ji < 0 (i < j),
+  (6.10) [-Pb, sqrt(rho) Pb {C2i}_q^T; *, -1] < 0   (every vertex i and constraint q),
+  Psi_ij = [sym(A_i Pb + B_i Kb_j), B1_i, Pb C1_i^T + Kb_j^T D1_i^T; *, -gamma^2 I, 0; *, *, -I].
+G must make G B_i nonsingular and G B1_i = 0 at every vertex (6.18).
+
+The problem has no force constraint and its infimum is approached with unbounded gains; the
+strictness margin keeps the optimum finite (gains of order 1e6-1e7 on the thesis's case).
+"""
+
+from __future__ import annotations
+
+import math
+
+import cvxpy as cp
+import numpy as np
+
+from ..errors import SettingsError
+from ..models import _Vehicle
+from ..uncertainty import fuzzy_vertices
+from .design import Design
+from .lmi import MARGIN, Scaling, Verification, check_verified, solve, symmetric
+from .state_feedback import _positive
+
+
+def _psi(v, Pb, Kb_j, g, xp):
+    """Psi_ij of vertex i's plant ``v`` with rule j's gain variable."""
+    A, B, B1, C1, D1, _ = v
+    nw, nz = B1.shape[1], C1.shape[0]
+    bmat = cp.bmat if xp is cp else np.block
+    return bmat(
+        [
+            [A @ Pb + Pb @ A.T + B @ Kb_j + Kb_j.T @ B.T, B1, Pb @ C1.T + Kb_j.T @ D1.T],
+            [B1.T, -g * np.eye(nw), np.zeros((nw, nz))],
+            [C1 @ Pb + D1 @ Kb_j, np.zeros((nz, nw)), -np.eye(nz)],
+        ]
+    )
+
+
+def _blocks(vertices, Pb, Kb, g, rho, xp):
+    bmat = cp.bmat if xp is cp else np.block
+    r = len(vertices)
+    out = {}
+    for i in range(r):
+        out[f"(6.8) Psi_{i + 1}{i + 1}"] = _psi(vertices[i], Pb, Kb[i], g, xp)
+        for j in range(i + 1, r):
+            out[f"(6.9) Psi_{i + 1}{j + 1} + Psi_{j + 1}{i + 1}"] = _psi(
+                vertices[i], i, Pb, Kb[j], g, xp
+            ) + _psi(vertices[j], j, Pb, Kb[i], g, xp)
+        C2 = vertices[i][5]
+        for q in range(C2.shape[0]):
+            cq = C2[q : q + 1, :]
+            out[f"(6.10) vertex {i + 1} constraint {q + 1}"] = bmat(
+                [
+                    [-Pb, math.sqrt(rho) * Pb @ cq.T],
+                    [math.sqrt(rho) * cq @ Pb, -np.eye(1)],
+                ]
+            )
+    return out
+
+
+def check_surface(G, vertex_plants, tol=1e-9) -> None:
+    """(6.18): G B_i nonsingular and G B1_i = 0 at every vertex, or a SettingsError."""
+    for i, ss in enumerate(vertex_plants):
+        gb, gb1 = G @ ss.B, G @ ss.B1
+        if np.max(np.abs(gb1)) > tol * max(1.0, np.max(np.abs(G))):
+            raise SettingsError(f"G: G B1_{i + 1} = {gb1.tolist()} is not zero, as (6.18) needs")
+        if abs(np.linalg.det(gb)) <= 1e-12 * np.max(np.abs(gb)) ** gb.shape[0]:
+            raise SettingsError(f"G: G B_{i + 1} is singular; (6.18) needs it nonsingular")
+
+
+def sliding_mode_design(
+    model: _Vehicle,
+    ranges: dict,
+    *,
+    G=None,
+    rho: float = 1.0,
+    stroke_limit=0.1,
+    tyre_rows: str = "physical",
+    rules=None,
+    force_scale: float = 1e3,
+    margin: float = MARGIN,
+) -> Design:
+    """Theorem 6.1: the rule gains K_j of the sliding motion minimising gamma with |z2_q| <= 1,
+    over the T-S vertices of ``ranges`` (Table 6.1 for three premises), and the surface ``G``
+    checked against (6.18) (default: the thesis's (6.18)). Section 6.4: the half car with
+    m_s in [621, 759], m_uf in [39.6, 40.4], m_ur in [44.55, 45.45] kg, z_max = 0.1 m (thesis
+    gamma 5.8483, computed with the printed tyre rows: ``tyre_rows="printed"``)."""
+    from .. import thesis
+
+    if not isinstance(model, _Vehicle):
+        raise SettingsError(f"model: expected a vehicle model, got {model!r}")
+    rho = _positive(rho, "rho")
+    models = fuzzy_vertices(model, ranges, rules)
+    plants = [m.state_space(stroke_limit, tyre_rows=tyre_rows) for m in models]
+    G = thesis.SURFACE_6_18 if G is None else np.asarray(G, float)
+    if G.shape != plants[0].B.T.shape:
+        raise SettingsError(f"G: expected shape {plants[0].B.T.shape}, got {G.shape}")
+    check_surface(G, plants)
+    # one scaling for every vertex (the constraint ranges of the nominal model)
+    scaling = Scaling.for_constraints(
+        model.state_space(stroke_limit, tyre_rows=tyre_rows).C2, force_scale
+    )
+    scaled = [scaling.plant(p.A, p.B, p.B1, p.C1, p.D1, p.C2) for p in plants]
+    n, m = plants[0].B.shape
+    Pb = cp.Variable((n, n), symmetric=True)
+    Kb = [cp.Variable((m, n)) for _ in plants]
+    g = cp.Variable(nonneg=True)
+    constraints = [Pb >> margin * np.eye(n)]
+    constraints += [
+        symmetric(M) << -margin * np.eye(M.shape[0])
+        for M in _blocks(scaled, Pb, Kb, g, rho, cp).values()
+    ]
+    solved = solve(cp.Problem(cp.Minimize(g), constraints), "Theorem 6.1 sliding surface")
+    T = scaling.T
+    pb = T @ Pb.value @ T
+    pb_inv_s = np.linalg.inv(Pb.value)
+    gains = [scaling.gain_back(k.value @ pb_inv_s) for k in Kb]
+    originals = [(p.A, p.B, p.B1, p.C1, p.D1, p.C2) for p in plants]
+    verification = Verification()
+    verification.add("Pb > 0", pb, sense="pos")
+    for name, M in _blocks(originals, pb, [k @ pb for k in gains], g.value, rho, np).items():
+        verification.add(name, M)
+    check_verified(verification, "Theorem 6.1 sliding surface", solved.status)
+    from ..analysis import state_feedback_hinf_norm
+
+    return Design(
+        theorem="Theorem 6.1",
+        K=gains,
+        gamma=math.sqrt(g.value),
+        certificate={"P": np.linalg.inv(pb), "Pbar": pb, "G": G},
+        status=solved.status,
+        compile_time=solved.compile_time,
+        solve_time=solved.solve_time,
+        verification=verification,
+        hinf_norm=[state_feedback_hinf_norm(p, k) for p, k in zip(plants, gains)],
+        settings={"rho": rho, "ranges": dict(ranges), "tyre_rows": tyre_rows},
+    )
