@@ -48,8 +48,8 @@ def _blocks(vertices, Pb, Kb, g, rho, xp):
         out[f"(6.8) Psi_{i + 1}{i + 1}"] = _psi(vertices[i], Pb, Kb[i], g, xp)
         for j in range(i + 1, r):
             out[f"(6.9) Psi_{i + 1}{j + 1} + Psi_{j + 1}{i + 1}"] = _psi(
-                vertices[i], i, Pb, Kb[j], g, xp
-            ) + _psi(vertices[j], j, Pb, Kb[i], g, xp)
+                vertices[i], Pb, Kb[j], g, xp
+            ) + _psi(vertices[j], Pb, Kb[i], g, xp)
         C2 = vertices[i][5]
         for q in range(C2.shape[0]):
             cq = C2[q : q + 1, :]
