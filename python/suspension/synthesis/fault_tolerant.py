@@ -60,17 +60,27 @@ def _modes(modes, count) -> list[tuple[float, float]]:
     return out
 
 
-def _mode_lmis(plant, i, Pb, Kb, e1, e2, g, pi, mid, half, u_max, rho, xp):
-    """The blocks of (4.27)-(4.29) for mode i; numpy or cvxpy (``xp``)."""
+def _structure(gen, half):
+    """Which modes carry an uncertainty (half-width > 0) and which rates pi_ij (j != i) are
+    nonzero: the shape of the LMIs, fixed across a sweep of the values."""
+    s = gen.shape[0]
+    uncertain = tuple(h != 0 for h in half)
+    links = tuple(tuple(j for j in range(s) if j != i and gen[i, j] != 0) for i in range(s))
+    return uncertain, links
+
+
+def _mode_lmis(plant, i, Pb, Kb, e1, e2, g, rates, mid, half, u_max, rho, xp, structure):
+    """The blocks of (4.27)-(4.29) for mode i; numpy or cvxpy (``xp``). ``rates`` is
+    (pi_ii per mode, sqrt(pi_ij) per pair), numbers or cvxpy parameters."""
     A, B, B1, C1, D1, C2 = plant
     n, m = B.shape
     nw, nz = B1.shape[1], C1.shape[0]
     bmat = cp.bmat if xp is cp else np.block
     Z = np.zeros
-    s = len(Pb)
-    others = [j for j in range(s) if j != i and pi[i][j] != 0]
-    uncertain = half[i] != 0
-    theta = A @ Pb[i] + Pb[i] @ A.T + mid[i] * (B @ Kb[i] + Kb[i].T @ B.T) + pi[i][i] * Pb[i]
+    diag_rate, sqrt_rate = rates
+    others = structure[1][i]
+    uncertain = structure[0][i]
+    theta = A @ Pb[i] + Pb[i] @ A.T + mid[i] * (B @ Kb[i] + Kb[i].T @ B.T) + diag_rate[i] * Pb[i]
     ups = Pb[i] @ C1.T + mid[i] * Kb[i].T @ D1.T
     # block rows: x, w, z1, [eps K, eps B W], [Om1 per other mode]
     sizes = [n, nw, nz] + ([m, m] if uncertain else []) + [n] * len(others)
@@ -95,7 +105,7 @@ def _mode_lmis(plant, i, Pb, Kb, e1, e2, g, pi, mid, half, u_max, rho, xp):
         put(k + 1, k + 1, -e1[i] * np.eye(m))
         k += 2
     for j in others:
-        put(0, k, math.sqrt(pi[i][j]) * Pb[i])
+        put(0, k, sqrt_rate[i][j] * Pb[i])
         put(k, k, -Pb[j])
         k += 1
     for r, size_r in enumerate(sizes):
@@ -133,6 +143,71 @@ def _mode_lmis(plant, i, Pb, Kb, e1, e2, g, pi, mid, half, u_max, rho, xp):
     return blocks
 
 
+def _numeric_rates(gen):
+    s = gen.shape[0]
+    return [gen[i, i] for i in range(s)], [
+        [math.sqrt(max(gen[i, j], 0.0)) if j != i else 0.0 for j in range(s)] for i in range(s)
+    ]
+
+
+# Compiled problems by structure, so that a sweep over rates and mode bounds (Tables 4.1, 4.2)
+# compiles once (cvxpy DPP) and only solves again.
+_COMPILED: dict = {}
+
+
+def _problem(plant_s, structure, u_scaled, rho, margin, fixed_gains_s):
+    """The cvxpy problem of (4.27)-(4.29) with the rates and mode bounds as parameters."""
+    key = None
+    if fixed_gains_s is None:
+        key = (tuple(np.asarray(m).tobytes() for m in plant_s), structure, u_scaled, rho, margin)
+        if key in _COMPILED:
+            return _COMPILED[key]
+    n, m = plant_s[1].shape
+    s = len(structure[0])
+    Pb = [cp.Variable((n, n), symmetric=True) for _ in range(s)]
+    if fixed_gains_s is None:
+        Kb = [cp.Variable((m, n)) for _ in range(s)]
+    else:
+        Kb = [k @ p for k, p in zip(fixed_gains_s, Pb)]
+    e1 = [cp.Variable(pos=True) for _ in range(s)]
+    e2 = [cp.Variable(pos=True) for _ in range(s)]
+    g = cp.Variable(nonneg=True)
+    diag_rate = [cp.Parameter() for _ in range(s)]
+    sqrt_rate = [[cp.Parameter(nonneg=True) for _ in range(s)] for _ in range(s)]
+    mid = [cp.Parameter(nonneg=True) for _ in range(s)]
+    half = [cp.Parameter(nonneg=True) for _ in range(s)]
+    constraints = []
+    for i in range(s):
+        constraints.append(Pb[i] >> margin * np.eye(n))
+        blocks = _mode_lmis(
+            plant_s,
+            i,
+            Pb,
+            Kb,
+            e1,
+            e2,
+            g,
+            (diag_rate, sqrt_rate),
+            mid,
+            half,
+            u_scaled,
+            rho,
+            cp,
+            structure,
+        )
+        constraints += [symmetric(M) << -margin * np.eye(M.shape[0]) for M in blocks.values()]
+        if structure[0][i]:
+            constraints += [e1[i] >= margin, e2[i] >= margin]
+    built = (
+        cp.Problem(cp.Minimize(g), constraints),
+        dict(diag_rate=diag_rate, sqrt_rate=sqrt_rate, mid=mid, half=half),
+        dict(Pb=Pb, Kb=Kb, e1=e1, e2=e2, g=g),
+    )
+    if key is not None:
+        _COMPILED[key] = built
+    return built
+
+
 def _solve_modes(ss, generator, modes, u_max, rho, fixed_gains, margin, what):
     """Shared by synthesis (fixed_gains None) and analysis (gains given)."""
     gen = _generator(generator)
@@ -142,27 +217,23 @@ def _solve_modes(ss, generator, modes, u_max, rho, fixed_gains, margin, what):
     u = None if u_max is None else _positive(u_max, "u_max")
     mid = [0.5 * (lo + hi) for lo, hi in modes]
     half = [0.5 * (hi - lo) for lo, hi in modes]
+    structure = _structure(gen, half)
     scaling = Scaling.for_constraints(ss.C2, u or 1.0)
     plant_s = scaling.plant(ss.A, ss.B, ss.B1, ss.C1, ss.D1, ss.C2)
     n, m = ss.B.shape
-    Pb = [cp.Variable((n, n), symmetric=True) for _ in range(s)]
-    if fixed_gains is None:
-        Kb = [cp.Variable((m, n)) for _ in range(s)]
-    else:
-        Kb = [scaling.gain_in(k) @ p for k, p in zip(fixed_gains, Pb)]
-    e1 = [cp.Variable(pos=True) for _ in range(s)]
-    e2 = [cp.Variable(pos=True) for _ in range(s)]
-    g = cp.Variable(nonneg=True)
-    constraints = []
+    gains_s = None if fixed_gains is None else [scaling.gain_in(k) for k in fixed_gains]
+    problem, params, var = _problem(
+        plant_s, structure, None if u is None else 1.0, rho, margin, gains_s
+    )
+    diag_rate, sqrt_rate = _numeric_rates(gen)
     for i in range(s):
-        constraints.append(Pb[i] >> margin * np.eye(n))
-        blocks = _mode_lmis(
-            plant_s, i, Pb, Kb, e1, e2, g, gen, mid, half, None if u is None else 1.0, rho, cp
-        )
-        constraints += [symmetric(M) << -margin * np.eye(M.shape[0]) for M in blocks.values()]
-        if half[i] != 0:
-            constraints += [e1[i] >= margin, e2[i] >= margin]
-    solved = solve(cp.Problem(cp.Minimize(g), constraints), what)
+        params["diag_rate"][i].value = diag_rate[i]
+        params["mid"][i].value = mid[i]
+        params["half"][i].value = half[i]
+        for j in range(s):
+            params["sqrt_rate"][i][j].value = sqrt_rate[i][j]
+    solved = solve(problem, what)
+    Pb, Kb, e1, e2, g = (var[k] for k in ("Pb", "Kb", "e1", "e2", "g"))
     T = scaling.T
     pb = [T @ p.value @ T for p in Pb]
     if fixed_gains is None:
@@ -182,7 +253,20 @@ def _solve_modes(ss, generator, modes, u_max, rho, fixed_gains, margin, what):
     for i in range(s):
         verification.add(f"Pb_{i + 1} > 0", pb[i], sense="pos")
         for name, M in _mode_lmis(
-            plant, i, pb, kb, e1v, e2v, g.value, gen, mid, half, u, rho, np
+            plant,
+            i,
+            pb,
+            kb,
+            e1v,
+            e2v,
+            g.value,
+            _numeric_rates(gen),
+            mid,
+            half,
+            u,
+            rho,
+            np,
+            structure,
         ).items():
             verification.add(name, M)
     check_verified(verification, what, solved.status)
