@@ -209,6 +209,12 @@ def test_theorem_6_1_reproduces_section_6_4(theorem_6_1):
         assert norm <= d.gamma
 
 
+def test_theorem_6_1_design_hands_the_sliding_law_to_the_simulator(theorem_6_1):
+    ctrl = theorem_6_1.controller(lambda_=0.5, eta=0.1)
+    assert isinstance(ctrl, s.SlidingMode) and len(ctrl.gains) == 8
+    np.testing.assert_array_equal(ctrl.G, T.SURFACE_6_18)
+
+
 def syn_vertices():
     from suspension.uncertainty import fuzzy_model
 
