@@ -249,3 +249,43 @@ def test_uncertainty_vertices():
     ]  # Table 5.1
     with pytest.raises(s.ModelError, match="^intervals"):
         polytope_vertices(s.HalfCar(), {"m_x": (1, 2)})
+
+
+# ------------------------------------------------------------- Corollary 5.2, Chapter 5
+
+
+def test_corollary_5_2_reproduces_section_5_5():
+    d = syn.fuzzy_state_feedback(s.QuarterCar(), T.RANGES_5_5, delay_bound=0.01, mu=0.1)
+    assert d.verified
+    assert d.gamma == pytest.approx(T.GAMMA_5_29, rel=0.03)
+    assert d.gamma <= T.GAMMA_5_29 * 1.01
+    # j enters only through Y_j, so the four rule gains coincide, as (5.29) prints them
+    for k in d.K[1:]:
+        np.testing.assert_allclose(k, d.K[0], rtol=1e-3)
+    np.testing.assert_allclose(d.K[0], T.K_5_29[0], rtol=0.1)
+    from suspension.uncertainty import fuzzy_model
+
+    for ss, k, norm in zip(
+        fuzzy_model(s.QuarterCar(), T.RANGES_5_5, stroke_limit=0.1), d.K, d.hinf_norm
+    ):
+        assert np.max(np.linalg.eigvals(ss.A + ss.B @ k).real) < 0
+        assert norm <= d.gamma  # the delay-free loop at each vertex
+    # the design runs in the native loop with the thesis's delay and varying masses
+    car = s.QuarterCar(m_s=s.Sinusoid(973, 100), m_u=s.Sinusoid.cosine(114, 10))
+    ctrl = s.FuzzyStateFeedback(d.K, T.RANGES_5_5)
+    res = s.simulate(
+        car,
+        ctrl,
+        roads.Bump(0.05, 6, 35),
+        3.0,
+        stroke_limit=0.1,
+        delay=s.delays.Sinusoidal(5, 5, 20),
+    )
+    assert res.constraints_ok()
+
+
+def test_fuzzy_bad_input():
+    with pytest.raises(s.SettingsError, match="^delay_bound"):
+        syn.fuzzy_state_feedback(s.QuarterCar(), T.RANGES_5_5, delay_bound=0, mu=0.1)
+    with pytest.raises(s.SettingsError, match="^mu"):
+        syn.fuzzy_state_feedback(s.QuarterCar(), T.RANGES_5_5, delay_bound=0.01, mu=1.5)

@@ -4,6 +4,7 @@ verified independently of the solver."""
 from ..errors import SynthesisError
 from .design import Design
 from .fault_tolerant import analyze_fault_tolerant_state_feedback, fault_tolerant_state_feedback
+from .fuzzy import fuzzy_state_feedback
 from .lmi import MARGIN, Scaling, Verification
 from .sliding import check_surface, sliding_mode_design
 from .state_feedback import analyze_state_feedback, state_feedback
@@ -19,5 +20,6 @@ __all__ = [
     "check_surface",
     "sliding_mode_design",
     "fault_tolerant_state_feedback",
+    "fuzzy_state_feedback",
     "state_feedback",
 ]

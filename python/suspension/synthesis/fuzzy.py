@@ -1,0 +1,166 @@
+"""Fuzzy PDC state feedback with an actuator delay: Corollary 5.2 (synthesis).
+
+Closed loop (5.22): x' = sum_i sum_j h_i h_j^d [A_i x + B_i K_j x(t - d) + B1_i w], with
+0 <= d(t) <= d_bar, d'(t) <= mu. With xi = [x; x(t - d); x(t - d_bar); w] and, per (i, j),
+
+  Phi11 = [Th11, Th12; *, -gamma^2 I] + sym([Mb, Nb - Mb, -Nb, 0]),
+  Th11  = [sym(A_i Pb) + Qb + Sb, B_i Y_j, 0; *, -(1 - mu) Sb, 0; *, *, -Qb], Th12 = [B1_i; 0; 0],
+  (5.26) [Phi11, sqrt(d_bar) Mb, Phi13, Phi14; *, Rb - 2 Pb, 0, 0; *, *, -I, 0; *, *, *, -Rb] < 0
+  (5.27) the same with Nb,
+  (5.28) [-Pb, sqrt(rho) Pb {C2i}_q^T; *, -1] < 0,
+  Phi13 = [C1_i Pb, D1_i Y_j, 0, 0]^T,  Phi14 = [sqrt(d_bar) A_i Pb, sqrt(d_bar) B_i Y_j, 0,
+  sqrt(d_bar) B1_i]^T,  K_j = Y_j Pb^-1.
+
+Printed typos settled here (docs/reproduction.md): the blocks shown as zeros below the diagonal
+are symmetric; the 4th diagonal block is -Rb, not -R; Phi14's first entry carries Pb (the
+congruence of (5.23) by Pb gives sqrt(d_bar) Pb A_i^T). Because the delayed premise
+h_j(xi(t - d)) multiplies h_i(xi(t)), all (i, j) pairs must hold, not only i <= j.
+"""
+
+from __future__ import annotations
+
+import math
+
+import cvxpy as cp
+import numpy as np
+
+from ..analysis import state_feedback_hinf_norm
+from ..errors import SettingsError
+from ..models import _Vehicle
+from ..uncertainty import fuzzy_vertices
+from .design import Design
+from .lmi import MARGIN, Scaling, Verification, check_verified, solve, symmetric
+from .state_feedback import _positive
+
+
+def _blocks(vertices, v, d_bar, mu, rho, xp):
+    """Every inequality of (5.26)-(5.28) for the variables ``v``; numpy or cvxpy."""
+    bmat = cp.bmat if xp is cp else np.block
+    Pb, Qb, Sb, Rb, Mb, Nb, Y, g = (v[k] for k in ("Pb", "Qb", "Sb", "Rb", "Mb", "Nb", "Y", "g"))
+    A0, B0, B10, C10 = vertices[0][:4]
+    n, m = B0.shape
+    nw, nz = B10.shape[1], C10.shape[0]
+    Z = np.zeros
+    sd = math.sqrt(d_bar)
+    # sym([Mb, Nb - Mb, -Nb, 0]) over xi = [x, x(t-d), x(t-d_bar), w]
+    cols = bmat([[Mb, Nb - Mb, -Nb, Z((3 * n + nw, nw))]])
+    free = cols + cols.T
+    out = {}
+    for i, (A, B, B1, C1, D1, C2) in enumerate(vertices):
+        for j in range(len(vertices)):
+            BY = B @ Y[j]
+            th = bmat(
+                [
+                    [A @ Pb + Pb @ A.T + Qb + Sb, BY, Z((n, n)), B1],
+                    [BY.T, -(1 - mu) * Sb, Z((n, n)), Z((n, nw))],
+                    [Z((n, n)), Z((n, n)), -Qb, Z((n, nw))],
+                    [B1.T, Z((nw, n)), Z((nw, n)), -g * np.eye(nw)],
+                ]
+            )
+            phi11 = th + free
+            phi13 = bmat([[Pb @ C1.T], [Y[j].T @ D1.T], [Z((n, nz))], [Z((nw, nz))]])
+            phi14 = bmat([[sd * Pb @ A.T], [sd * BY.T], [Z((n, n))], [sd * B1.T]])
+            for name, W in (("(5.26)", Mb), ("(5.27)", Nb)):
+                out[f"{name} i={i + 1} j={j + 1}"] = bmat(
+                    [
+                        [phi11, sd * W, phi13, phi14],
+                        [sd * W.T, Rb - 2 * Pb, Z((n, nz)), Z((n, n))],
+                        [phi13.T, Z((nz, n)), -np.eye(nz), Z((nz, n))],
+                        [phi14.T, Z((n, n)), Z((n, nz)), -Rb],
+                    ]
+                )
+        for q in range(C2.shape[0]):
+            cq = C2[q : q + 1, :]
+            out[f"(5.28) vertex {i + 1} constraint {q + 1}"] = bmat(
+                [
+                    [-Pb, math.sqrt(rho) * Pb @ cq.T],
+                    [math.sqrt(rho) * cq @ Pb, -np.eye(1)],
+                ]
+            )
+    return out
+
+
+def fuzzy_state_feedback(
+    model: _Vehicle,
+    ranges: dict,
+    *,
+    delay_bound: float,
+    mu: float,
+    rho: float = 1.0,
+    stroke_limit=0.1,
+    tyre_rows: str = "physical",
+    rules=None,
+    force_scale: float = 1e3,
+    margin: float = MARGIN,
+) -> Design:
+    """Corollary 5.2: PDC gains K_j minimising gamma under an actuator delay 0 <= d(t) <=
+    ``delay_bound`` (s) with d'(t) <= ``mu``, with |z2_q| <= 1, over the T-S vertices of
+    ``ranges`` (Table 5.1 for two premises). Section 5.5: the quarter car with m_s in
+    [873, 1073], m_u in [104, 124] kg, d_bar = 10 ms, mu = 0.1, z_max = 0.1 m (thesis gamma
+    5.3011)."""
+    if not isinstance(model, _Vehicle):
+        raise SettingsError(f"model: expected a vehicle model, got {model!r}")
+    d_bar = _positive(delay_bound, "delay_bound")
+    rho = _positive(rho, "rho")
+    try:
+        mu = float(mu)
+    except (TypeError, ValueError) as e:
+        raise SettingsError(f"mu: expected a number below 1, got {mu!r}") from e
+    if not (math.isfinite(mu) and mu < 1):
+        raise SettingsError(f"mu: expected a number below 1, got {mu!r}")
+    models = fuzzy_vertices(model, ranges, rules)
+    plants = [mm.state_space(stroke_limit, tyre_rows=tyre_rows) for mm in models]
+    scaling = Scaling.for_constraints(
+        model.state_space(stroke_limit, tyre_rows=tyre_rows).C2, force_scale
+    )
+    scaled = [scaling.plant(p.A, p.B, p.B1, p.C1, p.D1, p.C2) for p in plants]
+    n, m = plants[0].B.shape
+    nw = plants[0].B1.shape[1]
+    v = {
+        "Pb": cp.Variable((n, n), symmetric=True),
+        "Qb": cp.Variable((n, n), symmetric=True),
+        "Sb": cp.Variable((n, n), symmetric=True),
+        "Rb": cp.Variable((n, n), symmetric=True),
+        "Mb": cp.Variable((3 * n + nw, n)),
+        "Nb": cp.Variable((3 * n + nw, n)),
+        "Y": [cp.Variable((m, n)) for _ in plants],
+        "g": cp.Variable(nonneg=True),
+    }
+    eye = margin * np.eye(n)
+    constraints = [v[k] >> eye for k in ("Pb", "Qb", "Sb", "Rb")]
+    constraints += [
+        symmetric(M) << -margin * np.eye(M.shape[0])
+        for M in _blocks(scaled, v, d_bar, mu, rho, cp).values()
+    ]
+    solved = solve(cp.Problem(cp.Minimize(v["g"]), constraints), "Corollary 5.2 fuzzy")
+    # back to original units: Pb, Qb, Sb, Rb = T X_s T; Mb = diag(T, T, T, I) Mb_s T;
+    # Y_j = u_scale Y_s T (so K_j = Y_j Pb^-1 = u_scale K_s T^-1)
+    T = scaling.T
+    D = np.block(
+        [[np.kron(np.eye(3), T), np.zeros((3 * n, nw))], [np.zeros((nw, 3 * n)), np.eye(nw)]]
+    )
+    orig = {k: T @ v[k].value @ T for k in ("Pb", "Qb", "Sb", "Rb")}
+    orig["Mb"] = D @ v["Mb"].value @ T
+    orig["Nb"] = D @ v["Nb"].value @ T
+    orig["Y"] = [scaling.force * y.value @ T for y in v["Y"]]
+    orig["g"] = v["g"].value
+    gains = [y @ np.linalg.inv(orig["Pb"]) for y in orig["Y"]]
+    verification = Verification()
+    for k in ("Pb", "Qb", "Sb", "Rb"):
+        verification.add(f"{k} > 0", orig[k], sense="pos")
+    originals = [(p.A, p.B, p.B1, p.C1, p.D1, p.C2) for p in plants]
+    for name, M in _blocks(originals, orig, d_bar, mu, rho, np).items():
+        verification.add(name, M)
+    check_verified(verification, "Corollary 5.2 fuzzy", solved.status)
+    return Design(
+        theorem="Corollary 5.2",
+        K=gains,
+        gamma=math.sqrt(orig["g"]),
+        certificate={"P": np.linalg.inv(orig["Pb"]), **orig},
+        status=solved.status,
+        compile_time=solved.compile_time,
+        solve_time=solved.solve_time,
+        verification=verification,
+        hinf_norm=[state_feedback_hinf_norm(p, k) for p, k in zip(plants, gains)],
+        settings={"rho": rho, "ranges": dict(ranges), "delay_bound": d_bar, "mu": mu},
+    )
