@@ -289,3 +289,25 @@ def test_fuzzy_bad_input():
         syn.fuzzy_state_feedback(s.QuarterCar(), T.RANGES_5_5, delay_bound=0, mu=0.1)
     with pytest.raises(s.SettingsError, match="^mu"):
         syn.fuzzy_state_feedback(s.QuarterCar(), T.RANGES_5_5, delay_bound=0.01, mu=1.5)
+
+
+@pytest.mark.parametrize(
+    "ratio, expected",
+    [(None, 16.13), (0.2, 5.79)],
+    ids=["J_a by its definition (0.667)", "J_a as printed (0.2)"],
+)
+def test_theorem_5_2_at_the_stated_fault_interval(ratio, expected):
+    """Section 5.5's fault m_a in [0.1, 0.5]. The thesis's printed 28.6991 belongs to
+    J_a = 0.8, not to its stated interval (docs/reproduction.md); these are the values at
+    the definition J_a = (hi - lo)/(hi + lo) = 0.667 and at the printed J_a = 0.2, against
+    the values re-derived with Clarabel in ../shared/thesis-notes.md."""
+    d = syn.fuzzy_state_feedback(
+        s.QuarterCar(), T.RANGES_5_5, delay_bound=0.01, mu=0.1, fault=(0.1, 0.5), fault_ratio=ratio
+    )
+    assert d.verified and d.theorem == "Theorem 5.2"
+    assert d.gamma == pytest.approx(expected, rel=0.01)
+    from suspension.uncertainty import fuzzy_model
+
+    for ss, k in zip(fuzzy_model(s.QuarterCar(), T.RANGES_5_5, stroke_limit=0.1), d.K):
+        for m_a in (0.1, 0.5):
+            assert np.max(np.linalg.eigvals(ss.A + m_a * ss.B @ k).real) < 0

@@ -33,8 +33,9 @@ from .lmi import MARGIN, Scaling, Verification, check_verified, solve, symmetric
 from .state_feedback import _positive
 
 
-def _blocks(vertices, v, d_bar, mu, rho, xp):
-    """Every inequality of (5.26)-(5.28) for the variables ``v``; numpy or cvxpy."""
+def _blocks(vertices, v, d_bar, mu, rho, xp, fault=None):
+    """Every inequality of (5.26)-(5.28), or with ``fault`` = J_a of (5.16)-(5.18); numpy or
+    cvxpy."""
     bmat = cp.bmat if xp is cp else np.block
     Pb, Qb, Sb, Rb, Mb, Nb, Y, g = (v[k] for k in ("Pb", "Qb", "Sb", "Rb", "Mb", "Nb", "Y", "g"))
     A0, B0, B10, C10 = vertices[0][:4]
@@ -60,18 +61,38 @@ def _blocks(vertices, v, d_bar, mu, rho, xp):
             phi11 = th + free
             phi13 = bmat([[Pb @ C1.T], [Y[j].T @ D1.T], [Z((n, nz))], [Z((nw, nz))]])
             phi14 = bmat([[sd * Pb @ A.T], [sd * BY.T], [Z((n, n))], [sd * B1.T]])
-            for name, W in (("(5.26)", Mb), ("(5.27)", Nb)):
+            for k, (name, W) in enumerate((("(5.26)", Mb), ("(5.27)", Nb))):
+                if fault is None:
+                    out[f"{name} i={i + 1} j={j + 1}"] = bmat(
+                        [
+                            [phi11, sd * W, phi13, phi14],
+                            [sd * W.T, Rb - 2 * Pb, Z((n, nz)), Z((n, n))],
+                            [phi13.T, Z((nz, n)), -np.eye(nz), Z((nz, n))],
+                            [phi14.T, Z((n, n)), Z((n, nz)), -Rb],
+                        ]
+                    )
+                    continue
+                # (5.16)/(5.17): the fault columns eps [B; 0; 0; 0 | 0 | D1 | sqrt(d) B] and
+                # [0; Y^T; 0; 0 | 0 | 0 | 0], each against -eps J_a^-1
+                e = v["e1" if k == 0 else "e2"][i][j]
+                ja_inv = (1.0 / fault) * np.eye(m)
+                phi15 = bmat([[e * B], [Z((n, m))], [Z((n, m))], [Z((nw, m))]])
+                phi16 = bmat([[Z((n, m))], [Y[j].T], [Z((n, m))], [Z((nw, m))]])
+                name = name.replace("(5.26)", "(5.16)").replace("(5.27)", "(5.17)")
                 out[f"{name} i={i + 1} j={j + 1}"] = bmat(
                     [
-                        [phi11, sd * W, phi13, phi14],
-                        [sd * W.T, Rb - 2 * Pb, Z((n, nz)), Z((n, n))],
-                        [phi13.T, Z((nz, n)), -np.eye(nz), Z((nz, n))],
-                        [phi14.T, Z((n, n)), Z((n, nz)), -Rb],
+                        [phi11, sd * W, phi13, phi14, phi15, phi16],
+                        [sd * W.T, Rb - 2 * Pb, Z((n, nz)), Z((n, n)), Z((n, m)), Z((n, m))],
+                        [phi13.T, Z((nz, n)), -np.eye(nz), Z((nz, n)), e * D1, Z((nz, m))],
+                        [phi14.T, Z((n, n)), Z((n, nz)), -Rb, e * sd * B, Z((n, m))],
+                        [phi15.T, Z((m, n)), e * D1.T, e * sd * B.T, -e * ja_inv, Z((m, m))],
+                        [phi16.T, Z((m, n)), Z((m, nz)), Z((m, n)), Z((m, m)), -e * ja_inv],
                     ]
                 )
         for q in range(C2.shape[0]):
             cq = C2[q : q + 1, :]
-            out[f"(5.28) vertex {i + 1} constraint {q + 1}"] = bmat(
+            label = "(5.28)" if fault is None else "(5.18)"
+            out[f"{label} vertex {i + 1} constraint {q + 1}"] = bmat(
                 [
                     [-Pb, math.sqrt(rho) * Pb @ cq.T],
                     [math.sqrt(rho) * cq @ Pb, -np.eye(1)],
@@ -90,14 +111,22 @@ def fuzzy_state_feedback(
     stroke_limit=0.1,
     tyre_rows: str = "physical",
     rules=None,
-    force_scale: float = 1e3,
+    fault=None,
+    fault_ratio: float | None = None,
+    force_scale: float = 1e4,
     margin: float = MARGIN,
 ) -> Design:
     """Corollary 5.2: PDC gains K_j minimising gamma under an actuator delay 0 <= d(t) <=
     ``delay_bound`` (s) with d'(t) <= ``mu``, with |z2_q| <= 1, over the T-S vertices of
     ``ranges`` (Table 5.1 for two premises). Section 5.5: the quarter car with m_s in
     [873, 1073], m_u in [104, 124] kg, d_bar = 10 ms, mu = 0.1, z_max = 0.1 m (thesis gamma
-    5.3011)."""
+    5.3011).
+
+    With ``fault=(lo, hi)``, Theorem 5.2: reliable gains for an actuator delivering m_a u with
+    m_a in [lo, hi] (M_a0 = (lo + hi)/2, J_a = (hi - lo)/(hi + lo) by the thesis's definition,
+    or ``fault_ratio``); K_j = M_a0^-1 Y_j Pb^-1. Section 5.5 states [0.1, 0.5] and J_a = 0.2,
+    which contradicts the definition (0.667); the printed gamma 28.6991 is what J_a = 0.8
+    gives (docs/reproduction.md)."""
     if not isinstance(model, _Vehicle):
         raise SettingsError(f"model: expected a vehicle model, got {model!r}")
     d_bar = _positive(delay_bound, "delay_bound")
@@ -108,6 +137,22 @@ def fuzzy_state_feedback(
         raise SettingsError(f"mu: expected a number below 1, got {mu!r}") from e
     if not (math.isfinite(mu) and mu < 1):
         raise SettingsError(f"mu: expected a number below 1, got {mu!r}")
+    m_a0, j_a = 1.0, None
+    if fault is not None:
+        try:
+            lo, hi = (float(x) for x in fault)
+        except (TypeError, ValueError) as e:
+            raise SettingsError(f"fault: expected (lo, hi), got {fault!r}") from e
+        if not (0 < lo <= hi <= 1):
+            raise SettingsError(f"fault: expected 0 < lo <= hi <= 1, got ({lo}, {hi})")
+        m_a0 = 0.5 * (lo + hi)
+        j_a = (
+            (hi - lo) / (hi + lo) if fault_ratio is None else _positive(fault_ratio, "fault_ratio")
+        )
+        if not j_a < 1:
+            raise SettingsError(f"fault_ratio: expected J_a < 1, got {j_a}")
+        if j_a == 0:
+            j_a = None  # no uncertainty left: the nominal condition with m_a = M_a0
     models = fuzzy_vertices(model, ranges, rules)
     plants = [mm.state_space(stroke_limit, tyre_rows=tyre_rows) for mm in models]
     scaling = Scaling.for_constraints(
@@ -126,13 +171,20 @@ def fuzzy_state_feedback(
         "Y": [cp.Variable((m, n)) for _ in plants],
         "g": cp.Variable(nonneg=True),
     }
+    r = len(plants)
+    if j_a is not None:
+        v["e1"] = [[cp.Variable(pos=True) for _ in range(r)] for _ in range(r)]
+        v["e2"] = [[cp.Variable(pos=True) for _ in range(r)] for _ in range(r)]
+    what = "Corollary 5.2 fuzzy" if fault is None else "Theorem 5.2 reliable fuzzy"
     eye = margin * np.eye(n)
     constraints = [v[k] >> eye for k in ("Pb", "Qb", "Sb", "Rb")]
+    if j_a is not None:
+        constraints += [e >= margin for k in ("e1", "e2") for row in v[k] for e in row]
     constraints += [
         symmetric(M) << -margin * np.eye(M.shape[0])
-        for M in _blocks(scaled, v, d_bar, mu, rho, cp).values()
+        for M in _blocks(scaled, v, d_bar, mu, rho, cp, j_a).values()
     ]
-    solved = solve(cp.Problem(cp.Minimize(v["g"]), constraints), "Corollary 5.2 fuzzy")
+    solved = solve(cp.Problem(cp.Minimize(v["g"]), constraints), what)
     # back to original units: Pb, Qb, Sb, Rb = T X_s T; Mb = diag(T, T, T, I) Mb_s T;
     # Y_j = u_scale Y_s T (so K_j = Y_j Pb^-1 = u_scale K_s T^-1)
     T = scaling.T
@@ -144,16 +196,20 @@ def fuzzy_state_feedback(
     orig["Nb"] = D @ v["Nb"].value @ T
     orig["Y"] = [scaling.force * y.value @ T for y in v["Y"]]
     orig["g"] = v["g"].value
-    gains = [y @ np.linalg.inv(orig["Pb"]) for y in orig["Y"]]
+    if j_a is not None:
+        # the congruence undoing the scaling multiplies the fault columns by u_scale
+        for k in ("e1", "e2"):
+            orig[k] = [[scaling.force**2 * e.value for e in row] for row in v[k]]
+    gains = [y @ np.linalg.inv(orig["Pb"]) / m_a0 for y in orig["Y"]]
     verification = Verification()
     for k in ("Pb", "Qb", "Sb", "Rb"):
         verification.add(f"{k} > 0", orig[k], sense="pos")
     originals = [(p.A, p.B, p.B1, p.C1, p.D1, p.C2) for p in plants]
-    for name, M in _blocks(originals, orig, d_bar, mu, rho, np).items():
+    for name, M in _blocks(originals, orig, d_bar, mu, rho, np, j_a).items():
         verification.add(name, M)
-    check_verified(verification, "Corollary 5.2 fuzzy", solved.status)
+    check_verified(verification, what, solved.status)
     return Design(
-        theorem="Corollary 5.2",
+        theorem="Corollary 5.2" if fault is None else "Theorem 5.2",
         K=gains,
         gamma=math.sqrt(orig["g"]),
         certificate={"P": np.linalg.inv(orig["Pb"]), **orig},
@@ -161,6 +217,14 @@ def fuzzy_state_feedback(
         compile_time=solved.compile_time,
         solve_time=solved.solve_time,
         verification=verification,
-        hinf_norm=[state_feedback_hinf_norm(p, k) for p, k in zip(plants, gains)],
-        settings={"rho": rho, "ranges": dict(ranges), "delay_bound": d_bar, "mu": mu},
+        hinf_norm=[state_feedback_hinf_norm(p, m_a0 * k) for p, k in zip(plants, gains)],
+        settings={
+            "rho": rho,
+            "ranges": dict(ranges),
+            "delay_bound": d_bar,
+            "mu": mu,
+            "fault": fault,
+            "fault_ratio": j_a,
+            "M_a0": m_a0,
+        },
     )
