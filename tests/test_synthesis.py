@@ -291,6 +291,20 @@ def test_fuzzy_bad_input():
         syn.fuzzy_state_feedback(s.QuarterCar(), T.RANGES_5_5, delay_bound=0.01, mu=1.5)
 
 
+def test_theorem_5_2_printed_gamma_is_the_value_at_j_a_0_8():
+    d = syn.fuzzy_state_feedback(
+        s.QuarterCar(),
+        T.RANGES_5_5,
+        delay_bound=0.01,
+        mu=0.1,
+        fault=(0.1, 0.5),
+        fault_ratio=0.8,
+        margin=1e-5,
+    )
+    assert d.verified
+    assert d.gamma == pytest.approx(T.GAMMA_5_32, rel=0.03)
+
+
 @pytest.mark.parametrize(
     "ratio, expected",
     [(None, 16.13), (0.2, 5.79)],
