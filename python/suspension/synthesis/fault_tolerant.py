@@ -28,7 +28,7 @@ import numpy as np
 from ..analysis import state_feedback_hinf_norm
 from ..errors import SettingsError
 from .design import Design
-from .lmi import MARGIN, Scaling, Verification, as_matrix, check_verified, solve, symmetric
+from .lmi import MARGIN, Scaling, Verification, as_matrix, check_verified, solve, strictly_negative
 from .state_feedback import _positive, plant_of
 
 
@@ -195,7 +195,7 @@ def _problem(plant_s, structure, u_scaled, rho, margin, fixed_gains_s):
             cp,
             structure,
         )
-        constraints += [symmetric(M) << -margin * np.eye(M.shape[0]) for M in blocks.values()]
+        constraints += strictly_negative(blocks.values(), margin)
         if structure[0][i]:
             constraints += [e1[i] >= margin, e2[i] >= margin]
     built = (

@@ -29,7 +29,7 @@ from ..errors import SettingsError
 from ..models import _Vehicle
 from ..uncertainty import fuzzy_vertices
 from .design import Design
-from .lmi import MARGIN, Scaling, Verification, check_verified, solve, symmetric
+from .lmi import MARGIN, Scaling, Verification, check_verified, solve, strictly_negative
 from .state_feedback import _positive
 
 
@@ -180,10 +180,7 @@ def fuzzy_state_feedback(
     constraints = [v[k] >> eye for k in ("Pb", "Qb", "Sb", "Rb")]
     if j_a is not None:
         constraints += [e >= margin for k in ("e1", "e2") for row in v[k] for e in row]
-    constraints += [
-        symmetric(M) << -margin * np.eye(M.shape[0])
-        for M in _blocks(scaled, v, d_bar, mu, rho, cp, j_a).values()
-    ]
+    constraints += strictly_negative(_blocks(scaled, v, d_bar, mu, rho, cp, j_a).values(), margin)
     solved = solve(cp.Problem(cp.Minimize(v["g"]), constraints), what)
     # back to original units: Pb, Qb, Sb, Rb = T X_s T; Mb = diag(T, T, T, I) Mb_s T;
     # Y_j = u_scale Y_s T (so K_j = Y_j Pb^-1 = u_scale K_s T^-1)

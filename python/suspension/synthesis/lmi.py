@@ -37,6 +37,11 @@ def symmetric(m):
     return 0.5 * (m + m.T)
 
 
+def strictly_negative(blocks, margin: float) -> list:
+    """cvxpy constraints M <= -margin I for every block expression M."""
+    return [symmetric(M) << -margin * np.eye(M.shape[0]) for M in blocks]
+
+
 @dataclass(frozen=True)
 class Scaling:
     """x = T x_s (T diagonal), u = u_scale u_s."""

@@ -22,7 +22,7 @@ from ..errors import SettingsError
 from ..models import _Vehicle
 from ..uncertainty import fuzzy_vertices
 from .design import Design
-from .lmi import MARGIN, Scaling, Verification, check_verified, solve, symmetric
+from .lmi import MARGIN, Scaling, Verification, check_verified, solve, strictly_negative
 from .state_feedback import _positive
 
 
@@ -110,10 +110,7 @@ def sliding_mode_design(
     Kb = [cp.Variable((m, n)) for _ in plants]
     g = cp.Variable(nonneg=True)
     constraints = [Pb >> margin * np.eye(n)]
-    constraints += [
-        symmetric(M) << -margin * np.eye(M.shape[0])
-        for M in _blocks(scaled, Pb, Kb, g, rho, cp).values()
-    ]
+    constraints += strictly_negative(_blocks(scaled, Pb, Kb, g, rho, cp).values(), margin)
     solved = solve(cp.Problem(cp.Minimize(g), constraints), "Theorem 6.1 sliding surface")
     T = scaling.T
     pb = T @ Pb.value @ T

@@ -19,7 +19,15 @@ from ..analysis import state_feedback_hinf_norm
 from ..errors import SettingsError
 from ..models import StateSpace, _Vehicle
 from .design import Design
-from .lmi import MARGIN, Scaling, Verification, as_matrix, check_verified, solve, symmetric
+from .lmi import (
+    MARGIN,
+    Scaling,
+    Verification,
+    as_matrix,
+    check_verified,
+    solve,
+    strictly_negative,
+)
 
 
 def plant_of(plant, stroke_limit=None, tyre_rows="physical") -> StateSpace:
@@ -76,6 +84,45 @@ def _lmis(A, B, B1, C1, D1, C2, Pb, Kb, g, u_max, rho, xp):
     return blocks
 
 
+def _corollary_4(ss, K, u_max, rho, margin, what, theorem) -> Design:
+    """Solves (4.30)-(4.32) in scaled units for the gain (K None) or, for a fixed K, for the
+    certificate only; transforms back, verifies and returns the Design."""
+    scaling = Scaling.for_constraints(ss.C2, u_max or 1.0)
+    A, B, B1, C1, D1, C2 = scaling.plant(ss.A, ss.B, ss.B1, ss.C1, ss.D1, ss.C2)
+    n, m = B.shape
+    Pb = cp.Variable((n, n), symmetric=True)
+    Kb = cp.Variable((m, n)) if K is None else scaling.gain_in(K) @ Pb
+    g = cp.Variable(nonneg=True)
+    u_scaled = None if u_max is None else 1.0
+    blocks = _lmis(A, B, B1, C1, D1, C2, Pb, Kb, g, u_scaled, rho, cp)
+    constraints = [Pb >> margin * np.eye(n), *strictly_negative(blocks.values(), margin)]
+    solved = solve(cp.Problem(cp.Minimize(g), constraints), what)
+    # back to original units: Pb = T Pb_s T, K = u_scale K_s T^-1 with K_s = Kb_s Pb_s^-1
+    T = scaling.T
+    pb = T @ Pb.value @ T
+    if K is None:
+        K = scaling.gain_back(Kb.value @ np.linalg.inv(Pb.value))
+    verification = Verification()
+    verification.add("Pb > 0", pb, sense="pos")
+    for name, M in _lmis(
+        ss.A, ss.B, ss.B1, ss.C1, ss.D1, ss.C2, pb, K @ pb, g.value, u_max, rho, np
+    ).items():
+        verification.add(name, M)
+    check_verified(verification, what, solved.status)
+    return Design(
+        theorem=theorem,
+        K=K,
+        gamma=math.sqrt(g.value),
+        certificate={"P": np.linalg.inv(pb), "Pbar": pb},
+        status=solved.status,
+        compile_time=solved.compile_time,
+        solve_time=solved.solve_time,
+        verification=verification,
+        hinf_norm=state_feedback_hinf_norm(ss, K),
+        settings={"u_max": u_max, "rho": rho, "scaling": scaling.states.tolist()},
+    )
+
+
 def state_feedback(
     plant,
     *,
@@ -83,7 +130,6 @@ def state_feedback(
     rho: float = 1.0,
     stroke_limit=None,
     tyre_rows: str = "physical",
-    scaling: Scaling | None = None,
     margin: float = MARGIN,
 ) -> Design:
     """Corollary 4.2: the state feedback u = K x minimising gamma with |z2_q| <= 1 and
@@ -96,40 +142,8 @@ def state_feedback(
     ss = plant_of(plant, stroke_limit, tyre_rows)
     u_max = _positive(u_max, "u_max")
     rho = _positive(rho, "rho")
-    scaling = scaling or Scaling.for_constraints(ss.C2, u_max)
-    A, B, B1, C1, D1, C2 = scaling.plant(ss.A, ss.B, ss.B1, ss.C1, ss.D1, ss.C2)
-    n, m = B.shape
-    Pb = cp.Variable((n, n), symmetric=True)
-    Kb = cp.Variable((m, n))
-    g = cp.Variable(nonneg=True)
-    blocks = _lmis(A, B, B1, C1, D1, C2, Pb, Kb, g, u_max / scaling.force, rho, cp)
-    constraints = [Pb >> margin * np.eye(n)]
-    constraints += [symmetric(M) << -margin * np.eye(M.shape[0]) for M in blocks.values()]
-    problem = cp.Problem(cp.Minimize(g), constraints)
-    solved = solve(problem, "Corollary 4.2 state feedback")
-    # back to original units: Pb = T Pb_s T, K = u_scale K_s T^-1 with K_s = Kb_s Pb_s^-1
-    T = scaling.T
-    pb = T @ Pb.value @ T
-    K = scaling.gain_back(Kb.value @ np.linalg.inv(Pb.value))
-    gamma = math.sqrt(g.value)
-    verification = Verification()
-    verification.add("Pb > 0", pb, sense="pos")
-    for name, M in _lmis(
-        ss.A, ss.B, ss.B1, ss.C1, ss.D1, ss.C2, pb, K @ pb, g.value, u_max, rho, np
-    ).items():
-        verification.add(name, M)
-    check_verified(verification, "Corollary 4.2 state feedback", solved.status)
-    return Design(
-        theorem="Corollary 4.2",
-        K=K,
-        gamma=gamma,
-        certificate={"P": np.linalg.inv(pb), "Pbar": pb},
-        status=solved.status,
-        compile_time=solved.compile_time,
-        solve_time=solved.solve_time,
-        verification=verification,
-        hinf_norm=state_feedback_hinf_norm(ss, K),
-        settings={"u_max": u_max, "rho": rho, "scaling": scaling.states.tolist()},
+    return _corollary_4(
+        ss, None, u_max, rho, margin, "Corollary 4.2 state feedback", "Corollary 4.2"
     )
 
 
@@ -152,34 +166,4 @@ def analyze_state_feedback(
     K = as_matrix(K, "K", (m, n))
     rho = _positive(rho, "rho")
     u = None if u_max is None else _positive(u_max, "u_max")
-    scaling = Scaling.for_constraints(ss.C2, u or 1.0)
-    A, B, B1, C1, D1, C2 = scaling.plant(ss.A, ss.B, ss.B1, ss.C1, ss.D1, ss.C2)
-    Ks = scaling.gain_in(K)
-    # in Pb = P^-1 form the analysis is (4.30)-(4.32) with Kb = K Pb: linear in Pb for fixed K
-    Pb = cp.Variable((n, n), symmetric=True)
-    g = cp.Variable(nonneg=True)
-    blocks = _lmis(A, B, B1, C1, D1, C2, Pb, Ks @ Pb, g, None if u is None else 1.0, rho, cp)
-    constraints = [Pb >> margin * np.eye(n)]
-    constraints += [symmetric(M) << -margin * np.eye(M.shape[0]) for M in blocks.values()]
-    solved = solve(cp.Problem(cp.Minimize(g), constraints), "Corollary 4.1 analysis")
-    T = scaling.T
-    pb = T @ Pb.value @ T
-    verification = Verification()
-    verification.add("Pb > 0", pb, sense="pos")
-    for name, M in _lmis(
-        ss.A, ss.B, ss.B1, ss.C1, ss.D1, ss.C2, pb, K @ pb, g.value, u, rho, np
-    ).items():
-        verification.add(name, M)
-    check_verified(verification, "Corollary 4.1 analysis", solved.status)
-    return Design(
-        theorem="Corollary 4.1",
-        K=K,
-        gamma=math.sqrt(g.value),
-        certificate={"P": np.linalg.inv(pb), "Pbar": pb},
-        status=solved.status,
-        compile_time=solved.compile_time,
-        solve_time=solved.solve_time,
-        verification=verification,
-        hinf_norm=state_feedback_hinf_norm(ss, K),
-        settings={"u_max": u, "rho": rho},
-    )
+    return _corollary_4(ss, K, u, rho, margin, "Corollary 4.1 analysis", "Corollary 4.1")
