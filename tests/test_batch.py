@@ -117,3 +117,9 @@ def test_fault_paths_are_seeded_per_run():
         faults=faults.with_seed(s.batch_seed(3, 2)),
     )
     assert np.array_equal(single.z1, one[2].z1)
+
+
+def test_tqdm_progress_bar(capsys):
+    results = s.simulate_batch(s.QuarterCar(), None, roads.Bump(), 2.0, n_runs=3, progress=True)
+    assert len(results) == 3
+    assert "3/3" in capsys.readouterr().err

@@ -166,7 +166,7 @@ def _run_spec(model, controller, road, duration, dt, delay, options) -> dict:
     }
 
 
-def _progress_callback(progress, total_label: str, unit: str):
+def _progress_callback(progress, label: str, unit: str, total: int):
     """None, or (callback, close) for progress=True (a tqdm bar) or a callable."""
     if not progress:
         return None, lambda: None
@@ -174,7 +174,7 @@ def _progress_callback(progress, total_label: str, unit: str):
         return progress, lambda: None
     from tqdm.auto import tqdm
 
-    bar = tqdm(desc=total_label, unit=unit)
+    bar = tqdm(desc=label, unit=unit, total=total)
 
     def update(done, total):
         bar.total = total
@@ -224,7 +224,8 @@ def simulate(
         actuator_nonlinearity=actuator_nonlinearity,
     )
     spec = _run_spec(model, controller, road, duration, dt, delay, options)
-    callback, close = _progress_callback(progress, "simulate", "step")
+    steps = round(spec["settings"]["duration"] / spec["settings"]["dt"])
+    callback, close = _progress_callback(progress, "simulate", "step", steps)
     try:
         out = _native.simulate(spec, callback)
     finally:
@@ -326,7 +327,7 @@ def simulate_batch(
             f = f.with_seed(batch_seed(f.seed, i))
         run_options = {**options, "faults": f}
         specs.append(_run_spec(models[i], controllers[i], r, duration, dt, delays[i], run_options))
-    callback, close = _progress_callback(progress, "simulate_batch", "run")
+    callback, close = _progress_callback(progress, "simulate_batch", "run", n_runs)
     try:
         outs = _native.simulate_batch(specs, threads, callback)
     finally:
