@@ -27,3 +27,63 @@ def hinf_norm(A, B, C, D=None) -> float:
 def state_feedback_hinf_norm(ss, K) -> float:
     """The delay-free closed-loop H-infinity norm from w to z1 under u = K x."""
     return hinf_norm(*closed_loop(ss, K))
+
+
+def _closed_loop_delayed(ss, controller):
+    """(A0, Ad, B1, C0, Cd) of the loop x' = A0 x + Ad x(t - d) + B1 w, z1 = C0 x + Cd x(t - d)
+    for passive, state-feedback (3.4) and dynamic output-feedback (3.47) controllers."""
+    from .controllers import OutputFeedback, Passive, StateFeedback
+
+    n = ss.A.shape[0]
+    if isinstance(controller, Passive) or controller is None:
+        z = np.zeros((n, n))
+        return ss.A, z, ss.B1, ss.C1, np.zeros_like(ss.C1)
+    if isinstance(controller, StateFeedback):
+        return ss.A, ss.B @ controller.K, ss.B1, ss.C1, ss.D1 @ controller.K
+    if isinstance(controller, OutputFeedback):
+        nc = controller.Ac.shape[0]
+        a0 = np.block([[ss.A, np.zeros((n, nc))], [controller.Bc @ controller.C, controller.Ac]])
+        ad = np.block(
+            [[np.zeros((n, n)), ss.B @ controller.Cc], [np.zeros((nc, n)), controller.Acd]]
+        )
+        b1 = np.vstack([ss.B1, np.zeros((nc, ss.B1.shape[1]))])
+        c0 = np.hstack([ss.C1, np.zeros((ss.C1.shape[0], nc))])
+        cd = np.hstack([np.zeros_like(ss.C1), ss.D1 @ controller.Cc])
+        return a0, ad, b1, c0, cd
+    raise TypeError(f"controller: no linear closed loop for {controller!r}")
+
+
+def frequency_response(ss, controller, omega, delay: float = 0.0) -> np.ndarray:
+    """The exact closed-loop response from w to z1 at angular frequencies ``omega`` (rad/s)
+    with a constant actuator delay ``delay`` (s), evaluated with e^{-j w d} (no Pade):
+    T(jw) = (C0 + Cd e^{-jwd}) (jw I - A0 - Ad e^{-jwd})^-1 B1, shape (len(omega), z1, w)."""
+    a0, ad, b1, c0, cd = _closed_loop_delayed(ss, controller)
+    eye = np.eye(a0.shape[0])
+    out = []
+    for w in np.atleast_1d(np.asarray(omega, float)):
+        e = np.exp(-1j * w * delay)
+        out.append((c0 + cd * e) @ np.linalg.solve(1j * w * eye - a0 - ad * e, b1))
+    return np.array(out)
+
+
+def frequency_response_peak(ss, controller, delay: float = 0.0, omega=None) -> tuple:
+    """(peak gain, frequency in rad/s) of the largest singular value of
+    :func:`frequency_response` over ``omega`` (default 0.01-1000 rad/s, log-spaced), refined
+    around the grid's maximum. It equals the H-infinity norm when the delayed loop is stable;
+    it does not check stability."""
+    from scipy.optimize import minimize_scalar
+
+    grid = np.logspace(-2, 3, 2000) if omega is None else np.asarray(omega, float)
+
+    def gain(w):
+        return float(np.linalg.norm(frequency_response(ss, controller, [w], delay)[0], 2))
+
+    values = np.array([gain(w) for w in grid])
+    k = int(np.argmax(values))
+    lo, hi = grid[max(k - 1, 0)], grid[min(k + 1, len(grid) - 1)]
+    best = minimize_scalar(
+        lambda w: -gain(w), bounds=(lo, hi), method="bounded", options={"xatol": 1e-10 * hi}
+    )
+    if -best.fun > values[k]:
+        return -best.fun, float(best.x)
+    return float(values[k]), float(grid[k])
