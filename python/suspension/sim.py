@@ -6,6 +6,7 @@ Time is in s, forces in N. The native core integrates the closed loop with fixed
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -166,7 +167,15 @@ def _run_spec(model, controller, road, duration, dt, delay, options) -> dict:
     }
 
 
-def _progress_callback(progress, label: str, unit: str, total: int):
+def _expected_steps(settings: dict) -> int | None:
+    """duration / dt for a progress bar's total (None when the settings are invalid: the
+    core rejects them with a typed error)."""
+    dt = settings["dt"]
+    steps = settings["duration"] / dt if dt > 0 else math.nan
+    return round(steps) if math.isfinite(steps) and steps > 0 else None
+
+
+def _progress_callback(progress, label: str, unit: str, total: int | None):
     """None, or (callback, close) for progress=True (a tqdm bar) or a callable."""
     if not progress:
         return None, lambda: None
@@ -224,8 +233,9 @@ def simulate(
         actuator_nonlinearity=actuator_nonlinearity,
     )
     spec = _run_spec(model, controller, road, duration, dt, delay, options)
-    steps = round(spec["settings"]["duration"] / spec["settings"]["dt"])
-    callback, close = _progress_callback(progress, "simulate", "step", steps)
+    callback, close = _progress_callback(
+        progress, "simulate", "step", _expected_steps(spec["settings"])
+    )
     try:
         out = _native.simulate(spec, callback)
     finally:
