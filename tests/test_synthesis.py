@@ -365,3 +365,25 @@ def test_delayed_frequency_response_matches_the_native_delay_line():
     assert measured == pytest.approx(expected, rel=2e-3)
     undelayed = abs(frequency_response(ss, ctrl, [omega])[0, 0, 0])
     assert abs(expected / undelayed - 1) > 0.01  # the delay matters at this frequency
+
+
+def test_corollary_5_1_certifies_the_printed_gains():
+    """The printed (5.29) gains, re-analysed with the exact P-form of Corollary 5.1, certify a
+    bound below the synthesis optimum (the synthesis uses -P R^-1 P <= R - 2P); the bound
+    exceeds every vertex's constant-delay peak gain for delays up to d_bar."""
+    from suspension.analysis import frequency_response_peak
+    from suspension.uncertainty import fuzzy_model
+
+    a = syn.analyze_fuzzy_state_feedback(
+        s.QuarterCar(), T.K_5_29, T.RANGES_5_5, delay_bound=0.01, mu=0.1
+    )
+    assert a.verified and a.theorem == "Corollary 5.1"
+    assert a.gamma < T.GAMMA_5_29
+    for ss in fuzzy_model(s.QuarterCar(), T.RANGES_5_5, stroke_limit=0.1):
+        for d in (0.0, 0.005, 0.01):
+            peak, _ = frequency_response_peak(ss, s.StateFeedback(T.K_5_29[0]), delay=d)
+            assert peak < a.gamma
+    with pytest.raises(s.SettingsError, match="^gains: expected 4"):
+        syn.analyze_fuzzy_state_feedback(
+            s.QuarterCar(), T.K_5_29[:2], T.RANGES_5_5, delay_bound=0.01, mu=0.1
+        )

@@ -4,7 +4,7 @@ verified independently of the solver."""
 from ..errors import SynthesisError
 from .design import Design
 from .fault_tolerant import analyze_fault_tolerant_state_feedback, fault_tolerant_state_feedback
-from .fuzzy import fuzzy_state_feedback
+from .fuzzy import analyze_fuzzy_state_feedback, fuzzy_state_feedback
 from .lmi import MARGIN, Scaling, Verification
 from .sliding import check_surface, sliding_mode_design
 from .state_feedback import analyze_state_feedback, state_feedback
@@ -16,6 +16,7 @@ __all__ = [
     "SynthesisError",
     "Verification",
     "analyze_fault_tolerant_state_feedback",
+    "analyze_fuzzy_state_feedback",
     "analyze_state_feedback",
     "check_surface",
     "sliding_mode_design",

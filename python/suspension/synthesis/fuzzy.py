@@ -225,3 +225,124 @@ def fuzzy_state_feedback(
             "M_a0": m_a0,
         },
     )
+
+
+def _analysis_blocks(vertices, gains, v, d_bar, mu, rho, xp):
+    """Corollary 5.1's (5.23)-(5.25) for fixed rule gains, in P-form (linear in P, Q, S, R,
+    M, N); numpy or cvxpy."""
+    bmat = cp.bmat if xp is cp else np.block
+    P, Q, S, R, M, N, g = (v[k] for k in ("P", "Q", "S", "R", "M", "N", "g"))
+    n = vertices[0][0].shape[0]
+    nw, nz = vertices[0][2].shape[1], vertices[0][3].shape[0]
+    Z = np.zeros
+    sd = math.sqrt(d_bar)
+    cols = bmat([[M, N - M, -N, Z((3 * n + nw, nw))]])
+    free = cols + cols.T
+    out = {}
+    for i, (A, B, B1, C1, D1, C2) in enumerate(vertices):
+        for j, K in enumerate(gains):
+            PBK = P @ B @ K
+            th = bmat(
+                [
+                    [P @ A + A.T @ P + Q + S, PBK, Z((n, n)), P @ B1],
+                    [PBK.T, -(1 - mu) * S, Z((n, n)), Z((n, nw))],
+                    [Z((n, n)), Z((n, n)), -Q, Z((n, nw))],
+                    [B1.T @ P, Z((nw, n)), Z((nw, n)), -g * np.eye(nw)],
+                ]
+            )
+            phi11 = th + free
+            phi13 = bmat([[C1.T], [K.T @ D1.T], [Z((n, nz))], [Z((nw, nz))]])
+            phi14 = bmat([[sd * A.T @ R], [sd * K.T @ B.T @ R], [Z((n, n))], [sd * B1.T @ R]])
+            for name, W in (("(5.23)", M), ("(5.24)", N)):
+                out[f"{name} i={i + 1} j={j + 1}"] = bmat(
+                    [
+                        [phi11, sd * W, phi13, phi14],
+                        [sd * W.T, -R, Z((n, nz)), Z((n, n))],
+                        [phi13.T, Z((nz, n)), -np.eye(nz), Z((nz, n))],
+                        [phi14.T, Z((n, n)), Z((n, nz)), -R],
+                    ]
+                )
+        for q in range(C2.shape[0]):
+            cq = C2[q : q + 1, :]
+            out[f"(5.25) vertex {i + 1} constraint {q + 1}"] = bmat(
+                [
+                    [-P, math.sqrt(rho) * cq.T],
+                    [math.sqrt(rho) * cq, -np.eye(1)],
+                ]
+            )
+    return out
+
+
+def analyze_fuzzy_state_feedback(
+    model: _Vehicle,
+    gains,
+    ranges: dict,
+    *,
+    delay_bound: float,
+    mu: float,
+    rho: float = 1.0,
+    stroke_limit=0.1,
+    tyre_rows: str = "physical",
+    rules=None,
+    force_scale: float = 1e4,
+    margin: float = MARGIN,
+) -> Design:
+    """Corollary 5.1: the smallest gamma that (5.23)-(5.25) certify for given rule gains K_j
+    under the delay 0 <= d(t) <= ``delay_bound`` (s), d'(t) <= ``mu``."""
+    from .lmi import as_matrix
+
+    if not isinstance(model, _Vehicle):
+        raise SettingsError(f"model: expected a vehicle model, got {model!r}")
+    d_bar = _positive(delay_bound, "delay_bound")
+    rho = _positive(rho, "rho")
+    mu = float(mu)
+    if not (math.isfinite(mu) and mu < 1):
+        raise SettingsError(f"mu: expected a number below 1, got {mu!r}")
+    models = fuzzy_vertices(model, ranges, rules)
+    plants = [mm.state_space(stroke_limit, tyre_rows=tyre_rows) for mm in models]
+    n, m = plants[0].B.shape
+    nw = plants[0].B1.shape[1]
+    if not isinstance(gains, list | tuple) or len(gains) != len(plants):
+        raise SettingsError(f"gains: expected {len(plants)} gain matrices, one per rule")
+    gains = [as_matrix(k, f"gains[{i}]", (m, n)) for i, k in enumerate(gains)]
+    scaling = Scaling.for_constraints(
+        model.state_space(stroke_limit, tyre_rows=tyre_rows).C2, force_scale
+    )
+    scaled = [scaling.plant(p.A, p.B, p.B1, p.C1, p.D1, p.C2) for p in plants]
+    v = {k: cp.Variable((n, n), symmetric=True) for k in ("P", "Q", "S", "R")}
+    v["M"] = cp.Variable((3 * n + nw, n))
+    v["N"] = cp.Variable((3 * n + nw, n))
+    v["g"] = cp.Variable(nonneg=True)
+    constraints = [v[k] >> margin * np.eye(n) for k in ("P", "Q", "S", "R")]
+    blocks = _analysis_blocks(scaled, [scaling.gain_in(k) for k in gains], v, d_bar, mu, rho, cp)
+    constraints += strictly_negative(blocks.values(), margin)
+    what = "Corollary 5.1 analysis"
+    solved = solve(cp.Problem(cp.Minimize(v["g"]), constraints), what)
+    # back to original units: X = T^-1 X_s T^-1 (P, Q, S, R); M = diag(T, T, T, I)^-1 M_s T^-1
+    Ti = np.diag(1.0 / scaling.states)
+    Di = np.block(
+        [[np.kron(np.eye(3), Ti), np.zeros((3 * n, nw))], [np.zeros((nw, 3 * n)), np.eye(nw)]]
+    )
+    orig = {k: Ti @ v[k].value @ Ti for k in ("P", "Q", "S", "R")}
+    orig["M"] = Di @ v["M"].value @ Ti
+    orig["N"] = Di @ v["N"].value @ Ti
+    orig["g"] = v["g"].value
+    verification = Verification()
+    for k in ("P", "Q", "S", "R"):
+        verification.add(f"{k} > 0", orig[k], sense="pos")
+    originals = [(p.A, p.B, p.B1, p.C1, p.D1, p.C2) for p in plants]
+    for name, M in _analysis_blocks(originals, gains, orig, d_bar, mu, rho, np).items():
+        verification.add(name, M)
+    check_verified(verification, what, solved.status)
+    return Design(
+        theorem="Corollary 5.1",
+        K=gains,
+        gamma=math.sqrt(orig["g"]),
+        certificate=orig,
+        status=solved.status,
+        compile_time=solved.compile_time,
+        solve_time=solved.solve_time,
+        verification=verification,
+        hinf_norm=[state_feedback_hinf_norm(p, k) for p, k in zip(plants, gains)],
+        settings={"rho": rho, "ranges": dict(ranges), "delay_bound": d_bar, "mu": mu},
+    )
