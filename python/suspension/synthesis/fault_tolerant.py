@@ -28,7 +28,16 @@ import numpy as np
 from ..analysis import state_feedback_hinf_norm
 from ..errors import SettingsError
 from .design import Design
-from .lmi import MARGIN, Scaling, Verification, as_matrix, check_verified, solve, strictly_negative
+from .lmi import (
+    MARGIN,
+    Scaling,
+    Verification,
+    as_matrix,
+    check_verified,
+    output_constraint,
+    solve,
+    strictly_negative,
+)
 from .state_feedback import _positive, plant_of
 
 
@@ -134,12 +143,7 @@ def _mode_lmis(plant, i, Pb, Kb, e1, e2, g, rates, mid, half, u_max, rho, xp, st
         blocks[f"(4.28) mode {i + 1}"] = force
     for q in range(C2.shape[0]):
         cq = C2[q : q + 1, :]
-        blocks[f"(4.29) mode {i + 1} constraint {q + 1}"] = bmat(
-            [
-                [-Pb[i], math.sqrt(rho) * Pb[i] @ cq.T],
-                [math.sqrt(rho) * cq @ Pb[i], -np.eye(1)],
-            ]
-        )
+        blocks[f"(4.29) mode {i + 1} constraint {q + 1}"] = output_constraint(bmat, Pb[i], cq, rho)
     return blocks
 
 

@@ -27,10 +27,16 @@ import numpy as np
 from ..analysis import state_feedback_hinf_norm
 from ..errors import SettingsError
 from ..models import _Vehicle
-from ..uncertainty import fuzzy_vertices
 from .design import Design
-from .lmi import MARGIN, Scaling, Verification, check_verified, solve, strictly_negative
-from .state_feedback import _positive
+from .lmi import (
+    MARGIN,
+    Verification,
+    check_verified,
+    output_constraint,
+    solve,
+    strictly_negative,
+)
+from .state_feedback import _positive, rule_plants
 
 
 def _blocks(vertices, v, d_bar, mu, rho, xp, fault=None):
@@ -92,13 +98,20 @@ def _blocks(vertices, v, d_bar, mu, rho, xp, fault=None):
         for q in range(C2.shape[0]):
             cq = C2[q : q + 1, :]
             label = "(5.28)" if fault is None else "(5.18)"
-            out[f"{label} vertex {i + 1} constraint {q + 1}"] = bmat(
-                [
-                    [-Pb, math.sqrt(rho) * Pb @ cq.T],
-                    [math.sqrt(rho) * cq @ Pb, -np.eye(1)],
-                ]
-            )
+            out[f"{label} vertex {i + 1} constraint {q + 1}"] = output_constraint(bmat, Pb, cq, rho)
     return out
+
+
+def _delay(delay_bound, mu) -> tuple[float, float]:
+    """(d_bar, mu): a positive delay bound (s) and a derivative bound below 1."""
+    d_bar = _positive(delay_bound, "delay_bound")
+    try:
+        mu = float(mu)
+    except (TypeError, ValueError) as e:
+        raise SettingsError(f"mu: expected a number below 1, got {mu!r}") from e
+    if not (math.isfinite(mu) and mu < 1):
+        raise SettingsError(f"mu: expected a number below 1, got {mu!r}")
+    return d_bar, mu
 
 
 def fuzzy_state_feedback(
@@ -127,16 +140,11 @@ def fuzzy_state_feedback(
     or ``fault_ratio``); K_j = M_a0^-1 Y_j Pb^-1. Section 5.5 states [0.1, 0.5] and J_a = 0.2,
     which contradicts the definition (0.667); the printed gamma 28.6991 is what J_a = 0.8
     gives (docs/reproduction.md)."""
-    if not isinstance(model, _Vehicle):
-        raise SettingsError(f"model: expected a vehicle model, got {model!r}")
-    d_bar = _positive(delay_bound, "delay_bound")
+    plants, scaling, scaled = rule_plants(
+        model, ranges, rules, stroke_limit, tyre_rows, force_scale
+    )
+    d_bar, mu = _delay(delay_bound, mu)
     rho = _positive(rho, "rho")
-    try:
-        mu = float(mu)
-    except (TypeError, ValueError) as e:
-        raise SettingsError(f"mu: expected a number below 1, got {mu!r}") from e
-    if not (math.isfinite(mu) and mu < 1):
-        raise SettingsError(f"mu: expected a number below 1, got {mu!r}")
     m_a0, j_a = 1.0, None
     if fault is not None:
         try:
@@ -153,12 +161,6 @@ def fuzzy_state_feedback(
             raise SettingsError(f"fault_ratio: expected J_a < 1, got {j_a}")
         if j_a == 0:
             j_a = None  # no uncertainty left: the nominal condition with m_a = M_a0
-    models = fuzzy_vertices(model, ranges, rules)
-    plants = [mm.state_space(stroke_limit, tyre_rows=tyre_rows) for mm in models]
-    scaling = Scaling.for_constraints(
-        model.state_space(stroke_limit, tyre_rows=tyre_rows).C2, force_scale
-    )
-    scaled = [scaling.plant(p.A, p.B, p.B1, p.C1, p.D1, p.C2) for p in plants]
     n, m = plants[0].B.shape
     nw = plants[0].B1.shape[1]
     v = {
@@ -291,24 +293,16 @@ def analyze_fuzzy_state_feedback(
     under the delay 0 <= d(t) <= ``delay_bound`` (s), d'(t) <= ``mu``."""
     from .lmi import as_matrix
 
-    if not isinstance(model, _Vehicle):
-        raise SettingsError(f"model: expected a vehicle model, got {model!r}")
-    d_bar = _positive(delay_bound, "delay_bound")
+    plants, scaling, scaled = rule_plants(
+        model, ranges, rules, stroke_limit, tyre_rows, force_scale
+    )
+    d_bar, mu = _delay(delay_bound, mu)
     rho = _positive(rho, "rho")
-    mu = float(mu)
-    if not (math.isfinite(mu) and mu < 1):
-        raise SettingsError(f"mu: expected a number below 1, got {mu!r}")
-    models = fuzzy_vertices(model, ranges, rules)
-    plants = [mm.state_space(stroke_limit, tyre_rows=tyre_rows) for mm in models]
     n, m = plants[0].B.shape
     nw = plants[0].B1.shape[1]
     if not isinstance(gains, list | tuple) or len(gains) != len(plants):
         raise SettingsError(f"gains: expected {len(plants)} gain matrices, one per rule")
     gains = [as_matrix(k, f"gains[{i}]", (m, n)) for i, k in enumerate(gains)]
-    scaling = Scaling.for_constraints(
-        model.state_space(stroke_limit, tyre_rows=tyre_rows).C2, force_scale
-    )
-    scaled = [scaling.plant(p.A, p.B, p.B1, p.C1, p.D1, p.C2) for p in plants]
     v = {k: cp.Variable((n, n), symmetric=True) for k in ("P", "Q", "S", "R")}
     v["M"] = cp.Variable((3 * n + nw, n))
     v["N"] = cp.Variable((3 * n + nw, n))

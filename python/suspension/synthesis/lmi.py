@@ -11,6 +11,7 @@ matrix, normalised by its diagonal (which keeps its inertia), to be negative def
 
 from __future__ import annotations
 
+import math
 import time
 import warnings
 from dataclasses import dataclass, field
@@ -35,6 +36,17 @@ def symmetric(m):
     """The symmetric part (M + M^T)/2 of a block expression: cvxpy's PSD constraints need an
     expression it can see is symmetric."""
     return 0.5 * (m + m.T)
+
+
+def output_constraint(bmat, Pb, cq, rho: float):
+    """[-Pb, sqrt(rho) Pb c_q^T; *, -1] < 0: |z2_q| <= 1 on the ellipsoid x^T Pb^-1 x < rho
+    ((4.32), (4.29), (5.18)/(5.28), (6.10)); ``bmat`` is np.block or cp.bmat."""
+    return bmat(
+        [
+            [-Pb, math.sqrt(rho) * Pb @ cq.T],
+            [math.sqrt(rho) * cq @ Pb, -np.eye(1)],
+        ]
+    )
 
 
 def strictly_negative(blocks, margin: float) -> list:

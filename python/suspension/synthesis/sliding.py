@@ -20,10 +20,16 @@ import numpy as np
 
 from ..errors import SettingsError
 from ..models import _Vehicle
-from ..uncertainty import fuzzy_vertices
 from .design import Design
-from .lmi import MARGIN, Scaling, Verification, check_verified, solve, strictly_negative
-from .state_feedback import _positive
+from .lmi import (
+    MARGIN,
+    Verification,
+    check_verified,
+    output_constraint,
+    solve,
+    strictly_negative,
+)
+from .state_feedback import _positive, rule_plants
 
 
 def _psi(v, Pb, Kb_j, g, xp):
@@ -53,12 +59,7 @@ def _blocks(vertices, Pb, Kb, g, rho, xp):
         C2 = vertices[i][5]
         for q in range(C2.shape[0]):
             cq = C2[q : q + 1, :]
-            out[f"(6.10) vertex {i + 1} constraint {q + 1}"] = bmat(
-                [
-                    [-Pb, math.sqrt(rho) * Pb @ cq.T],
-                    [math.sqrt(rho) * cq @ Pb, -np.eye(1)],
-                ]
-            )
+            out[f"(6.10) vertex {i + 1} constraint {q + 1}"] = output_constraint(bmat, Pb, cq, rho)
     return out
 
 
@@ -91,20 +92,14 @@ def sliding_mode_design(
     gamma 5.8483, computed with the printed tyre rows: ``tyre_rows="printed"``)."""
     from .. import thesis
 
-    if not isinstance(model, _Vehicle):
-        raise SettingsError(f"model: expected a vehicle model, got {model!r}")
+    plants, scaling, scaled = rule_plants(
+        model, ranges, rules, stroke_limit, tyre_rows, force_scale
+    )
     rho = _positive(rho, "rho")
-    models = fuzzy_vertices(model, ranges, rules)
-    plants = [m.state_space(stroke_limit, tyre_rows=tyre_rows) for m in models]
     G = thesis.SURFACE_6_18 if G is None else np.asarray(G, float)
     if G.shape != plants[0].B.T.shape:
         raise SettingsError(f"G: expected shape {plants[0].B.T.shape}, got {G.shape}")
     check_surface(G, plants)
-    # one scaling for every vertex (the constraint ranges of the nominal model)
-    scaling = Scaling.for_constraints(
-        model.state_space(stroke_limit, tyre_rows=tyre_rows).C2, force_scale
-    )
-    scaled = [scaling.plant(p.A, p.B, p.B1, p.C1, p.D1, p.C2) for p in plants]
     n, m = plants[0].B.shape
     Pb = cp.Variable((n, n), symmetric=True)
     Kb = [cp.Variable((m, n)) for _ in plants]

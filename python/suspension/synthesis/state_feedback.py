@@ -25,6 +25,7 @@ from .lmi import (
     Verification,
     as_matrix,
     check_verified,
+    output_constraint,
     solve,
     strictly_negative,
 )
@@ -39,6 +40,23 @@ def plant_of(plant, stroke_limit=None, tyre_rows="physical") -> StateSpace:
             0.08 if stroke_limit is None else stroke_limit, tyre_rows=tyre_rows
         )
     raise SettingsError(f"plant: expected a vehicle model or a StateSpace, got {plant!r}")
+
+
+def rule_plants(model, ranges, rules, stroke_limit, tyre_rows, force_scale):
+    """The T-S vertex plants of ``ranges`` and their common scaling (the nominal model's
+    constraint ranges, the force by ``force_scale``): (plants, scaling, scaled plants)."""
+    from ..uncertainty import fuzzy_vertices
+
+    if not isinstance(model, _Vehicle):
+        raise SettingsError(f"model: expected a vehicle model, got {model!r}")
+    plants = [
+        v.state_space(stroke_limit, tyre_rows=tyre_rows)
+        for v in fuzzy_vertices(model, ranges, rules)
+    ]
+    nominal = model.state_space(stroke_limit, tyre_rows=tyre_rows)
+    scaling = Scaling.for_constraints(nominal.C2, force_scale)
+    scaled = [scaling.plant(p.A, p.B, p.B1, p.C1, p.D1, p.C2) for p in plants]
+    return plants, scaling, scaled
 
 
 def _positive(value, name) -> float:
@@ -75,12 +93,7 @@ def _lmis(A, B, B1, C1, D1, C2, Pb, Kb, g, u_max, rho, xp):
         )
     for q in range(C2.shape[0]):
         cq = C2[q : q + 1, :]
-        blocks[f"(4.32) constraint {q + 1}"] = bmat(
-            [
-                [-Pb, math.sqrt(rho) * Pb @ cq.T],
-                [math.sqrt(rho) * cq @ Pb, -eye(1)],
-            ]
-        )
+        blocks[f"(4.32) constraint {q + 1}"] = output_constraint(bmat, Pb, cq, rho)
     return blocks
 
 
