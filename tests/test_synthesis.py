@@ -9,7 +9,7 @@ import suspension as s
 from suspension import roads
 from suspension import synthesis as syn
 from suspension import thesis as T
-from suspension.analysis import state_feedback_hinf_norm
+from suspension.analysis import frequency_response_peak, state_feedback_hinf_norm
 
 
 @pytest.fixture(scope="module")
@@ -387,3 +387,175 @@ def test_corollary_5_1_certifies_the_printed_gains():
         syn.analyze_fuzzy_state_feedback(
             s.QuarterCar(), T.K_5_29[:2], T.RANGES_5_5, delay_bound=0.01, mu=0.1
         )
+
+
+# ------------------------------------------------------ Theorem 3.2 / 3.1, Chapter 3.2
+
+DP = dict(eta_min=1e-3, eta_max=5e-3, tyre_rows="printed")
+
+
+@pytest.fixture(scope="module")
+def theorem_3_2():
+    return syn.delay_partitioned_state_feedback(s.HalfCar(), partitions=1, **DP)
+
+
+def test_theorem_3_2_reproduces_section_3_2(theorem_3_2):
+    d = theorem_3_2
+    # thesis 7.1277 with m = 1, computed with the printed k_s tyre rows (docs/reproduction.md)
+    assert d.gamma == pytest.approx(T.GAMMA_3_2["m1"], rel=0.03)
+    assert d.gamma <= T.GAMMA_3_2["m1"] * 1.01
+    assert d.verified and d.K.shape == (2, 8)
+    ss = s.HalfCar().state_space(0.08, tyre_rows="printed")
+    assert np.max(np.linalg.eigvals(ss.A + ss.B @ d.K).real) < 0
+    assert max(d.hinf_norm) <= d.gamma
+    # the rebuilt inequalities are the thesis's (3.29)-(3.31), X_j column included
+    assert {"(3.29) i=1", "(3.30) i=1", "(3.31) vertex 1 constraint 4"} <= set(
+        d.verification.margins
+    )
+    assert d.certificate["X"][0].shape == (4 * 8 + 2, 8)
+
+
+def test_theorem_3_2_design_holds_its_limits_under_the_section_3_2_delay(theorem_3_2):
+    """d(t) = 1 + 4 |sin t| ms on the bump (3.41): stable, strokes and tyre loads within 1."""
+    t = np.linspace(0, 3, 3001)
+    delay = s.delays.Samples(t, 1 + 4 * np.abs(np.sin(t)))
+    bump = roads.Bump(height=0.1, length=2.0, speed_kmh=10.0)
+    res = s.simulate(
+        s.HalfCar(), theorem_3_2.controller(), bump, 3.0, dt=1e-4, delay=delay, tyre_rows="printed"
+    )
+    passive = s.simulate(s.HalfCar(), s.Passive(), bump, 3.0, dt=1e-4, tyre_rows="printed")
+    assert res.constraints_ok()
+    assert res.peak()["heave_acceleration"] < passive.peak()["heave_acceleration"]
+
+
+def test_theorem_3_1_certifies_the_design_and_a_quarter_car(theorem_3_2):
+    a = syn.analyze_delay_partitioned_state_feedback(s.HalfCar(), theorem_3_2.K, **DP)
+    assert a.verified
+    assert a.gamma <= theorem_3_2.gamma * (1 + 1e-3)  # analysis needs no S - 2P bound
+    # another parameter set: the quarter car with m = 2 and a 2-6 ms delay range
+    d = syn.delay_partitioned_state_feedback(
+        s.QuarterCar(), eta_min=2e-3, eta_max=6e-3, partitions=2, stroke_limit=0.08
+    )
+    assert d.verified and d.hinf_norm[0] <= d.gamma
+    longer = syn.delay_partitioned_state_feedback(
+        s.QuarterCar(), eta_min=2e-3, eta_max=15e-3, partitions=2, stroke_limit=0.08
+    )
+    assert longer.gamma > d.gamma  # a longer delay costs performance
+
+
+def test_delay_partitioned_bad_input():
+    with pytest.raises(s.SettingsError, match="^eta_min, eta_max"):
+        syn.delay_partitioned_state_feedback(s.QuarterCar(), eta_min=5e-3, eta_max=1e-3)
+    with pytest.raises(s.SettingsError, match="^plant: expected at least one vertex"):
+        syn.delay_partitioned_state_feedback([], eta_min=1e-3, eta_max=5e-3)
+    with pytest.raises(s.SettingsError, match="^partitions"):
+        syn.delay_partitioned_state_feedback(
+            s.QuarterCar(), eta_min=1e-3, eta_max=5e-3, partitions=0
+        )
+    with pytest.raises(s.SettingsError, match="^eta_min"):
+        syn.delay_partitioned_state_feedback(s.QuarterCar(), eta_min=np.nan, eta_max=5e-3)
+    with pytest.raises(s.SettingsError, match=r"^K: expected shape \(2, 8\)"):
+        syn.analyze_delay_partitioned_state_feedback(
+            s.HalfCar(), np.zeros((1, 4)), eta_min=1e-3, eta_max=5e-3
+        )
+
+
+# ----------------------------------------------------- Corollary 3.2 / 3.1, Chapter 3.3
+
+OF = dict(u_max=2000, stroke_limit=0.035)
+
+
+@pytest.fixture(scope="module")
+def corollary_3_2():
+    return syn.output_feedback(s.QuarterCar(), **OF)
+
+
+def test_corollary_3_2_reproduces_section_3_3(corollary_3_2):
+    d = corollary_3_2
+    assert d.gamma == pytest.approx(T.GAMMA_3_77, rel=0.03)
+    assert d.verified
+    assert isinstance(d.K, s.OutputFeedback)
+    assert d.hinf_norm <= d.gamma
+    # the infimum is not attained: a tighter bound on S costs gamma
+    loose = syn.output_feedback(s.QuarterCar(), s_bound=1e2, **OF)
+    assert loose.verified and loose.gamma > d.gamma
+
+
+def test_corollary_3_2_controller_meets_its_limits_on_the_bump(corollary_3_2):
+    bump = roads.Bump(0.06, 5, 25)  # Section 3.3.3
+    # the design has a pole near -5e4 rad/s: RK4 needs dt well below 1/5e4 s
+    run = dict(dt=5e-6, record_every=20, stroke_limit=0.035)
+    res = s.simulate(s.QuarterCar(), corollary_3_2.controller(), bump, 1.5, **run)
+    passive = s.simulate(s.QuarterCar(), s.Passive(), bump, 1.5, **run)
+    assert res.constraints_ok(u_max=2000)
+    assert res.peak()["body_acceleration"] < passive.peak()["body_acceleration"]
+
+
+def test_corollary_3_1_certifies_a_design_and_rejects_the_printed_controller():
+    d = syn.output_feedback(s.QuarterCar(), s_bound=1e2, **OF)
+    a = syn.analyze_output_feedback(s.QuarterCar(), d.K, **OF)
+    assert a.verified and a.gamma <= d.gamma * (1 + 1e-3)
+    # the printed (3.77), rounded to 4 digits, closes an unstable loop
+    printed = s.OutputFeedback(Acd=None, **T.CONTROLLER_3_77)
+    with pytest.raises(s.synthesis.SynthesisError, match="unstable"):
+        syn.analyze_output_feedback(s.QuarterCar(), printed, **OF)
+
+
+def test_output_feedback_other_car_infeasible_and_bad_input():
+    car = s.QuarterCar(m_s=320, m_u=40, k_s=18000, k_t=200000, c_s=1000, c_t=10)
+    d = syn.output_feedback(car, u_max=1000, stroke_limit=0.1)
+    assert d.verified and d.hinf_norm <= d.gamma
+    ss = s.QuarterCar().state_space(0.035)
+    unstable = dataclasses.replace(ss, A=ss.A + 5.0 * np.eye(4), B=np.zeros((4, 1)))
+    with pytest.raises(s.synthesis.SynthesisError):
+        syn.output_feedback(unstable, u_max=2000)
+    with pytest.raises(s.SettingsError, match="^C: expected 4 columns"):
+        syn.output_feedback(s.QuarterCar(), u_max=2000, C=[[1, 1, 1]])
+    with pytest.raises(s.SettingsError, match="^s_bound"):
+        syn.output_feedback(s.QuarterCar(), u_max=2000, s_bound=-1)
+    with pytest.raises(s.SettingsError, match="^controller"):
+        syn.analyze_output_feedback(s.QuarterCar(), np.zeros((1, 4)))
+
+
+# ----------------------------------------------------- Theorem 3.4 / 3.3, Chapter 3.3
+
+
+@pytest.fixture(scope="module")
+def theorem_3_4():
+    return syn.output_feedback(s.QuarterCar(), delay_bound=5e-3, **OF)
+
+
+def test_theorem_3_4_reproduces_table_3_1_at_5_ms(theorem_3_4):
+    d = theorem_3_4
+    assert d.theorem == "Theorem 3.4"
+    assert d.gamma == pytest.approx(T.TABLE_3_1[5], rel=0.03)
+    assert d.verified and d.hinf_norm <= d.gamma
+    assert np.any(d.K.Acd != 0)  # the delayed controller-state term of (3.46)
+    # the bound covers every constant delay up to d_bar: the exact delayed response peak
+    ss = s.QuarterCar().state_space(0.035)
+    for delay in (1e-3, 5e-3):
+        peak, _ = frequency_response_peak(ss, d.K, delay=delay)
+        assert peak <= d.gamma
+
+
+def test_theorem_3_3_certifies_the_delayed_design(theorem_3_4):
+    a = syn.analyze_output_feedback(s.QuarterCar(), theorem_3_4.K, delay_bound=5e-3, **OF)
+    assert a.theorem == "Theorem 3.3" and a.verified
+    # Theorem 3.4's certificate maps onto one of Theorem 3.3 at its gamma; the analysis
+    # solve is less accurate on this stiff loop (poles to -1e4 rad/s), see docs
+    assert a.gamma == pytest.approx(theorem_3_4.gamma, rel=0.15)
+
+
+def test_a_longer_delay_bound_costs_performance(theorem_3_4):
+    longer = syn.output_feedback(s.QuarterCar(), delay_bound=10e-3, **OF)
+    assert longer.verified and longer.gamma > theorem_3_4.gamma
+    assert longer.gamma == pytest.approx(T.TABLE_3_1[10], rel=0.03)
+
+
+def test_delayed_output_feedback_bad_input():
+    with pytest.raises(s.SettingsError, match="^mu"):
+        syn.output_feedback(s.QuarterCar(), u_max=2000, delay_bound=5e-3, mu=1.5)
+    with pytest.raises(s.SettingsError, match="^theta_r"):
+        syn.output_feedback(s.QuarterCar(), u_max=2000, delay_bound=5e-3, theta_r=0)
+    with pytest.raises(s.SettingsError, match="^delay_bound"):
+        syn.output_feedback(s.QuarterCar(), u_max=2000, delay_bound=-5e-3)

@@ -29,6 +29,13 @@ def state_feedback_hinf_norm(ss, K) -> float:
     return hinf_norm(*closed_loop(ss, K))
 
 
+def output_feedback_hinf_norm(ss, controller) -> float:
+    """The delay-free closed-loop H-infinity norm from w to z1 under a dynamic output feedback
+    (3.58) or (3.46) with d = 0 (Acd acting on the current controller state)."""
+    a0, ad, b1, c0, cd = _closed_loop_delayed(ss, controller)
+    return hinf_norm(a0 + ad, b1, c0 + cd)
+
+
 def _closed_loop_delayed(ss, controller):
     """(A0, Ad, B1, C0, Cd) of the loop x' = A0 x + Ad x(t - d) + B1 w, z1 = C0 x + Cd x(t - d)
     for passive, state-feedback (3.4) and dynamic output-feedback (3.47) controllers."""

@@ -1,16 +1,25 @@
-"""Time of each thesis design implemented so far, compile (cvxpy) and solve (Clarabel) apart,
-and of the Chapter 4 sweeps.
+"""Time of each thesis design, compile (cvxpy) and solve (Clarabel) apart, and of the sweeps.
 
-    python -m suspension.synthesis.bench
+    python -m suspension.synthesis.bench [--quick]
+
+``--quick`` leaves out the largest problems (Theorem 3.2 with m = 2..4 and its polytopes).
 """
 
 from __future__ import annotations
 
+import sys
 import time
 
 from .. import thesis as T
 from ..models import HalfCar, QuarterCar
-from . import fault_tolerant_state_feedback, sliding_mode_design, state_feedback
+from . import (
+    delay_partitioned_state_feedback,
+    fault_tolerant_state_feedback,
+    fuzzy_state_feedback,
+    output_feedback,
+    sliding_mode_design,
+    state_feedback,
+)
 
 
 def _row(name, make, thesis_value):
@@ -24,10 +33,37 @@ def _row(name, make, thesis_value):
     return wall
 
 
-def main() -> int:
+def main(argv=None) -> int:
+    quick = "--quick" in (sys.argv[1:] if argv is None else argv)
     q = dict(u_max=1500, stroke_limit=0.08)
     print(f"{'design':<44}{'gamma':>10}{'thesis':>10}{'compile':>10}{'solve':>10}{'total':>10}")
     print(f"{'':<44}{'':>10}{'':>10}{'s':>10}{'s':>10}{'s':>10}")
+    dp = dict(eta_min=1e-3, eta_max=5e-3, tyre_rows="printed")
+    for m in (1,) if quick else (1, 2, 3, 4):
+        _row(
+            f"Theorem 3.2, m = {m}",
+            lambda m=m: delay_partitioned_state_feedback(HalfCar(), partitions=m, **dp),
+            T.GAMMA_3_2[f"m{m}"],
+        )
+    if not quick:
+        for (f, r), key in (((4, 4.5), "polytope_4"), ((8, 9), "polytope_8")):
+            _row(
+                f"Theorem 3.2, polytope +-{f}/{r} kg",
+                lambda f=f, r=r: delay_partitioned_state_feedback(
+                    HalfCar(), intervals={"m_uf": (40 - f, 40 + f), "m_ur": (45 - r, 45 + r)}, **dp
+                ),
+                T.GAMMA_3_2[key],
+            )
+    of = dict(u_max=2000, stroke_limit=0.035)
+    _row("Corollary 3.2", lambda: output_feedback(QuarterCar(), **of), T.GAMMA_3_77)
+    sweep = 0.0
+    for ms, ref in T.TABLE_3_1.items():
+        sweep += _row(
+            f"Table 3.1, d_bar = {ms} ms",
+            lambda ms=ms: output_feedback(QuarterCar(), delay_bound=ms * 1e-3, **of),
+            ref,
+        )
+    print(f"{'Table 3.1 sweep':<44}{'':>50}{sweep:>0.2f}")
     _row("Corollary 4.2", lambda: state_feedback(QuarterCar(), **q), T.GAMMA_4_33)
     _row(
         "Theorem 4.2, modes I-III",
@@ -63,6 +99,13 @@ def main() -> int:
             ref,
         )
     print(f"{'Table 4.2 sweep':<44}{'':>50}{sweep:>0.2f}")
+    _row(
+        "Corollary 5.2",
+        lambda: fuzzy_state_feedback(
+            QuarterCar(), T.RANGES_5_5, delay_bound=0.01, mu=0.1, stroke_limit=0.1
+        ),
+        T.GAMMA_5_29,
+    )
     _row(
         "Theorem 6.1 (printed tyre rows)",
         lambda: sliding_mode_design(HalfCar(), T.RANGES_6_4, tyre_rows="printed"),

@@ -34,13 +34,17 @@ class Design:
     def controller(self, u_max: float | None = None, **law_options):
         """The native simulator's controller spec for this design: state feedback, one gain
         per fault mode (Theorem 4.2), or the sliding-mode law over the design's rules and
-        surface (Theorem 6.1; ``law_options`` such as lambda_, eta go to SlidingMode)."""
-        from ..controllers import ModeFeedback, SlidingMode, StateFeedback
+        surface (Theorem 6.1; ``law_options`` such as lambda_, eta go to SlidingMode), or the
+        dynamic output feedback (Chapter 3.3)."""
+        from ..controllers import ModeFeedback, OutputFeedback, SlidingMode, StateFeedback
 
         if self.theorem == "Theorem 6.1":
             return SlidingMode(
                 self.K, self.settings["ranges"], self.certificate["G"], u_max=u_max, **law_options
             )
+        if isinstance(self.K, OutputFeedback):
+            k = self.K
+            return OutputFeedback(k.Ac, k.Acd, k.Bc, k.Cc, C=k.C, u_max=u_max)
         if isinstance(self.K, list | tuple):
             return ModeFeedback(self.K, u_max=u_max)
         return StateFeedback(self.K, u_max=u_max)

@@ -170,3 +170,24 @@ def as_matrix(value, name: str, shape=None) -> np.ndarray:
     if not np.all(np.isfinite(m)):
         raise SettingsError(f"{name}: expected finite entries")
     return m
+
+
+def with_margin_retry(design, margin: float, attempts: int = 3):
+    """``design(margin)``, retried with a ten times larger strictness margin when the solver
+    fails or its point fails the rebuilt check (Clarabel ends the delay problems of Chapter 3
+    with 'almost solved' points whose accuracy varies with the data): a larger margin asks
+    for a more interior point and costs a slightly larger gamma. The margin used is recorded
+    in the design's settings; the last error is raised when every attempt fails."""
+    error = None
+    for k in range(attempts):
+        m = margin * 10**k
+        try:
+            result = design(m)
+        except SynthesisError as e:
+            if e.status not in ("unverified", "solver_error"):
+                raise
+            error = e
+            continue
+        result.settings["margin"] = m
+        return result
+    raise error

@@ -1,0 +1,567 @@
+"""Delay-partitioned robust H-infinity state feedback under an interval time-varying input
+delay: Theorem 3.2 (synthesis) and Theorem 3.1 (analysis), over a polytope of vertex plants.
+
+Closed loop (3.4): x' = A(l) x + B(l) K x(t - d) + B1(l) w, eta_m <= d(t) <= eta_M, with the
+constant part eta_m split into m equal pieces (3.10)-(3.13). The augmented vector (3.15) is
+
+  xi = [x(t), x(t - eta_m/m), ..., x(t - (m-1) eta_m/m) | x(t - eta_m) | x(t - eta_M) |
+        x(t - d(t)) | w(t)]                                      (m + 3 blocks of n, then w),
+
+and every inequality is assembled here block by block on that grid (no selector products in
+the expression tree). Each (i, j) inequality splits as F_i + G_j + H: F_i holds the vertex data,
+G_j the free matrices X_j, Y_j, M_j, H the rest, so the pairs i < j of (3.27) are sums of
+parts built once.
+
+Reading of the printed conditions (docs/reproduction.md): (3.9) reads M_j where N_j is
+printed; A_I = [sqrt(eta_m/m) I_n, sqrt(eta_M - eta_m) I_n] and the (1, 4) block is
+W-bar_Ai^T A_I; the scalars '1' and '-1' sized for w and z1 are identity matrices of their
+dimensions (2 x 2 on the half car); C2 already carries 1/z_max, so every output bound is 1.
+"""
+
+from __future__ import annotations
+
+import math
+
+import cvxpy as cp
+import numpy as np
+
+from ..analysis import state_feedback_hinf_norm
+from ..errors import SettingsError
+from ..models import StateSpace, _Vehicle
+from .design import Design
+from .lmi import (
+    Scaling,
+    Verification,
+    as_matrix,
+    check_verified,
+    output_constraint,
+    solve,
+    strictly_negative,
+    with_margin_retry,
+)
+from .state_feedback import _positive, plant_of
+
+
+class _Grid:
+    """A symmetric block matrix assembled from placed blocks (zeros elsewhere)."""
+
+    def __init__(self, sizes: list[int], xp):
+        self.sizes = sizes
+        self.xp = xp
+        self.blocks: dict[tuple[int, int], object] = {}
+
+    def add(self, r: int, c: int, e) -> None:
+        self.blocks[(r, c)] = e if (r, c) not in self.blocks else self.blocks[(r, c)] + e
+
+    def add_sym(self, r: int, c: int, e) -> None:
+        """e at (r, c) and e^T at (c, r): the contribution of sym(.) or of an off-diagonal
+        pair (on the diagonal it adds e + e^T)."""
+        self.add(r, c, e)
+        self.add(c, r, e.T)
+
+    def build(self):
+        rows = [
+            [self.blocks.get((r, c), np.zeros((sr, sc))) for c, sc in enumerate(self.sizes)]
+            for r, sr in enumerate(self.sizes)
+        ]
+        return cp.bmat(rows) if self.xp is cp else np.block(rows)
+
+    def difference_coordinates(self, h: float) -> _Grid:
+        """The congruence T^T M T with x_1 = x_0 - sqrt(h) delta (block 1 of xi becomes the
+        scaled difference delta = (x(t) - x(t - h)) / sqrt(h)). Exact; it removes the
+        cancellation of the large -(1/h) (x_0 - x_1)^T R (x_0 - x_1) term, on which
+        Clarabel otherwise stops with a numerical error."""
+        s = math.sqrt(h)
+        out = _Grid(self.sizes, self.xp)
+        for (r, c), e in self.blocks.items():
+            # row map: 0 -> 0; 1 -> 0 (coefficient 1) and 1 (coefficient -s)
+            rows = [(r, 1.0)] if r != 1 else [(0, 1.0), (1, -s)]
+            cols = [(c, 1.0)] if c != 1 else [(0, 1.0), (1, -s)]
+            for rr, a in rows:
+                for cc, b in cols:
+                    out.add(rr, cc, (a * b) * e if a * b != 1.0 else e)
+        return out
+
+    def merge(self, other: _Grid, scale: float = 1.0) -> None:
+        for (r, c), e in other.blocks.items():
+            self.add(r, c, scale * e if scale != 1.0 else e)
+
+
+def _layout(n: int, nw: int, nz: int, m: int, with_x: bool = True) -> dict:
+    """Block indices of xi (3.15) and of the extra columns of (3.29)/(3.30) (without the X_j
+    column when it is eliminated)."""
+    up = m + 3  # index of the w block
+    extra = ["X", "YM", "S1", "S2", "z1"] if with_x else ["YM", "S1", "S2", "z1"]
+    layout = {
+        "n": n,
+        "x_eta_m": m,
+        "x_eta_M": m + 1,
+        "x_d": m + 2,
+        "w": up,
+        "xi_sizes": [n] * (m + 3) + [nw],
+    }
+    for k, name in enumerate(extra):
+        layout[name] = up + 1 + k
+    layout["sizes"] = layout["xi_sizes"] + [n] * (len(extra) - 1) + [nz]
+    return layout
+
+
+def _free_part(grid: _Grid, L: dict, X, Y, M) -> None:
+    """sym(Z W_Z), Z = [X, Y, M] (each a list of blocks over xi; X None when eliminated): the
+    free-weighting terms of Pi_1, Pi_2, Pi_3 in the proof of Proposition 3.1."""
+    for r, (y, mm) in enumerate(zip(Y, M)):
+        if X is not None:
+            grid.add_sym(r, 0, X[r])
+            grid.add_sym(r, 1, -X[r])
+        grid.add_sym(r, L["x_eta_m"], y)
+        grid.add_sym(r, L["x_d"], mm - y)
+        grid.add_sym(r, L["x_eta_M"], -mm)
+
+
+def _lyapunov_q_part(grid: _Grid, L: dict, m: int, Q1, Q2) -> None:
+    """W_Q1^T diag(Q1, -Q1) W_Q1 + W_Q2^T diag(Q2, -Q2) W_Q2: Upsilon(t) and
+    Upsilon(t - eta_m/m) against Q1 (mn x mn), x(t - eta_m) and x(t - eta_M) against Q2."""
+    n = L["n"]
+    for a in range(m):
+        for b in range(m):
+            q = Q1[a * n : (a + 1) * n, b * n : (b + 1) * n]
+            grid.add(a, b, q)
+            grid.add(a + 1, b + 1, -q)
+    grid.add(L["x_eta_m"], L["x_eta_m"], Q2)
+    grid.add(L["x_eta_M"], L["x_eta_M"], -Q2)
+
+
+def _jensen_x(grid: _Grid, L: dict, R, h: float) -> None:
+    """-(1/h) (E_0 - E_1)^T R (E_0 - E_1): the X_j terms sym(X_j (E_0 - E_1)) + h X_j R^-1
+    X_j^T at their Loewner minimum X_j = -(1/h) (E_0 - E_1)^T R, the same for every j and
+    both families (R = 2 Pb - S1b in (3.29)/(3.30), S1 in (3.8)/(3.9)). Eliminating X_j so
+    is exact and removes n rows and (m + 3) n^2 + n nw variables per vertex."""
+    grid.add(0, 0, -R / h)
+    grid.add(1, 1, -R / h)
+    grid.add_sym(0, 1, R / h)
+
+
+def _jensen_x_value(R, L: dict, h: float) -> list:
+    """X_j = -(1/h) (E_0 - E_1)^T R as blocks over xi."""
+    n = L["n"]
+    blocks = [np.zeros((s, n)) for s in L["xi_sizes"]]
+    blocks[0] = blocks[0] - R / h
+    blocks[1] = blocks[1] + R / h
+    return blocks
+
+
+def _synthesis_parts(vertices, v, eta_m, eta_M, m, rho, xp, eliminate_x=False):
+    """(3.29)-(3.31) as parts: ({'F': [F_i], 'G1': [G_j], 'G2': [G_j], 'H': H}, constraints)
+    with Sigma_s,ij = F_i + G_s,j + H; numpy or cvxpy. With ``eliminate_x`` the X_j column is
+    replaced by its exact minimum (_jensen_x)."""
+    A0, B0, B10, C10 = vertices[0][:4]
+    n, nw, nz = A0.shape[0], B10.shape[1], C10.shape[0]
+    L = _layout(n, nw, nz, m, with_x=not eliminate_x)
+    a, b = math.sqrt(eta_m / m), math.sqrt(eta_M - eta_m)
+    Pb, Kb, g = v["Pb"], v["Kb"], v["g"]
+    F = []
+    for A, B, B1, C1, D1, _ in vertices:
+        grid = _Grid(L["sizes"], xp)
+        # W-bar_Ai = [A_i Pb, 0, B_i Kb, B1_i] as its three nonzero column blocks
+        wa = {0: A @ Pb, L["x_d"]: B @ Kb, L["w"]: B1}
+        for c, e in wa.items():
+            grid.add_sym(c, 0, e.T)  # sym(W-bar_Ai^T W_B)
+            grid.add_sym(c, L["S1"], a * e.T)  # W-bar_Ai^T A_I
+            grid.add_sym(c, L["S2"], b * e.T)
+        grid.add_sym(0, L["z1"], Pb @ C1.T)  # W-bar_z1i^T
+        grid.add_sym(L["x_d"], L["z1"], (D1 @ Kb).T)
+        F.append(grid)
+    G = {1: [], 2: []}
+    for j in range(len(v["Y"])):
+        X = None if eliminate_x else v["X"][j]
+        Y, M = v["Y"][j], v["M"][j]
+        for s, col in ((1, Y), (2, M)):
+            grid = _Grid(L["sizes"], xp)
+            _free_part(grid, L, X, Y, M)
+            for r, c in enumerate(col):
+                grid.add_sym(r, L["YM"], b * c)
+                if X is not None:
+                    grid.add_sym(r, L["X"], a * X[r])
+            G[s].append(grid)
+    H = _Grid(L["sizes"], xp)
+    _lyapunov_q_part(H, L, m, v["Q1"], v["Q2"])
+    H.add(L["w"], L["w"], -g * np.eye(nw))
+    if eliminate_x:
+        _jensen_x(H, L, 2 * Pb - v["S1"], a * a)
+    else:
+        H.add(L["X"], L["X"], v["S1"] - 2 * Pb)
+    H.add(L["YM"], L["YM"], v["S2"] - 2 * Pb)
+    H.add(L["S1"], L["S1"], -v["S1"])
+    H.add(L["S2"], L["S2"], -v["S2"])
+    H.add(L["z1"], L["z1"], -np.eye(nz))
+    bmat = cp.bmat if xp is cp else np.block
+    h = a * a if eliminate_x else None
+    out = _pairs(F, G, H, L["sizes"], xp, ("(3.29)", "(3.30)"), difference_h=h)
+    for i, (*_, C2) in enumerate(vertices):
+        for q in range(C2.shape[0]):
+            out[f"(3.31) vertex {i + 1} constraint {q + 1}"] = output_constraint(
+                bmat, Pb, C2[q : q + 1, :], rho
+            )
+    return out
+
+
+def _pairs(F, G, H, sizes, xp, names, difference_h=None) -> dict:
+    """Sigma_ii < 0 and Sigma_ij + Sigma_ji < 0 (i < j) for both families, each assembled once
+    (in difference coordinates when ``difference_h`` is given). With one set of free matrices
+    for all vertices the pairs are sums of the diagonal inequalities and are left out."""
+    if difference_h is not None:
+        F = [f.difference_coordinates(difference_h) for f in F]
+        G = {s: [g.difference_coordinates(difference_h) for g in gs] for s, gs in G.items()}
+        H = H.difference_coordinates(difference_h)
+    out = {}
+    r = len(F)
+    common = len(G[1]) == 1  # one set of free matrices: Sigma_ij + Sigma_ji = Sigma_ii + Sigma_jj
+    if common:
+        G = {s: gs * r for s, gs in G.items()}
+    for s, name in zip((1, 2), names):
+        for i in range(r):
+            for j in range(i, i + 1 if common else r):
+                grid = _Grid(sizes, xp)
+                grid.merge(H, 1.0 if i == j else 2.0)
+                for part in (F[i], G[s][j]) if i == j else (F[i], F[j], G[s][i], G[s][j]):
+                    grid.merge(part)
+                label = f"{name} i={i + 1}" if i == j else f"{name} i={i + 1} j={j + 1}"
+                out[label] = grid.build()
+    return out
+
+
+def _analysis_parts(vertices, K, v, eta_m, eta_M, m, rho, xp, eliminate_x=False):
+    """Theorem 3.1's (3.8), (3.9), (3.22) for a fixed gain K, linear in P, Q1, Q2, S1, S2,
+    X_j, Y_j, M_j; numpy or cvxpy. With ``eliminate_x`` the X_j column is replaced by its
+    exact minimum (_jensen_x)."""
+    A0, B0, B10, C10 = vertices[0][:4]
+    n, nw, nz = A0.shape[0], B10.shape[1], C10.shape[0]
+    L = _layout(n, nw, nz, m)
+    nxi = len(L["xi_sizes"])
+    XI, YM = (nxi, nxi + 1) if not eliminate_x else (None, nxi)
+    sizes = L["xi_sizes"] + ([n, n] if not eliminate_x else [n])
+    a2, b2 = eta_m / m, eta_M - eta_m
+    P, S1, S2, g = v["P"], v["S1"], v["S2"], v["g"]
+    F = []
+    for A, B, B1, C1, D1, _ in vertices:
+        grid = _Grid(sizes, xp)
+        wa = {0: A, L["x_d"]: B @ K, L["w"]: B1}  # W_Ai = [A_i, 0, B_i K, B1_i]
+        wz = {0: C1, L["x_d"]: D1 @ K}  # W_z1i = [C1_i, 0, D1_i K, 0]
+        for r, er in wa.items():
+            grid.add_sym(r, 0, er.T @ P)  # sym(W_Ai^T P W_B)
+            for c, ec in wa.items():
+                grid.add(r, c, er.T @ (a2 * S1 + b2 * S2) @ ec)
+        for r, er in wz.items():
+            for c, ec in wz.items():
+                grid.add(r, c, er.T @ ec)  # W_z1i^T W_z1i
+        F.append(grid)
+    sa, sb = math.sqrt(a2), math.sqrt(b2)
+    G = {1: [], 2: []}
+    for j in range(len(v["Y"])):
+        X = None if eliminate_x else v["X"][j]
+        Y, M = v["Y"][j], v["M"][j]
+        for s, col in ((1, Y), (2, M)):
+            grid = _Grid(sizes, xp)
+            _free_part(grid, L, X, Y, M)
+            for r, c in enumerate(col):
+                grid.add_sym(r, YM, sb * c)
+                if X is not None:
+                    grid.add_sym(r, XI, sa * X[r])
+            G[s].append(grid)
+    H = _Grid(sizes, xp)
+    _lyapunov_q_part(H, L, m, v["Q1"], v["Q2"])
+    H.add(L["w"], L["w"], -g * np.eye(nw))
+    if eliminate_x:
+        _jensen_x(H, L, S1, a2)
+    else:
+        H.add(XI, XI, -S1)
+    H.add(YM, YM, -S2)
+    out = _pairs(F, G, H, sizes, xp, ("(3.8)", "(3.9)"), difference_h=a2 if eliminate_x else None)
+    bmat = cp.bmat if xp is cp else np.block
+    for i, (*_, C2) in enumerate(vertices):
+        for q in range(C2.shape[0]):
+            cq = C2[q : q + 1, :]
+            out[f"(3.22) vertex {i + 1} constraint {q + 1}"] = bmat(
+                [[-P, math.sqrt(rho) * cq.T], [math.sqrt(rho) * cq, -np.eye(1)]]
+            )
+    return out
+
+
+def _vertices(plant, intervals, stroke_limit, tyre_rows) -> list[StateSpace]:
+    """The vertex plants: a model (with ``intervals``: its polytope), a StateSpace, or a
+    non-empty list of StateSpaces of equal dimensions."""
+    from ..uncertainty import polytope
+
+    if intervals is not None:
+        if not isinstance(plant, _Vehicle):
+            raise SettingsError("intervals: a polytope needs a vehicle model as plant")
+        limit = 0.08 if stroke_limit is None else stroke_limit
+        return polytope(plant, intervals, limit, tyre_rows)
+    if isinstance(plant, list | tuple):
+        if not plant:
+            raise SettingsError("plant: expected at least one vertex StateSpace, got []")
+        for k, p in enumerate(plant):
+            if not isinstance(p, StateSpace):
+                raise SettingsError(f"plant[{k}]: expected a StateSpace, got {p!r}")
+            if p.B.shape != plant[0].B.shape or p.B1.shape != plant[0].B1.shape:
+                raise SettingsError(f"plant[{k}]: dimensions differ from plant[0]")
+        return list(plant)
+    return [plant_of(plant, stroke_limit, tyre_rows)]
+
+
+def _delay_range(eta_min, eta_max, partitions) -> tuple[float, float, int]:
+    eta_m = _positive(eta_min, "eta_min")
+    eta_M = _positive(eta_max, "eta_max")
+    if eta_M < eta_m:
+        raise SettingsError(
+            f"eta_min, eta_max: expected 0 < eta_min <= eta_max (s), got {eta_m} > {eta_M}"
+        )
+    if isinstance(partitions, bool) or not isinstance(partitions, int | np.integer):
+        raise SettingsError(f"partitions: expected a positive integer, got {partitions!r}")
+    if partitions < 1:
+        raise SettingsError(f"partitions: expected a positive integer, got {partitions}")
+    return eta_m, eta_M, int(partitions)
+
+
+def _split(var, sizes):
+    """A tall variable as its list of row blocks."""
+    out, start = [], 0
+    for s in sizes:
+        out.append(var[start : start + s, :])
+        start += s
+    return out
+
+
+def _xi_scaling(T, m, nw):
+    """diag(T, ..., T, I_w) over xi."""
+    n = T.shape[0]
+    return np.block(
+        [
+            [np.kron(np.eye(m + 3), T), np.zeros(((m + 3) * n, nw))],
+            [np.zeros((nw, (m + 3) * n)), np.eye(nw)],
+        ]
+    )
+
+
+def delay_partitioned_state_feedback(
+    plant,
+    *,
+    eta_min: float,
+    eta_max: float,
+    partitions: int = 1,
+    rho: float = 1.0,
+    intervals: dict | None = None,
+    stroke_limit=None,
+    tyre_rows: str = "physical",
+    force_scale: float = 1e2,
+    vertex_free_matrices: bool = False,
+    margin: float = 1e-5,
+) -> Design:
+    """Theorem 3.2: the state feedback u = K x(t - d(t)) minimising gamma for every input delay
+    ``eta_min`` <= d(t) <= ``eta_max`` (s, no bound on d'), with |z2_q| <= 1, over the vertices
+    of the plant (a model, its polytope of mass ``intervals``, a StateSpace or a list of vertex
+    StateSpaces), with the constant delay part split into ``partitions`` pieces (m).
+
+    Section 3.2.3: ``delay_partitioned_state_feedback(HalfCar(), eta_min=1e-3, eta_max=5e-3,
+    partitions=1)`` (thesis 7.1277; the thesis used the printed tyre rows, tyre_rows="printed");
+    with intervals={"m_uf": (36, 44), "m_ur": (40.5, 49.5)} the four-vertex polytope (7.9560).
+    ``force_scale`` (N) rescales the force for the solver only. The strictness ``margin`` is
+    1e-5 here: Clarabel ends these problems with 'almost solved' points, which at 1e-6 fail
+    the rebuilt check (retried with a ten times larger margin when the check fails).
+
+    On a polytope the thesis lets the free matrices Y_j, M_j depend on the vertex (with the
+    pair conditions (3.27)); ``vertex_free_matrices=False`` (the default) uses one set for all
+    vertices, for which the pairs follow from (3.26), a restriction that is much cheaper: the
+    four-vertex half car takes over 10 minutes and 3 GB with vertex-dependent matrices (see
+    docs/reproduction.md for what it costs in gamma). X_j is eliminated exactly either way.
+    Raises SynthesisError when no gain exists."""
+    vertices = _vertices(plant, intervals, stroke_limit, tyre_rows)
+    eta_m, eta_M, m = _delay_range(eta_min, eta_max, partitions)
+    rho = _positive(rho, "rho")
+    force_scale = _positive(force_scale, "force_scale")
+    return with_margin_retry(
+        lambda mg: _theorem_3_2(
+            vertices, eta_m, eta_M, m, rho, force_scale, vertex_free_matrices, mg
+        ),
+        margin,
+        attempts=2,
+    )
+
+
+def _theorem_3_2(
+    vertices, eta_m, eta_M, m, rho, force_scale, vertex_free_matrices, margin
+) -> Design:
+    """The solve of Theorem 3.2 at one strictness margin."""
+    scaling = Scaling.for_constraints(vertices[0].C2, force_scale)
+    scaled = [scaling.plant(p.A, p.B, p.B1, p.C1, p.D1, p.C2) for p in vertices]
+    n, nu = vertices[0].B.shape
+    nw = vertices[0].B1.shape[1]
+    xi = _layout(n, nw, 1, m)["xi_sizes"]
+    rows = sum(xi)
+    v = {
+        "Pb": cp.Variable((n, n), symmetric=True),
+        "Q1": cp.Variable((m * n, m * n), symmetric=True),
+        "Q2": cp.Variable((n, n), symmetric=True),
+        "S1": cp.Variable((n, n), symmetric=True),
+        "S2": cp.Variable((n, n), symmetric=True),
+        "Kb": cp.Variable((nu, n)),
+        "g": cp.Variable(nonneg=True),
+    }
+    sets = len(vertices) if vertex_free_matrices else 1
+    free = {k: [cp.Variable((rows, n)) for _ in range(sets)] for k in ("Y", "M")}
+    for k in ("Y", "M"):
+        v[k] = [_split(z, xi) for z in free[k]]
+    constraints = [v[k] >> margin * np.eye(v[k].shape[0]) for k in ("Pb", "Q1", "Q2", "S1", "S2")]
+    blocks = _synthesis_parts(scaled, v, eta_m, eta_M, m, rho, cp, eliminate_x=True)
+    # 2 Pb - S1b > 0, the X_j column's diagonal block of (3.29)/(3.30), kept apart
+    constraints += strictly_negative([*blocks.values(), v["S1"] - 2 * v["Pb"]], margin)
+    what = "Theorem 3.2 delay-partitioned state feedback"
+    solved = solve(cp.Problem(cp.Minimize(v["g"]), constraints), what)
+    # back to original units: n x n blocks T V_s T, Q1 (I_m kron T) Q1_s (I_m kron T),
+    # X, Y, M diag(T, ..., T, I) V_s T, Kb = u_scale Kb_s T
+    T = scaling.T
+    Tm = np.kron(np.eye(m), T)
+    D = _xi_scaling(T, m, nw)
+    orig = {k: T @ v[k].value @ T for k in ("Pb", "Q2", "S1", "S2")}
+    orig["Q1"] = Tm @ v["Q1"].value @ Tm
+    orig["Kb"] = scaling.force * v["Kb"].value @ T
+    orig["g"] = v["g"].value
+    full = {k: [D @ z.value @ T for z in free[k]] * (len(vertices) // sets) for k in ("Y", "M")}
+    for k in ("Y", "M"):
+        orig[k] = [_split(z, xi) for z in full[k]]
+    x_blocks = _jensen_x_value(2 * orig["Pb"] - orig["S1"], _layout(n, nw, 1, m), eta_m / m)
+    orig["X"] = [x_blocks for _ in vertices]
+    full["X"] = [np.vstack(x_blocks) for _ in vertices]
+    K = orig["Kb"] @ np.linalg.inv(orig["Pb"])
+    verification = Verification()
+    for k in ("Pb", "Q1", "Q2", "S1", "S2"):
+        verification.add(f"{k} > 0", orig[k], sense="pos")
+    originals = [(p.A, p.B, p.B1, p.C1, p.D1, p.C2) for p in vertices]
+    for name, M in _synthesis_parts(originals, orig, eta_m, eta_M, m, rho, np).items():
+        verification.add(name, M)
+    check_verified(verification, what, solved.status)
+    certificate = {k: orig[k] for k in ("Pb", "Q1", "Q2", "S1", "S2", "Kb")}
+    certificate.update({k: full[k] for k in ("X", "Y", "M")})
+    certificate["P"] = np.linalg.inv(orig["Pb"])
+    return Design(
+        theorem="Theorem 3.2",
+        K=K,
+        gamma=math.sqrt(orig["g"]),
+        certificate=certificate,
+        status=solved.status,
+        compile_time=solved.compile_time,
+        solve_time=solved.solve_time,
+        verification=verification,
+        hinf_norm=[state_feedback_hinf_norm(p, K) for p in vertices],
+        settings={
+            "eta_min": eta_m,
+            "eta_max": eta_M,
+            "partitions": m,
+            "rho": rho,
+            "vertices": len(vertices),
+        },
+    )
+
+
+def analyze_delay_partitioned_state_feedback(
+    plant,
+    K,
+    *,
+    eta_min: float,
+    eta_max: float,
+    partitions: int = 1,
+    rho: float = 1.0,
+    intervals: dict | None = None,
+    stroke_limit=None,
+    tyre_rows: str = "physical",
+    force_scale: float = 1e2,
+    vertex_free_matrices: bool = False,
+    margin: float = 1e-5,
+) -> Design:
+    """Theorem 3.1: the smallest gamma that (3.23)-(3.25) certify for a given gain K under every
+    input delay eta_min <= d(t) <= eta_max (s), over the plant's vertices. Raises
+    SynthesisError when K cannot be certified."""
+    vertices = _vertices(plant, intervals, stroke_limit, tyre_rows)
+    eta_m, eta_M, m = _delay_range(eta_min, eta_max, partitions)
+    rho = _positive(rho, "rho")
+    force_scale = _positive(force_scale, "force_scale")
+    n, nu = vertices[0].B.shape
+    K = as_matrix(K, "K", (nu, n))
+    return with_margin_retry(
+        lambda mg: _theorem_3_1(
+            vertices, K, eta_m, eta_M, m, rho, force_scale, vertex_free_matrices, mg
+        ),
+        margin,
+        attempts=2,
+    )
+
+
+def _theorem_3_1(
+    vertices, K, eta_m, eta_M, m, rho, force_scale, vertex_free_matrices, margin
+) -> Design:
+    """The solve of Theorem 3.1 at one strictness margin."""
+    n, nu = vertices[0].B.shape
+    nw = vertices[0].B1.shape[1]
+    scaling = Scaling.for_constraints(vertices[0].C2, force_scale)
+    scaled = [scaling.plant(p.A, p.B, p.B1, p.C1, p.D1, p.C2) for p in vertices]
+    xi = _layout(n, nw, 1, m)["xi_sizes"]
+    rows = sum(xi)
+    v = {
+        "P": cp.Variable((n, n), symmetric=True),
+        "Q1": cp.Variable((m * n, m * n), symmetric=True),
+        "Q2": cp.Variable((n, n), symmetric=True),
+        "S1": cp.Variable((n, n), symmetric=True),
+        "S2": cp.Variable((n, n), symmetric=True),
+        "g": cp.Variable(nonneg=True),
+    }
+    sets = len(vertices) if vertex_free_matrices else 1
+    free = {k: [cp.Variable((rows, n)) for _ in range(sets)] for k in ("Y", "M")}
+    for k in ("Y", "M"):
+        v[k] = [_split(z, xi) for z in free[k]]
+    constraints = [v[k] >> margin * np.eye(v[k].shape[0]) for k in ("P", "Q1", "Q2", "S1", "S2")]
+    blocks = _analysis_parts(
+        scaled, scaling.gain_in(K), v, eta_m, eta_M, m, rho, cp, eliminate_x=True
+    )
+    constraints += strictly_negative(blocks.values(), margin)
+    what = "Theorem 3.1 analysis"
+    solved = solve(cp.Problem(cp.Minimize(v["g"]), constraints), what)
+    # back to original units: V = T^-1 V_s T^-1; X, Y, M = diag(T, ..., T, I)^-1 V_s T^-1
+    Ti = np.diag(1.0 / scaling.states)
+    Tmi = np.kron(np.eye(m), Ti)
+    Di = np.linalg.inv(_xi_scaling(scaling.T, m, nw))
+    orig = {k: Ti @ v[k].value @ Ti for k in ("P", "Q2", "S1", "S2")}
+    orig["Q1"] = Tmi @ v["Q1"].value @ Tmi
+    orig["g"] = v["g"].value
+    full = {k: [Di @ z.value @ Ti for z in free[k]] * (len(vertices) // sets) for k in ("Y", "M")}
+    for k in ("Y", "M"):
+        orig[k] = [_split(z, xi) for z in full[k]]
+    x_blocks = _jensen_x_value(orig["S1"], _layout(n, nw, 1, m), eta_m / m)
+    orig["X"] = [x_blocks for _ in vertices]
+    full["X"] = [np.vstack(x_blocks) for _ in vertices]
+    verification = Verification()
+    for k in ("P", "Q1", "Q2", "S1", "S2"):
+        verification.add(f"{k} > 0", orig[k], sense="pos")
+    originals = [(p.A, p.B, p.B1, p.C1, p.D1, p.C2) for p in vertices]
+    for name, M in _analysis_parts(originals, K, orig, eta_m, eta_M, m, rho, np).items():
+        verification.add(name, M)
+    check_verified(verification, what, solved.status)
+    certificate = {k: orig[k] for k in ("P", "Q1", "Q2", "S1", "S2")}
+    certificate.update(full)
+    return Design(
+        theorem="Theorem 3.1",
+        K=K,
+        gamma=math.sqrt(orig["g"]),
+        certificate=certificate,
+        status=solved.status,
+        compile_time=solved.compile_time,
+        solve_time=solved.solve_time,
+        verification=verification,
+        hinf_norm=[state_feedback_hinf_norm(p, K) for p in vertices],
+        settings={
+            "eta_min": eta_m,
+            "eta_max": eta_M,
+            "partitions": m,
+            "rho": rho,
+            "vertices": len(vertices),
+        },
+    )

@@ -1,0 +1,610 @@
+"""Constrained H-infinity dynamic output feedback without delay: Corollary 3.2 (synthesis) and
+Corollary 3.1 (analysis).
+
+Plant (3.57) with the measurement y = C x (C = [1 1 1 0] on the quarter car) and the
+controller (3.58): x_c' = Ac x_c + Bc y, u = Cc x_c. With P = [S, N; N^T, *],
+P^-1 = [R, M; M^T, *] and the change of variables of Scherer et al. (1997)
+
+  script-A = N Ac M^T + N Bc C R + S B Cc M^T + S A R,  script-B = N Bc,  script-C = Cc M^T,
+
+the conditions of Corollary 3.2 are linear in R, S, script-A, script-B, script-C and gamma^2:
+
+  [Lambda1, Lambda2, Lambda3; *, -gamma^2 I, 0; *, *, -I] < 0,
+  Lambda1 = [A R + R A^T + B sC + sC^T B^T, A + sA^T; *, S A + A^T S + sB C + C^T sB^T],
+  Lambda2 = [B1; S B1],  Lambda3 = [R C1^T + sC^T D1^T; C1^T],
+  [-R, -I, sqrt(rho) R {C2}_q^T; *, -S, sqrt(rho) {C2}_q^T; *, *, -1] < 0      (|z2_q| <= 1),
+  [-u_max^2 R, -u_max^2 I, sqrt(rho) sC^T; *, -u_max^2 S, 0; *, *, -I] < 0     (|u| <= u_max),
+  [R, I; I, S] > 0.
+
+The congruence with diag(Phi1, I), Phi1 = [R, I; M^T, 0], carries Corollary 3.1's (3.60)-(3.62)
+into these; sqrt(rho) is printed only in the analysis (rho = 1 in the case study). The first
+"A" of the printed controller formula is script-A. The measurement is noise-free, so the
+optimum is not attained: gamma keeps falling as S grows without bound; ``s_bound`` (S <= beta
+I in the solver's scaled units) makes the problem well posed (docs/reproduction.md).
+"""
+
+from __future__ import annotations
+
+import math
+
+import cvxpy as cp
+import numpy as np
+import scipy.linalg
+
+from ..analysis import hinf_norm, output_feedback_hinf_norm
+from ..controllers import THESIS_MEASUREMENT, OutputFeedback
+from ..errors import SettingsError, SynthesisError
+from .design import Design
+from .fuzzy import _delay
+from .lmi import (
+    MARGIN,
+    Scaling,
+    Verification,
+    as_matrix,
+    check_verified,
+    solve,
+    strictly_negative,
+    with_margin_retry,
+)
+from .state_feedback import _positive, plant_of
+
+
+def _synthesis_blocks(A, B, B1, C1, D1, C2, C, v, u_max, rho, xp) -> dict:
+    """Corollary 3.2's inequalities (named by the analysis LMIs they certify)."""
+    bmat = cp.bmat if xp is cp else np.block
+    R, S, sA, sB, sC, g = (v[k] for k in ("R", "S", "sA", "sB", "sC", "g"))
+    n, nu = B.shape
+    nw, nz = B1.shape[1], C1.shape[0]
+    eye, Z = np.eye(n), np.zeros
+    sr = math.sqrt(rho)
+    out = {
+        "(3.60) performance": bmat(
+            [
+                [A @ R + R @ A.T + B @ sC + sC.T @ B.T, A + sA.T, B1, R @ C1.T + sC.T @ D1.T],
+                [A.T + sA, S @ A + A.T @ S + sB @ C + C.T @ sB.T, S @ B1, C1.T],
+                [B1.T, B1.T @ S, -g * np.eye(nw), Z((nw, nz))],
+                [C1 @ R + D1 @ sC, C1, Z((nz, nw)), -np.eye(nz)],
+            ]
+        ),
+        "(3.62) force": bmat(
+            [
+                [-(u_max**2) * R, -(u_max**2) * eye, sr * sC.T],
+                [-(u_max**2) * eye, -(u_max**2) * S, Z((n, nu))],
+                [sr * sC, Z((nu, n)), -np.eye(nu)],
+            ]
+        ),
+        "(3.67) [R, I; I, S] > 0": -bmat([[R, eye], [eye, S]]),
+    }
+    for q in range(C2.shape[0]):
+        cq = C2[q : q + 1, :]
+        out[f"(3.61) constraint {q + 1}"] = bmat(
+            [
+                [-R, -eye, sr * R @ cq.T],
+                [-eye, -S, sr * cq.T],
+                [sr * cq @ R, sr * cq, -np.eye(1)],
+            ]
+        )
+    return out
+
+
+def _reconstruct(A, B, C, R, S, sA, sB, sC):
+    """Ac, Bc, Cc from the solved variables with M N^T = I - R S ((3.72)), split by its
+    singular value decomposition U s V^T as M = U s^1/2, N = V s^1/2 (a balanced
+    controller realisation; any split gives the same transfer function)."""
+    U, sv, Vt = np.linalg.svd(np.eye(A.shape[0]) - R @ S)
+    M = U * np.sqrt(sv)
+    N = Vt.T * np.sqrt(sv)
+    Ni = np.linalg.inv(N)
+    Cc = sC @ np.linalg.inv(M).T
+    Bc = Ni @ sB
+    Ac = Ni @ (sA - S @ B @ Cc @ M.T - N @ Bc @ C @ R - S @ A @ R) @ np.linalg.inv(M).T
+    return Ac, Bc, Cc
+
+
+def _measurement(C, n):
+    C = as_matrix(THESIS_MEASUREMENT if C is None else C, "C")
+    if C.shape[1] != n:
+        raise SettingsError(f"C: expected {n} columns (one per state), got shape {C.shape}")
+    return C
+
+
+def output_feedback(
+    plant,
+    *,
+    u_max: float,
+    delay_bound: float | None = None,
+    mu: float = 0.0,
+    theta_r: float = 1.0,
+    rho: float = 1.0,
+    C=None,
+    stroke_limit=None,
+    tyre_rows: str = "physical",
+    s_bound: float | None = 1e4,
+    margin: float = MARGIN,
+) -> Design:
+    """Corollary 3.2: the full-order dynamic output feedback (3.58) from y = C x minimising
+    gamma with |z2_q| <= 1 and |u| <= u_max (N). Section 3.3.3: the quarter car with
+    ``stroke_limit=0.035``, ``u_max=2000`` (thesis gamma 9.6468).
+
+    With ``delay_bound`` (s), Theorem 3.4: the controller (3.46) with the delayed term
+    A_cd x_c(t - d) for an actuator delay 0 < d(t) <= delay_bound with d'(t) <= ``mu``;
+    ``theta_r`` is the scalar of -P R^-1 P <= theta_R^2 R - 2 theta_R P (Remark 3.7; the case
+    study uses 1). The thesis does not state mu; 0 is the default here (Table 3.1: 5-25 ms).
+
+    The measurement is noise-free, so the infimum is not attained: ``s_bound`` bounds S
+    (S <= s_bound I in the solver's scaled units: states by their constraint ranges, force by
+    u_max; None leaves it free, where the solver stops near the unattained infimum).
+    ``Design.K`` is the OutputFeedback controller; ``certificate`` holds the solved variables
+    in original units. Raises SynthesisError when no controller meets the limits."""
+    ss = plant_of(plant, stroke_limit, tyre_rows)
+    n = ss.B.shape[0]
+    C = _measurement(C, n)
+    u_max = _positive(u_max, "u_max")
+    rho = _positive(rho, "rho")
+    if s_bound is not None:
+        s_bound = _positive(s_bound, "s_bound")
+    if delay_bound is None:
+        return with_margin_retry(lambda m: _corollary_3_2(ss, C, u_max, rho, s_bound, m), margin)
+    d_bar, mu, theta_r = _delay_settings(delay_bound, mu, theta_r)
+    return with_margin_retry(
+        lambda m: _theorem_3_4(ss, C, u_max, d_bar, mu, theta_r, rho, s_bound, m),
+        margin,
+        attempts=4,
+    )
+
+
+def _corollary_3_2(ss, C, u_max, rho, s_bound, margin) -> Design:
+    n, nu = ss.B.shape
+    scaling = Scaling.for_constraints(ss.C2, u_max)
+    A, B, B1, C1, D1, C2 = scaling.plant(ss.A, ss.B, ss.B1, ss.C1, ss.D1, ss.C2)
+    Cs = C @ scaling.T
+    ny = C.shape[0]
+    v = {
+        "R": cp.Variable((n, n), symmetric=True),
+        "S": cp.Variable((n, n), symmetric=True),
+        "sA": cp.Variable((n, n)),
+        "sB": cp.Variable((n, ny)),
+        "sC": cp.Variable((nu, n)),
+        "g": cp.Variable(nonneg=True),
+    }
+    blocks = _synthesis_blocks(A, B, B1, C1, D1, C2, Cs, v, 1.0, rho, cp)
+    constraints = strictly_negative(blocks.values(), margin)
+    if s_bound is not None:
+        constraints.append(v["S"] << s_bound * np.eye(n))
+    what = "Corollary 3.2 output feedback"
+    solved = solve(cp.Problem(cp.Minimize(v["g"]), constraints), what)
+    # back to original units (x = T x_s, u = u_max u_s): R = T R_s T, S = T^-1 S_s T^-1,
+    # script-A = T^-1 sA_s T, script-B = T^-1 sB_s, script-C = u_max sC_s T
+    T, Ti = scaling.T, np.diag(1.0 / scaling.states)
+    orig = {
+        "R": T @ v["R"].value @ T,
+        "S": Ti @ v["S"].value @ Ti,
+        "sA": Ti @ v["sA"].value @ T,
+        "sB": Ti @ v["sB"].value,
+        "sC": u_max * v["sC"].value @ T,
+        "g": v["g"].value,
+    }
+    verification = Verification()
+    for name, M in _synthesis_blocks(
+        ss.A, ss.B, ss.B1, ss.C1, ss.D1, ss.C2, C, orig, u_max, rho, np
+    ).items():
+        verification.add(name, M)
+    check_verified(verification, what, solved.status)
+    Ac, Bc, Cc = _reconstruct(ss.A, ss.B, C, *(orig[k] for k in ("R", "S", "sA", "sB", "sC")))
+    controller = OutputFeedback(Ac, None, Bc, Cc, C=C)
+    return Design(
+        theorem="Corollary 3.2",
+        K=controller,
+        gamma=math.sqrt(orig["g"]),
+        certificate=orig,
+        status=solved.status,
+        compile_time=solved.compile_time,
+        solve_time=solved.solve_time,
+        verification=verification,
+        hinf_norm=output_feedback_hinf_norm(ss, controller),
+        settings={"u_max": u_max, "rho": rho, "s_bound": s_bound},
+    )
+
+
+def _analysis_blocks(At, B1t, C1t, C2t, Cct, P, g, u_max, rho, xp) -> dict:
+    """Corollary 3.1's (3.60)-(3.62) on the closed loop (3.59), linear in P."""
+    bmat = cp.bmat if xp is cp else np.block
+    nw, nz, nu = B1t.shape[1], C1t.shape[0], Cct.shape[0]
+    Z = np.zeros
+    sr = math.sqrt(rho)
+    out = {
+        "(3.60) performance": bmat(
+            [
+                [P @ At + At.T @ P, P @ B1t, C1t.T],
+                [B1t.T @ P, -g * np.eye(nw), Z((nw, nz))],
+                [C1t, Z((nz, nw)), -np.eye(nz)],
+            ]
+        ),
+    }
+    if u_max is not None:
+        out["(3.62) force"] = bmat([[-(u_max**2) * P, sr * Cct.T], [sr * Cct, -np.eye(nu)]])
+    for q in range(C2t.shape[0]):
+        cq = C2t[q : q + 1, :]
+        out[f"(3.61) constraint {q + 1}"] = bmat([[-P, sr * cq.T], [sr * cq, -np.eye(1)]])
+    return out
+
+
+def analyze_output_feedback(
+    plant,
+    controller: OutputFeedback,
+    *,
+    u_max: float | None = None,
+    delay_bound: float | None = None,
+    mu: float = 0.0,
+    rho: float = 1.0,
+    stroke_limit=None,
+    tyre_rows: str = "physical",
+    margin: float = 1e-5,
+) -> Design:
+    """Corollary 3.1: the smallest gamma that (3.60)-(3.62) certify for a given delay-free
+    dynamic output feedback (the force LMI only when ``u_max`` is given); with
+    ``delay_bound`` (s) and ``mu``, Theorem 3.3's (3.50)-(3.53) for the controller (3.46)
+    under an actuator delay 0 < d(t) <= delay_bound, d'(t) <= mu.
+
+    The solve runs in the coordinates where the delay-free closed loop's Lyapunov solution is
+    the identity, with a margin of 1e-5 there (the designs of Corollary 3.2 have poles from
+    -1 to -1e5 rad/s, on which a smaller margin leaves certificates that fail the rebuilt
+    check by rounding). Raises SynthesisError when the controller cannot be certified (for
+    example an unstable loop)."""
+    ss = plant_of(plant, stroke_limit, tyre_rows)
+    if not isinstance(controller, OutputFeedback):
+        raise SettingsError(f"controller: expected an OutputFeedback, got {controller!r}")
+    n, nu = ss.B.shape
+    C = _measurement(controller.C, n)
+    if controller.Cc.shape[0] != nu or controller.Bc.shape[1] != C.shape[0]:
+        raise SettingsError(
+            f"controller: Cc must have {nu} rows and Bc {C.shape[0]} columns for this plant"
+        )
+    rho = _positive(rho, "rho")
+    u = None if u_max is None else _positive(u_max, "u_max")
+    delayed = delay_bound is not None
+    if delayed:
+        d_bar, mu, _ = _delay_settings(delay_bound, mu, 1.0)
+    what = "Theorem 3.3 analysis" if delayed else "Corollary 3.1 analysis"
+    scaling = Scaling.for_constraints(ss.C2, u or 1.0)
+    A, B, B1, C1, D1, C2 = scaling.plant(ss.A, ss.B, ss.B1, ss.C1, ss.D1, ss.C2)
+    # the controller state keeps its units; y = C x = (C T) x_s, u = u_scale u_s
+    Cc = controller.Cc / scaling.force
+    loop = _closed_loop_3_47(
+        A, B, B1, C1, D1, C2, C @ scaling.T, controller.Ac, controller.Acd, controller.Bc, Cc
+    )
+    # the controller state's realisation may span many decades (poles near -1e5 rad/s and
+    # entries to 1e6 on the thesis's controllers): solve in the coordinates x~ = W^-1 x~_w
+    # where the Lyapunov solution X of A~^T X + X A~ + I = 0 is the identity (X = W^T W)
+    delay_free = loop[0] + loop[1]
+    k = delay_free.shape[0]
+    if np.max(np.linalg.eigvals(delay_free).real) >= 0:
+        raise SynthesisError(
+            f"{what}: the delay-free closed loop is unstable, no gamma can be certified",
+            status="unstable",
+        )
+    X = scipy.linalg.solve_continuous_lyapunov(delay_free.T, -np.eye(k))
+    W = np.linalg.cholesky(0.5 * (X + X.T)).T
+    Wi = np.linalg.inv(W)
+    Ab, Bb, B1b, C1b, D1b, C2b, Ccb = loop
+    # and with w in units of the delay-free H-infinity norm g0, so that gamma / g0 is O(1)
+    g0 = max(hinf_norm(delay_free, B1b, C1b + D1b), 1e-12)
+    w_loop = (W @ Ab @ Wi, W @ Bb @ Wi, W @ B1b / g0, C1b @ Wi, D1b @ Wi, C2b @ Wi, Ccb @ Wi)
+    # back to original units: x-bar = E x-bar_w, E = diag(T, I) W^-1
+    Ei = W @ np.diag(1.0 / np.concatenate([scaling.states, np.ones(k - n)]))
+    original = _closed_loop_3_47(
+        ss.A,
+        ss.B,
+        ss.B1,
+        ss.C1,
+        ss.D1,
+        ss.C2,
+        C,
+        controller.Ac,
+        controller.Acd,
+        controller.Bc,
+        controller.Cc,
+    )
+    u_scaled = None if u is None else 1.0
+    nw = B1.shape[1]
+
+    def attempt(m: float) -> Design:
+        if delayed:
+            v = {key: cp.Variable((k, k), symmetric=True) for key in ("P", "Q", "S", "R")}
+            v["M"] = cp.Variable((3 * k + nw, k))
+            v["N"] = cp.Variable((3 * k + nw, k))
+            v["g"] = cp.Variable(nonneg=True)
+            blocks = _theorem_3_3_blocks(w_loop, v, d_bar, mu, u_scaled, rho, cp)
+            positive = ("P", "Q", "S", "R")
+        else:
+            v = {"P": cp.Variable((k, k), symmetric=True), "g": cp.Variable(nonneg=True)}
+            blocks = _analysis_blocks(
+                w_loop[0] + w_loop[1],
+                w_loop[2],
+                w_loop[3] + w_loop[4],
+                w_loop[5],
+                w_loop[6],
+                v["P"],
+                v["g"],
+                u_scaled,
+                rho,
+                cp,
+            )
+            positive = ("P",)
+        constraints = [v[key] >> m * np.eye(k) for key in positive]
+        constraints += strictly_negative(blocks.values(), m)
+        solved = solve(cp.Problem(cp.Minimize(v["g"]), constraints), what)
+        orig = {key: Ei.T @ v[key].value @ Ei for key in positive}
+        orig["g"] = v["g"].value * g0**2
+        verification = Verification()
+        for key in positive:
+            verification.add(f"{key} > 0", orig[key], sense="pos")
+        if delayed:
+            # the w block of xi carries w_w = g0 w
+            Exi = np.block(
+                [
+                    [np.kron(np.eye(3), Ei), np.zeros((3 * k, nw))],
+                    [np.zeros((nw, 3 * k)), g0 * np.eye(nw)],
+                ]
+            )
+            for key in ("M", "N"):
+                orig[key] = Exi.T @ v[key].value @ Ei
+            rebuilt = _theorem_3_3_blocks(original, orig, d_bar, mu, u, rho, np)
+        else:
+            Ab0, Bb0, B1b0, C1b0, D1b0, C2b0, Ccb0 = original
+            rebuilt = _analysis_blocks(
+                Ab0 + Bb0, B1b0, C1b0 + D1b0, C2b0, Ccb0, orig["P"], orig["g"], u, rho, np
+            )
+        for name, M in rebuilt.items():
+            verification.add(name, M)
+        check_verified(verification, what, solved.status)
+        settings = {"u_max": u, "rho": rho}
+        if delayed:
+            settings.update(delay_bound=d_bar, mu=mu)
+        return Design(
+            theorem="Theorem 3.3" if delayed else "Corollary 3.1",
+            K=controller,
+            gamma=math.sqrt(orig["g"]),
+            certificate=orig,
+            status=solved.status,
+            compile_time=solved.compile_time,
+            solve_time=solved.solve_time,
+            verification=verification,
+            hinf_norm=output_feedback_hinf_norm(ss, controller),
+            settings=settings,
+        )
+
+    return with_margin_retry(attempt, margin)
+
+
+# ------------------------------------------------------------------ with an actuator delay
+
+
+def _delay_lmi(xp, F11, F12, F14, Q, S, M, N, g, z_col, r_col, r_diag, R_m, d_bar, mu):
+    """The common form of (3.50)/(3.51) and (3.63)/(3.64) over xi = [x(t), x(t - d),
+    x(t - d_bar), w]:
+      Theta11 = [sym(F11) + Q + S, F12, 0, F14; *, -(1 - mu) S, 0, 0; *, *, -Q, 0; *, *, *,
+                 -gamma^2 I] + sym([M, N - M, -N, 0]),
+      [Theta11, sqrt(d_bar) M (or N), z_col, r_col; *, -R_m, 0, 0; *, *, -I, 0; *, *, *, r_diag]
+    with z_col, r_col given as their four row blocks."""
+    bmat = cp.bmat if xp is cp else np.block
+    k = F11.shape[0]
+    nw = F14.shape[1]
+    nz = z_col[0].shape[1]
+    nr = r_col[0].shape[1]
+    Z = np.zeros
+    sd = math.sqrt(d_bar)
+    theta = bmat(
+        [
+            [F11 + F11.T + Q + S, F12, Z((k, k)), F14],
+            [F12.T, -(1 - mu) * S, Z((k, k)), Z((k, nw))],
+            [Z((k, k)), Z((k, k)), -Q, Z((k, nw))],
+            [F14.T, Z((nw, k)), Z((nw, k)), -g * np.eye(nw)],
+        ]
+    )
+    cols = bmat([[M, N - M, -N, Z((3 * k + nw, nw))]])
+    theta = theta + cols + cols.T
+    zc = bmat([[z] for z in z_col])
+    rc = bmat([[r] for r in r_col])
+    out = []
+    for W in (M, N):
+        out.append(
+            bmat(
+                [
+                    [theta, sd * W, zc, rc],
+                    [sd * W.T, -R_m, Z((k, nz)), Z((k, nr))],
+                    [zc.T, Z((nz, k)), -np.eye(nz), Z((nz, nr))],
+                    [rc.T, Z((nr, k)), Z((nr, nz)), r_diag],
+                ]
+            )
+        )
+    return out
+
+
+def _closed_loop_3_47(A, B, B1, C1, D1, C2, C, Ac, Acd, Bc, Cc):
+    """(A-bar, B-bar, B1-bar, C1-bar, D1-bar, C2-bar, Cc-bar) of (3.47)."""
+    n, nc = A.shape[0], Ac.shape[0]
+    Ab = np.block([[A, np.zeros((n, nc))], [Bc @ C, Ac]])
+    Bb = np.block([[np.zeros((n, n)), B @ Cc], [np.zeros((nc, n)), Acd]])
+    B1b = np.vstack([B1, np.zeros((nc, B1.shape[1]))])
+    C1b = np.hstack([C1, np.zeros((C1.shape[0], nc))])
+    D1b = np.hstack([np.zeros((C1.shape[0], n)), D1 @ Cc])
+    C2b = np.hstack([C2, np.zeros((C2.shape[0], nc))])
+    Ccb = np.hstack([np.zeros((Cc.shape[0], n)), Cc])
+    return Ab, Bb, B1b, C1b, D1b, C2b, Ccb
+
+
+def _theorem_3_3_blocks(loop, v, d_bar, mu, u_max, rho, xp) -> dict:
+    """(3.50)-(3.53) for a fixed controller, linear in P, Q, S, R, M, N and gamma^2."""
+    bmat = cp.bmat if xp is cp else np.block
+    Ab, Bb, B1b, C1b, D1b, C2b, Ccb = loop
+    P, Q, S, R, M, N, g = (v[k] for k in ("P", "Q", "S", "R", "M", "N", "g"))
+    k, nz = Ab.shape[0], C1b.shape[0]
+    sd, sr = math.sqrt(d_bar), math.sqrt(rho)
+    z_col = [C1b.T, D1b.T, np.zeros((k, nz)), np.zeros((B1b.shape[1], nz))]
+    r_col = [sd * Ab.T @ R, sd * Bb.T @ R, np.zeros((k, k)), sd * B1b.T @ R]
+    perf = _delay_lmi(xp, P @ Ab, P @ Bb, P @ B1b, Q, S, M, N, g, z_col, r_col, -R, R, d_bar, mu)
+    out = {"(3.50) performance": perf[0], "(3.51) performance": perf[1]}
+    for q in range(C2b.shape[0]):
+        cq = C2b[q : q + 1, :]
+        out[f"(3.52) constraint {q + 1}"] = bmat([[-P, sr * cq.T], [sr * cq, -np.eye(1)]])
+    if u_max is not None:
+        nu = Ccb.shape[0]
+        out["(3.53) force"] = bmat([[-(u_max**2) * P, sr * Ccb.T], [sr * Ccb, -np.eye(nu)]])
+    return out
+
+
+def _theorem_3_4_blocks(A, B, B1, C1, D1, C2, C, v, d_bar, mu, theta_r, u_max, rho, xp):
+    """(3.63)-(3.67) in the variables of Theorem 3.4 (typos read as in the module notes)."""
+    bmat = cp.bmat if xp is cp else np.block
+    R, S, sA, sAd, sB, sC, g = (v[k] for k in ("R", "S", "sA", "sAd", "sB", "sC", "g"))
+    n, nu = B.shape
+    nz = C1.shape[0]
+    eye, Z = np.eye(n), np.zeros
+    sd, sr = math.sqrt(d_bar), math.sqrt(rho)
+    # Phi2^T A-bar Phi1, Phi2^T B-bar Phi1, Phi2^T B1-bar and the z1 rows, by (3.73)
+    FA = bmat([[A @ R, A], [sA, S @ A + sB @ C]])
+    FB = bmat([[B @ sC, Z((n, n))], [sAd, Z((n, n))]])
+    FB1 = bmat([[B1], [S @ B1]])
+    Pi = bmat([[R, eye], [eye, S]])
+    z_col = [
+        bmat([[R @ C1.T], [C1.T]]),
+        bmat([[sC.T @ D1.T], [Z((n, nz))]]),
+        Z((2 * n, nz)),
+        Z((B1.shape[1], nz)),
+    ]
+    r_col = [sd * FA.T, sd * FB.T, Z((2 * n, 2 * n)), sd * FB1.T]
+    r_diag = theta_r**2 * v["Rb"] - 2 * theta_r * Pi  # Theta-bar_44
+    perf = _delay_lmi(
+        xp,
+        FA,
+        FB,
+        FB1,
+        v["Qb"],
+        v["Sb"],
+        v["Mb"],
+        v["Nb"],
+        g,
+        z_col,
+        r_col,
+        r_diag,
+        v["Rb"],
+        d_bar,
+        mu,
+    )
+    out = {"(3.63) performance": perf[0], "(3.64) performance": perf[1]}
+    for q in range(C2.shape[0]):
+        cq = C2[q : q + 1, :]
+        out[f"(3.65) constraint {q + 1}"] = bmat(
+            [
+                [-R, -eye, sr * R @ cq.T],
+                [-eye, -S, sr * cq.T],
+                [sr * cq @ R, sr * cq, -np.eye(1)],
+            ]
+        )
+    out["(3.66) force"] = bmat(
+        [
+            [-(u_max**2) * R, -(u_max**2) * eye, sr * sC.T],
+            [-(u_max**2) * eye, -(u_max**2) * S, Z((n, nu))],
+            [sr * sC, Z((nu, n)), -np.eye(nu)],
+        ]
+    )
+    out["(3.67) [R, I; I, S] > 0"] = -Pi
+    for k in ("Qb", "Sb", "Rb"):
+        out[f"{k} > 0"] = -v[k]
+    return out
+
+
+def _delay_settings(delay_bound, mu, theta_r):
+    """(d_bar, mu, theta_R): a positive delay bound (s), mu below 1, a positive theta_R."""
+    d_bar, mu = _delay(delay_bound, mu)
+    return d_bar, mu, _positive(theta_r, "theta_r")
+
+
+def _theorem_3_4(ss, C, u_max, d_bar, mu, theta_r, rho, s_bound, margin) -> Design:
+    n, nu = ss.B.shape
+    scaling = Scaling.for_constraints(ss.C2, u_max)
+    A, B, B1, C1, D1, C2 = scaling.plant(ss.A, ss.B, ss.B1, ss.C1, ss.D1, ss.C2)
+    Cs = C @ scaling.T
+    ny, nw = C.shape[0], B1.shape[1]
+    k = 2 * n
+    v = {
+        "R": cp.Variable((n, n), symmetric=True),
+        "S": cp.Variable((n, n), symmetric=True),
+        "sA": cp.Variable((n, n)),
+        "sAd": cp.Variable((n, n)),
+        "sB": cp.Variable((n, ny)),
+        "sC": cp.Variable((nu, n)),
+        "Qb": cp.Variable((k, k), symmetric=True),
+        "Sb": cp.Variable((k, k), symmetric=True),
+        "Rb": cp.Variable((k, k), symmetric=True),
+        "Mb": cp.Variable((3 * k + nw, k)),
+        "Nb": cp.Variable((3 * k + nw, k)),
+        "g": cp.Variable(nonneg=True),
+    }
+    blocks = _theorem_3_4_blocks(A, B, B1, C1, D1, C2, Cs, v, d_bar, mu, theta_r, 1.0, rho, cp)
+    constraints = strictly_negative(blocks.values(), margin)
+    if s_bound is not None:
+        constraints.append(v["S"] << s_bound * np.eye(n))
+    what = "Theorem 3.4 delayed output feedback"
+    solved = solve(cp.Problem(cp.Minimize(v["g"]), constraints), what)
+    # back to original units: the Phi1 coordinates scale as D = diag(T, T^-1) per x-bar block
+    T, Ti = scaling.T, np.diag(1.0 / scaling.states)
+    D = np.block([[T, np.zeros((n, n))], [np.zeros((n, n)), Ti]])
+    Dxi = np.block(
+        [[np.kron(np.eye(3), D), np.zeros((3 * k, nw))], [np.zeros((nw, 3 * k)), np.eye(nw)]]
+    )
+    orig = {
+        "R": T @ v["R"].value @ T,
+        "S": Ti @ v["S"].value @ Ti,
+        "sA": Ti @ v["sA"].value @ T,
+        "sAd": Ti @ v["sAd"].value @ T,
+        "sB": Ti @ v["sB"].value,
+        "sC": u_max * v["sC"].value @ T,
+        "g": v["g"].value,
+    }
+    for key in ("Qb", "Sb", "Rb"):
+        orig[key] = D @ v[key].value @ D
+    for key in ("Mb", "Nb"):
+        orig[key] = Dxi @ v[key].value @ D
+    verification = Verification()
+    for name, M in _theorem_3_4_blocks(
+        ss.A, ss.B, ss.B1, ss.C1, ss.D1, ss.C2, C, orig, d_bar, mu, theta_r, u_max, rho, np
+    ).items():
+        verification.add(name, M)
+    check_verified(verification, what, solved.status)
+    Ac, Acd, Bc, Cc = _reconstruct_delayed(ss.A, ss.B, C, orig)
+    controller = OutputFeedback(Ac, Acd, Bc, Cc, C=C)
+    return Design(
+        theorem="Theorem 3.4",
+        K=controller,
+        gamma=math.sqrt(orig["g"]),
+        certificate=orig,
+        status=solved.status,
+        compile_time=solved.compile_time,
+        solve_time=solved.solve_time,
+        verification=verification,
+        hinf_norm=output_feedback_hinf_norm(ss, controller),
+        settings={
+            "u_max": u_max,
+            "rho": rho,
+            "delay_bound": d_bar,
+            "mu": mu,
+            "theta_r": theta_r,
+            "s_bound": s_bound,
+        },
+    )
+
+
+def _reconstruct_delayed(A, B, C, v):
+    """(3.68)-(3.71), with (3.69) read as S B C_c M^T, and the balanced split of (3.72)."""
+    R, S = v["R"], v["S"]
+    U, sv, Vt = np.linalg.svd(np.eye(A.shape[0]) - R @ S)
+    M = U * np.sqrt(sv)
+    N = Vt.T * np.sqrt(sv)
+    Ni, Mti = np.linalg.inv(N), np.linalg.inv(M).T
+    Bc = Ni @ v["sB"]  # (3.70)
+    Cc = v["sC"] @ Mti  # (3.71)
+    Ac = Ni @ (v["sA"] - N @ Bc @ C @ R - S @ A @ R) @ Mti  # (3.68)
+    Acd = Ni @ (v["sAd"] - S @ B @ Cc @ M.T) @ Mti  # (3.69)
+    return Ac, Acd, Bc, Cc
