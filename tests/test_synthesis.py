@@ -270,6 +270,7 @@ def test_corollary_5_2_reproduces_section_5_5():
     ):
         assert np.max(np.linalg.eigvals(ss.A + ss.B @ k).real) < 0
         assert norm <= d.gamma  # the delay-free loop at each vertex
+    assert max(d.delayed_hinf_norm[0.01]) <= d.gamma  # and with the constant 10 ms delay
     # the design runs in the native loop with the thesis's delay and varying masses
     car = s.QuarterCar(m_s=s.Sinusoid(973, 100), m_u=s.Sinusoid.cosine(114, 10))
     ctrl = s.FuzzyStateFeedback(d.K, T.RANGES_5_5)
@@ -408,6 +409,9 @@ def test_theorem_3_2_reproduces_section_3_2(theorem_3_2):
     ss = s.HalfCar().state_space(0.08, tyre_rows="printed")
     assert np.max(np.linalg.eigvals(ss.A + ss.B @ d.K).real) < 0
     assert max(d.hinf_norm) <= d.gamma
+    # the exact delayed response at the delay range's ends stays below the bound
+    assert set(d.delayed_hinf_norm) == {1e-3, 5e-3}
+    assert max(max(v) for v in d.delayed_hinf_norm.values()) <= d.gamma
     # the rebuilt inequalities are the thesis's (3.29)-(3.31), X_j column included
     assert {"(3.29) i=1", "(3.30) i=1", "(3.31) vertex 1 constraint 4"} <= set(
         d.verification.margins
@@ -441,6 +445,13 @@ def test_theorem_3_1_certifies_the_design_and_a_quarter_car(theorem_3_2):
         s.QuarterCar(), eta_min=2e-3, eta_max=15e-3, partitions=2, stroke_limit=0.08
     )
     assert longer.gamma > d.gamma  # a longer delay costs performance
+
+
+def test_theorem_3_2_infeasible_request_raises():
+    ss = s.QuarterCar().state_space(0.08)
+    unstable = dataclasses.replace(ss, A=ss.A + 5.0 * np.eye(4), B=np.zeros((4, 1)))
+    with pytest.raises(s.synthesis.SynthesisError):
+        syn.delay_partitioned_state_feedback(unstable, eta_min=1e-3, eta_max=5e-3)
 
 
 def test_delay_partitioned_bad_input():
@@ -532,6 +543,7 @@ def test_theorem_3_4_reproduces_table_3_1_at_5_ms(theorem_3_4):
     assert d.verified and d.hinf_norm <= d.gamma
     assert np.any(d.K.Acd != 0)  # the delayed controller-state term of (3.46)
     # the bound covers every constant delay up to d_bar: the exact delayed response peak
+    assert d.delayed_hinf_norm[5e-3][0] <= d.gamma
     ss = s.QuarterCar().state_space(0.035)
     for delay in (1e-3, 5e-3):
         peak, _ = frequency_response_peak(ss, d.K, delay=delay)
@@ -552,6 +564,13 @@ def test_a_longer_delay_bound_costs_performance(theorem_3_4):
     assert longer.gamma == pytest.approx(T.TABLE_3_1[10], rel=0.03)
 
 
+def test_theorem_3_4_on_another_car():
+    car = s.QuarterCar(m_s=320, m_u=40, k_s=18000, k_t=200000, c_s=1000, c_t=10)
+    d = syn.output_feedback(car, u_max=1000, stroke_limit=0.1, delay_bound=10e-3)
+    assert d.verified and d.hinf_norm <= d.gamma
+    assert d.delayed_hinf_norm[10e-3][0] <= d.gamma
+
+
 def test_delayed_output_feedback_bad_input():
     with pytest.raises(s.SettingsError, match="^mu"):
         syn.output_feedback(s.QuarterCar(), u_max=2000, delay_bound=5e-3, mu=1.5)
@@ -559,3 +578,29 @@ def test_delayed_output_feedback_bad_input():
         syn.output_feedback(s.QuarterCar(), u_max=2000, delay_bound=5e-3, theta_r=0)
     with pytest.raises(s.SettingsError, match="^delay_bound"):
         syn.output_feedback(s.QuarterCar(), u_max=2000, delay_bound=-5e-3)
+
+
+def test_theorem_5_1_analyses_the_printed_reliable_gains():
+    """The printed (5.32) under m_a in [0.1, 0.5] at the printed J_a = 0.8 reading: verified,
+    and above the printed gamma 28.6991, which these gains therefore do not certify."""
+    a = syn.analyze_fuzzy_state_feedback(
+        s.QuarterCar(),
+        T.K_5_32,
+        T.RANGES_5_5,
+        delay_bound=0.01,
+        mu=0.1,
+        stroke_limit=0.1,
+        fault=(0.1, 0.5),
+        fault_ratio=0.8,
+    )
+    assert a.theorem == "Theorem 5.1" and a.verified
+    assert a.gamma > T.GAMMA_5_32
+    assert set(k.split()[0] for k in a.verification.margins) >= {"(5.8)", "(5.9)", "(5.10)"}
+
+
+def test_theorem_6_1_analysis_certifies_the_printed_gains(theorem_6_1):
+    a = syn.analyze_sliding_mode_design(s.HalfCar(), T.K_6_4, T.RANGES_6_4, tyre_rows="printed")
+    assert a.verified
+    assert a.gamma >= theorem_6_1.gamma * (1 - 1e-4)  # the synthesis optimum is a lower bound
+    assert a.gamma == pytest.approx(T.GAMMA_6_4, rel=0.03)
+    # (our own design's gains, of order 1e9 at the unattained infimum, are beyond the solver)

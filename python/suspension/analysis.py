@@ -94,3 +94,15 @@ def frequency_response_peak(ss, controller, delay: float = 0.0, omega=None) -> t
     if -best.fun > values[k]:
         return -best.fun, float(best.x)
     return float(values[k]), float(grid[k])
+
+
+def delayed_hinf_norms(plants, controllers, delays) -> dict:
+    """{delay: [peak gain per vertex]} of the exact delayed closed loop at constant delays (s),
+    each vertex plant with its controller. For a design whose LMI certifies stability over
+    the delay range, each value is the true H-infinity norm from w to z1 at that delay."""
+    return {
+        float(d): [
+            frequency_response_peak(p, c, delay=float(d))[0] for p, c in zip(plants, controllers)
+        ]
+        for d in delays
+    }

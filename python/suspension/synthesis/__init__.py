@@ -11,7 +11,7 @@ from .fault_tolerant import analyze_fault_tolerant_state_feedback, fault_toleran
 from .fuzzy import analyze_fuzzy_state_feedback, fuzzy_state_feedback
 from .lmi import MARGIN, Scaling, Verification
 from .output_feedback import analyze_output_feedback, output_feedback
-from .sliding import check_surface, sliding_mode_design
+from .sliding import analyze_sliding_mode_design, check_surface, sliding_mode_design
 from .state_feedback import analyze_state_feedback, state_feedback
 
 __all__ = [
@@ -24,6 +24,7 @@ __all__ = [
     "analyze_fault_tolerant_state_feedback",
     "analyze_fuzzy_state_feedback",
     "analyze_output_feedback",
+    "analyze_sliding_mode_design",
     "analyze_state_feedback",
     "check_surface",
     "delay_partitioned_state_feedback",

@@ -25,7 +25,8 @@ import math
 import cvxpy as cp
 import numpy as np
 
-from ..analysis import state_feedback_hinf_norm
+from ..analysis import delayed_hinf_norms, state_feedback_hinf_norm
+from ..controllers import StateFeedback
 from ..errors import SettingsError
 from ..models import StateSpace, _Vehicle
 from .design import Design
@@ -40,6 +41,14 @@ from .lmi import (
     with_margin_retry,
 )
 from .state_feedback import _positive, plant_of
+
+
+def _clarabel(vertices) -> dict:
+    """Clarabel's chordal decomposition with parent-child merging is about 1.5 x faster than
+    its default clique-graph merging on the one-vertex inequalities (same gamma to 1e-4, m = 1,
+    2, 4), but stopped with a numerical error on the four-vertex polytope: used for one vertex
+    only."""
+    return {"chordal_decomposition_merge_method": "parent_child"} if len(vertices) == 1 else {}
 
 
 class _Grid:
@@ -416,7 +425,7 @@ def _theorem_3_2(
     # 2 Pb - S1b > 0, the X_j column's diagonal block of (3.29)/(3.30), kept apart
     constraints += strictly_negative([*blocks.values(), v["S1"] - 2 * v["Pb"]], margin)
     what = "Theorem 3.2 delay-partitioned state feedback"
-    solved = solve(cp.Problem(cp.Minimize(v["g"]), constraints), what)
+    solved = solve(cp.Problem(cp.Minimize(v["g"]), constraints), what, **_clarabel(vertices))
     # back to original units: n x n blocks T V_s T, Q1 (I_m kron T) Q1_s (I_m kron T),
     # X, Y, M diag(T, ..., T, I) V_s T, Kb = u_scale Kb_s T
     T = scaling.T
@@ -453,6 +462,9 @@ def _theorem_3_2(
         solve_time=solved.solve_time,
         verification=verification,
         hinf_norm=[state_feedback_hinf_norm(p, K) for p in vertices],
+        delayed_hinf_norm=delayed_hinf_norms(
+            vertices, [StateFeedback(K)] * len(vertices), (eta_m, eta_M)
+        ),
         settings={
             "eta_min": eta_m,
             "eta_max": eta_M,
@@ -524,7 +536,7 @@ def _theorem_3_1(
     )
     constraints += strictly_negative(blocks.values(), margin)
     what = "Theorem 3.1 analysis"
-    solved = solve(cp.Problem(cp.Minimize(v["g"]), constraints), what)
+    solved = solve(cp.Problem(cp.Minimize(v["g"]), constraints), what, **_clarabel(vertices))
     # back to original units: V = T^-1 V_s T^-1; X, Y, M = diag(T, ..., T, I)^-1 V_s T^-1
     Ti = np.diag(1.0 / scaling.states)
     Tmi = np.kron(np.eye(m), Ti)

@@ -14,7 +14,9 @@ class Design:
     from w to z1, ``certificate`` the solved matrices in original units (for example the
     Lyapunov matrix ``P``), ``verification`` the largest normalised eigenvalue of each rebuilt
     inequality (all negative when ``verified``), ``hinf_norm`` the true closed-loop H-infinity
-    norm from w to z1 without delay (per vertex or mode where there are several)."""
+    norm from w to z1 without delay (per vertex or mode where there are several), and for the
+    delay designs ``delayed_hinf_norm`` {constant delay (s): [norm per vertex]} from the exact
+    delayed frequency response (a true norm: the LMI certifies stability at those delays)."""
 
     theorem: str
     K: object
@@ -25,6 +27,7 @@ class Design:
     solve_time: float = 0.0
     verification: Verification = field(default_factory=Verification)
     hinf_norm: object = None
+    delayed_hinf_norm: dict | None = None
     settings: dict = field(default_factory=dict)
 
     @property

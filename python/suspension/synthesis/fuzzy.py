@@ -24,7 +24,8 @@ import math
 import cvxpy as cp
 import numpy as np
 
-from ..analysis import state_feedback_hinf_norm
+from ..analysis import delayed_hinf_norms, state_feedback_hinf_norm
+from ..controllers import StateFeedback
 from ..errors import SettingsError
 from ..models import _Vehicle
 from .design import Design
@@ -114,6 +115,26 @@ def _delay(delay_bound, mu) -> tuple[float, float]:
     return d_bar, mu
 
 
+def _fault(fault, fault_ratio) -> tuple[float, float | None]:
+    """(M_a0, J_a) of an actuator effectiveness interval m_a in [lo, hi]: M_a0 = (lo + hi)/2,
+    J_a = (hi - lo)/(hi + lo) (or ``fault_ratio``); J_a None without a fault or when zero."""
+    if fault is None:
+        return 1.0, None
+    try:
+        lo, hi = (float(x) for x in fault)
+    except (TypeError, ValueError) as e:
+        raise SettingsError(f"fault: expected (lo, hi), got {fault!r}") from e
+    if not (0 < lo <= hi <= 1):
+        raise SettingsError(f"fault: expected 0 < lo <= hi <= 1, got ({lo}, {hi})")
+    m_a0 = 0.5 * (lo + hi)
+    j_a = (hi - lo) / (hi + lo) if fault_ratio is None else _positive(fault_ratio, "fault_ratio")
+    if not j_a < 1:
+        raise SettingsError(f"fault_ratio: expected J_a < 1, got {j_a}")
+    if j_a == 0:
+        j_a = None  # no uncertainty left: the nominal condition with m_a = M_a0
+    return m_a0, j_a
+
+
 def fuzzy_state_feedback(
     model: _Vehicle,
     ranges: dict,
@@ -145,22 +166,7 @@ def fuzzy_state_feedback(
     )
     d_bar, mu = _delay(delay_bound, mu)
     rho = _positive(rho, "rho")
-    m_a0, j_a = 1.0, None
-    if fault is not None:
-        try:
-            lo, hi = (float(x) for x in fault)
-        except (TypeError, ValueError) as e:
-            raise SettingsError(f"fault: expected (lo, hi), got {fault!r}") from e
-        if not (0 < lo <= hi <= 1):
-            raise SettingsError(f"fault: expected 0 < lo <= hi <= 1, got ({lo}, {hi})")
-        m_a0 = 0.5 * (lo + hi)
-        j_a = (
-            (hi - lo) / (hi + lo) if fault_ratio is None else _positive(fault_ratio, "fault_ratio")
-        )
-        if not j_a < 1:
-            raise SettingsError(f"fault_ratio: expected J_a < 1, got {j_a}")
-        if j_a == 0:
-            j_a = None  # no uncertainty left: the nominal condition with m_a = M_a0
+    m_a0, j_a = _fault(fault, fault_ratio)
     n, m = plants[0].B.shape
     nw = plants[0].B1.shape[1]
     v = {
@@ -217,6 +223,9 @@ def fuzzy_state_feedback(
         solve_time=solved.solve_time,
         verification=verification,
         hinf_norm=[state_feedback_hinf_norm(p, m_a0 * k) for p, k in zip(plants, gains)],
+        delayed_hinf_norm=delayed_hinf_norms(
+            plants, [StateFeedback(m_a0 * k) for k in gains], (d_bar,)
+        ),
         settings={
             "rho": rho,
             "ranges": dict(ranges),
@@ -229,9 +238,10 @@ def fuzzy_state_feedback(
     )
 
 
-def _analysis_blocks(vertices, gains, v, d_bar, mu, rho, xp):
+def _analysis_blocks(vertices, gains, v, d_bar, mu, rho, xp, fault=None):
     """Corollary 5.1's (5.23)-(5.25) for fixed rule gains, in P-form (linear in P, Q, S, R,
-    M, N); numpy or cvxpy."""
+    M, N); with ``fault`` = J_a, Theorem 5.1's (5.8)-(5.10) for the gains M_a0 K_aj (the
+    caller scales them); numpy or cvxpy."""
     bmat = cp.bmat if xp is cp else np.block
     P, Q, S, R, M, N, g = (v[k] for k in ("P", "Q", "S", "R", "M", "N", "g"))
     n = vertices[0][0].shape[0]
@@ -255,18 +265,39 @@ def _analysis_blocks(vertices, gains, v, d_bar, mu, rho, xp):
             phi11 = th + free
             phi13 = bmat([[C1.T], [K.T @ D1.T], [Z((n, nz))], [Z((nw, nz))]])
             phi14 = bmat([[sd * A.T @ R], [sd * K.T @ B.T @ R], [Z((n, n))], [sd * B1.T @ R]])
-            for name, W in (("(5.23)", M), ("(5.24)", N)):
+            for k, (name, W) in enumerate((("(5.23)", M), ("(5.24)", N))):
+                if fault is None:
+                    out[f"{name} i={i + 1} j={j + 1}"] = bmat(
+                        [
+                            [phi11, sd * W, phi13, phi14],
+                            [sd * W.T, -R, Z((n, nz)), Z((n, n))],
+                            [phi13.T, Z((nz, n)), -np.eye(nz), Z((nz, n))],
+                            [phi14.T, Z((n, n)), Z((n, nz)), -R],
+                        ]
+                    )
+                    continue
+                # (5.8)/(5.9): the fault columns [P B; 0; 0; 0 | 0 | D1 | sqrt(d) R B] and
+                # [0; eps M_a0 K^T; 0; 0 | 0 | 0 | 0], each against -eps J_a^-1
+                m = B.shape[1]
+                e = v["e1" if k == 0 else "e2"][i][j]
+                ja_inv = (1.0 / fault) * np.eye(m)
+                phi15 = bmat([[P @ B], [Z((n, m))], [Z((n, m))], [Z((nw, m))]])
+                phi16 = bmat([[Z((n, m))], [e * K.T], [Z((n, m))], [Z((nw, m))]])
+                name = name.replace("(5.23)", "(5.8)").replace("(5.24)", "(5.9)")
                 out[f"{name} i={i + 1} j={j + 1}"] = bmat(
                     [
-                        [phi11, sd * W, phi13, phi14],
-                        [sd * W.T, -R, Z((n, nz)), Z((n, n))],
-                        [phi13.T, Z((nz, n)), -np.eye(nz), Z((nz, n))],
-                        [phi14.T, Z((n, n)), Z((n, nz)), -R],
+                        [phi11, sd * W, phi13, phi14, phi15, phi16],
+                        [sd * W.T, -R, Z((n, nz)), Z((n, n)), Z((n, m)), Z((n, m))],
+                        [phi13.T, Z((nz, n)), -np.eye(nz), Z((nz, n)), D1, Z((nz, m))],
+                        [phi14.T, Z((n, n)), Z((n, nz)), -R, sd * R @ B, Z((n, m))],
+                        [phi15.T, Z((m, n)), D1.T, sd * B.T @ R, -e * ja_inv, Z((m, m))],
+                        [phi16.T, Z((m, n)), Z((m, nz)), Z((m, n)), Z((m, m)), -e * ja_inv],
                     ]
                 )
         for q in range(C2.shape[0]):
             cq = C2[q : q + 1, :]
-            out[f"(5.25) vertex {i + 1} constraint {q + 1}"] = bmat(
+            label = "(5.25)" if fault is None else "(5.10)"
+            out[f"{label} vertex {i + 1} constraint {q + 1}"] = bmat(
                 [
                     [-P, math.sqrt(rho) * cq.T],
                     [math.sqrt(rho) * cq, -np.eye(1)],
@@ -286,11 +317,15 @@ def analyze_fuzzy_state_feedback(
     stroke_limit=0.1,
     tyre_rows: str = "physical",
     rules=None,
+    fault=None,
+    fault_ratio: float | None = None,
     force_scale: float = 1e4,
     margin: float = MARGIN,
 ) -> Design:
     """Corollary 5.1: the smallest gamma that (5.23)-(5.25) certify for given rule gains K_j
-    under the delay 0 <= d(t) <= ``delay_bound`` (s), d'(t) <= ``mu``."""
+    under the delay 0 <= d(t) <= ``delay_bound`` (s), d'(t) <= ``mu``. With ``fault=(lo,
+    hi)`` (and optionally ``fault_ratio``, as in :func:`fuzzy_state_feedback`), Theorem 5.1's
+    (5.8)-(5.10) for the reliable gains K_aj under an effectiveness m_a in [lo, hi]."""
     from .lmi import as_matrix
 
     plants, scaling, scaled = rule_plants(
@@ -303,14 +338,24 @@ def analyze_fuzzy_state_feedback(
     if not isinstance(gains, list | tuple) or len(gains) != len(plants):
         raise SettingsError(f"gains: expected {len(plants)} gain matrices, one per rule")
     gains = [as_matrix(k, f"gains[{i}]", (m, n)) for i, k in enumerate(gains)]
+    m_a0, j_a = _fault(fault, fault_ratio)
+    applied = [m_a0 * k for k in gains]  # the nominal force M_a0 K_aj of (5.8)
     v = {k: cp.Variable((n, n), symmetric=True) for k in ("P", "Q", "S", "R")}
     v["M"] = cp.Variable((3 * n + nw, n))
     v["N"] = cp.Variable((3 * n + nw, n))
     v["g"] = cp.Variable(nonneg=True)
+    r = len(plants)
+    if j_a is not None:
+        v["e1"] = [[cp.Variable(pos=True) for _ in range(r)] for _ in range(r)]
+        v["e2"] = [[cp.Variable(pos=True) for _ in range(r)] for _ in range(r)]
     constraints = [v[k] >> margin * np.eye(n) for k in ("P", "Q", "S", "R")]
-    blocks = _analysis_blocks(scaled, [scaling.gain_in(k) for k in gains], v, d_bar, mu, rho, cp)
+    if j_a is not None:
+        constraints += [e >= margin for k in ("e1", "e2") for row in v[k] for e in row]
+    blocks = _analysis_blocks(
+        scaled, [scaling.gain_in(k) for k in applied], v, d_bar, mu, rho, cp, j_a
+    )
     constraints += strictly_negative(blocks.values(), margin)
-    what = "Corollary 5.1 analysis"
+    what = "Corollary 5.1 analysis" if fault is None else "Theorem 5.1 analysis"
     solved = solve(cp.Problem(cp.Minimize(v["g"]), constraints), what)
     # back to original units: X = T^-1 X_s T^-1 (P, Q, S, R); M = diag(T, T, T, I)^-1 M_s T^-1
     Ti = np.diag(1.0 / scaling.states)
@@ -321,15 +366,19 @@ def analyze_fuzzy_state_feedback(
     orig["M"] = Di @ v["M"].value @ Ti
     orig["N"] = Di @ v["N"].value @ Ti
     orig["g"] = v["g"].value
+    if j_a is not None:
+        # the congruence undoing the force scaling divides the fault columns by u_scale
+        for k in ("e1", "e2"):
+            orig[k] = [[e.value / scaling.force**2 for e in row] for row in v[k]]
     verification = Verification()
     for k in ("P", "Q", "S", "R"):
         verification.add(f"{k} > 0", orig[k], sense="pos")
     originals = [(p.A, p.B, p.B1, p.C1, p.D1, p.C2) for p in plants]
-    for name, M in _analysis_blocks(originals, gains, orig, d_bar, mu, rho, np).items():
+    for name, M in _analysis_blocks(originals, applied, orig, d_bar, mu, rho, np, j_a).items():
         verification.add(name, M)
     check_verified(verification, what, solved.status)
     return Design(
-        theorem="Corollary 5.1",
+        theorem="Corollary 5.1" if fault is None else "Theorem 5.1",
         K=gains,
         gamma=math.sqrt(orig["g"]),
         certificate=orig,
@@ -337,6 +386,14 @@ def analyze_fuzzy_state_feedback(
         compile_time=solved.compile_time,
         solve_time=solved.solve_time,
         verification=verification,
-        hinf_norm=[state_feedback_hinf_norm(p, k) for p, k in zip(plants, gains)],
-        settings={"rho": rho, "ranges": dict(ranges), "delay_bound": d_bar, "mu": mu},
+        hinf_norm=[state_feedback_hinf_norm(p, k) for p, k in zip(plants, applied)],
+        settings={
+            "rho": rho,
+            "ranges": dict(ranges),
+            "delay_bound": d_bar,
+            "mu": mu,
+            "fault": fault,
+            "fault_ratio": j_a,
+            "M_a0": m_a0,
+        },
     )

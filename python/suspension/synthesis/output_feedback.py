@@ -31,7 +31,7 @@ import cvxpy as cp
 import numpy as np
 import scipy.linalg
 
-from ..analysis import hinf_norm, output_feedback_hinf_norm
+from ..analysis import delayed_hinf_norms, hinf_norm, output_feedback_hinf_norm
 from ..controllers import THESIS_MEASUREMENT, OutputFeedback
 from ..errors import SettingsError, SynthesisError
 from .design import Design
@@ -585,6 +585,7 @@ def _theorem_3_4(ss, C, u_max, d_bar, mu, theta_r, rho, s_bound, margin) -> Desi
         solve_time=solved.solve_time,
         verification=verification,
         hinf_norm=output_feedback_hinf_norm(ss, controller),
+        delayed_hinf_norm=delayed_hinf_norms([ss], [controller], (d_bar,)),
         settings={
             "u_max": u_max,
             "rho": rho,

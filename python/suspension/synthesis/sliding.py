@@ -90,7 +90,38 @@ def sliding_mode_design(
     checked against (6.18) (default: the thesis's (6.18)). Section 6.4: the half car with
     m_s in [621, 759], m_uf in [39.6, 40.4], m_ur in [44.55, 45.45] kg, z_max = 0.1 m (thesis
     gamma 5.8483, computed with the printed tyre rows: ``tyre_rows="printed"``)."""
+    return _theorem_6_1(
+        model, None, ranges, G, rho, stroke_limit, tyre_rows, rules, force_scale, margin
+    )
+
+
+def analyze_sliding_mode_design(
+    model: _Vehicle,
+    gains,
+    ranges: dict,
+    *,
+    G=None,
+    rho: float = 1.0,
+    stroke_limit=0.1,
+    tyre_rows: str = "physical",
+    rules=None,
+    force_scale: float = 1e3,
+    margin: float = MARGIN,
+) -> Design:
+    """Theorem 6.1 as an analysis: the smallest gamma that (6.8)-(6.10) certify for given rule
+    gains K_j of the sliding motion (6.6), linear in P-bar once K-bar_j = K_j P-bar. Section
+    6.4's printed gains: ``analyze_sliding_mode_design(HalfCar(), thesis.K_6_4,
+    thesis.RANGES_6_4, tyre_rows="printed")``."""
+    return _theorem_6_1(
+        model, gains, ranges, G, rho, stroke_limit, tyre_rows, rules, force_scale, margin
+    )
+
+
+def _theorem_6_1(
+    model, gains, ranges, G, rho, stroke_limit, tyre_rows, rules, force_scale, margin
+) -> Design:
     from .. import thesis
+    from .lmi import as_matrix
 
     plants, scaling, scaled = rule_plants(
         model, ranges, rules, stroke_limit, tyre_rows, force_scale
@@ -102,21 +133,29 @@ def sliding_mode_design(
     check_surface(G, plants)
     n, m = plants[0].B.shape
     Pb = cp.Variable((n, n), symmetric=True)
-    Kb = [cp.Variable((m, n)) for _ in plants]
+    if gains is None:
+        Kb = [cp.Variable((m, n)) for _ in plants]
+    else:
+        if not isinstance(gains, list | tuple) or len(gains) != len(plants):
+            raise SettingsError(f"gains: expected {len(plants)} gain matrices, one per rule")
+        gains = [as_matrix(k, f"gains[{i}]", (m, n)) for i, k in enumerate(gains)]
+        Kb = [scaling.gain_in(k) @ Pb for k in gains]
     g = cp.Variable(nonneg=True)
+    what = "Theorem 6.1 sliding surface" if gains is None else "Theorem 6.1 analysis"
     constraints = [Pb >> margin * np.eye(n)]
     constraints += strictly_negative(_blocks(scaled, Pb, Kb, g, rho, cp).values(), margin)
-    solved = solve(cp.Problem(cp.Minimize(g), constraints), "Theorem 6.1 sliding surface")
+    solved = solve(cp.Problem(cp.Minimize(g), constraints), what)
     T = scaling.T
     pb = T @ Pb.value @ T
-    pb_inv_s = np.linalg.inv(Pb.value)
-    gains = [scaling.gain_back(k.value @ pb_inv_s) for k in Kb]
+    if gains is None:
+        pb_inv_s = np.linalg.inv(Pb.value)
+        gains = [scaling.gain_back(k.value @ pb_inv_s) for k in Kb]
     originals = [(p.A, p.B, p.B1, p.C1, p.D1, p.C2) for p in plants]
     verification = Verification()
     verification.add("Pb > 0", pb, sense="pos")
     for name, M in _blocks(originals, pb, [k @ pb for k in gains], g.value, rho, np).items():
         verification.add(name, M)
-    check_verified(verification, "Theorem 6.1 sliding surface", solved.status)
+    check_verified(verification, what, solved.status)
     from ..analysis import state_feedback_hinf_norm
 
     return Design(
