@@ -4,6 +4,7 @@ suspension simulate --model quarter --road bump
 suspension simulate --model half --road random --grade C --speed-kmh 25 --duration 100
 suspension simulate --model quarter --road bump --gain="-26.1,3888.6,-5262,-200.3" --u-max 1500
 suspension model --model half
+suspension reproduce [--chapter 4|all] [--out DIR] [--quick]
 """
 
 from __future__ import annotations
@@ -125,6 +126,35 @@ def cmd_model(args) -> int:
     return 0
 
 
+def cmd_reproduce(args) -> int:
+    import time
+
+    from . import report
+    from .experiments import CHAPTERS, run_chapter
+
+    chapters = list(CHAPTERS) if args.chapter == "all" else [args.chapter]
+    start = time.perf_counter()
+    results = []
+    for ch in chapters:
+        print(f"chapter {ch}: designing and simulating ...", flush=True)
+        res = run_chapter(ch, quick=args.quick, seed=args.seed)
+        print(
+            f"chapter {ch}: {len(res.gammas)} gammas, {len(res.tables)} tables, "
+            f"{len(res.figures)} figures in {res.seconds:.1f} s",
+            flush=True,
+        )
+        results.append(res)
+    wall = time.perf_counter() - start
+    index = report.write(results, args.out, wall, args.quick)
+    for res in results:
+        for g in res.gammas:
+            diff = "" if g.rel_diff is None else f"{100 * g.rel_diff:+.2f} %"
+            thesis = "" if g.thesis is None else f"{g.thesis:.4f}"
+            print(f"  {g.case:<52} thesis {thesis:>9}  ours {g.ours:9.4f}  {diff}")
+    print(f"report: {index} (wall time {wall:.1f} s)")
+    return 0
+
+
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="suspension", description=__doc__.split("\n\n")[0])
     sub = p.add_subparsers(dest="command", required=True)
@@ -153,6 +183,15 @@ def parser() -> argparse.ArgumentParser:
     mod.add_argument("--model", choices=list(MODELS), default="quarter")
     mod.add_argument("--stroke-limit", type=float, default=0.08, help="m")
     mod.set_defaults(func=cmd_model)
+
+    rep = sub.add_parser(
+        "reproduce", help="design every controller, run every experiment, write the report"
+    )
+    rep.add_argument("--chapter", default="all", help="a chapter number or 'all'")
+    rep.add_argument("--out", default="reproduction", help="report directory")
+    rep.add_argument("--quick", action="store_true", help="shorter roads, fewer Monte Carlo runs")
+    rep.add_argument("--seed", type=int, default=2026, help="seed of every random road and path")
+    rep.set_defaults(func=cmd_reproduce)
     return p
 
 

@@ -1,0 +1,97 @@
+"""The data an experiment returns: gamma rows, tables and figure data (no plotting here)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+
+@dataclass
+class Gamma:
+    """One reproduced gamma: the thesis's value, ours, and the facts behind ours."""
+
+    case: str
+    thesis: float | None
+    ours: float
+    verified: bool
+    hinf_norm: float | None = None
+
+    @property
+    def rel_diff(self) -> float | None:
+        if self.thesis is None or not math.isfinite(self.ours):
+            return None
+        return (self.ours - self.thesis) / self.thesis
+
+
+@dataclass
+class Table:
+    """A thesis table (``id`` such as 'table_4_1') or one beyond it; rows are dicts."""
+
+    id: str
+    title: str
+    columns: list[str]
+    rows: list[dict]
+    note: str = ""
+
+
+@dataclass
+class Series:
+    label: str
+    x: object
+    y: object
+    style: str = "line"  # 'line' or 'step'
+
+
+@dataclass
+class Panel:
+    ylabel: str
+    series: list[Series]
+    xlabel: str = "time (s)"
+    logx: bool = False
+    logy: bool = False
+    limits: tuple | None = None  # horizontal lines at +-limit, e.g. (1.0,) for |z2| <= 1
+
+
+@dataclass
+class Figure:
+    """A thesis figure (``id`` such as 'fig_4_1'), possibly with several panels."""
+
+    id: str
+    title: str
+    panels: list[Panel]
+    note: str = ""
+
+
+@dataclass
+class ChapterResult:
+    chapter: str
+    title: str
+    gammas: list[Gamma] = field(default_factory=list)
+    tables: list[Table] = field(default_factory=list)
+    figures: list[Figure] = field(default_factory=list)
+    notes: list[str] = field(default_factory=list)
+    seconds: float = 0.0
+
+
+def gamma_of(case: str, thesis: float | None, design) -> Gamma:
+    """A Gamma row from a Design (the delay-free norm: the largest over vertices or modes)."""
+    norm = design.hinf_norm
+    if isinstance(norm, list | tuple):
+        norm = max(norm) if norm else None
+    return Gamma(case, thesis, float(design.gamma), bool(design.verified), norm)
+
+
+def response_panels(runs: dict, u_max: float | None = None) -> list[Panel]:
+    """The thesis's bump-response panels from {label: SimulationResult}: each performance
+    output, each constraint ratio (limit 1) and the applied force."""
+    first = next(iter(runs.values()))
+    panels = []
+    for group, unit in (("z1", "m/s^2"), ("z2", ""), ("u_applied", "N")):
+        for k, name in enumerate(first.names[group]):
+            series = [Series(label, r.t, getattr(r, group)[:, k]) for label, r in runs.items()]
+            label = name.replace("_", " ") + (f" ({unit})" if unit else "")
+            limits = (
+                (1.0,) if group == "z2" else ((u_max,) if group == "u_applied" and u_max else None)
+            )
+            panels.append(Panel(label, series, limits=limits))
+    return panels

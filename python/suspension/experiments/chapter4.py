@@ -1,0 +1,216 @@
+"""Chapter 4: fault-tolerant H-infinity control of the quarter car under Markov actuator faults
+(Section 4.4): the standard design (Corollary 4.2), the fault-tolerant designs (Theorem 4.2)
+for both fault-mode sets, a sampled mode path, bump responses under thrust loss, Tables 4.1
+and 4.2, and a Monte Carlo over random roads and Markov fault paths beyond the thesis."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from .. import thesis as T
+from ..controllers import ModeFeedback, Passive, StateFeedback
+from ..faults import MarkovFaults
+from ..models import QuarterCar
+from ..roads import Bump, RandomRoad, thesis_grade
+from ..sim import simulate, simulate_batch
+from ..synthesis import fault_tolerant_state_feedback, state_feedback
+from .base import ChapterResult, Figure, Panel, Series, Table, gamma_of, response_panels
+
+LIMITS = dict(u_max=1500.0, stroke_limit=0.08)
+"""Section 4.4: u_max = 1500 N, z_max = 0.08 m."""
+BUMP = Bump(0.06, 5.0, 30.0)
+"""Section 4.4's bump: 6 cm high, 5 m long, at 30 km/h."""
+
+
+def _bump_runs(controllers: dict, duration: float, faults=None) -> dict:
+    """{label: SimulationResult} on the Section 4.4 bump; ``faults`` per label or shared."""
+    out = {}
+    for label, ctrl in controllers.items():
+        f = faults.get(label) if isinstance(faults, dict) else faults
+        out[label] = simulate(
+            QuarterCar(), ctrl, BUMP, duration, stroke_limit=LIMITS["stroke_limit"], faults=f
+        )
+    return out
+
+
+def _percentiles(values) -> dict:
+    v = np.asarray(values, float)
+    return {
+        "mean": float(np.mean(v)),
+        "p5": float(np.percentile(v, 5)),
+        "p95": float(np.percentile(v, 95)),
+    }
+
+
+def run(quick: bool = False, seed: int = 2026) -> ChapterResult:
+    start = time.perf_counter()
+    res = ChapterResult("4", "Fault-tolerant H-infinity control under Markov actuator faults")
+    car = QuarterCar()
+    standard = state_feedback(car, **LIMITS)
+    faulty = fault_tolerant_state_feedback(
+        car, generator=T.GENERATOR_4_4, modes=T.MODES_4_35, **LIMITS
+    )
+    outage = fault_tolerant_state_feedback(
+        car, generator=T.GENERATOR_4_4, modes=T.MODES_4_38, **LIMITS
+    )
+    res.gammas += [
+        gamma_of("Corollary 4.2 (4.33), standard K_s", T.GAMMA_4_33, standard),
+        gamma_of("Theorem 4.2 (4.35)-(4.37), faulty modes I-III", T.GAMMA_4_35, faulty),
+        gamma_of("Theorem 4.2 (4.38)-(4.40), normal/partial/outage", T.GAMMA_4_38, outage),
+    ]
+    # the Markov designs' delay-free norm per frozen mode is not bounded by the jump system's
+    # gamma (an outage mode frozen is the passive car): no single norm to report
+    res.gammas[1].hinf_norm = res.gammas[2].hinf_norm = None
+
+    # Tables 4.1 and 4.2: sweeps of the generator scale and of faulty model II's lower bound
+    rows = []
+    for k, ref in T.TABLE_4_1.items():
+        d = fault_tolerant_state_feedback(
+            car, generator=k * T.GENERATOR_4_4, modes=T.MODES_4_38, **LIMITS
+        )
+        res.gammas.append(gamma_of(f"Table 4.1, {k} Xi", ref, d))
+        rows.append(_gamma_row({"generator": f"{k} Xi"}, ref, d))
+    res.tables.append(
+        Table("table_4_1", "Table 4.1: gamma_min for scaled transition rates", _COLUMNS_T, rows)
+    )
+    rows = []
+    for lo, ref in T.TABLE_4_2.items():
+        d = fault_tolerant_state_feedback(
+            car, generator=T.GENERATOR_4_4, modes=((1, 1), (lo, 1), (0, 0)), **LIMITS
+        )
+        res.gammas.append(gamma_of(f"Table 4.2, lower bound {lo}", ref, d))
+        rows.append(_gamma_row({"faulty model II lower bound": lo}, ref, d))
+    res.tables.append(
+        Table(
+            "table_4_2",
+            "Table 4.2: gamma_min for faulty model II's lower bound",
+            ["faulty model II lower bound", *_COLUMNS_T[1:]],
+            rows,
+        )
+    )
+
+    duration = 2.5
+    u_max = LIMITS["u_max"]
+    passive = Passive()
+    ks = StateFeedback(standard.K)
+    runs = _bump_runs({"passive": passive, "standard K_s": ks}, duration)
+    res.figures.append(
+        Figure(
+            "fig_4_1",
+            "Fig. 4.1: bump responses, passive and standard K_s",
+            response_panels(runs, u_max),
+        )
+    )
+
+    chain = MarkovFaults(T.GENERATOR_4_4, T.MODES_4_35, initial_mode=0, seed=seed)
+    times, modes = chain.sample_path(10.0)
+    t = np.append(times, 10.0)
+    r = np.append(modes, modes[-1]) + 1
+    res.figures.append(
+        Figure(
+            "fig_4_2",
+            f"Fig. 4.2: a Markov mode path from r_0 = 1 (Section 4.4 generator, seed {seed})",
+            [Panel("mode r_t", [Series("r_t", t, r, style="step")])],
+        )
+    )
+
+    for number, loss in zip((3, 4, 5, 6), (0.3, 0.4, 0.5, 0.6)):
+        m_a = 1.0 - loss
+        constant = MarkovFaults(T.GENERATOR_4_4, ((m_a, m_a),) * 3, initial_mode=0, seed=seed)
+        runs = _bump_runs(
+            {"passive": passive, "standard K_s": ks, "fault-tolerant K_ai": ModeFeedback(faulty.K)},
+            duration,
+            faults={"standard K_s": MarkovFaults.fixed(m_a), "fault-tolerant K_ai": constant},
+        )
+        res.figures.append(
+            Figure(
+                f"fig_4_{number}",
+                f"Fig. 4.{number}: bump responses with {int(loss * 100)} % thrust loss",
+                response_panels(runs, u_max),
+            )
+        )
+    chain_b = MarkovFaults(
+        T.GENERATOR_4_4, T.MODES_4_38, initial_mode=0, seed=seed, effectiveness="uniform"
+    )
+    runs = _bump_runs(
+        {"passive": passive, "fault-tolerant K_ai (4.38)-(4.40)": ModeFeedback(outage.K)},
+        duration,
+        faults={"fault-tolerant K_ai (4.38)-(4.40)": chain_b},
+    )
+    res.figures.append(
+        Figure(
+            "fig_4_7",
+            "Fig. 4.7: bump responses under normal/partial/outage Markov faults",
+            response_panels(runs, u_max),
+            note=f"mode path seed {seed}, effectiveness uniform within each sojourn's bounds",
+        )
+    )
+
+    res.tables.append(_monte_carlo(standard, faulty, quick, seed))
+    res.notes.append(
+        "Tables 4.1 and 4.2 and the designs come from the library's own LMI solves "
+        "(docs/reproduction.md, Chapter 4); the thesis's printed gamma values are slightly "
+        "loose bounds, so ours lie 0.1-2.3 % below them."
+    )
+    res.seconds = time.perf_counter() - start
+    return res
+
+
+_COLUMNS_T = ["generator", "thesis", "ours", "rel_diff", "verified"]
+
+
+def _gamma_row(key: dict, thesis: float, d) -> dict:
+    return {
+        **key,
+        "thesis": thesis,
+        "ours": round(d.gamma, 4),
+        "rel_diff": round((d.gamma - thesis) / thesis, 5),
+        "verified": d.verified,
+    }
+
+
+def _monte_carlo(standard, faulty, quick: bool, seed: int) -> Table:
+    """RMS body acceleration over random roads (thesis grade C, 20 m/s) and Markov fault paths
+    (faulty models I-III, effectiveness uniform per sojourn): mean and 5-95 % band."""
+    n = 16 if quick else 128
+    duration = 20.0 if quick else 100.0
+    road = RandomRoad(thesis_grade("C"), 72.0, seed=seed, convention="thesis")
+    chain = MarkovFaults(T.GENERATOR_4_4, T.MODES_4_35, seed=seed, effectiveness="uniform")
+    cases = {
+        "passive": (Passive(), None),
+        "standard K_s, no fault": (StateFeedback(standard.K), None),
+        "standard K_s, Markov faults": (StateFeedback(standard.K), chain),
+        "fault-tolerant K_ai, Markov faults": (ModeFeedback(faulty.K), chain),
+    }
+    rows = []
+    for label, (ctrl, faults) in cases.items():
+        results = simulate_batch(
+            QuarterCar(),
+            ctrl,
+            road,
+            duration,
+            n_runs=n,
+            faults=faults,
+            stroke_limit=LIMITS["stroke_limit"],
+        )
+        acc = [r.rms()["body_acceleration"] for r in results]
+        peak_u = max(r.peak()["force"] for r in results)
+        rows.append(
+            {
+                "case": label,
+                **{f"rms_acc_{k}": round(v, 4) for k, v in _percentiles(acc).items()},
+                "max_force_N": round(peak_u, 1),
+                "runs": n,
+                "duration_s": duration,
+            }
+        )
+    return Table(
+        "table_4_mc",
+        "Beyond the thesis: RMS body acceleration (m/s^2) over random roads and Markov fault paths",
+        ["case", "rms_acc_mean", "rms_acc_p5", "rms_acc_p95", "max_force_N", "runs", "duration_s"],
+        rows,
+        note="thesis grade C (G_q = 64e-6 m^3, thesis sample convention), 72 km/h; faulty "
+        "models I-III with effectiveness uniform per sojourn; run i seeded by batch_seed(seed, i)",
+    )

@@ -1,0 +1,175 @@
+"""Chapter 5: fuzzy and reliable fuzzy H-infinity control of the quarter car with time-varying
+masses, an actuator delay and a partial actuator fault (Section 5.5): the designs (Corollary
+5.2, Theorem 5.2), the sine-road and bump responses (Figs 5.2-5.9) and the random-road RMS
+Tables 5.2-5.4, as Monte Carlo means over road seeds."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from .. import thesis as T
+from ..controllers import FuzzyStateFeedback, Passive
+from ..delays import Sinusoidal
+from ..faults import MarkovFaults
+from ..models import QuarterCar
+from ..models import Sinusoid as MassSchedule
+from ..roads import Bump, RandomRoad, SineSum, thesis_grade
+from ..sim import simulate, simulate_batch
+from ..synthesis import fuzzy_state_feedback
+from .base import ChapterResult, Figure, Panel, Series, Table, gamma_of
+
+Z_MAX = 0.1
+DELAY = Sinusoidal(5, 5, 20)
+"""d(t) = 5 + 5 sin(t/50) ms with t in ms (docs/reproduction.md): bound 10 ms, mu = 0.1."""
+FAULT = (0.1, 0.5)
+"""Section 5.5's effectiveness interval m_a in [0.1, 0.5]."""
+SPEED_KMH = 35.0
+
+
+def varying_car() -> QuarterCar:
+    """m_s(t) = 973 + 100 sin t kg, m_u(t) = 114 + 10 cos t kg (Section 5.5)."""
+    return QuarterCar(m_s=MassSchedule(973, 100), m_u=MassSchedule.cosine(114, 10))
+
+
+def _split_panels(runs: dict, u_max=None) -> tuple[list[Panel], list[Panel]]:
+    """(a) body acceleration and (b) force; then (a) stroke and (b) tyre-load ratios."""
+    first = next(iter(runs.values()))
+
+    def panel(group, k, ylabel, limits=None):
+        return Panel(
+            ylabel,
+            [Series(label, r.t, getattr(r, group)[:, k]) for label, r in runs.items()],
+            limits=limits,
+        )
+
+    motion = [panel("z1", 0, "body acceleration (m/s^2)"), panel("u_applied", 0, "force (N)")]
+    constraints = [
+        panel("z2", k, name.replace("_", " "), (1.0,)) for k, name in enumerate(first.names["z2"])
+    ]
+    return motion, constraints
+
+
+def run(quick: bool = False, seed: int = 2026) -> ChapterResult:
+    start = time.perf_counter()
+    res = ChapterResult("5", "Reliable fuzzy H-infinity control with delay and actuator fault")
+    kw = dict(delay_bound=0.01, mu=0.1, stroke_limit=Z_MAX)
+    fuzzy = fuzzy_state_feedback(QuarterCar(), T.RANGES_5_5, **kw)
+    reliable = fuzzy_state_feedback(QuarterCar(), T.RANGES_5_5, fault=FAULT, **kw)
+    reliable_08 = fuzzy_state_feedback(
+        QuarterCar(), T.RANGES_5_5, fault=FAULT, fault_ratio=0.8, margin=1e-5, **kw
+    )
+    res.gammas += [
+        gamma_of("Corollary 5.2 (5.29), fuzzy", T.GAMMA_5_29, fuzzy),
+        gamma_of(
+            "Theorem 5.2, m_a in [0.1, 0.5], J_a = 0.667 (its definition)", T.GAMMA_5_32, reliable
+        ),
+        gamma_of(
+            "Theorem 5.2, J_a = 0.8 (the reading the printed value matches)",
+            T.GAMMA_5_32,
+            reliable_08,
+        ),
+    ]
+    res.notes.append(
+        "Section 5.5 states J_a = 0.2 for m_a in [0.1, 0.5], whose definition gives 0.667; the "
+        "printed 28.6991 is what J_a = 0.8 gives (docs/reproduction.md). The simulations use "
+        "the thesis's printed gains (5.29) and (5.32), as its figures and tables do, under "
+        "the delay 5 + 5 sin(20 t) ms and a constant effectiveness m_a = 0.1 for the faulty "
+        "runs (the value that reproduces the tables; not stated in the text)."
+    )
+    car = varying_car()
+    fault = MarkovFaults.fixed(FAULT[0])
+    controllers = {
+        "fuzzy K_si (5.29)": FuzzyStateFeedback(T.K_5_29, T.RANGES_5_5, clamp=True),
+        "reliable fuzzy K_ai (5.32)": FuzzyStateFeedback(T.K_5_32, T.RANGES_5_5, clamp=True),
+    }
+    sine, bump = SineSum(), Bump(0.05, 6.0, SPEED_KMH)
+    sim = dict(stroke_limit=Z_MAX, delay=DELAY)
+    for road, (fa, fb), duration in ((sine, (2, 3), 5.0), (bump, (4, 5), 3.0)):
+        runs = {"passive": simulate(car, Passive(), road, duration, stroke_limit=Z_MAX)}
+        runs["fuzzy K_si (5.29)"] = simulate(
+            car, controllers["fuzzy K_si (5.29)"], road, duration, **sim
+        )
+        motion, constr = _split_panels(runs)
+        name = "sine road (5.30)" if road is sine else "bump (5.31)"
+        res.figures.append(Figure(f"fig_5_{fa}", f"Fig. 5.{fa}: {name}, passive and fuzzy", motion))
+        res.figures.append(Figure(f"fig_5_{fb}", f"Fig. 5.{fb}: {name}, constraint ratios", constr))
+    for road, (fa, fb), duration in ((sine, (6, 7), 5.0), (bump, (8, 9), 3.0)):
+        runs = {"passive": simulate(car, Passive(), road, duration, stroke_limit=Z_MAX)}
+        for label, ctrl in controllers.items():
+            runs[label] = simulate(car, ctrl, road, duration, faults=fault, **sim)
+        motion, constr = _split_panels(runs)
+        name = "sine road (5.30)" if road is sine else "bump (5.31)"
+        res.figures.append(
+            Figure(f"fig_5_{fa}", f"Fig. 5.{fa}: {name} with delay and fault m_a = 0.1", motion)
+        )
+        res.figures.append(
+            Figure(f"fig_5_{fb}", f"Fig. 5.{fb}: {name} with delay and fault, constraints", constr)
+        )
+    res.tables += _rms_tables(car, controllers, fault, quick, seed)
+    res.seconds = time.perf_counter() - start
+    return res
+
+
+def _rms_tables(car, controllers, fault, quick: bool, seed: int) -> list[Table]:
+    """Tables 5.2-5.4: RMS over T = 100 s (quick: 20 s), Monte Carlo over road seeds."""
+    n = 8 if quick else 64
+    duration = 20.0 if quick else 100.0
+    cases = {
+        "passive": (Passive(), None, None),
+        **{k: (c, DELAY, fault) for k, c in controllers.items()},
+    }
+    stats = {}
+    for grade in T.TABLE_5_2:
+        road = RandomRoad(thesis_grade(grade), SPEED_KMH, seed=seed, convention="thesis")
+        for label, (ctrl, delay, faults) in cases.items():
+            runs = simulate_batch(
+                car,
+                ctrl,
+                road,
+                duration,
+                delay=delay,
+                n_runs=n,
+                faults=faults,
+                stroke_limit=Z_MAX,
+            )
+            stats[grade, label] = {
+                "acc": [r.rms()["body_acceleration"] for r in runs],
+                "stroke": [Z_MAX * r.rms()["stroke_ratio"] for r in runs],
+                "tyre": [r.rms()["tyre_load_ratio"] for r in runs],
+            }
+    tables = []
+    labels = list(cases)
+    short = ["passive", "fuzzy", "reliable"]
+    for tid, key, ref, title in (
+        ("table_5_2", "acc", T.TABLE_5_2, "Table 5.2: RMS body acceleration (m/s^2)"),
+        ("table_5_3", "stroke", T.TABLE_5_3, "Table 5.3: RMS suspension stroke (m)"),
+        ("table_5_4", "tyre", T.TABLE_5_4, "Table 5.4: RMS relative dynamic tyre load"),
+    ):
+        rows = []
+        for grade, thesis_values in ref.items():
+            row = {"grade": grade}
+            for s, label, tv in zip(short, labels, thesis_values):
+                v = np.asarray(stats[grade, label][key])
+                row[f"{s}_thesis"] = tv
+                row[f"{s}_ours"] = float(np.mean(v))
+                row[f"{s}_p5"] = float(np.percentile(v, 5))
+                row[f"{s}_p95"] = float(np.percentile(v, 95))
+                row[f"{s}_rel_diff"] = float((np.mean(v) - tv) / tv)
+            rows.append(row)
+        columns = ["grade"] + [
+            f"{s}_{c}" for s in short for c in ("thesis", "ours", "p5", "p95", "rel_diff")
+        ]
+        tables.append(
+            Table(
+                tid,
+                title,
+                columns,
+                rows,
+                note=f"mean and 5-95 % band over {n} road seeds of {duration:g} s (run i seeded "
+                f"by batch_seed({seed}, i)); thesis sample convention of the road; "
+                "varying masses; controllers under the delay and the fault m_a = 0.1",
+            )
+        )
+    return tables
