@@ -25,7 +25,7 @@ def test_every_chapter_4_figure_and_table_is_written(report):
     for name in ("table_4_1", "table_4_2", "table_4_mc"):
         with (report / "tables" / f"{name}.csv").open() as fh:
             rows = list(csv.DictReader(fh))
-        assert len(rows) == 4
+        assert len(rows) == (6 if name == "table_4_mc" else 4)
 
 
 def test_gammas_csv_puts_ours_beside_the_thesis(report):
@@ -109,3 +109,57 @@ def test_tables_5_2_to_5_4_match_the_thesis_in_the_quick_monte_carlo(report5):
             if name == "table_5_2":
                 ours = [float(row[f"{s}_ours"]) for s in ("reliable", "fuzzy", "passive")]
                 assert ours == sorted(ours)  # reliable < fuzzy < passive, as in the thesis
+
+
+def test_chapter_6_figures_and_gamma(tmp_path):
+    assert cli.main(["reproduce", "--chapter", "6", "--quick", "--out", str(tmp_path)]) == 0
+    for n in range(4, 16):
+        assert (tmp_path / "figures" / f"fig_6_{n}.png").stat().st_size > 10_000
+    rows = {r["case"]: r for r in csv.DictReader((tmp_path / "gammas.csv").open())}
+    assert float(rows["Theorem 6.1 (printed tyre rows k_s/F)"]["ours"]) == pytest.approx(
+        T.GAMMA_6_4, rel=0.03
+    )
+
+
+def test_chapter_3_figures_tables_and_gammas(tmp_path):
+    assert cli.main(["reproduce", "--chapter", "3", "--quick", "--out", str(tmp_path)]) == 0
+    for n in range(1, 27):
+        assert (tmp_path / "figures" / f"fig_3_{n}.png").stat().st_size > 10_000, n
+    rows = {r["case"]: r for r in csv.DictReader((tmp_path / "gammas.csv").open())}
+    for case, ref in (
+        ("Theorem 3.2, m = 1 (3.37)", T.GAMMA_3_2["m1"]),
+        ("Corollary 3.2 (3.77), controller I", T.GAMMA_3_77),
+        ("Table 3.1, Theorem 3.4, d_bar = 20 ms", T.TABLE_3_1[20]),
+    ):
+        assert float(rows[case]["ours"]) == pytest.approx(ref, rel=0.03), case
+    table = list(csv.DictReader((tmp_path / "tables" / "table_3_1.csv").open()))
+    assert [float(r["d_bar_ms"]) for r in table] == [5, 10, 15, 20, 25]
+    gammas = [float(r["ours"]) for r in table]
+    assert gammas == sorted(gammas)  # a longer delay bound never helps
+    for name, ref in (
+        ("table_3_2", T.TABLE_3_2),
+        ("table_3_3", T.TABLE_3_3),
+        ("table_3_4", T.TABLE_3_4),
+    ):
+        rows = {r["grade"]: r for r in csv.DictReader((tmp_path / "tables" / f"{name}.csv").open())}
+        for grade, (_, two) in ref.items():
+            # controller II (Theorem 3.4, 20 ms) against the thesis's: within 20 %; our
+            # controller I is a different point of the unattained infimum (docs)
+            assert float(rows[grade]["II_ours"]) == pytest.approx(two, rel=0.2), (name, grade)
+
+
+def test_the_report_renders_in_a_headless_browser(report, tmp_path):
+    """Debian's chromium draws index.html: the page is not blank and its figures load (a page
+    with broken images renders as mostly white)."""
+    from matplotlib.image import imread
+
+    from suspension import report as rep
+
+    if rep.browser() is None:
+        pytest.skip("chromium is not installed (the README's test command installs it)")
+    png = rep.screenshot(report / "index.html", tmp_path / "shot.png", height=2400)
+    image = imread(png)
+    assert image.shape[:2] == (2400, 1200)
+    grey = image[..., :3].mean(axis=2)
+    assert grey.std() > 0.05  # text, tables and plots, not an empty page
+    assert (grey < 0.5).mean() > 0.01  # enough dark ink: tables and curves

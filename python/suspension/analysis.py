@@ -106,3 +106,66 @@ def delayed_hinf_norms(plants, controllers, delays) -> dict:
         ]
         for d in delays
     }
+
+
+# ISO 2631-1:1997 Annex A, frequency weighting W_k (vertical whole-body vibration, seated):
+# band limits f1 = 0.4 Hz, f2 = 100 Hz; a-v transition f3 = f4 = 12.5 Hz, Q4 = 0.63; upward
+# step f5 = 2.37 Hz, Q5 = 0.91, f6 = 3.35 Hz, Q6 = 0.91.
+_WK = dict(f1=0.4, f2=100.0, f3=12.5, f4=12.5, q4=0.63, f5=2.37, q5=0.91, f6=3.35, q6=0.91)
+
+
+def iso2631_wk(frequency_hz) -> np.ndarray:
+    """|W_k(j 2 pi f)| of ISO 2631-1 (the product of its band-limiting, transition and
+    upward-step filters)."""
+    from scipy import signal
+
+    b, a = iso2631_wk_filter()
+    _, h = signal.freqs(b, a, worN=2 * np.pi * np.atleast_1d(np.asarray(frequency_hz, float)))
+    return np.abs(h)
+
+
+def iso2631_wk_filter() -> tuple[np.ndarray, np.ndarray]:
+    """The analog W_k as polynomial coefficients (b, a) in s."""
+    w = {k: 2 * np.pi * v for k, v in _WK.items() if k.startswith("f")}
+    q4, q5, q6 = _WK["q4"], _WK["q5"], _WK["q6"]
+    # high-pass: s^2 / (s^2 + sqrt2 w1 s + w1^2); low-pass: w2^2 / (s^2 + sqrt2 w2 s + w2^2)
+    hp = ([1.0, 0.0, 0.0], [1.0, np.sqrt(2) * w["f1"], w["f1"] ** 2])
+    lp = ([w["f2"] ** 2], [1.0, np.sqrt(2) * w["f2"], w["f2"] ** 2])
+    # a-v transition: (1 + s/w3) / (1 + s/(Q4 w4) + s^2/w4^2)
+    tr = ([w["f4"] ** 2 / w["f3"], w["f4"] ** 2], [1.0, w["f4"] / q4, w["f4"] ** 2])
+    # upward step: (s^2 + w5 s/Q5 + w5^2) / (s^2 + w6 s/Q6 + w6^2), (f5/f6)^2 at 0 Hz, 1 at high f
+    st = ([1.0, w["f5"] / q5, w["f5"] ** 2], [1.0, w["f6"] / q6, w["f6"] ** 2])
+    b, a = np.array([1.0]), np.array([1.0])
+    for num, den in (hp, lp, tr, st):
+        b, a = np.polymul(b, num), np.polymul(a, den)
+    return b, a
+
+
+def weighted_rms(t, acceleration) -> float:
+    """The ISO 2631-1 W_k frequency-weighted RMS of an acceleration trace sampled uniformly
+    at times ``t`` (the analog W_k discretised by the bilinear transform at that rate)."""
+    from scipy import signal
+
+    t = np.asarray(t, float)
+    acc = np.asarray(acceleration, float)
+    dt = float(t[1] - t[0])
+    b, a = iso2631_wk_filter()
+    sos = signal.tf2sos(*signal.bilinear(b, a, fs=1.0 / dt))
+    weighted = signal.sosfilt(sos, acc)
+    return float(np.sqrt(np.trapezoid(weighted**2, t) / (t[-1] - t[0])))
+
+
+def lqr_baseline(ss, u_max: float) -> np.ndarray:
+    """A linear-quadratic regulator to compare the LMI designs with: u = K x minimising
+    the integral of |z1|^2 + |z2|^2 + |u / u_max|^2 (body acceleration, the normalised stroke
+    and tyre load, and the force relative to its limit), with the cross term z1 carries
+    through D1 (python-control's lqr with N = C1^T D1)."""
+    import control
+
+    C1, D1, C2 = ss.C1, ss.D1, ss.C2
+    nu = ss.B.shape[1]
+    Q = C1.T @ C1 + C2.T @ C2
+    R = D1.T @ D1 + np.eye(nu) / float(u_max) ** 2
+    N = C1.T @ D1
+    K, _, _ = control.lqr(ss.A, ss.B, Q, R, N)
+    return -np.asarray(K)

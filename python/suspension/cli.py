@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 
 import numpy as np
 
@@ -152,6 +153,9 @@ def cmd_reproduce(args) -> int:
             thesis = "" if g.thesis is None else f"{g.thesis:.4f}"
             print(f"  {g.case:<52} thesis {thesis:>9}  ours {g.ours:9.4f}  {diff}")
     print(f"report: {index} (wall time {wall:.1f} s)")
+    if args.screenshot:
+        png = report.screenshot(index, Path(args.out) / "screenshot.png")
+        print(f"screenshot: {png}")
     return 0
 
 
@@ -191,6 +195,9 @@ def parser() -> argparse.ArgumentParser:
     rep.add_argument("--out", default="reproduction", help="report directory")
     rep.add_argument("--quick", action="store_true", help="shorter roads, fewer Monte Carlo runs")
     rep.add_argument("--seed", type=int, default=2026, help="seed of every random road and path")
+    rep.add_argument(
+        "--screenshot", action="store_true", help="render the report in headless chromium"
+    )
     rep.set_defaults(func=cmd_reproduce)
     return p
 

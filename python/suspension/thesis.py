@@ -216,3 +216,26 @@ TABLE_5_4 = {
     "E": (0.0067, 0.0044, 0.0042),
 }
 """RMS relative dynamic tyre load k_t x2 / ((m_s + m_u) g)."""
+
+# Tables 3.2-3.4: RMS over T = 100 s at 25 km/h, d_bar = 20 ms: (controller I, controller II)
+TABLE_3_2 = {
+    "B": (0.0117, 0.0041),
+    "C": (0.0235, 0.0081),
+    "D": (0.0447, 0.0164),
+    "E": (0.0974, 0.0331),
+}
+"""RMS body acceleration (m/s^2)."""
+TABLE_3_3 = {
+    "B": (2.1484e-4, 6.9215e-5),
+    "C": (4.4955e-4, 1.3132e-4),
+    "D": (8.2051e-4, 2.6750e-4),
+    "E": (0.0019, 5.4571e-4),
+}
+"""RMS suspension stroke (m)."""
+TABLE_3_4 = {
+    "B": (0.0011, 3.8624e-4),
+    "C": (0.0022, 7.6119e-4),
+    "D": (0.0041, 0.0015),
+    "E": (0.0090, 0.0031),
+}
+"""RMS relative dynamic tyre load."""

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 from importlib import import_module
 
-CHAPTERS = {"4": "chapter4", "5": "chapter5"}
+CHAPTERS = {"3": "chapter3", "4": "chapter4", "5": "chapter5", "6": "chapter6"}
 """The chapters implemented so far, by number."""
 
 

@@ -95,3 +95,36 @@ def response_panels(runs: dict, u_max: float | None = None) -> list[Panel]:
             )
             panels.append(Panel(label, series, limits=limits))
     return panels
+
+
+def monte_carlo(model, controller, road, duration, n, seed, faults=None, chunk=16, **kw) -> list:
+    """Per-run statistics of ``n`` runs on ``road`` re-seeded as run i: batch_seed(seed, i)
+    (and ``faults`` likewise), in chunks so that traces stay small: a list of dicts with the
+    plain RMS of every output and ``wk_body_acceleration``, the ISO 2631-1 W_k weighted RMS
+    of the (first) body acceleration."""
+    from dataclasses import replace
+
+    from ..analysis import weighted_rms
+    from ..sim import batch_seed, simulate_batch
+
+    out = []
+    for start in range(0, n, chunk):
+        idx = range(start, min(n, start + chunk))
+        roads = [replace(road, seed=batch_seed(seed, i)) for i in idx]
+        fl = None if faults is None else [faults.with_seed(batch_seed(seed, i)) for i in idx]
+        runs = simulate_batch(
+            model,
+            controller,
+            roads,
+            duration,
+            n_runs=len(roads),
+            faults=fl,
+            seed_runs=False,
+            record_every=1,
+            **kw,
+        )
+        for r in runs:
+            stats = {**r.rms(), "peak_force": max(r.peak(("u",)).values(), default=0.0)}
+            stats["wk_body_acceleration"] = weighted_rms(r.t, r.z1[:, 0])
+            out.append(stats)
+    return out

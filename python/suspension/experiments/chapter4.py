@@ -10,13 +10,23 @@ import time
 import numpy as np
 
 from .. import thesis as T
+from ..analysis import lqr_baseline
 from ..controllers import ModeFeedback, Passive, StateFeedback
 from ..faults import MarkovFaults
 from ..models import QuarterCar
 from ..roads import Bump, RandomRoad, thesis_grade
-from ..sim import simulate, simulate_batch
+from ..sim import simulate
 from ..synthesis import fault_tolerant_state_feedback, state_feedback
-from .base import ChapterResult, Figure, Panel, Series, Table, gamma_of, response_panels
+from .base import (
+    ChapterResult,
+    Figure,
+    Panel,
+    Series,
+    Table,
+    gamma_of,
+    monte_carlo,
+    response_panels,
+)
 
 LIMITS = dict(u_max=1500.0, stroke_limit=0.08)
 """Section 4.4: u_max = 1500 N, z_max = 0.08 m."""
@@ -95,11 +105,12 @@ def run(quick: bool = False, seed: int = 2026) -> ChapterResult:
     u_max = LIMITS["u_max"]
     passive = Passive()
     ks = StateFeedback(standard.K)
-    runs = _bump_runs({"passive": passive, "standard K_s": ks}, duration)
+    lqr = StateFeedback(lqr_baseline(car.state_space(LIMITS["stroke_limit"]), LIMITS["u_max"]))
+    runs = _bump_runs({"passive": passive, "standard K_s": ks, "LQR baseline": lqr}, duration)
     res.figures.append(
         Figure(
             "fig_4_1",
-            "Fig. 4.1: bump responses, passive and standard K_s",
+            "Fig. 4.1: bump responses, passive, standard K_s and an LQR baseline",
             response_panels(runs, u_max),
         )
     )
@@ -148,7 +159,7 @@ def run(quick: bool = False, seed: int = 2026) -> ChapterResult:
         )
     )
 
-    res.tables.append(_monte_carlo(standard, faulty, quick, seed))
+    res.tables.append(_monte_carlo(standard, faulty, lqr, quick, seed))
     res.notes.append(
         "Tables 4.1 and 4.2 and the designs come from the library's own LMI solves "
         "(docs/reproduction.md, Chapter 4); the thesis's printed gamma values are slightly "
@@ -171,7 +182,7 @@ def _gamma_row(key: dict, thesis: float, d) -> dict:
     }
 
 
-def _monte_carlo(standard, faulty, quick: bool, seed: int) -> Table:
+def _monte_carlo(standard, faulty, lqr, quick: bool, seed: int) -> Table:
     """RMS body acceleration over random roads (thesis grade C, 20 m/s) and Markov fault paths
     (faulty models I-III, effectiveness uniform per sojourn): mean and 5-95 % band."""
     n = 16 if quick else 128
@@ -183,25 +194,29 @@ def _monte_carlo(standard, faulty, quick: bool, seed: int) -> Table:
         "standard K_s, no fault": (StateFeedback(standard.K), None),
         "standard K_s, Markov faults": (StateFeedback(standard.K), chain),
         "fault-tolerant K_ai, Markov faults": (ModeFeedback(faulty.K), chain),
+        "LQR baseline, no fault": (lqr, None),
+        "LQR baseline, Markov faults": (lqr, chain),
     }
     rows = []
     for label, (ctrl, faults) in cases.items():
-        results = simulate_batch(
+        stats = monte_carlo(
             QuarterCar(),
             ctrl,
             road,
             duration,
-            n_runs=n,
+            n,
+            seed,
             faults=faults,
             stroke_limit=LIMITS["stroke_limit"],
         )
-        acc = [r.rms()["body_acceleration"] for r in results]
-        peak_u = max(r.peak()["force"] for r in results)
+        acc = _percentiles([r["body_acceleration"] for r in stats])
+        wk = _percentiles([r["wk_body_acceleration"] for r in stats])
         rows.append(
             {
                 "case": label,
-                **{f"rms_acc_{k}": round(v, 4) for k, v in _percentiles(acc).items()},
-                "max_force_N": round(peak_u, 1),
+                **{f"rms_acc_{k}": round(v, 5) for k, v in acc.items()},
+                **{f"wk_rms_acc_{k}": round(v, 5) for k, v in wk.items()},
+                "max_force_N": round(max(r["peak_force"] for r in stats), 1),
                 "runs": n,
                 "duration_s": duration,
             }
@@ -209,8 +224,20 @@ def _monte_carlo(standard, faulty, quick: bool, seed: int) -> Table:
     return Table(
         "table_4_mc",
         "Beyond the thesis: RMS body acceleration (m/s^2) over random roads and Markov fault paths",
-        ["case", "rms_acc_mean", "rms_acc_p5", "rms_acc_p95", "max_force_N", "runs", "duration_s"],
+        [
+            "case",
+            "rms_acc_mean",
+            "rms_acc_p5",
+            "rms_acc_p95",
+            "wk_rms_acc_mean",
+            "wk_rms_acc_p5",
+            "wk_rms_acc_p95",
+            "max_force_N",
+            "runs",
+            "duration_s",
+        ],
         rows,
         note="thesis grade C (G_q = 64e-6 m^3, thesis sample convention), 72 km/h; faulty "
-        "models I-III with effectiveness uniform per sojourn; run i seeded by batch_seed(seed, i)",
+        "models I-III with effectiveness uniform per sojourn; run i seeded by batch_seed(seed, i); "
+        "wk_: ISO 2631-1 W_k frequency-weighted RMS",
     )

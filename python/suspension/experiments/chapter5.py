@@ -16,9 +16,9 @@ from ..faults import MarkovFaults
 from ..models import QuarterCar
 from ..models import Sinusoid as MassSchedule
 from ..roads import Bump, RandomRoad, SineSum, thesis_grade
-from ..sim import simulate, simulate_batch
+from ..sim import simulate
 from ..synthesis import fuzzy_state_feedback
-from .base import ChapterResult, Figure, Panel, Series, Table, gamma_of
+from .base import ChapterResult, Figure, Panel, Series, Table, gamma_of, monte_carlo
 
 Z_MAX = 0.1
 DELAY = Sinusoidal(5, 5, 20)
@@ -114,7 +114,7 @@ def run(quick: bool = False, seed: int = 2026) -> ChapterResult:
 
 def _rms_tables(car, controllers, fault, quick: bool, seed: int) -> list[Table]:
     """Tables 5.2-5.4: RMS over T = 100 s (quick: 20 s), Monte Carlo over road seeds."""
-    n = 8 if quick else 64
+    n = 8 if quick else 128
     duration = 20.0 if quick else 100.0
     cases = {
         "passive": (Passive(), None, None),
@@ -124,20 +124,14 @@ def _rms_tables(car, controllers, fault, quick: bool, seed: int) -> list[Table]:
     for grade in T.TABLE_5_2:
         road = RandomRoad(thesis_grade(grade), SPEED_KMH, seed=seed, convention="thesis")
         for label, (ctrl, delay, faults) in cases.items():
-            runs = simulate_batch(
-                car,
-                ctrl,
-                road,
-                duration,
-                delay=delay,
-                n_runs=n,
-                faults=faults,
-                stroke_limit=Z_MAX,
+            runs = monte_carlo(
+                car, ctrl, road, duration, n, seed, faults=faults, delay=delay, stroke_limit=Z_MAX
             )
             stats[grade, label] = {
-                "acc": [r.rms()["body_acceleration"] for r in runs],
-                "stroke": [Z_MAX * r.rms()["stroke_ratio"] for r in runs],
-                "tyre": [r.rms()["tyre_load_ratio"] for r in runs],
+                "acc": [r["body_acceleration"] for r in runs],
+                "wk": [r["wk_body_acceleration"] for r in runs],
+                "stroke": [Z_MAX * r["stroke_ratio"] for r in runs],
+                "tyre": [r["tyre_load_ratio"] for r in runs],
             }
     tables = []
     labels = list(cases)
@@ -157,10 +151,11 @@ def _rms_tables(car, controllers, fault, quick: bool, seed: int) -> list[Table]:
                 row[f"{s}_p5"] = float(np.percentile(v, 5))
                 row[f"{s}_p95"] = float(np.percentile(v, 95))
                 row[f"{s}_rel_diff"] = float((np.mean(v) - tv) / tv)
+                if key == "acc":
+                    row[f"{s}_wk"] = float(np.mean(stats[grade, label]["wk"]))
             rows.append(row)
-        columns = ["grade"] + [
-            f"{s}_{c}" for s in short for c in ("thesis", "ours", "p5", "p95", "rel_diff")
-        ]
+        fields = ("thesis", "ours", "p5", "p95", "rel_diff") + (("wk",) if key == "acc" else ())
+        columns = ["grade"] + [f"{s}_{c}" for s in short for c in fields]
         tables.append(
             Table(
                 tid,
@@ -169,7 +164,8 @@ def _rms_tables(car, controllers, fault, quick: bool, seed: int) -> list[Table]:
                 rows,
                 note=f"mean and 5-95 % band over {n} road seeds of {duration:g} s (run i seeded "
                 f"by batch_seed({seed}, i)); thesis sample convention of the road; "
-                "varying masses; controllers under the delay and the fault m_a = 0.1",
+                "varying masses; controllers under the delay and the fault m_a = 0.1"
+                + ("; _wk: mean ISO 2631-1 W_k weighted RMS" if key == "acc" else ""),
             )
         )
     return tables

@@ -1,0 +1,413 @@
+"""Chapter 3: delay-partitioned robust state feedback of the half car (Section 3.2.3) and
+dynamic output feedback of the quarter car with and without an actuator delay (Section 3.3.3).
+
+3.2: gamma for m = 1..4 and the polytopes, bump responses with d(t) = 1 + 4|sin t| ms
+(Figs 3.1-3.10). 3.3: controller I (Corollary 3.2) and II (Theorem 3.4), Table 3.1, the exact
+delayed frequency responses (Figs 3.11-3.13), bump responses under delays of 1-20 ms (Figs
+3.14-3.21), the body-acceleration PSD (Fig. 3.22), random responses (Figs 3.23-3.26) and the
+RMS Tables 3.2-3.4, computed exactly from the delayed frequency response for the thesis's
+white-noise road (the controllers' fastest poles, near -5e4 rad/s, would need a 20 us step for
+a 100 s simulation)."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from .. import thesis as T
+from ..analysis import _closed_loop_delayed
+from ..controllers import Passive, StateFeedback
+from ..delays import Constant, Sinusoidal
+from ..models import HalfCar, QuarterCar
+from ..roads import Bump, RandomRoad, thesis_grade
+from ..sim import simulate
+from ..synthesis import delay_partitioned_state_feedback, output_feedback
+from .base import ChapterResult, Figure, Panel, Series, Table, gamma_of
+
+DELAY_3_2 = Sinusoidal(1, 4, 1, absolute=True)
+"""Section 3.2.3: d(t) = 1 + 4 |sin t| ms, in [eta_m, eta_M] = [1, 5] ms."""
+BUMP_3_2 = Bump(0.1, 2.0, 10.0)
+OF = dict(u_max=2000.0, stroke_limit=0.035)
+BUMP_3_3 = Bump(0.06, 5.0, 25.0)
+SPEED_3_3 = 25.0
+N0 = 0.1
+
+
+def run(quick: bool = False, seed: int = 2026) -> ChapterResult:
+    start = time.perf_counter()
+    res = ChapterResult(
+        "3", "Robust H-infinity control with actuator delay: state and output feedback"
+    )
+    _section_3_2(res, quick)
+    _section_3_3(res, quick, seed)
+    res.seconds = time.perf_counter() - start
+    return res
+
+
+# ---------------------------------------------------------------------------- Section 3.2
+
+
+def _section_3_2(res: ChapterResult, quick: bool) -> None:
+    dp = dict(eta_min=1e-3, eta_max=5e-3, tyre_rows="printed")
+    gains = {}
+    for m in (1,) if quick else (1, 2, 3, 4):
+        d = delay_partitioned_state_feedback(HalfCar(), partitions=m, **dp)
+        res.gammas.append(gamma_of(f"Theorem 3.2, m = {m} (3.{36 + m})", T.GAMMA_3_2[f"m{m}"], d))
+        gains[f"K_m{m} (ours)"] = d.K
+    if quick:
+        res.notes.append(
+            "Quick mode: Theorem 3.2 is solved for m = 1 only and the polytope figures use the "
+            "thesis's printed gains (3.42)/(3.43); the full run solves m = 1..4 and both polytopes."
+        )
+        polytope_gains = {4: T.K_3_42, 8: T.K_3_43}
+    else:
+        polytope_gains = {}
+        for (f, r), key in (((4, 4.5), "polytope_4"), ((8, 9), "polytope_8")):
+            d = delay_partitioned_state_feedback(
+                HalfCar(), intervals={"m_uf": (40 - f, 40 + f), "m_ur": (45 - r, 45 + r)}, **dp
+            )
+            res.gammas.append(
+                gamma_of(f"Theorem 3.2, polytope +-{f} / +-{r} kg", T.GAMMA_3_2[key], d)
+            )
+            polytope_gains[f] = d.K
+    # Fig. 3.1: the ground velocities of the front and rear wheels
+    passive = simulate(HalfCar(), Passive(), BUMP_3_2, 3.0)
+    res.figures.append(
+        Figure(
+            "fig_3_1",
+            "Fig. 3.1: bump inputs from the ground (front, and rear a wheelbase later)",
+            [
+                Panel(
+                    "ground velocity (m/s)",
+                    [
+                        Series(n, passive.t, passive.w[:, k])
+                        for k, n in enumerate(("front", "rear"))
+                    ],
+                )
+            ],
+        )
+    )
+    runs = {"passive": passive}
+    for label, K in gains.items():
+        runs[label] = simulate(
+            HalfCar(), StateFeedback(K), BUMP_3_2, 3.0, delay=DELAY_3_2, tyre_rows="printed"
+        )
+    _three_figures(res, runs, (2, 3, 4), "nominal half car, d(t) = 1 + 4|sin t| ms")
+    for (f, r), first in (((4, 4.5), 5), ((8, 9), 8)):
+        runs = {}
+        for sf in (1, -1):
+            car = HalfCar(m_uf=40 + sf * f, m_ur=45 + sf * r)
+            tag = f"m_uf {40 + sf * f:g}, m_ur {45 + sf * r:g}"
+            runs[f"passive, {tag}"] = simulate(car, Passive(), BUMP_3_2, 3.0, tyre_rows="printed")
+            runs[f"K, {tag}"] = simulate(
+                car,
+                StateFeedback(polytope_gains[f]),
+                BUMP_3_2,
+                3.0,
+                delay=DELAY_3_2,
+                tyre_rows="printed",
+            )
+        _three_figures(res, runs, (first, first + 1, first + 2), f"polytope +-{f} / +-{r} kg")
+
+
+def _three_figures(res, runs, numbers, where) -> None:
+    first = next(iter(runs.values()))
+
+    def panels(group, idx, unit=""):
+        return [
+            Panel(
+                first.names[group][k].replace("_", " ") + unit,
+                [Series(label, r.t, getattr(r, group)[:, k]) for label, r in runs.items()],
+                limits=(1.0,) if group == "z2" else None,
+            )
+            for k in idx
+        ]
+
+    titles = (
+        "heave and pitch accelerations",
+        "front and rear suspension stroke ratios",
+        "tyre load ratios",
+    )
+    contents = (panels("z1", (0, 1), " (m/s^2)"), panels("z2", (0, 1)), panels("z2", (2, 3)))
+    for n, title, p in zip(numbers, titles, contents):
+        res.figures.append(
+            Figure(f"fig_3_{n}", f"Fig. 3.{n}: bump responses, {title} ({where})", p)
+        )
+
+
+# ---------------------------------------------------------------------------- Section 3.3
+
+
+def _response(ss, controller, C_out, omega, delay):
+    """Exact delayed response from w to C_out x-bar (x-bar = plant and controller states)."""
+    a0, ad, b1, c0, cd = _closed_loop_delayed(ss, controller)
+    n = a0.shape[0]
+    C = np.hstack([C_out, np.zeros((C_out.shape[0], n - C_out.shape[1]))])
+    out = []
+    for w in omega:
+        e = np.exp(-1j * w * delay)
+        out.append(C @ np.linalg.solve(1j * w * np.eye(n) - a0 - ad * e, b1))
+    return np.array(out)[:, :, 0]
+
+
+def _z1_response(ss, controller, omega, delay):
+    a0, ad, b1, c0, cd = _closed_loop_delayed(ss, controller)
+    n = a0.shape[0]
+    out = []
+    for w in omega:
+        e = np.exp(-1j * w * delay)
+        out.append(((c0 + cd * e) @ np.linalg.solve(1j * w * np.eye(n) - a0 - ad * e, b1))[0, 0])
+    return np.array(out)
+
+
+def _thesis_input_psd(g_q: float, f: np.ndarray, dt: float = 1e-3) -> np.ndarray:
+    """One-sided PSD (per Hz) of the thesis's ground velocity: a normal sample of standard
+    deviation 2 pi n0 sqrt(G_q V) held over each dt (RandomRoad(convention='thesis'))."""
+    v = SPEED_3_3 / 3.6
+    sigma = 2 * np.pi * N0 * np.sqrt(g_q * v)
+    return 2 * sigma**2 * dt * np.sinc(f * dt) ** 2
+
+
+def _rms_exact(ss, controller, delay, g_q) -> dict:
+    """Expected RMS of the body acceleration, stroke (m) and tyre-load ratio on the thesis's
+    white-noise road, from the exact delayed frequency response."""
+    f = np.concatenate([np.linspace(1e-3, 30, 6000), np.linspace(30, 500, 4000)[1:]])
+    w = 2 * np.pi * f
+    s_in = _thesis_input_psd(g_q, f)
+    z1 = np.abs(_z1_response(ss, controller, w, delay)) ** 2
+    z2 = np.abs(_response(ss, controller, ss.C2, w, delay)) ** 2
+    out = {"acc": np.sqrt(np.trapezoid(z1 * s_in, f))}
+    out["stroke"] = OF["stroke_limit"] * np.sqrt(np.trapezoid(z2[:, 0] * s_in, f))
+    out["tyre"] = np.sqrt(np.trapezoid(z2[:, 1] * s_in, f))
+    return out
+
+
+def _fine_dt(ss, controller) -> float:
+    """An RK4 step safe for the loop's fastest pole (the output is recorded every 1 ms)."""
+    a0, ad, *_ = _closed_loop_delayed(ss, controller)
+    fastest = np.max(np.abs(np.linalg.eigvals(a0 + ad)))
+    for dt in (1e-3, 2e-4, 1e-4, 5e-5, 2e-5, 1e-5, 5e-6):
+        if fastest * dt < 1.0:
+            return dt
+    return 2e-6
+
+
+def _section_3_3(res: ChapterResult, quick: bool, seed: int) -> None:
+    car = QuarterCar()
+    ss = car.state_space(OF["stroke_limit"])
+    one = output_feedback(car, **OF)
+    res.gammas.append(gamma_of("Corollary 3.2 (3.77), controller I", T.GAMMA_3_77, one))
+    rows, two = [], {}
+    for ms, ref in T.TABLE_3_1.items():
+        d = output_feedback(car, delay_bound=ms * 1e-3, **OF)
+        two[ms] = d
+        res.gammas.append(gamma_of(f"Table 3.1, Theorem 3.4, d_bar = {ms} ms", ref, d))
+        rows.append(
+            {
+                "d_bar_ms": ms,
+                "thesis": ref,
+                "ours": round(d.gamma, 4),
+                "rel_diff": round((d.gamma - ref) / ref, 5),
+                "verified": d.verified,
+                "margin": d.settings.get("margin"),
+            }
+        )
+    res.tables.append(
+        Table(
+            "table_3_1",
+            "Table 3.1: gamma_min of Theorem 3.4 against the delay bound",
+            ["d_bar_ms", "thesis", "ours", "rel_diff", "verified", "margin"],
+            rows,
+            note="theta_R = 1, mu = 0, s_bound = 1e4; the 25 ms point lies where gamma turns "
+            "steeply upward and needs the strictness margin 1e-3 (docs/reproduction.md)",
+        )
+    )
+    controllers = {"controller I": one.controller(), "controller II (20 ms)": two[20].controller()}
+    if not quick:
+        extra = {ms: output_feedback(car, delay_bound=ms * 1e-3, **OF) for ms in (1,)}
+        two.update(extra)
+    omega = np.logspace(-1, np.log10(2 * np.pi * 50), 600)
+    hz = omega / (2 * np.pi)
+
+    def bode(delay, ctrls):
+        series = [Series("passive", hz, np.abs(_z1_response(ss, Passive(), omega, 0.0)))]
+        for label, c in ctrls.items():
+            series.append(Series(label, hz, np.abs(_z1_response(ss, c, omega, delay))))
+        return Panel(
+            f"|T(jw)| at d = {delay * 1e3:g} ms",
+            series,
+            xlabel="frequency (Hz)",
+            logx=True,
+            logy=True,
+        )
+
+    res.figures.append(
+        Figure(
+            "fig_3_11",
+            "Fig. 3.11: frequency responses without delay",
+            [bode(0.0, {"controller I": controllers["controller I"]})],
+        )
+    )
+    res.figures.append(
+        Figure(
+            "fig_3_12",
+            "Fig. 3.12: frequency responses with a 20 ms delay",
+            [bode(0.02, controllers)],
+        )
+    )
+    panels = []
+    for ms in (1, 5, 10, 20):
+        ii = two.get(ms, two[20])  # quick mode: the 20 ms design stands in for 1 ms
+        label = f"controller II ({ms if ms in two else 20} ms design)"
+        panels.append(
+            bode(ms * 1e-3, {"controller I": controllers["controller I"], label: ii.controller()})
+        )
+    res.figures.append(
+        Figure(
+            "fig_3_13", "Fig. 3.13: frequency responses with delays of 1, 5, 10 and 20 ms", panels
+        )
+    )
+
+    # Figs 3.14-3.21: bump responses under constant delays of 1, 5, 10 and 20 ms
+    def panel(runs, group, i, unit="", limits=None):
+        first = runs["passive"]
+        return Panel(
+            first.names[group][i].replace("_", " ") + unit,
+            [Series(lab, r.t, getattr(r, group)[:, i]) for lab, r in runs.items()],
+            limits=limits,
+        )
+
+    for k, ms in enumerate((1, 5, 10, 20)):
+        runs = {"passive": simulate(car, Passive(), BUMP_3_3, 2.0, stroke_limit=OF["stroke_limit"])}
+        for label, c in controllers.items():
+            dt = _fine_dt(ss, c)
+            runs[label] = simulate(
+                car,
+                c,
+                BUMP_3_3,
+                2.0,
+                dt=dt,
+                record_every=max(1, round(1e-3 / dt)),
+                delay=Constant(ms),
+                stroke_limit=OF["stroke_limit"],
+            )
+        a, b = 14 + 2 * k, 15 + 2 * k
+        res.figures.append(
+            Figure(
+                f"fig_3_{a}",
+                f"Fig. 3.{a}: body acceleration and stroke, delay {ms} ms",
+                [panel(runs, "z1", 0, " (m/s^2)"), panel(runs, "z2", 0, limits=(1.0,))],
+            )
+        )
+        res.figures.append(
+            Figure(
+                f"fig_3_{b}",
+                f"Fig. 3.{b}: tyre load and actuator force, delay {ms} ms",
+                [
+                    panel(runs, "z2", 1, limits=(1.0,)),
+                    panel(runs, "u_applied", 0, " (N)", (OF["u_max"],)),
+                ],
+            )
+        )
+    # Fig. 3.22 and Tables 3.2-3.4: white-noise road at 25 km/h, grades B-E, d = 20 ms
+    f = np.logspace(-1, np.log10(50), 500)
+    c2 = controllers["controller II (20 ms)"]
+    psd = [
+        Series(
+            f"grade {g}",
+            f,
+            np.abs(_z1_response(ss, c2, 2 * np.pi * f, 0.02)) ** 2
+            * _thesis_input_psd(thesis_grade(g), f),
+        )
+        for g in "BCDE"
+    ]
+    res.figures.append(
+        Figure(
+            "fig_3_22",
+            "Fig. 3.22: PSD of the body acceleration, controller II, 20 ms delay",
+            [Panel("PSD ((m/s^2)^2/Hz)", psd, xlabel="frequency (Hz)", logx=True, logy=True)],
+        )
+    )
+    exact = {
+        (g, lab): _rms_exact(ss, c, 0.02, thesis_grade(g))
+        for g in "BCDE"
+        for lab, c in controllers.items()
+    }
+    for tid, key, ref_name, title in (
+        ("table_3_2", "acc", "TABLE_3_2", "Table 3.2: RMS body acceleration (m/s^2)"),
+        ("table_3_3", "stroke", "TABLE_3_3", "Table 3.3: RMS suspension stroke (m)"),
+        ("table_3_4", "tyre", "TABLE_3_4", "Table 3.4: RMS relative dynamic tyre load"),
+    ):
+        ref = getattr(T, ref_name)
+        rows = []
+        for g in "BCDE":
+            row = {"grade": g, "G_q": thesis_grade(g)}
+            for s, lab, tv in zip(("I", "II"), controllers, ref[g]):
+                ours = float(exact[g, lab][key])
+                row.update(
+                    {f"{s}_thesis": tv, f"{s}_ours": ours, f"{s}_rel_diff": (ours - tv) / tv}
+                )
+            rows.append(row)
+        res.tables.append(
+            Table(
+                tid,
+                title,
+                [
+                    "grade",
+                    "G_q",
+                    "I_thesis",
+                    "I_ours",
+                    "I_rel_diff",
+                    "II_thesis",
+                    "II_ours",
+                    "II_rel_diff",
+                ],
+                rows,
+                note="expected RMS from the exact delayed frequency response (d = 20 ms) "
+                "for the thesis's white-noise road at 25 km/h; our controllers I and II",
+            )
+        )
+    # Figs 3.23-3.26: random responses, one road per grade
+    duration = 5.0 if quick else 10.0
+    traces = {}
+    for g in "BCDE":
+        road = RandomRoad(thesis_grade(g), SPEED_3_3, seed=seed, convention="thesis")
+        for lab, c in controllers.items():
+            dt = _fine_dt(ss, c)
+            traces[g, lab] = simulate(
+                car,
+                c,
+                road,
+                duration,
+                dt=dt,
+                record_every=max(1, round(1e-3 / dt)),
+                delay=Constant(20),
+                stroke_limit=OF["stroke_limit"],
+            )
+    for n, (group, i, name) in zip(
+        (23, 24, 25, 26),
+        (
+            ("z1", 0, "body acceleration (m/s^2)"),
+            ("z2", 0, "stroke ratio"),
+            ("z2", 1, "tyre load ratio"),
+            ("u_applied", 0, "actuator force (N)"),
+        ),
+    ):
+        panels = [
+            Panel(
+                f"{name}, grade {g}",
+                [
+                    Series(lab, traces[g, lab].t, getattr(traces[g, lab], group)[:, i])
+                    for lab in controllers
+                ],
+            )
+            for g in "BCDE"
+        ]
+        res.figures.append(
+            Figure(
+                f"fig_3_{n}",
+                f"Fig. 3.{n}: random responses, controllers I and II, 20 ms delay",
+                panels,
+            )
+        )

@@ -1,0 +1,97 @@
+"""Chapter 6: adaptive sliding-mode control of the half car over a T-S model of its masses
+(Section 6.4): the surface gains of Theorem 6.1, and the bump responses, the sliding variable
+s(t) and the adaptive estimate delta_hat(t) for the two mass settings (Figs 6.4-6.15)."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from .. import thesis as T
+from ..controllers import Passive, SlidingMode
+from ..models import HalfCar
+from ..roads import Bump
+from ..sim import simulate
+from ..synthesis import analyze_sliding_mode_design, sliding_mode_design
+from .base import ChapterResult, Figure, Panel, Series, gamma_of
+
+Z_MAX = 0.1
+BUMP = Bump(0.1, 2.5, 20.0)
+"""(6.19): A = 0.1 m, L = 2.5 m, V = 20 km/h; the rear wheel a wheelbase later."""
+SETTINGS = {
+    "first": (dict(m_s=700.0, m_uf=40.4, m_ur=45.0), 4),
+    "second": (dict(m_s=650.0, m_uf=40.0, m_ur=45.2), 10),
+}
+"""The two mass settings of Section 6.4 and the number of their first figure."""
+X0 = np.array([0.0, 0.0, 0.0, 0.0, 1e-3, -5e-4, 0.0, 0.0])
+"""A small initial body velocity, so that s(0) != 0 and the reaching phase shows."""
+
+
+def _panels(runs: dict, group: str, names, ylabel_suffix: str = "", limits=None) -> list[Panel]:
+    first = next(iter(runs.values()))
+    out = []
+    for k, name in enumerate(first.names[group] if names is None else names):
+        out.append(
+            Panel(
+                name.replace("_", " ") + ylabel_suffix,
+                [Series(label, r.t, getattr(r, group)[:, k]) for label, r in runs.items()],
+                limits=limits,
+            )
+        )
+    return out
+
+
+def run(quick: bool = False, seed: int = 2026) -> ChapterResult:
+    start = time.perf_counter()
+    res = ChapterResult("6", "Adaptive sliding-mode control over a T-S model of the masses")
+    design = sliding_mode_design(HalfCar(), T.RANGES_6_4, tyre_rows="printed")
+    printed = analyze_sliding_mode_design(HalfCar(), T.K_6_4, T.RANGES_6_4, tyre_rows="printed")
+    physical = sliding_mode_design(HalfCar(), T.RANGES_6_4)
+    res.gammas += [
+        gamma_of("Theorem 6.1 (printed tyre rows k_s/F)", T.GAMMA_6_4, design),
+        gamma_of("Theorem 6.1 analysis of the printed K_1..K_8", T.GAMMA_6_4, printed),
+        gamma_of("Theorem 6.1 (physical tyre rows k_t/F)", T.GAMMA_6_4, physical),
+    ]
+    res.notes.append(
+        "The simulations use the thesis's printed gains K_1..K_8 (our synthesis reaches its "
+        "unattained infimum with gains of order 1e9-1e10), the law (6.17) with sgn(s) "
+        "(lambda = 0.5, eta = 0.1), the actuator nonlinearity g(x) = [0.5 x1, 0.5 x2], and the "
+        "surface -G: the printed G of (6.18) makes G B_i negative definite, so the law drives "
+        "s away from zero (docs/reproduction.md). A small initial body velocity makes s(0) "
+        "nonzero, so that the reaching phase of Figs 6.8/6.14 shows."
+    )
+    ctrl = SlidingMode(T.K_6_4, T.RANGES_6_4, -T.SURFACE_6_18, 0.5, 0.1)
+    duration = 3.0
+    for masses, first in SETTINGS.values():
+        car = HalfCar(**masses)
+        common = dict(stroke_limit=Z_MAX, actuator_nonlinearity=T.NONLINEARITY_6_4)
+        runs = {
+            "passive": simulate(car, Passive(), BUMP, duration, x0=X0, stroke_limit=Z_MAX),
+            "sliding mode": simulate(car, ctrl, BUMP, duration, x0=X0, **common),
+        }
+        sm = runs["sliding mode"]
+        where = ", ".join(f"{k} = {v:g} kg" for k, v in masses.items())
+        z2 = _panels(runs, "z2", None, limits=(1.0,))
+        figs = [
+            ("heave and pitch accelerations", _panels(runs, "z1", None, " (m/s^2)")),
+            ("front and rear suspension stroke ratios", z2[:2]),
+            ("front and rear tyre load ratios", z2[2:]),
+            (
+                "front and rear actuator forces",
+                _panels({"sliding mode": sm}, "u_applied", None, " (N)"),
+            ),
+            (
+                "sliding variable s(t)",
+                [Panel("s(t)", [Series(f"s_{k + 1}", sm.t, sm.s[:, k]) for k in range(2)])],
+            ),
+            (
+                "adaptive parameter delta_hat(t)",
+                [Panel("delta_hat", [Series("delta_hat", sm.t, sm.delta_hat)])],
+            ),
+        ]
+        for k, (title, panels) in enumerate(figs):
+            n = first + k
+            res.figures.append(Figure(f"fig_6_{n}", f"Fig. 6.{n}: {title} ({where})", panels))
+    res.seconds = time.perf_counter() - start
+    return res
