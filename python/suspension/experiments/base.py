@@ -128,3 +128,20 @@ def monte_carlo(model, controller, road, duration, n, seed, faults=None, chunk=1
             stats["wk_body_acceleration"] = weighted_rms(r.t, r.z1[:, 0])
             out.append(stats)
     return out
+
+
+def add_run(runs: dict, label: str, make, notes: list | None = None) -> None:
+    """runs[label] = make(), unless the closed loop diverges (a baseline designed without the
+    delay may not survive it): then a note says so and the run is left out."""
+    from ..errors import SimulationError
+
+    try:
+        runs[label] = make()
+    except SimulationError as e:
+        if notes is not None:
+            notes.append(f"{label}: diverged ({e}); left out of the figure.")
+
+
+LQR_LABEL = "LQR baseline"
+"""An LQR on |z1|^2 + |z2|^2 + |u/u_max|^2 of the nominal plant (analysis.lqr_baseline),
+designed without delay or uncertainty: the simple alternative every comparison carries."""

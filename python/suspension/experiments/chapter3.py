@@ -16,14 +16,14 @@ import time
 import numpy as np
 
 from .. import thesis as T
-from ..analysis import _closed_loop_delayed
+from ..analysis import _closed_loop_delayed, lqr_baseline
 from ..controllers import Passive, StateFeedback
 from ..delays import Constant, Sinusoidal
 from ..models import HalfCar, QuarterCar
 from ..roads import Bump, RandomRoad, thesis_grade
 from ..sim import simulate
 from ..synthesis import delay_partitioned_state_feedback, output_feedback
-from .base import ChapterResult, Figure, Panel, Series, Table, gamma_of
+from .base import LQR_LABEL, ChapterResult, Figure, Panel, Series, Table, add_run, gamma_of
 
 DELAY_3_2 = Sinusoidal(1, 4, 1, absolute=True)
 """Section 3.2.3: d(t) = 1 + 4 |sin t| ms, in [eta_m, eta_M] = [1, 5] ms."""
@@ -93,6 +93,13 @@ def _section_3_2(res: ChapterResult, quick: bool) -> None:
         runs[label] = simulate(
             HalfCar(), StateFeedback(K), BUMP_3_2, 3.0, delay=DELAY_3_2, tyre_rows="printed"
         )
+    lqr = StateFeedback(lqr_baseline(HalfCar().state_space(0.08, tyre_rows="printed"), 2000.0))
+    add_run(
+        runs,
+        LQR_LABEL,
+        lambda: simulate(HalfCar(), lqr, BUMP_3_2, 3.0, delay=DELAY_3_2, tyre_rows="printed"),
+        res.notes,
+    )
     _three_figures(res, runs, (2, 3, 4), "nominal half car, d(t) = 1 + 4|sin t| ms")
     for (f, r), first in (((4, 4.5), 5), ((8, 9), 8)):
         runs = {}
@@ -224,6 +231,7 @@ def _section_3_3(res: ChapterResult, quick: bool, seed: int) -> None:
         )
     )
     controllers = {"controller I": one.controller(), "controller II (20 ms)": two[20].controller()}
+    lqr = StateFeedback(lqr_baseline(ss, OF["u_max"]))
     if not quick:
         extra = {ms: output_feedback(car, delay_bound=ms * 1e-3, **OF) for ms in (1,)}
         two.update(extra)
@@ -280,6 +288,14 @@ def _section_3_3(res: ChapterResult, quick: bool, seed: int) -> None:
 
     for k, ms in enumerate((1, 5, 10, 20)):
         runs = {"passive": simulate(car, Passive(), BUMP_3_3, 2.0, stroke_limit=OF["stroke_limit"])}
+        add_run(
+            runs,
+            LQR_LABEL,
+            lambda ms=ms: simulate(
+                car, lqr, BUMP_3_3, 2.0, delay=Constant(ms), stroke_limit=OF["stroke_limit"]
+            ),
+            res.notes,
+        )
         for label, c in controllers.items():
             dt = _fine_dt(ss, c)
             runs[label] = simulate(

@@ -10,7 +10,8 @@ import time
 import numpy as np
 
 from .. import thesis as T
-from ..controllers import FuzzyStateFeedback, Passive
+from ..analysis import lqr_baseline
+from ..controllers import FuzzyStateFeedback, Passive, StateFeedback
 from ..delays import Sinusoidal
 from ..faults import MarkovFaults
 from ..models import QuarterCar
@@ -18,7 +19,17 @@ from ..models import Sinusoid as MassSchedule
 from ..roads import Bump, RandomRoad, SineSum, thesis_grade
 from ..sim import simulate
 from ..synthesis import fuzzy_state_feedback
-from .base import ChapterResult, Figure, Panel, Series, Table, gamma_of, monte_carlo
+from .base import (
+    LQR_LABEL,
+    ChapterResult,
+    Figure,
+    Panel,
+    Series,
+    Table,
+    add_run,
+    gamma_of,
+    monte_carlo,
+)
 
 Z_MAX = 0.1
 DELAY = Sinusoidal(5, 5, 20)
@@ -85,11 +96,19 @@ def run(quick: bool = False, seed: int = 2026) -> ChapterResult:
         "reliable fuzzy K_ai (5.32)": FuzzyStateFeedback(T.K_5_32, T.RANGES_5_5, clamp=True),
     }
     sine, bump = SineSum(), Bump(0.05, 6.0, SPEED_KMH)
+    # the LQR baseline on the nominal masses (973 kg, 114 kg), |u| weighted against 1500 N
+    lqr = StateFeedback(lqr_baseline(QuarterCar().state_space(Z_MAX), 1500.0))
     sim = dict(stroke_limit=Z_MAX, delay=DELAY)
     for road, (fa, fb), duration in ((sine, (2, 3), 5.0), (bump, (4, 5), 3.0)):
         runs = {"passive": simulate(car, Passive(), road, duration, stroke_limit=Z_MAX)}
         runs["fuzzy K_si (5.29)"] = simulate(
             car, controllers["fuzzy K_si (5.29)"], road, duration, **sim
+        )
+        add_run(
+            runs,
+            LQR_LABEL,
+            lambda r=road, d=duration: simulate(car, lqr, r, d, **sim),
+            res.notes,
         )
         motion, constr = _split_panels(runs)
         name = "sine road (5.30)" if road is sine else "bump (5.31)"
@@ -97,8 +116,13 @@ def run(quick: bool = False, seed: int = 2026) -> ChapterResult:
         res.figures.append(Figure(f"fig_5_{fb}", f"Fig. 5.{fb}: {name}, constraint ratios", constr))
     for road, (fa, fb), duration in ((sine, (6, 7), 5.0), (bump, (8, 9), 3.0)):
         runs = {"passive": simulate(car, Passive(), road, duration, stroke_limit=Z_MAX)}
-        for label, ctrl in controllers.items():
-            runs[label] = simulate(car, ctrl, road, duration, faults=fault, **sim)
+        for label, ctrl in {**controllers, LQR_LABEL: lqr}.items():
+            add_run(
+                runs,
+                label,
+                lambda c=ctrl, r=road, d=duration: simulate(car, c, r, d, faults=fault, **sim),
+                res.notes,
+            )
         motion, constr = _split_panels(runs)
         name = "sine road (5.30)" if road is sine else "bump (5.31)"
         res.figures.append(
@@ -107,18 +131,18 @@ def run(quick: bool = False, seed: int = 2026) -> ChapterResult:
         res.figures.append(
             Figure(f"fig_5_{fb}", f"Fig. 5.{fb}: {name} with delay and fault, constraints", constr)
         )
-    res.tables += _rms_tables(car, controllers, fault, quick, seed)
+    res.tables += _rms_tables(car, controllers, lqr, fault, quick, seed)
     res.seconds = time.perf_counter() - start
     return res
 
 
-def _rms_tables(car, controllers, fault, quick: bool, seed: int) -> list[Table]:
+def _rms_tables(car, controllers, lqr, fault, quick: bool, seed: int) -> list[Table]:
     """Tables 5.2-5.4: RMS over T = 100 s (quick: 20 s), Monte Carlo over road seeds."""
     n = 8 if quick else 128
     duration = 20.0 if quick else 100.0
     cases = {
         "passive": (Passive(), None, None),
-        **{k: (c, DELAY, fault) for k, c in controllers.items()},
+        **{k: (c, DELAY, fault) for k, c in {**controllers, LQR_LABEL: lqr}.items()},
     }
     stats = {}
     for grade in T.TABLE_5_2:
@@ -153,9 +177,10 @@ def _rms_tables(car, controllers, fault, quick: bool, seed: int) -> list[Table]:
                 row[f"{s}_rel_diff"] = float((np.mean(v) - tv) / tv)
                 if key == "acc":
                     row[f"{s}_wk"] = float(np.mean(stats[grade, label]["wk"]))
+            row["lqr_ours"] = float(np.mean(stats[grade, LQR_LABEL][key]))
             rows.append(row)
         fields = ("thesis", "ours", "p5", "p95", "rel_diff") + (("wk",) if key == "acc" else ())
-        columns = ["grade"] + [f"{s}_{c}" for s in short for c in fields]
+        columns = ["grade"] + [f"{s}_{c}" for s in short for c in fields] + ["lqr_ours"]
         tables.append(
             Table(
                 tid,
@@ -165,7 +190,8 @@ def _rms_tables(car, controllers, fault, quick: bool, seed: int) -> list[Table]:
                 note=f"mean and 5-95 % band over {n} road seeds of {duration:g} s (run i seeded "
                 f"by batch_seed({seed}, i)); thesis sample convention of the road; "
                 "varying masses; controllers under the delay and the fault m_a = 0.1"
-                + ("; _wk: mean ISO 2631-1 W_k weighted RMS" if key == "acc" else ""),
+                + ("; _wk: mean ISO 2631-1 W_k weighted RMS" if key == "acc" else "")
+                + "; lqr_ours: the LQR baseline under the same delay and fault",
             )
         )
     return tables

@@ -9,12 +9,13 @@ import time
 import numpy as np
 
 from .. import thesis as T
-from ..controllers import Passive, SlidingMode
+from ..analysis import lqr_baseline
+from ..controllers import Passive, SlidingMode, StateFeedback
 from ..models import HalfCar
 from ..roads import Bump
 from ..sim import simulate
 from ..synthesis import analyze_sliding_mode_design, sliding_mode_design
-from .base import ChapterResult, Figure, Panel, Series, gamma_of
+from .base import LQR_LABEL, ChapterResult, Figure, Panel, Series, add_run, gamma_of
 
 Z_MAX = 0.1
 BUMP = Bump(0.1, 2.5, 20.0)
@@ -70,6 +71,14 @@ def run(quick: bool = False, seed: int = 2026) -> ChapterResult:
             "passive": simulate(car, Passive(), BUMP, duration, x0=X0, stroke_limit=Z_MAX),
             "sliding mode": simulate(car, ctrl, BUMP, duration, x0=X0, **common),
         }
+        # the LQR baseline on these masses, |u| weighted against 2000 N, with the same g(x)
+        lqr = StateFeedback(lqr_baseline(car.state_space(Z_MAX), 2000.0))
+        add_run(
+            runs,
+            LQR_LABEL,
+            lambda c=car, k=lqr, o=common: simulate(c, k, BUMP, duration, x0=X0, **o),
+            res.notes,
+        )
         sm = runs["sliding mode"]
         where = ", ".join(f"{k} = {v:g} kg" for k, v in masses.items())
         z2 = _panels(runs, "z2", None, limits=(1.0,))
