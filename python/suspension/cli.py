@@ -131,7 +131,9 @@ def cmd_reproduce(args) -> int:
     import time
 
     from . import report
-    from .experiments import CHAPTERS, run_chapter
+    from .experiments import CHAPTERS, base, run_chapter
+
+    base.VERBOSE = True
 
     chapters = list(CHAPTERS) if args.chapter == "all" else [args.chapter]
     start = time.perf_counter()

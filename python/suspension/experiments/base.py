@@ -73,11 +73,25 @@ class ChapterResult:
     seconds: float = 0.0
 
 
+VERBOSE = False
+"""When set (the command line does), each design prints a line and each Monte Carlo a
+progress bar, so that a long reproduction shows where it is."""
+
+
+def say(text: str) -> None:
+    if VERBOSE:
+        import sys
+
+        print(text, file=sys.stderr, flush=True)
+
+
 def gamma_of(case: str, thesis: float | None, design) -> Gamma:
     """A Gamma row from a Design (the delay-free norm: the largest over vertices or modes)."""
     norm = design.hinf_norm
     if isinstance(norm, list | tuple):
         norm = max(norm) if norm else None
+    ref = "" if thesis is None else f" (thesis {thesis:.4f})"
+    say(f"  {case}: gamma {design.gamma:.4f}{ref}, solved in {design.solve_time:.1f} s")
     return Gamma(case, thesis, float(design.gamma), bool(design.verified), norm)
 
 
@@ -104,11 +118,20 @@ def monte_carlo(model, controller, road, duration, n, seed, faults=None, chunk=1
     of the (first) body acceleration."""
     from dataclasses import replace
 
+    from tqdm import tqdm
+
     from ..analysis import weighted_rms
     from ..sim import batch_seed, simulate_batch
 
     out = []
-    for start in range(0, n, chunk):
+    label = type(controller).__name__
+    for start in tqdm(
+        range(0, n, chunk),
+        desc=f"  Monte Carlo, {label}",
+        unit="chunk",
+        disable=not VERBOSE,
+        leave=False,
+    ):
         idx = range(start, min(n, start + chunk))
         roads = [replace(road, seed=batch_seed(seed, i)) for i in idx]
         fl = None if faults is None else [faults.with_seed(batch_seed(seed, i)) for i in idx]
