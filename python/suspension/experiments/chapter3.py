@@ -16,7 +16,7 @@ import time
 import numpy as np
 
 from .. import thesis as T
-from ..analysis import _closed_loop_delayed, lqr_baseline
+from ..analysis import _closed_loop_delayed, iso2631_wk, lqr_baseline
 from ..controllers import Passive, StateFeedback
 from ..delays import Constant, Sinusoidal
 from ..models import HalfCar, QuarterCar
@@ -185,6 +185,7 @@ def _rms_exact(ss, controller, delay, g_q) -> dict:
     z1 = np.abs(_z1_response(ss, controller, w, delay)) ** 2
     z2 = np.abs(_response(ss, controller, ss.C2, w, delay)) ** 2
     out = {"acc": np.sqrt(np.trapezoid(z1 * s_in, f))}
+    out["wk"] = np.sqrt(np.trapezoid(iso2631_wk(f) ** 2 * z1 * s_in, f))  # ISO 2631-1 W_k
     out["stroke"] = OF["stroke_limit"] * np.sqrt(np.trapezoid(z2[:, 0] * s_in, f))
     out["tyre"] = np.sqrt(np.trapezoid(z2[:, 1] * s_in, f))
     return out
@@ -364,7 +365,10 @@ def _section_3_3(res: ChapterResult, quick: bool, seed: int) -> None:
                 row.update(
                     {f"{s}_thesis": tv, f"{s}_ours": ours, f"{s}_rel_diff": (ours - tv) / tv}
                 )
+                if key == "acc":
+                    row[f"{s}_wk"] = float(exact[g, lab]["wk"])
             rows.append(row)
+        wk = ["I_wk", "II_wk"] if key == "acc" else []
         res.tables.append(
             Table(
                 tid,
@@ -378,10 +382,12 @@ def _section_3_3(res: ChapterResult, quick: bool, seed: int) -> None:
                     "II_thesis",
                     "II_ours",
                     "II_rel_diff",
+                    *wk,
                 ],
                 rows,
                 note="expected RMS from the exact delayed frequency response (d = 20 ms) "
-                "for the thesis's white-noise road at 25 km/h; our controllers I and II",
+                "for the thesis's white-noise road at 25 km/h; our controllers I and II"
+                + ("; _wk: ISO 2631-1 W_k weighted" if key == "acc" else ""),
             )
         )
     # Figs 3.23-3.26: random responses, one road per grade
