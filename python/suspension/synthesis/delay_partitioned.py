@@ -39,6 +39,7 @@ from .lmi import (
     solve,
     strictly_negative,
     with_margin_retry,
+    xi_congruence,
 )
 from .state_feedback import _positive, plant_of
 
@@ -341,15 +342,59 @@ def _split(var, sizes):
     return out
 
 
-def _xi_scaling(T, m, nw):
-    """diag(T, ..., T, I_w) over xi."""
-    n = T.shape[0]
-    return np.block(
-        [
-            [np.kron(np.eye(m + 3), T), np.zeros(((m + 3) * n, nw))],
-            [np.zeros((nw, (m + 3) * n)), np.eye(nw)],
-        ]
-    )
+def _variables(lyapunov: str, n: int, m: int, xi: list, sets: int) -> tuple[dict, dict]:
+    """The Lyapunov-Krasovskii matrices (``lyapunov``, Q1, Q2, S1, S2), gamma^2 and ``sets``
+    free matrices Y_j, M_j over xi (v[k] as row blocks, free[k] whole)."""
+    v = {k: cp.Variable((n, n), symmetric=True) for k in (lyapunov, "Q2", "S1", "S2")}
+    v["Q1"] = cp.Variable((m * n, m * n), symmetric=True)
+    v["g"] = cp.Variable(nonneg=True)
+    free = {k: [cp.Variable((sum(xi), n)) for _ in range(sets)] for k in ("Y", "M")}
+    for k in ("Y", "M"):
+        v[k] = [_split(z, xi) for z in free[k]]
+    return v, free
+
+
+def _original_units(v, free, E, lyapunov, m, nw, xi, copies) -> tuple[dict, dict]:
+    """The solved matrices by the congruence E back to original units: E V E for the n x n
+    ones, (I_m kron E) Q1 (I_m kron E), diag(E, ..., E, I) Y E and likewise M, each free set
+    repeated ``copies`` times (one per vertex)."""
+    Em = np.kron(np.eye(m), E)
+    Exi = xi_congruence(E, m + 3, nw)
+    orig = {k: E @ v[k].value @ E for k in (lyapunov, "Q2", "S1", "S2")}
+    orig["Q1"] = Em @ v["Q1"].value @ Em
+    orig["g"] = v["g"].value
+    full = {k: [Exi @ z.value @ E for z in free[k]] * copies for k in ("Y", "M")}
+    for k in ("Y", "M"):
+        orig[k] = [_split(z, xi) for z in full[k]]
+    return orig, full
+
+
+def _add_jensen_x(orig, full, R, layout, h, vertices) -> None:
+    """The eliminated X_j at its minimum (the same for every vertex), for the rebuilt check."""
+    x_blocks = _jensen_x_value(R, layout, h)
+    orig["X"] = [x_blocks for _ in vertices]
+    full["X"] = [np.vstack(x_blocks) for _ in vertices]
+
+
+def _verify(orig, positive, parts, what, status) -> Verification:
+    """Every positive matrix and every rebuilt inequality of ``parts`` (name -> matrix)."""
+    verification = Verification()
+    for k in positive:
+        verification.add(f"{k} > 0", orig[k], sense="pos")
+    for name, M in parts.items():
+        verification.add(name, M)
+    check_verified(verification, what, status)
+    return verification
+
+
+def _settings(eta_m, eta_M, m, rho, vertices) -> dict:
+    return {
+        "eta_min": eta_m,
+        "eta_max": eta_M,
+        "partitions": m,
+        "rho": rho,
+        "vertices": len(vertices),
+    }
 
 
 def delay_partitioned_state_feedback(
@@ -405,51 +450,28 @@ def _theorem_3_2(
     scaled = [scaling.plant(p.A, p.B, p.B1, p.C1, p.D1, p.C2) for p in vertices]
     n, nu = vertices[0].B.shape
     nw = vertices[0].B1.shape[1]
-    xi = _layout(n, nw, 1, m)["xi_sizes"]
-    rows = sum(xi)
-    v = {
-        "Pb": cp.Variable((n, n), symmetric=True),
-        "Q1": cp.Variable((m * n, m * n), symmetric=True),
-        "Q2": cp.Variable((n, n), symmetric=True),
-        "S1": cp.Variable((n, n), symmetric=True),
-        "S2": cp.Variable((n, n), symmetric=True),
-        "Kb": cp.Variable((nu, n)),
-        "g": cp.Variable(nonneg=True),
-    }
+    layout = _layout(n, nw, 1, m)
+    xi = layout["xi_sizes"]
     sets = len(vertices) if vertex_free_matrices else 1
-    free = {k: [cp.Variable((rows, n)) for _ in range(sets)] for k in ("Y", "M")}
-    for k in ("Y", "M"):
-        v[k] = [_split(z, xi) for z in free[k]]
-    constraints = [v[k] >> margin * np.eye(v[k].shape[0]) for k in ("Pb", "Q1", "Q2", "S1", "S2")]
+    v, free = _variables("Pb", n, m, xi, sets)
+    v["Kb"] = cp.Variable((nu, n))
+    positive = ("Pb", "Q1", "Q2", "S1", "S2")
+    constraints = [v[k] >> margin * np.eye(v[k].shape[0]) for k in positive]
     blocks = _synthesis_parts(scaled, v, eta_m, eta_M, m, rho, cp, eliminate_x=True)
     # 2 Pb - S1b > 0, the X_j column's diagonal block of (3.29)/(3.30), kept apart
     constraints += strictly_negative([*blocks.values(), v["S1"] - 2 * v["Pb"]], margin)
     what = "Theorem 3.2 delay-partitioned state feedback"
     solved = solve(cp.Problem(cp.Minimize(v["g"]), constraints), what, **_clarabel(vertices))
-    # back to original units: n x n blocks T V_s T, Q1 (I_m kron T) Q1_s (I_m kron T),
-    # X, Y, M diag(T, ..., T, I) V_s T, Kb = u_scale Kb_s T
+    # back to original units: x = T x_s, so every matrix by the congruence T; Kb = u_scale Kb_s T
     T = scaling.T
-    Tm = np.kron(np.eye(m), T)
-    D = _xi_scaling(T, m, nw)
-    orig = {k: T @ v[k].value @ T for k in ("Pb", "Q2", "S1", "S2")}
-    orig["Q1"] = Tm @ v["Q1"].value @ Tm
+    orig, full = _original_units(v, free, T, "Pb", m, nw, xi, len(vertices) // sets)
     orig["Kb"] = scaling.force * v["Kb"].value @ T
-    orig["g"] = v["g"].value
-    full = {k: [D @ z.value @ T for z in free[k]] * (len(vertices) // sets) for k in ("Y", "M")}
-    for k in ("Y", "M"):
-        orig[k] = [_split(z, xi) for z in full[k]]
-    x_blocks = _jensen_x_value(2 * orig["Pb"] - orig["S1"], _layout(n, nw, 1, m), eta_m / m)
-    orig["X"] = [x_blocks for _ in vertices]
-    full["X"] = [np.vstack(x_blocks) for _ in vertices]
+    _add_jensen_x(orig, full, 2 * orig["Pb"] - orig["S1"], layout, eta_m / m, vertices)
     K = orig["Kb"] @ np.linalg.inv(orig["Pb"])
-    verification = Verification()
-    for k in ("Pb", "Q1", "Q2", "S1", "S2"):
-        verification.add(f"{k} > 0", orig[k], sense="pos")
     originals = [(p.A, p.B, p.B1, p.C1, p.D1, p.C2) for p in vertices]
-    for name, M in _synthesis_parts(originals, orig, eta_m, eta_M, m, rho, np).items():
-        verification.add(name, M)
-    check_verified(verification, what, solved.status)
-    certificate = {k: orig[k] for k in ("Pb", "Q1", "Q2", "S1", "S2", "Kb")}
+    parts = _synthesis_parts(originals, orig, eta_m, eta_M, m, rho, np)
+    verification = _verify(orig, positive, parts, what, solved.status)
+    certificate = {k: orig[k] for k in (*positive, "Kb")}
     certificate.update({k: full[k] for k in ("X", "Y", "M")})
     certificate["P"] = np.linalg.inv(orig["Pb"])
     return Design(
@@ -465,13 +487,7 @@ def _theorem_3_2(
         delayed_hinf_norm=delayed_hinf_norms(
             vertices, [StateFeedback(K)] * len(vertices), (eta_m, eta_M)
         ),
-        settings={
-            "eta_min": eta_m,
-            "eta_max": eta_M,
-            "partitions": m,
-            "rho": rho,
-            "vertices": len(vertices),
-        },
+        settings=_settings(eta_m, eta_M, m, rho, vertices),
     )
 
 
@@ -512,52 +528,30 @@ def _theorem_3_1(
     vertices, K, eta_m, eta_M, m, rho, force_scale, vertex_free_matrices, margin
 ) -> Design:
     """The solve of Theorem 3.1 at one strictness margin."""
-    n, nu = vertices[0].B.shape
+    n = vertices[0].B.shape[0]
     nw = vertices[0].B1.shape[1]
     scaling = Scaling.for_constraints(vertices[0].C2, force_scale)
     scaled = [scaling.plant(p.A, p.B, p.B1, p.C1, p.D1, p.C2) for p in vertices]
-    xi = _layout(n, nw, 1, m)["xi_sizes"]
-    rows = sum(xi)
-    v = {
-        "P": cp.Variable((n, n), symmetric=True),
-        "Q1": cp.Variable((m * n, m * n), symmetric=True),
-        "Q2": cp.Variable((n, n), symmetric=True),
-        "S1": cp.Variable((n, n), symmetric=True),
-        "S2": cp.Variable((n, n), symmetric=True),
-        "g": cp.Variable(nonneg=True),
-    }
+    layout = _layout(n, nw, 1, m)
+    xi = layout["xi_sizes"]
     sets = len(vertices) if vertex_free_matrices else 1
-    free = {k: [cp.Variable((rows, n)) for _ in range(sets)] for k in ("Y", "M")}
-    for k in ("Y", "M"):
-        v[k] = [_split(z, xi) for z in free[k]]
-    constraints = [v[k] >> margin * np.eye(v[k].shape[0]) for k in ("P", "Q1", "Q2", "S1", "S2")]
+    v, free = _variables("P", n, m, xi, sets)
+    positive = ("P", "Q1", "Q2", "S1", "S2")
+    constraints = [v[k] >> margin * np.eye(v[k].shape[0]) for k in positive]
     blocks = _analysis_parts(
         scaled, scaling.gain_in(K), v, eta_m, eta_M, m, rho, cp, eliminate_x=True
     )
     constraints += strictly_negative(blocks.values(), margin)
     what = "Theorem 3.1 analysis"
     solved = solve(cp.Problem(cp.Minimize(v["g"]), constraints), what, **_clarabel(vertices))
-    # back to original units: V = T^-1 V_s T^-1; X, Y, M = diag(T, ..., T, I)^-1 V_s T^-1
+    # back to original units: P-form matrices by the congruence T^-1
     Ti = np.diag(1.0 / scaling.states)
-    Tmi = np.kron(np.eye(m), Ti)
-    Di = np.linalg.inv(_xi_scaling(scaling.T, m, nw))
-    orig = {k: Ti @ v[k].value @ Ti for k in ("P", "Q2", "S1", "S2")}
-    orig["Q1"] = Tmi @ v["Q1"].value @ Tmi
-    orig["g"] = v["g"].value
-    full = {k: [Di @ z.value @ Ti for z in free[k]] * (len(vertices) // sets) for k in ("Y", "M")}
-    for k in ("Y", "M"):
-        orig[k] = [_split(z, xi) for z in full[k]]
-    x_blocks = _jensen_x_value(orig["S1"], _layout(n, nw, 1, m), eta_m / m)
-    orig["X"] = [x_blocks for _ in vertices]
-    full["X"] = [np.vstack(x_blocks) for _ in vertices]
-    verification = Verification()
-    for k in ("P", "Q1", "Q2", "S1", "S2"):
-        verification.add(f"{k} > 0", orig[k], sense="pos")
+    orig, full = _original_units(v, free, Ti, "P", m, nw, xi, len(vertices) // sets)
+    _add_jensen_x(orig, full, orig["S1"], layout, eta_m / m, vertices)
     originals = [(p.A, p.B, p.B1, p.C1, p.D1, p.C2) for p in vertices]
-    for name, M in _analysis_parts(originals, K, orig, eta_m, eta_M, m, rho, np).items():
-        verification.add(name, M)
-    check_verified(verification, what, solved.status)
-    certificate = {k: orig[k] for k in ("P", "Q1", "Q2", "S1", "S2")}
+    parts = _analysis_parts(originals, K, orig, eta_m, eta_M, m, rho, np)
+    verification = _verify(orig, positive, parts, what, solved.status)
+    certificate = {k: orig[k] for k in positive}
     certificate.update(full)
     return Design(
         theorem="Theorem 3.1",
@@ -569,11 +563,5 @@ def _theorem_3_1(
         solve_time=solved.solve_time,
         verification=verification,
         hinf_norm=[state_feedback_hinf_norm(p, K) for p in vertices],
-        settings={
-            "eta_min": eta_m,
-            "eta_max": eta_M,
-            "partitions": m,
-            "rho": rho,
-            "vertices": len(vertices),
-        },
+        settings=_settings(eta_m, eta_M, m, rho, vertices),
     )

@@ -36,6 +36,7 @@ from .lmi import (
     output_constraint,
     solve,
     strictly_negative,
+    xi_congruence,
 )
 from .state_feedback import _positive, rule_plants
 
@@ -193,9 +194,7 @@ def fuzzy_state_feedback(
     # back to original units: Pb, Qb, Sb, Rb = T X_s T; Mb = diag(T, T, T, I) Mb_s T;
     # Y_j = u_scale Y_s T (so K_j = Y_j Pb^-1 = u_scale K_s T^-1)
     T = scaling.T
-    D = np.block(
-        [[np.kron(np.eye(3), T), np.zeros((3 * n, nw))], [np.zeros((nw, 3 * n)), np.eye(nw)]]
-    )
+    D = xi_congruence(T, 3, nw)
     orig = {k: T @ v[k].value @ T for k in ("Pb", "Qb", "Sb", "Rb")}
     orig["Mb"] = D @ v["Mb"].value @ T
     orig["Nb"] = D @ v["Nb"].value @ T
@@ -359,9 +358,7 @@ def analyze_fuzzy_state_feedback(
     solved = solve(cp.Problem(cp.Minimize(v["g"]), constraints), what)
     # back to original units: X = T^-1 X_s T^-1 (P, Q, S, R); M = diag(T, T, T, I)^-1 M_s T^-1
     Ti = np.diag(1.0 / scaling.states)
-    Di = np.block(
-        [[np.kron(np.eye(3), Ti), np.zeros((3 * n, nw))], [np.zeros((nw, 3 * n)), np.eye(nw)]]
-    )
+    Di = xi_congruence(Ti, 3, nw)
     orig = {k: Ti @ v[k].value @ Ti for k in ("P", "Q", "S", "R")}
     orig["M"] = Di @ v["M"].value @ Ti
     orig["N"] = Di @ v["N"].value @ Ti

@@ -87,6 +87,19 @@ class Scaling:
         return K @ self.T / self.force
 
 
+def xi_congruence(E: np.ndarray, blocks: int, nw: int, w_scale: float = 1.0) -> np.ndarray:
+    """diag(E, ..., E, w_scale I_nw) with ``blocks`` copies of E: the congruence carrying a
+    free-weighting matrix over xi = [x-blocks..., w] between the solver's and the original
+    coordinates (the rows of M, N, X, Y of the delay theorems)."""
+    k = E.shape[0] * blocks
+    return np.block(
+        [
+            [np.kron(np.eye(blocks), E), np.zeros((k, nw))],
+            [np.zeros((nw, k)), w_scale * np.eye(nw)],
+        ]
+    )
+
+
 @dataclass
 class Verification:
     """Largest eigenvalue of each rebuilt inequality, normalised by its diagonal."""

@@ -45,6 +45,7 @@ from .lmi import (
     solve,
     strictly_negative,
     with_margin_retry,
+    xi_congruence,
 )
 from .state_feedback import _positive, plant_of
 
@@ -53,10 +54,8 @@ def _synthesis_blocks(A, B, B1, C1, D1, C2, C, v, u_max, rho, xp) -> dict:
     """Corollary 3.2's inequalities (named by the analysis LMIs they certify)."""
     bmat = cp.bmat if xp is cp else np.block
     R, S, sA, sB, sC, g = (v[k] for k in ("R", "S", "sA", "sB", "sC", "g"))
-    n, nu = B.shape
     nw, nz = B1.shape[1], C1.shape[0]
-    eye, Z = np.eye(n), np.zeros
-    sr = math.sqrt(rho)
+    Z = np.zeros
     out = {
         "(3.60) performance": bmat(
             [
@@ -66,34 +65,50 @@ def _synthesis_blocks(A, B, B1, C1, D1, C2, C, v, u_max, rho, xp) -> dict:
                 [C1 @ R + D1 @ sC, C1, Z((nz, nw)), -np.eye(nz)],
             ]
         ),
-        "(3.62) force": bmat(
-            [
-                [-(u_max**2) * R, -(u_max**2) * eye, sr * sC.T],
-                [-(u_max**2) * eye, -(u_max**2) * S, Z((n, nu))],
-                [sr * sC, Z((nu, n)), -np.eye(nu)],
-            ]
-        ),
-        "(3.67) [R, I; I, S] > 0": -bmat([[R, eye], [eye, S]]),
     }
+    out.update(_limits(R, S, sC, C2, u_max, rho, bmat, ("(3.61)", "(3.62)", "(3.67)")))
+    return out
+
+
+def _limits(R, S, sC, C2, u_max, rho, bmat, names) -> dict:
+    """The output, force and coupling inequalities shared by Corollary 3.2 and Theorem 3.4
+    ((3.61)/(3.65), (3.62)/(3.66), (3.67)): the analysis bounds congruent by diag(Phi1, I)."""
+    n, nu = R.shape[0], sC.shape[0]
+    eye, Z = np.eye(n), np.zeros
+    sr = math.sqrt(rho)
+    constraint, force, coupling = names
+    out = {}
     for q in range(C2.shape[0]):
         cq = C2[q : q + 1, :]
-        out[f"(3.61) constraint {q + 1}"] = bmat(
+        out[f"{constraint} constraint {q + 1}"] = bmat(
             [
                 [-R, -eye, sr * R @ cq.T],
                 [-eye, -S, sr * cq.T],
                 [sr * cq @ R, sr * cq, -np.eye(1)],
             ]
         )
+    out[f"{force} force"] = bmat(
+        [
+            [-(u_max**2) * R, -(u_max**2) * eye, sr * sC.T],
+            [-(u_max**2) * eye, -(u_max**2) * S, Z((n, nu))],
+            [sr * sC, Z((nu, n)), -np.eye(nu)],
+        ]
+    )
+    out[f"{coupling} [R, I; I, S] > 0"] = -bmat([[R, eye], [eye, S]])
     return out
 
 
+def _split(R, S):
+    """M, N with M N^T = I - R S ((3.72)), split by its singular value decomposition U s V^T
+    as M = U s^1/2, N = V s^1/2: a balanced controller realisation (any split gives the same
+    transfer function)."""
+    U, sv, Vt = np.linalg.svd(np.eye(R.shape[0]) - R @ S)
+    return U * np.sqrt(sv), Vt.T * np.sqrt(sv)
+
+
 def _reconstruct(A, B, C, R, S, sA, sB, sC):
-    """Ac, Bc, Cc from the solved variables with M N^T = I - R S ((3.72)), split by its
-    singular value decomposition U s V^T as M = U s^1/2, N = V s^1/2 (a balanced
-    controller realisation; any split gives the same transfer function)."""
-    U, sv, Vt = np.linalg.svd(np.eye(A.shape[0]) - R @ S)
-    M = U * np.sqrt(sv)
-    N = Vt.T * np.sqrt(sv)
+    """Ac, Bc, Cc of Corollary 3.2 from the solved variables and the split of (3.72)."""
+    M, N = _split(R, S)
     Ni = np.linalg.inv(N)
     Cc = sC @ np.linalg.inv(M).T
     Bc = Ni @ sB
@@ -340,13 +355,7 @@ def analyze_output_feedback(
         for key in positive:
             verification.add(f"{key} > 0", orig[key], sense="pos")
         if delayed:
-            # the w block of xi carries w_w = g0 w
-            Exi = np.block(
-                [
-                    [np.kron(np.eye(3), Ei), np.zeros((3 * k, nw))],
-                    [np.zeros((nw, 3 * k)), g0 * np.eye(nw)],
-                ]
-            )
+            Exi = xi_congruence(Ei, 3, nw, w_scale=g0)  # the w block carries w_w = g0 w
             for key in ("M", "N"):
                 orig[key] = Exi.T @ v[key].value @ Ei
             rebuilt = _theorem_3_3_blocks(original, orig, d_bar, mu, u, rho, np)
@@ -461,7 +470,7 @@ def _theorem_3_4_blocks(A, B, B1, C1, D1, C2, C, v, d_bar, mu, theta_r, u_max, r
     n, nu = B.shape
     nz = C1.shape[0]
     eye, Z = np.eye(n), np.zeros
-    sd, sr = math.sqrt(d_bar), math.sqrt(rho)
+    sd = math.sqrt(d_bar)
     # Phi2^T A-bar Phi1, Phi2^T B-bar Phi1, Phi2^T B1-bar and the z1 rows, by (3.73)
     FA = bmat([[A @ R, A], [sA, S @ A + sB @ C]])
     FB = bmat([[B @ sC, Z((n, n))], [sAd, Z((n, n))]])
@@ -493,23 +502,7 @@ def _theorem_3_4_blocks(A, B, B1, C1, D1, C2, C, v, d_bar, mu, theta_r, u_max, r
         mu,
     )
     out = {"(3.63) performance": perf[0], "(3.64) performance": perf[1]}
-    for q in range(C2.shape[0]):
-        cq = C2[q : q + 1, :]
-        out[f"(3.65) constraint {q + 1}"] = bmat(
-            [
-                [-R, -eye, sr * R @ cq.T],
-                [-eye, -S, sr * cq.T],
-                [sr * cq @ R, sr * cq, -np.eye(1)],
-            ]
-        )
-    out["(3.66) force"] = bmat(
-        [
-            [-(u_max**2) * R, -(u_max**2) * eye, sr * sC.T],
-            [-(u_max**2) * eye, -(u_max**2) * S, Z((n, nu))],
-            [sr * sC, Z((nu, n)), -np.eye(nu)],
-        ]
-    )
-    out["(3.67) [R, I; I, S] > 0"] = -Pi
+    out.update(_limits(R, S, sC, C2, u_max, rho, bmat, ("(3.65)", "(3.66)", "(3.67)")))
     for k in ("Qb", "Sb", "Rb"):
         out[f"{k} > 0"] = -v[k]
     return out
@@ -551,9 +544,7 @@ def _theorem_3_4(ss, C, u_max, d_bar, mu, theta_r, rho, s_bound, margin) -> Desi
     # back to original units: the Phi1 coordinates scale as D = diag(T, T^-1) per x-bar block
     T, Ti = scaling.T, np.diag(1.0 / scaling.states)
     D = np.block([[T, np.zeros((n, n))], [np.zeros((n, n)), Ti]])
-    Dxi = np.block(
-        [[np.kron(np.eye(3), D), np.zeros((3 * k, nw))], [np.zeros((nw, 3 * k)), np.eye(nw)]]
-    )
+    Dxi = xi_congruence(D, 3, nw)
     orig = {
         "R": T @ v["R"].value @ T,
         "S": Ti @ v["S"].value @ Ti,
@@ -600,9 +591,7 @@ def _theorem_3_4(ss, C, u_max, d_bar, mu, theta_r, rho, s_bound, margin) -> Desi
 def _reconstruct_delayed(A, B, C, v):
     """(3.68)-(3.71), with (3.69) read as S B C_c M^T, and the balanced split of (3.72)."""
     R, S = v["R"], v["S"]
-    U, sv, Vt = np.linalg.svd(np.eye(A.shape[0]) - R @ S)
-    M = U * np.sqrt(sv)
-    N = Vt.T * np.sqrt(sv)
+    M, N = _split(R, S)
     Ni, Mti = np.linalg.inv(N), np.linalg.inv(M).T
     Bc = Ni @ v["sB"]  # (3.70)
     Cc = v["sC"] @ Mti  # (3.71)
