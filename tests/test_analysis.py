@@ -4,6 +4,9 @@ import numpy as np
 import pytest
 
 from suspension.analysis import iso2631_wk, weighted_rms
+from suspension.controllers import StateFeedback
+from suspension.models import QuarterCar
+from suspension.synthesis import state_feedback
 
 # ISO 2631-1:1997 Table 3, W_k x 1000 at one-third-octave band centres
 ISO_TABLE_3 = {0.5: 418, 1.0: 482, 2.0: 531, 5.0: 1039, 8.0: 1036, 10.0: 988, 31.5: 405, 63.0: 186}
@@ -20,3 +23,39 @@ def test_weighted_rms_of_sines():
         acc = np.sin(2 * np.pi * f * t)
         # after the filter's start-up, the RMS of a sine is its weight / sqrt(2)
         assert weighted_rms(t[5000:], acc[5000:]) == pytest.approx(w / np.sqrt(2), rel=0.03)
+
+
+def test_delayed_spectral_abscissa_matches_the_scalar_delay_equation():
+    """x' = -x(t - tau) is stable iff tau < pi/2; at tau = 1 its rightmost roots are the
+    Lambert-W roots -0.31813 +- 1.33724j."""
+    from suspension.analysis import delayed_spectral_abscissa
+
+    assert delayed_spectral_abscissa([[0.0]], [[-1.0]], 1.0) == pytest.approx(-0.318132, abs=1e-5)
+    assert (
+        delayed_spectral_abscissa([[0.0]], [[-1.0]], 1.5)
+        < 0
+        < delayed_spectral_abscissa([[0.0]], [[-1.0]], 1.6)
+    )
+    # no delay: the eigenvalues of A0 + Ad
+    a0, ad = np.array([[0.0, 1.0], [-4.0, -0.4]]), np.array([[0.0, 0.0], [0.0, -0.6]])
+    assert delayed_spectral_abscissa(a0, ad, 0.0) == pytest.approx(-0.5)
+
+
+def test_delayed_loop_stability_of_a_state_feedback_under_growing_delay():
+    """A stiff state feedback on the quarter car is stable without delay and loses stability
+    once the delay is long enough; the verdict does not depend on the discretisation."""
+    from suspension.analysis import _closed_loop_delayed, delayed_loop_is_stable
+    from suspension.analysis import delayed_spectral_abscissa as abscissa
+
+    ss = QuarterCar().state_space(0.08)
+    K = state_feedback(QuarterCar(), u_max=1500, stroke_limit=0.08).K
+    loop = StateFeedback(K)
+    assert delayed_loop_is_stable(ss, loop, 0.0)
+    a0, ad, *_ = _closed_loop_delayed(ss, loop)
+    values = [abscissa(a0, ad, d) for d in (0.001, 0.01, 0.1, 0.5)]
+    assert max(values[:3]) < 0 < values[-1]
+    assert not delayed_loop_is_stable(ss, StateFeedback(10 * K), 0.05)  # stiffer: sooner
+    for d in (0.001, 0.05, 0.5):
+        assert abscissa(a0, ad, d, nodes=30) == pytest.approx(
+            abscissa(a0, ad, d, nodes=60), abs=1e-6
+        )

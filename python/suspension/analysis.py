@@ -60,6 +60,43 @@ def _closed_loop_delayed(ss, controller):
     raise TypeError(f"controller: no linear closed loop for {controller!r}")
 
 
+def _chebyshev(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Chebyshev points x_j = cos(j pi / n) on [-1, 1] and their differentiation matrix
+    (Trefethen, Spectral Methods in MATLAB, cheb.m)."""
+    x = np.cos(np.pi * np.arange(n + 1) / n)
+    c = np.ones(n + 1)
+    c[0] = c[-1] = 2.0
+    c *= (-1.0) ** np.arange(n + 1)
+    dx = x[:, None] - x[None, :]
+    D = np.outer(c, 1.0 / c) / (dx + np.eye(n + 1))
+    return x, D - np.diag(D.sum(axis=1))
+
+
+def delayed_spectral_abscissa(a0, ad, delay: float, nodes: int = 40) -> float:
+    """The largest real part of the characteristic roots of x' = A0 x + Ad x(t - delay), from
+    the pseudospectral discretisation of the delay equation's infinitesimal generator on
+    [-delay, 0] (Breda, Maset and Vermiglio, SIAM J. Sci. Comput. 27, 2005), whose rightmost
+    eigenvalues converge spectrally to the system's. The loop is stable when it is < 0."""
+    a0, ad = np.asarray(a0, float), np.asarray(ad, float)
+    if delay <= 0.0:
+        return float(np.max(np.linalg.eigvals(a0 + ad).real))
+    n = a0.shape[0]
+    _, D = _chebyshev(nodes)
+    # nodes theta_j = delay (x_j - 1)/2 from 0 (j = 0) to -delay (j = N); d/dtheta = (2/delay) d/dx
+    gen = np.kron(2.0 / delay * D, np.eye(n))
+    gen[:n, :] = 0.0
+    gen[:n, :n] = a0  # the boundary row: the equation itself at theta = 0
+    gen[:n, -n:] += ad
+    return float(np.max(np.linalg.eigvals(gen).real))
+
+
+def delayed_loop_is_stable(ss, controller, delay: float) -> bool:
+    """Whether the loop of ``controller`` on ``ss`` is stable under the constant input delay
+    ``delay`` (s): the condition under which its frequency response is its steady state."""
+    a0, ad, *_ = _closed_loop_delayed(ss, controller)
+    return delayed_spectral_abscissa(a0, ad, delay) < 0.0
+
+
 def frequency_response(ss, controller, omega, delay: float = 0.0) -> np.ndarray:
     """The exact closed-loop response from w to z1 at angular frequencies ``omega`` (rad/s)
     with a constant actuator delay ``delay`` (s), evaluated with e^{-j w d} (no Pade):
