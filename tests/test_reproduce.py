@@ -2,6 +2,7 @@
 of the chapters implemented, with the headline numbers at their tolerances."""
 
 import csv
+import math
 from html.parser import HTMLParser
 
 import pytest
@@ -146,6 +147,32 @@ def test_chapter_3_figures_tables_and_gammas(tmp_path):
             # controller II (Theorem 3.4, 20 ms) against the thesis's: within 20 %; our
             # controller I is a different point of the unattained infimum (docs)
             assert float(rows[grade]["II_ours"]) == pytest.approx(two, rel=0.2), (name, grade)
+            # beyond the thesis: every loop is stable under 20 ms, and controller II beats
+            # the passive car
+            row = rows[grade]
+            for col in ("I_ours", "II_ours", "passive_ours", "LQR_ours"):
+                assert math.isfinite(float(row[col])), (name, grade, col)
+            assert float(row["II_ours"]) < float(row["passive_ours"]), (name, grade)
+    # the Monte Carlo beside Tables 3.2-3.4: its mean lands on the exact expectation, and a
+    # simulated loop's RMS doubles from grade to grade (G_q quadruples; the loop is linear)
+    mc = list(csv.DictReader((tmp_path / "tables" / "table_3_mc.csv").open()))
+    assert {r["case"] for r in mc} == {"controller I", "controller II (20 ms)", "passive", "LQR"}
+    for r in mc:
+        for key in ("acc", "stroke", "tyre"):
+            mean, exact = float(r[f"{key}_mean"]), float(r[f"{key}_exact"])
+            assert mean == pytest.approx(exact, rel=0.1), (r["grade"], r["case"], key)
+            assert float(r[f"{key}_p5"]) <= mean <= float(r[f"{key}_p95"])
+    two = {r["grade"]: float(r["acc_mean"]) for r in mc if r["case"] == "passive"}
+    assert two["C"] == pytest.approx(2 * two["B"], rel=1e-9)
+    assert two["E"] == pytest.approx(8 * two["B"], rel=1e-9)
+    # the bump runs behind Figs 3.2-3.4 and 3.14-3.21, summarised with their W_k RMS
+    for name, cases in (("table_3_bump_half_car", 11), ("table_3_bump_quarter_car", 16)):
+        rows = list(csv.DictReader((tmp_path / "tables" / f"{name}.csv").open()))
+        assert len(rows) == cases, name
+        for r in rows:
+            wk = next(float(v) for k, v in r.items() if k.startswith("wk_rms_"))
+            peak = next(float(v) for k, v in r.items() if k.startswith("peak_"))
+            assert 0 < wk < peak, (name, r["case"])
 
 
 def test_the_report_renders_in_a_headless_browser(report, tmp_path):
@@ -163,3 +190,48 @@ def test_the_report_renders_in_a_headless_browser(report, tmp_path):
     grey = image[..., :3].mean(axis=2)
     assert grey.std() > 0.05  # text, tables and plots, not an empty page
     assert (grey < 0.5).mean() > 0.01  # enough dark ink: tables and curves
+
+
+def test_numbers_md_carries_every_gamma_and_table_of_the_report(report):
+    text = (report / "numbers.md").read_text()
+    from suspension import report as rep
+
+    assert text.startswith(rep.DOCS_BEGIN) and text.rstrip().endswith(rep.DOCS_END)
+    with (report / "gammas.csv").open() as fh:
+        for row in csv.DictReader(fh):
+            line = next(ln for ln in text.splitlines() if ln.startswith(f"| {row['case']} |"))
+            cells = [c.strip() for c in line.strip("|").split("|")]
+            assert float(cells[1]) == pytest.approx(float(row["thesis"]), abs=5e-5)
+            assert float(cells[2]) == pytest.approx(float(row["ours"]), abs=5e-5)
+            assert cells[4] == "yes"
+    for name in ("table_4_1", "table_4_2", "table_4_mc"):
+        assert f"(`tables/{name}.csv`)" in text
+    assert "quick (`--quick`) mode" in text
+
+
+def test_update_docs_replaces_only_the_generated_section(report, tmp_path):
+    from suspension import report as rep
+
+    doc = tmp_path / "reproduction.md"
+    doc.write_text(
+        f"# notes\n\nhand-written\n\n{rep.DOCS_BEGIN}\nold numbers\n{rep.DOCS_END}\n\ntail\n"
+    )
+    rep.update_docs(doc, (report / "numbers.md").read_text())
+    text = doc.read_text()
+    assert text.startswith("# notes\n\nhand-written\n\n") and text.endswith(
+        f"{rep.DOCS_END}\n\ntail\n"
+    )
+    assert "old numbers" not in text and "Corollary 4.2 (4.33), standard K_s" in text
+    rep.update_docs(doc, (report / "numbers.md").read_text())
+    assert doc.read_text() == text  # idempotent
+    bare = tmp_path / "bare.md"
+    bare.write_text("no markers here\n")
+    with pytest.raises(ValueError, match="no generated section"):
+        rep.update_docs(bare, "x")
+    # the command checks the file before spending minutes on the run
+    assert (
+        cli.main(
+            ["reproduce", "--chapter", "6", "--out", str(tmp_path), "--update-docs", str(bare)]
+        )
+        == 2
+    )

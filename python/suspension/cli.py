@@ -134,6 +134,12 @@ def cmd_reproduce(args) -> int:
     from .experiments import CHAPTERS, base, run_chapter
 
     base.VERBOSE = True
+    if args.update_docs:
+        try:
+            report.generated_section(Path(args.update_docs))
+        except (OSError, ValueError) as e:
+            print(f"suspension: error: --update-docs: {e}", file=sys.stderr)
+            return 2
 
     chapters = list(CHAPTERS) if args.chapter == "all" else [args.chapter]
     start = time.perf_counter()
@@ -155,6 +161,9 @@ def cmd_reproduce(args) -> int:
             thesis = "" if g.thesis is None else f"{g.thesis:.4f}"
             print(f"  {g.case:<52} thesis {thesis:>9}  ours {g.ours:9.4f}  {diff}")
     print(f"report: {index} (wall time {wall:.1f} s)")
+    if args.update_docs:
+        report.update_docs(Path(args.update_docs), (Path(args.out) / "numbers.md").read_text())
+        print(f"numbers section of {args.update_docs} regenerated")
     if args.screenshot:
         png = report.screenshot(index, Path(args.out) / "screenshot.png")
         print(f"screenshot: {png}")
@@ -199,6 +208,11 @@ def parser() -> argparse.ArgumentParser:
     rep.add_argument("--seed", type=int, default=2026, help="seed of every random road and path")
     rep.add_argument(
         "--screenshot", action="store_true", help="render the report in headless chromium"
+    )
+    rep.add_argument(
+        "--update-docs",
+        metavar="MARKDOWN",
+        help="replace the generated numbers section of this file (docs/reproduction.md)",
     )
     rep.set_defaults(func=cmd_reproduce)
     return p

@@ -5,6 +5,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+import numpy as np
+
 
 @dataclass
 class Gamma:
@@ -15,6 +17,7 @@ class Gamma:
     ours: float
     verified: bool
     hinf_norm: float | None = None
+    note: str = ""  # the interpretation behind a difference, if any
 
     @property
     def rel_diff(self) -> float | None:
@@ -85,14 +88,18 @@ def say(text: str) -> None:
         print(text, file=sys.stderr, flush=True)
 
 
-def gamma_of(case: str, thesis: float | None, design) -> Gamma:
-    """A Gamma row from a Design (the delay-free norm: the largest over vertices or modes)."""
-    norm = design.hinf_norm
+def gamma_of(
+    case: str, thesis: float | None, design, note: str = "", with_norm: bool = True
+) -> Gamma:
+    """A Gamma row from a Design (the delay-free norm: the largest over vertices or modes;
+    ``with_norm=False`` for a Markov jump design, whose loop frozen in a mode, an outage mode
+    being the passive car, is not bounded by the jump system's gamma)."""
+    norm = design.hinf_norm if with_norm else None
     if isinstance(norm, list | tuple):
         norm = max(norm) if norm else None
     ref = "" if thesis is None else f" (thesis {thesis:.4f})"
     say(f"  {case}: gamma {design.gamma:.4f}{ref}, solved in {design.solve_time:.1f} s")
-    return Gamma(case, thesis, float(design.gamma), bool(design.verified), norm)
+    return Gamma(case, thesis, float(design.gamma), bool(design.verified), norm, note)
 
 
 def response_panels(runs: dict, u_max: float | None = None) -> list[Panel]:
@@ -111,11 +118,13 @@ def response_panels(runs: dict, u_max: float | None = None) -> list[Panel]:
     return panels
 
 
-def monte_carlo(model, controller, road, duration, n, seed, faults=None, chunk=16, **kw) -> list:
+def monte_carlo(
+    model, controller, road, duration, n, seed, faults=None, chunk=16, record_every=1, **kw
+) -> list:
     """Per-run statistics of ``n`` runs on ``road`` re-seeded as run i: batch_seed(seed, i)
     (and ``faults`` likewise), in chunks so that traces stay small: a list of dicts with the
     plain RMS of every output and ``wk_body_acceleration``, the ISO 2631-1 W_k weighted RMS
-    of the (first) body acceleration."""
+    of the (first) body acceleration (from the trace stored every ``record_every`` steps)."""
     from dataclasses import replace
 
     from tqdm import tqdm
@@ -143,7 +152,7 @@ def monte_carlo(model, controller, road, duration, n, seed, faults=None, chunk=1
             n_runs=len(roads),
             faults=fl,
             seed_runs=False,
-            record_every=1,
+            record_every=record_every,
             **kw,
         )
         for r in runs:
@@ -151,6 +160,33 @@ def monte_carlo(model, controller, road, duration, n, seed, faults=None, chunk=1
             stats["wk_body_acceleration"] = weighted_rms(r.t, r.z1[:, 0])
             out.append(stats)
     return out
+
+
+def response_summary(
+    table_id: str, title: str, runs: dict, u_max: float | None = None, note: str = ""
+) -> Table:
+    """A table of the runs behind a figure ({label: SimulationResult}): peak and RMS of each
+    body acceleration, the ISO 2631-1 W_k weighted RMS of the vertical one (over the run's
+    duration), the largest constraint ratio |z2| (limit 1) and the peak applied force."""
+    from ..analysis import weighted_rms
+
+    first = next(iter(runs.values()))
+    z1 = first.names["z1"]
+    columns = ["case", *(f"peak_{n}" for n in z1), *(f"rms_{n}" for n in z1)]
+    columns += [f"wk_rms_{z1[0]}", "max_constraint_ratio", "peak_force_N", "constraints_met"]
+    rows = []
+    for label, r in runs.items():
+        peak, rms = r.peak(("z1",)), r.rms(("z1",))
+        row = {"case": label}
+        row.update({f"peak_{n}": peak[n] for n in z1})
+        row.update({f"rms_{n}": rms[n] for n in z1})
+        row[f"wk_rms_{z1[0]}"] = weighted_rms(r.t, r.z1[:, 0])
+        row["max_constraint_ratio"] = max(r.peak(("z2",)).values())
+        row["peak_force_N"] = float(np.max(np.abs(r.u_applied))) if r.u_applied.size else 0.0
+        row["constraints_met"] = r.constraints_ok(u_max)
+        rows.append(row)
+    text = "peak and RMS over the run; wk_rms: ISO 2631-1 W_k weighted (vertical)"
+    return Table(table_id, title, columns, rows, note=f"{text}; {note}" if note else text)
 
 
 def add_run(runs: dict, label: str, make, notes: list | None = None) -> None:

@@ -16,14 +16,34 @@ import time
 import numpy as np
 
 from .. import thesis as T
-from ..analysis import _closed_loop_delayed, iso2631_wk, lqr_baseline
+from ..analysis import (
+    _closed_loop_delayed,
+    delayed_loop_is_stable,
+    iso2631_wk,
+    lqr_baseline,
+)
 from ..controllers import Passive, StateFeedback
 from ..delays import Constant, Sinusoidal
 from ..models import HalfCar, QuarterCar
 from ..roads import Bump, RandomRoad, thesis_grade
 from ..sim import simulate
-from ..synthesis import delay_partitioned_state_feedback, output_feedback
-from .base import LQR_LABEL, ChapterResult, Figure, Panel, Series, Table, add_run, gamma_of
+from ..synthesis import (
+    analyze_delay_partitioned_state_feedback,
+    delay_partitioned_state_feedback,
+    output_feedback,
+)
+from .base import (
+    LQR_LABEL,
+    ChapterResult,
+    Figure,
+    Panel,
+    Series,
+    Table,
+    add_run,
+    gamma_of,
+    monte_carlo,
+    response_summary,
+)
 
 DELAY_3_2 = Sinusoidal(1, 4, 1, absolute=True)
 """Section 3.2.3: d(t) = 1 + 4 |sin t| ms, in [eta_m, eta_M] = [1, 5] ms."""
@@ -53,8 +73,24 @@ def _section_3_2(res: ChapterResult, quick: bool) -> None:
     gains = {}
     for m in (1,) if quick else (1, 2, 3, 4):
         d = delay_partitioned_state_feedback(HalfCar(), partitions=m, **dp)
-        res.gammas.append(gamma_of(f"Theorem 3.2, m = {m} (3.{36 + m})", T.GAMMA_3_2[f"m{m}"], d))
+        res.gammas.append(
+            gamma_of(
+                f"Theorem 3.2, m = {m} (3.{36 + m})",
+                T.GAMMA_3_2[f"m{m}"],
+                d,
+                "printed tyre rows k_s/F, as the thesis computed",
+            )
+        )
         gains[f"K_m{m} (ours)"] = d.K
+    printed = analyze_delay_partitioned_state_feedback(HalfCar(), T.K_3_37, **dp)
+    res.gammas.append(
+        gamma_of(
+            "Theorem 3.1 on the printed K_m1 (3.37)",
+            T.GAMMA_3_2["m1"],
+            printed,
+            "the exact analysis form (no S - 2P bound): lower than any synthesis optimum",
+        )
+    )
     if quick:
         res.notes.append(
             "Quick mode: Theorem 3.2 is solved for m = 1 only and the polytope figures use the "
@@ -68,7 +104,12 @@ def _section_3_2(res: ChapterResult, quick: bool) -> None:
                 HalfCar(), intervals={"m_uf": (40 - f, 40 + f), "m_ur": (45 - r, 45 + r)}, **dp
             )
             res.gammas.append(
-                gamma_of(f"Theorem 3.2, polytope +-{f} / +-{r} kg", T.GAMMA_3_2[key], d)
+                gamma_of(
+                    f"Theorem 3.2, polytope +-{f} / +-{r} kg",
+                    T.GAMMA_3_2[key],
+                    d,
+                    "one set of Y_j, M_j for all vertices (a restriction, about 0.03 %)",
+                )
             )
             polytope_gains[f] = d.K
     # Fig. 3.1: the ground velocities of the front and rear wheels
@@ -101,6 +142,7 @@ def _section_3_2(res: ChapterResult, quick: bool) -> None:
         res.notes,
     )
     _three_figures(res, runs, (2, 3, 4), "nominal half car, d(t) = 1 + 4|sin t| ms")
+    summary = {f"Figs 3.2-3.4, {label}": run for label, run in runs.items()}
     for (f, r), first in (((4, 4.5), 5), ((8, 9), 8)):
         runs = {}
         for sf in (1, -1):
@@ -116,6 +158,16 @@ def _section_3_2(res: ChapterResult, quick: bool) -> None:
                 tyre_rows="printed",
             )
         _three_figures(res, runs, (first, first + 1, first + 2), f"polytope +-{f} / +-{r} kg")
+        figs = f"Figs 3.{first}-3.{first + 2}"
+        summary.update({f"{figs}, {label}": run for label, run in runs.items()})
+    res.tables.append(
+        response_summary(
+            "table_3_bump_half_car",
+            "Section 3.2 bump responses (Figs 3.2-3.10): peaks, RMS and W_k",
+            summary,
+            2000.0,
+        )
+    )
 
 
 def _three_figures(res, runs, numbers, where) -> None:
@@ -201,16 +253,83 @@ def _fine_dt(ss, controller) -> float:
     return 2e-6
 
 
+def _monte_carlo_table(car, ss, columns, stable, exact, quick, seed) -> Table:
+    """Beside Tables 3.2-3.4: the spread (mean, 5-95 %) of the RMS over T = 100 s on 100
+    roads (quick: 8 of 10 s) under the 20 ms delay, and the exact expectation. Every loop
+    is linear (no force clipping) and the thesis's road at grade g is sqrt(G_q) times one
+    normal sequence per seed, so each output scales exactly with sqrt(G_q): a stiff loop
+    (controller I needs a 20 us step) is simulated on grade B only and scaled; the others
+    are simulated on every grade, which checks the scaling."""
+    n, duration = (8, 10.0) if quick else (100, 100.0)
+    keys = {"acc": "body_acceleration", "stroke": "stroke_ratio", "tyre": "tyre_load_ratio"}
+    scale = {"acc": 1.0, "stroke": OF["stroke_limit"], "tyre": 1.0}
+    rows = []
+    for label, c in columns.items():
+        if not stable[label]:
+            continue
+        dt = _fine_dt(ss, c)
+        simulated = {}
+        for g in "BCDE" if dt >= 1e-3 else "B":
+            road = RandomRoad(thesis_grade(g), SPEED_3_3, seed=seed, convention="thesis")
+            simulated[g] = monte_carlo(
+                car,
+                c,
+                road,
+                duration,
+                n,
+                seed,
+                dt=dt,
+                record_every=max(1, round(1e-3 / dt)),
+                delay=Constant(20),
+                stroke_limit=OF["stroke_limit"],
+            )
+        for g in "BCDE":
+            if g in simulated:
+                runs, k, how = simulated[g], 1.0, "simulated"
+            else:
+                runs, how = simulated["B"], "grade B scaled by sqrt(G_q / G_q,B)"
+                k = float(np.sqrt(thesis_grade(g) / thesis_grade("B")))
+            row = {"grade": g, "case": label, "runs": n, "T_s": duration, "how": how}
+            for key, name in keys.items():
+                v = k * scale[key] * np.array([r[name] for r in runs])
+                row[f"{key}_mean"] = float(np.mean(v))
+                row[f"{key}_p5"] = float(np.percentile(v, 5))
+                row[f"{key}_p95"] = float(np.percentile(v, 95))
+                row[f"{key}_exact"] = float(exact[g, label][key])
+            row["wk_mean"] = k * float(np.mean([r["wk_body_acceleration"] for r in runs]))
+            rows.append(row)
+    stats = [f"{key}_{s}" for key in keys for s in ("mean", "p5", "p95", "exact")]
+    return Table(
+        "table_3_mc",
+        "Tables 3.2-3.4 as Monte Carlo: RMS over random roads, 20 ms delay",
+        ["grade", "case", "runs", "T_s", *stats, "wk_mean", "how"],
+        rows,
+        note="acc (m/s^2), stroke (m), tyre (ratio): mean and 5-95 % band of the RMS over T, "
+        "beside the exact expectation of Tables 3.2-3.4; roads seeded batch_seed(seed, i)",
+    )
+
+
 def _section_3_3(res: ChapterResult, quick: bool, seed: int) -> None:
     car = QuarterCar()
     ss = car.state_space(OF["stroke_limit"])
     one = output_feedback(car, **OF)
-    res.gammas.append(gamma_of("Corollary 3.2 (3.77), controller I", T.GAMMA_3_77, one))
+    res.gammas.append(
+        gamma_of(
+            "Corollary 3.2 (3.77), controller I",
+            T.GAMMA_3_77,
+            one,
+            f"the infimum is not attained: S <= {one.settings.get('s_bound', 1e4):g} I "
+            "(scaled units) bounds it",
+        )
+    )
     rows, two = [], {}
     for ms, ref in T.TABLE_3_1.items():
         d = output_feedback(car, delay_bound=ms * 1e-3, **OF)
         two[ms] = d
-        res.gammas.append(gamma_of(f"Table 3.1, Theorem 3.4, d_bar = {ms} ms", ref, d))
+        note = "theta_R = 1, mu = 0 (not stated)"
+        if d.settings.get("margin", 0) > 1e-4:
+            note += f"; the steep end: strictness margin {d.settings['margin']:g} needed"
+        res.gammas.append(gamma_of(f"Table 3.1, Theorem 3.4, d_bar = {ms} ms", ref, d, note))
         rows.append(
             {
                 "d_bar_ms": ms,
@@ -287,6 +406,7 @@ def _section_3_3(res: ChapterResult, quick: bool, seed: int) -> None:
             limits=limits,
         )
 
+    summary = {}
     for k, ms in enumerate((1, 5, 10, 20)):
         runs = {"passive": simulate(car, Passive(), BUMP_3_3, 2.0, stroke_limit=OF["stroke_limit"])}
         add_run(
@@ -310,6 +430,7 @@ def _section_3_3(res: ChapterResult, quick: bool, seed: int) -> None:
                 stroke_limit=OF["stroke_limit"],
             )
         a, b = 14 + 2 * k, 15 + 2 * k
+        summary.update({f"Figs 3.{a}/3.{b} ({ms} ms), {lab}": r for lab, r in runs.items()})
         res.figures.append(
             Figure(
                 f"fig_3_{a}",
@@ -327,6 +448,14 @@ def _section_3_3(res: ChapterResult, quick: bool, seed: int) -> None:
                 ],
             )
         )
+    res.tables.append(
+        response_summary(
+            "table_3_bump_quarter_car",
+            "Section 3.3 bump responses (Figs 3.14-3.21): peaks, RMS and W_k",
+            summary,
+            OF["u_max"],
+        )
+    )
     # Fig. 3.22 and Tables 3.2-3.4: white-noise road at 25 km/h, grades B-E, d = 20 ms
     f = np.logspace(-1, np.log10(50), 500)
     c2 = controllers["controller II (20 ms)"]
@@ -346,10 +475,16 @@ def _section_3_3(res: ChapterResult, quick: bool, seed: int) -> None:
             [Panel("PSD ((m/s^2)^2/Hz)", psd, xlabel="frequency (Hz)", logx=True, logy=True)],
         )
     )
+    # the frequency response is the steady state only for a stable delayed loop
+    baselines = {"passive": Passive(), "LQR": lqr}
+    columns = {**controllers, **baselines}
+    stable = {lab: delayed_loop_is_stable(ss, c, 0.02) for lab, c in columns.items()}
+    unstable = [lab for lab, ok in stable.items() if not ok]
+    nan = dict.fromkeys(("acc", "wk", "stroke", "tyre"), float("nan"))
     exact = {
-        (g, lab): _rms_exact(ss, c, 0.02, thesis_grade(g))
+        (g, lab): _rms_exact(ss, c, 0.02, thesis_grade(g)) if stable[lab] else nan
         for g in "BCDE"
-        for lab, c in controllers.items()
+        for lab, c in columns.items()
     }
     for tid, key, ref_name, title in (
         ("table_3_2", "acc", "TABLE_3_2", "Table 3.2: RMS body acceleration (m/s^2)"),
@@ -365,10 +500,24 @@ def _section_3_3(res: ChapterResult, quick: bool, seed: int) -> None:
                 row.update(
                     {f"{s}_thesis": tv, f"{s}_ours": ours, f"{s}_rel_diff": (ours - tv) / tv}
                 )
-                if key == "acc":
+            for lab in baselines:
+                row[f"{lab}_ours"] = float(exact[g, lab][key])
+            if key == "acc":
+                for s, lab in (("I", "controller I"), ("II", "controller II (20 ms)")):
                     row[f"{s}_wk"] = float(exact[g, lab]["wk"])
+                for lab in baselines:
+                    row[f"{lab}_wk"] = float(exact[g, lab]["wk"])
             rows.append(row)
-        wk = ["I_wk", "II_wk"] if key == "acc" else []
+        wk = ["I_wk", "II_wk", "passive_wk", "LQR_wk"] if key == "acc" else []
+        note = (
+            "expected RMS from the exact delayed frequency response (d = 20 ms) for the "
+            "thesis's white-noise road at 25 km/h; our controllers I and II, the passive car "
+            "and the LQR baseline (not in the thesis)"
+        )
+        if key == "acc":
+            note += "; _wk: ISO 2631-1 W_k weighted"
+        if unstable:
+            note += "; unstable under the 20 ms delay (no steady state): " + ", ".join(unstable)
         res.tables.append(
             Table(
                 tid,
@@ -382,14 +531,15 @@ def _section_3_3(res: ChapterResult, quick: bool, seed: int) -> None:
                     "II_thesis",
                     "II_ours",
                     "II_rel_diff",
+                    "passive_ours",
+                    "LQR_ours",
                     *wk,
                 ],
                 rows,
-                note="expected RMS from the exact delayed frequency response (d = 20 ms) "
-                "for the thesis's white-noise road at 25 km/h; our controllers I and II"
-                + ("; _wk: ISO 2631-1 W_k weighted" if key == "acc" else ""),
+                note=note,
             )
         )
+    res.tables.append(_monte_carlo_table(car, ss, columns, stable, exact, quick, seed))
     # Figs 3.23-3.26: random responses, one road per grade
     duration = 5.0 if quick else 10.0
     traces = {}

@@ -16,7 +16,12 @@ from ..faults import MarkovFaults
 from ..models import QuarterCar
 from ..roads import Bump, RandomRoad, thesis_grade
 from ..sim import simulate
-from ..synthesis import fault_tolerant_state_feedback, state_feedback
+from ..synthesis import (
+    analyze_fault_tolerant_state_feedback,
+    analyze_state_feedback,
+    fault_tolerant_state_feedback,
+    state_feedback,
+)
 from .base import (
     ChapterResult,
     Figure,
@@ -26,9 +31,11 @@ from .base import (
     gamma_of,
     monte_carlo,
     response_panels,
+    response_summary,
 )
 
 LIMITS = dict(u_max=1500.0, stroke_limit=0.08)
+JUMP = dict(with_norm=False)  # no single delay-free norm for a Markov jump design
 """Section 4.4: u_max = 1500 N, z_max = 0.08 m."""
 BUMP = Bump(0.06, 5.0, 30.0)
 """Section 4.4's bump: 6 cm high, 5 m long, at 30 km/h."""
@@ -65,14 +72,20 @@ def run(quick: bool = False, seed: int = 2026) -> ChapterResult:
     outage = fault_tolerant_state_feedback(
         car, generator=T.GENERATOR_4_4, modes=T.MODES_4_38, **LIMITS
     )
+    markov = dict(generator=T.GENERATOR_4_4, **LIMITS)
+    printed = [
+        analyze_state_feedback(car, T.K_4_33, **LIMITS),
+        analyze_fault_tolerant_state_feedback(car, T.K_4_35, modes=T.MODES_4_35, **markov),
+        analyze_fault_tolerant_state_feedback(car, T.K_4_38, modes=T.MODES_4_38, **markov),
+    ]
     res.gammas += [
         gamma_of("Corollary 4.2 (4.33), standard K_s", T.GAMMA_4_33, standard),
-        gamma_of("Theorem 4.2 (4.35)-(4.37), faulty modes I-III", T.GAMMA_4_35, faulty),
-        gamma_of("Theorem 4.2 (4.38)-(4.40), normal/partial/outage", T.GAMMA_4_38, outage),
+        gamma_of("Theorem 4.2 (4.35)-(4.37), faulty modes I-III", T.GAMMA_4_35, faulty, **JUMP),
+        gamma_of("Theorem 4.2 (4.38)-(4.40), normal/partial/outage", T.GAMMA_4_38, outage, **JUMP),
+        gamma_of("Corollary 4.1 on the printed K_s (4.33)", T.GAMMA_4_33, printed[0]),
+        gamma_of("Theorem 4.1 on the printed (4.35)-(4.37)", T.GAMMA_4_35, printed[1], **JUMP),
+        gamma_of("Theorem 4.1 on the printed (4.38)-(4.40)", T.GAMMA_4_38, printed[2], **JUMP),
     ]
-    # the Markov designs' delay-free norm per frozen mode is not bounded by the jump system's
-    # gamma (an outage mode frozen is the passive car): no single norm to report
-    res.gammas[1].hinf_norm = res.gammas[2].hinf_norm = None
 
     # Tables 4.1 and 4.2: sweeps of the generator scale and of faulty model II's lower bound
     rows = []
@@ -80,7 +93,7 @@ def run(quick: bool = False, seed: int = 2026) -> ChapterResult:
         d = fault_tolerant_state_feedback(
             car, generator=k * T.GENERATOR_4_4, modes=T.MODES_4_38, **LIMITS
         )
-        res.gammas.append(gamma_of(f"Table 4.1, {k} Xi", ref, d))
+        res.gammas.append(gamma_of(f"Table 4.1, {k} Xi", ref, d, **JUMP))
         rows.append(_gamma_row({"generator": f"{k} Xi"}, ref, d))
     res.tables.append(
         Table("table_4_1", "Table 4.1: gamma_min for scaled transition rates", _COLUMNS_T, rows)
@@ -90,7 +103,7 @@ def run(quick: bool = False, seed: int = 2026) -> ChapterResult:
         d = fault_tolerant_state_feedback(
             car, generator=T.GENERATOR_4_4, modes=((1, 1), (lo, 1), (0, 0)), **LIMITS
         )
-        res.gammas.append(gamma_of(f"Table 4.2, lower bound {lo}", ref, d))
+        res.gammas.append(gamma_of(f"Table 4.2, lower bound {lo}", ref, d, **JUMP))
         rows.append(_gamma_row({"faulty model II lower bound": lo}, ref, d))
     res.tables.append(
         Table(
@@ -107,6 +120,7 @@ def run(quick: bool = False, seed: int = 2026) -> ChapterResult:
     ks = StateFeedback(standard.K)
     lqr = StateFeedback(lqr_baseline(car.state_space(LIMITS["stroke_limit"]), LIMITS["u_max"]))
     runs = _bump_runs({"passive": passive, "standard K_s": ks, "LQR baseline": lqr}, duration)
+    summary = {f"Fig. 4.1, {label}": run for label, run in runs.items()}
     res.figures.append(
         Figure(
             "fig_4_1",
@@ -142,6 +156,7 @@ def run(quick: bool = False, seed: int = 2026) -> ChapterResult:
                 response_panels(runs, u_max),
             )
         )
+        summary.update({f"Fig. 4.{number}, {label}": run for label, run in runs.items()})
     chain_b = MarkovFaults(
         T.GENERATOR_4_4, T.MODES_4_38, initial_mode=0, seed=seed, effectiveness="uniform"
     )
@@ -159,6 +174,15 @@ def run(quick: bool = False, seed: int = 2026) -> ChapterResult:
         )
     )
 
+    summary.update({f"Fig. 4.7, {label}": run for label, run in runs.items()})
+    res.tables.append(
+        response_summary(
+            "table_4_bump",
+            "Bump responses (Figs 4.1, 4.3-4.7): peaks, RMS and W_k",
+            summary,
+            u_max,
+        )
+    )
     res.tables.append(_monte_carlo(standard, faulty, lqr, quick, seed))
     res.notes.append(
         "Tables 4.1 and 4.2 and the designs come from the library's own LMI solves "

@@ -18,7 +18,7 @@ from ..models import QuarterCar
 from ..models import Sinusoid as MassSchedule
 from ..roads import Bump, RandomRoad, SineSum, thesis_grade
 from ..sim import simulate
-from ..synthesis import fuzzy_state_feedback
+from ..synthesis import analyze_fuzzy_state_feedback, fuzzy_state_feedback
 from .base import (
     LQR_LABEL,
     ChapterResult,
@@ -29,6 +29,7 @@ from .base import (
     add_run,
     gamma_of,
     monte_carlo,
+    response_summary,
 )
 
 Z_MAX = 0.1
@@ -71,16 +72,42 @@ def run(quick: bool = False, seed: int = 2026) -> ChapterResult:
     reliable_08 = fuzzy_state_feedback(
         QuarterCar(), T.RANGES_5_5, fault=FAULT, fault_ratio=0.8, margin=1e-5, **kw
     )
+    printed = {
+        "5.29": analyze_fuzzy_state_feedback(QuarterCar(), T.K_5_29, T.RANGES_5_5, **kw),
+        0.667: analyze_fuzzy_state_feedback(
+            QuarterCar(), T.K_5_32, T.RANGES_5_5, fault=FAULT, **kw
+        ),
+        0.8: analyze_fuzzy_state_feedback(
+            QuarterCar(), T.K_5_32, T.RANGES_5_5, fault=FAULT, fault_ratio=0.8, **kw
+        ),
+    }
     res.gammas += [
         gamma_of("Corollary 5.2 (5.29), fuzzy", T.GAMMA_5_29, fuzzy),
         gamma_of(
-            "Theorem 5.2, m_a in [0.1, 0.5], J_a = 0.667 (its definition)", T.GAMMA_5_32, reliable
+            "Theorem 5.2, m_a in [0.1, 0.5], J_a = 0.667 (its definition)",
+            T.GAMMA_5_32,
+            reliable,
+            "the case study prints J_a = 0.2 against its own definition (docs/reproduction.md)",
         ),
         gamma_of(
             "Theorem 5.2, J_a = 0.8 (the reading the printed value matches)",
             T.GAMMA_5_32,
             reliable_08,
+            "strictness margin 1e-5: the optimum lies on the boundary",
         ),
+        gamma_of(
+            "Corollary 5.1 on the printed (5.29)",
+            T.GAMMA_5_29,
+            printed["5.29"],
+            "the exact analysis form (no R - 2P bound)",
+        ),
+        gamma_of(
+            "Theorem 5.1 on the printed (5.32), J_a = 0.667",
+            T.GAMMA_5_32,
+            printed[0.667],
+            "the printed gains do not certify the printed gamma at this reading",
+        ),
+        gamma_of("Theorem 5.1 on the printed (5.32), J_a = 0.8", T.GAMMA_5_32, printed[0.8]),
     ]
     res.notes.append(
         "Section 5.5 states J_a = 0.2 for m_a in [0.1, 0.5], whose definition gives 0.667; the "
@@ -99,6 +126,7 @@ def run(quick: bool = False, seed: int = 2026) -> ChapterResult:
     # the LQR baseline on the nominal masses (973 kg, 114 kg), |u| weighted against 1500 N
     lqr = StateFeedback(lqr_baseline(QuarterCar().state_space(Z_MAX), 1500.0))
     sim = dict(stroke_limit=Z_MAX, delay=DELAY)
+    summary = {}
     for road, (fa, fb), duration in ((sine, (2, 3), 5.0), (bump, (4, 5), 3.0)):
         runs = {"passive": simulate(car, Passive(), road, duration, stroke_limit=Z_MAX)}
         runs["fuzzy K_si (5.29)"] = simulate(
@@ -114,6 +142,7 @@ def run(quick: bool = False, seed: int = 2026) -> ChapterResult:
         name = "sine road (5.30)" if road is sine else "bump (5.31)"
         res.figures.append(Figure(f"fig_5_{fa}", f"Fig. 5.{fa}: {name}, passive and fuzzy", motion))
         res.figures.append(Figure(f"fig_5_{fb}", f"Fig. 5.{fb}: {name}, constraint ratios", constr))
+        summary.update({f"Figs 5.{fa}/5.{fb}, {lab}": r for lab, r in runs.items()})
     for road, (fa, fb), duration in ((sine, (6, 7), 5.0), (bump, (8, 9), 3.0)):
         runs = {"passive": simulate(car, Passive(), road, duration, stroke_limit=Z_MAX)}
         for label, ctrl in {**controllers, LQR_LABEL: lqr}.items():
@@ -131,6 +160,15 @@ def run(quick: bool = False, seed: int = 2026) -> ChapterResult:
         res.figures.append(
             Figure(f"fig_5_{fb}", f"Fig. 5.{fb}: {name} with delay and fault, constraints", constr)
         )
+        summary.update({f"Figs 5.{fa}/5.{fb}, {lab}": r for lab, r in runs.items()})
+    res.tables.append(
+        response_summary(
+            "table_5_responses",
+            "Sine-road and bump responses (Figs 5.2-5.9): peaks, RMS and W_k",
+            summary,
+            1500.0,
+        )
+    )
     res.tables += _rms_tables(car, controllers, lqr, fault, quick, seed)
     res.seconds = time.perf_counter() - start
     return res

@@ -15,7 +15,16 @@ from ..models import HalfCar
 from ..roads import Bump
 from ..sim import simulate
 from ..synthesis import analyze_sliding_mode_design, sliding_mode_design
-from .base import LQR_LABEL, ChapterResult, Figure, Panel, Series, add_run, gamma_of
+from .base import (
+    LQR_LABEL,
+    ChapterResult,
+    Figure,
+    Panel,
+    Series,
+    add_run,
+    gamma_of,
+    response_summary,
+)
 
 Z_MAX = 0.1
 BUMP = Bump(0.1, 2.5, 20.0)
@@ -50,9 +59,19 @@ def run(quick: bool = False, seed: int = 2026) -> ChapterResult:
     printed = analyze_sliding_mode_design(HalfCar(), T.K_6_4, T.RANGES_6_4, tyre_rows="printed")
     physical = sliding_mode_design(HalfCar(), T.RANGES_6_4)
     res.gammas += [
-        gamma_of("Theorem 6.1 (printed tyre rows k_s/F)", T.GAMMA_6_4, design),
+        gamma_of(
+            "Theorem 6.1 (printed tyre rows k_s/F)",
+            T.GAMMA_6_4,
+            design,
+            "no force constraint: the infimum is approached with unbounded gains",
+        ),
         gamma_of("Theorem 6.1 analysis of the printed K_1..K_8", T.GAMMA_6_4, printed),
-        gamma_of("Theorem 6.1 (physical tyre rows k_t/F)", T.GAMMA_6_4, physical),
+        gamma_of(
+            "Theorem 6.1 (physical tyre rows k_t/F)",
+            T.GAMMA_6_4,
+            physical,
+            "a different problem: the thesis computed with the printed rows k_s/F of (2.17)",
+        ),
     ]
     res.notes.append(
         "The simulations use the thesis's printed gains K_1..K_8 (our synthesis reaches its "
@@ -64,6 +83,7 @@ def run(quick: bool = False, seed: int = 2026) -> ChapterResult:
     )
     ctrl = SlidingMode(T.K_6_4, T.RANGES_6_4, -T.SURFACE_6_18, 0.5, 0.1)
     duration = 3.0
+    summary = {}
     for masses, first in SETTINGS.values():
         car = HalfCar(**masses)
         common = dict(stroke_limit=Z_MAX, actuator_nonlinearity=T.NONLINEARITY_6_4)
@@ -81,6 +101,7 @@ def run(quick: bool = False, seed: int = 2026) -> ChapterResult:
         )
         sm = runs["sliding mode"]
         where = ", ".join(f"{k} = {v:g} kg" for k, v in masses.items())
+        summary.update({f"{where}, {label}": run for label, run in runs.items()})
         z2 = _panels(runs, "z2", None, limits=(1.0,))
         figs = [
             ("heave and pitch accelerations", _panels(runs, "z1", None, " (m/s^2)")),
@@ -102,5 +123,13 @@ def run(quick: bool = False, seed: int = 2026) -> ChapterResult:
         for k, (title, panels) in enumerate(figs):
             n = first + k
             res.figures.append(Figure(f"fig_6_{n}", f"Fig. 6.{n}: {title} ({where})", panels))
+    res.tables.append(
+        response_summary(
+            "table_6_bump",
+            "Bump responses (Figs 6.4-6.15): peaks, RMS and W_k",
+            summary,
+            note="no force limit in Theorem 6.1: constraints_met checks |z2| <= 1 only",
+        )
+    )
     res.seconds = time.perf_counter() - start
     return res
