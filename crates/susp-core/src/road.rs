@@ -169,6 +169,7 @@ struct NoiseTrack {
     rng: Xoshiro256PlusPlus,
     sigma: f64,
     ts: f64,
+    inv_ts: f64,
     /// Ring size - 1 (a power of two minus one, so an index wraps with a mask).
     mask: usize,
     /// (Z_i, v_i) for the last `mask + 1` indices.
@@ -182,6 +183,7 @@ impl NoiseTrack {
             rng: Xoshiro256PlusPlus::seed_from_u64(seed),
             sigma,
             ts,
+            inv_ts: 1.0 / ts,
             mask: capacity.next_power_of_two() - 1,
             ring: vec![(0.0, 0.0); capacity.next_power_of_two()],
             newest: -1,
@@ -209,7 +211,7 @@ impl NoiseTrack {
         if s <= 0.0 {
             return 0.0;
         }
-        let i = (s / self.ts).floor() as i64;
+        let i = (s * self.inv_ts) as i64; // s > 0: truncation is the floor
         let (z, v) = self.sample(i);
         z + (s - i as f64 * self.ts) * v
     }
@@ -225,10 +227,12 @@ struct SineTrack {
 #[derive(Debug, Clone)]
 enum Source {
     Flat,
+    /// The bump (3.41) with its passage time L/V and angular frequency 2 pi V/L, computed
+    /// once (a division per stage here cost more than the rest of the step).
     Bump {
         height: f64,
-        length: f64,
-        speed: f64,
+        passage: f64,
+        omega: f64,
     },
     SineSum(Vec<(f64, f64)>),
     Noise(Vec<NoiseTrack>),
@@ -304,8 +308,8 @@ impl RoadState {
                 speed,
             } => Source::Bump {
                 height: *height,
-                length: *length,
-                speed: *speed,
+                passage: length / speed,
+                omega: 2.0 * PI * speed / length,
             },
             RoadProfile::SineSum { components, .. } => Source::SineSum(components.clone()),
             RoadProfile::WhiteNoise {
@@ -388,49 +392,24 @@ impl RoadState {
     /// over the step, so the integrated displacement is exact at the step ends.
     pub fn prepare_step(&mut self, t: f64, h: f64) {
         let wheels = self.lags.len();
+        let inv_h = 1.0 / h;
         for (w, &(lag, track)) in self.lags.iter().enumerate() {
             let s0 = t - lag;
             let times = [s0, s0 + 0.5 * h, s0 + h];
-            let mut z = [0.0; 3];
-            let mut v = [0.0; 3];
-            match &mut self.source {
-                Source::Flat => {}
+            // one function per source, kept out of line: inlined into one match, the compiler
+            // hoisted the sines' speed * s above the branch, and on the other sources' bytes
+            // that product hit subnormal operands (a microcode assist costing half the step)
+            let (z, v) = match &mut self.source {
+                Source::Flat => ([0.0; 3], [0.0; 3]),
                 Source::Bump {
                     height,
-                    length,
-                    speed,
-                } => {
-                    for i in 0..3 {
-                        (z[i], v[i]) = bump(*height, *length, *speed, times[i]);
-                    }
-                }
-                Source::SineSum(components) => {
-                    for i in 0..3 {
-                        for (a, om) in components.iter() {
-                            let (sin, cos) = (om * times[i]).sin_cos();
-                            z[i] += a * sin;
-                            v[i] += a * om * cos;
-                        }
-                    }
-                }
-                Source::Noise(tracks) => {
-                    let tr = &mut tracks[track];
-                    for i in 0..3 {
-                        z[i] = tr.displacement(times[i]);
-                    }
-                    v = [(z[2] - z[0]) / h; 3];
-                }
-                Source::Sines { speed, tracks } => {
-                    for i in 0..3 {
-                        let x = *speed * times[i];
-                        for (a, k, phi) in tracks[track].components.iter() {
-                            let (sin, cos) = (k * x + phi).sin_cos();
-                            z[i] += a * cos;
-                            v[i] -= a * k * *speed * sin;
-                        }
-                    }
-                }
-            }
+                    passage,
+                    omega,
+                } => bump_stages(*height, *passage, *omega, &times),
+                Source::SineSum(components) => sine_sum_stages(components, &times),
+                Source::Noise(tracks) => noise_stages(&mut tracks[track], &times, inv_h),
+                Source::Sines { speed, tracks } => sines_stages(*speed, &tracks[track], &times),
+            };
             for stage in 0..3 {
                 self.displacement[stage * wheels + w] = z[stage];
                 self.velocity[stage * wheels + w] = v[stage];
@@ -451,13 +430,59 @@ impl RoadState {
     }
 }
 
-/// Displacement and velocity of the bump (3.41) at time s after the wheel reaches it.
-fn bump(height: f64, length: f64, speed: f64, s: f64) -> (f64, f64) {
-    let passage = length / speed;
+#[inline(never)]
+fn bump_stages(height: f64, passage: f64, omega: f64, times: &[f64; 3]) -> ([f64; 3], [f64; 3]) {
+    let (mut z, mut v) = ([0.0; 3], [0.0; 3]);
+    for i in 0..3 {
+        (z[i], v[i]) = bump(height, passage, omega, times[i]);
+    }
+    (z, v)
+}
+
+#[inline(never)]
+fn sine_sum_stages(components: &[(f64, f64)], times: &[f64; 3]) -> ([f64; 3], [f64; 3]) {
+    let (mut z, mut v) = ([0.0; 3], [0.0; 3]);
+    for i in 0..3 {
+        for (a, om) in components {
+            let (sin, cos) = (om * times[i]).sin_cos();
+            z[i] += a * sin;
+            v[i] += a * om * cos;
+        }
+    }
+    (z, v)
+}
+
+/// White noise: the displacement at the stage times and the mean velocity over the step.
+#[inline(never)]
+fn noise_stages(track: &mut NoiseTrack, times: &[f64; 3], inv_h: f64) -> ([f64; 3], [f64; 3]) {
+    let z = [
+        track.displacement(times[0]),
+        track.displacement(times[1]),
+        track.displacement(times[2]),
+    ];
+    (z, [(z[2] - z[0]) * inv_h; 3])
+}
+
+#[inline(never)]
+fn sines_stages(speed: f64, track: &SineTrack, times: &[f64; 3]) -> ([f64; 3], [f64; 3]) {
+    let (mut z, mut v) = ([0.0; 3], [0.0; 3]);
+    for i in 0..3 {
+        let x = speed * times[i];
+        for (a, k, phi) in &track.components {
+            let (sin, cos) = (k * x + phi).sin_cos();
+            z[i] += a * cos;
+            v[i] -= a * k * speed * sin;
+        }
+    }
+    (z, v)
+}
+
+/// Displacement and velocity of the bump (3.41) at time s after the wheel reaches it
+/// (passage L/V, omega = 2 pi V/L).
+fn bump(height: f64, passage: f64, omega: f64, s: f64) -> (f64, f64) {
     if !(0.0..=passage).contains(&s) {
         return (0.0, 0.0);
     }
-    let omega = 2.0 * PI * speed / length;
     let (sin, cos) = (omega * s).sin_cos();
     (0.5 * height * (1.0 - cos), 0.5 * height * omega * sin)
 }
