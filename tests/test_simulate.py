@@ -325,3 +325,43 @@ def test_an_unstable_loop_raises_simulation_error_naming_time_and_state():
     assert 0 < err.time <= 5.0
     assert err.state_name in s.QuarterCar().state_names
     assert isinstance(err, RuntimeError)
+
+
+@pytest.mark.parametrize("controller", ["passive", "state_feedback"])
+def test_exact_discretisation_matches_solve_ivp_to_second_order(controller):
+    """method='exact': the matrix exponential of the plant, the force and the bump held
+    linearly over each step; against solve_ivp, the error falls fourfold per halved step."""
+    car, bump, duration = s.QuarterCar(), roads.Bump(0.06, 5, 30), 3.0
+    K = np.zeros((1, 4)) if controller == "passive" else K_S
+    ctrl = s.Passive() if controller == "passive" else s.StateFeedback(K)
+    ss = car.state_space()
+    errors = []
+    for dt in (2e-3, 1e-3, 5e-4):
+        res = s.simulate(car, ctrl, bump, duration, dt, method="exact")
+        _, x_ref, _ = scipy_reference(
+            ss, K, lambda t: np.array([bump_velocity(bump, t)]), duration, dt, [bump.passage_time]
+        )
+        errors.append(np.max(np.abs(res.x - x_ref)) / np.max(np.abs(x_ref)))
+    assert errors[1] < 1e-4
+    for a, b in zip(errors, errors[1:]):
+        assert 3.0 < a / b < 5.0, errors
+
+
+def test_exact_discretisation_on_the_random_road_with_delay_agrees_with_rk4():
+    """The Chapter 4 Monte Carlo setting (white noise held per 1 ms sample, 5 ms delay, u = K x):
+    exact at 1 ms against RK4 at 0.25 ms on the same road, RMS within 0.1 %."""
+    car = s.QuarterCar()
+    road = roads.RandomRoad(64e-6, 36, seed=4)
+    common = dict(delay=delays.Constant(5), record_every=0)
+    rk4 = s.simulate(car, s.StateFeedback(K_S), road, 20.0, 1e-3, substeps=4, **common)
+    exact = s.simulate(car, s.StateFeedback(K_S), road, 20.0, 1e-3, method="exact", **common)
+    for name, v in rk4.rms().items():
+        assert exact.rms()[name] == pytest.approx(v, rel=1e-3), name
+
+
+def test_exact_discretisation_names_what_it_cannot_do():
+    varying = s.QuarterCar(m_s=s.Sinusoid(973, 100))
+    with pytest.raises(s.SettingsError, match="method"):
+        s.simulate(varying, None, roads.Bump(0.06, 5, 30), 1.0, method="exact")
+    with pytest.raises(s.SettingsError, match="method: expected one of"):
+        s.simulate(s.QuarterCar(), None, None, 1.0, method="euler")

@@ -120,7 +120,12 @@ def _sliding_traces(out: dict, controller) -> dict:
     return {"s": out["x"] @ controller.G.T - xc[:, :n_u], "delta_hat": xc[:, n_u].copy()}
 
 
-def _settings(duration, dt, substeps, record_every, x0, divergence_limit) -> dict:
+METHODS = ("rk4", "exact")
+
+
+def _settings(duration, dt, substeps, record_every, x0, divergence_limit, method="rk4") -> dict:
+    if method not in METHODS:
+        raise SettingsError(f"method: expected one of {METHODS}, got {method!r}")
     duration = _number(duration, "duration", SettingsError)
     dt = _number(dt, "dt", SettingsError)
     for name, v in (("substeps", substeps), ("record_every", record_every)):
@@ -133,6 +138,7 @@ def _settings(duration, dt, substeps, record_every, x0, divergence_limit) -> dic
         "record_every": int(record_every),
         "x0": None if x0 is None else _float_array(x0, "x0", SettingsError),
         "divergence_limit": _number(divergence_limit, "divergence_limit", SettingsError),
+        "method": method,
     }
 
 
@@ -148,6 +154,7 @@ def _run_spec(model, controller, road, duration, dt, delay, options) -> dict:
         options["record_every"],
         options["x0"],
         options["divergence_limit"],
+        options.get("method", "rk4"),
     )
     faults = options.get("faults")
     if faults is not None and not hasattr(faults, "_spec"):
@@ -210,6 +217,7 @@ def simulate(
     faults=None,
     actuator_nonlinearity=None,
     progress: bool | Callable[[int, int], None] = False,
+    method: str = "rk4",
 ) -> SimulationResult:
     """Simulates ``model`` under ``controller`` (passive when None) on ``road`` for ``duration``
     s with output step ``dt`` s and actuator ``delay`` (None, a number of ms, or a profile from
@@ -221,8 +229,16 @@ def simulate(
     ``faults`` (a :class:`MarkovFaults`) scales the applied force by m_a(t);
     ``actuator_nonlinearity`` (a matrix Gamma, inputs x states) adds g(x) = Gamma x to it
     (Chapter 6's g(x) = [0.5 x1, 0.5 x2]).
+
+    ``method="rk4"`` (default) integrates the continuous closed loop with classical
+    Runge-Kutta; ``method="exact"`` advances a time-invariant plant under a linear law
+    (passive, state or mode feedback; constant masses, no actuator nonlinearity) by its exact
+    discretisation (matrix exponential computed once), with the applied force and the road held
+    linearly over each step: exact for a piecewise-constant white-noise road, second order in
+    the step for the force of a continuous law.
     """
     options = dict(
+        method=method,
         substeps=substeps,
         record_every=record_every,
         x0=x0,
@@ -277,6 +293,7 @@ def simulate_batch(
     divergence_limit: float = 1e6,
     faults=None,
     actuator_nonlinearity=None,
+    method: str = "rk4",
 ) -> list[SimulationResult]:
     """Runs independent simulations in parallel (rayon, GIL released).
 
@@ -286,7 +303,7 @@ def simulate_batch(
     runs differ and
     results do not depend on ``threads`` (all cores when None). Statistics only by default
     (``record_every=0``). ``errors="return"`` puts the exception of a failed run in its place
-    instead of raising the first one.
+    instead of raising the first one. ``method`` as in :func:`simulate`.
     """
     lists = {
         k: v
@@ -320,6 +337,7 @@ def simulate_batch(
     delays = _per_run(delay, n_runs, "delay")
     fault_list = _per_run(faults, n_runs, "faults")
     options = dict(
+        method=method,
         substeps=substeps,
         record_every=record_every,
         x0=x0,

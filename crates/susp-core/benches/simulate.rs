@@ -1,5 +1,6 @@
-//! Steps per second of the native closed loop: 10 s at 1 kHz on a white-noise road with the
-//! time-varying delay 1 + 4|sin t| ms, for the quarter, half and full car.
+//! Steps per second of the native closed loop: 10 s at 1 kHz on a white-noise road with and
+//! without the time-varying delay 1 + 4|sin t| ms, for the quarter, half and full car, by RK4
+//! and by the exact discretisation.
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use nalgebra::DMatrix;
@@ -7,9 +8,9 @@ use susp_core::control::Controller;
 use susp_core::delay::DelayProfile;
 use susp_core::model::{ConstraintLimits, FullCar, HalfCar, QuarterCar, Vehicle};
 use susp_core::road::{NoiseScaling, RoadProfile};
-use susp_core::sim::{run, PlantSpec, RunSpec, Settings};
+use susp_core::sim::{run, Method, PlantSpec, RunSpec, Settings};
 
-fn spec(vehicle: Vehicle, delayed: bool) -> RunSpec {
+fn spec(vehicle: Vehicle, delayed: bool, method: Method) -> RunSpec {
     let dims = vehicle.dims();
     RunSpec {
         plant: PlantSpec::new(vehicle, ConstraintLimits::default()),
@@ -38,27 +39,33 @@ fn spec(vehicle: Vehicle, delayed: bool) -> RunSpec {
         settings: Settings {
             duration: 10.0,
             record_every: 0,
+            method,
             ..Settings::default()
         },
     }
 }
 
 fn bench(c: &mut Criterion) {
-    let mut group = c.benchmark_group("rk4_10s_1kHz");
-    group.throughput(Throughput::Elements(10_000));
-    group.sample_size(20);
-    for (name, vehicle) in [
-        ("quarter", Vehicle::Quarter(QuarterCar::default())),
-        ("half", Vehicle::Half(HalfCar::default())),
-        ("full", Vehicle::Full(FullCar::default())),
+    for (group_name, method) in [
+        ("rk4_10s_1kHz", Method::Rk4),
+        ("exact_10s_1kHz", Method::Exact),
     ] {
-        for delayed in [false, true] {
-            let s = spec(vehicle, delayed);
-            let label = format!("{name}/{}", if delayed { "delay" } else { "no_delay" });
-            group.bench_function(label, |b| b.iter(|| run(&s).expect("runs")));
+        let mut group = c.benchmark_group(group_name);
+        group.throughput(Throughput::Elements(10_000));
+        group.sample_size(20);
+        for (name, vehicle) in [
+            ("quarter", Vehicle::Quarter(QuarterCar::default())),
+            ("half", Vehicle::Half(HalfCar::default())),
+            ("full", Vehicle::Full(FullCar::default())),
+        ] {
+            for delayed in [false, true] {
+                let s = spec(vehicle, delayed, method);
+                let label = format!("{name}/{}", if delayed { "delay" } else { "no_delay" });
+                group.bench_function(label, |b| b.iter(|| run(&s).expect("runs")));
+            }
         }
+        group.finish();
     }
-    group.finish();
 }
 
 criterion_group!(benches, bench);

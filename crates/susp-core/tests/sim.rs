@@ -7,7 +7,7 @@ use susp_core::delay::DelayProfile;
 use susp_core::model::{ConstraintLimits, HalfCar, QuarterCar, Vehicle};
 use susp_core::road::{NoiseScaling, RoadProfile};
 use susp_core::schedule::Schedule;
-use susp_core::sim::{run, run_batch, PlantSpec, RunSpec, Settings};
+use susp_core::sim::{run, run_batch, Method, PlantSpec, RunSpec, Settings};
 use susp_core::Error;
 
 /// The Chapter 4 state-feedback gain K_s of (4.33).
@@ -221,4 +221,90 @@ fn time_varying_masses_change_the_plant() {
         phase: 0.0,
     };
     assert!(run(&spec).unwrap_err().to_string().starts_with("m_s:"));
+}
+
+fn exact(mut spec: RunSpec) -> RunSpec {
+    spec.settings.method = Method::Exact;
+    spec
+}
+
+#[test]
+fn exact_discretisation_converges_at_second_order_with_and_without_delay() {
+    // the force and the bump are held linearly over a step: second order in dt, for the
+    // passive car, for u = K x without delay (the implicit end force) and with 5 ms
+    for (controller, delay) in [
+        (Controller::passive(), DelayProfile::None),
+        (Controller::state_feedback(k_s(), None), DelayProfile::None),
+        (
+            Controller::state_feedback(k_s(), None),
+            DelayProfile::Constant(5e-3),
+        ),
+    ] {
+        let mut reference = bump_spec(1.25e-4, controller.clone());
+        reference.delay = delay.clone();
+        let reference = checkpoints(&reference);
+        // steps that divide the delay, so that its history is read on the grid
+        let e: Vec<f64> = [2.5e-3, 1.25e-3, 6.25e-4]
+            .iter()
+            .map(|dt| {
+                let mut s = exact(bump_spec(*dt, controller.clone()));
+                s.delay = delay.clone();
+                max_error(&checkpoints(&s), &reference)
+            })
+            .collect();
+        for pair in e.windows(2) {
+            let order = (pair[0] / pair[1]).log2();
+            assert!(
+                (1.7..2.5).contains(&order),
+                "observed order {order}, errors {e:?}"
+            );
+        }
+        assert!(e[1] < 2e-3 * reference.iter().fold(0.0_f64, |m, v| m.max(v.abs())));
+    }
+}
+
+#[test]
+fn exact_discretisation_is_exact_for_a_piecewise_constant_road() {
+    // white-noise velocity held over each 1 ms sample: the exact step at 1 ms against RK4 with
+    // 16 substeps (its error is 1e-5 of RK4 at 1 ms)
+    let mut rk4 = bump_spec(1e-3, Controller::passive());
+    rk4.road = RoadProfile::WhiteNoise {
+        g_q: 64e-6,
+        speed: 20.0,
+        sample_dt: 1e-3,
+        scaling: NoiseScaling::Psd,
+        seed: 3,
+        independent_tracks: false,
+    };
+    rk4.settings.substeps = 16;
+    let mut step = exact(rk4.clone());
+    step.settings.substeps = 1;
+    let (a, b) = (run(&rk4).unwrap(), run(&step).unwrap());
+    let scale = a.trace.x.iter().fold(0.0, |m: f64, v| m.max(v.abs()));
+    assert!(max_error(&a.trace.x, &b.trace.x) < 1e-9 * scale);
+}
+
+#[test]
+fn exact_discretisation_refuses_what_it_cannot_discretise() {
+    let mut varying = exact(bump_spec(1e-3, Controller::passive()));
+    varying.plant.masses = vec![
+        Schedule::Sinusoid {
+            offset: 973.0,
+            amplitude: 100.0,
+            omega: 1.0,
+            phase: 0.0,
+        },
+        Schedule::Constant(114.0),
+    ];
+    let mut clipped = exact(bump_spec(
+        1e-3,
+        Controller::state_feedback(k_s(), Some(1500.0)),
+    ));
+    clipped.delay = DelayProfile::Constant(5e-4);
+    for spec in [varying, clipped] {
+        match run(&spec) {
+            Err(Error::Invalid { argument, .. }) => assert_eq!(argument, "method"),
+            other => panic!("expected an error naming 'method', got {other:?}"),
+        }
+    }
 }

@@ -16,7 +16,7 @@ use susp_core::fuzzy::{Premise, RuleBase};
 use susp_core::model::{ConstraintLimits, FullCar, HalfCar, QuarterCar, TyreRows, Vehicle};
 use susp_core::road::{NoiseScaling, RoadProfile};
 use susp_core::schedule::Schedule;
-use susp_core::sim::{PlantSpec, RunSpec, Settings};
+use susp_core::sim::{Method, PlantSpec, RunSpec, Settings};
 use susp_core::tabulated::Tabulated;
 use susp_core::Kind;
 
@@ -351,6 +351,15 @@ fn settings(d: &Bound<'_, PyDict>) -> PyResult<Settings> {
             _ => None,
         },
         divergence_limit: get(d, "divergence_limit")?,
+        method: match opt::<String>(d, "method")?.as_deref() {
+            None | Some("rk4") => Method::Rk4,
+            Some("exact") => Method::Exact,
+            Some(other) => {
+                return Err(PyTypeError::new_err(format!(
+                    "method: expected 'rk4' or 'exact', got '{other}'"
+                )))
+            }
+        },
     })
 }
 

@@ -6,6 +6,7 @@
 //! commands (linear interpolation). Without delay the applied force is the stage command, so the
 //! scheme is RK4 of the continuous closed loop.
 
+mod exact;
 mod plant;
 mod stepper;
 
@@ -41,6 +42,17 @@ impl PlantSpec {
     }
 }
 
+/// How a step advances the state.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Method {
+    /// Classical Runge-Kutta of the continuous closed loop (any plant and law).
+    #[default]
+    Rk4,
+    /// The exact discretisation of a time-invariant plant under u = K x, with the applied
+    /// force and the road held linearly over each step (`exact.rs`).
+    Exact,
+}
+
 /// Integration and recording settings.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Settings {
@@ -56,6 +68,7 @@ pub struct Settings {
     pub x0: Option<Vec<f64>>,
     /// A state whose magnitude exceeds this ends the run with `Error::Diverged`.
     pub divergence_limit: f64,
+    pub method: Method,
 }
 
 impl Default for Settings {
@@ -67,6 +80,7 @@ impl Default for Settings {
             record_every: 1,
             x0: None,
             divergence_limit: 1e6,
+            method: Method::Rk4,
         }
     }
 }

@@ -81,6 +81,11 @@ impl Plant {
         self.vehicle.fill(&self.limits, &mut self.ss);
     }
 
+    /// Whether the matrices stay fixed over the run (no mass follows a schedule).
+    pub fn is_time_invariant(&self) -> bool {
+        self.schedules.is_empty()
+    }
+
     /// The masses at the last evaluated time, in `Vehicle::mass_names` order.
     pub fn masses(&self) -> &[f64] {
         &self.masses[..self.mass_count]

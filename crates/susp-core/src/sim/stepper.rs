@@ -1,12 +1,15 @@
-//! One closed-loop run: RK4 of the plant state and the controller state together.
+//! One closed-loop run: RK4 of the plant state and the controller state together, or the
+//! exact discretisation of a time-invariant plant under a linear state-feedback law.
 //!
 //! At every stage the law commands u from the stage state; the delay line (commands and, for
 //! output feedback, the controller state) is read at t - d(t); the actuator applies
-//! u_f = m_a(t) u(t - d(t)) (+ g(x) when an actuator nonlinearity is given).
+//! u_f = m_a(t) u(t - d(t)) (+ g(x) when an actuator nonlinearity is given). The exact step
+//! holds u_f and w linearly between the step ends (`exact.rs`).
 
+use super::exact::{Discretised, ImplicitEnd};
 use super::plant::Plant;
-use super::{ChannelStats, RunSpec, Settings, SimOutput, Stats, Trace};
-use crate::control::{mul_add, Context, Controller, Scratch};
+use super::{ChannelStats, Method, RunSpec, Settings, SimOutput, Stats, Trace};
+use crate::control::{mul_add, Context, Controller, Law, Scratch};
 use crate::delay::{ControlHistory, Delay};
 use crate::error::{all_finite, positive, Error, Kind, Result};
 use crate::fault::FaultProcess;
@@ -21,6 +24,8 @@ pub struct Simulation {
     scratch: Scratch,
     road: RoadState,
     delay: Delay,
+    /// The last two (t, d(t)) evaluated.
+    delay_memo: [(f64, f64); 2],
     history: ControlHistory,
     faults: Option<FaultProcess>,
     nonlinearity: Option<DMatrix<f64>>,
@@ -53,6 +58,44 @@ pub struct Simulation {
     first_sample: Vec<f64>,
     stats: Vec<ChannelStats>,
     trace: Trace,
+    exact: Option<ExactStep>,
+}
+
+/// The exact step's matrices and buffers (`Method::Exact`).
+#[derive(Debug)]
+struct ExactStep {
+    d: Discretised,
+    implicit: ImplicitEnd,
+    next: Vec<f64>,
+    line_end: Vec<f64>,
+    dw: Vec<f64>,
+    df: Vec<f64>,
+}
+
+/// Exact discretisation needs a time-invariant linear loop: constant masses, no actuator
+/// nonlinearity, and a law u = K x (passive, state or mode feedback).
+fn check_exact(plant: &Plant, controller: &Controller, spec: &RunSpec) -> Result<()> {
+    let linear = matches!(
+        controller.law,
+        Law::Passive | Law::StateFeedback { .. } | Law::ModeFeedback { .. }
+    );
+    let why = if !plant.is_time_invariant() {
+        Some("masses that follow a schedule (the plant varies in time)")
+    } else if !linear {
+        Some("this controller law (only passive, state and mode feedback are linear in x)")
+    } else if spec.actuator_nonlinearity.is_some() {
+        Some("an actuator nonlinearity")
+    } else {
+        None
+    };
+    match why {
+        Some(what) => Err(Error::invalid(
+            Kind::Settings,
+            "method",
+            format!("method='exact' cannot discretise {what}; use method='rk4'"),
+        )),
+        None => Ok(()),
+    }
 }
 
 fn check_settings(s: &Settings) -> Result<u64> {
@@ -142,6 +185,20 @@ impl Simulation {
             }
         };
         let h = s.dt / s.substeps as f64;
+        let exact = match s.method {
+            Method::Rk4 => None,
+            Method::Exact => {
+                check_exact(&plant, &controller, spec)?;
+                Some(ExactStep {
+                    d: Discretised::new(&plant.ss, h),
+                    implicit: ImplicitEnd::default(),
+                    next: vec![0.0; dims.states],
+                    line_end: vec![0.0; dims.inputs],
+                    dw: vec![0.0; dims.disturbances],
+                    df: vec![0.0; dims.inputs],
+                })
+            }
+        };
         let road = RoadState::new(&spec.road, &vehicle.wheels(), h)?;
         let delay = Delay::new(spec.delay.clone(), spec.delay_bound, s.duration, s.dt)?;
         let delayed_states = controller.delayed_states();
@@ -196,6 +253,7 @@ impl Simulation {
             controller,
             road,
             delay,
+            delay_memo: [(f64::NAN, 0.0); 2],
             history,
             faults,
             nonlinearity,
@@ -223,6 +281,7 @@ impl Simulation {
             first_sample: vec![0.0; width],
             stats: vec![ChannelStats::default(); width],
             trace,
+            exact,
         })
     }
 
@@ -239,10 +298,22 @@ impl Simulation {
         self.done == self.total
     }
 
-    /// Derivatives of the plant and controller states at stage time t (stage 0, 1, 2 = t_k,
-    /// t_k + h/2, t_k + h), from the current state or the stage state, into slot `slot`.
-    fn derivative(&mut self, t: f64, stage: usize, use_stage: bool, slot: usize) {
+    /// d(t), remembering the last two times: the RK4 stages 1 and 2 share t + h/2, and a
+    /// step's end t + h is the next step's start (half the profile's sines saved).
+    fn delay_at(&mut self, t: f64) -> f64 {
+        if let Some(&(_, d)) = self.delay_memo.iter().find(|(s, _)| *s == t) {
+            return d;
+        }
+        let d = self.delay.profile.at(t);
+        self.delay_memo = [self.delay_memo[1], (t, d)];
+        d
+    }
+
+    /// The law's command and the applied force at time t, from the current state or the
+    /// stage state: line_now, line_delayed, u_applied, plant_input.
+    fn inputs(&mut self, t: f64, use_stage: bool) {
         self.plant.at(t);
+        let tau = t - self.delay_at(t);
         if let Some(f) = &mut self.faults {
             (self.mode, self.effectiveness) = f.at(t);
         }
@@ -259,7 +330,6 @@ impl Simulation {
         self.controller
             .command(&ctx, x, xc, &mut self.scratch, &mut self.line_now[..n_u]);
         self.line_now[n_u..].copy_from_slice(&xc[..self.delayed_states]);
-        let tau = t - self.delay.profile.at(t);
         self.history
             .read(tau, t, &self.line_now, &mut self.line_delayed);
         for (ua, ud) in self.u_applied.iter_mut().zip(&self.line_delayed) {
@@ -269,6 +339,22 @@ impl Simulation {
         if let Some(g) = &self.nonlinearity {
             mul_add(g, x, &mut self.plant_input);
         }
+    }
+
+    /// Derivatives of the plant and controller states at stage time t (stage 0, 1, 2 = t_k,
+    /// t_k + h/2, t_k + h), from the current state or the stage state, into slot `slot`.
+    fn derivative(&mut self, t: f64, stage: usize, use_stage: bool, slot: usize) {
+        self.inputs(t, use_stage);
+        let (x, xc) = if use_stage {
+            (&self.stage_x, &self.stage_xc)
+        } else {
+            (&self.x, &self.xc)
+        };
+        let ctx = Context {
+            masses: self.plant.masses(),
+            mode: self.mode,
+        };
+        let n_u = self.u_applied.len();
         let w = match self.disturbance {
             Disturbance::RoadVelocity => self.road.velocity(stage),
             Disturbance::RoadDisplacement => self.road.displacement(stage),
@@ -390,14 +476,103 @@ impl Simulation {
             }
             self.derivative(t + c * h, stage, true, slot);
         }
-        let limit = self.settings.divergence_limit;
-        let n = self.x.len();
         for (states, k) in [(&mut self.x, &self.k), (&mut self.xc, &self.kc)] {
             let [k1, k2, k3, k4] = k;
             for (i_state, x) in states.iter_mut().enumerate() {
                 *x += h / 6.0 * (k1[i_state] + 2.0 * k2[i_state] + 2.0 * k3[i_state] + k4[i_state]);
             }
         }
+        self.check_divergence(t + h)
+    }
+
+    /// One exact step from internal step index `i`: the force and the road held linearly
+    /// between the step ends. The end force is the delayed command at t + h - d(t + h): from
+    /// the history when d(t + h) >= h, otherwise it depends on the end state through u = K x
+    /// and the step solves (I - m_a s Gamma1 K) x(t + h) = r.
+    fn exact_step(&mut self, i: u64, record_at: Option<u64>) -> Result<()> {
+        let h = self.h;
+        let t = i as f64 * h;
+        self.road.prepare_step(t, h);
+        self.inputs(t, false);
+        if let Some(j) = record_at {
+            self.take_sample();
+            self.record(j);
+        }
+        self.history.push(&self.line_now);
+        let t1 = t + h;
+        let (mode1, m_a1) = match &mut self.faults {
+            Some(f) => f.at(t1),
+            None => (self.mode, self.effectiveness),
+        };
+        let tau1 = t1 - self.delay_at(t1);
+        let n_u = self.u_applied.len();
+        let (w0, w1) = match self.disturbance {
+            Disturbance::RoadVelocity => (self.road.velocity(0), self.road.velocity(2)),
+            Disturbance::RoadDisplacement => (self.road.displacement(0), self.road.displacement(2)),
+        };
+        let ex = self
+            .exact
+            .as_mut()
+            .expect("exact_step runs with Method::Exact");
+        let d = &ex.d;
+        ex.next.fill(0.0);
+        d.phi.mul_add(&self.x, &mut ex.next);
+        d.gamma0.mul_add(&self.plant_input, &mut ex.next);
+        d.psi0.mul_add(w0, &mut ex.next);
+        for ((dw, a), b) in ex.dw.iter_mut().zip(w0).zip(w1) {
+            *dw = b - a;
+        }
+        d.psi1.mul_add(&ex.dw, &mut ex.next);
+        if tau1 <= t {
+            // the end force is already in the history
+            self.history
+                .read(tau1, t1, &self.line_now, &mut ex.line_end);
+            for ((df, e), f0) in ex.df.iter_mut().zip(&ex.line_end).zip(&self.plant_input) {
+                *df = m_a1 * e - f0;
+            }
+            d.gamma1.mul_add(&ex.df, &mut ex.next);
+        } else {
+            // u(tau1) = (1 - s) u(t) + s K x(t + h), s in (0, 1]
+            let s = ((tau1 - t) / h).clamp(0.0, 1.0);
+            if self.controller.u_max.is_some() {
+                return Err(Error::invalid(
+                    Kind::Settings,
+                    "method",
+                    "method='exact' with a delay shorter than the step needs an unclipped law                      (u_max=None); use method='rk4' or a step at most the delay",
+                ));
+            }
+            for ((df, u), f0) in ex
+                .df
+                .iter_mut()
+                .zip(&self.line_now[..n_u])
+                .zip(&self.plant_input)
+            {
+                *df = m_a1 * (1.0 - s) * u - f0;
+            }
+            d.gamma1.mul_add(&ex.df, &mut ex.next);
+            let gain = match &self.controller.law {
+                Law::StateFeedback { gain } => Some((0, gain)),
+                Law::ModeFeedback { gains } => Some((mode1, &gains[mode1])),
+                _ => None,
+            };
+            if let Some((index, gain)) = gain {
+                if !ex.implicit.solve(d, gain, index, m_a1 * s, &mut ex.next) {
+                    return Err(Error::invalid(
+                        Kind::Settings,
+                        "method",
+                        "the exact step's implicit end-force equation is singular",
+                    ));
+                }
+            }
+        }
+        std::mem::swap(&mut self.x, &mut ex.next);
+        self.check_divergence(t1)
+    }
+
+    /// Ends the run with `Error::Diverged` when a state is NaN or beyond the limit at time t.
+    fn check_divergence(&self, t: f64) -> Result<()> {
+        let limit = self.settings.divergence_limit;
+        let n = self.x.len();
         let bad = self
             .x
             .iter()
@@ -409,7 +584,7 @@ impl Simulation {
             } else {
                 self.xc[index - n]
             };
-            return Err(self.diverged(t + h, index, value));
+            return Err(self.diverged(t, index, value));
         }
         Ok(())
     }
@@ -422,7 +597,11 @@ impl Simulation {
         for j in start..end {
             for s in 0..sub {
                 let record = if s == 0 { Some(j) } else { None };
-                self.rk4_step(j * sub + s, record)?;
+                if self.exact.is_some() {
+                    self.exact_step(j * sub + s, record)?;
+                } else {
+                    self.rk4_step(j * sub + s, record)?;
+                }
             }
             self.done = j + 1;
         }
