@@ -1,4 +1,5 @@
-"""Benchmark: steps per second of the native simulator beside a numpy fixed-step loop and
+"""Benchmark: steps per second of the native simulator (RK4 and exact discretisation) beside
+numba (when installed: ``pip install suspension[bench]``), a numpy fixed-step loop and
 ``scipy.integrate.solve_ivp``, on the same random-road run, as ratios measured in one run.
 
     python -m suspension.bench                 # 100 s at 1 kHz, quarter, half and full car
@@ -38,7 +39,7 @@ def _delay_s(t):
     return 1e-3 + 4e-3 * abs(math.sin(t))
 
 
-def native(model, duration):
+def native(model, duration, method="rk4"):
     n_u, n_x = len(model.input_names), len(model.state_names)
     start = time.process_time()
     simulate(
@@ -49,8 +50,175 @@ def native(model, duration):
         DT,
         delays.Sinusoidal(1, 4, 1, absolute=True),
         record_every=0,
+        method=method,
     )
     return time.process_time() - start
+
+
+def native_exact(model, duration):
+    return native(model, duration, "exact")
+
+
+def _hold_matrices(ss, h):
+    """Phi, Gamma0, Gamma1 (first-order hold of the force) and Psi0 (held road), as in the
+    core's exact step, from scipy's expm of the augmented generator."""
+    from scipy.linalg import expm
+
+    n, nu, nw = ss.A.shape[0], ss.B.shape[1], ss.B1.shape[1]
+    m = np.zeros((n + 2 * nu + nw, n + 2 * nu + nw))
+    m[:n, :n], m[:n, n : n + nu], m[:n, n + 2 * nu :] = ss.A, ss.B, ss.B1
+    m[n : n + nu, n + nu : n + 2 * nu] = np.eye(nu)
+    e = expm(m * h)
+    g0, g1 = e[:n, n : n + nu], e[:n, n + nu : n + 2 * nu] / h
+    return e[:n, :n], g0, g1, e[:n, n + 2 * nu :]
+
+
+_NUMBA = {}
+
+
+def _numba_kernels():
+    """The same two loops compiled by numba (None when numba is not installed): RK4 with the
+    delayed force read by linear interpolation, and the exact step; the road's normal samples
+    and the delay's sine are drawn inside the loop, as the native core does."""
+    if "kernels" in _NUMBA:
+        return _NUMBA["kernels"]
+    try:
+        import numba
+    except ImportError:
+        _NUMBA["kernels"] = None
+        return None
+
+    # written as a careful user would: scalar loops over preallocated buffers, no temporary
+    # arrays in the loop (numpy-style expressions allocate and run 5-20 x slower under numba)
+    @numba.njit(cache=False, fastmath=False)
+    def applied_into(t, u_stage, k, u_hist, dt, out):
+        tau = t - (1e-3 + 4e-3 * abs(math.sin(t)))
+        nu = out.shape[0]
+        if tau < 0.0:
+            for i in range(nu):
+                out[i] = 0.0
+            return
+        j = int(tau / dt)
+        if j >= k:
+            span = t - k * dt
+            frac = 0.0 if span <= 0.0 else min((tau - k * dt) / span, 1.0)
+            for i in range(nu):
+                out[i] = u_hist[k, i] + frac * (u_stage[i] - u_hist[k, i])
+            return
+        frac = tau / dt - j
+        for i in range(nu):
+            out[i] = u_hist[j, i] + frac * (u_hist[j + 1, i] - u_hist[j, i])
+
+    @numba.njit(cache=False)
+    def matvec_add(m, v, out):
+        for r in range(m.shape[0]):
+            acc = 0.0
+            for c in range(m.shape[1]):
+                acc += m[r, c] * v[c]
+            out[r] += acc
+
+    @numba.njit(cache=False)
+    def deriv_into(a, b, b1, K, x, w, t, k, u_hist, dt, u, f, out):
+        for i in range(u.shape[0]):
+            u[i] = 0.0
+        matvec_add(K, x, u)
+        applied_into(t, u, k, u_hist, dt, f)
+        for i in range(out.shape[0]):
+            out[i] = 0.0
+        matvec_add(a, x, out)
+        matvec_add(b, f, out)
+        matvec_add(b1, w, out)
+
+    @numba.njit(cache=False)
+    def rk4(a, b, b1, K, sigma, n_steps, dt, seed):
+        np.random.seed(seed)
+        n, nu, nw = a.shape[0], b.shape[1], b1.shape[1]
+        x, xs = np.zeros(n), np.zeros(n)
+        k1, k2, k3, k4 = np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n)
+        u, f = np.zeros(nu), np.zeros(nu)
+        u_hist = np.zeros((n_steps + 1, nu))
+        w = np.zeros(nw)
+        for k in range(n_steps):
+            for i in range(nw):
+                w[i] = sigma * np.random.standard_normal()
+            t = k * dt
+            deriv_into(a, b, b1, K, x, w, t, k, u_hist, dt, u, f, k1)
+            for i in range(nu):
+                u_hist[k, i] = u[i]
+            for i in range(n):
+                xs[i] = x[i] + 0.5 * dt * k1[i]
+            deriv_into(a, b, b1, K, xs, w, t + 0.5 * dt, k, u_hist, dt, u, f, k2)
+            for i in range(n):
+                xs[i] = x[i] + 0.5 * dt * k2[i]
+            deriv_into(a, b, b1, K, xs, w, t + 0.5 * dt, k, u_hist, dt, u, f, k3)
+            for i in range(n):
+                xs[i] = x[i] + dt * k3[i]
+            deriv_into(a, b, b1, K, xs, w, t + dt, k, u_hist, dt, u, f, k4)
+            for i in range(n):
+                x[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+        return x
+
+    @numba.njit(cache=False)
+    def exact(phi, g0, g1, psi0, K, sigma, n_steps, dt, seed):
+        np.random.seed(seed)
+        n, nu, nw = phi.shape[0], g0.shape[1], psi0.shape[1]
+        x, nxt = np.zeros(n), np.zeros(n)
+        u, f0, f1 = np.zeros(nu), np.zeros(nu), np.zeros(nu)
+        u_hist = np.zeros((n_steps + 1, nu))
+        w = np.zeros(nw)
+        for k in range(n_steps):
+            for i in range(nw):
+                w[i] = sigma * np.random.standard_normal()
+            t = k * dt
+            for i in range(nu):
+                u[i] = 0.0
+            matvec_add(K, x, u)
+            for i in range(nu):
+                u_hist[k, i] = u[i]
+            applied_into(t, u, k, u_hist, dt, f0)
+            applied_into(t + dt, u, k + 1, u_hist, dt, f1)  # d >= dt: from the history
+            for i in range(nu):
+                f1[i] -= f0[i]
+            for i in range(n):
+                nxt[i] = 0.0
+            matvec_add(phi, x, nxt)
+            matvec_add(g0, f0, nxt)
+            matvec_add(g1, f1, nxt)
+            matvec_add(psi0, w, nxt)
+            for i in range(n):
+                x[i] = nxt[i]
+        return x
+
+    _NUMBA["kernels"] = (rk4, exact)
+    return _NUMBA["kernels"]
+
+
+def _numba_run(model, duration, which):
+    kernels = _numba_kernels()
+    if kernels is None:
+        return math.nan
+    ss = model.state_space()
+    K = np.zeros((ss.B.shape[1], ss.A.shape[0]))
+    sigma = math.sqrt(_road(model).velocity_psd() / (2 * DT))
+    n_steps = round(duration / DT)
+    if which == "rk4":
+        args = (ss.A, ss.B, ss.B1, K, sigma)
+        kernel = kernels[0]
+    else:
+        args = (*(np.ascontiguousarray(m) for m in _hold_matrices(ss, DT)), K, sigma)
+        kernel = kernels[1]
+    kernel(*args, 10, DT, 1)  # compile outside the timing
+    start = time.process_time()
+    kernel(*args, n_steps, DT, 1)
+    return time.process_time() - start
+
+
+def numba_rk4(model, duration):
+    return _numba_run(model, duration, "rk4")
+
+
+def numba_exact(model, duration):
+    return _numba_run(model, duration, "exact")
 
 
 def _road_samples(model, n_steps, rng):
@@ -217,20 +385,34 @@ def main(argv=None) -> int:
         f"run: {args.duration:g} s at {1 / DT:g} Hz ({steps} steps), random road, "
         "state feedback, delay 1 + 4|sin t| ms (solve_ivp without delay)\n"
     )
-    header = (
-        f"{'model':<9}{'native':>14}{'numpy loop':>14}{'solve_ivp':>14}"
-        f"{'native/numpy':>15}{'native/ivp':>13}"
-    )
-    print(header)
-    print(f"{'':<9}{'steps/s':>14}{'steps/s':>14}{'steps/s':>14}")
+    if _numba_kernels() is None:
+        print("numba is not installed: its columns are nan (pip install numba)\n")
+    columns = {
+        "native rk4": native,
+        "native exact": native_exact,
+        "numba rk4": numba_rk4,
+        "numba exact": numba_exact,
+        "numpy rk4": numpy_loop,
+        "solve_ivp": scipy_ivp,
+    }
+    print(f"{'model':<9}" + "".join(f"{c:>14}" for c in columns) + "   (steps/s)")
+    ratios = []
     for name in args.models:
         model = MODELS[name]()
         native(model, 1.0)  # warm-up: first-call costs stay out of the timing
-        rates = [steps / f(model, args.duration) for f in (native, numpy_loop, scipy_ivp)]
+        rates = {c: steps / f(model, args.duration) for c, f in columns.items()}
+        print(f"{name:<9}" + "".join(f"{r:>14.3g}" for r in rates.values()))
+        ratios.append((name, rates))
+    print(
+        f"\n{'model':<9}{'rk4/numba':>12}{'exact/numba':>13}{'rk4/numpy':>12}"
+        f"{'rk4/ivp':>10}{'exact/rk4':>11}"
+    )
+    for name, r in ratios:
         print(
-            f"{name:<9}"
-            + "".join(f"{r:>14.3g}" for r in rates)
-            + f"{rates[0] / rates[1]:>15.1f}{rates[0] / rates[2]:>13.1f}"
+            f"{name:<9}{r['native rk4'] / r['numba rk4']:>12.2f}"
+            f"{r['native exact'] / r['numba exact']:>13.2f}"
+            f"{r['native rk4'] / r['numpy rk4']:>12.1f}{r['native rk4'] / r['solve_ivp']:>10.0f}"
+            f"{r['native exact'] / r['native rk4']:>11.2f}"
         )
     print(f"\n{'controller law (native, same run)':<45}{'steps/s':>12}{'cost vs K x':>14}")
     for name, rate, cost in law_costs(args.duration):
