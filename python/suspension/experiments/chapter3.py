@@ -88,7 +88,7 @@ def _section_3_2(res: ChapterResult, quick: bool) -> None:
             "Theorem 3.1 on the printed K_m1 (3.37)",
             T.GAMMA_3_2["m1"],
             printed,
-            "the exact analysis form (no S - 2P bound): lower than any synthesis optimum",
+            "the exact analysis form (no S - 2P bound), so below the synthesis optimum",
         )
     )
     if quick:
