@@ -1,17 +1,25 @@
-//! A 100 s quarter-car run on a random road, for profilers.
+//! A 100 s quarter-car run at 1 kHz on a white-noise road with the delay 1 + 4|sin t| ms and
+//! a zero state-feedback gain, for profilers (callgrind, `perf record`):
+//! `cargo run --release -p susp-core --example profile_run -- exact|rk4`.
+
+use nalgebra::DMatrix;
 use susp_core::control::Controller;
 use susp_core::delay::DelayProfile;
 use susp_core::model::{ConstraintLimits, QuarterCar, Vehicle};
 use susp_core::road::{NoiseScaling, RoadProfile};
-use susp_core::sim::{run, PlantSpec, RunSpec, Settings};
+use susp_core::sim::{run, Method, PlantSpec, RunSpec, Settings};
 
 fn main() {
+    let method = match std::env::args().nth(1).as_deref() {
+        Some("exact") => Method::Exact,
+        _ => Method::Rk4,
+    };
     let spec = RunSpec {
         plant: PlantSpec::new(
             Vehicle::Quarter(QuarterCar::default()),
             ConstraintLimits::default(),
         ),
-        controller: Controller::passive(),
+        controller: Controller::state_feedback(DMatrix::zeros(1, 4), None),
         road: RoadProfile::WhiteNoise {
             g_q: 64e-6,
             speed: 25.0 / 3.6,
@@ -20,17 +28,28 @@ fn main() {
             seed: 1,
             independent_tracks: false,
         },
-        delay: DelayProfile::None,
+        delay: DelayProfile::Sinusoidal {
+            offset: 1e-3,
+            amplitude: 4e-3,
+            omega: 1.0,
+            absolute: true,
+        },
         delay_bound: None,
         faults: None,
         actuator_nonlinearity: None,
         settings: Settings {
             duration: 100.0,
             record_every: 0,
+            method,
             ..Settings::default()
         },
     };
-    let t = std::time::Instant::now();
-    let out = run(&spec).unwrap();
-    println!("{:?} {}", t.elapsed(), out.stats.rms(4));
+    let start = std::time::Instant::now();
+    let out = run(&spec).expect("runs");
+    let secs = start.elapsed().as_secs_f64();
+    println!(
+        "{method:?}: {:.3e} steps/s, rms x1 {:.6e}",
+        1e5 / secs,
+        out.stats.rms(0)
+    );
 }
