@@ -132,16 +132,19 @@ def numbers_markdown(results, wall_seconds: float, quick: bool) -> str:
     for res in results:
         lines += ["", f"### Chapter {res.chapter}: {res.title} ({res.seconds:.0f} s)", ""]
         if res.gammas:
-            lines += [
-                "| case | thesis | ours | difference | verified | delay-free norm | note |",
-                "|---|---|---|---|---|---|---|",
+            rows = [
+                {
+                    "case": g.case,
+                    "thesis": "" if g.thesis is None else f"{g.thesis:.4f}",
+                    "ours": f"{g.ours:.4f}",
+                    "difference": _percent(g.rel_diff),
+                    "verified": "yes" if g.verified else "NO",
+                    "delay-free norm": "" if g.hinf_norm is None else f"{g.hinf_norm:.4f}",
+                    "note": g.note,
+                }
+                for g in res.gammas
             ]
-            for g in res.gammas:
-                thesis = "" if g.thesis is None else f"{g.thesis:.4f}"
-                norm = "" if g.hinf_norm is None else f"{g.hinf_norm:.4f}"
-                cells = [g.case, thesis, f"{g.ours:.4f}", _percent(g.rel_diff)]
-                cells += ["yes" if g.verified else "NO", norm, g.note]
-                lines.append("| " + " | ".join(c.replace("|", "\\|") for c in cells) + " |")
+            lines += _md_table(list(rows[0]), rows)
         for table in res.tables:
             lines += ["", f"**{table.title}** (`tables/{table.id}.csv`)", ""]
             lines += _md_table(table.columns, table.rows)

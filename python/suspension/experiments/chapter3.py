@@ -243,14 +243,13 @@ def _rms_exact(ss, controller, delay, g_q) -> dict:
     return out
 
 
-def _fine_dt(ss, controller) -> float:
-    """An RK4 step safe for the loop's fastest pole (the output is recorded every 1 ms)."""
+def _fine_step(ss, controller) -> dict:
+    """simulate()'s dt and record_every for the loop: an RK4 step safe for its fastest pole,
+    the output recorded every 1 ms."""
     a0, ad, *_ = _closed_loop_delayed(ss, controller)
     fastest = np.max(np.abs(np.linalg.eigvals(a0 + ad)))
-    for dt in (1e-3, 2e-4, 1e-4, 5e-5, 2e-5, 1e-5, 5e-6):
-        if fastest * dt < 1.0:
-            return dt
-    return 2e-6
+    dt = next((h for h in (1e-3, 2e-4, 1e-4, 5e-5, 2e-5, 1e-5, 5e-6) if fastest * h < 1.0), 2e-6)
+    return {"dt": dt, "record_every": max(1, round(1e-3 / dt))}
 
 
 def _monte_carlo_table(car, ss, columns, stable, exact, quick, seed) -> Table:
@@ -267,9 +266,9 @@ def _monte_carlo_table(car, ss, columns, stable, exact, quick, seed) -> Table:
     for label, c in columns.items():
         if not stable[label]:
             continue
-        dt = _fine_dt(ss, c)
+        step = _fine_step(ss, c)
         simulated = {}
-        for g in "BCDE" if dt >= 1e-3 else "B":
+        for g in "BCDE" if step["dt"] >= 1e-3 else "B":
             road = RandomRoad(thesis_grade(g), SPEED_3_3, seed=seed, convention="thesis")
             simulated[g] = monte_carlo(
                 car,
@@ -278,8 +277,7 @@ def _monte_carlo_table(car, ss, columns, stable, exact, quick, seed) -> Table:
                 duration,
                 n,
                 seed,
-                dt=dt,
-                record_every=max(1, round(1e-3 / dt)),
+                **step,
                 delay=Constant(20),
                 stroke_limit=OF["stroke_limit"],
             )
@@ -351,6 +349,7 @@ def _section_3_3(res: ChapterResult, quick: bool, seed: int) -> None:
         )
     )
     controllers = {"controller I": one.controller(), "controller II (20 ms)": two[20].controller()}
+    steps = {label: _fine_step(ss, c) for label, c in controllers.items()}
     lqr = StateFeedback(lqr_baseline(ss, OF["u_max"]))
     if not quick:
         extra = {ms: output_feedback(car, delay_bound=ms * 1e-3, **OF) for ms in (1,)}
@@ -418,14 +417,12 @@ def _section_3_3(res: ChapterResult, quick: bool, seed: int) -> None:
             res.notes,
         )
         for label, c in controllers.items():
-            dt = _fine_dt(ss, c)
             runs[label] = simulate(
                 car,
                 c,
                 BUMP_3_3,
                 2.0,
-                dt=dt,
-                record_every=max(1, round(1e-3 / dt)),
+                **steps[label],
                 delay=Constant(ms),
                 stroke_limit=OF["stroke_limit"],
             )
@@ -546,14 +543,12 @@ def _section_3_3(res: ChapterResult, quick: bool, seed: int) -> None:
     for g in "BCDE":
         road = RandomRoad(thesis_grade(g), SPEED_3_3, seed=seed, convention="thesis")
         for lab, c in controllers.items():
-            dt = _fine_dt(ss, c)
             traces[g, lab] = simulate(
                 car,
                 c,
                 road,
                 duration,
-                dt=dt,
-                record_every=max(1, round(1e-3 / dt)),
+                **steps[lab],
                 delay=Constant(20),
                 stroke_limit=OF["stroke_limit"],
             )

@@ -117,7 +117,7 @@ impl ImplicitEnd {
                 .try_inverse()
                 .map(|inv| RowMajor::from_block(&inv, 0, 0, n, n));
             self.key = Some(key);
-            self.rhs = vec![0.0; n];
+            self.rhs.resize(n, 0.0);
         }
         let Some(inverse) = &self.inverse else {
             return false;
