@@ -10,6 +10,7 @@ from suspension import roads
 from suspension import synthesis as syn
 from suspension import thesis as T
 from suspension.analysis import frequency_response_peak, state_feedback_hinf_norm
+from suspension.synthesis import lmi
 
 
 @pytest.fixture(scope="module")
@@ -452,6 +453,46 @@ def test_theorem_3_2_infeasible_request_raises():
     unstable = dataclasses.replace(ss, A=ss.A + 5.0 * np.eye(4), B=np.zeros((4, 1)))
     with pytest.raises(s.synthesis.SynthesisError):
         syn.delay_partitioned_state_feedback(unstable, eta_min=1e-3, eta_max=5e-3)
+
+
+@pytest.mark.skipif(not lmi.sdpa_installed(), reason="the sdpa extra is not installed")
+def test_theorem_3_2_sdpa_and_clarabel_agree():
+    """The two solvers of the delay designs reach the same gamma, each point verified."""
+    args = dict(eta_min=2e-3, eta_max=6e-3, partitions=2, stroke_limit=0.08)
+    by = {
+        name: syn.delay_partitioned_state_feedback(s.QuarterCar(), solver=name, **args)
+        for name in ("sdpa", "clarabel")
+    }
+    assert all(d.verified and d.settings["solver"] == n for n, d in by.items())
+    assert by["sdpa"].gamma == pytest.approx(by["clarabel"].gamma, rel=1e-3)
+    # SDPA calls this analysis infeasible (docs/performance.md): 'auto' falls back to Clarabel
+    a = syn.analyze_delay_partitioned_state_feedback(
+        s.QuarterCar(), by["clarabel"].K, solver="auto", **args
+    )
+    assert a.verified and a.gamma <= by["clarabel"].gamma * (1 + 1e-3)
+
+
+def test_solver_auto_falls_back_to_clarabel(monkeypatch):
+    monkeypatch.setattr(lmi, "sdpa_installed", lambda: True)
+    tried = []
+
+    def design(name):
+        tried.append(name)
+        if name == "sdpa":
+            raise s.synthesis.SynthesisError("numerical trouble", status="solver_error")
+        return name
+
+    assert lmi.with_solver_fallback(design, "auto") == "clarabel" and tried == ["sdpa", "clarabel"]
+    with pytest.raises(s.synthesis.SynthesisError):  # a named solver is not replaced
+        lmi.with_solver_fallback(design, "sdpa")
+    monkeypatch.setattr(lmi, "sdpa_installed", lambda: False)
+    assert lmi.solver_choice("auto") == "clarabel"
+    with pytest.raises(s.SettingsError, match="^solver: 'sdpa' needs the sdpa-python"):
+        lmi.solver_choice("sdpa")
+    with pytest.raises(s.SettingsError, match="^solver: expected one of"):
+        syn.delay_partitioned_state_feedback(
+            s.QuarterCar(), eta_min=1e-3, eta_max=5e-3, solver="mosek"
+        )
 
 
 def test_delay_partitioned_bad_input():

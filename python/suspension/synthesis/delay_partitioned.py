@@ -39,17 +39,20 @@ from .lmi import (
     solve,
     strictly_negative,
     with_margin_retry,
+    with_solver_fallback,
     xi_congruence,
 )
 from .state_feedback import _positive, plant_of
 
 
-def _clarabel(vertices) -> dict:
+def _solver_options(solver: str, vertices) -> dict:
     """Clarabel's chordal decomposition with parent-child merging is about 1.5 x faster than
     its default clique-graph merging on the one-vertex inequalities (same gamma to 1e-4, m = 1,
     2, 4), but stopped with a numerical error on the four-vertex polytope: used for one vertex
-    only."""
-    return {"chordal_decomposition_merge_method": "parent_child"} if len(vertices) == 1 else {}
+    only. SDPA runs with its defaults."""
+    if solver == "clarabel" and len(vertices) == 1:
+        return {"chordal_decomposition_merge_method": "parent_child"}
+    return {}
 
 
 class _Grid:
@@ -410,6 +413,7 @@ def delay_partitioned_state_feedback(
     force_scale: float = 1e2,
     vertex_free_matrices: bool = False,
     margin: float = 1e-5,
+    solver: str = "auto",
 ) -> Design:
     """Theorem 3.2: the state feedback u = K x(t - d(t)) minimising gamma for every input delay
     ``eta_min`` <= d(t) <= ``eta_max`` (s, no bound on d'), with |z2_q| <= 1, over the vertices
@@ -428,22 +432,31 @@ def delay_partitioned_state_feedback(
     vertices, for which the pairs follow from (3.26), a restriction that is much cheaper: the
     four-vertex half car takes over 10 minutes and 3 GB with vertex-dependent matrices (see
     docs/reproduction.md for what it costs in gamma). X_j is eliminated exactly either way.
+
+    ``solver``: 'clarabel', 'sdpa' (the optional extra ``suspension[sdpa]``) or 'auto' (SDPA
+    when installed, Clarabel if SDPA fails). SDPA's Schur-complement interior point suits these
+    few-variable problems with dense 60-90-row inequalities: 5-6 x faster than Clarabel here
+    (m = 4: 12 s against 55-73 s; the polytopes 18-20 s against 117-122 s), the same gamma
+    to 1e-4, and every point passes the same rebuilt check (docs/performance.md).
     Raises SynthesisError when no gain exists."""
     vertices = _vertices(plant, intervals, stroke_limit, tyre_rows)
     eta_m, eta_M, m = _delay_range(eta_min, eta_max, partitions)
     rho = _positive(rho, "rho")
     force_scale = _positive(force_scale, "force_scale")
-    return with_margin_retry(
-        lambda mg: _theorem_3_2(
-            vertices, eta_m, eta_M, m, rho, force_scale, vertex_free_matrices, mg
+    return with_solver_fallback(
+        lambda name: with_margin_retry(
+            lambda mg: _theorem_3_2(
+                vertices, eta_m, eta_M, m, rho, force_scale, vertex_free_matrices, mg, name
+            ),
+            margin,
+            attempts=2,
         ),
-        margin,
-        attempts=2,
+        solver,
     )
 
 
 def _theorem_3_2(
-    vertices, eta_m, eta_M, m, rho, force_scale, vertex_free_matrices, margin
+    vertices, eta_m, eta_M, m, rho, force_scale, vertex_free_matrices, margin, solver
 ) -> Design:
     """The solve of Theorem 3.2 at one strictness margin."""
     scaling = Scaling.for_constraints(vertices[0].C2, force_scale)
@@ -461,7 +474,12 @@ def _theorem_3_2(
     # 2 Pb - S1b > 0, the X_j column's diagonal block of (3.29)/(3.30), kept apart
     constraints += strictly_negative([*blocks.values(), v["S1"] - 2 * v["Pb"]], margin)
     what = "Theorem 3.2 delay-partitioned state feedback"
-    solved = solve(cp.Problem(cp.Minimize(v["g"]), constraints), what, **_clarabel(vertices))
+    solved = solve(
+        cp.Problem(cp.Minimize(v["g"]), constraints),
+        what,
+        solver,
+        **_solver_options(solver, vertices),
+    )
     # back to original units: x = T x_s, so every matrix by the congruence T; Kb = u_scale Kb_s T
     T = scaling.T
     orig, full = _original_units(v, free, T, "Pb", m, nw, xi, len(vertices) // sets)
@@ -487,7 +505,7 @@ def _theorem_3_2(
         delayed_hinf_norm=delayed_hinf_norms(
             vertices, [StateFeedback(K)] * len(vertices), (eta_m, eta_M)
         ),
-        settings=_settings(eta_m, eta_M, m, rho, vertices),
+        settings={**_settings(eta_m, eta_M, m, rho, vertices), "solver": solver},
     )
 
 
@@ -505,27 +523,34 @@ def analyze_delay_partitioned_state_feedback(
     force_scale: float = 1e2,
     vertex_free_matrices: bool = False,
     margin: float = 1e-5,
+    solver: str = "clarabel",
 ) -> Design:
     """Theorem 3.1: the smallest gamma that (3.23)-(3.25) certify for a given gain K under every
-    input delay eta_min <= d(t) <= eta_max (s), over the plant's vertices. Raises
-    SynthesisError when K cannot be certified."""
+    input delay eta_min <= d(t) <= eta_max (s), over the plant's vertices. ``solver`` as in
+    delay_partitioned_state_feedback, but Clarabel by default: on the analysis (fewer
+    variables, no gain) SDPA's defaults proved fragile, a false 'infeasible' on the quarter
+    car at m = 2 and gammas that moved by 0.7 % with its starting point; these problems are
+    small enough for Clarabel. Raises SynthesisError when K cannot be certified."""
     vertices = _vertices(plant, intervals, stroke_limit, tyre_rows)
     eta_m, eta_M, m = _delay_range(eta_min, eta_max, partitions)
     rho = _positive(rho, "rho")
     force_scale = _positive(force_scale, "force_scale")
     n, nu = vertices[0].B.shape
     K = as_matrix(K, "K", (nu, n))
-    return with_margin_retry(
-        lambda mg: _theorem_3_1(
-            vertices, K, eta_m, eta_M, m, rho, force_scale, vertex_free_matrices, mg
+    return with_solver_fallback(
+        lambda name: with_margin_retry(
+            lambda mg: _theorem_3_1(
+                vertices, K, eta_m, eta_M, m, rho, force_scale, vertex_free_matrices, mg, name
+            ),
+            margin,
+            attempts=2,
         ),
-        margin,
-        attempts=2,
+        solver,
     )
 
 
 def _theorem_3_1(
-    vertices, K, eta_m, eta_M, m, rho, force_scale, vertex_free_matrices, margin
+    vertices, K, eta_m, eta_M, m, rho, force_scale, vertex_free_matrices, margin, solver
 ) -> Design:
     """The solve of Theorem 3.1 at one strictness margin."""
     n = vertices[0].B.shape[0]
@@ -543,7 +568,12 @@ def _theorem_3_1(
     )
     constraints += strictly_negative(blocks.values(), margin)
     what = "Theorem 3.1 analysis"
-    solved = solve(cp.Problem(cp.Minimize(v["g"]), constraints), what, **_clarabel(vertices))
+    solved = solve(
+        cp.Problem(cp.Minimize(v["g"]), constraints),
+        what,
+        solver,
+        **_solver_options(solver, vertices),
+    )
     # back to original units: P-form matrices by the congruence T^-1
     Ti = np.diag(1.0 / scaling.states)
     orig, full = _original_units(v, free, Ti, "P", m, nw, xi, len(vertices) // sets)
@@ -563,5 +593,5 @@ def _theorem_3_1(
         solve_time=solved.solve_time,
         verification=verification,
         hinf_norm=[state_feedback_hinf_norm(p, K) for p in vertices],
-        settings=_settings(eta_m, eta_M, m, rho, vertices),
+        settings={**_settings(eta_m, eta_M, m, rho, vertices), "solver": solver},
     )

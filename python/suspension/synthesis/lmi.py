@@ -11,7 +11,11 @@ matrix, normalised by its diagonal (which keeps its inertia), to be negative def
 
 from __future__ import annotations
 
+import contextlib
+import io
 import math
+import os
+import sys
 import time
 import warnings
 from dataclasses import dataclass, field
@@ -133,19 +137,95 @@ class Solved:
     solve_time: float
 
 
-def solve(problem: cp.Problem, what: str, **solver_options) -> Solved:
-    """Solves with Clarabel; raises SynthesisError unless the status is (inaccurately) optimal."""
+SOLVERS = ("auto", "clarabel", "sdpa")
+"""``solver`` choices of the large delay designs: Clarabel (always there), SDPA (the optional
+extra ``suspension[sdpa]``, GPL-2 licensed), or 'auto': SDPA when installed, else Clarabel."""
+
+
+def sdpa_installed() -> bool:
+    try:
+        import sdpap  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def solver_choice(solver: str) -> str:
+    """The solver ``solver`` names ('auto' resolved), or a SettingsError."""
+    from ..errors import SettingsError
+
+    if solver not in SOLVERS:
+        raise SettingsError(f"solver: expected one of {SOLVERS}, got {solver!r}")
+    if solver == "sdpa" and not sdpa_installed():
+        raise SettingsError(
+            "solver: 'sdpa' needs the sdpa-python package (pip install 'suspension[sdpa]')"
+        )
+    if solver == "auto":
+        return "sdpa" if sdpa_installed() else "clarabel"
+    return solver
+
+
+def with_solver_fallback(design, solver: str):
+    """``design(name)`` with the solver ``solver`` names; when 'auto' chose SDPA and SDPA
+    fails in any way (an error, a status, a point that fails the rebuilt check), the design is
+    solved again with Clarabel, so 'auto' is never less reliable than Clarabel alone."""
+    chosen = solver_choice(solver)
+    try:
+        return design(chosen)
+    except SynthesisError:
+        if solver != "auto" or chosen == "clarabel":
+            raise
+    return design("clarabel")
+
+
+@contextlib.contextmanager
+def _native_output_silenced():
+    """SDPA's C++ core prints its numerical notes ('cholesky miss condition', 'step length is
+    too small') straight to the process's stdout and stderr; the status and the rebuilt check
+    say what matters, so both descriptors go to /dev/null for the solve (and Python's own
+    streams, where its wrapper prints the notes of its feasibility recomputation)."""
+    sys.stdout.flush()
+    sys.stderr.flush()
+    saved = [os.dup(1), os.dup(2)]
+    null = os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(null, 1)
+        os.dup2(null, 2)
+        with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
+            yield
+    finally:
+        os.dup2(saved[0], 1)
+        os.dup2(saved[1], 2)
+        for fd in (*saved, null):
+            os.close(fd)
+
+
+def solve(problem: cp.Problem, what: str, solver: str = "clarabel", **solver_options) -> Solved:
+    """Solves with Clarabel (or SDPA, ``solver="sdpa"``); raises SynthesisError unless the
+    status is (inaccurately) optimal."""
     start = time.perf_counter()
     try:
         with warnings.catch_warnings():
             # an inaccurate solve is reported by the status and caught by the verification
             warnings.simplefilter("ignore", UserWarning)
-            problem.solve(solver=cp.CLARABEL, **solver_options)
+            if solver == "sdpa":
+                # SDPA's own feasibility recomputation warns when its eigenvalue solve fails
+                warnings.simplefilter("ignore", RuntimeWarning)
+                with _native_output_silenced():
+                    problem.solve(solver=cp.SDPA, **solver_options)
+            else:
+                problem.solve(solver=cp.CLARABEL, **solver_options)
     except cp.error.SolverError as e:
         raise SynthesisError(f"{what}: the solver failed: {e}", status="solver_error") from e
     total = time.perf_counter() - start
     stats = problem.solver_stats
-    solve_time = float(stats.solve_time) if stats and stats.solve_time is not None else total
+    compiling = problem.compilation_time or 0.0
+    # SDPA's interface reports no solve time: then everything after cvxpy's compilation
+    solve_time = (
+        float(stats.solve_time)
+        if stats and stats.solve_time is not None
+        else max(total - compiling, 0.0)
+    )
     status = problem.status
     if status not in ACCEPTED:
         raise SynthesisError(
