@@ -206,3 +206,12 @@ def lqr_baseline(ss, u_max: float) -> np.ndarray:
     N = C1.T @ D1
     K, _, _ = control.lqr(ss.A, ss.B, Q, R, N)
     return -np.asarray(K)
+
+
+def certified_bound_samples(plants, K, **options):
+    """The bound Corollary 4.1 certifies for the gain K on each sampled plant, natively and in
+    parallel: ``suspension.synthesis.certified_bound_samples`` (the options are documented
+    there)."""
+    from .synthesis.samples import certified_bound_samples as samples
+
+    return samples(plants, K, **options)

@@ -79,3 +79,31 @@ def fuzzy_model(
         v.state_space(stroke_limit, tyre_rows=tyre_rows)
         for v in fuzzy_vertices(model, ranges, rules)
     ]
+
+
+def sampled_plants(
+    model: _Vehicle,
+    intervals: dict,
+    count: int,
+    seed: int = 0,
+    stroke_limit=0.08,
+    tyre_rows="physical",
+) -> list[StateSpace]:
+    """``count`` StateSpaces with each mass of ``intervals`` drawn uniformly in its interval
+    (numpy's default generator with ``seed``; the same seed gives the same plants), for Monte
+    Carlo over the polytope's interior: ``synthesis.certified_bound_samples``."""
+    import numpy as np
+
+    ranges = _intervals(model, intervals)
+    if not isinstance(count, int) or count < 1:
+        raise ModelError(f"count: expected a positive integer, got {count!r}")
+    rng = np.random.default_rng(seed)
+    draws = rng.uniform(
+        [lo for _, lo, _ in ranges], [hi for _, _, hi in ranges], (count, len(ranges))
+    )
+    return [
+        _vertex_model(model, {name: float(v) for (name, _, _), v in zip(ranges, row)}).state_space(
+            stroke_limit, tyre_rows=tyre_rows
+        )
+        for row in draws
+    ]

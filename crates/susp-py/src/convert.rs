@@ -59,7 +59,7 @@ fn vector<'py>(d: &Bound<'py, PyDict>, key: &str) -> PyResult<Vec<f64>> {
     Ok(a.as_array().to_vec())
 }
 
-fn matrix<'py>(d: &Bound<'py, PyDict>, key: &str) -> PyResult<DMatrix<f64>> {
+pub(crate) fn matrix<'py>(d: &Bound<'py, PyDict>, key: &str) -> PyResult<DMatrix<f64>> {
     let a: PyReadonlyArray2<'py, f64> = get(d, key)?;
     let shape = a.shape();
     let view = a.as_array();

@@ -2,6 +2,8 @@
 //! arrays, in SI units) to the core's types, run, and convert the results back. Nothing else.
 
 mod convert;
+#[cfg(feature = "native-lmi")]
+mod lmi;
 
 use convert::{limits, plant, run_spec, vehicle};
 use numpy::{PyArray1, PyArrayMethods};
@@ -351,6 +353,9 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(derive_seed, m)?)?;
     m.add_function(wrap_pyfunction!(sample_markov_path, m)?)?;
     m.add_function(wrap_pyfunction!(iso8608_roughness, m)?)?;
+    #[cfg(feature = "native-lmi")]
+    m.add_function(wrap_pyfunction!(lmi::analyze_state_feedback_samples, m)?)?;
+    m.add("NATIVE_LMI", cfg!(feature = "native-lmi"))?;
     m.add("N0", susp_core::road::N0)?;
     m.add("GRAVITY", susp_core::model::GRAVITY)?;
     Ok(())

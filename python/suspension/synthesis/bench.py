@@ -1,8 +1,10 @@
-"""Time of each thesis design, compile (cvxpy) and solve (Clarabel) apart, and of the sweeps.
+"""Time of each thesis design, compile (cvxpy) and solve (Clarabel, or SDPA) apart, and of
+the sweeps.
 
     python -m suspension.synthesis.bench [--quick]
 
 ``--quick`` leaves out the largest problems (Theorem 3.2 with m = 2..4 and its polytopes).
+Theorem 3.2 is timed with each installed solver (SDPA is the optional extra).
 """
 
 from __future__ import annotations
@@ -13,6 +15,7 @@ import time
 from .. import thesis as T
 from ..models import HalfCar, QuarterCar
 from . import (
+    analyze_state_feedback,
     delay_partitioned_state_feedback,
     fault_tolerant_state_feedback,
     fuzzy_state_feedback,
@@ -20,6 +23,7 @@ from . import (
     sliding_mode_design,
     state_feedback,
 )
+from .lmi import sdpa_installed
 
 
 def _row(name, make, thesis_value):
@@ -27,7 +31,7 @@ def _row(name, make, thesis_value):
     d = make()
     wall = time.perf_counter() - start
     print(
-        f"{name:<44}{d.gamma:>10.4f}{thesis_value:>10.4f}{d.compile_time:>10.2f}"
+        f"{name:<50}{d.gamma:>10.4f}{thesis_value:>10.4f}{d.compile_time:>10.2f}"
         f"{d.solve_time:>10.2f}{wall:>10.2f}  {'verified' if d.verified else 'UNVERIFIED'}"
     )
     return wall
@@ -36,24 +40,28 @@ def _row(name, make, thesis_value):
 def main(argv=None) -> int:
     quick = "--quick" in (sys.argv[1:] if argv is None else argv)
     q = dict(u_max=1500, stroke_limit=0.08)
-    print(f"{'design':<44}{'gamma':>10}{'thesis':>10}{'compile':>10}{'solve':>10}{'total':>10}")
-    print(f"{'':<44}{'':>10}{'':>10}{'s':>10}{'s':>10}{'s':>10}")
-    dp = dict(eta_min=1e-3, eta_max=5e-3, tyre_rows="printed")
-    for m in (1,) if quick else (1, 2, 3, 4):
-        _row(
-            f"Theorem 3.2, m = {m}",
-            lambda m=m: delay_partitioned_state_feedback(HalfCar(), partitions=m, **dp),
-            T.GAMMA_3_2[f"m{m}"],
-        )
-    if not quick:
-        for (f, r), key in (((4, 4.5), "polytope_4"), ((8, 9), "polytope_8")):
+    print(f"{'design':<50}{'gamma':>10}{'thesis':>10}{'compile':>10}{'solve':>10}{'total':>10}")
+    print(f"{'':<50}{'':>10}{'':>10}{'s':>10}{'s':>10}{'s':>10}")
+    solvers = ("sdpa", "clarabel") if sdpa_installed() else ("clarabel",)
+    for solver in solvers:
+        dp = dict(eta_min=1e-3, eta_max=5e-3, tyre_rows="printed", solver=solver)
+        for m in (1,) if quick else (1, 2, 3, 4):
             _row(
-                f"Theorem 3.2, polytope +-{f}/{r} kg",
-                lambda f=f, r=r: delay_partitioned_state_feedback(
-                    HalfCar(), intervals={"m_uf": (40 - f, 40 + f), "m_ur": (45 - r, 45 + r)}, **dp
-                ),
-                T.GAMMA_3_2[key],
+                f"Theorem 3.2, m = {m} ({solver})",
+                lambda m=m, dp=dp: delay_partitioned_state_feedback(HalfCar(), partitions=m, **dp),
+                T.GAMMA_3_2[f"m{m}"],
             )
+        if not quick:
+            for (f, r), key in (((4, 4.5), "polytope_4"), ((8, 9), "polytope_8")):
+                _row(
+                    f"Theorem 3.2, polytope +-{f}/{r} kg ({solver})",
+                    lambda f=f, r=r, dp=dp: delay_partitioned_state_feedback(
+                        HalfCar(),
+                        intervals={"m_uf": (40 - f, 40 + f), "m_ur": (45 - r, 45 + r)},
+                        **dp,
+                    ),
+                    T.GAMMA_3_2[key],
+                )
     of = dict(u_max=2000, stroke_limit=0.035)
     _row("Corollary 3.2", lambda: output_feedback(QuarterCar(), **of), T.GAMMA_3_77)
     sweep = 0.0
@@ -63,7 +71,7 @@ def main(argv=None) -> int:
             lambda ms=ms: output_feedback(QuarterCar(), delay_bound=ms * 1e-3, **of),
             ref,
         )
-    print(f"{'Table 3.1 sweep':<44}{'':>50}{sweep:>0.2f}")
+    print(f"{'Table 3.1 sweep':<50}{'':>50}{sweep:>0.2f}")
     _row("Corollary 4.2", lambda: state_feedback(QuarterCar(), **q), T.GAMMA_4_33)
     _row(
         "Theorem 4.2, modes I-III",
@@ -88,7 +96,7 @@ def main(argv=None) -> int:
             ),
             ref,
         )
-    print(f"{'Table 4.1 sweep':<44}{'':>50}{sweep:>0.2f}")
+    print(f"{'Table 4.1 sweep':<50}{'':>50}{sweep:>0.2f}")
     sweep = 0.0
     for lo, ref in T.TABLE_4_2.items():
         sweep += _row(
@@ -98,7 +106,7 @@ def main(argv=None) -> int:
             ),
             ref,
         )
-    print(f"{'Table 4.2 sweep':<44}{'':>50}{sweep:>0.2f}")
+    print(f"{'Table 4.2 sweep':<50}{'':>50}{sweep:>0.2f}")
     _row(
         "Corollary 5.2",
         lambda: fuzzy_state_feedback(
@@ -111,7 +119,60 @@ def main(argv=None) -> int:
         lambda: sliding_mode_design(HalfCar(), T.RANGES_6_4, tyre_rows="printed"),
         T.GAMMA_6_4,
     )
+    _sampled_analysis(quick)
     return 0
+
+
+def _sampled_analysis(quick: bool) -> None:
+    """Corollary 4.1 of a fixed gain over sampled masses: ms per sample of each backend, the
+    ratio against the cvxpy loop that reuses one compiled DPP problem, and the per-sample
+    analyze_state_feedback call (the thesis form, compiled every time)."""
+    from ..uncertainty import sampled_plants
+    from .samples import certified_bound_samples, native_available
+
+    cases = (
+        (
+            "quarter car, gain (4.33)",
+            QuarterCar(),
+            {"m_s": (200, 360), "m_u": (35, 45)},
+            T.K_4_33,
+            1500.0,
+        ),
+        (
+            "half car, Corollary 4.2 gain",
+            HalfCar(),
+            {"m_s": (600, 760), "m_uf": (36, 44), "m_ur": (40.5, 49.5)},
+            None,
+            2000.0,
+        ),
+    )
+    print(f"\n{'Corollary 4.1 over sampled masses':<64}{'ms/sample':>12}{'x cvxpy DPP':>14}")
+    for name, car, masses, K, u_max in cases:
+        if K is None:
+            K = state_feedback(car, u_max=u_max, stroke_limit=0.08).K
+        count = (40 if quick else 200) if car.__class__ is QuarterCar else (10 if quick else 50)
+        plants = sampled_plants(car, masses, count, seed=1)
+        runs = [("cvxpy DPP", dict(backend="cvxpy"))]
+        if native_available():
+            runs += [
+                (f"native, {t} thread{'s' * (t > 1)}", dict(backend="native", threads=t))
+                for t in (1, 2)
+            ]
+        per = {}
+        for label, options in runs:
+            out = certified_bound_samples(plants, K, u_max=u_max, **options)
+            per[label] = out.solve_time / count
+            if label == "cvxpy DPP":
+                per["  of which Clarabel's own solve"] = out.solver_time / count
+        start = time.perf_counter()
+        for p in plants[: max(count // 10, 3)]:
+            analyze_state_feedback(p, K, u_max=u_max)
+        per["analyze_state_feedback (compiled per call)"] = (time.perf_counter() - start) / max(
+            count // 10, 3
+        )
+        for label, t in per.items():
+            ratio = per["cvxpy DPP"] / t
+            print(f"{name + ': ' + label:<64}{t * 1e3:>12.3f}{ratio:>14.2f}")
 
 
 if __name__ == "__main__":
