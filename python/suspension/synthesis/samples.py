@@ -70,7 +70,7 @@ class BoundSamples:
         return self.verified & np.isfinite(self.gamma)
 
 
-def _scaled_samples(plants, K, u_max):
+def _scaled_samples(plants, u_max):
     out = []
     for ss in plants:
         scaling = Scaling.for_constraints(ss.C2, u_max or 1.0)
@@ -174,9 +174,9 @@ def certified_bound_samples(
     H-infinity bound over sampled masses, with the force LMI (4.31) when ``u_max`` (N) is
     given. ``backend`` 'native' (Clarabel's Rust crate on ``threads`` threads, 0 = all; an
     opt-in build feature), 'cvxpy' (one compiled DPP problem reused) or 'auto' (native when
-    built); the values agree to about 1e-8. A sample whose
-    loop K cannot certify gets gamma NaN and the solver's status; every other sample is
-    rebuilt and checked in numpy in original units (``verified``)."""
+    built); the values agree to about 1e-8. A sample whose loop K cannot certify gets gamma
+    NaN and the solver's status; every other sample is rebuilt and checked in numpy in
+    original units (``verified``)."""
     backend = _backend(backend)
     if isinstance(plants, (str, bytes)) or not hasattr(plants, "__iter__"):
         raise SettingsError(f"plants: expected a list of plants, got {plants!r}")
@@ -194,7 +194,7 @@ def certified_bound_samples(
         if p.B.shape != (n, nu):
             raise SettingsError(f"plants[{i}]: expected B of shape {(n, nu)}, got {p.B.shape}")
 
-    scaled = _scaled_samples(plants, K, u)
+    scaled = _scaled_samples(plants, u)
     start = time.perf_counter()
     if backend == "native":
         solved = _native(scaled, K, u, rho, margin, threads)
