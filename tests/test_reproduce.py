@@ -47,6 +47,17 @@ def test_gammas_csv_puts_ours_beside_the_thesis(report):
     assert float(table["5 Xi"]["ours"]) < float(table["2 Xi"]["ours"])  # faster switching helps
 
 
+def test_the_mass_table_certifies_each_nominal_gain_over_sampled_masses(report):
+    rows = {r["gain"]: r for r in csv.DictReader((report / "tables" / "table_4_mass.csv").open())}
+    assert set(rows) == {"standard K_s (ours, Corollary 4.2)", "printed K_s (4.33)", "LQR baseline"}
+    ours = rows["standard K_s (ours, Corollary 4.2)"]
+    assert float(ours["gamma_nominal"]) == pytest.approx(T.GAMMA_4_33, rel=0.03)
+    assert ours["certified"] == "16/16"
+    lo, med, hi = (float(ours[k]) for k in ("gamma_min", "gamma_median", "gamma_max"))
+    # some sampled car is certified only above the nominal bound
+    assert lo <= med <= hi and hi > float(ours["gamma_nominal"])
+
+
 def test_the_monte_carlo_shows_the_fault_tolerant_gain_helping(report):
     rows = {r["case"]: r for r in csv.DictReader((report / "tables" / "table_4_mc.csv").open())}
     passive = float(rows["passive"]["rms_acc_mean"])

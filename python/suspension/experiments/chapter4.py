@@ -12,6 +12,7 @@ import numpy as np
 from .. import thesis as T
 from ..analysis import lqr_baseline
 from ..controllers import ModeFeedback, Passive, StateFeedback
+from ..errors import SynthesisError
 from ..faults import MarkovFaults
 from ..models import QuarterCar
 from ..roads import Bump, RandomRoad, thesis_grade
@@ -19,9 +20,11 @@ from ..sim import simulate
 from ..synthesis import (
     analyze_fault_tolerant_state_feedback,
     analyze_state_feedback,
+    certified_bound_samples,
     fault_tolerant_state_feedback,
     state_feedback,
 )
+from ..uncertainty import sampled_plants
 from .base import (
     ChapterResult,
     Figure,
@@ -184,6 +187,7 @@ def run(quick: bool = False, seed: int = 2026) -> ChapterResult:
         )
     )
     res.tables.append(_monte_carlo(standard, faulty, lqr, quick, seed))
+    res.tables.append(_mass_uncertainty(standard, lqr, quick, seed))
     res.notes.append(
         "Tables 4.1 and 4.2 and the designs come from the library's own LMI solves "
         "(docs/reproduction.md, Chapter 4); the thesis's printed gamma values are slightly "
@@ -204,6 +208,71 @@ def _gamma_row(key: dict, thesis: float, d) -> dict:
         "rel_diff": round((d.gamma - thesis) / thesis, 5),
         "verified": d.verified,
     }
+
+
+MASS_SPREAD = {"m_s": 0.2, "m_u": 0.1}
+"""Beyond the thesis: relative spread of the masses the nominal gains are checked over."""
+
+
+def _mass_uncertainty(standard, lqr, quick: bool, seed: int) -> Table:
+    """The bound Corollary 4.1 certifies for each nominal gain when the sprung and unsprung
+    masses are drawn uniformly in +-20 % and +-10 % of their nominal values (the thesis
+    designs Chapter 4's gains for the nominal car only): quantiles over the samples, and the
+    share of samples for which the gain can be certified at all."""
+    car = QuarterCar()
+    count = 16 if quick else 200
+    intervals = {
+        name: (car.params[name] * (1 - r), car.params[name] * (1 + r))
+        for name, r in MASS_SPREAD.items()
+    }
+    plants = sampled_plants(car, intervals, count, seed, stroke_limit=LIMITS["stroke_limit"])
+    rows = []
+    for label, K in (
+        ("standard K_s (ours, Corollary 4.2)", standard.K),
+        ("printed K_s (4.33)", T.K_4_33),
+        ("LQR baseline", lqr.K),
+    ):
+        try:
+            nominal = analyze_state_feedback(car, K, **LIMITS).gamma
+        except SynthesisError:  # a gain the nominal car cannot certify: NaN, not a failure
+            nominal = np.nan
+        out = certified_bound_samples(plants, K, u_max=LIMITS["u_max"])
+        g = out.gamma[out.certified]
+        q = np.percentile(g, [0, 5, 50, 95, 100]) if g.size else [np.nan] * 5
+        rows.append(
+            {
+                "gain": label,
+                "gamma_nominal": round(nominal, 4),
+                **{
+                    f"gamma_{k}": round(float(v), 4)
+                    for k, v in zip(("min", "p5", "median", "p95", "max"), q, strict=True)
+                },
+                "certified": f"{int(out.certified.sum())}/{count}",
+                "backend": out.backend,
+            }
+        )
+    spread = ", ".join(f"{k} +-{r:.0%}" for k, r in MASS_SPREAD.items())
+    return Table(
+        "table_4_mass",
+        f"Beyond the thesis: gamma certified by Corollary 4.1 over sampled masses ({spread})",
+        [
+            "gain",
+            "gamma_nominal",
+            "gamma_min",
+            "gamma_p5",
+            "gamma_median",
+            "gamma_p95",
+            "gamma_max",
+            "certified",
+            "backend",
+        ],
+        rows,
+        note=(
+            f"{count} quarter cars with m_s, m_u drawn uniformly (seed {seed}), |u| <= 1500 N, "
+            "z_max = 0.08 m; each sample's bound solved and verified "
+            "(synthesis.certified_bound_samples)."
+        ),
+    )
 
 
 def _monte_carlo(standard, faulty, lqr, quick: bool, seed: int) -> Table:
