@@ -435,9 +435,9 @@ def delay_partitioned_state_feedback(
 
     ``solver``: 'clarabel', 'sdpa' (the optional extra ``suspension[sdpa]``) or 'auto' (SDPA
     when installed, Clarabel if SDPA fails). SDPA's Schur-complement interior point suits these
-    few-variable problems with dense 60-90-row inequalities: 5-6 x faster than Clarabel here
-    (m = 4: 12 s against 55-73 s; the polytopes 18-20 s against 117-122 s), the same gamma
-    to 1e-4, and every point passes the same rebuilt check (docs/performance.md).
+    few-variable problems with dense 60-90-row inequalities: 4-8 x faster than Clarabel here
+    (m = 4: 15 s against 71 s; the polytopes 16-18 s against 133-146 s), the same gamma to
+    1e-4, and every point passes the same rebuilt check (docs/performance.md).
     Raises SynthesisError when no gain exists."""
     vertices = _vertices(plant, intervals, stroke_limit, tyre_rows)
     eta_m, eta_M, m = _delay_range(eta_min, eta_max, partitions)
