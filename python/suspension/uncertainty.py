@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import itertools
 
+import numpy as np
+
 from .controllers import _rule_base
 from .errors import ModelError
 from .models import StateSpace, _Vehicle
@@ -92,8 +94,6 @@ def sampled_plants(
     """``count`` StateSpaces with each mass of ``intervals`` drawn uniformly in its interval
     (numpy's default generator with ``seed``; the same seed gives the same plants), for Monte
     Carlo over the polytope's interior: ``synthesis.certified_bound_samples``."""
-    import numpy as np
-
     ranges = _intervals(model, intervals)
     if not isinstance(count, int) or count < 1:
         raise ModelError(f"count: expected a positive integer, got {count!r}")

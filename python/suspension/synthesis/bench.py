@@ -137,6 +137,7 @@ def _sampled_analysis(quick: bool) -> None:
             {"m_s": (200, 360), "m_u": (35, 45)},
             T.K_4_33,
             1500.0,
+            40 if quick else 200,
         ),
         (
             "half car, Corollary 4.2 gain",
@@ -144,13 +145,13 @@ def _sampled_analysis(quick: bool) -> None:
             {"m_s": (600, 760), "m_uf": (36, 44), "m_ur": (40.5, 49.5)},
             None,
             2000.0,
+            10 if quick else 50,
         ),
     )
     print(f"\n{'Corollary 4.1 over sampled masses':<64}{'ms/sample':>12}{'x cvxpy DPP':>14}")
-    for name, car, masses, K, u_max in cases:
+    for name, car, masses, K, u_max, count in cases:
         if K is None:
             K = state_feedback(car, u_max=u_max, stroke_limit=0.08).K
-        count = (40 if quick else 200) if car.__class__ is QuarterCar else (10 if quick else 50)
         plants = sampled_plants(car, masses, count, seed=1)
         runs = [("cvxpy DPP", dict(backend="cvxpy"))]
         if native_available():
@@ -164,12 +165,11 @@ def _sampled_analysis(quick: bool) -> None:
             per[label] = out.solve_time / count
             if label == "cvxpy DPP":
                 per["  of which Clarabel's own solve"] = out.solver_time / count
+        calls = max(count // 10, 3)
         start = time.perf_counter()
-        for p in plants[: max(count // 10, 3)]:
+        for p in plants[:calls]:
             analyze_state_feedback(p, K, u_max=u_max)
-        per["analyze_state_feedback (compiled per call)"] = (time.perf_counter() - start) / max(
-            count // 10, 3
-        )
+        per["analyze_state_feedback (compiled per call)"] = (time.perf_counter() - start) / calls
         for label, t in per.items():
             ratio = per["cvxpy DPP"] / t
             print(f"{name + ': ' + label:<64}{t * 1e3:>12.3f}{ratio:>14.2f}")
