@@ -123,3 +123,40 @@ def test_tqdm_progress_bar(capsys):
     results = s.simulate_batch(s.QuarterCar(), None, roads.Bump(), 2.0, n_runs=3, progress=True)
     assert len(results) == 3
     assert "3/3" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("model", [s.QuarterCar(), s.HalfCar(), s.FullCar()])
+def test_lanes_give_the_bits_of_each_run_alone(model):
+    # exact-method Monte Carlo over road seeds: 11 runs, a group of eight and one of three
+    shape = (len(model.input_names), len(model.state_names))
+    gain = K_S if model.kind == "quarter" else np.full(shape, -20.0)
+    kw = dict(
+        n_runs=11,
+        delay=delays.Sinusoidal(1, 4, 3, absolute=True),
+        method="exact",
+        record_every=7,
+        threads=2,
+    )
+    road = roads.RandomRoad(256e-6, 25, seed=5)
+    lanes = s.simulate_batch(model, s.StateFeedback(gain), road, 2.0, **kw)
+    alone = s.simulate_batch(model, s.StateFeedback(gain), road, 2.0, lanes=False, **kw)
+    single = s.simulate(
+        model,
+        s.StateFeedback(gain),
+        road.with_seed(s.batch_seed(5, 9)),
+        2.0,
+        delay=delays.Sinusoidal(1, 4, 3, absolute=True),
+        method="exact",
+        record_every=7,
+    )
+    for a, b in zip(lanes, alone):
+        for name in ("t", "x", "z1", "z2", "u", "u_applied", "w"):
+            assert getattr(a, name).tobytes() == getattr(b, name).tobytes()
+        assert a.rms() == b.rms() and a.peak() == b.peak()
+    assert lanes[9].z1.tobytes() == single.z1.tobytes()
+    assert lanes[0].rms() != lanes[1].rms()
+
+
+def test_lanes_argument_is_checked():
+    with pytest.raises(s.SettingsError, match="^lanes"):
+        s.simulate_batch(s.QuarterCar(), s.Passive(), roads.Bump(), 1.0, lanes="yes")

@@ -354,20 +354,47 @@ def law_costs(duration: float) -> list[tuple[str, float, float]]:
     return rows
 
 
-def batch_rate(threads: int, runs: int, duration: float) -> float:
-    model = QuarterCar()
+def batch_rate(
+    threads: int,
+    runs: int,
+    duration: float,
+    model=None,
+    method: str = "rk4",
+    lanes: bool = True,
+) -> float:
+    """Runs per second (wall time) of a batch of runs differing by road seed."""
+    model = model or QuarterCar()
+    shape = (len(model.input_names), len(model.state_names))
     start = time.perf_counter()
     simulate_batch(
         model,
-        StateFeedback(np.zeros((1, 4))),
+        StateFeedback(np.zeros(shape)),
         _road(model),
         duration,
         DT,
         delays.Sinusoidal(1, 4, 1, absolute=True),
         n_runs=runs,
         threads=threads,
+        method=method,
+        lanes=lanes,
     )
     return runs / (time.perf_counter() - start)
+
+
+def lane_rates(model, runs: int, duration: float, repeats: int = 3) -> dict[str, float]:
+    """Exact-method batch rates, run by run and in lanes, 1 and 2 threads: the best of
+    `repeats` rounds that alternate the four, so that the machine's drift hits all alike."""
+    keys = [(t, lanes) for t in (1, 2) for lanes in (False, True)]
+    best = dict.fromkeys(keys, 0.0)
+    batch_rate(1, 2, 1.0, model, "exact")  # warm-up
+    for _ in range(repeats):
+        for threads, lanes in keys:
+            rate = batch_rate(threads, runs, duration, model, "exact", lanes)
+            best[threads, lanes] = max(best[threads, lanes], rate)
+    return {
+        f"{t} thread{'s' * (t > 1)}, {'lanes' if in_lanes else 'runs'}": r
+        for (t, in_lanes), r in best.items()
+    }
 
 
 def main(argv=None) -> int:
@@ -423,6 +450,18 @@ def main(argv=None) -> int:
         f"\nbatch of {runs} quarter-car runs of {dur:g} s: {one:.3g} runs/s on 1 thread, "
         f"{two:.3g} runs/s on 2 threads ({two / one:.2f} x)"
     )
+    print(
+        f"\nexact-method batches of {runs} runs of {dur:g} s (road seeds differ), runs/s, "
+        "best of 3 alternating rounds; lanes: eight runs per SIMD group"
+    )
+    header = None
+    for name in args.models:
+        rates = lane_rates(MODELS[name](), runs, dur)
+        if header is None:
+            header = list(rates)
+            print(f"{'model':<9}" + "".join(f"{c:>22}" for c in header) + f"{'lanes/runs':>12}")
+        r = list(rates.values())
+        print(f"{name:<9}" + "".join(f"{v:>22.3g}" for v in r) + f"{r[1] / r[0]:>12.2f}")
     return 0
 
 

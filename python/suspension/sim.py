@@ -294,6 +294,7 @@ def simulate_batch(
     faults=None,
     actuator_nonlinearity=None,
     method: str = "rk4",
+    lanes: bool = True,
 ) -> list[SimulationResult]:
     """Runs independent simulations in parallel (rayon, GIL released).
 
@@ -304,6 +305,12 @@ def simulate_batch(
     results do not depend on ``threads`` (all cores when None). Statistics only by default
     (``record_every=0``). ``errors="return"`` puts the exception of a failed run in its place
     instead of raising the first one. ``method`` as in :func:`simulate`.
+
+    With ``lanes`` (the default), runs of ``method="exact"`` under a passive or state-feedback
+    law without faults that differ only in their road (and ``x0``) advance eight at a time in
+    structure of arrays (SIMD across runs): each result is bitwise what the run gives alone, so
+    ``lanes=False`` changes the speed only (about 10 x for quarter-car Monte Carlo over road
+    seeds, docs/performance.md).
     """
     lists = {
         k: v
@@ -329,6 +336,8 @@ def simulate_batch(
         threads = 0
     if isinstance(threads, bool) or not isinstance(threads, int) or threads < 0:
         raise SettingsError(f"threads: expected a positive integer or None, got {threads!r}")
+    if not isinstance(lanes, bool):
+        raise SettingsError(f"lanes: expected True or False, got {lanes!r}")
     if errors not in ("raise", "return"):
         raise SettingsError(f"errors: expected 'raise' or 'return', got {errors!r}")
     models = _per_run(model, n_runs, "model")
@@ -357,7 +366,7 @@ def simulate_batch(
         specs.append(_run_spec(models[i], controllers[i], r, duration, dt, delays[i], run_options))
     callback, close = _progress_callback(progress, "simulate_batch", "run", n_runs)
     try:
-        outs = _native.simulate_batch(specs, threads, callback)
+        outs = _native.simulate_batch(specs, threads, callback, lanes)
     finally:
         close()
     results = []

@@ -1,14 +1,16 @@
 //! Steps per second of the native closed loop: 10 s at 1 kHz on a white-noise road with and
 //! without the time-varying delay 1 + 4|sin t| ms, for the quarter, half and full car, by RK4
-//! and by the exact discretisation.
+//! and by the exact discretisation; and batches of 16 such runs (differing by road seed) on
+//! one thread, run by run and in lanes.
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use nalgebra::DMatrix;
+use std::sync::atomic::{AtomicBool, AtomicUsize};
 use susp_core::control::Controller;
 use susp_core::delay::DelayProfile;
 use susp_core::model::{ConstraintLimits, FullCar, HalfCar, QuarterCar, Vehicle};
 use susp_core::road::{NoiseScaling, RoadProfile};
-use susp_core::sim::{run, Method, PlantSpec, RunSpec, Settings};
+use susp_core::sim::{run, run_batch, Method, PlantSpec, RunSpec, Settings};
 
 fn spec(vehicle: Vehicle, delayed: bool, method: Method) -> RunSpec {
     let dims = vehicle.dims();
@@ -66,6 +68,35 @@ fn bench(c: &mut Criterion) {
         }
         group.finish();
     }
+    let mut group = c.benchmark_group("batch16_exact_10s_1kHz_1thread");
+    group.throughput(Throughput::Elements(16 * 10_000));
+    group.sample_size(10);
+    let (done, cancel) = (AtomicUsize::new(0), AtomicBool::new(false));
+    for (name, vehicle) in [
+        ("quarter", Vehicle::Quarter(QuarterCar::default())),
+        ("half", Vehicle::Half(HalfCar::default())),
+        ("full", Vehicle::Full(FullCar::default())),
+    ] {
+        let specs: Vec<RunSpec> = (0..16)
+            .map(|seed| {
+                let mut s = spec(vehicle, true, Method::Exact);
+                if let RoadProfile::WhiteNoise {
+                    seed: road_seed, ..
+                } = &mut s.road
+                {
+                    *road_seed = seed;
+                }
+                s
+            })
+            .collect();
+        for lanes in [false, true] {
+            let label = format!("{name}/{}", if lanes { "lanes" } else { "runs" });
+            group.bench_function(label, |b| {
+                b.iter(|| run_batch(&specs, 1, lanes, &done, &cancel))
+            });
+        }
+    }
+    group.finish();
 }
 
 criterion_group!(benches, bench);

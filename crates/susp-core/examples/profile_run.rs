@@ -1,17 +1,21 @@
 //! A 100 s quarter-car run at 1 kHz on a white-noise road with the delay 1 + 4|sin t| ms and
 //! a zero state-feedback gain, for profilers (callgrind, `perf record`):
-//! `cargo run --release -p susp-core --example profile_run -- exact|rk4`.
+//! `cargo run --release -p susp-core --example profile_run -- exact|rk4|lanes` (lanes: 16 such
+//! runs of 20 s differing by road seed, exact, in lanes on one thread).
 
 use nalgebra::DMatrix;
+use std::sync::atomic::{AtomicBool, AtomicUsize};
 use susp_core::control::Controller;
 use susp_core::delay::DelayProfile;
 use susp_core::model::{ConstraintLimits, QuarterCar, Vehicle};
 use susp_core::road::{NoiseScaling, RoadProfile};
-use susp_core::sim::{run, Method, PlantSpec, RunSpec, Settings};
+use susp_core::sim::{run, run_batch, Method, PlantSpec, RunSpec, Settings};
 
 fn main() {
-    let method = match std::env::args().nth(1).as_deref() {
-        Some("exact") => Method::Exact,
+    let arg = std::env::args().nth(1);
+    let lanes = arg.as_deref() == Some("lanes");
+    let method = match arg.as_deref() {
+        Some("exact" | "lanes") => Method::Exact,
         _ => Method::Rk4,
     };
     let spec = RunSpec {
@@ -44,6 +48,32 @@ fn main() {
             ..Settings::default()
         },
     };
+    if lanes {
+        let specs: Vec<RunSpec> = (0..16)
+            .map(|seed| {
+                let mut s = spec.clone();
+                s.settings.duration = 20.0;
+                if let RoadProfile::WhiteNoise {
+                    seed: road_seed, ..
+                } = &mut s.road
+                {
+                    *road_seed = seed;
+                }
+                s
+            })
+            .collect();
+        let (done, cancel) = (AtomicUsize::new(0), AtomicBool::new(false));
+        let start = std::time::Instant::now();
+        let outs = run_batch(&specs, 1, true, &done, &cancel);
+        let secs = start.elapsed().as_secs_f64();
+        let out = outs[0].as_ref().expect("runs");
+        println!(
+            "lanes: {:.3e} steps/s, rms x1 {:.6e}",
+            16.0 * 2e4 / secs,
+            out.stats.rms(0)
+        );
+        return;
+    }
     let start = std::time::Instant::now();
     let out = run(&spec).expect("runs");
     let secs = start.elapsed().as_secs_f64();

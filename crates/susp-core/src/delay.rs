@@ -127,75 +127,142 @@ impl Delay {
     }
 }
 
-/// Past commanded controls on the integration grid t_j = j h, newest last.
-///
-/// Before t = 0 the actuator has produced nothing: u(t) = 0 for t < 0.
-#[derive(Debug, Clone)]
-pub struct ControlHistory {
-    inputs: usize,
-    step: f64,
-    capacity: usize,
-    data: Vec<f64>,
-    /// Index j of the newest entry; -1 before the first push.
-    newest: i64,
+/// Where u(tau) lies among the past commands: the two points to blend, b weighted by s.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum Reading {
+    /// Before t = 0: nothing applied yet.
+    Zero,
+    /// The very first stage without delay: the stage command itself.
+    Stage,
+    /// Between the newest grid point and the stage command.
+    NewestToStage { newest: i64, s: f64 },
+    /// Between grid points j and j + 1.
+    Between { j: i64, s: f64 },
 }
 
-impl ControlHistory {
-    pub fn new(inputs: usize, step: f64, bound: f64) -> Self {
-        // a power of two, so that an index wraps with a mask
-        let capacity = ((bound / step).ceil() as usize + 3).next_power_of_two();
-        ControlHistory {
-            inputs,
+/// The index side of the ring of past commands on the grid t_j = j h: which slot holds j and
+/// where a delayed time falls. Shared by the scalar history and the lanes' history.
+#[derive(Debug, Clone)]
+pub(crate) struct HistoryIndex {
+    step: f64,
+    /// Slots, a power of two, so that an index wraps with a mask.
+    pub capacity: usize,
+    /// Index j of the newest entry; -1 before the first push.
+    pub newest: i64,
+}
+
+impl HistoryIndex {
+    pub fn new(step: f64, bound: f64) -> Self {
+        HistoryIndex {
             step,
-            capacity,
-            data: vec![0.0; capacity * inputs],
+            capacity: ((bound / step).ceil() as usize + 3).next_power_of_two(),
             newest: -1,
         }
     }
 
-    /// Appends the command of the next grid point.
-    pub fn push(&mut self, u: &[f64]) {
+    /// Advances to the next grid point; returns its slot.
+    #[inline]
+    pub fn push(&mut self) -> usize {
         self.newest += 1;
-        let slot = (self.newest as usize & (self.capacity - 1)) * self.inputs;
-        self.data[slot..slot + self.inputs].copy_from_slice(u);
+        self.slot(self.newest)
     }
 
-    fn entry(&self, j: i64) -> &[f64] {
-        let slot = (j as usize & (self.capacity - 1)) * self.inputs;
-        &self.data[slot..slot + self.inputs]
+    #[inline]
+    pub fn slot(&self, j: i64) -> usize {
+        j as usize & (self.capacity - 1)
     }
 
-    /// u(tau) for tau <= t_stage: linear interpolation between grid points, and between the
-    /// newest grid point and the current stage command `u_stage` at `t_stage` beyond it.
-    pub fn read(&self, tau: f64, t_stage: f64, u_stage: &[f64], out: &mut [f64]) {
+    /// Locates tau <= t_stage: linear interpolation between grid points, and between the
+    /// newest grid point and the stage command at `t_stage` beyond it.
+    pub fn locate(&self, tau: f64, t_stage: f64) -> Reading {
         if tau < 0.0 {
-            out.fill(0.0);
-            return;
+            return Reading::Zero;
         }
         if self.newest < 0 {
-            // the very first stage without delay: the command itself
-            out.copy_from_slice(u_stage);
-            return;
+            return Reading::Stage;
         }
         let t_newest = self.newest as f64 * self.step;
         if tau >= t_newest {
-            let u_new = self.entry(self.newest);
             let span = t_stage - t_newest;
             let s = if span > 0.0 {
                 ((tau - t_newest) / span).clamp(0.0, 1.0)
             } else {
                 0.0
             };
-            for ((o, a), b) in out.iter_mut().zip(u_new).zip(u_stage) {
-                *o = a + s * (b - a);
-            }
-            return;
+            return Reading::NewestToStage {
+                newest: self.newest,
+                s,
+            };
         }
         let x = tau / self.step;
         let oldest = (self.newest - self.capacity as i64 + 1).max(0);
         let j = (x.floor() as i64).clamp(oldest, self.newest - 1);
         let s = (x - j as f64).clamp(0.0, 1.0);
-        let (a, b) = (self.entry(j), self.entry(j + 1));
+        Reading::Between { j, s }
+    }
+}
+
+/// Past commanded controls on the integration grid t_j = j h, newest last.
+///
+/// Before t = 0 the actuator has produced nothing: u(t) = 0 for t < 0.
+#[derive(Debug, Clone)]
+pub struct ControlHistory {
+    inputs: usize,
+    index: HistoryIndex,
+    data: Vec<f64>,
+}
+
+impl ControlHistory {
+    pub fn new(inputs: usize, step: f64, bound: f64) -> Self {
+        let index = HistoryIndex::new(step, bound);
+        ControlHistory {
+            inputs,
+            data: vec![0.0; index.capacity * inputs],
+            index,
+        }
+    }
+
+    /// The ring's index (runs advanced in lanes start from a copy of it).
+    pub(crate) fn index(&self) -> &HistoryIndex {
+        &self.index
+    }
+
+    /// Replaces the whole ring: `index` as the lanes left it and `data` the `capacity *
+    /// inputs` values laid out as `push` writes them (runs advanced in lanes hand their
+    /// history back this way).
+    pub(crate) fn restore(&mut self, index: &HistoryIndex, data: impl Iterator<Item = f64>) {
+        self.index = index.clone();
+        for (slot, v) in self.data.iter_mut().zip(data) {
+            *slot = v;
+        }
+    }
+
+    /// Appends the command of the next grid point.
+    pub fn push(&mut self, u: &[f64]) {
+        let slot = self.index.push() * self.inputs;
+        self.data[slot..slot + self.inputs].copy_from_slice(u);
+    }
+
+    fn entry(&self, j: i64) -> &[f64] {
+        let slot = self.index.slot(j) * self.inputs;
+        &self.data[slot..slot + self.inputs]
+    }
+
+    /// u(tau) for tau <= t_stage: linear interpolation between grid points, and between the
+    /// newest grid point and the current stage command `u_stage` at `t_stage` beyond it.
+    pub fn read(&self, tau: f64, t_stage: f64, u_stage: &[f64], out: &mut [f64]) {
+        let (a, b, s) = match self.index.locate(tau, t_stage) {
+            Reading::Zero => {
+                out.fill(0.0);
+                return;
+            }
+            Reading::Stage => {
+                out.copy_from_slice(u_stage);
+                return;
+            }
+            Reading::NewestToStage { newest, s } => (self.entry(newest), u_stage, s),
+            Reading::Between { j, s } => (self.entry(j), self.entry(j + 1), s),
+        };
         for ((o, a), b) in out.iter_mut().zip(a).zip(b) {
             *o = a + s * (b - a);
         }

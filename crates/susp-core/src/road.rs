@@ -12,6 +12,9 @@ use rand_distr::{Distribution, StandardNormal, Uniform};
 use rand_xoshiro::Xoshiro256PlusPlus;
 use std::f64::consts::PI;
 
+mod lanes;
+pub(crate) use lanes::NoiseLanes;
+
 /// Reference spatial frequency n0 of (3.80), cycles/m.
 pub const N0: f64 = 0.1;
 
@@ -391,6 +394,17 @@ impl RoadState {
     /// Evaluates the road for the step [t, t + h]. White-noise velocity is held at its mean
     /// over the step, so the integrated displacement is exact at the step ends.
     pub fn prepare_step(&mut self, t: f64, h: f64) {
+        self.prepare(t, h, false);
+    }
+
+    /// As `prepare_step` for a scheme that reads the step ends only (the exact step): a
+    /// white-noise road skips the midpoint, whose displacement is left NaN. The ends are the
+    /// same values `prepare_step` gives.
+    pub fn prepare_ends(&mut self, t: f64, h: f64) {
+        self.prepare(t, h, true);
+    }
+
+    fn prepare(&mut self, t: f64, h: f64, ends_only: bool) {
         let wheels = self.lags.len();
         let inv_h = 1.0 / h;
         for (w, &(lag, track)) in self.lags.iter().enumerate() {
@@ -407,7 +421,7 @@ impl RoadState {
                     omega,
                 } => bump_stages(*height, *passage, *omega, &times),
                 Source::SineSum(components) => sine_sum_stages(components, &times),
-                Source::Noise(tracks) => noise_stages(&mut tracks[track], &times, inv_h),
+                Source::Noise(tracks) => noise_stages(&mut tracks[track], &times, inv_h, ends_only),
                 Source::Sines { speed, tracks } => sines_stages(*speed, &tracks[track], &times),
             };
             for stage in 0..3 {
@@ -454,12 +468,19 @@ fn sine_sum_stages(components: &[(f64, f64)], times: &[f64; 3]) -> ([f64; 3], [f
 
 /// White noise: the displacement at the stage times and the mean velocity over the step.
 #[inline(never)]
-fn noise_stages(track: &mut NoiseTrack, times: &[f64; 3], inv_h: f64) -> ([f64; 3], [f64; 3]) {
-    let z = [
-        track.displacement(times[0]),
-        track.displacement(times[1]),
-        track.displacement(times[2]),
-    ];
+fn noise_stages(
+    track: &mut NoiseTrack,
+    times: &[f64; 3],
+    inv_h: f64,
+    ends_only: bool,
+) -> ([f64; 3], [f64; 3]) {
+    let z0 = track.displacement(times[0]);
+    let z1 = if ends_only {
+        f64::NAN
+    } else {
+        track.displacement(times[1])
+    };
+    let z = [z0, z1, track.displacement(times[2])];
     (z, [(z[2] - z[0]) * inv_h; 3])
 }
 

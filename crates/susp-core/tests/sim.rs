@@ -181,8 +181,8 @@ fn random_spec(seed: u64) -> RunSpec {
 fn batches_are_identical_for_one_and_two_threads() {
     let specs: Vec<RunSpec> = (0..6).map(random_spec).collect();
     let (done, cancel) = (AtomicUsize::new(0), AtomicBool::new(false));
-    let one = run_batch(&specs, 1, &done, &cancel);
-    let two = run_batch(&specs, 2, &done, &cancel);
+    let one = run_batch(&specs, 1, false, &done, &cancel);
+    let two = run_batch(&specs, 2, false, &done, &cancel);
     assert_eq!(done.into_inner(), 12);
     for (a, b) in one.iter().zip(&two) {
         let (a, b) = (a.as_ref().unwrap(), b.as_ref().unwrap());

@@ -12,6 +12,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::mpsc::RecvTimeoutError;
 use std::time::Duration;
 use susp_core::model::Vehicle;
 use susp_core::sim::{run_batch, SimOutput, Simulation};
@@ -234,13 +235,15 @@ fn simulate<'py>(
 
 /// Runs independent simulations in parallel (rayon, GIL released). Returns one dict or one
 /// exception instance per run, in order. `progress(done, total)` is called as runs finish.
+/// With `lanes`, compatible exact-method runs advance together (bitwise the same results).
 #[pyfunction]
-#[pyo3(signature = (specs, threads = 0, progress = None))]
+#[pyo3(signature = (specs, threads = 0, progress = None, lanes = true))]
 fn simulate_batch<'py>(
     py: Python<'py>,
     specs: &Bound<'py, PyList>,
     threads: usize,
     progress: Option<Bound<'py, PyAny>>,
+    lanes: bool,
 ) -> PyResult<Bound<'py, PyList>> {
     let specs = specs
         .iter()
@@ -259,14 +262,19 @@ fn simulate_batch<'py>(
     let mut interrupt: Option<PyErr> = None;
     let results = py.detach(|| {
         std::thread::scope(|scope| {
-            let worker = scope.spawn(|| {
-                catch_unwind(AssertUnwindSafe(|| {
-                    run_batch(&specs, threads, &finished, &cancel)
-                }))
+            // the worker says when it ends, so a short batch returns at once rather than at
+            // the next 20 ms look at signals and progress
+            let (ended, end) = std::sync::mpsc::channel::<()>();
+            let (specs, finished, cancel) = (&specs, &finished, &cancel);
+            let worker = scope.spawn(move || {
+                let out = catch_unwind(AssertUnwindSafe(|| {
+                    run_batch(specs, threads, lanes, finished, cancel)
+                }));
+                drop(ended);
+                out
             });
             let mut reported = usize::MAX;
-            while !worker.is_finished() {
-                std::thread::sleep(Duration::from_millis(20));
+            while end.recv_timeout(Duration::from_millis(20)) == Err(RecvTimeoutError::Timeout) {
                 let done = finished.load(Ordering::Relaxed);
                 Python::attach(|py| {
                     if let Err(e) = py.check_signals() {

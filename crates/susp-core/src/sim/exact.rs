@@ -15,9 +15,10 @@ use nalgebra::DMatrix;
 /// A dense row-major matrix for the step's small products.
 #[derive(Debug, Clone, PartialEq)]
 pub(super) struct RowMajor {
-    rows: usize,
-    cols: usize,
-    data: Vec<f64>,
+    pub rows: usize,
+    pub cols: usize,
+    /// Row r is data[r * cols..(r + 1) * cols].
+    pub data: Vec<f64>,
 }
 
 impl RowMajor {
@@ -36,12 +37,17 @@ impl RowMajor {
         self
     }
 
-    /// out += self v.
+    /// out += self v, each row's products summed from -0.0 in column order (the lanes of
+    /// `stepper::lanes` repeat this order, so that they stay bitwise equal).
     #[inline]
     pub fn mul_add(&self, v: &[f64], out: &mut [f64]) {
         debug_assert_eq!(v.len(), self.cols);
         for (o, row) in out.iter_mut().zip(self.data.chunks_exact(self.cols)) {
-            *o += row.iter().zip(v).map(|(a, b)| a * b).sum::<f64>();
+            let mut acc = -0.0;
+            for (a, b) in row.iter().zip(v) {
+                acc += a * b;
+            }
+            *o += acc;
         }
     }
 
@@ -109,23 +115,46 @@ impl ImplicitEnd {
         c: f64,
         rhs: &mut [f64],
     ) -> bool {
-        let key = (gain_index, c.to_bits());
-        if self.key != Some(key) {
-            let n = rhs.len();
-            let m = DMatrix::identity(n, n) - d.gamma1.to_dmatrix() * gain * c;
-            self.inverse = m
-                .try_inverse()
-                .map(|inv| RowMajor::from_block(&inv, 0, 0, n, n));
-            self.key = Some(key);
-            self.rhs.resize(n, 0.0);
-        }
-        let Some(inverse) = &self.inverse else {
+        self.rhs.resize(rhs.len(), 0.0);
+        let Some(inverse) = Self::inverse(&mut self.key, &mut self.inverse, d, gain, gain_index, c)
+        else {
             return false;
         };
         self.rhs.copy_from_slice(rhs);
         rhs.fill(0.0);
         inverse.mul_add(&self.rhs, rhs);
         true
+    }
+
+    /// (I - c Gamma1 K)^-1, computed when (gain_index, c) changes; None when singular.
+    pub fn inverse_for(
+        &mut self,
+        d: &Discretised,
+        gain: &DMatrix<f64>,
+        gain_index: usize,
+        c: f64,
+    ) -> Option<&RowMajor> {
+        Self::inverse(&mut self.key, &mut self.inverse, d, gain, gain_index, c)
+    }
+
+    fn inverse<'a>(
+        key: &mut Option<(usize, u64)>,
+        inverse: &'a mut Option<RowMajor>,
+        d: &Discretised,
+        gain: &DMatrix<f64>,
+        gain_index: usize,
+        c: f64,
+    ) -> Option<&'a RowMajor> {
+        let wanted = (gain_index, c.to_bits());
+        if *key != Some(wanted) {
+            let n = d.phi.rows;
+            let m = DMatrix::identity(n, n) - d.gamma1.to_dmatrix() * gain * c;
+            *inverse = m
+                .try_inverse()
+                .map(|inv| RowMajor::from_block(&inv, 0, 0, n, n));
+            *key = Some(wanted);
+        }
+        inverse.as_ref()
     }
 }
 

@@ -168,38 +168,139 @@ const CHUNK: u64 = 1 << 16;
 /// Runs independent simulations in parallel on `threads` threads (all cores when 0). Every
 /// run is deterministic on its own, so results do not depend on the thread count; `finished`
 /// counts completed runs and `cancel` stops the batch between chunks.
+///
+/// With `lanes`, runs that qualify (the exact method under a passive or state-feedback law,
+/// without faults) and differ only in their road and initial state are advanced up to
+/// `LANES` at a time in structure of arrays (`stepper/lanes.rs`); each result is bitwise the
+/// result of its run alone, so the grouping changes the speed only.
 pub fn run_batch(
     specs: &[RunSpec],
     threads: usize,
+    lanes: bool,
     finished: &AtomicUsize,
     cancel: &AtomicBool,
 ) -> Vec<Result<SimOutput>> {
-    let job = || {
-        specs
-            .par_iter()
-            .map(|spec| {
-                let mut sim = Simulation::new(spec)?;
-                while !sim.is_finished() {
-                    if cancel.load(Ordering::Relaxed) {
-                        return Err(Error::Cancelled);
-                    }
-                    sim.advance(CHUNK)?;
-                }
-                let out = sim.finish();
-                finished.fetch_add(1, Ordering::Relaxed);
-                Ok(out)
-            })
-            .collect()
+    let work = if lanes {
+        lane_groups(specs)
+    } else {
+        (0..specs.len()).map(|i| vec![i]).collect()
     };
-    match rayon::ThreadPoolBuilder::new().num_threads(threads).build() {
+    let job = || {
+        work.par_iter()
+            .map(|group| match group.as_slice() {
+                [i] => vec![run_one(&specs[*i], finished, cancel)],
+                _ => run_lanes(group.iter().map(|&i| &specs[i]), finished, cancel),
+            })
+            .collect::<Vec<_>>()
+    };
+    let outputs = match rayon::ThreadPoolBuilder::new().num_threads(threads).build() {
         Ok(pool) => pool.install(job),
-        Err(e) => vec![
-            Err(Error::invalid(
-                Kind::Settings,
-                "threads",
-                format!("could not start the thread pool: {e}"),
-            ));
-            specs.len()
-        ],
+        Err(e) => {
+            return vec![
+                Err(Error::invalid(
+                    Kind::Settings,
+                    "threads",
+                    format!("could not start the thread pool: {e}"),
+                ));
+                specs.len()
+            ]
+        }
+    };
+    let mut results: Vec<Option<Result<SimOutput>>> = (0..specs.len()).map(|_| None).collect();
+    for (group, outs) in work.iter().zip(outputs) {
+        for (&i, out) in group.iter().zip(outs) {
+            results[i] = Some(out);
+        }
     }
+    results
+        .into_iter()
+        .map(|r| r.expect("every run belongs to one group"))
+        .collect()
+}
+
+/// The batch's work: groups of up to `LANES` compatible runs (in order of appearance), and
+/// every other run alone.
+fn lane_groups(specs: &[RunSpec]) -> Vec<Vec<usize>> {
+    let mut groups: Vec<Vec<usize>> = Vec::new();
+    let mut open: Vec<usize> = Vec::new(); // groups that still have room
+    for (i, spec) in specs.iter().enumerate() {
+        if !stepper::eligible(spec) {
+            groups.push(vec![i]);
+            continue;
+        }
+        let room = open
+            .iter()
+            .position(|&g| stepper::compatible(&specs[groups[g][0]], spec));
+        match room {
+            Some(k) => {
+                let g = open[k];
+                groups[g].push(i);
+                if groups[g].len() == stepper::LANES {
+                    open.swap_remove(k);
+                }
+            }
+            None => {
+                open.push(groups.len());
+                groups.push(vec![i]);
+            }
+        }
+    }
+    groups
+}
+
+fn run_one(spec: &RunSpec, finished: &AtomicUsize, cancel: &AtomicBool) -> Result<SimOutput> {
+    let mut sim = Simulation::new(spec)?;
+    while !sim.is_finished() {
+        if cancel.load(Ordering::Relaxed) {
+            return Err(Error::Cancelled);
+        }
+        sim.advance(CHUNK)?;
+    }
+    let out = sim.finish();
+    finished.fetch_add(1, Ordering::Relaxed);
+    Ok(out)
+}
+
+/// Runs a group in lanes; a run that fails its validation is left out with its error.
+fn run_lanes<'a>(
+    specs: impl Iterator<Item = &'a RunSpec>,
+    finished: &AtomicUsize,
+    cancel: &AtomicBool,
+) -> Vec<Result<SimOutput>> {
+    let built: Vec<Result<Simulation>> = specs.map(Simulation::new).collect();
+    let mut results: Vec<Option<Result<SimOutput>>> = Vec::with_capacity(built.len());
+    let mut sims = Vec::new();
+    for b in built {
+        match b {
+            Ok(sim) => {
+                results.push(None);
+                sims.push(sim);
+            }
+            Err(e) => results.push(Some(Err(e))),
+        }
+    }
+    let mut outputs = if sims.is_empty() {
+        Vec::new()
+    } else {
+        let mut group = stepper::LaneGroup::new(sims);
+        while !group.is_finished() {
+            if cancel.load(Ordering::Relaxed) {
+                group.fail_all(Error::Cancelled);
+                break;
+            }
+            group.advance(CHUNK);
+        }
+        group.finish()
+    }
+    .into_iter();
+    results
+        .into_iter()
+        .map(|r| {
+            let out = r.unwrap_or_else(|| outputs.next().expect("one output per lane"));
+            if out.is_ok() {
+                finished.fetch_add(1, Ordering::Relaxed);
+            }
+            out
+        })
+        .collect()
 }

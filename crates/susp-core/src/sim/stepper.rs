@@ -17,6 +17,9 @@ use crate::model::Disturbance;
 use crate::road::RoadState;
 use nalgebra::DMatrix;
 
+mod lanes;
+pub(super) use lanes::{compatible, eligible, LaneGroup, LANES};
+
 /// One closed-loop run, advanced in chunks (so callers can report progress or stop it).
 pub struct Simulation {
     plant: Plant,
@@ -416,23 +419,33 @@ impl Simulation {
                 c.peak_time = t;
             }
         }
-        let every = self.settings.record_every as u64;
-        if every > 0 && j.is_multiple_of(every) {
-            let [n, nz1, nz2, nu, _, _] = self.sizes;
-            let s = &self.sample;
-            let tr = &mut self.trace;
-            tr.t.push(t);
-            tr.x.extend_from_slice(&s[..n]);
-            tr.z1.extend_from_slice(&s[n..n + nz1]);
-            tr.z2.extend_from_slice(&s[n + nz1..n + nz1 + nz2]);
-            let o = n + nz1 + nz2;
-            tr.u.extend_from_slice(&s[o..o + nu]);
-            tr.u_applied.extend_from_slice(&s[o + nu..o + 2 * nu]);
-            tr.w.extend_from_slice(&s[o + 2 * nu..]);
-            tr.xc.extend_from_slice(&self.xc);
-            tr.mode.push(self.mode as u32);
-            tr.effectiveness.push(self.effectiveness);
+        if self.records_trace_at(j) {
+            self.push_trace(j);
         }
+    }
+
+    /// Whether output sample j goes into the trace.
+    fn records_trace_at(&self, j: u64) -> bool {
+        let every = self.settings.record_every as u64;
+        every > 0 && j.is_multiple_of(every)
+    }
+
+    /// Appends the current sample (output index j) to the trace.
+    fn push_trace(&mut self, j: u64) {
+        let [n, nz1, nz2, nu, _, _] = self.sizes;
+        let s = &self.sample;
+        let tr = &mut self.trace;
+        tr.t.push(j as f64 * self.settings.dt);
+        tr.x.extend_from_slice(&s[..n]);
+        tr.z1.extend_from_slice(&s[n..n + nz1]);
+        tr.z2.extend_from_slice(&s[n + nz1..n + nz1 + nz2]);
+        let o = n + nz1 + nz2;
+        tr.u.extend_from_slice(&s[o..o + nu]);
+        tr.u_applied.extend_from_slice(&s[o + nu..o + 2 * nu]);
+        tr.w.extend_from_slice(&s[o + 2 * nu..]);
+        tr.xc.extend_from_slice(&self.xc);
+        tr.mode.push(self.mode as u32);
+        tr.effectiveness.push(self.effectiveness);
     }
 
     fn diverged(&self, time: f64, index: usize, value: f64) -> Error {
@@ -492,7 +505,7 @@ impl Simulation {
     fn exact_step(&mut self, i: u64, record_at: Option<u64>) -> Result<()> {
         let h = self.h;
         let t = i as f64 * h;
-        self.road.prepare_step(t, h);
+        self.road.prepare_ends(t, h);
         self.inputs(t, false);
         if let Some(j) = record_at {
             self.take_sample();
@@ -535,11 +548,7 @@ impl Simulation {
             // u(tau1) = (1 - s) u(t) + s K x(t + h), s in (0, 1]
             let s = ((tau1 - t) / h).clamp(0.0, 1.0);
             if self.controller.u_max.is_some() {
-                return Err(Error::invalid(
-                    Kind::Settings,
-                    "method",
-                    "method='exact' with a delay shorter than the step needs an unclipped law                      (u_max=None); use method='rk4' or a step at most the delay",
-                ));
+                return Err(short_delay_needs_unclipped_law());
             }
             for ((df, u), f0) in ex
                 .df
@@ -557,11 +566,7 @@ impl Simulation {
             };
             if let Some((index, gain)) = gain {
                 if !ex.implicit.solve(d, gain, index, m_a1 * s, &mut ex.next) {
-                    return Err(Error::invalid(
-                        Kind::Settings,
-                        "method",
-                        "the exact step's implicit end-force equation is singular",
-                    ));
+                    return Err(singular_implicit_end());
                 }
             }
         }
@@ -638,6 +643,25 @@ impl Simulation {
             sizes: self.sizes,
         }
     }
+}
+
+/// The exact step's end force depends on the end state through u = K x; a clipped law is not
+/// linear in it.
+fn short_delay_needs_unclipped_law() -> Error {
+    Error::invalid(
+        Kind::Settings,
+        "method",
+        "method='exact' with a delay shorter than the step needs an unclipped law \
+         (u_max=None); use method='rk4' or a step at most the delay",
+    )
+}
+
+fn singular_implicit_end() -> Error {
+    Error::invalid(
+        Kind::Settings,
+        "method",
+        "the exact step's implicit end-force equation is singular",
+    )
 }
 
 /// A fuzzy law's premise masses must stay inside their ranges over the run (unless clamped).

@@ -1,0 +1,154 @@
+//! White-noise roads of up to L runs advanced together (for `sim::stepper::lanes`): the same
+//! parameters and wheels, each run with its own generator. The sample ring holds every lane's
+//! (Z_i, v_i) side by side, so the displacement reads are vector operations; each lane draws
+//! its normal samples from its own generator in the order its run alone would, and computes
+//! Z_{i+1} = Z_i + ts v_i and the reads as `NoiseTrack` does, so the values are bitwise its own.
+
+use super::{NoiseTrack, RoadState, Source};
+use rand_distr::{Distribution, StandardNormal};
+use rand_xoshiro::Xoshiro256PlusPlus;
+
+/// One track of every lane.
+struct TrackLanes<const L: usize> {
+    rngs: Vec<Xoshiro256PlusPlus>,
+    sigma: f64,
+    ts: f64,
+    inv_ts: f64,
+    mask: usize,
+    /// (Z_i, v_i) of every lane for the last `mask + 1` indices.
+    ring: Vec<([f64; L], [f64; L])>,
+    newest: i64,
+}
+
+impl<const L: usize> TrackLanes<L> {
+    #[inline(always)]
+    fn displacement(&mut self, s: f64) -> [f64; L] {
+        if s <= 0.0 {
+            return [0.0; L];
+        }
+        let i = (s * self.inv_ts) as i64; // s > 0: truncation is the floor
+        while self.newest < i {
+            self.draw();
+        }
+        let (z, v) = &self.ring[i as usize & self.mask];
+        let offset = s - i as f64 * self.ts;
+        std::array::from_fn(|l| z[l] + offset * v[l])
+    }
+
+    /// The next sample of every lane, as `NoiseTrack::sample`.
+    #[inline(never)]
+    fn draw(&mut self) {
+        let (z_prev, v_prev) = if self.newest >= 0 {
+            self.ring[self.newest as usize & self.mask]
+        } else {
+            ([0.0; L], [0.0; L])
+        };
+        let mut v = [0.0; L];
+        for (vl, rng) in v.iter_mut().zip(&mut self.rngs) {
+            let normal: f64 = StandardNormal.sample(rng);
+            *vl = self.sigma * normal;
+        }
+        self.newest += 1;
+        let z = std::array::from_fn(|l| z_prev[l] + self.ts * v_prev[l]);
+        self.ring[self.newest as usize & self.mask] = (z, v);
+    }
+}
+
+/// The white-noise roads of a group of runs.
+pub(crate) struct NoiseLanes<const L: usize> {
+    /// Per wheel: time lag behind the front axle (s) and track index.
+    lags: Vec<(f64, usize)>,
+    tracks: Vec<TrackLanes<L>>,
+}
+
+impl<const L: usize> NoiseLanes<L> {
+    /// Takes over the roads' generators when every road is a fresh white-noise road with the
+    /// same parameters; None otherwise (the lanes then evaluate each road on its own).
+    pub fn new<'a>(roads: impl Iterator<Item = &'a RoadState>) -> Option<Self> {
+        let roads: Vec<&RoadState> = roads.collect();
+        if roads.is_empty() || roads.len() > L {
+            return None;
+        }
+        let tracks_of = |r: &'a RoadState| match &r.source {
+            Source::Noise(tracks) => Some(tracks),
+            _ => None,
+        };
+        let first = tracks_of(roads[0])?;
+        let same = |a: &NoiseTrack, b: &NoiseTrack| {
+            (a.sigma, a.ts, a.inv_ts, a.mask) == (b.sigma, b.ts, b.inv_ts, b.mask)
+                && a.newest == -1
+                && b.newest == -1
+        };
+        for r in &roads {
+            let tracks = tracks_of(r)?;
+            if r.lags != roads[0].lags
+                || tracks.len() != first.len()
+                || !tracks.iter().zip(first).all(|(a, b)| same(a, b))
+            {
+                return None;
+            }
+        }
+        let tracks = (0..first.len())
+            .map(|k| {
+                let t = &first[k];
+                TrackLanes {
+                    rngs: roads
+                        .iter()
+                        .map(|r| tracks_of(r).expect("checked")[k].rng.clone())
+                        .collect(),
+                    sigma: t.sigma,
+                    ts: t.ts,
+                    inv_ts: t.inv_ts,
+                    mask: t.mask,
+                    ring: vec![([0.0; L], [0.0; L]); t.mask + 1],
+                    newest: -1,
+                }
+            })
+            .collect();
+        Some(NoiseLanes {
+            lags: roads[0].lags.clone(),
+            tracks,
+        })
+    }
+
+    /// The road at the ends of the step [t, t + h], as `RoadState::prepare_ends` followed by
+    /// `displacement(0)`, `displacement(2)` (`velocity == false`) or `velocity(0)`,
+    /// `velocity(2)`: one row per wheel.
+    #[inline(always)]
+    pub fn ends(
+        &mut self,
+        t: f64,
+        h: f64,
+        velocity: bool,
+        start: &mut [[f64; L]],
+        end: &mut [[f64; L]],
+    ) {
+        let inv_h = 1.0 / h;
+        for (w, &(lag, track)) in self.lags.iter().enumerate() {
+            let s0 = t - lag;
+            let track = &mut self.tracks[track];
+            let z0 = track.displacement(s0);
+            let z2 = track.displacement(s0 + h);
+            if velocity {
+                let v: [f64; L] = std::array::from_fn(|l| (z2[l] - z0[l]) * inv_h);
+                (start[w], end[w]) = (v, v);
+            } else {
+                (start[w], end[w]) = (z0, z2);
+            }
+        }
+    }
+
+    /// Hands lane l's generator and samples back to its road, as if it had run alone.
+    pub fn restore(&self, l: usize, road: &mut RoadState) {
+        let Source::Noise(tracks) = &mut road.source else {
+            unreachable!("NoiseLanes::new checked every road is white noise");
+        };
+        for (scalar, lanes) in tracks.iter_mut().zip(&self.tracks) {
+            scalar.rng = lanes.rngs[l].clone();
+            scalar.newest = lanes.newest;
+            for (slot, (z, v)) in scalar.ring.iter_mut().zip(&lanes.ring) {
+                *slot = (z[l], v[l]);
+            }
+        }
+    }
+}

@@ -1,0 +1,741 @@
+//! Lanes: up to `LANES` runs that differ only in their road and initial state, advanced
+//! together in structure of arrays (value i of every run side by side), so that each product
+//! of the exact step (`exact.rs`) is one vector operation across the runs. Each model has its
+//! own kernel with its dimensions as constants, so every loop has a fixed trip count.
+//!
+//! Every lane performs the scalar step's arithmetic in the scalar step's order (the same
+//! column-major and row-major summations, the same delay reading, the same statistics), so a
+//! lane's result is bitwise the result of its run alone, whatever the grouping. Each lane
+//! draws its road from its own generator, as its run alone would; white-noise roads of equal
+//! parameters are read side by side (`road::NoiseLanes`).
+//!
+//! A run qualifies (`eligible`) under the exact method with a passive or state-feedback law,
+//! no faults and no actuator nonlinearity; runs share a group (`compatible`) when everything
+//! but their road and initial state is equal.
+
+// The kernels index fixed-size arrays by state and lane on purpose: the loops over lanes are
+// what the compiler turns into vector operations.
+#![allow(clippy::needless_range_loop)]
+
+use super::{short_delay_needs_unclipped_law, singular_implicit_end, Simulation};
+use crate::control::Law;
+use crate::delay::{HistoryIndex, Reading};
+use crate::error::{Error, Result};
+use crate::model::{Disturbance, Vehicle};
+use crate::road::NoiseLanes;
+use crate::sim::exact::{Discretised, ImplicitEnd, RowMajor};
+use crate::sim::{ChannelStats, Method, RunSpec, Settings, SimOutput};
+use nalgebra::DMatrix;
+
+/// Runs advanced together: eight doubles, one AVX-512 register, two AVX2 or four SSE2 ones.
+pub const LANES: usize = 8;
+
+/// One value of every lane.
+type Lane = [f64; LANES];
+
+const ZERO: Lane = [0.0; LANES];
+
+/// A matrix of R rows and C columns, row by row.
+type Mat<const R: usize, const C: usize> = [[f64; C]; R];
+
+/// Whether a run can be advanced in a lane.
+pub fn eligible(spec: &RunSpec) -> bool {
+    spec.settings.method == Method::Exact
+        && spec.faults.is_none()
+        && spec.actuator_nonlinearity.is_none()
+        && matches!(
+            spec.controller.law,
+            Law::Passive | Law::StateFeedback { .. }
+        )
+}
+
+/// Whether two eligible runs can share a group: equal but for the road and x0.
+pub fn compatible(a: &RunSpec, b: &RunSpec) -> bool {
+    let without_x0 = |s: &Settings| Settings {
+        x0: None,
+        ..s.clone()
+    };
+    a.plant == b.plant
+        && a.controller == b.controller
+        && a.delay == b.delay
+        && a.delay_bound == b.delay_bound
+        && without_x0(&a.settings) == without_x0(&b.settings)
+}
+
+fn from_row_major<const R: usize, const C: usize>(m: &RowMajor) -> Mat<R, C> {
+    assert_eq!((m.rows, m.cols), (R, C), "kernel dimensions");
+    std::array::from_fn(|r| std::array::from_fn(|c| m.data[r * C + c]))
+}
+
+fn from_dmatrix<const R: usize, const C: usize>(m: &DMatrix<f64>) -> Mat<R, C> {
+    assert_eq!(m.shape(), (R, C), "kernel dimensions");
+    std::array::from_fn(|r| std::array::from_fn(|c| m[(r, c)]))
+}
+
+/// out += m v, columns outer, as `control::mul_add` does for a column-major matrix.
+#[inline(always)]
+fn col_mul_add<const R: usize, const C: usize>(m: &Mat<R, C>, v: &[Lane; C], out: &mut [Lane; R]) {
+    for j in 0..C {
+        for r in 0..R {
+            let a = m[r][j];
+            for l in 0..LANES {
+                out[r][l] += a * v[j][l];
+            }
+        }
+    }
+}
+
+/// out += m v, each row's products summed from -0.0, as `RowMajor::mul_add`.
+#[inline(always)]
+fn row_mul_add<const R: usize, const C: usize>(m: &Mat<R, C>, v: &[Lane; C], out: &mut [Lane; R]) {
+    for r in 0..R {
+        let mut acc = [-0.0; LANES];
+        for c in 0..C {
+            let a = m[r][c];
+            for l in 0..LANES {
+                acc[l] += a * v[c][l];
+            }
+        }
+        for l in 0..LANES {
+            out[r][l] += acc[l];
+        }
+    }
+}
+
+/// The lanes' ring of past commands, read as `ControlHistory::read`.
+struct LaneHistory<const NU: usize> {
+    index: HistoryIndex,
+    data: Vec<[Lane; NU]>,
+}
+
+impl<const NU: usize> LaneHistory<NU> {
+    #[inline(always)]
+    fn push(&mut self, u: &[Lane; NU]) {
+        let slot = self.index.push();
+        self.data[slot] = *u;
+    }
+
+    #[inline(always)]
+    fn read(&self, tau: f64, t_stage: f64, u_stage: &[Lane; NU], out: &mut [Lane; NU]) {
+        let (a, b, s) = match self.index.locate(tau, t_stage) {
+            Reading::Zero => {
+                *out = [ZERO; NU];
+                return;
+            }
+            Reading::Stage => {
+                *out = *u_stage;
+                return;
+            }
+            Reading::NewestToStage { newest, s } => {
+                (&self.data[self.index.slot(newest)], u_stage, s)
+            }
+            Reading::Between { j, s } => (
+                &self.data[self.index.slot(j)],
+                &self.data[self.index.slot(j + 1)],
+                s,
+            ),
+        };
+        for k in 0..NU {
+            for l in 0..LANES {
+                out[k][l] = a[k][l] + s * (b[k][l] - a[k][l]);
+            }
+        }
+    }
+
+    /// Lane l's ring, laid out as `ControlHistory` keeps it.
+    fn column(&self, l: usize) -> impl Iterator<Item = f64> + '_ {
+        self.data
+            .iter()
+            .flat_map(move |entry| entry.iter().map(move |v| v[l]))
+    }
+}
+
+/// The statistics of every channel and lane, accumulated as `Simulation::record` does.
+struct LaneStats<const W: usize> {
+    integral_sq: [Lane; W],
+    integral: [Lane; W],
+    peak: [Lane; W],
+    peak_time: [Lane; W],
+}
+
+impl<const W: usize> LaneStats<W> {
+    /// One pass over channels x lanes as flat arrays (a loop over channels around a loop over
+    /// lanes was vectorised across channels, with gathers).
+    #[inline(always)]
+    fn record(&mut self, sample: &[Lane; W], t: f64, dt: f64) {
+        let values = sample.as_flattened();
+        let sq = self.integral_sq.as_flattened_mut();
+        let int = self.integral.as_flattened_mut();
+        let peak = self.peak.as_flattened_mut();
+        let peak_time = self.peak_time.as_flattened_mut();
+        for ((((v, sq), int), peak), peak_time) in
+            values.iter().zip(sq).zip(int).zip(peak).zip(peak_time)
+        {
+            *sq += v * v * dt;
+            *int += v * dt;
+            // the scalar `if |v| > peak`, as selects
+            let higher = v.abs() > *peak;
+            *peak = if higher { v.abs() } else { *peak };
+            *peak_time = if higher { t } else { *peak_time };
+        }
+    }
+
+    fn column(&self, l: usize) -> Vec<ChannelStats> {
+        (0..W)
+            .map(|c| ChannelStats {
+                integral_sq: self.integral_sq[c][l],
+                integral: self.integral[c][l],
+                peak: self.peak[c][l],
+                peak_time: self.peak_time[c][l],
+            })
+            .collect()
+    }
+}
+
+/// What a lane hands back to its run at the end.
+struct LaneEnd {
+    x: Vec<f64>,
+    first_sample: Vec<f64>,
+    stats: Vec<ChannelStats>,
+    history: Vec<f64>,
+}
+
+/// The exact step of one model for `LANES` runs: N states, NU forces, NW road inputs, NZ1
+/// performance and NZ2 constraint outputs, W = N + NZ1 + NZ2 + 2 NU + NW sample channels.
+struct Kernel<
+    const N: usize,
+    const NU: usize,
+    const NW: usize,
+    const NZ1: usize,
+    const NZ2: usize,
+    const W: usize,
+> {
+    h: f64,
+    dt: f64,
+    divergence_limit: f64,
+    u_max: Option<f64>,
+    disturbance: Disturbance,
+    /// The lanes' white-noise roads side by side, when every road is one with the same
+    /// parameters; otherwise each lane's road is evaluated on its own.
+    noise: Option<NoiseLanes<LANES>>,
+    phi: Mat<N, N>,
+    gamma0: Mat<N, NU>,
+    gamma1: Mat<N, NU>,
+    psi0: Mat<N, NW>,
+    psi1: Mat<N, NW>,
+    gain: Option<(DMatrix<f64>, Mat<NU, N>)>,
+    c1: Mat<NZ1, N>,
+    d1: Mat<NZ1, NU>,
+    c2: Mat<NZ2, N>,
+    d2: Mat<NZ2, NW>,
+    /// The implicit end's inverse, computed by the scalar step's own code for the last s.
+    discretised: Discretised,
+    implicit: ImplicitEnd,
+    inverse: Option<(u64, Mat<N, N>)>,
+    history: LaneHistory<NU>,
+    x: [Lane; N],
+    next: [Lane; N],
+    /// Commanded u, and the applied u(t - d(t)) that the plant takes.
+    u: [Lane; NU],
+    u_applied: [Lane; NU],
+    u_end: [Lane; NU],
+    df: [Lane; NU],
+    w0: [Lane; NW],
+    w1: [Lane; NW],
+    /// [x, z1, z2, u, u_applied, w] at the step start, and at t = 0.
+    sample: [Lane; W],
+    first_sample: [Lane; W],
+    stats: LaneStats<W>,
+}
+
+impl<
+        const N: usize,
+        const NU: usize,
+        const NW: usize,
+        const NZ1: usize,
+        const NZ2: usize,
+        const W: usize,
+    > Kernel<N, NU, NW, NZ1, NZ2, W>
+{
+    fn new(sims: &[Simulation]) -> Box<Self> {
+        let first = &sims[0];
+        assert_eq!(first.sizes[..5], [N, NZ1, NZ2, NU, NW], "kernel dimensions");
+        assert_eq!(W, N + NZ1 + NZ2 + 2 * NU + NW, "kernel dimensions");
+        assert_eq!(first.line_now.len(), NU, "lanes hold no controller state");
+        let d = &first.exact.as_ref().expect("lanes run the exact method").d;
+        let ss = &first.plant.ss;
+        let gain = match &first.controller.law {
+            Law::StateFeedback { gain } => Some((gain.clone(), from_dmatrix(gain))),
+            _ => None,
+        };
+        let mut x = [ZERO; N];
+        for (l, sim) in sims.iter().enumerate() {
+            for (xi, v) in x.iter_mut().zip(&sim.x) {
+                xi[l] = *v;
+            }
+        }
+        let index = first.history.index().clone();
+        Box::new(Kernel {
+            h: first.h,
+            dt: first.settings.dt,
+            divergence_limit: first.settings.divergence_limit,
+            u_max: first.controller.u_max,
+            disturbance: first.disturbance,
+            noise: NoiseLanes::new(sims.iter().map(|s| &s.road)),
+            phi: from_row_major(&d.phi),
+            gamma0: from_row_major(&d.gamma0),
+            gamma1: from_row_major(&d.gamma1),
+            psi0: from_row_major(&d.psi0),
+            psi1: from_row_major(&d.psi1),
+            gain,
+            c1: from_dmatrix(&ss.c1),
+            d1: from_dmatrix(&ss.d1),
+            c2: from_dmatrix(&ss.c2),
+            d2: from_dmatrix(&ss.d2),
+            discretised: d.clone(),
+            implicit: ImplicitEnd::default(),
+            inverse: None,
+            history: LaneHistory {
+                data: vec![[ZERO; NU]; index.capacity],
+                index,
+            },
+            x,
+            next: [ZERO; N],
+            u: [ZERO; NU],
+            u_applied: [ZERO; NU],
+            u_end: [ZERO; NU],
+            df: [ZERO; NU],
+            w0: [ZERO; NW],
+            w1: [ZERO; NW],
+            sample: [ZERO; W],
+            first_sample: [ZERO; W],
+            stats: LaneStats {
+                integral_sq: [ZERO; W],
+                integral: [ZERO; W],
+                peak: [ZERO; W],
+                peak_time: [ZERO; W],
+            },
+        })
+    }
+
+    /// The lanes' road values at the step ends, each lane's road advanced as its run's.
+    #[inline(always)]
+    fn roads(&mut self, sims: &mut [Simulation], t: f64) {
+        if let Some(noise) = &mut self.noise {
+            let velocity = matches!(self.disturbance, Disturbance::RoadVelocity);
+            noise.ends(t, self.h, velocity, &mut self.w0, &mut self.w1);
+            return;
+        }
+        for (l, sim) in sims.iter_mut().enumerate() {
+            sim.road.prepare_ends(t, self.h);
+            let (a, b) = match self.disturbance {
+                Disturbance::RoadVelocity => (sim.road.velocity(0), sim.road.velocity(2)),
+                Disturbance::RoadDisplacement => {
+                    (sim.road.displacement(0), sim.road.displacement(2))
+                }
+            };
+            for k in 0..NW {
+                self.w0[k][l] = a[k];
+                self.w1[k][l] = b[k];
+            }
+        }
+    }
+
+    /// u = K x, clipped, as `Controller::command`.
+    #[inline(always)]
+    fn command(&mut self) {
+        self.u = [ZERO; NU];
+        if let Some((_, gain)) = &self.gain {
+            col_mul_add(gain, &self.x, &mut self.u);
+        }
+        if let Some(limit) = self.u_max {
+            for v in self.u.as_flattened_mut() {
+                *v = v.clamp(-limit, limit);
+            }
+        }
+    }
+
+    /// `sample` at the step start, as `Simulation::take_sample`.
+    #[inline(always)]
+    fn take_sample(&mut self) {
+        let mut z1 = [ZERO; NZ1];
+        col_mul_add(&self.c1, &self.x, &mut z1);
+        col_mul_add(&self.d1, &self.u_applied, &mut z1);
+        let mut z2 = [ZERO; NZ2];
+        col_mul_add(&self.c2, &self.x, &mut z2);
+        col_mul_add(&self.d2, &self.w0, &mut z2);
+        let parts: [&[Lane]; 6] = [&self.x, &z1, &z2, &self.u, &self.u_applied, &self.w0];
+        let mut k = 0;
+        for part in parts {
+            self.sample[k..k + part.len()].copy_from_slice(part);
+            k += part.len();
+        }
+    }
+
+    /// Statistics of every lane, and each running lane's trace, as `Simulation::record`.
+    #[inline(always)]
+    fn record(&mut self, sims: &mut [Simulation], failed: &[Option<Error>], j: u64) {
+        if j == 0 {
+            self.first_sample = self.sample;
+        }
+        self.stats.record(&self.sample, j as f64 * self.dt, self.dt);
+        if sims[0].records_trace_at(j) {
+            for (l, sim) in sims.iter_mut().enumerate() {
+                if failed[l].is_none() {
+                    for (s, v) in sim.sample.iter_mut().zip(&self.sample) {
+                        *s = v[l];
+                    }
+                    sim.push_trace(j);
+                }
+            }
+        }
+    }
+
+    /// One exact step of every lane from internal step index `i`, as `Simulation::exact_step`
+    /// without faults (m_a = 1, so the applied force is the delayed command).
+    #[inline(always)]
+    fn step(
+        &mut self,
+        sims: &mut [Simulation],
+        failed: &mut [Option<Error>],
+        i: u64,
+        record_at: Option<u64>,
+    ) -> Result<()> {
+        let h = self.h;
+        let t = i as f64 * h;
+        self.roads(sims, t);
+        let tau = t - sims[0].delay_at(t);
+        self.command();
+        self.history.read(tau, t, &self.u, &mut self.u_applied);
+        if let Some(j) = record_at {
+            self.take_sample();
+            self.record(sims, failed, j);
+        }
+        self.history.push(&self.u);
+        let t1 = t + h;
+        let tau1 = t1 - sims[0].delay_at(t1);
+        self.next = [ZERO; N];
+        row_mul_add(&self.phi, &self.x, &mut self.next);
+        row_mul_add(&self.gamma0, &self.u_applied, &mut self.next);
+        row_mul_add(&self.psi0, &self.w0, &mut self.next);
+        let mut dw = [ZERO; NW];
+        for k in 0..NW {
+            for l in 0..LANES {
+                dw[k][l] = self.w1[k][l] - self.w0[k][l];
+            }
+        }
+        row_mul_add(&self.psi1, &dw, &mut self.next);
+        if tau1 <= t {
+            self.history.read(tau1, t1, &self.u, &mut self.u_end);
+            for k in 0..NU {
+                for l in 0..LANES {
+                    self.df[k][l] = self.u_end[k][l] - self.u_applied[k][l];
+                }
+            }
+            row_mul_add(&self.gamma1, &self.df, &mut self.next);
+        } else {
+            let s = ((tau1 - t) / h).clamp(0.0, 1.0);
+            if self.u_max.is_some() {
+                return Err(short_delay_needs_unclipped_law());
+            }
+            for k in 0..NU {
+                for l in 0..LANES {
+                    self.df[k][l] = (1.0 - s) * self.u[k][l] - self.u_applied[k][l];
+                }
+            }
+            row_mul_add(&self.gamma1, &self.df, &mut self.next);
+            if self.gain.is_some() {
+                let inverse = self.inverse_for(s)?;
+                let rhs = self.next;
+                self.next = [ZERO; N];
+                row_mul_add(&inverse, &rhs, &mut self.next);
+            }
+        }
+        self.x = self.next;
+        self.check_divergence(sims, failed, t1);
+        Ok(())
+    }
+
+    /// (I - s Gamma1 K)^-1 from the scalar step's `ImplicitEnd`, kept for the last s.
+    #[inline(never)]
+    fn inverse_for(&mut self, s: f64) -> Result<Mat<N, N>> {
+        if let Some((key, inverse)) = &self.inverse {
+            if *key == s.to_bits() {
+                return Ok(*inverse);
+            }
+        }
+        let (gain, _) = self.gain.as_ref().expect("a gain");
+        let inverse = self
+            .implicit
+            .inverse_for(&self.discretised, gain, 0, s)
+            .map(from_row_major)
+            .ok_or_else(singular_implicit_end)?;
+        self.inverse = Some((s.to_bits(), inverse));
+        Ok(inverse)
+    }
+
+    /// Ends a lane whose state is NaN or beyond the limit, as `Simulation::check_divergence`.
+    #[inline(always)]
+    fn check_divergence(&self, sims: &[Simulation], failed: &mut [Option<Error>], t: f64) {
+        let limit = self.divergence_limit;
+        let mut bad = false;
+        for v in self.x.as_flattened() {
+            bad |= v.is_nan() || v.abs() > limit;
+        }
+        if bad {
+            self.find_divergence(sims, failed, t);
+        }
+    }
+
+    #[inline(never)]
+    fn find_divergence(&self, sims: &[Simulation], failed: &mut [Option<Error>], t: f64) {
+        let limit = self.divergence_limit;
+        for (l, sim) in sims.iter().enumerate() {
+            if failed[l].is_some() {
+                continue;
+            }
+            let position = self
+                .x
+                .iter()
+                .position(|v| v[l].is_nan() || v[l].abs() > limit);
+            if let Some(index) = position {
+                failed[l] = Some(sim.diverged(t, index, self.x[index][l]));
+            }
+        }
+    }
+
+    fn lane_end(&self, l: usize) -> LaneEnd {
+        LaneEnd {
+            x: self.x.iter().map(|v| v[l]).collect(),
+            first_sample: self.first_sample.iter().map(|v| v[l]).collect(),
+            stats: self.stats.column(l),
+            history: self.history.column(l).collect(),
+        }
+    }
+}
+
+/// One kernel per model.
+enum Kernels {
+    Quarter(Box<Kernel<4, 1, 1, 1, 2, 10>>),
+    Half(Box<Kernel<8, 2, 2, 2, 4, 20>>),
+    Full(Box<Kernel<14, 4, 4, 3, 8, 37>>),
+}
+
+/// `$body` with `$k` bound to the group's kernel, whatever the model.
+macro_rules! with_kernel {
+    ($kernels:expr, $k:ident => $body:expr) => {
+        match $kernels {
+            Kernels::Quarter($k) => $body,
+            Kernels::Half($k) => $body,
+            Kernels::Full($k) => $body,
+        }
+    };
+}
+
+/// Up to `LANES` compatible runs (each built and validated as a `Simulation`), advanced
+/// together; lanes beyond the runs hold zeros.
+pub struct LaneGroup {
+    sims: Vec<Simulation>,
+    /// A lane's error ends that lane only (divergence); the others go on.
+    failed: Vec<Option<Error>>,
+    kernels: Kernels,
+    done: u64,
+}
+
+impl LaneGroup {
+    /// Groups the runs; all must be `eligible` and pairwise `compatible`, at most `LANES`.
+    pub fn new(sims: Vec<Simulation>) -> Self {
+        assert!(!sims.is_empty() && sims.len() <= LANES);
+        let kernels = match sims[0].plant.vehicle {
+            Vehicle::Quarter(_) => Kernels::Quarter(Kernel::new(&sims)),
+            Vehicle::Half(_) => Kernels::Half(Kernel::new(&sims)),
+            Vehicle::Full(_) => Kernels::Full(Kernel::new(&sims)),
+        };
+        LaneGroup {
+            failed: (0..sims.len()).map(|_| None).collect(),
+            sims,
+            kernels,
+            done: 0,
+        }
+    }
+
+    pub fn is_finished(&self) -> bool {
+        self.done == self.sims[0].total || self.failed.iter().all(Option::is_some)
+    }
+
+    /// Advances at most `max_steps` output steps, as `Simulation::advance`. An error of the
+    /// whole group (one every run alone would meet at the same step) ends every lane.
+    ///
+    /// The step is compiled for the widest vectors the processor has (found at run time):
+    /// the lanes' operations are the same IEEE additions and multiplications at any width
+    /// (Rust never fuses them), so the results do not depend on the machine.
+    pub fn advance(&mut self, max_steps: u64) {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx512f") {
+                // SAFETY: the processor has AVX-512F (checked just above)
+                unsafe { self.advance_avx512(max_steps) };
+                return;
+            }
+            if std::arch::is_x86_feature_detected!("avx2") {
+                // SAFETY: the processor has AVX2 (checked just above)
+                unsafe { self.advance_avx2(max_steps) };
+                return;
+            }
+        }
+        self.advance_steps(max_steps);
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f")]
+    fn advance_avx512(&mut self, max_steps: u64) {
+        self.advance_steps(max_steps);
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn advance_avx2(&mut self, max_steps: u64) {
+        self.advance_steps(max_steps);
+    }
+
+    #[inline(always)]
+    fn advance_steps(&mut self, max_steps: u64) {
+        let total = self.sims[0].total;
+        let sub = self.sims[0].settings.substeps as u64;
+        let end = self.done.saturating_add(max_steps).min(total);
+        let (sims, failed) = (&mut self.sims, &mut self.failed);
+        with_kernel!(&mut self.kernels, k => {
+            for j in self.done..end {
+                for s in 0..sub {
+                    let record = if s == 0 { Some(j) } else { None };
+                    if let Err(e) = k.step(sims, failed, j * sub + s, record) {
+                        fail_all(failed, e);
+                        return;
+                    }
+                }
+                self.done = j + 1;
+                if failed.iter().all(Option::is_some) {
+                    return;
+                }
+            }
+        })
+    }
+
+    /// Ends every lane still running with `error`.
+    pub fn fail_all(&mut self, error: Error) {
+        fail_all(&mut self.failed, error);
+    }
+
+    /// Hands each lane back to its run and finishes it (the final sample at t = duration).
+    pub fn finish(self) -> Vec<Result<SimOutput>> {
+        let LaneGroup {
+            sims,
+            failed,
+            kernels,
+            done,
+        } = self;
+        sims.into_iter()
+            .zip(failed)
+            .enumerate()
+            .map(|(l, (mut sim, failed))| {
+                if let Some(e) = failed {
+                    return Err(e);
+                }
+                let (end, index) = with_kernel!(&kernels, k => {
+                    if let Some(noise) = &k.noise {
+                        noise.restore(l, &mut sim.road);
+                    }
+                    (k.lane_end(l), k.history.index.clone())
+                });
+                sim.x = end.x;
+                sim.first_sample = end.first_sample;
+                sim.stats = end.stats;
+                sim.history.restore(&index, end.history.into_iter());
+                sim.done = done;
+                Ok(sim.finish())
+            })
+            .collect()
+    }
+}
+
+fn fail_all(failed: &mut [Option<Error>], error: Error) {
+    for f in failed.iter_mut().filter(|f| f.is_none()) {
+        *f = Some(error.clone());
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::control::Controller;
+    use crate::delay::DelayProfile;
+    use crate::model::{ConstraintLimits, HalfCar};
+    use crate::road::{NoiseScaling, RoadProfile};
+    use crate::sim::PlantSpec;
+
+    fn group(seeds: std::ops::Range<u64>) -> LaneGroup {
+        let sims = seeds
+            .map(|seed| {
+                let spec = RunSpec {
+                    plant: PlantSpec::new(
+                        Vehicle::Half(HalfCar::default()),
+                        ConstraintLimits::default(),
+                    ),
+                    controller: Controller::state_feedback(
+                        DMatrix::from_fn(2, 8, |r, c| -30.0 * ((1 + 8 * r + c) as f64).cos()),
+                        None,
+                    ),
+                    road: RoadProfile::WhiteNoise {
+                        g_q: 256e-6,
+                        speed: 20.0,
+                        sample_dt: 1e-3,
+                        scaling: NoiseScaling::Psd,
+                        seed,
+                        independent_tracks: false,
+                    },
+                    delay: DelayProfile::Constant(2.5e-3),
+                    delay_bound: None,
+                    faults: None,
+                    actuator_nonlinearity: None,
+                    settings: Settings {
+                        duration: 0.5,
+                        method: Method::Exact,
+                        ..Settings::default()
+                    },
+                };
+                Simulation::new(&spec).unwrap()
+            })
+            .collect();
+        LaneGroup::new(sims)
+    }
+
+    #[test]
+    fn every_instruction_set_gives_the_same_bits() {
+        let mut portable = group(0..5);
+        portable.advance_steps(u64::MAX);
+        let portable = portable.finish();
+        let mut widest = group(0..5);
+        widest.advance(u64::MAX);
+        let widest = widest.finish();
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            let mut avx2 = group(0..5);
+            // SAFETY: the processor has AVX2 (checked just above)
+            unsafe { avx2.advance_avx2(u64::MAX) };
+            let avx2 = avx2.finish();
+            for (a, b) in portable.iter().zip(&avx2) {
+                let (a, b) = (a.as_ref().unwrap(), b.as_ref().unwrap());
+                let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&a.trace.z1), bits(&b.trace.z1));
+                assert_eq!(bits(&a.trace.x), bits(&b.trace.x));
+            }
+        }
+        for (a, b) in portable.iter().zip(&widest) {
+            let (a, b) = (a.as_ref().unwrap(), b.as_ref().unwrap());
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&a.trace.z1), bits(&b.trace.z1));
+            assert_eq!(bits(&a.trace.x), bits(&b.trace.x));
+            assert_eq!(a.stats, b.stats);
+        }
+    }
+}

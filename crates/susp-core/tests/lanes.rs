@@ -1,0 +1,240 @@
+//! Lane-grouped batches: every run's result is bitwise its result alone, whatever the grouping,
+//! the thread count and the neighbours in its group.
+
+use nalgebra::DMatrix;
+use std::sync::atomic::{AtomicBool, AtomicUsize};
+use susp_core::control::Controller;
+use susp_core::delay::DelayProfile;
+use susp_core::model::{ConstraintLimits, FullCar, HalfCar, QuarterCar, Vehicle};
+use susp_core::road::{NoiseScaling, RoadProfile};
+use susp_core::sim::{run, run_batch, Method, PlantSpec, RunSpec, Settings, SimOutput};
+use susp_core::Error;
+
+/// The Chapter 4 state-feedback gain K_s of (4.33).
+fn k_s() -> DMatrix<f64> {
+    DMatrix::from_row_slice(1, 4, &[-26.1, 3888.6, -5262.0, -200.3])
+}
+
+fn noise(seed: u64) -> RoadProfile {
+    RoadProfile::WhiteNoise {
+        g_q: 256e-6,
+        speed: 25.0 / 3.6,
+        sample_dt: 1e-3,
+        scaling: NoiseScaling::Psd,
+        seed,
+        independent_tracks: true,
+    }
+}
+
+/// 1 + 4 |sin 3t| ms, the thesis's profile sped up so that a short run sees all of it.
+fn thesis_delay() -> DelayProfile {
+    DelayProfile::Sinusoidal {
+        offset: 1e-3,
+        amplitude: 4e-3,
+        omega: 3.0,
+        absolute: true,
+    }
+}
+
+fn spec(vehicle: Vehicle, controller: Controller, road: RoadProfile) -> RunSpec {
+    RunSpec {
+        plant: PlantSpec::new(vehicle, ConstraintLimits::default()),
+        controller,
+        road,
+        delay: thesis_delay(),
+        delay_bound: None,
+        faults: None,
+        actuator_nonlinearity: None,
+        settings: Settings {
+            duration: 1.5,
+            dt: 1e-3,
+            record_every: 0,
+            method: Method::Exact,
+            ..Settings::default()
+        },
+    }
+}
+
+fn quarter(seed: u64) -> RunSpec {
+    spec(
+        Vehicle::Quarter(QuarterCar::default()),
+        Controller::state_feedback(k_s(), None),
+        noise(seed),
+    )
+}
+
+/// A small damping-like gain that reads every state of a model with `inputs` forces.
+fn small_gain(inputs: usize, states: usize) -> DMatrix<f64> {
+    DMatrix::from_fn(inputs, states, |r, c| {
+        -40.0 * ((1 + r * states + c) as f64).sin()
+    })
+}
+
+fn bits(v: &[f64]) -> Vec<u64> {
+    v.iter().map(|x| x.to_bits()).collect()
+}
+
+fn assert_bitwise(case: &str, alone: &Result<SimOutput, Error>, lane: &Result<SimOutput, Error>) {
+    match (alone, lane) {
+        (Ok(a), Ok(b)) => {
+            assert_eq!(a.sizes, b.sizes, "{case}");
+            let (ta, tb) = (&a.trace, &b.trace);
+            for (name, x, y) in [
+                ("t", &ta.t, &tb.t),
+                ("x", &ta.x, &tb.x),
+                ("z1", &ta.z1, &tb.z1),
+                ("z2", &ta.z2, &tb.z2),
+                ("u", &ta.u, &tb.u),
+                ("u_applied", &ta.u_applied, &tb.u_applied),
+                ("w", &ta.w, &tb.w),
+                ("xc", &ta.xc, &tb.xc),
+                ("effectiveness", &ta.effectiveness, &tb.effectiveness),
+            ] {
+                assert_eq!(bits(x), bits(y), "{case}: trace {name}");
+            }
+            assert_eq!(ta.mode, tb.mode, "{case}");
+            assert_eq!(a.stats.duration.to_bits(), b.stats.duration.to_bits());
+            for (c, (x, y)) in a.stats.channels.iter().zip(&b.stats.channels).enumerate() {
+                let fields = |s: &susp_core::sim::ChannelStats| {
+                    bits(&[s.integral_sq, s.integral, s.peak, s.peak_time])
+                };
+                assert_eq!(fields(x), fields(y), "{case}: channel {c}");
+            }
+        }
+        (Err(a), Err(b)) => assert_eq!(format!("{a:?}"), format!("{b:?}"), "{case}"),
+        _ => panic!("{case}: alone {alone:?}, in a lane {lane:?}"),
+    }
+}
+
+/// Runs `specs` as a batch in lanes (1 and 2 threads) and without, and each alone.
+fn check_batch(case: &str, specs: &[RunSpec]) -> Vec<Result<SimOutput, Error>> {
+    let (done, cancel) = (AtomicUsize::new(0), AtomicBool::new(false));
+    let alone: Vec<_> = specs.iter().map(run).collect();
+    for (threads, lanes) in [(1, true), (2, true), (2, false)] {
+        let batch = run_batch(specs, threads, lanes, &done, &cancel);
+        assert_eq!(batch.len(), specs.len());
+        for (i, (a, b)) in alone.iter().zip(&batch).enumerate() {
+            assert_bitwise(
+                &format!("{case}, run {i}, {threads} threads, lanes {lanes}"),
+                a,
+                b,
+            );
+        }
+    }
+    alone
+}
+
+#[test]
+fn quarter_car_lanes_equal_their_runs_alone_with_the_time_varying_delay() {
+    // 19 runs: two full groups of eight and one of three
+    let specs: Vec<RunSpec> = (0..19).map(quarter).collect();
+    let alone = check_batch("quarter", &specs);
+    assert!(alone.iter().all(Result::is_ok));
+    let z1 = |r: &Result<SimOutput, Error>| r.as_ref().unwrap().stats.channels[4].integral_sq;
+    assert_ne!(z1(&alone[0]), z1(&alone[1]), "the roads differ by seed");
+}
+
+#[test]
+fn traces_substeps_initial_states_and_clipping_follow_each_run() {
+    let specs: Vec<RunSpec> = (0..5)
+        .map(|seed| {
+            let mut s = quarter(seed);
+            s.controller.u_max = Some(100.0);
+            s.settings.record_every = 3;
+            s.settings.substeps = 2;
+            s.settings.x0 = Some(vec![0.01 * seed as f64, 0.0, -0.02, 0.1]);
+            s
+        })
+        .collect();
+    let alone = check_batch("traced", &specs);
+    let out = alone[2].as_ref().unwrap();
+    assert_eq!(out.trace.t.len(), 1500 / 3 + 1);
+    assert!(
+        out.trace.u.iter().any(|u| u.abs() == 100.0),
+        "the limit is reached"
+    );
+}
+
+#[test]
+fn delays_shorter_than_the_step_and_no_delay_take_the_implicit_end() {
+    for delay in [DelayProfile::None, thesis_delay()] {
+        let specs: Vec<RunSpec> = (0..4)
+            .map(|seed| {
+                let mut s = quarter(seed);
+                s.delay = delay.clone();
+                s.settings.dt = 5e-3; // longer than the delay's 1-5 ms
+                s
+            })
+            .collect();
+        let alone = check_batch(&format!("{delay:?}"), &specs);
+        assert!(alone.iter().all(Result::is_ok));
+    }
+    // a clipped law cannot take the implicit end: every lane reports it, as alone
+    let specs: Vec<RunSpec> = (0..3)
+        .map(|seed| {
+            let mut s = quarter(seed);
+            s.delay = DelayProfile::None;
+            s.controller.u_max = Some(1000.0);
+            s
+        })
+        .collect();
+    let alone = check_batch("clipped, no delay", &specs);
+    let message = alone[0].as_ref().unwrap_err().to_string();
+    assert!(message.contains("unclipped law (u_max=None)"), "{message}");
+}
+
+#[test]
+fn half_and_full_cars_passive_and_bump_roads_in_lanes() {
+    let half = Vehicle::Half(HalfCar::default());
+    let full = Vehicle::Full(FullCar::default());
+    for (vehicle, inputs, states) in [(half, 2, 8), (full, 4, 14)] {
+        for (controller, with_bump) in [
+            (Controller::passive(), true),
+            (Controller::passive(), false),
+            (
+                Controller::state_feedback(small_gain(inputs, states), None),
+                true,
+            ),
+            (
+                Controller::state_feedback(small_gain(inputs, states), None),
+                false,
+            ),
+        ] {
+            // all roads white noise: read side by side; one bump: each road on its own
+            let specs: Vec<RunSpec> = (0..6)
+                .map(|seed| {
+                    let road = if with_bump && seed == 2 {
+                        RoadProfile::Bump {
+                            height: 0.05,
+                            length: 5.0,
+                            speed: 30.0 / 3.6,
+                        }
+                    } else {
+                        noise(seed)
+                    };
+                    spec(vehicle, controller.clone(), road)
+                })
+                .collect();
+            let alone = check_batch(&format!("{vehicle:?} {controller:?}"), &specs);
+            assert!(alone.iter().all(Result::is_ok), "{alone:?}");
+        }
+    }
+}
+
+#[test]
+fn a_diverging_lane_ends_alone_and_mixed_batches_keep_their_order() {
+    let mut specs: Vec<RunSpec> = (0..6).map(quarter).collect();
+    for s in &mut specs {
+        s.settings.divergence_limit = 2.0;
+    }
+    // run 3 starts beyond the limit; run 1 is RK4 (not in a lane); run 4 is invalid
+    specs[3].settings.x0 = Some(vec![0.0, 0.0, 3.0, 0.0]);
+    specs[1].settings.method = Method::Rk4;
+    specs[4].settings.x0 = Some(vec![0.0; 3]);
+    let alone = check_batch("mixed", &specs);
+    assert!(matches!(alone[3], Err(Error::Diverged { state: 2, .. })));
+    assert!(alone[4].as_ref().unwrap_err().to_string().contains("x0"));
+    for i in [0, 1, 2, 5] {
+        assert!(alone[i].is_ok(), "{i}: {:?}", alone[i]);
+    }
+}
