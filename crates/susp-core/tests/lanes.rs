@@ -1,5 +1,6 @@
-//! Lane-grouped batches: every run's result is bitwise its result alone, whatever the grouping,
-//! the thread count and the neighbours in its group.
+//! The exact step's kernels (one run, or lane-grouped batches): every run's result is bitwise
+//! its result from the general stepper, whatever the grouping, the thread count and the
+//! neighbours in its group.
 
 use nalgebra::DMatrix;
 use std::sync::atomic::{AtomicBool, AtomicUsize};
@@ -7,7 +8,7 @@ use susp_core::control::Controller;
 use susp_core::delay::DelayProfile;
 use susp_core::model::{ConstraintLimits, FullCar, HalfCar, QuarterCar, Vehicle};
 use susp_core::road::{NoiseScaling, RoadProfile};
-use susp_core::sim::{run, run_batch, Method, PlantSpec, RunSpec, Settings, SimOutput};
+use susp_core::sim::{run, run_batch, Method, PlantSpec, RunSpec, Settings, SimOutput, Simulation};
 use susp_core::Error;
 
 /// The Chapter 4 state-feedback gain K_s of (4.33).
@@ -106,10 +107,21 @@ fn assert_bitwise(case: &str, alone: &Result<SimOutput, Error>, lane: &Result<Si
     }
 }
 
-/// Runs `specs` as a batch in lanes (1 and 2 threads) and without, and each alone.
+/// The general stepper, step by step, whatever the run.
+fn general(spec: &RunSpec) -> Result<SimOutput, Error> {
+    let mut sim = Simulation::new(spec)?;
+    sim.advance(u64::MAX)?;
+    Ok(sim.finish())
+}
+
+/// Runs `specs` with the general stepper, each alone with `run` (the one-lane kernel), and as
+/// a batch in lanes (1 and 2 threads) and without.
 fn check_batch(case: &str, specs: &[RunSpec]) -> Vec<Result<SimOutput, Error>> {
     let (done, cancel) = (AtomicUsize::new(0), AtomicBool::new(false));
-    let alone: Vec<_> = specs.iter().map(run).collect();
+    let alone: Vec<_> = specs.iter().map(general).collect();
+    for (i, (spec, a)) in specs.iter().zip(&alone).enumerate() {
+        assert_bitwise(&format!("{case}, run {i} alone"), a, &run(spec));
+    }
     for (threads, lanes) in [(1, true), (2, true), (2, false)] {
         let batch = run_batch(specs, threads, lanes, &done, &cancel);
         assert_eq!(batch.len(), specs.len());

@@ -15,7 +15,7 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::mpsc::RecvTimeoutError;
 use std::time::Duration;
 use susp_core::model::Vehicle;
-use susp_core::sim::{run_batch, SimOutput, Simulation};
+use susp_core::sim::{run_batch, Run, SimOutput};
 use susp_core::{Error, Kind};
 
 pyo3::import_exception!(suspension.errors, SuspensionError);
@@ -217,7 +217,7 @@ fn simulate<'py>(
     progress: Option<Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let spec = run_spec(spec)?;
-    let mut sim = guarded(|| Simulation::new(&spec))?.map_err(|e| to_py(py, e))?;
+    let mut sim = guarded(|| Run::new(&spec))?.map_err(|e| to_py(py, e))?;
     let total = sim.total_steps();
     while !sim.is_finished() {
         let step = py

@@ -155,11 +155,78 @@ pub struct SimOutput {
     pub sizes: [usize; 6],
 }
 
+/// One run, advanced in chunks (so callers can report progress or stop it): the exact
+/// step's fixed-size kernel (`stepper/lanes.rs` with one lane) when the run qualifies for
+/// lanes, the general `Simulation` otherwise. Both give the same bits.
+pub struct Run(Stepper);
+
+enum Stepper {
+    General(Box<Simulation>),
+    Kernel(stepper::LaneGroup<1>),
+}
+
+impl Run {
+    pub fn new(spec: &RunSpec) -> Result<Self> {
+        let sim = Simulation::new(spec)?;
+        Ok(Run(if stepper::eligible(spec) {
+            Stepper::Kernel(stepper::LaneGroup::new(vec![sim]))
+        } else {
+            Stepper::General(Box::new(sim))
+        }))
+    }
+
+    /// Output steps of the whole run.
+    pub fn total_steps(&self) -> u64 {
+        match &self.0 {
+            Stepper::General(sim) => sim.total_steps(),
+            Stepper::Kernel(k) => k.total_steps(),
+        }
+    }
+
+    pub fn steps_done(&self) -> u64 {
+        match &self.0 {
+            Stepper::General(sim) => sim.steps_done(),
+            Stepper::Kernel(k) => k.steps_done(),
+        }
+    }
+
+    pub fn is_finished(&self) -> bool {
+        self.steps_done() == self.total_steps()
+    }
+
+    /// Advances at most `max_steps` output steps; returns the number taken.
+    pub fn advance(&mut self, max_steps: u64) -> Result<u64> {
+        match &mut self.0 {
+            Stepper::General(sim) => sim.advance(max_steps),
+            Stepper::Kernel(k) => {
+                let before = k.steps_done();
+                k.advance(max_steps);
+                match k.take_error(0) {
+                    Some(e) => Err(e),
+                    None => Ok(k.steps_done() - before),
+                }
+            }
+        }
+    }
+
+    /// Takes the final sample at t = duration and returns the result.
+    pub fn finish(self) -> SimOutput {
+        match self.0 {
+            Stepper::General(sim) => (*sim).finish(),
+            Stepper::Kernel(k) => k
+                .finish()
+                .pop()
+                .expect("one lane")
+                .expect("the error was taken by advance"),
+        }
+    }
+}
+
 /// Runs one simulation to the end.
 pub fn run(spec: &RunSpec) -> Result<SimOutput> {
-    let mut sim = Simulation::new(spec)?;
-    sim.advance(u64::MAX)?;
-    Ok(sim.finish())
+    let mut r = Run::new(spec)?;
+    r.advance(u64::MAX)?;
+    Ok(r.finish())
 }
 
 /// Output steps per chunk between progress reports and cancellation checks.
@@ -249,7 +316,7 @@ fn lane_groups(specs: &[RunSpec]) -> Vec<Vec<usize>> {
 }
 
 fn run_one(spec: &RunSpec, finished: &AtomicUsize, cancel: &AtomicBool) -> Result<SimOutput> {
-    let mut sim = Simulation::new(spec)?;
+    let mut sim = Run::new(spec)?;
     while !sim.is_finished() {
         if cancel.load(Ordering::Relaxed) {
             return Err(Error::Cancelled);
@@ -282,7 +349,7 @@ fn run_lanes<'a>(
     let mut outputs = if sims.is_empty() {
         Vec::new()
     } else {
-        let mut group = stepper::LaneGroup::new(sims);
+        let mut group = stepper::LaneGroup::<{ stepper::LANES }>::new(sims);
         while !group.is_finished() {
             if cancel.load(Ordering::Relaxed) {
                 group.fail_all(Error::Cancelled);

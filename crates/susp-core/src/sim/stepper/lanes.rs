@@ -30,11 +30,6 @@ use nalgebra::DMatrix;
 /// Runs advanced together: eight doubles, one AVX-512 register, two AVX2 or four SSE2 ones.
 pub const LANES: usize = 8;
 
-/// One value of every lane.
-type Lane = [f64; LANES];
-
-const ZERO: Lane = [0.0; LANES];
-
 /// A matrix of R rows and C columns, row by row.
 type Mat<const R: usize, const C: usize> = [[f64; C]; R];
 
@@ -74,11 +69,15 @@ fn from_dmatrix<const R: usize, const C: usize>(m: &DMatrix<f64>) -> Mat<R, C> {
 
 /// out += m v, columns outer, as `control::mul_add` does for a column-major matrix.
 #[inline(always)]
-fn col_mul_add<const R: usize, const C: usize>(m: &Mat<R, C>, v: &[Lane; C], out: &mut [Lane; R]) {
+fn col_mul_add<const L: usize, const R: usize, const C: usize>(
+    m: &Mat<R, C>,
+    v: &[[f64; L]; C],
+    out: &mut [[f64; L]; R],
+) {
     for j in 0..C {
         for r in 0..R {
             let a = m[r][j];
-            for l in 0..LANES {
+            for l in 0..L {
                 out[r][l] += a * v[j][l];
             }
         }
@@ -87,39 +86,43 @@ fn col_mul_add<const R: usize, const C: usize>(m: &Mat<R, C>, v: &[Lane; C], out
 
 /// out += m v, each row's products summed from -0.0, as `RowMajor::mul_add`.
 #[inline(always)]
-fn row_mul_add<const R: usize, const C: usize>(m: &Mat<R, C>, v: &[Lane; C], out: &mut [Lane; R]) {
+fn row_mul_add<const L: usize, const R: usize, const C: usize>(
+    m: &Mat<R, C>,
+    v: &[[f64; L]; C],
+    out: &mut [[f64; L]; R],
+) {
     for r in 0..R {
-        let mut acc = [-0.0; LANES];
+        let mut acc = [-0.0; L];
         for c in 0..C {
             let a = m[r][c];
-            for l in 0..LANES {
+            for l in 0..L {
                 acc[l] += a * v[c][l];
             }
         }
-        for l in 0..LANES {
+        for l in 0..L {
             out[r][l] += acc[l];
         }
     }
 }
 
 /// The lanes' ring of past commands, read as `ControlHistory::read`.
-struct LaneHistory<const NU: usize> {
+struct LaneHistory<const L: usize, const NU: usize> {
     index: HistoryIndex,
-    data: Vec<[Lane; NU]>,
+    data: Vec<[[f64; L]; NU]>,
 }
 
-impl<const NU: usize> LaneHistory<NU> {
+impl<const L: usize, const NU: usize> LaneHistory<L, NU> {
     #[inline(always)]
-    fn push(&mut self, u: &[Lane; NU]) {
+    fn push(&mut self, u: &[[f64; L]; NU]) {
         let slot = self.index.push();
         self.data[slot] = *u;
     }
 
     #[inline(always)]
-    fn read(&self, tau: f64, t_stage: f64, u_stage: &[Lane; NU], out: &mut [Lane; NU]) {
+    fn read(&self, tau: f64, t_stage: f64, u_stage: &[[f64; L]; NU], out: &mut [[f64; L]; NU]) {
         let (a, b, s) = match self.index.locate(tau, t_stage) {
             Reading::Zero => {
-                *out = [ZERO; NU];
+                *out = [[0.0; L]; NU];
                 return;
             }
             Reading::Stage => {
@@ -136,7 +139,7 @@ impl<const NU: usize> LaneHistory<NU> {
             ),
         };
         for k in 0..NU {
-            for l in 0..LANES {
+            for l in 0..L {
                 out[k][l] = a[k][l] + s * (b[k][l] - a[k][l]);
             }
         }
@@ -151,18 +154,18 @@ impl<const NU: usize> LaneHistory<NU> {
 }
 
 /// The statistics of every channel and lane, accumulated as `Simulation::record` does.
-struct LaneStats<const W: usize> {
-    integral_sq: [Lane; W],
-    integral: [Lane; W],
-    peak: [Lane; W],
-    peak_time: [Lane; W],
+struct LaneStats<const L: usize, const W: usize> {
+    integral_sq: [[f64; L]; W],
+    integral: [[f64; L]; W],
+    peak: [[f64; L]; W],
+    peak_time: [[f64; L]; W],
 }
 
-impl<const W: usize> LaneStats<W> {
+impl<const L: usize, const W: usize> LaneStats<L, W> {
     /// One pass over channels x lanes as flat arrays (a loop over channels around a loop over
     /// lanes was vectorised across channels, with gathers).
     #[inline(always)]
-    fn record(&mut self, sample: &[Lane; W], t: f64, dt: f64) {
+    fn record(&mut self, sample: &[[f64; L]; W], t: f64, dt: f64) {
         let values = sample.as_flattened();
         let sq = self.integral_sq.as_flattened_mut();
         let int = self.integral.as_flattened_mut();
@@ -203,6 +206,7 @@ struct LaneEnd {
 /// The exact step of one model for `LANES` runs: N states, NU forces, NW road inputs, NZ1
 /// performance and NZ2 constraint outputs, W = N + NZ1 + NZ2 + 2 NU + NW sample channels.
 struct Kernel<
+    const L: usize,
     const N: usize,
     const NU: usize,
     const NW: usize,
@@ -217,7 +221,7 @@ struct Kernel<
     disturbance: Disturbance,
     /// The lanes' white-noise roads side by side, when every road is one with the same
     /// parameters; otherwise each lane's road is evaluated on its own.
-    noise: Option<NoiseLanes<LANES>>,
+    noise: Option<NoiseLanes<L>>,
     phi: Mat<N, N>,
     gamma0: Mat<N, NU>,
     gamma1: Mat<N, NU>,
@@ -232,30 +236,31 @@ struct Kernel<
     discretised: Discretised,
     implicit: ImplicitEnd,
     inverse: Option<(u64, Mat<N, N>)>,
-    history: LaneHistory<NU>,
-    x: [Lane; N],
-    next: [Lane; N],
+    history: LaneHistory<L, NU>,
+    x: [[f64; L]; N],
+    next: [[f64; L]; N],
     /// Commanded u, and the applied u(t - d(t)) that the plant takes.
-    u: [Lane; NU],
-    u_applied: [Lane; NU],
-    u_end: [Lane; NU],
-    df: [Lane; NU],
-    w0: [Lane; NW],
-    w1: [Lane; NW],
+    u: [[f64; L]; NU],
+    u_applied: [[f64; L]; NU],
+    u_end: [[f64; L]; NU],
+    df: [[f64; L]; NU],
+    w0: [[f64; L]; NW],
+    w1: [[f64; L]; NW],
     /// [x, z1, z2, u, u_applied, w] at the step start, and at t = 0.
-    sample: [Lane; W],
-    first_sample: [Lane; W],
-    stats: LaneStats<W>,
+    sample: [[f64; L]; W],
+    first_sample: [[f64; L]; W],
+    stats: LaneStats<L, W>,
 }
 
 impl<
+        const L: usize,
         const N: usize,
         const NU: usize,
         const NW: usize,
         const NZ1: usize,
         const NZ2: usize,
         const W: usize,
-    > Kernel<N, NU, NW, NZ1, NZ2, W>
+    > Kernel<L, N, NU, NW, NZ1, NZ2, W>
 {
     fn new(sims: &[Simulation]) -> Box<Self> {
         let first = &sims[0];
@@ -268,7 +273,7 @@ impl<
             Law::StateFeedback { gain } => Some((gain.clone(), from_dmatrix(gain))),
             _ => None,
         };
-        let mut x = [ZERO; N];
+        let mut x = [[0.0; L]; N];
         for (l, sim) in sims.iter().enumerate() {
             for (xi, v) in x.iter_mut().zip(&sim.x) {
                 xi[l] = *v;
@@ -296,24 +301,24 @@ impl<
             implicit: ImplicitEnd::default(),
             inverse: None,
             history: LaneHistory {
-                data: vec![[ZERO; NU]; index.capacity],
+                data: vec![[[0.0; L]; NU]; index.capacity],
                 index,
             },
             x,
-            next: [ZERO; N],
-            u: [ZERO; NU],
-            u_applied: [ZERO; NU],
-            u_end: [ZERO; NU],
-            df: [ZERO; NU],
-            w0: [ZERO; NW],
-            w1: [ZERO; NW],
-            sample: [ZERO; W],
-            first_sample: [ZERO; W],
+            next: [[0.0; L]; N],
+            u: [[0.0; L]; NU],
+            u_applied: [[0.0; L]; NU],
+            u_end: [[0.0; L]; NU],
+            df: [[0.0; L]; NU],
+            w0: [[0.0; L]; NW],
+            w1: [[0.0; L]; NW],
+            sample: [[0.0; L]; W],
+            first_sample: [[0.0; L]; W],
             stats: LaneStats {
-                integral_sq: [ZERO; W],
-                integral: [ZERO; W],
-                peak: [ZERO; W],
-                peak_time: [ZERO; W],
+                integral_sq: [[0.0; L]; W],
+                integral: [[0.0; L]; W],
+                peak: [[0.0; L]; W],
+                peak_time: [[0.0; L]; W],
             },
         })
     }
@@ -344,7 +349,7 @@ impl<
     /// u = K x, clipped, as `Controller::command`.
     #[inline(always)]
     fn command(&mut self) {
-        self.u = [ZERO; NU];
+        self.u = [[0.0; L]; NU];
         if let Some((_, gain)) = &self.gain {
             col_mul_add(gain, &self.x, &mut self.u);
         }
@@ -358,13 +363,13 @@ impl<
     /// `sample` at the step start, as `Simulation::take_sample`.
     #[inline(always)]
     fn take_sample(&mut self) {
-        let mut z1 = [ZERO; NZ1];
+        let mut z1 = [[0.0; L]; NZ1];
         col_mul_add(&self.c1, &self.x, &mut z1);
         col_mul_add(&self.d1, &self.u_applied, &mut z1);
-        let mut z2 = [ZERO; NZ2];
+        let mut z2 = [[0.0; L]; NZ2];
         col_mul_add(&self.c2, &self.x, &mut z2);
         col_mul_add(&self.d2, &self.w0, &mut z2);
-        let parts: [&[Lane]; 6] = [&self.x, &z1, &z2, &self.u, &self.u_applied, &self.w0];
+        let parts: [&[[f64; L]]; 6] = [&self.x, &z1, &z2, &self.u, &self.u_applied, &self.w0];
         let mut k = 0;
         for part in parts {
             self.sample[k..k + part.len()].copy_from_slice(part);
@@ -414,13 +419,13 @@ impl<
         self.history.push(&self.u);
         let t1 = t + h;
         let tau1 = t1 - sims[0].delay_at(t1);
-        self.next = [ZERO; N];
+        self.next = [[0.0; L]; N];
         row_mul_add(&self.phi, &self.x, &mut self.next);
         row_mul_add(&self.gamma0, &self.u_applied, &mut self.next);
         row_mul_add(&self.psi0, &self.w0, &mut self.next);
-        let mut dw = [ZERO; NW];
+        let mut dw = [[0.0; L]; NW];
         for k in 0..NW {
-            for l in 0..LANES {
+            for l in 0..L {
                 dw[k][l] = self.w1[k][l] - self.w0[k][l];
             }
         }
@@ -428,7 +433,7 @@ impl<
         if tau1 <= t {
             self.history.read(tau1, t1, &self.u, &mut self.u_end);
             for k in 0..NU {
-                for l in 0..LANES {
+                for l in 0..L {
                     self.df[k][l] = self.u_end[k][l] - self.u_applied[k][l];
                 }
             }
@@ -439,7 +444,7 @@ impl<
                 return Err(short_delay_needs_unclipped_law());
             }
             for k in 0..NU {
-                for l in 0..LANES {
+                for l in 0..L {
                     self.df[k][l] = (1.0 - s) * self.u[k][l] - self.u_applied[k][l];
                 }
             }
@@ -447,7 +452,7 @@ impl<
             if self.gain.is_some() {
                 let inverse = self.inverse_for(s)?;
                 let rhs = self.next;
-                self.next = [ZERO; N];
+                self.next = [[0.0; L]; N];
                 row_mul_add(&inverse, &rhs, &mut self.next);
             }
         }
@@ -515,10 +520,10 @@ impl<
 }
 
 /// One kernel per model.
-enum Kernels {
-    Quarter(Box<Kernel<4, 1, 1, 1, 2, 10>>),
-    Half(Box<Kernel<8, 2, 2, 2, 4, 20>>),
-    Full(Box<Kernel<14, 4, 4, 3, 8, 37>>),
+enum Kernels<const L: usize> {
+    Quarter(Box<Kernel<L, 4, 1, 1, 1, 2, 10>>),
+    Half(Box<Kernel<L, 8, 2, 2, 2, 4, 20>>),
+    Full(Box<Kernel<L, 14, 4, 4, 3, 8, 37>>),
 }
 
 /// `$body` with `$k` bound to the group's kernel, whatever the model.
@@ -534,18 +539,18 @@ macro_rules! with_kernel {
 
 /// Up to `LANES` compatible runs (each built and validated as a `Simulation`), advanced
 /// together; lanes beyond the runs hold zeros.
-pub struct LaneGroup {
+pub struct LaneGroup<const L: usize = LANES> {
     sims: Vec<Simulation>,
     /// A lane's error ends that lane only (divergence); the others go on.
     failed: Vec<Option<Error>>,
-    kernels: Kernels,
+    kernels: Kernels<L>,
     done: u64,
 }
 
-impl LaneGroup {
+impl<const L: usize> LaneGroup<L> {
     /// Groups the runs; all must be `eligible` and pairwise `compatible`, at most `LANES`.
     pub fn new(sims: Vec<Simulation>) -> Self {
-        assert!(!sims.is_empty() && sims.len() <= LANES);
+        assert!(!sims.is_empty() && sims.len() <= L);
         let kernels = match sims[0].plant.vehicle {
             Vehicle::Quarter(_) => Kernels::Quarter(Kernel::new(&sims)),
             Vehicle::Half(_) => Kernels::Half(Kernel::new(&sims)),
@@ -561,6 +566,19 @@ impl LaneGroup {
 
     pub fn is_finished(&self) -> bool {
         self.done == self.sims[0].total || self.failed.iter().all(Option::is_some)
+    }
+
+    pub fn total_steps(&self) -> u64 {
+        self.sims[0].total
+    }
+
+    pub fn steps_done(&self) -> u64 {
+        self.done
+    }
+
+    /// Lane l's error, if it has ended with one (taken: the lane is then running again).
+    pub fn take_error(&mut self, l: usize) -> Option<Error> {
+        self.failed[l].take()
     }
 
     /// Advances at most `max_steps` output steps, as `Simulation::advance`. An error of the
