@@ -125,15 +125,17 @@ def test_tqdm_progress_bar(capsys):
     assert "3/3" in capsys.readouterr().err
 
 
+@pytest.mark.parametrize("method", ["exact", "rk4"])
 @pytest.mark.parametrize("model", [s.QuarterCar(), s.HalfCar(), s.FullCar()])
-def test_lanes_give_the_bits_of_each_run_alone(model):
-    # exact-method Monte Carlo over road seeds: 11 runs, a group of eight and one of three
+def test_lanes_give_the_bits_of_each_run_alone(model, method):
+    # Monte Carlo over road seeds: 11 runs, a group of eight and one of three (crates/susp-core
+    # /tests/lanes.rs compares both kernels with the general stepper)
     shape = (len(model.input_names), len(model.state_names))
     gain = K_S if model.kind == "quarter" else np.full(shape, -20.0)
     kw = dict(
         n_runs=11,
         delay=delays.Sinusoidal(1, 4, 3, absolute=True),
-        method="exact",
+        method=method,
         record_every=7,
         threads=2,
     )
@@ -146,7 +148,7 @@ def test_lanes_give_the_bits_of_each_run_alone(model):
         road.with_seed(s.batch_seed(5, 9)),
         2.0,
         delay=delays.Sinusoidal(1, 4, 3, absolute=True),
-        method="exact",
+        method=method,
         record_every=7,
     )
     for a, b in zip(lanes, alone):

@@ -381,15 +381,17 @@ def batch_rate(
     return runs / (time.perf_counter() - start)
 
 
-def lane_rates(model, runs: int, duration: float, repeats: int = 3) -> dict[str, float]:
-    """Exact-method batch rates, run by run and in lanes, 1 and 2 threads: the best of
-    `repeats` rounds that alternate the four, so that the machine's drift hits all alike."""
+def lane_rates(
+    model, runs: int, duration: float, method: str = "exact", repeats: int = 3
+) -> dict[str, float]:
+    """Batch rates, run by run and in lanes, 1 and 2 threads: the best of `repeats` rounds
+    that alternate the four, so that the machine's drift hits all alike."""
     keys = [(t, lanes) for t in (1, 2) for lanes in (False, True)]
     best = dict.fromkeys(keys, 0.0)
-    batch_rate(1, 2, 1.0, model, "exact")  # warm-up
+    batch_rate(1, 2, 1.0, model, method)  # warm-up
     for _ in range(repeats):
         for threads, lanes in keys:
-            rate = batch_rate(threads, runs, duration, model, "exact", lanes)
+            rate = batch_rate(threads, runs, duration, model, method, lanes)
             best[threads, lanes] = max(best[threads, lanes], rate)
     return {
         f"{t} thread{'s' * (t > 1)}, {'lanes' if in_lanes else 'runs'}": r
@@ -451,17 +453,24 @@ def main(argv=None) -> int:
         f"{two:.3g} runs/s on 2 threads ({two / one:.2f} x)"
     )
     print(
-        f"\nexact-method batches of {runs} runs of {dur:g} s (road seeds differ), runs/s, "
-        "best of 3 alternating rounds; lanes: eight runs per SIMD group"
+        f"\nbatches of {runs} runs of {dur:g} s (road seeds differ), runs/s, best of 3 "
+        "alternating rounds; runs: each on its own; lanes: eight runs per SIMD group"
     )
     header = None
     for name in args.models:
-        rates = lane_rates(MODELS[name](), runs, dur)
-        if header is None:
-            header = list(rates)
-            print(f"{'model':<9}" + "".join(f"{c:>22}" for c in header) + f"{'lanes/runs':>12}")
-        r = list(rates.values())
-        print(f"{name:<9}" + "".join(f"{v:>22.3g}" for v in r) + f"{r[1] / r[0]:>12.2f}")
+        for method in ("exact", "rk4"):
+            rates = lane_rates(MODELS[name](), runs, dur, method)
+            if header is None:
+                header = list(rates)
+                print(
+                    f"{'model':<15}" + "".join(f"{c:>19}" for c in header) + f"{'lanes/runs':>12}"
+                )
+            r = list(rates.values())
+            print(
+                f"{name + ' ' + method:<15}"
+                + "".join(f"{v:>19.3g}" for v in r)
+                + f"{r[1] / r[0]:>12.2f}"
+            )
     return 0
 
 

@@ -250,3 +250,63 @@ fn a_diverging_lane_ends_alone_and_mixed_batches_keep_their_order() {
         assert!(alone[i].is_ok(), "{i}: {:?}", alone[i]);
     }
 }
+
+#[test]
+fn rk4_lanes_equal_the_general_stepper() {
+    let half = Vehicle::Half(HalfCar::default());
+    let full = Vehicle::Full(FullCar::default());
+    let mut cases: Vec<(String, Vec<RunSpec>)> = Vec::new();
+    let rk4 = |mut s: RunSpec| {
+        s.settings.method = Method::Rk4;
+        s
+    };
+    cases.push(("quarter".into(), (0..11).map(|i| rk4(quarter(i))).collect()));
+    cases.push((
+        "quarter, clipped, traced, substeps, x0, no delay".into(),
+        (0..4)
+            .map(|i| {
+                let mut s = rk4(quarter(i));
+                s.controller.u_max = Some(100.0);
+                s.delay = DelayProfile::None;
+                s.settings.record_every = 5;
+                s.settings.substeps = 3;
+                s.settings.x0 = Some(vec![0.0, 0.01 * i as f64, 0.0, 0.0]);
+                s
+            })
+            .collect(),
+    ));
+    for (vehicle, inputs, states) in [(half, 2, 8), (full, 4, 14)] {
+        let controller = Controller::state_feedback(small_gain(inputs, states), None);
+        cases.push((
+            format!("{vehicle:?}"),
+            (0..5)
+                .map(|i| {
+                    let mut s = rk4(spec(vehicle, controller.clone(), noise(i)));
+                    s.settings.record_every = 4;
+                    s
+                })
+                .collect(),
+        ));
+        cases.push((
+            format!("{vehicle:?}, a bump among the roads"),
+            (0..3)
+                .map(|i| {
+                    let road = if i == 1 {
+                        RoadProfile::Bump {
+                            height: 0.05,
+                            length: 5.0,
+                            speed: 30.0 / 3.6,
+                        }
+                    } else {
+                        noise(i)
+                    };
+                    rk4(spec(vehicle, controller.clone(), road))
+                })
+                .collect(),
+        ));
+    }
+    for (case, specs) in &cases {
+        let alone = check_batch(case, specs);
+        assert!(alone.iter().all(Result::is_ok), "{case}: {alone:?}");
+    }
+}

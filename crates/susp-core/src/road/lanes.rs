@@ -138,6 +138,35 @@ impl<const L: usize> NoiseLanes<L> {
         }
     }
 
+    /// The road at the three stages t, t + h/2, t + h of the step, as `RoadState::
+    /// prepare_step` followed by `displacement(stage)` (`velocity == false`) or
+    /// `velocity(stage)`: `stages[stage][wheel]`.
+    #[inline(always)]
+    pub fn stages<const W: usize>(
+        &mut self,
+        t: f64,
+        h: f64,
+        velocity: bool,
+        stages: &mut [[[f64; L]; W]; 3],
+    ) {
+        let inv_h = 1.0 / h;
+        for (w, &(lag, track)) in self.lags.iter().enumerate() {
+            let s0 = t - lag;
+            let track = &mut self.tracks[track];
+            let z0 = track.displacement(s0);
+            let z1 = track.displacement(s0 + 0.5 * h);
+            let z2 = track.displacement(s0 + h);
+            if velocity {
+                let v: [f64; L] = std::array::from_fn(|l| (z2[l] - z0[l]) * inv_h);
+                for stage in stages.iter_mut() {
+                    stage[w] = v;
+                }
+            } else {
+                (stages[0][w], stages[1][w], stages[2][w]) = (z0, z1, z2);
+            }
+        }
+    }
+
     /// Hands lane l's generator and samples back to its road, as if it had run alone.
     pub fn restore(&self, l: usize, road: &mut RoadState) {
         let Source::Noise(tracks) = &mut road.source else {

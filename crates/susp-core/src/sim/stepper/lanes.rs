@@ -1,6 +1,7 @@
 //! Lanes: up to `LANES` runs that differ only in their road and initial state, advanced
 //! together in structure of arrays (value i of every run side by side), so that each product
-//! of the exact step (`exact.rs`) is one vector operation across the runs. Each model has its
+//! of the exact step (`exact.rs`) or of RK4 is one vector operation across the runs; with one
+//! lane, the same kernel is the fast path of a single run (`sim::Run`). Each model has its
 //! own kernel with its dimensions as constants, so every loop has a fixed trip count.
 //!
 //! Every lane performs the scalar step's arithmetic in the scalar step's order (the same
@@ -9,9 +10,9 @@
 //! draws its road from its own generator, as its run alone would; white-noise roads of equal
 //! parameters are read side by side (`road::NoiseLanes`).
 //!
-//! A run qualifies (`eligible`) under the exact method with a passive or state-feedback law,
-//! no faults and no actuator nonlinearity; runs share a group (`compatible`) when everything
-//! but their road and initial state is equal.
+//! A run qualifies (`eligible`) under the exact method, or RK4 of a time-invariant plant, with
+//! a passive or state-feedback law, no faults and no actuator nonlinearity; runs share a group
+//! (`compatible`) when everything but their road and initial state is equal.
 
 // The kernels index fixed-size arrays by state and lane on purpose: the loops over lanes are
 // what the compiler turns into vector operations.
@@ -23,6 +24,7 @@ use crate::delay::{HistoryIndex, Reading};
 use crate::error::{Error, Result};
 use crate::model::{Disturbance, Vehicle};
 use crate::road::NoiseLanes;
+use crate::schedule::Schedule;
 use crate::sim::exact::{Discretised, ImplicitEnd, RowMajor};
 use crate::sim::{ChannelStats, Method, RunSpec, Settings, SimOutput};
 use nalgebra::DMatrix;
@@ -33,9 +35,14 @@ pub const LANES: usize = 8;
 /// A matrix of R rows and C columns, row by row.
 type Mat<const R: usize, const C: usize> = [[f64; C]; R];
 
-/// Whether a run can be advanced in a lane.
+/// Whether a run can be advanced in a lane: the exact method, or RK4 of a time-invariant
+/// plant, under a passive or state-feedback law without faults or actuator nonlinearity.
 pub fn eligible(spec: &RunSpec) -> bool {
-    spec.settings.method == Method::Exact
+    let scheme = match spec.settings.method {
+        Method::Exact => true,
+        Method::Rk4 => spec.plant.masses.iter().all(Schedule::is_constant),
+    };
+    scheme
         && spec.faults.is_none()
         && spec.actuator_nonlinearity.is_none()
         && matches!(
@@ -203,7 +210,52 @@ struct LaneEnd {
     history: Vec<f64>,
 }
 
-/// The exact step of one model for `LANES` runs: N states, NU forces, NW road inputs, NZ1
+/// The exact step's matrices (`exact.rs`).
+struct ExactPart<const N: usize, const NU: usize, const NW: usize> {
+    phi: Mat<N, N>,
+    gamma0: Mat<N, NU>,
+    gamma1: Mat<N, NU>,
+    psi0: Mat<N, NW>,
+    psi1: Mat<N, NW>,
+    /// The implicit end's inverse, computed by the scalar step's own code for the last s.
+    discretised: Discretised,
+    implicit: ImplicitEnd,
+    inverse: Option<(u64, Mat<N, N>)>,
+}
+
+impl<const N: usize, const NU: usize, const NW: usize> ExactPart<N, NU, NW> {
+    /// (I - s Gamma1 K)^-1 from the scalar step's `ImplicitEnd`, kept for the last s.
+    #[inline(never)]
+    fn inverse_for(&mut self, gain: &DMatrix<f64>, s: f64) -> Result<Mat<N, N>> {
+        if let Some((key, inverse)) = &self.inverse {
+            if *key == s.to_bits() {
+                return Ok(*inverse);
+            }
+        }
+        let inverse = self
+            .implicit
+            .inverse_for(&self.discretised, gain, 0, s)
+            .map(from_row_major)
+            .ok_or_else(singular_implicit_end)?;
+        self.inverse = Some((s.to_bits(), inverse));
+        Ok(inverse)
+    }
+}
+
+/// RK4's plant matrices and the road at the step's three stages.
+struct Rk4Part<const L: usize, const N: usize, const NU: usize, const NW: usize> {
+    a: Mat<N, N>,
+    b: Mat<N, NU>,
+    b1: Mat<N, NW>,
+    w: [[[f64; L]; NW]; 3],
+}
+
+enum Scheme<const L: usize, const N: usize, const NU: usize, const NW: usize> {
+    Exact(Box<ExactPart<N, NU, NW>>),
+    Rk4(Box<Rk4Part<L, N, NU, NW>>),
+}
+
+/// The exact step (or RK4) of one model for `LANES` runs: N states, NU forces, NW road inputs, NZ1
 /// performance and NZ2 constraint outputs, W = N + NZ1 + NZ2 + 2 NU + NW sample channels.
 struct Kernel<
     const L: usize,
@@ -222,20 +274,12 @@ struct Kernel<
     /// The lanes' white-noise roads side by side, when every road is one with the same
     /// parameters; otherwise each lane's road is evaluated on its own.
     noise: Option<NoiseLanes<L>>,
-    phi: Mat<N, N>,
-    gamma0: Mat<N, NU>,
-    gamma1: Mat<N, NU>,
-    psi0: Mat<N, NW>,
-    psi1: Mat<N, NW>,
+    scheme: Scheme<L, N, NU, NW>,
     gain: Option<(DMatrix<f64>, Mat<NU, N>)>,
     c1: Mat<NZ1, N>,
     d1: Mat<NZ1, NU>,
     c2: Mat<NZ2, N>,
     d2: Mat<NZ2, NW>,
-    /// The implicit end's inverse, computed by the scalar step's own code for the last s.
-    discretised: Discretised,
-    implicit: ImplicitEnd,
-    inverse: Option<(u64, Mat<N, N>)>,
     history: LaneHistory<L, NU>,
     x: [[f64; L]; N],
     next: [[f64; L]; N],
@@ -267,8 +311,25 @@ impl<
         assert_eq!(first.sizes[..5], [N, NZ1, NZ2, NU, NW], "kernel dimensions");
         assert_eq!(W, N + NZ1 + NZ2 + 2 * NU + NW, "kernel dimensions");
         assert_eq!(first.line_now.len(), NU, "lanes hold no controller state");
-        let d = &first.exact.as_ref().expect("lanes run the exact method").d;
         let ss = &first.plant.ss;
+        let scheme = match &first.exact {
+            Some(ex) => Scheme::Exact(Box::new(ExactPart {
+                phi: from_row_major(&ex.d.phi),
+                gamma0: from_row_major(&ex.d.gamma0),
+                gamma1: from_row_major(&ex.d.gamma1),
+                psi0: from_row_major(&ex.d.psi0),
+                psi1: from_row_major(&ex.d.psi1),
+                discretised: ex.d.clone(),
+                implicit: ImplicitEnd::default(),
+                inverse: None,
+            })),
+            None => Scheme::Rk4(Box::new(Rk4Part {
+                a: from_dmatrix(&ss.a),
+                b: from_dmatrix(&ss.b),
+                b1: from_dmatrix(&ss.b1),
+                w: [[[0.0; L]; NW]; 3],
+            })),
+        };
         let gain = match &first.controller.law {
             Law::StateFeedback { gain } => Some((gain.clone(), from_dmatrix(gain))),
             _ => None,
@@ -287,19 +348,12 @@ impl<
             u_max: first.controller.u_max,
             disturbance: first.disturbance,
             noise: NoiseLanes::new(sims.iter().map(|s| &s.road)),
-            phi: from_row_major(&d.phi),
-            gamma0: from_row_major(&d.gamma0),
-            gamma1: from_row_major(&d.gamma1),
-            psi0: from_row_major(&d.psi0),
-            psi1: from_row_major(&d.psi1),
+            scheme,
             gain,
             c1: from_dmatrix(&ss.c1),
             d1: from_dmatrix(&ss.d1),
             c2: from_dmatrix(&ss.c2),
             d2: from_dmatrix(&ss.d2),
-            discretised: d.clone(),
-            implicit: ImplicitEnd::default(),
-            inverse: None,
             history: LaneHistory {
                 data: vec![[[0.0; L]; NU]; index.capacity],
                 index,
@@ -346,18 +400,44 @@ impl<
         }
     }
 
+    /// The lanes' road values at the three stages of an RK4 step into `w`, as
+    /// `RoadState::prepare_step`; `w0` gets stage 0 (for the sample).
+    #[inline(always)]
+    fn road_stages(&mut self, sims: &mut [Simulation], t: f64, w: &mut [[[f64; L]; NW]; 3]) {
+        let velocity = matches!(self.disturbance, Disturbance::RoadVelocity);
+        if let Some(noise) = &mut self.noise {
+            noise.stages(t, self.h, velocity, w);
+        } else {
+            for (l, sim) in sims.iter_mut().enumerate() {
+                sim.road.prepare_step(t, self.h);
+                for (stage, ws) in w.iter_mut().enumerate() {
+                    let values = if velocity {
+                        sim.road.velocity(stage)
+                    } else {
+                        sim.road.displacement(stage)
+                    };
+                    for k in 0..NW {
+                        ws[k][l] = values[k];
+                    }
+                }
+            }
+        }
+        self.w0 = w[0];
+    }
+
     /// u = K x, clipped, as `Controller::command`.
     #[inline(always)]
-    fn command(&mut self) {
-        self.u = [[0.0; L]; NU];
+    fn command(&self, x: &[[f64; L]; N]) -> [[f64; L]; NU] {
+        let mut u = [[0.0; L]; NU];
         if let Some((_, gain)) = &self.gain {
-            col_mul_add(gain, &self.x, &mut self.u);
+            col_mul_add(gain, x, &mut u);
         }
         if let Some(limit) = self.u_max {
-            for v in self.u.as_flattened_mut() {
+            for v in u.as_flattened_mut() {
                 *v = v.clamp(-limit, limit);
             }
         }
+        u
     }
 
     /// `sample` at the step start, as `Simulation::take_sample`.
@@ -396,10 +476,99 @@ impl<
         }
     }
 
+    /// One step of every lane from internal step index `i`.
+    #[inline(always)]
+    fn step(
+        &mut self,
+        sims: &mut [Simulation],
+        failed: &mut [Option<Error>],
+        i: u64,
+        record_at: Option<u64>,
+    ) -> Result<()> {
+        if matches!(self.scheme, Scheme::Exact(_)) {
+            self.step_exact(sims, failed, i, record_at)
+        } else {
+            self.step_rk4(sims, failed, i, record_at);
+            Ok(())
+        }
+    }
+
+    /// One RK4 step of every lane, as `Simulation::rk4_step` without faults, nonlinearity or
+    /// controller state: the delayed command read at every stage, k = A x + B u_d + B1 w.
+    #[inline(always)]
+    fn step_rk4(
+        &mut self,
+        sims: &mut [Simulation],
+        failed: &mut [Option<Error>],
+        i: u64,
+        record_at: Option<u64>,
+    ) {
+        let Scheme::Rk4(rk) = &mut self.scheme else {
+            unreachable!("step_rk4 runs the RK4 scheme")
+        };
+        let mut w = rk.w;
+        let h = self.h;
+        let t = i as f64 * h;
+        self.road_stages(sims, t, &mut w);
+        let mut k = [[[0.0; L]; N]; 4];
+        let tau = t - sims[0].delay_at(t);
+        self.u = self.command(&self.x);
+        self.history.read(tau, t, &self.u, &mut self.u_applied);
+        self.derivative(&self.x, &self.u_applied, &w[0], &mut k[0]);
+        if let Some(j) = record_at {
+            self.take_sample();
+            self.record(sims, failed, j);
+        }
+        self.history.push(&self.u);
+        let mut stage_x = [[0.0; L]; N];
+        let mut u_applied = [[0.0; L]; NU];
+        for (slot, stage, c) in [(1usize, 1usize, 0.5), (2, 1, 0.5), (3, 2, 1.0)] {
+            for n in 0..N {
+                for l in 0..L {
+                    stage_x[n][l] = self.x[n][l] + c * h * k[slot - 1][n][l];
+                }
+            }
+            let ts = t + c * h;
+            let tau = ts - sims[0].delay_at(ts);
+            let u = self.command(&stage_x);
+            self.history.read(tau, ts, &u, &mut u_applied);
+            let mut out = [[0.0; L]; N];
+            self.derivative(&stage_x, &u_applied, &w[stage], &mut out);
+            k[slot] = out;
+        }
+        let [k1, k2, k3, k4] = &k;
+        for n in 0..N {
+            for l in 0..L {
+                self.x[n][l] += h / 6.0 * (k1[n][l] + 2.0 * k2[n][l] + 2.0 * k3[n][l] + k4[n][l]);
+            }
+        }
+        if let Scheme::Rk4(rk) = &mut self.scheme {
+            rk.w = w;
+        }
+        self.check_divergence(sims, failed, t + h);
+    }
+
+    /// out = A x + B u + B1 w, as `Simulation::derivative` (out starts at zero).
+    #[inline(always)]
+    fn derivative(
+        &self,
+        x: &[[f64; L]; N],
+        u: &[[f64; L]; NU],
+        w: &[[f64; L]; NW],
+        out: &mut [[f64; L]; N],
+    ) {
+        let Scheme::Rk4(rk) = &self.scheme else {
+            unreachable!("derivative runs the RK4 scheme")
+        };
+        col_mul_add(&rk.a, x, out);
+        col_mul_add(&rk.b, u, out);
+        col_mul_add(&rk.b1, w, out);
+    }
+
     /// One exact step of every lane from internal step index `i`, as `Simulation::exact_step`
     /// without faults (m_a = 1, so the applied force is the delayed command).
     #[inline(always)]
-    fn step(
+    fn step_exact(
         &mut self,
         sims: &mut [Simulation],
         failed: &mut [Option<Error>],
@@ -410,7 +579,7 @@ impl<
         let t = i as f64 * h;
         self.roads(sims, t);
         let tau = t - sims[0].delay_at(t);
-        self.command();
+        self.u = self.command(&self.x);
         self.history.read(tau, t, &self.u, &mut self.u_applied);
         if let Some(j) = record_at {
             self.take_sample();
@@ -419,17 +588,20 @@ impl<
         self.history.push(&self.u);
         let t1 = t + h;
         let tau1 = t1 - sims[0].delay_at(t1);
+        let Scheme::Exact(e) = &mut self.scheme else {
+            unreachable!("step_exact runs the exact scheme")
+        };
         self.next = [[0.0; L]; N];
-        row_mul_add(&self.phi, &self.x, &mut self.next);
-        row_mul_add(&self.gamma0, &self.u_applied, &mut self.next);
-        row_mul_add(&self.psi0, &self.w0, &mut self.next);
+        row_mul_add(&e.phi, &self.x, &mut self.next);
+        row_mul_add(&e.gamma0, &self.u_applied, &mut self.next);
+        row_mul_add(&e.psi0, &self.w0, &mut self.next);
         let mut dw = [[0.0; L]; NW];
         for k in 0..NW {
             for l in 0..L {
                 dw[k][l] = self.w1[k][l] - self.w0[k][l];
             }
         }
-        row_mul_add(&self.psi1, &dw, &mut self.next);
+        row_mul_add(&e.psi1, &dw, &mut self.next);
         if tau1 <= t {
             self.history.read(tau1, t1, &self.u, &mut self.u_end);
             for k in 0..NU {
@@ -437,7 +609,7 @@ impl<
                     self.df[k][l] = self.u_end[k][l] - self.u_applied[k][l];
                 }
             }
-            row_mul_add(&self.gamma1, &self.df, &mut self.next);
+            row_mul_add(&e.gamma1, &self.df, &mut self.next);
         } else {
             let s = ((tau1 - t) / h).clamp(0.0, 1.0);
             if self.u_max.is_some() {
@@ -448,9 +620,9 @@ impl<
                     self.df[k][l] = (1.0 - s) * self.u[k][l] - self.u_applied[k][l];
                 }
             }
-            row_mul_add(&self.gamma1, &self.df, &mut self.next);
-            if self.gain.is_some() {
-                let inverse = self.inverse_for(s)?;
+            row_mul_add(&e.gamma1, &self.df, &mut self.next);
+            if let Some((gain, _)) = &self.gain {
+                let inverse = e.inverse_for(gain, s)?;
                 let rhs = self.next;
                 self.next = [[0.0; L]; N];
                 row_mul_add(&inverse, &rhs, &mut self.next);
@@ -459,24 +631,6 @@ impl<
         self.x = self.next;
         self.check_divergence(sims, failed, t1);
         Ok(())
-    }
-
-    /// (I - s Gamma1 K)^-1 from the scalar step's `ImplicitEnd`, kept for the last s.
-    #[inline(never)]
-    fn inverse_for(&mut self, s: f64) -> Result<Mat<N, N>> {
-        if let Some((key, inverse)) = &self.inverse {
-            if *key == s.to_bits() {
-                return Ok(*inverse);
-            }
-        }
-        let (gain, _) = self.gain.as_ref().expect("a gain");
-        let inverse = self
-            .implicit
-            .inverse_for(&self.discretised, gain, 0, s)
-            .map(from_row_major)
-            .ok_or_else(singular_implicit_end)?;
-        self.inverse = Some((s.to_bits(), inverse));
-        Ok(inverse)
     }
 
     /// Ends a lane whose state is NaN or beyond the limit, as `Simulation::check_divergence`.
