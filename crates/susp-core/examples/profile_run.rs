@@ -1,36 +1,40 @@
 //! A 100 s quarter-car run at 1 kHz on a white-noise road with the delay 1 + 4|sin t| ms and
 //! a zero state-feedback gain, for profilers (callgrind, `perf record`):
-//! `cargo run --release -p susp-core --example profile_run -- exact|rk4|lanes` (lanes: 16 such
-//! runs of 20 s differing by road seed, exact, in lanes on one thread).
+//! `cargo run --release -p susp-core --example profile_run -- exact|rk4|lanes [quarter|half|full]
+//! [exact|rk4]` (lanes: 16 such runs of 20 s differing by road seed, in lanes on one thread).
 
 use nalgebra::DMatrix;
 use std::sync::atomic::{AtomicBool, AtomicUsize};
 use susp_core::control::Controller;
 use susp_core::delay::DelayProfile;
-use susp_core::model::{ConstraintLimits, QuarterCar, Vehicle};
+use susp_core::model::{ConstraintLimits, FullCar, HalfCar, QuarterCar, Vehicle};
 use susp_core::road::{NoiseScaling, RoadProfile};
 use susp_core::sim::{run, run_batch, Method, PlantSpec, RunSpec, Settings};
 
 fn main() {
     let arg = std::env::args().nth(1);
     let lanes = arg.as_deref() == Some("lanes");
-    let method = match arg.as_deref() {
-        Some("exact" | "lanes") => Method::Exact,
+    let method = match (arg.as_deref(), std::env::args().nth(3).as_deref()) {
+        (Some("lanes"), Some("rk4")) => Method::Rk4,
+        (Some("exact" | "lanes"), _) => Method::Exact,
         _ => Method::Rk4,
     };
+    let vehicle = match std::env::args().nth(2).as_deref() {
+        Some("half") => Vehicle::Half(HalfCar::default()),
+        Some("full") => Vehicle::Full(FullCar::default()),
+        _ => Vehicle::Quarter(QuarterCar::default()),
+    };
+    let dims = vehicle.dims();
     let spec = RunSpec {
-        plant: PlantSpec::new(
-            Vehicle::Quarter(QuarterCar::default()),
-            ConstraintLimits::default(),
-        ),
-        controller: Controller::state_feedback(DMatrix::zeros(1, 4), None),
+        plant: PlantSpec::new(vehicle, ConstraintLimits::default()),
+        controller: Controller::state_feedback(DMatrix::zeros(dims.inputs, dims.states), None),
         road: RoadProfile::WhiteNoise {
             g_q: 64e-6,
             speed: 25.0 / 3.6,
             sample_dt: 1e-3,
             scaling: NoiseScaling::Psd,
             seed: 1,
-            independent_tracks: false,
+            independent_tracks: true,
         },
         delay: DelayProfile::Sinusoidal {
             offset: 1e-3,

@@ -74,20 +74,24 @@ fn from_dmatrix<const R: usize, const C: usize>(m: &DMatrix<f64>) -> Mat<R, C> {
     std::array::from_fn(|r| std::array::from_fn(|c| m[(r, c)]))
 }
 
-/// out += m v, columns outer, as `control::mul_add` does for a column-major matrix.
+/// out += m v as `control::mul_add` does for a column-major matrix: each out[r] adds its
+/// products in column order, starting from its own value (here row by row, which adds the
+/// same terms in the same order; columns outer let the compiler vectorise across rows, with
+/// gathers, instead of across lanes).
 #[inline(always)]
 fn col_mul_add<const L: usize, const R: usize, const C: usize>(
     m: &Mat<R, C>,
     v: &[[f64; L]; C],
     out: &mut [[f64; L]; R],
 ) {
-    for j in 0..C {
-        for r in 0..R {
-            let a = m[r][j];
+    for (o, row) in out.iter_mut().zip(m) {
+        let mut acc = *o;
+        for (&a, vc) in row.iter().zip(v) {
             for l in 0..L {
-                out[r][l] += a * v[j][l];
+                acc[l] += a * vc[l];
             }
         }
+        *o = acc;
     }
 }
 
