@@ -403,7 +403,7 @@ def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog="python -m suspension.bench", description=__doc__)
     p.add_argument("--duration", type=float, default=100.0, help="simulated time, s")
     p.add_argument("--models", nargs="+", choices=list(MODELS), default=list(MODELS))
-    p.add_argument("--batch-runs", type=int, default=16)
+    p.add_argument("--batch-runs", type=int, default=32)
     args = p.parse_args(argv)
     steps = round(args.duration / DT)
     print(
@@ -447,10 +447,11 @@ def main(argv=None) -> int:
     for name, rate, cost in law_costs(args.duration):
         print(f"{name:<45}{rate:>12.3g}{cost:>14.2f}")
     runs, dur = args.batch_runs, min(args.duration, 20.0)
-    one, two = batch_rate(1, runs, dur), batch_rate(2, runs, dur)
+    one = batch_rate(1, runs, dur, lanes=False)
+    two = batch_rate(2, runs, dur, lanes=False)
     print(
-        f"\nbatch of {runs} quarter-car runs of {dur:g} s: {one:.3g} runs/s on 1 thread, "
-        f"{two:.3g} runs/s on 2 threads ({two / one:.2f} x)"
+        f"\nbatch of {runs} quarter-car RK4 runs of {dur:g} s, each on its own: {one:.3g} runs/s "
+        f"on 1 thread, {two:.3g} runs/s on 2 threads ({two / one:.2f} x)"
     )
     print(
         f"\nbatches of {runs} runs of {dur:g} s (road seeds differ), runs/s, best of 3 "
