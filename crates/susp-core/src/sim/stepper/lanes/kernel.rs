@@ -1,0 +1,633 @@
+//! The kernel: one model's exact step or RK4 step for L runs side by side, over fixed-size
+//! arrays (`[[f64; L]; N]` is state i of every lane), in the general stepper's order of
+//! operations (see the parent module).
+
+// The kernels index fixed-size arrays by state and lane on purpose: the loops over lanes are
+// what the compiler turns into vector operations.
+#![allow(clippy::needless_range_loop)]
+
+use super::super::{short_delay_needs_unclipped_law, singular_implicit_end, Simulation};
+use crate::control::Law;
+use crate::delay::{HistoryIndex, Reading};
+use crate::error::{Error, Result};
+use crate::model::Disturbance;
+use crate::road::NoiseLanes;
+use crate::sim::exact::{Discretised, ImplicitEnd, RowMajor};
+use crate::sim::ChannelStats;
+use nalgebra::DMatrix;
+
+/// A matrix of R rows and C columns, row by row.
+type Mat<const R: usize, const C: usize> = [[f64; C]; R];
+
+fn from_row_major<const R: usize, const C: usize>(m: &RowMajor) -> Mat<R, C> {
+    assert_eq!((m.rows, m.cols), (R, C), "kernel dimensions");
+    std::array::from_fn(|r| std::array::from_fn(|c| m.data[r * C + c]))
+}
+
+fn from_dmatrix<const R: usize, const C: usize>(m: &DMatrix<f64>) -> Mat<R, C> {
+    assert_eq!(m.shape(), (R, C), "kernel dimensions");
+    std::array::from_fn(|r| std::array::from_fn(|c| m[(r, c)]))
+}
+
+/// out += m v as `control::mul_add` does for a column-major matrix: each out[r] adds its
+/// products in column order, starting from its own value (here row by row, which adds the
+/// same terms in the same order; columns outer let the compiler vectorise across rows, with
+/// gathers, instead of across lanes).
+#[inline(always)]
+fn col_mul_add<const L: usize, const R: usize, const C: usize>(
+    m: &Mat<R, C>,
+    v: &[[f64; L]; C],
+    out: &mut [[f64; L]; R],
+) {
+    for (o, row) in out.iter_mut().zip(m) {
+        let mut acc = *o;
+        for (&a, vc) in row.iter().zip(v) {
+            for l in 0..L {
+                acc[l] += a * vc[l];
+            }
+        }
+        *o = acc;
+    }
+}
+
+/// out += m v, each row's products summed from -0.0, as `RowMajor::mul_add`.
+#[inline(always)]
+fn row_mul_add<const L: usize, const R: usize, const C: usize>(
+    m: &Mat<R, C>,
+    v: &[[f64; L]; C],
+    out: &mut [[f64; L]; R],
+) {
+    for r in 0..R {
+        let mut acc = [-0.0; L];
+        for c in 0..C {
+            let a = m[r][c];
+            for l in 0..L {
+                acc[l] += a * v[c][l];
+            }
+        }
+        for l in 0..L {
+            out[r][l] += acc[l];
+        }
+    }
+}
+
+/// The lanes' ring of past commands, read as `ControlHistory::read`.
+struct LaneHistory<const L: usize, const NU: usize> {
+    index: HistoryIndex,
+    data: Vec<[[f64; L]; NU]>,
+}
+
+impl<const L: usize, const NU: usize> LaneHistory<L, NU> {
+    #[inline(always)]
+    fn push(&mut self, u: &[[f64; L]; NU]) {
+        let slot = self.index.push();
+        self.data[slot] = *u;
+    }
+
+    #[inline(always)]
+    fn read(&self, tau: f64, t_stage: f64, u_stage: &[[f64; L]; NU], out: &mut [[f64; L]; NU]) {
+        let (a, b, s) = match self.index.locate(tau, t_stage) {
+            Reading::Zero => {
+                *out = [[0.0; L]; NU];
+                return;
+            }
+            Reading::Stage => {
+                *out = *u_stage;
+                return;
+            }
+            Reading::NewestToStage { newest, s } => {
+                (&self.data[self.index.slot(newest)], u_stage, s)
+            }
+            Reading::Between { j, s } => (
+                &self.data[self.index.slot(j)],
+                &self.data[self.index.slot(j + 1)],
+                s,
+            ),
+        };
+        for k in 0..NU {
+            for l in 0..L {
+                out[k][l] = a[k][l] + s * (b[k][l] - a[k][l]);
+            }
+        }
+    }
+
+    /// Lane l's ring, laid out as `ControlHistory` keeps it.
+    fn column(&self, l: usize) -> impl Iterator<Item = f64> + '_ {
+        self.data
+            .iter()
+            .flat_map(move |entry| entry.iter().map(move |v| v[l]))
+    }
+}
+
+/// The statistics of every channel and lane, accumulated as `Simulation::record` does.
+struct LaneStats<const L: usize, const W: usize> {
+    integral_sq: [[f64; L]; W],
+    integral: [[f64; L]; W],
+    peak: [[f64; L]; W],
+    peak_time: [[f64; L]; W],
+}
+
+impl<const L: usize, const W: usize> LaneStats<L, W> {
+    /// One pass over channels x lanes as flat arrays (a loop over channels around a loop over
+    /// lanes was vectorised across channels, with gathers).
+    #[inline(always)]
+    fn record(&mut self, sample: &[[f64; L]; W], t: f64, dt: f64) {
+        let values = sample.as_flattened();
+        let sq = self.integral_sq.as_flattened_mut();
+        let int = self.integral.as_flattened_mut();
+        let peak = self.peak.as_flattened_mut();
+        let peak_time = self.peak_time.as_flattened_mut();
+        for ((((v, sq), int), peak), peak_time) in
+            values.iter().zip(sq).zip(int).zip(peak).zip(peak_time)
+        {
+            *sq += v * v * dt;
+            *int += v * dt;
+            // the scalar `if |v| > peak`, as selects
+            let higher = v.abs() > *peak;
+            *peak = if higher { v.abs() } else { *peak };
+            *peak_time = if higher { t } else { *peak_time };
+        }
+    }
+
+    fn column(&self, l: usize) -> Vec<ChannelStats> {
+        (0..W)
+            .map(|c| ChannelStats {
+                integral_sq: self.integral_sq[c][l],
+                integral: self.integral[c][l],
+                peak: self.peak[c][l],
+                peak_time: self.peak_time[c][l],
+            })
+            .collect()
+    }
+}
+
+/// The exact step's matrices (`exact.rs`).
+struct ExactPart<const N: usize, const NU: usize, const NW: usize> {
+    phi: Mat<N, N>,
+    gamma0: Mat<N, NU>,
+    gamma1: Mat<N, NU>,
+    psi0: Mat<N, NW>,
+    psi1: Mat<N, NW>,
+    /// The implicit end's inverse, computed by the scalar step's own code for the last s.
+    discretised: Discretised,
+    implicit: ImplicitEnd,
+    inverse: Option<(u64, Mat<N, N>)>,
+}
+
+impl<const N: usize, const NU: usize, const NW: usize> ExactPart<N, NU, NW> {
+    /// (I - s Gamma1 K)^-1 from the scalar step's `ImplicitEnd`, kept for the last s.
+    #[inline(never)]
+    fn inverse_for(&mut self, gain: &DMatrix<f64>, s: f64) -> Result<Mat<N, N>> {
+        if let Some((key, inverse)) = &self.inverse {
+            if *key == s.to_bits() {
+                return Ok(*inverse);
+            }
+        }
+        let inverse = self
+            .implicit
+            .inverse_for(&self.discretised, gain, 0, s)
+            .map(from_row_major)
+            .ok_or_else(singular_implicit_end)?;
+        self.inverse = Some((s.to_bits(), inverse));
+        Ok(inverse)
+    }
+}
+
+/// RK4's plant matrices and the road at the step's three stages.
+struct Rk4Part<const L: usize, const N: usize, const NU: usize, const NW: usize> {
+    a: Mat<N, N>,
+    b: Mat<N, NU>,
+    b1: Mat<N, NW>,
+    w: [[[f64; L]; NW]; 3],
+}
+
+enum Scheme<const L: usize, const N: usize, const NU: usize, const NW: usize> {
+    Exact(Box<ExactPart<N, NU, NW>>),
+    Rk4(Box<Rk4Part<L, N, NU, NW>>),
+}
+
+/// The exact step (or RK4) of one model for `LANES` runs: N states, NU forces, NW road inputs, NZ1
+/// performance and NZ2 constraint outputs, W = N + NZ1 + NZ2 + 2 NU + NW sample channels.
+pub(super) struct Kernel<
+    const L: usize,
+    const N: usize,
+    const NU: usize,
+    const NW: usize,
+    const NZ1: usize,
+    const NZ2: usize,
+    const W: usize,
+> {
+    h: f64,
+    dt: f64,
+    divergence_limit: f64,
+    u_max: Option<f64>,
+    disturbance: Disturbance,
+    /// The lanes' white-noise roads side by side, when every road is one with the same
+    /// parameters; otherwise each lane's road is evaluated on its own.
+    noise: Option<NoiseLanes<L>>,
+    scheme: Scheme<L, N, NU, NW>,
+    gain: Option<(DMatrix<f64>, Mat<NU, N>)>,
+    c1: Mat<NZ1, N>,
+    d1: Mat<NZ1, NU>,
+    c2: Mat<NZ2, N>,
+    d2: Mat<NZ2, NW>,
+    history: LaneHistory<L, NU>,
+    x: [[f64; L]; N],
+    next: [[f64; L]; N],
+    /// Commanded u, and the applied u(t - d(t)) that the plant takes.
+    u: [[f64; L]; NU],
+    u_applied: [[f64; L]; NU],
+    u_end: [[f64; L]; NU],
+    df: [[f64; L]; NU],
+    w0: [[f64; L]; NW],
+    w1: [[f64; L]; NW],
+    /// [x, z1, z2, u, u_applied, w] at the step start, and at t = 0.
+    sample: [[f64; L]; W],
+    first_sample: [[f64; L]; W],
+    stats: LaneStats<L, W>,
+}
+
+impl<
+        const L: usize,
+        const N: usize,
+        const NU: usize,
+        const NW: usize,
+        const NZ1: usize,
+        const NZ2: usize,
+        const W: usize,
+    > Kernel<L, N, NU, NW, NZ1, NZ2, W>
+{
+    pub(super) fn new(sims: &[Simulation]) -> Box<Self> {
+        let first = &sims[0];
+        assert_eq!(first.sizes[..5], [N, NZ1, NZ2, NU, NW], "kernel dimensions");
+        assert_eq!(W, N + NZ1 + NZ2 + 2 * NU + NW, "kernel dimensions");
+        assert_eq!(first.line_now.len(), NU, "lanes hold no controller state");
+        let ss = &first.plant.ss;
+        let scheme = match &first.exact {
+            Some(ex) => Scheme::Exact(Box::new(ExactPart {
+                phi: from_row_major(&ex.d.phi),
+                gamma0: from_row_major(&ex.d.gamma0),
+                gamma1: from_row_major(&ex.d.gamma1),
+                psi0: from_row_major(&ex.d.psi0),
+                psi1: from_row_major(&ex.d.psi1),
+                discretised: ex.d.clone(),
+                implicit: ImplicitEnd::default(),
+                inverse: None,
+            })),
+            None => Scheme::Rk4(Box::new(Rk4Part {
+                a: from_dmatrix(&ss.a),
+                b: from_dmatrix(&ss.b),
+                b1: from_dmatrix(&ss.b1),
+                w: [[[0.0; L]; NW]; 3],
+            })),
+        };
+        let gain = match &first.controller.law {
+            Law::StateFeedback { gain } => Some((gain.clone(), from_dmatrix(gain))),
+            _ => None,
+        };
+        let mut x = [[0.0; L]; N];
+        for (l, sim) in sims.iter().enumerate() {
+            for (xi, v) in x.iter_mut().zip(&sim.x) {
+                xi[l] = *v;
+            }
+        }
+        let index = first.history.index().clone();
+        Box::new(Kernel {
+            h: first.h,
+            dt: first.settings.dt,
+            divergence_limit: first.settings.divergence_limit,
+            u_max: first.controller.u_max,
+            disturbance: first.disturbance,
+            noise: NoiseLanes::new(sims.iter().map(|s| &s.road)),
+            scheme,
+            gain,
+            c1: from_dmatrix(&ss.c1),
+            d1: from_dmatrix(&ss.d1),
+            c2: from_dmatrix(&ss.c2),
+            d2: from_dmatrix(&ss.d2),
+            history: LaneHistory {
+                data: vec![[[0.0; L]; NU]; index.capacity],
+                index,
+            },
+            x,
+            next: [[0.0; L]; N],
+            u: [[0.0; L]; NU],
+            u_applied: [[0.0; L]; NU],
+            u_end: [[0.0; L]; NU],
+            df: [[0.0; L]; NU],
+            w0: [[0.0; L]; NW],
+            w1: [[0.0; L]; NW],
+            sample: [[0.0; L]; W],
+            first_sample: [[0.0; L]; W],
+            stats: LaneStats {
+                integral_sq: [[0.0; L]; W],
+                integral: [[0.0; L]; W],
+                peak: [[0.0; L]; W],
+                peak_time: [[0.0; L]; W],
+            },
+        })
+    }
+
+    /// The lanes' road values at the step ends, each lane's road advanced as its run's.
+    #[inline(always)]
+    fn roads(&mut self, sims: &mut [Simulation], t: f64) {
+        if let Some(noise) = &mut self.noise {
+            let velocity = matches!(self.disturbance, Disturbance::RoadVelocity);
+            noise.ends(t, self.h, velocity, &mut self.w0, &mut self.w1);
+            return;
+        }
+        for (l, sim) in sims.iter_mut().enumerate() {
+            sim.road.prepare_ends(t, self.h);
+            let (a, b) = match self.disturbance {
+                Disturbance::RoadVelocity => (sim.road.velocity(0), sim.road.velocity(2)),
+                Disturbance::RoadDisplacement => {
+                    (sim.road.displacement(0), sim.road.displacement(2))
+                }
+            };
+            for k in 0..NW {
+                self.w0[k][l] = a[k];
+                self.w1[k][l] = b[k];
+            }
+        }
+    }
+
+    /// The lanes' road values at the three stages of an RK4 step into `w`, as
+    /// `RoadState::prepare_step`; `w0` gets stage 0 (for the sample).
+    #[inline(always)]
+    fn road_stages(&mut self, sims: &mut [Simulation], t: f64, w: &mut [[[f64; L]; NW]; 3]) {
+        let velocity = matches!(self.disturbance, Disturbance::RoadVelocity);
+        if let Some(noise) = &mut self.noise {
+            noise.stages(t, self.h, velocity, w);
+        } else {
+            for (l, sim) in sims.iter_mut().enumerate() {
+                sim.road.prepare_step(t, self.h);
+                for (stage, ws) in w.iter_mut().enumerate() {
+                    let values = if velocity {
+                        sim.road.velocity(stage)
+                    } else {
+                        sim.road.displacement(stage)
+                    };
+                    for k in 0..NW {
+                        ws[k][l] = values[k];
+                    }
+                }
+            }
+        }
+        self.w0 = w[0];
+    }
+
+    /// u = K x, clipped, as `Controller::command`.
+    #[inline(always)]
+    fn command(&self, x: &[[f64; L]; N]) -> [[f64; L]; NU] {
+        let mut u = [[0.0; L]; NU];
+        if let Some((_, gain)) = &self.gain {
+            col_mul_add(gain, x, &mut u);
+        }
+        if let Some(limit) = self.u_max {
+            for v in u.as_flattened_mut() {
+                *v = v.clamp(-limit, limit);
+            }
+        }
+        u
+    }
+
+    /// `sample` at the step start, as `Simulation::take_sample`.
+    #[inline(always)]
+    fn take_sample(&mut self) {
+        let mut z1 = [[0.0; L]; NZ1];
+        col_mul_add(&self.c1, &self.x, &mut z1);
+        col_mul_add(&self.d1, &self.u_applied, &mut z1);
+        let mut z2 = [[0.0; L]; NZ2];
+        col_mul_add(&self.c2, &self.x, &mut z2);
+        col_mul_add(&self.d2, &self.w0, &mut z2);
+        let parts: [&[[f64; L]]; 6] = [&self.x, &z1, &z2, &self.u, &self.u_applied, &self.w0];
+        let mut k = 0;
+        for part in parts {
+            self.sample[k..k + part.len()].copy_from_slice(part);
+            k += part.len();
+        }
+    }
+
+    /// Statistics of every lane, and each running lane's trace, as `Simulation::record`.
+    #[inline(always)]
+    fn record(&mut self, sims: &mut [Simulation], failed: &[Option<Error>], j: u64) {
+        if j == 0 {
+            self.first_sample = self.sample;
+        }
+        self.stats.record(&self.sample, j as f64 * self.dt, self.dt);
+        if sims[0].records_trace_at(j) {
+            for (l, sim) in sims.iter_mut().enumerate() {
+                if failed[l].is_none() {
+                    for (s, v) in sim.sample.iter_mut().zip(&self.sample) {
+                        *s = v[l];
+                    }
+                    sim.push_trace(j);
+                }
+            }
+        }
+    }
+
+    /// One step of every lane from internal step index `i`.
+    #[inline(always)]
+    pub(super) fn step(
+        &mut self,
+        sims: &mut [Simulation],
+        failed: &mut [Option<Error>],
+        i: u64,
+        record_at: Option<u64>,
+    ) -> Result<()> {
+        if matches!(self.scheme, Scheme::Exact(_)) {
+            self.step_exact(sims, failed, i, record_at)
+        } else {
+            self.step_rk4(sims, failed, i, record_at);
+            Ok(())
+        }
+    }
+
+    /// One RK4 step of every lane, as `Simulation::rk4_step` without faults, nonlinearity or
+    /// controller state: the delayed command read at every stage, k = A x + B u_d + B1 w.
+    #[inline(always)]
+    fn step_rk4(
+        &mut self,
+        sims: &mut [Simulation],
+        failed: &mut [Option<Error>],
+        i: u64,
+        record_at: Option<u64>,
+    ) {
+        let Scheme::Rk4(rk) = &mut self.scheme else {
+            unreachable!("step_rk4 runs the RK4 scheme")
+        };
+        let mut w = rk.w;
+        let h = self.h;
+        let t = i as f64 * h;
+        self.road_stages(sims, t, &mut w);
+        let mut k = [[[0.0; L]; N]; 4];
+        let tau = t - sims[0].delay_at(t);
+        self.u = self.command(&self.x);
+        self.history.read(tau, t, &self.u, &mut self.u_applied);
+        self.derivative(&self.x, &self.u_applied, &w[0], &mut k[0]);
+        if let Some(j) = record_at {
+            self.take_sample();
+            self.record(sims, failed, j);
+        }
+        self.history.push(&self.u);
+        let mut stage_x = [[0.0; L]; N];
+        let mut u_applied = [[0.0; L]; NU];
+        for (slot, stage, c) in [(1usize, 1usize, 0.5), (2, 1, 0.5), (3, 2, 1.0)] {
+            for n in 0..N {
+                for l in 0..L {
+                    stage_x[n][l] = self.x[n][l] + c * h * k[slot - 1][n][l];
+                }
+            }
+            let ts = t + c * h;
+            let tau = ts - sims[0].delay_at(ts);
+            let u = self.command(&stage_x);
+            self.history.read(tau, ts, &u, &mut u_applied);
+            let mut out = [[0.0; L]; N];
+            self.derivative(&stage_x, &u_applied, &w[stage], &mut out);
+            k[slot] = out;
+        }
+        let [k1, k2, k3, k4] = &k;
+        for n in 0..N {
+            for l in 0..L {
+                self.x[n][l] += h / 6.0 * (k1[n][l] + 2.0 * k2[n][l] + 2.0 * k3[n][l] + k4[n][l]);
+            }
+        }
+        if let Scheme::Rk4(rk) = &mut self.scheme {
+            rk.w = w;
+        }
+        self.check_divergence(sims, failed, t + h);
+    }
+
+    /// out = A x + B u + B1 w, as `Simulation::derivative` (out starts at zero).
+    #[inline(always)]
+    fn derivative(
+        &self,
+        x: &[[f64; L]; N],
+        u: &[[f64; L]; NU],
+        w: &[[f64; L]; NW],
+        out: &mut [[f64; L]; N],
+    ) {
+        let Scheme::Rk4(rk) = &self.scheme else {
+            unreachable!("derivative runs the RK4 scheme")
+        };
+        col_mul_add(&rk.a, x, out);
+        col_mul_add(&rk.b, u, out);
+        col_mul_add(&rk.b1, w, out);
+    }
+
+    /// One exact step of every lane from internal step index `i`, as `Simulation::exact_step`
+    /// without faults (m_a = 1, so the applied force is the delayed command).
+    #[inline(always)]
+    fn step_exact(
+        &mut self,
+        sims: &mut [Simulation],
+        failed: &mut [Option<Error>],
+        i: u64,
+        record_at: Option<u64>,
+    ) -> Result<()> {
+        let h = self.h;
+        let t = i as f64 * h;
+        self.roads(sims, t);
+        let tau = t - sims[0].delay_at(t);
+        self.u = self.command(&self.x);
+        self.history.read(tau, t, &self.u, &mut self.u_applied);
+        if let Some(j) = record_at {
+            self.take_sample();
+            self.record(sims, failed, j);
+        }
+        self.history.push(&self.u);
+        let t1 = t + h;
+        let tau1 = t1 - sims[0].delay_at(t1);
+        let Scheme::Exact(e) = &mut self.scheme else {
+            unreachable!("step_exact runs the exact scheme")
+        };
+        self.next = [[0.0; L]; N];
+        row_mul_add(&e.phi, &self.x, &mut self.next);
+        row_mul_add(&e.gamma0, &self.u_applied, &mut self.next);
+        row_mul_add(&e.psi0, &self.w0, &mut self.next);
+        let mut dw = [[0.0; L]; NW];
+        for k in 0..NW {
+            for l in 0..L {
+                dw[k][l] = self.w1[k][l] - self.w0[k][l];
+            }
+        }
+        row_mul_add(&e.psi1, &dw, &mut self.next);
+        if tau1 <= t {
+            self.history.read(tau1, t1, &self.u, &mut self.u_end);
+            for k in 0..NU {
+                for l in 0..L {
+                    self.df[k][l] = self.u_end[k][l] - self.u_applied[k][l];
+                }
+            }
+            row_mul_add(&e.gamma1, &self.df, &mut self.next);
+        } else {
+            let s = ((tau1 - t) / h).clamp(0.0, 1.0);
+            if self.u_max.is_some() {
+                return Err(short_delay_needs_unclipped_law());
+            }
+            for k in 0..NU {
+                for l in 0..L {
+                    self.df[k][l] = (1.0 - s) * self.u[k][l] - self.u_applied[k][l];
+                }
+            }
+            row_mul_add(&e.gamma1, &self.df, &mut self.next);
+            if let Some((gain, _)) = &self.gain {
+                let inverse = e.inverse_for(gain, s)?;
+                let rhs = self.next;
+                self.next = [[0.0; L]; N];
+                row_mul_add(&inverse, &rhs, &mut self.next);
+            }
+        }
+        self.x = self.next;
+        self.check_divergence(sims, failed, t1);
+        Ok(())
+    }
+
+    /// Ends a lane whose state is NaN or beyond the limit, as `Simulation::check_divergence`.
+    #[inline(always)]
+    fn check_divergence(&self, sims: &[Simulation], failed: &mut [Option<Error>], t: f64) {
+        let limit = self.divergence_limit;
+        let mut bad = false;
+        for v in self.x.as_flattened() {
+            bad |= v.is_nan() || v.abs() > limit;
+        }
+        if bad {
+            self.find_divergence(sims, failed, t);
+        }
+    }
+
+    #[inline(never)]
+    fn find_divergence(&self, sims: &[Simulation], failed: &mut [Option<Error>], t: f64) {
+        let limit = self.divergence_limit;
+        for (l, sim) in sims.iter().enumerate() {
+            if failed[l].is_some() {
+                continue;
+            }
+            let position = self
+                .x
+                .iter()
+                .position(|v| v[l].is_nan() || v[l].abs() > limit);
+            if let Some(index) = position {
+                failed[l] = Some(sim.diverged(t, index, self.x[index][l]));
+            }
+        }
+    }
+
+    /// Hands lane l's state, statistics, history and road back to its run, as if it had run
+    /// alone (so that `Simulation::finish` takes the final sample).
+    pub(super) fn hand_back(&self, l: usize, sim: &mut Simulation) {
+        for (v, xi) in sim.x.iter_mut().zip(&self.x) {
+            *v = xi[l];
+        }
+        for (v, s) in sim.first_sample.iter_mut().zip(&self.first_sample) {
+            *v = s[l];
+        }
+        sim.stats = self.stats.column(l);
+        sim.history
+            .restore(&self.history.index, self.history.column(l));
+        if let Some(noise) = &self.noise {
+            noise.restore(l, &mut sim.road);
+        }
+    }
+}
