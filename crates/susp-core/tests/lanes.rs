@@ -310,3 +310,80 @@ fn rk4_lanes_equal_the_general_stepper() {
         assert!(alone.iter().all(Result::is_ok), "{case}: {alone:?}");
     }
 }
+
+/// A stable full-order output-feedback law reading the first `outputs` states:
+/// x_c' = A_c x_c + A_cd x_c(t - d) + B_c C x, u = C_c x_c.
+fn output_feedback(inputs: usize, states: usize, outputs: usize) -> Controller {
+    use susp_core::control::Law;
+    let wave = |scale: f64, offset: usize| {
+        move |r: usize, c: usize| scale * ((offset + 3 * r + 7 * c) as f64).sin()
+    };
+    let ac = DMatrix::from_fn(states, states, |r, c| {
+        if r == c {
+            -20.0
+        } else {
+            wave(2.0, 1)(r, c)
+        }
+    });
+    Controller {
+        law: Law::OutputFeedback {
+            ac,
+            acd: DMatrix::from_fn(states, states, wave(1.5, 2)),
+            bc: DMatrix::from_fn(states, outputs, wave(30.0, 3)),
+            cc: DMatrix::from_fn(inputs, states, wave(40.0, 4)),
+            c: DMatrix::from_fn(outputs, states, |r, c| if r == c { 1.0 } else { 0.0 }),
+        },
+        u_max: None,
+    }
+}
+
+#[test]
+fn output_feedback_lanes_equal_the_general_stepper() {
+    let models = [
+        (Vehicle::Quarter(QuarterCar::default()), 1, 4, 2),
+        (Vehicle::Half(HalfCar::default()), 2, 8, 3),
+        (Vehicle::Full(FullCar::default()), 4, 14, 5),
+    ];
+    for (vehicle, inputs, states, outputs) in models {
+        let controller = output_feedback(inputs, states, outputs);
+        let specs: Vec<RunSpec> = (0..10)
+            .map(|i| {
+                let mut s = spec(vehicle, controller.clone(), noise(i));
+                s.settings.method = Method::Rk4;
+                s.settings.record_every = 6;
+                s
+            })
+            .collect();
+        let alone = check_batch(&format!("output feedback {vehicle:?}"), &specs);
+        assert!(alone.iter().all(Result::is_ok), "{alone:?}");
+        let xc = &alone[0].as_ref().unwrap().trace.xc;
+        assert!(xc.iter().any(|v| *v != 0.0), "the controller state moves");
+    }
+    // clipped, and a controller state that diverges (it is reported as state n + i)
+    let mut unstable = output_feedback(1, 4, 2);
+    if let susp_core::control::Law::OutputFeedback { ac, .. } = &mut unstable.law {
+        ac[(2, 2)] = 60.0;
+    }
+    let specs: Vec<RunSpec> = (0..3)
+        .map(|i| {
+            let mut s = quarter(i);
+            s.controller = if i == 1 {
+                unstable.clone()
+            } else {
+                Controller {
+                    u_max: Some(50.0),
+                    ..output_feedback(1, 4, 2)
+                }
+            };
+            s.settings.method = Method::Rk4;
+            s
+        })
+        .collect();
+    let alone = check_batch("output feedback, clipped and diverging", &specs);
+    assert!(alone[0].is_ok() && alone[2].is_ok());
+    assert!(
+        matches!(alone[1], Err(Error::Diverged { state, .. }) if state >= 4),
+        "{:?}",
+        alone[1]
+    );
+}

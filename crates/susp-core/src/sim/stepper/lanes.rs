@@ -27,20 +27,26 @@ use kernel::Kernel;
 /// Runs advanced together: eight doubles, one AVX-512 register, two AVX2 or four SSE2 ones.
 pub const LANES: usize = 8;
 
-/// Whether a run can be advanced in a lane: the exact method, or RK4 of a time-invariant
-/// plant, under a passive or state-feedback law without faults or actuator nonlinearity.
+/// Whether a run can be advanced in a lane: the exact method under a passive or state-feedback
+/// law, or RK4 of a time-invariant plant under those or a full-order dynamic output feedback;
+/// no faults, no actuator nonlinearity.
 pub fn eligible(spec: &RunSpec) -> bool {
-    let scheme = match spec.settings.method {
-        Method::Exact => true,
-        Method::Rk4 => spec.plant.masses.iter().all(Schedule::is_constant),
+    let states = spec.plant.vehicle.dims().states;
+    let linear = matches!(
+        spec.controller.law,
+        Law::Passive | Law::StateFeedback { .. }
+    );
+    let law = match spec.settings.method {
+        Method::Exact => linear,
+        Method::Rk4 => {
+            let full_order = matches!(
+                &spec.controller.law,
+                Law::OutputFeedback { ac, .. } if ac.nrows() == states
+            );
+            spec.plant.masses.iter().all(Schedule::is_constant) && (linear || full_order)
+        }
     };
-    scheme
-        && spec.faults.is_none()
-        && spec.actuator_nonlinearity.is_none()
-        && matches!(
-            spec.controller.law,
-            Law::Passive | Law::StateFeedback { .. }
-        )
+    law && spec.faults.is_none() && spec.actuator_nonlinearity.is_none()
 }
 
 /// Whether two eligible runs can share a group: equal but for the road and x0.
@@ -58,9 +64,13 @@ pub fn compatible(a: &RunSpec, b: &RunSpec) -> bool {
 
 /// One kernel per model.
 enum Kernels<const L: usize> {
-    Quarter(Box<Kernel<L, 4, 1, 1, 1, 2, 10>>),
-    Half(Box<Kernel<L, 8, 2, 2, 2, 4, 20>>),
-    Full(Box<Kernel<L, 14, 4, 4, 3, 8, 37>>),
+    Quarter(Box<Kernel<L, 4, 1, 1, 1, 2, 10, 0, 1>>),
+    Half(Box<Kernel<L, 8, 2, 2, 2, 4, 20, 0, 2>>),
+    Full(Box<Kernel<L, 14, 4, 4, 3, 8, 37, 0, 4>>),
+    /// Full-order dynamic output feedback (as many controller states as the plant's).
+    QuarterOutput(Box<Kernel<L, 4, 1, 1, 1, 2, 10, 4, 5>>),
+    HalfOutput(Box<Kernel<L, 8, 2, 2, 2, 4, 20, 8, 10>>),
+    FullOutput(Box<Kernel<L, 14, 4, 4, 3, 8, 37, 14, 18>>),
 }
 
 /// `$body` with `$k` bound to the group's kernel, whatever the model.
@@ -70,6 +80,9 @@ macro_rules! with_kernel {
             Kernels::Quarter($k) => $body,
             Kernels::Half($k) => $body,
             Kernels::Full($k) => $body,
+            Kernels::QuarterOutput($k) => $body,
+            Kernels::HalfOutput($k) => $body,
+            Kernels::FullOutput($k) => $body,
         }
     };
 }
@@ -88,10 +101,14 @@ impl<const L: usize> LaneGroup<L> {
     /// Groups the runs; all must be `eligible` and pairwise `compatible`, at most `LANES`.
     pub fn new(sims: Vec<Simulation>) -> Self {
         assert!(!sims.is_empty() && sims.len() <= L);
-        let kernels = match sims[0].plant.vehicle {
-            Vehicle::Quarter(_) => Kernels::Quarter(Kernel::new(&sims)),
-            Vehicle::Half(_) => Kernels::Half(Kernel::new(&sims)),
-            Vehicle::Full(_) => Kernels::Full(Kernel::new(&sims)),
+        let output = sims[0].controller.states() > 0;
+        let kernels = match (sims[0].plant.vehicle, output) {
+            (Vehicle::Quarter(_), false) => Kernels::Quarter(Kernel::new(&sims)),
+            (Vehicle::Half(_), false) => Kernels::Half(Kernel::new(&sims)),
+            (Vehicle::Full(_), false) => Kernels::Full(Kernel::new(&sims)),
+            (Vehicle::Quarter(_), true) => Kernels::QuarterOutput(Kernel::new(&sims)),
+            (Vehicle::Half(_), true) => Kernels::HalfOutput(Kernel::new(&sims)),
+            (Vehicle::Full(_), true) => Kernels::FullOutput(Kernel::new(&sims)),
         };
         LaneGroup {
             failed: (0..sims.len()).map(|_| None).collect(),

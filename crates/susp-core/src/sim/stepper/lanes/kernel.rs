@@ -201,13 +201,26 @@ struct Rk4Part<const L: usize, const N: usize, const NU: usize, const NW: usize>
     w: [[[f64; L]; NW]; 3],
 }
 
+/// The dynamic output-feedback law (3.46): x_c' = A_c x_c + A_cd x_c(t - d) + B_c C x,
+/// u = C_c x_c, with NC controller states.
+struct OutputPart<const N: usize, const NU: usize, const NC: usize> {
+    ac: Mat<NC, NC>,
+    acd: Mat<NC, NC>,
+    cc: Mat<NU, NC>,
+    /// Columns of B_c and rows of C, one per measured output.
+    bc_columns: Vec<[f64; NC]>,
+    c_rows: Vec<[f64; N]>,
+}
+
 enum Scheme<const L: usize, const N: usize, const NU: usize, const NW: usize> {
     Exact(Box<ExactPart<N, NU, NW>>),
     Rk4(Box<Rk4Part<L, N, NU, NW>>),
 }
 
-/// The exact step (or RK4) of one model for `LANES` runs: N states, NU forces, NW road inputs, NZ1
-/// performance and NZ2 constraint outputs, W = N + NZ1 + NZ2 + 2 NU + NW sample channels.
+/// The exact step (or RK4) of one model for `LANES` runs: N states, NU forces, NW road inputs,
+/// NZ1 performance and NZ2 constraint outputs, W = N + NZ1 + NZ2 + 2 NU + NW sample channels,
+/// NC controller states (output feedback; 0 otherwise) and LINE = NU + NC values in the delay
+/// line (the command and the controller state, both read delayed).
 pub(super) struct Kernel<
     const L: usize,
     const N: usize,
@@ -216,6 +229,8 @@ pub(super) struct Kernel<
     const NZ1: usize,
     const NZ2: usize,
     const W: usize,
+    const NC: usize,
+    const LINE: usize,
 > {
     h: f64,
     dt: f64,
@@ -227,12 +242,14 @@ pub(super) struct Kernel<
     noise: Option<NoiseLanes<L>>,
     scheme: Scheme<L, N, NU, NW>,
     gain: Option<(DMatrix<f64>, Mat<NU, N>)>,
+    output: Option<Box<OutputPart<N, NU, NC>>>,
     c1: Mat<NZ1, N>,
     d1: Mat<NZ1, NU>,
     c2: Mat<NZ2, N>,
     d2: Mat<NZ2, NW>,
-    history: LaneHistory<L, NU>,
+    history: LaneHistory<L, LINE>,
     x: [[f64; L]; N],
+    xc: [[f64; L]; NC],
     next: [[f64; L]; N],
     /// Commanded u, and the applied u(t - d(t)) that the plant takes.
     u: [[f64; L]; NU],
@@ -255,13 +272,20 @@ impl<
         const NZ1: usize,
         const NZ2: usize,
         const W: usize,
-    > Kernel<L, N, NU, NW, NZ1, NZ2, W>
+        const NC: usize,
+        const LINE: usize,
+    > Kernel<L, N, NU, NW, NZ1, NZ2, W, NC, LINE>
 {
     pub(super) fn new(sims: &[Simulation]) -> Box<Self> {
         let first = &sims[0];
         assert_eq!(first.sizes[..5], [N, NZ1, NZ2, NU, NW], "kernel dimensions");
         assert_eq!(W, N + NZ1 + NZ2 + 2 * NU + NW, "kernel dimensions");
-        assert_eq!(first.line_now.len(), NU, "lanes hold no controller state");
+        assert_eq!(first.xc.len(), NC, "kernel dimensions");
+        assert_eq!(
+            (first.line_now.len(), LINE),
+            (NU + NC, NU + NC),
+            "kernel dimensions"
+        );
         let ss = &first.plant.ss;
         let scheme = match &first.exact {
             Some(ex) => Scheme::Exact(Box::new(ExactPart {
@@ -285,9 +309,26 @@ impl<
             Law::StateFeedback { gain } => Some((gain.clone(), from_dmatrix(gain))),
             _ => None,
         };
-        let mut x = [[0.0; L]; N];
+        let output = match &first.controller.law {
+            Law::OutputFeedback { ac, acd, bc, cc, c } => Some(Box::new(OutputPart {
+                ac: from_dmatrix(ac),
+                acd: from_dmatrix(acd),
+                cc: from_dmatrix(cc),
+                bc_columns: (0..bc.ncols())
+                    .map(|j| std::array::from_fn(|r| bc[(r, j)]))
+                    .collect(),
+                c_rows: (0..c.nrows())
+                    .map(|j| std::array::from_fn(|k| c[(j, k)]))
+                    .collect(),
+            })),
+            _ => None,
+        };
+        let (mut x, mut xc) = ([[0.0; L]; N], [[0.0; L]; NC]);
         for (l, sim) in sims.iter().enumerate() {
             for (xi, v) in x.iter_mut().zip(&sim.x) {
+                xi[l] = *v;
+            }
+            for (xi, v) in xc.iter_mut().zip(&sim.xc) {
                 xi[l] = *v;
             }
         }
@@ -301,15 +342,17 @@ impl<
             noise: NoiseLanes::new(sims.iter().map(|s| &s.road)),
             scheme,
             gain,
+            output,
             c1: from_dmatrix(&ss.c1),
             d1: from_dmatrix(&ss.d1),
             c2: from_dmatrix(&ss.c2),
             d2: from_dmatrix(&ss.d2),
             history: LaneHistory {
-                data: vec![[[0.0; L]; NU]; index.capacity],
+                data: vec![[[0.0; L]; LINE]; index.capacity],
                 index,
             },
             x,
+            xc,
             next: [[0.0; L]; N],
             u: [[0.0; L]; NU],
             u_applied: [[0.0; L]; NU],
@@ -376,12 +419,15 @@ impl<
         self.w0 = w[0];
     }
 
-    /// u = K x, clipped, as `Controller::command`.
+    /// u = K x or u = C_c x_c, clipped, as `Controller::command`.
     #[inline(always)]
-    fn command(&self, x: &[[f64; L]; N]) -> [[f64; L]; NU] {
+    fn command(&self, x: &[[f64; L]; N], xc: &[[f64; L]; NC]) -> [[f64; L]; NU] {
         let mut u = [[0.0; L]; NU];
         if let Some((_, gain)) = &self.gain {
             col_mul_add(gain, x, &mut u);
+        }
+        if let Some(of) = &self.output {
+            col_mul_add(&of.cc, xc, &mut u);
         }
         if let Some(limit) = self.u_max {
             for v in u.as_flattened_mut() {
@@ -389,6 +435,62 @@ impl<
             }
         }
         u
+    }
+
+    /// [u, x_c]: what the delay line holds, as `Simulation::inputs` builds it.
+    #[inline(always)]
+    fn line(u: &[[f64; L]; NU], xc: &[[f64; L]; NC]) -> [[f64; L]; LINE] {
+        let mut line = [[0.0; L]; LINE];
+        line[..NU].copy_from_slice(u);
+        line[NU..].copy_from_slice(xc);
+        line
+    }
+
+    /// u(tau) and x_c(tau) from the delay line, `line` being the stage's own values.
+    #[inline(always)]
+    fn delayed(
+        history: &LaneHistory<L, LINE>,
+        tau: f64,
+        t_stage: f64,
+        line: &[[f64; L]; LINE],
+    ) -> ([[f64; L]; NU], [[f64; L]; NC]) {
+        let mut read = [[0.0; L]; LINE];
+        history.read(tau, t_stage, line, &mut read);
+        let (mut u, mut xc) = ([[0.0; L]; NU], [[0.0; L]; NC]);
+        u.copy_from_slice(&read[..NU]);
+        xc.copy_from_slice(&read[NU..]);
+        (u, xc)
+    }
+
+    /// The controller state's derivative, as `Controller::state_derivative` (zero but for
+    /// output feedback).
+    #[inline(always)]
+    fn controller_derivative(
+        &self,
+        x: &[[f64; L]; N],
+        xc: &[[f64; L]; NC],
+        xc_delayed: &[[f64; L]; NC],
+    ) -> [[f64; L]; NC] {
+        let mut dxc = [[0.0; L]; NC];
+        if let Some(of) = &self.output {
+            col_mul_add(&of.ac, xc, &mut dxc);
+            col_mul_add(&of.acd, xc_delayed, &mut dxc);
+            // Bc (C x): column j of Bc times y_j, y_j summed from -0.0 as `sum` does
+            for (bc, c) in of.bc_columns.iter().zip(&of.c_rows) {
+                let mut y = [-0.0; L];
+                for k in 0..N {
+                    for l in 0..L {
+                        y[l] += c[k] * x[k][l];
+                    }
+                }
+                for r in 0..NC {
+                    for l in 0..L {
+                        dxc[r][l] += bc[r] * y[l];
+                    }
+                }
+            }
+        }
+        dxc
     }
 
     /// `sample` at the step start, as `Simulation::take_sample`.
@@ -419,6 +521,9 @@ impl<
             for (l, sim) in sims.iter_mut().enumerate() {
                 if failed[l].is_none() {
                     for (s, v) in sim.sample.iter_mut().zip(&self.sample) {
+                        *s = v[l];
+                    }
+                    for (s, v) in sim.xc.iter_mut().zip(&self.xc) {
                         *s = v[l];
                     }
                     sim.push_trace(j);
@@ -461,36 +566,51 @@ impl<
         let h = self.h;
         let t = i as f64 * h;
         self.road_stages(sims, t, &mut w);
-        let mut k = [[[0.0; L]; N]; 4];
+        let (mut k, mut kc) = ([[[0.0; L]; N]; 4], [[[0.0; L]; NC]; 4]);
         let tau = t - sims[0].delay_at(t);
-        self.u = self.command(&self.x);
-        self.history.read(tau, t, &self.u, &mut self.u_applied);
+        self.u = self.command(&self.x, &self.xc);
+        let line = Self::line(&self.u, &self.xc);
+        let (u_applied, xc_delayed) = Self::delayed(&self.history, tau, t, &line);
+        self.u_applied = u_applied;
         self.derivative(&self.x, &self.u_applied, &w[0], &mut k[0]);
+        kc[0] = self.controller_derivative(&self.x, &self.xc, &xc_delayed);
         if let Some(j) = record_at {
             self.take_sample();
             self.record(sims, failed, j);
         }
-        self.history.push(&self.u);
-        let mut stage_x = [[0.0; L]; N];
-        let mut u_applied = [[0.0; L]; NU];
+        self.history.push(&line);
+        let (mut stage_x, mut stage_xc) = ([[0.0; L]; N], [[0.0; L]; NC]);
         for (slot, stage, c) in [(1usize, 1usize, 0.5), (2, 1, 0.5), (3, 2, 1.0)] {
             for n in 0..N {
                 for l in 0..L {
                     stage_x[n][l] = self.x[n][l] + c * h * k[slot - 1][n][l];
                 }
             }
+            for n in 0..NC {
+                for l in 0..L {
+                    stage_xc[n][l] = self.xc[n][l] + c * h * kc[slot - 1][n][l];
+                }
+            }
             let ts = t + c * h;
             let tau = ts - sims[0].delay_at(ts);
-            let u = self.command(&stage_x);
-            self.history.read(tau, ts, &u, &mut u_applied);
+            let u = self.command(&stage_x, &stage_xc);
+            let (u_applied, xc_delayed) =
+                Self::delayed(&self.history, tau, ts, &Self::line(&u, &stage_xc));
             let mut out = [[0.0; L]; N];
             self.derivative(&stage_x, &u_applied, &w[stage], &mut out);
             k[slot] = out;
+            kc[slot] = self.controller_derivative(&stage_x, &stage_xc, &xc_delayed);
         }
         let [k1, k2, k3, k4] = &k;
         for n in 0..N {
             for l in 0..L {
                 self.x[n][l] += h / 6.0 * (k1[n][l] + 2.0 * k2[n][l] + 2.0 * k3[n][l] + k4[n][l]);
+            }
+        }
+        let [k1, k2, k3, k4] = &kc;
+        for n in 0..NC {
+            for l in 0..L {
+                self.xc[n][l] += h / 6.0 * (k1[n][l] + 2.0 * k2[n][l] + 2.0 * k3[n][l] + k4[n][l]);
             }
         }
         if let Scheme::Rk4(rk) = &mut self.scheme {
@@ -530,13 +650,14 @@ impl<
         let t = i as f64 * h;
         self.roads(sims, t);
         let tau = t - sims[0].delay_at(t);
-        self.u = self.command(&self.x);
-        self.history.read(tau, t, &self.u, &mut self.u_applied);
+        self.u = self.command(&self.x, &self.xc);
+        let line = Self::line(&self.u, &self.xc);
+        (self.u_applied, _) = Self::delayed(&self.history, tau, t, &line);
         if let Some(j) = record_at {
             self.take_sample();
             self.record(sims, failed, j);
         }
-        self.history.push(&self.u);
+        self.history.push(&line);
         let t1 = t + h;
         let tau1 = t1 - sims[0].delay_at(t1);
         let Scheme::Exact(e) = &mut self.scheme else {
@@ -554,7 +675,7 @@ impl<
         }
         row_mul_add(&e.psi1, &dw, &mut self.next);
         if tau1 <= t {
-            self.history.read(tau1, t1, &self.u, &mut self.u_end);
+            (self.u_end, _) = Self::delayed(&self.history, tau1, t1, &line);
             for k in 0..NU {
                 for l in 0..L {
                     self.df[k][l] = self.u_end[k][l] - self.u_applied[k][l];
@@ -589,7 +710,7 @@ impl<
     fn check_divergence(&self, sims: &[Simulation], failed: &mut [Option<Error>], t: f64) {
         let limit = self.divergence_limit;
         let mut bad = false;
-        for v in self.x.as_flattened() {
+        for v in self.x.as_flattened().iter().chain(self.xc.as_flattened()) {
             bad |= v.is_nan() || v.abs() > limit;
         }
         if bad {
@@ -604,12 +725,15 @@ impl<
             if failed[l].is_some() {
                 continue;
             }
+            // states first, then the controller's (index n + i), as the general stepper
             let position = self
                 .x
                 .iter()
+                .chain(&self.xc)
                 .position(|v| v[l].is_nan() || v[l].abs() > limit);
             if let Some(index) = position {
-                failed[l] = Some(sim.diverged(t, index, self.x[index][l]));
+                let value = self.x.iter().chain(&self.xc).nth(index).expect("found")[l];
+                failed[l] = Some(sim.diverged(t, index, value));
             }
         }
     }
@@ -618,6 +742,9 @@ impl<
     /// alone (so that `Simulation::finish` takes the final sample).
     pub(super) fn hand_back(&self, l: usize, sim: &mut Simulation) {
         for (v, xi) in sim.x.iter_mut().zip(&self.x) {
+            *v = xi[l];
+        }
+        for (v, xi) in sim.xc.iter_mut().zip(&self.xc) {
             *v = xi[l];
         }
         for (v, s) in sim.first_sample.iter_mut().zip(&self.first_sample) {
