@@ -306,11 +306,11 @@ def simulate_batch(
     (``record_every=0``). ``errors="return"`` puts the exception of a failed run in its place
     instead of raising the first one. ``method`` as in :func:`simulate`.
 
-    With ``lanes`` (the default), runs under a passive or state-feedback law without faults or
-    actuator nonlinearity (RK4 also needs constant masses) that differ only in their road (and
-    ``x0``) advance eight at a time in structure of arrays (SIMD across runs): each result is
-    bitwise what the run gives alone, so ``lanes=False`` changes the speed only (2.4-4.9 x
-    faster in lanes, docs/performance.md).
+    With ``lanes`` (the default), runs under a passive or state-feedback law, or under RK4 a
+    full-order output feedback, without faults or actuator nonlinearity (RK4 also needs constant
+    masses) that differ only in their road (and ``x0``) advance eight at a time in structure of
+    arrays (SIMD across runs): each result is bitwise what the run gives alone, so
+    ``lanes=False`` changes the speed only (2.4-4.9 x faster in lanes, docs/performance.md).
     """
     lists = {
         k: v
