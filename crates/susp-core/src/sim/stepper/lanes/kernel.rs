@@ -193,12 +193,11 @@ impl<const N: usize, const NU: usize, const NW: usize> ExactPart<N, NU, NW> {
     }
 }
 
-/// RK4's plant matrices and the road at the step's three stages.
-struct Rk4Part<const L: usize, const N: usize, const NU: usize, const NW: usize> {
+/// RK4's plant matrices.
+struct Rk4Part<const N: usize, const NU: usize, const NW: usize> {
     a: Mat<N, N>,
     b: Mat<N, NU>,
     b1: Mat<N, NW>,
-    w: [[[f64; L]; NW]; 3],
 }
 
 /// The dynamic output-feedback law (3.46): x_c' = A_c x_c + A_cd x_c(t - d) + B_c C x,
@@ -214,7 +213,7 @@ struct OutputPart<const N: usize, const NU: usize, const NC: usize> {
 
 enum Scheme<const L: usize, const N: usize, const NU: usize, const NW: usize> {
     Exact(Box<ExactPart<N, NU, NW>>),
-    Rk4(Box<Rk4Part<L, N, NU, NW>>),
+    Rk4(Box<Rk4Part<N, NU, NW>>),
 }
 
 /// The exact step (or RK4) of one model for `LANES` runs: N states, NU forces, NW road inputs,
@@ -302,7 +301,6 @@ impl<
                 a: from_dmatrix(&ss.a),
                 b: from_dmatrix(&ss.b),
                 b1: from_dmatrix(&ss.b1),
-                w: [[[0.0; L]; NW]; 3],
             })),
         };
         let gain = match &first.controller.law {
@@ -559,10 +557,7 @@ impl<
         i: u64,
         record_at: Option<u64>,
     ) {
-        let Scheme::Rk4(rk) = &mut self.scheme else {
-            unreachable!("step_rk4 runs the RK4 scheme")
-        };
-        let mut w = rk.w;
+        let mut w = [[[0.0; L]; NW]; 3];
         let h = self.h;
         let t = i as f64 * h;
         self.road_stages(sims, t, &mut w);
@@ -612,9 +607,6 @@ impl<
             for l in 0..L {
                 self.xc[n][l] += h / 6.0 * (k1[n][l] + 2.0 * k2[n][l] + 2.0 * k3[n][l] + k4[n][l]);
             }
-        }
-        if let Scheme::Rk4(rk) = &mut self.scheme {
-            rk.w = w;
         }
         self.check_divergence(sims, failed, t + h);
     }
