@@ -15,6 +15,9 @@ use std::f64::consts::PI;
 mod lanes;
 pub(crate) use lanes::NoiseLanes;
 
+/// White-noise samples drawn ahead at a time (`NoiseTrack::draw_block`).
+const NOISE_BLOCK: usize = 64;
+
 /// Reference spatial frequency n0 of (3.80), cycles/m.
 pub const N0: f64 = 0.1;
 
@@ -194,19 +197,33 @@ impl NoiseTrack {
     }
 
     fn sample(&mut self, i: i64) -> (f64, f64) {
-        while self.newest < i {
-            let (z_prev, v_prev) = if self.newest >= 0 {
-                self.ring[self.newest as usize & self.mask]
-            } else {
-                (0.0, 0.0)
-            };
-            let v: f64 = StandardNormal.sample(&mut self.rng);
-            self.newest += 1;
-            self.ring[self.newest as usize & self.mask] =
-                (z_prev + self.ts * v_prev, self.sigma * v);
+        if self.newest < i {
+            self.draw_block(i);
         }
         debug_assert!(i > self.newest - self.mask as i64 - 1);
         self.ring[i as usize & self.mask]
+    }
+
+    /// Draws the samples up to index i and `NOISE_BLOCK - 1` beyond, in one tight loop (the
+    /// generator's state stays in registers); the same draws in the same order as one at a
+    /// time, so the road does not depend on the block.
+    #[inline(never)]
+    fn draw_block(&mut self, i: i64) {
+        let last = i.max(self.newest + NOISE_BLOCK as i64);
+        let (mut z_prev, mut v_prev) = if self.newest >= 0 {
+            self.ring[self.newest as usize & self.mask]
+        } else {
+            (0.0, 0.0)
+        };
+        let mut rng = self.rng.clone();
+        for index in self.newest + 1..=last {
+            let v: f64 = StandardNormal.sample(&mut rng);
+            let sample = (z_prev + self.ts * v_prev, self.sigma * v);
+            self.ring[index as usize & self.mask] = sample;
+            (z_prev, v_prev) = sample;
+        }
+        self.rng = rng;
+        self.newest = last;
     }
 
     /// Road displacement at track time s (zero before the start).
@@ -330,7 +347,8 @@ impl RoadState {
                     }
                     NoiseScaling::Thesis => 2.0 * PI * N0 * (g_q * speed).sqrt(),
                 };
-                let capacity = ((max_lag + step) / sample_dt).ceil() as usize + 4;
+                // the rear wheels' lag, a step, and the samples drawn ahead
+                let capacity = ((max_lag + step) / sample_dt).ceil() as usize + 4 + NOISE_BLOCK;
                 Source::Noise(
                     (0..tracks)
                         .map(|j| {
@@ -587,6 +605,44 @@ mod tests {
         let ratio = sum_sq / n as f64 / expected;
         // the sample variance of n normals has relative standard error sqrt(2 / n) = 0.3 %
         assert!((ratio - 1.0).abs() < 0.015, "{ratio}");
+    }
+
+    #[test]
+    fn white_noise_is_its_generators_draws_in_order_under_every_wheel() {
+        // the samples drawn ahead in blocks are the same draws as one per sample interval
+        let (seed, ts, h) = (5, 1e-3, 2.5e-4);
+        let road = RoadProfile::WhiteNoise {
+            g_q: 64e-6,
+            speed: 25.0 / 3.6,
+            sample_dt: ts,
+            scaling: NoiseScaling::Thesis,
+            seed,
+            independent_tracks: false,
+        };
+        let sigma = 2.0 * PI * N0 * (64e-6 * 25.0 / 3.6_f64).sqrt();
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(derive_seed(seed, 0));
+        let velocity: Vec<f64> = (0..3 * NOISE_BLOCK + 7)
+            .map(|_| sigma * Distribution::<f64>::sample(&StandardNormal, &mut rng))
+            .collect();
+        let wheels = half_wheels();
+        let mut state = RoadState::new(&road, &wheels, h).unwrap();
+        let lag = wheels[1].offset / (25.0 / 3.6);
+        for k in 0..(2 * NOISE_BLOCK * 4) {
+            state.prepare_step(k as f64 * h, h);
+            for (w, s) in [(0, k as f64 * h), (1, k as f64 * h - lag)] {
+                let expected = if s > 0.0 {
+                    velocity[(s / ts) as usize]
+                } else {
+                    0.0
+                };
+                let got = state.velocity(0)[w];
+                // the step's mean velocity is the sample's unless the step crosses a boundary
+                let i = (s / ts).floor();
+                if s > 0.0 && ((s + h) / ts).floor() == i {
+                    assert!((got - expected).abs() <= 1e-12 * sigma, "k {k} wheel {w}");
+                }
+            }
+        }
     }
 
     #[test]

@@ -6,6 +6,8 @@ use crate::error::{all_finite, Error, Kind, Result};
 pub struct Tabulated {
     t: Vec<f64>,
     y: Vec<f64>,
+    /// Intervals per second were the samples evenly spaced: `segment`'s first guess.
+    rate: f64,
 }
 
 impl Tabulated {
@@ -42,7 +44,8 @@ impl Tabulated {
                 ),
             ));
         }
-        Ok(Tabulated { t, y })
+        let rate = (t.len() - 1) as f64 / (t[t.len() - 1] - t[0]);
+        Ok(Tabulated { t, y, rate })
     }
 
     pub fn start(&self) -> f64 {
@@ -66,10 +69,30 @@ impl Tabulated {
         if t >= self.t[n - 1] {
             return self.y[n - 1];
         }
-        let j = self.t.partition_point(|&s| s <= t) - 1;
+        let j = self.segment(t);
         let (t0, t1) = (self.t[j], self.t[j + 1]);
         let s = (t - t0) / (t1 - t0);
         self.y[j] + s * (self.y[j + 1] - self.y[j])
+    }
+
+    /// The last j with t_j <= t, for t_0 < t < t_n: found in a few comparisons from the guess
+    /// of evenly spaced samples (a delay or schedule given per step), by bisection when the
+    /// guess is far off.
+    #[inline]
+    fn segment(&self, t: f64) -> usize {
+        let last = self.t.len() - 2;
+        let mut j = (((t - self.t[0]) * self.rate) as usize).min(last);
+        for _ in 0..4 {
+            // t_0 < t keeps j >= 1 when stepping down, t < t_n keeps j + 1 <= last stepping up
+            if self.t[j] > t {
+                j -= 1;
+            } else if self.t[j + 1] <= t {
+                j += 1;
+            } else {
+                return j;
+            }
+        }
+        self.t.partition_point(|&s| s <= t) - 1
     }
 
     /// Checks that the samples span exactly the run [0, duration] (to half a step).
@@ -107,6 +130,29 @@ mod tests {
         assert_eq!(s.value(2.0), 1.0);
         assert_eq!(s.value(1.0), 2.0);
         assert_eq!(s.value(5.0), 0.0);
+    }
+
+    #[test]
+    fn finds_the_segment_bisection_finds() {
+        use rand::{RngExt, SeedableRng};
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(7);
+        // evenly spaced as numpy's linspace gives them, jittered, and far from even
+        let even: Vec<f64> = (0..=1000).map(|i| i as f64 * 1e-3).collect();
+        let jittered: Vec<f64> = (0..=1000)
+            .map(|i| i as f64 * 1e-3 + rng.random_range(-3e-4..3e-4))
+            .collect();
+        let uneven: Vec<f64> = (0..200).map(|i| (i as f64 / 199.0).powi(3)).collect();
+        for t in [even, jittered, uneven] {
+            let y = vec![0.0; t.len()];
+            let s = Tabulated::new(Kind::Delay, "d", t.clone(), y).unwrap();
+            let queries = (0..5000)
+                .map(|_| rng.random_range(s.start()..s.end()))
+                .chain(t[1..t.len() - 1].iter().copied())
+                .filter(|&q| q > s.start() && q < s.end());
+            for q in queries {
+                assert_eq!(s.segment(q), t.partition_point(|&v| v <= q) - 1, "at {q}");
+            }
+        }
     }
 
     #[test]

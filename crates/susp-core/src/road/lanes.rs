@@ -4,7 +4,7 @@
 //! its normal samples from its own generator in the order its run alone would, and computes
 //! Z_{i+1} = Z_i + ts v_i and the reads as `NoiseTrack` does, so the values are bitwise its own.
 
-use super::{NoiseTrack, RoadState, Source};
+use super::{NoiseTrack, RoadState, Source, NOISE_BLOCK};
 use rand_distr::{Distribution, StandardNormal};
 use rand_xoshiro::Xoshiro256PlusPlus;
 
@@ -27,30 +27,39 @@ impl<const L: usize> TrackLanes<L> {
             return [0.0; L];
         }
         let i = (s * self.inv_ts) as i64; // s > 0: truncation is the floor
-        while self.newest < i {
-            self.draw();
+        if self.newest < i {
+            self.draw_block(i);
         }
         let (z, v) = &self.ring[i as usize & self.mask];
         let offset = s - i as f64 * self.ts;
         std::array::from_fn(|l| z[l] + offset * v[l])
     }
 
-    /// The next sample of every lane, as `NoiseTrack::sample`.
+    /// The samples of every lane up to index i and `NOISE_BLOCK - 1` beyond, as
+    /// `NoiseTrack::draw_block`: lane by lane, each generator's draws in its own order.
     #[inline(never)]
-    fn draw(&mut self) {
-        let (z_prev, v_prev) = if self.newest >= 0 {
+    fn draw_block(&mut self, i: i64) {
+        let last = i.max(self.newest + NOISE_BLOCK as i64);
+        let first = self.newest + 1;
+        let (mut z_prev, mut v_prev) = if self.newest >= 0 {
             self.ring[self.newest as usize & self.mask]
         } else {
             ([0.0; L], [0.0; L])
         };
-        let mut v = [0.0; L];
-        for (vl, rng) in v.iter_mut().zip(&mut self.rngs) {
-            let normal: f64 = StandardNormal.sample(rng);
-            *vl = self.sigma * normal;
+        for (l, rng) in self.rngs.iter_mut().enumerate() {
+            let mut generator = rng.clone();
+            for index in first..=last {
+                let normal: f64 = StandardNormal.sample(&mut generator);
+                self.ring[index as usize & self.mask].1[l] = self.sigma * normal;
+            }
+            *rng = generator;
         }
-        self.newest += 1;
-        let z = std::array::from_fn(|l| z_prev[l] + self.ts * v_prev[l]);
-        self.ring[self.newest as usize & self.mask] = (z, v);
+        for index in first..=last {
+            let slot = &mut self.ring[index as usize & self.mask];
+            slot.0 = std::array::from_fn(|l| z_prev[l] + self.ts * v_prev[l]);
+            (z_prev, v_prev) = *slot;
+        }
+        self.newest = last;
     }
 }
 
