@@ -75,5 +75,7 @@ def test_console_script_and_benchmark_run():
         check=True,
         timeout=300,
     ).stdout
-    for name in ("quarter", "half", "full", "rk4/numba", "rk4/numpy", "exact/rk4", "runs/s"):
+    names = ("quarter", "half", "full", "rk4/numba", "rk4/numpy", "exact/rk4", "runs/s")
+    names += ("as samples",)
+    for name in names:
         assert name in bench

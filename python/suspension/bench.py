@@ -354,6 +354,39 @@ def law_costs(duration: float) -> list[tuple[str, float, float]]:
     return rows
 
 
+def input_costs(duration: float, repeats: int = 5) -> list[tuple[str, float, float]]:
+    """Native exact-discretisation steps/s of the quarter car under the thesis's gain (4.33)
+    as the inputs get cheaper: the delay profile's sine evaluated in the loop, the same delay
+    given as samples at every step (``delays.Samples``, a table read in O(1)), a constant
+    delay, and a flat road with the constant delay (the step and its statistics alone). Best
+    of ``repeats`` alternating rounds. The third value is the relative change of the RMS body
+    acceleration against the first row, for the tabulated delay (nan for the others, whose
+    inputs differ)."""
+    from . import thesis as T
+
+    model = QuarterCar()
+    t = np.arange(round(duration / DT) + 1) * DT
+    table = delays.Samples(None, 1 + 4 * np.abs(np.sin(t)))
+    cases = [
+        ("random road, delay 1 + 4|sin t| ms", _road(model), delays.Sinusoidal(1, 4, 1, True)),
+        ("random road, the same delay as samples", _road(model), table),
+        ("random road, constant delay 3 ms", _road(model), 3.0),
+        ("flat road, constant delay 3 ms", roads.Flat(), 3.0),
+    ]
+    gain = StateFeedback(T.K_4_33)
+    best = [math.inf] * len(cases)
+    rms = [0.0] * len(cases)
+    for _ in range(repeats):
+        for i, (_, road, delay) in enumerate(cases):
+            start = time.process_time()
+            out = simulate(model, gain, road, duration, DT, delay, record_every=0, method="exact")
+            best[i] = min(best[i], time.process_time() - start)
+            rms[i] = out.rms()["body_acceleration"]
+    steps = round(duration / DT)
+    change = [math.nan, (rms[1] - rms[0]) / rms[0], math.nan, math.nan]
+    return [(name, steps / b, c) for (name, _, _), b, c in zip(cases, best, change)]
+
+
 def batch_rate(
     threads: int,
     runs: int,
@@ -446,6 +479,12 @@ def main(argv=None) -> int:
     print(f"\n{'controller law (native, same run)':<45}{'steps/s':>12}{'cost vs K x':>14}")
     for name, rate, cost in law_costs(args.duration):
         print(f"{name:<45}{rate:>12.3g}{cost:>14.2f}")
+    print(
+        f"\n{'quarter car, exact, inputs (best of 5 rounds)':<45}{'steps/s':>12}"
+        f"{'rms change':>12}   (tabulated against the sine)"
+    )
+    for name, rate, change in input_costs(args.duration):
+        print(f"{name:<45}{rate:>12.3g}{change:>12.1e}")
     runs, dur = args.batch_runs, min(args.duration, 20.0)
     one = batch_rate(1, runs, dur, lanes=False)
     two = batch_rate(2, runs, dur, lanes=False)

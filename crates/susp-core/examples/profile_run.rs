@@ -1,89 +1,155 @@
-//! A 100 s quarter-car run at 1 kHz on a white-noise road with the delay 1 + 4|sin t| ms and
-//! a zero state-feedback gain, for profilers (callgrind, `perf record`):
-//! `cargo run --release -p susp-core --example profile_run -- exact|rk4|lanes [quarter|half|full]
-//! [exact|rk4]` (lanes: 16 such runs of 20 s differing by road seed, in lanes on one thread).
+//! Runs for profilers (callgrind, `perf record`) and quick timings of the core alone:
+//!
+//! `cargo run --release -p susp-core --example profile_run -- MODE [MODEL] [METHOD] [OPTIONS]`
+//!
+//! - MODE `exact` or `rk4`: one quarter-car (or MODEL) run of 100 s at 1 kHz on a white-noise
+//!   road with the delay 1 + 4|sin t| ms and a zero state-feedback gain;
+//! - MODE `lanes`: 16 such runs of 20 s differing by road seed, in lanes on one thread;
+//! - MODE `ratio`: the 16 runs run by run and in lanes, best of 7 alternating rounds.
+//!
+//! MODEL is `quarter` (default), `half` or `full`; METHOD (for `lanes` and `ratio`) `exact`
+//! (default) or `rk4`. Options: `--delay sine|samples|constant|none` (samples: the sine's
+//! values at the step times, as a table), `--flat` (a flat road), `--seconds S` (each run's
+//! duration).
 
 use nalgebra::DMatrix;
 use std::sync::atomic::{AtomicBool, AtomicUsize};
 use susp_core::control::Controller;
 use susp_core::delay::DelayProfile;
+use susp_core::error::Kind;
 use susp_core::model::{ConstraintLimits, FullCar, HalfCar, QuarterCar, Vehicle};
 use susp_core::road::{NoiseScaling, RoadProfile};
 use susp_core::sim::{run, run_batch, Method, PlantSpec, RunSpec, Settings};
+use susp_core::tabulated::Tabulated;
+
+const DT: f64 = 1e-3;
 
 fn main() {
-    let arg = std::env::args().nth(1);
-    let lanes = arg.as_deref() == Some("lanes");
-    let method = match (arg.as_deref(), std::env::args().nth(3).as_deref()) {
-        (Some("lanes"), Some("rk4")) => Method::Rk4,
-        (Some("exact" | "lanes"), _) => Method::Exact,
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    // positional arguments: all but the options and their values
+    let mut positional = Vec::new();
+    let mut i = 0;
+    while i < args.len() {
+        match args[i].as_str() {
+            "--delay" | "--seconds" => i += 1,
+            a if !a.starts_with("--") => positional.push(a),
+            _ => {}
+        }
+        i += 1;
+    }
+    let positional = |k: usize| positional.get(k).copied().unwrap_or("");
+    let option = |name: &str| {
+        args.iter()
+            .position(|a| a == name)
+            .and_then(|i| args.get(i + 1))
+            .map(String::as_str)
+    };
+    let mode = positional(0);
+    let method = match (mode, positional(2)) {
+        ("exact", _) | ("lanes" | "ratio", "exact" | "") => Method::Exact,
         _ => Method::Rk4,
     };
-    let vehicle = match std::env::args().nth(2).as_deref() {
-        Some("half") => Vehicle::Half(HalfCar::default()),
-        Some("full") => Vehicle::Full(FullCar::default()),
+    let vehicle = match positional(1) {
+        "half" => Vehicle::Half(HalfCar::default()),
+        "full" => Vehicle::Full(FullCar::default()),
         _ => Vehicle::Quarter(QuarterCar::default()),
     };
-    let dims = vehicle.dims();
-    let spec = RunSpec {
-        plant: PlantSpec::new(vehicle, ConstraintLimits::default()),
-        controller: Controller::state_feedback(DMatrix::zeros(dims.inputs, dims.states), None),
-        road: RoadProfile::WhiteNoise {
+    let default_seconds = if mode == "exact" || mode == "rk4" {
+        100.0
+    } else {
+        20.0
+    };
+    let seconds: f64 = option("--seconds").map_or(default_seconds, |s| s.parse().expect("S"));
+    let sine = DelayProfile::Sinusoidal {
+        offset: 1e-3,
+        amplitude: 4e-3,
+        omega: 1.0,
+        absolute: true,
+    };
+    let delay = match option("--delay").unwrap_or("sine") {
+        "samples" => {
+            let t: Vec<f64> = (0..=(seconds / DT).round() as usize)
+                .map(|i| i as f64 * DT)
+                .collect();
+            let d = t.iter().map(|&ti| sine.at(ti)).collect();
+            DelayProfile::Samples(Tabulated::new(Kind::Delay, "delay", t, d).expect("samples"))
+        }
+        "constant" => DelayProfile::Constant(3e-3),
+        "none" => DelayProfile::None,
+        _ => sine,
+    };
+    let road = if args.iter().any(|a| a == "--flat") {
+        RoadProfile::Flat
+    } else {
+        RoadProfile::WhiteNoise {
             g_q: 64e-6,
             speed: 25.0 / 3.6,
             sample_dt: 1e-3,
             scaling: NoiseScaling::Psd,
             seed: 1,
             independent_tracks: true,
-        },
-        delay: DelayProfile::Sinusoidal {
-            offset: 1e-3,
-            amplitude: 4e-3,
-            omega: 1.0,
-            absolute: true,
-        },
+        }
+    };
+    let dims = vehicle.dims();
+    let spec = RunSpec {
+        plant: PlantSpec::new(vehicle, ConstraintLimits::default()),
+        controller: Controller::state_feedback(DMatrix::zeros(dims.inputs, dims.states), None),
+        road,
+        delay,
         delay_bound: None,
         faults: None,
         actuator_nonlinearity: None,
         settings: Settings {
-            duration: 100.0,
+            duration: seconds,
             record_every: 0,
             method,
             ..Settings::default()
         },
     };
-    if lanes {
-        let specs: Vec<RunSpec> = (0..16)
-            .map(|seed| {
-                let mut s = spec.clone();
-                s.settings.duration = 20.0;
-                if let RoadProfile::WhiteNoise {
-                    seed: road_seed, ..
-                } = &mut s.road
-                {
-                    *road_seed = seed;
-                }
-                s
-            })
-            .collect();
-        let (done, cancel) = (AtomicUsize::new(0), AtomicBool::new(false));
+    let steps = seconds / DT;
+    if mode == "exact" || mode == "rk4" {
         let start = std::time::Instant::now();
-        let outs = run_batch(&specs, 1, true, &done, &cancel);
+        let out = run(&spec).expect("runs");
         let secs = start.elapsed().as_secs_f64();
-        let out = outs[0].as_ref().expect("runs");
+        let rate = steps / secs;
         println!(
-            "lanes: {:.3e} steps/s, rms x1 {:.6e}",
-            16.0 * 2e4 / secs,
+            "{method:?}: {rate:.3e} steps/s, rms x1 {:.6e}",
             out.stats.rms(0)
         );
         return;
     }
-    let start = std::time::Instant::now();
-    let out = run(&spec).expect("runs");
-    let secs = start.elapsed().as_secs_f64();
-    println!(
-        "{method:?}: {:.3e} steps/s, rms x1 {:.6e}",
-        1e5 / secs,
-        out.stats.rms(0)
-    );
+    let specs: Vec<RunSpec> = (0..16)
+        .map(|seed| {
+            let mut s = spec.clone();
+            if let RoadProfile::WhiteNoise {
+                seed: road_seed, ..
+            } = &mut s.road
+            {
+                *road_seed = seed;
+            }
+            s
+        })
+        .collect();
+    let batch = |lanes: bool| {
+        let (done, cancel) = (AtomicUsize::new(0), AtomicBool::new(false));
+        let start = std::time::Instant::now();
+        let outs = run_batch(&specs, 1, lanes, &done, &cancel);
+        let secs = start.elapsed().as_secs_f64();
+        let rms = outs[0].as_ref().expect("runs").stats.rms(0);
+        (16.0 * steps / secs, rms)
+    };
+    if mode == "ratio" {
+        let (mut runs, mut lanes) = (0.0_f64, 0.0_f64);
+        for _ in 0..7 {
+            runs = runs.max(batch(false).0);
+            lanes = lanes.max(batch(true).0);
+        }
+        println!(
+            "{method:?}: run by run {runs:.3e}, in lanes {lanes:.3e} steps/s: {:.2} x",
+            lanes / runs
+        );
+        return;
+    }
+    let (rate, rms) = batch(true);
+    println!("lanes: {rate:.3e} steps/s, rms x1 {rms:.6e}");
 }

@@ -249,7 +249,6 @@ pub(super) struct Kernel<
     history: LaneHistory<L, LINE>,
     x: [[f64; L]; N],
     xc: [[f64; L]; NC],
-    next: [[f64; L]; N],
     /// Commanded u, and the applied u(t - d(t)) that the plant takes.
     u: [[f64; L]; NU],
     u_applied: [[f64; L]; NU],
@@ -351,7 +350,6 @@ impl<
             },
             x,
             xc,
-            next: [[0.0; L]; N],
             u: [[0.0; L]; NU],
             u_applied: [[0.0; L]; NU],
             u_end: [[0.0; L]; NU],
@@ -655,17 +653,19 @@ impl<
         let Scheme::Exact(e) = &mut self.scheme else {
             unreachable!("step_exact runs the exact scheme")
         };
-        self.next = [[0.0; L]; N];
-        row_mul_add(&e.phi, &self.x, &mut self.next);
-        row_mul_add(&e.gamma0, &self.u_applied, &mut self.next);
-        row_mul_add(&e.psi0, &self.w0, &mut self.next);
+        // a local, so that its sums stay in registers (in the struct, each product's
+        // accumulation went through a store and a reload on the step's dependent chain)
+        let mut next = [[0.0; L]; N];
+        row_mul_add(&e.phi, &self.x, &mut next);
+        row_mul_add(&e.gamma0, &self.u_applied, &mut next);
+        row_mul_add(&e.psi0, &self.w0, &mut next);
         let mut dw = [[0.0; L]; NW];
         for k in 0..NW {
             for l in 0..L {
                 dw[k][l] = self.w1[k][l] - self.w0[k][l];
             }
         }
-        row_mul_add(&e.psi1, &dw, &mut self.next);
+        row_mul_add(&e.psi1, &dw, &mut next);
         if tau1 <= t {
             (self.u_end, _) = Self::delayed(&self.history, tau1, t1, &line);
             for k in 0..NU {
@@ -673,7 +673,7 @@ impl<
                     self.df[k][l] = self.u_end[k][l] - self.u_applied[k][l];
                 }
             }
-            row_mul_add(&e.gamma1, &self.df, &mut self.next);
+            row_mul_add(&e.gamma1, &self.df, &mut next);
         } else {
             let s = ((tau1 - t) / h).clamp(0.0, 1.0);
             if self.u_max.is_some() {
@@ -684,15 +684,15 @@ impl<
                     self.df[k][l] = (1.0 - s) * self.u[k][l] - self.u_applied[k][l];
                 }
             }
-            row_mul_add(&e.gamma1, &self.df, &mut self.next);
+            row_mul_add(&e.gamma1, &self.df, &mut next);
             if let Some((gain, _)) = &self.gain {
                 let inverse = e.inverse_for(gain, s)?;
-                let rhs = self.next;
-                self.next = [[0.0; L]; N];
-                row_mul_add(&inverse, &rhs, &mut self.next);
+                let rhs = next;
+                next = [[0.0; L]; N];
+                row_mul_add(&inverse, &rhs, &mut next);
             }
         }
-        self.x = self.next;
+        self.x = next;
         self.check_divergence(sims, failed, t1);
         Ok(())
     }
