@@ -76,6 +76,9 @@ pub struct Context<'a> {
 pub struct Scratch {
     h: Vec<f64>,
     gain: DMatrix<f64>,
+    /// The masses `h` and `gain` were last blended for (RK4's two midpoint stages share
+    /// them, and a step's end is the next step's start).
+    blended_for: Option<([f64; 3], usize)>,
     ga: DMatrix<f64>,
     gb: DMatrix<f64>,
     s: Vec<f64>,
@@ -289,6 +292,7 @@ impl Controller {
         Scratch {
             h: vec![0.0; rules],
             gain: DMatrix::zeros(dims.inputs, dims.states),
+            blended_for: None,
             ga: DMatrix::zeros(dims.inputs, dims.states),
             gb: DMatrix::zeros(dims.inputs, dims.inputs),
             s: vec![0.0; dims.inputs],
@@ -311,14 +315,12 @@ impl Controller {
             Law::StateFeedback { gain } => mul_add(gain, x, u),
             Law::ModeFeedback { gains } => mul_add(&gains[ctx.mode], x, u),
             Law::FuzzyStateFeedback { gains, rules } => {
-                rules.weights(ctx.masses, &mut scratch.h);
-                blend(&scratch.h, gains, &mut scratch.gain);
+                scratch.blend(rules, gains, ctx.masses);
                 mul_add(&scratch.gain, x, u);
             }
             Law::OutputFeedback { cc, .. } => mul_add(cc, xc, u),
             Law::SlidingMode(sm) => {
-                sm.rules.weights(ctx.masses, &mut scratch.h);
-                blend(&scratch.h, &sm.gains, &mut scratch.gain);
+                scratch.blend(&sm.rules, &sm.gains, ctx.masses);
                 mul_add(&scratch.gain, x, u);
                 let n_u = u.len();
                 sliding_variable(&sm.surface, x, &xc[..n_u], &mut scratch.s);
@@ -374,8 +376,7 @@ impl Controller {
             Law::SlidingMode(sm) => {
                 let n_u = sm.surface.nrows();
                 // the blended gain is left in scratch by `command` at the same stage
-                sm.rules.weights(ctx.masses, &mut scratch.h);
-                blend(&scratch.h, &sm.gains, &mut scratch.gain);
+                scratch.blend(&sm.rules, &sm.gains, ctx.masses);
                 scratch.ga.fill(0.0);
                 scratch.gb.fill(0.0);
                 for (h, (ga, gb)) in scratch.h.iter().zip(&sm.vertices) {
@@ -420,6 +421,27 @@ fn norm(v: &[f64]) -> f64 {
 }
 
 /// out = sum_j h_j K_j.
+impl Scratch {
+    /// The rule weights h_r(masses) into `h` and the PDC gain sum_r h_r K_r into `gain`,
+    /// unless they already hold those of these masses. A controller has one rule base and
+    /// one gain set, so the masses decide both.
+    fn blend(&mut self, rules: &RuleBase, gains: &[DMatrix<f64>], masses: &[f64]) {
+        let n = masses.len();
+        if let Some((last, len)) = &self.blended_for {
+            if *len == n && last[..n] == *masses {
+                return;
+            }
+        }
+        rules.weights(masses, &mut self.h);
+        blend(&self.h, gains, &mut self.gain);
+        self.blended_for = (n <= 3).then(|| {
+            let mut key = [0.0; 3];
+            key[..n].copy_from_slice(masses);
+            (key, n)
+        });
+    }
+}
+
 fn blend(h: &[f64], gains: &[DMatrix<f64>], out: &mut DMatrix<f64>) {
     out.fill(0.0);
     for (hj, k) in h.iter().zip(gains) {

@@ -14,6 +14,8 @@ pub(super) struct Plant {
     pub ss: StateSpace,
     masses: [f64; 3],
     mass_count: usize,
+    /// The time the matrices were last evaluated at (RK4's two midpoint stages share it).
+    evaluated_at: f64,
 }
 
 impl Plant {
@@ -50,6 +52,7 @@ impl Plant {
             ss,
             masses: [0.0; 3],
             mass_count,
+            evaluated_at: f64::NAN,
         };
         if !spec.masses.is_empty() {
             let start: Vec<f64> = spec.masses.iter().map(|s| s.value(0.0)).collect();
@@ -71,9 +74,10 @@ impl Plant {
 
     /// Re-evaluates the matrices at time t when a mass follows a schedule.
     pub fn at(&mut self, t: f64) {
-        if self.schedules.is_empty() {
+        if self.schedules.is_empty() || t == self.evaluated_at {
             return;
         }
+        self.evaluated_at = t;
         for (m, s) in self.masses.iter_mut().zip(&self.schedules) {
             *m = s.value(t);
         }
