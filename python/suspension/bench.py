@@ -8,8 +8,11 @@ numba (when installed: ``pip install suspension[bench]``), a numpy fixed-step lo
 The run: white-noise ground velocity (thesis grade C at 25 km/h), state feedback u = K x with a
 zero gain (the law is evaluated, the loop stays passive), and for the native simulator and the
 numpy loop the time-varying actuator delay 1 + 4|sin t| ms read by linear interpolation.
-``solve_ivp`` (RK45, rtol 1e-6, max_step = dt) cannot express the delay and runs without it.
-Single runs are timed in CPU time; batches in wall time.
+``solve_ivp`` (RK45, rtol 1e-6, max_step = dt) cannot express the delay and runs without it;
+the native simulator also runs without it ("no delay" columns). Then: each controller law's
+cost, the exact step's cost as its inputs get cheaper (the delay as a table, constant, a flat
+road), and batches run by run and in lanes on 1 and 2 threads. Single runs are timed in CPU
+time; batches in wall time.
 """
 
 from __future__ import annotations
@@ -39,7 +42,7 @@ def _delay_s(t):
     return 1e-3 + 4e-3 * abs(math.sin(t))
 
 
-def native(model, duration, method="rk4"):
+def native(model, duration, method="rk4", delay=True):
     n_u, n_x = len(model.input_names), len(model.state_names)
     start = time.process_time()
     simulate(
@@ -48,7 +51,7 @@ def native(model, duration, method="rk4"):
         _road(model),
         duration,
         DT,
-        delays.Sinusoidal(1, 4, 1, absolute=True),
+        delays.Sinusoidal(1, 4, 1, absolute=True) if delay else None,
         record_every=0,
         method=method,
     )
@@ -57,6 +60,14 @@ def native(model, duration, method="rk4"):
 
 def native_exact(model, duration):
     return native(model, duration, "exact")
+
+
+def native_rk4_undelayed(model, duration):
+    return native(model, duration, "rk4", delay=False)
+
+
+def native_exact_undelayed(model, duration):
+    return native(model, duration, "exact", delay=False)
 
 
 def _hold_matrices(ss, h):
@@ -452,18 +463,20 @@ def main(argv=None) -> int:
     columns = {
         "native rk4": native,
         "native exact": native_exact,
+        "rk4, no delay": native_rk4_undelayed,
+        "exact, no delay": native_exact_undelayed,
         "numba rk4": numba_rk4,
         "numba exact": numba_exact,
         "numpy rk4": numpy_loop,
         "solve_ivp": scipy_ivp,
     }
-    print(f"{'model':<9}" + "".join(f"{c:>14}" for c in columns) + "   (steps/s)")
+    print(f"{'model':<9}" + "".join(f"{c:>16}" for c in columns) + "   (steps/s)")
     ratios = []
     for name in args.models:
         model = MODELS[name]()
         native(model, 1.0)  # warm-up: first-call costs stay out of the timing
         rates = {c: steps / f(model, args.duration) for c, f in columns.items()}
-        print(f"{name:<9}" + "".join(f"{r:>14.3g}" for r in rates.values()))
+        print(f"{name:<9}" + "".join(f"{r:>16.3g}" for r in rates.values()))
         ratios.append((name, rates))
     print(
         f"\n{'model':<9}{'rk4/numba':>12}{'exact/numba':>13}{'rk4/numpy':>12}"
