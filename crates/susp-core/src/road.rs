@@ -204,9 +204,9 @@ impl NoiseTrack {
         self.ring[i as usize & self.mask]
     }
 
-    /// Draws the samples up to index i and `NOISE_BLOCK - 1` beyond, in one tight loop (the
-    /// generator's state stays in registers); the same draws in the same order as one at a
-    /// time, so the road does not depend on the block.
+    /// Draws the next `NOISE_BLOCK` samples, or up to index i if that is further, in one tight
+    /// loop (the generator's state stays in registers); the same draws in the same order as
+    /// one at a time, so the road does not depend on the block.
     #[inline(never)]
     fn draw_block(&mut self, i: i64) {
         let last = i.max(self.newest + NOISE_BLOCK as i64);

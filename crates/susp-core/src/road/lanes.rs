@@ -35,8 +35,8 @@ impl<const L: usize> TrackLanes<L> {
         std::array::from_fn(|l| z[l] + offset * v[l])
     }
 
-    /// The samples of every lane up to index i and `NOISE_BLOCK - 1` beyond, as
-    /// `NoiseTrack::draw_block`: lane by lane, each generator's draws in its own order.
+    /// The next samples of every lane, as many as `NoiseTrack::draw_block` draws: lane by
+    /// lane, each generator's draws in its own order.
     #[inline(never)]
     fn draw_block(&mut self, i: i64) {
         let last = i.max(self.newest + NOISE_BLOCK as i64);
