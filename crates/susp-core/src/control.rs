@@ -420,7 +420,6 @@ fn norm(v: &[f64]) -> f64 {
     v.iter().map(|a| a * a).sum::<f64>().sqrt()
 }
 
-/// out = sum_j h_j K_j.
 impl Scratch {
     /// The rule weights h_r(masses) into `h` and the PDC gain sum_r h_r K_r into `gain`,
     /// unless they already hold those of these masses. A controller has one rule base and
@@ -442,6 +441,7 @@ impl Scratch {
     }
 }
 
+/// out = sum_j h_j K_j.
 fn blend(h: &[f64], gains: &[DMatrix<f64>], out: &mut DMatrix<f64>) {
     out.fill(0.0);
     for (hj, k) in h.iter().zip(gains) {
