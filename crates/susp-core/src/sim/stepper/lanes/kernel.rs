@@ -71,6 +71,36 @@ fn row_mul_add<const L: usize, const R: usize, const C: usize>(
     }
 }
 
+/// A stage state x + a k of every lane (the plant's or the controller's), as `rk4_step`.
+#[inline(always)]
+fn stage_state<const L: usize, const R: usize>(
+    x: &[[f64; L]; R],
+    k: &[[f64; L]; R],
+    a: f64,
+    out: &mut [[f64; L]; R],
+) {
+    for r in 0..R {
+        for l in 0..L {
+            out[r][l] = x[r][l] + a * k[r][l];
+        }
+    }
+}
+
+/// x += h/6 (k1 + 2 k2 + 2 k3 + k4) for every lane, as `rk4_step`.
+#[inline(always)]
+fn rk4_combine<const L: usize, const R: usize>(
+    x: &mut [[f64; L]; R],
+    k: &[[[f64; L]; R]; 4],
+    h: f64,
+) {
+    let [k1, k2, k3, k4] = k;
+    for r in 0..R {
+        for l in 0..L {
+            x[r][l] += h / 6.0 * (k1[r][l] + 2.0 * k2[r][l] + 2.0 * k3[r][l] + k4[r][l]);
+        }
+    }
+}
+
 /// The lanes' ring of past commands, read as `ControlHistory::read`.
 struct LaneHistory<const L: usize, const NU: usize> {
     index: HistoryIndex,
@@ -574,16 +604,8 @@ impl<
         self.history.push(&line);
         let (mut stage_x, mut stage_xc) = ([[0.0; L]; N], [[0.0; L]; NC]);
         for (slot, stage, c) in [(1usize, 1usize, 0.5), (2, 1, 0.5), (3, 2, 1.0)] {
-            for n in 0..N {
-                for l in 0..L {
-                    stage_x[n][l] = self.x[n][l] + c * h * k[slot - 1][n][l];
-                }
-            }
-            for n in 0..NC {
-                for l in 0..L {
-                    stage_xc[n][l] = self.xc[n][l] + c * h * kc[slot - 1][n][l];
-                }
-            }
+            stage_state(&self.x, &k[slot - 1], c * h, &mut stage_x);
+            stage_state(&self.xc, &kc[slot - 1], c * h, &mut stage_xc);
             let ts = t + c * h;
             let tau = ts - sims[0].delay_at(ts);
             let u = self.command(&stage_x, &stage_xc);
@@ -594,18 +616,8 @@ impl<
             k[slot] = out;
             kc[slot] = self.controller_derivative(&stage_x, &stage_xc, &xc_delayed);
         }
-        let [k1, k2, k3, k4] = &k;
-        for n in 0..N {
-            for l in 0..L {
-                self.x[n][l] += h / 6.0 * (k1[n][l] + 2.0 * k2[n][l] + 2.0 * k3[n][l] + k4[n][l]);
-            }
-        }
-        let [k1, k2, k3, k4] = &kc;
-        for n in 0..NC {
-            for l in 0..L {
-                self.xc[n][l] += h / 6.0 * (k1[n][l] + 2.0 * k2[n][l] + 2.0 * k3[n][l] + k4[n][l]);
-            }
-        }
+        rk4_combine(&mut self.x, &k, h);
+        rk4_combine(&mut self.xc, &kc, h);
         self.check_divergence(sims, failed, t + h);
     }
 
