@@ -44,14 +44,14 @@ def test_delayed_spectral_abscissa_matches_the_scalar_delay_equation():
 def test_delayed_loop_stability_of_a_state_feedback_under_growing_delay():
     """A stiff state feedback on the quarter car is stable without delay and loses stability
     once the delay is long enough; the verdict does not depend on the discretisation."""
-    from suspension.analysis import _closed_loop_delayed, delayed_loop_is_stable
+    from suspension.analysis import delayed_closed_loop, delayed_loop_is_stable
     from suspension.analysis import delayed_spectral_abscissa as abscissa
 
     ss = QuarterCar().state_space(0.08)
     K = state_feedback(QuarterCar(), u_max=1500, stroke_limit=0.08).K
     loop = StateFeedback(K)
     assert delayed_loop_is_stable(ss, loop, 0.0)
-    a0, ad, *_ = _closed_loop_delayed(ss, loop)
+    a0, ad, *_ = delayed_closed_loop(ss, loop)
     values = [abscissa(a0, ad, d) for d in (0.001, 0.01, 0.1, 0.5)]
     assert max(values[:3]) < 0 < values[-1]
     assert not delayed_loop_is_stable(ss, StateFeedback(10 * K), 0.05)  # stiffer: sooner

@@ -15,7 +15,7 @@ def batch(threads, **kw):
         s.StateFeedback(K_S),
         roads.RandomRoad(256e-6, 25, seed=7),
         20.0,
-        delay=delays.Sinusoidal(1, 4, 1, absolute=True),
+        delay=delays.Sinusoidal(1e-3, 4e-3, 1, absolute=True),
         n_runs=8,
         threads=threads,
         record_every=10,
@@ -42,7 +42,7 @@ def test_run_i_is_the_single_run_with_the_derived_seed():
         s.StateFeedback(K_S),
         road,
         20.0,
-        delay=delays.Sinusoidal(1, 4, 1, absolute=True),
+        delay=delays.Sinusoidal(1e-3, 4e-3, 1, absolute=True),
         record_every=10,
     )
     assert np.array_equal(results[3].z1, single.z1)
@@ -88,7 +88,7 @@ def test_batch_argument_errors():
         s.simulate_batch([s.QuarterCar()] * 2, [s.Passive()] * 3, roads.Bump(), 1.0)
     with pytest.raises(s.SettingsError, match="^threads"):
         s.simulate_batch(s.QuarterCar(), s.Passive(), roads.Bump(), 1.0, threads=-1)
-    with pytest.raises(s.SettingsError, match="^model"):
+    with pytest.raises(s.SettingsError, match="^plant"):
         s.simulate_batch("quarter", s.Passive(), roads.Bump(), 1.0)
     with pytest.raises(s.SettingsError, match="^road: expected 2 entries"):
         s.simulate_batch(s.QuarterCar(), s.Passive(), [roads.Bump()], 1.0, n_runs=2)
@@ -134,7 +134,7 @@ def test_lanes_give_the_bits_of_each_run_alone(model, method):
     gain = K_S if model.kind == "quarter" else np.full(shape, -20.0)
     kw = dict(
         n_runs=11,
-        delay=delays.Sinusoidal(1, 4, 3, absolute=True),
+        delay=delays.Sinusoidal(1e-3, 4e-3, 3, absolute=True),
         method=method,
         record_every=7,
         threads=2,
@@ -147,7 +147,7 @@ def test_lanes_give_the_bits_of_each_run_alone(model, method):
         s.StateFeedback(gain),
         road.with_seed(s.batch_seed(5, 9)),
         2.0,
-        delay=delays.Sinusoidal(1, 4, 3, absolute=True),
+        delay=delays.Sinusoidal(1e-3, 4e-3, 3, absolute=True),
         method=method,
         record_every=7,
     )

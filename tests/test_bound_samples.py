@@ -87,7 +87,7 @@ def test_sampling_is_seeded_and_within_the_intervals():
     assert not np.array_equal(a[0].A, c[0].A)
     with pytest.raises(s.ModelError, match="^count"):
         sampled_plants(s.QuarterCar(), MASSES, 0)
-    with pytest.raises(s.ModelError, match="^intervals"):
+    with pytest.raises(s.ModelError, match="^mass_ranges"):
         sampled_plants(s.QuarterCar(), {"m_x": (1, 2)}, 3)
 
 

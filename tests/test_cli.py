@@ -52,6 +52,17 @@ def test_simulate_half_car_on_a_random_road(capsys):
     assert "pitch_acceleration" in out and "actuator delay: Sinusoidal" in out
 
 
+def test_road_grades_say_their_convention(capsys):
+    common = ["simulate", "--road", "random", "--duration", "1", "--grade", "C"]
+    assert cli.main(common) == 0
+    out = capsys.readouterr().out
+    assert "road grade C (iso convention): G_q(n0) = 0.000256 m^3" in out
+    assert cli.main([*common, "--grades", "thesis", "--delay", "0.02"]) == 0
+    out = capsys.readouterr().out
+    assert "road grade C (thesis convention): G_q(n0) = 6.4e-05 m^3" in out
+    assert "actuator delay: Constant(delay=0.02" in out
+
+
 def test_errors_are_reported_not_raised(capsys):
     assert cli.main(["simulate", "--dt", "-1"]) == 2
     assert "dt: expected a positive number" in capsys.readouterr().err

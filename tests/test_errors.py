@@ -66,25 +66,25 @@ def test_bad_settings(kw, name):
 
 
 def test_bad_delays():
-    with pytest.raises(s.DelayError, match="above its bound"):
-        run(delay=delays.Constant(6, bound_ms=5))
-    with pytest.raises(s.DelayError, match="above its bound"):
-        run(delay=delays.Sinusoidal(1, 4, 1, absolute=True, bound_ms=4.5))
+    with pytest.raises(s.DelayError, match="above its delay_max"):
+        run(delay=delays.Constant(6e-3, delay_max=5e-3))
+    with pytest.raises(s.DelayError, match="above its delay_max"):
+        run(delay=delays.Sinusoidal(1e-3, 4e-3, 1, absolute=True, delay_max=4.5e-3))
     with pytest.raises(s.DelayError, match="non-negative"):
-        run(delay=delays.Sinusoidal(1, 4, 1))
+        run(delay=delays.Sinusoidal(1e-3, 4e-3, 1))
     with pytest.raises(s.DelayError, match="non-negative"):
-        run(delay=-2.0)
-    with pytest.raises(s.DelayError, match="^delay_ms: expected one sample per output step"):
-        run(delay=delays.Samples(None, np.ones(500)))
-    with pytest.raises(s.DelayError, match="^delay_ms: expected one sample per output step"):
-        run(delay=delays.Samples(None, np.ones(1002)))
+        run(delay=-2e-3)
+    with pytest.raises(s.DelayError, match="^values: expected one sample per output step"):
+        run(delay=delays.Sampled(None, np.ones(500)))
+    with pytest.raises(s.DelayError, match="^values: expected one sample per output step"):
+        run(delay=delays.Sampled(None, np.ones(1002)))
     with pytest.raises(s.DelayError, match=r"span \[0, 2\] s but the run spans \[0, 1\] s"):
-        run(delay=delays.Samples(np.linspace(0, 2, 11), np.ones(11)))
+        run(delay=delays.Sampled(np.linspace(0, 2, 11), np.ones(11)))
     with pytest.raises(s.DelayError, match="strictly increasing"):
-        run(delay=delays.Samples([0.0, 0.5, 0.5, 1.0], [1, 1, 1, 1]))
+        run(delay=delays.Sampled([0.0, 0.5, 0.5, 1.0], [1, 1, 1, 1]))
     with pytest.raises(s.DelayError, match="^delay"):
         run(delay="5 ms")
-    ok = run(delay=delays.Samples(None, np.full(1001, 2.0)))
+    ok = run(delay=delays.Sampled(None, np.full(1001, 2e-3)))
     assert ok.u_applied.shape == (1001, 1)
 
 
@@ -109,9 +109,9 @@ def test_bad_roads():
 
 def test_bad_mass_schedules():
     with pytest.raises(s.ModelError, match=r"^m_s: samples span"):
-        run(model=s.QuarterCar(m_s=s.Samples([0.0, 0.5], [900.0, 1000.0])))
+        run(model=s.QuarterCar(m_s=s.SampledMass([0.0, 0.5], [900.0, 1000.0])))
     with pytest.raises(s.ModelError, match="^m_u"):
-        s.QuarterCar(m_u=s.Samples([0.0, 1.0], [100.0, -1.0]))
+        s.QuarterCar(m_u=s.SampledMass([0.0, 1.0], [100.0, -1.0]))
 
 
 def test_error_classes():

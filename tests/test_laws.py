@@ -127,7 +127,7 @@ def test_delayed_output_feedback_matches_numpy():
     Acd = 0.2 * np.eye(4)
     ctrl = s.OutputFeedback(Ac, Acd, L, K, C, u_max=2000)
     bump = roads.Bump(0.06, 5, 25)
-    delay = delays.Sinusoidal(5, 5, 20)  # Section 5.5's 5 + 5 sin(t/50), t in ms
+    delay = delays.Sinusoidal(5e-3, 5e-3, 20)  # Section 5.5's 5 + 5 sin(t/50), t in ms
     res = s.simulate(car, ctrl, bump, 1.0, delay=delay, stroke_limit=0.035)
 
     def law(t, x, xc, xc_delayed):
@@ -315,7 +315,7 @@ def test_memberships_partition_and_reconstruct_one_over_m():
     ranges = T.RANGES_5_5
     vertex = [1 / ranges["m_s"][r[0]] for r in TABLE_5_1]
     gains = [np.array([[v * 1e3, 0, 0, 0]]) for v in vertex]
-    car = s.QuarterCar(m_s=s.Sinusoid(973, 100), m_u=s.Sinusoid.cosine(114, 10))
+    car = s.QuarterCar(m_s=s.SinusoidalMass(973, 100), m_u=s.SinusoidalMass.cosine(114, 10))
     res = s.simulate(car, s.FuzzyStateFeedback(gains, ranges), roads.SineSum(), 6.3)
     m_s = 973 + 100 * np.sin(res.t)
     np.testing.assert_allclose(res.u[:, 0], 1e3 * res.x[:, 0] / m_s, rtol=1e-12, atol=1e-18)
@@ -327,10 +327,10 @@ def test_memberships_partition_and_reconstruct_one_over_m():
 
 def test_fuzzy_feedback_with_delay_and_varying_masses_matches_numpy():
     ranges = T.RANGES_5_5
-    car = s.QuarterCar(m_s=s.Sinusoid(973, 100), m_u=s.Sinusoid.cosine(114, 10))
+    car = s.QuarterCar(m_s=s.SinusoidalMass(973, 100), m_u=s.SinusoidalMass.cosine(114, 10))
     gains = [T.K_5_32[0] * 0.2, T.K_5_32[1] * 0.2, T.K_5_32[2] * 0.3, T.K_5_32[3] * 0.2]
     bump = roads.Bump(0.05, 6, 35)
-    delay = delays.Sinusoidal(5, 5, 20)
+    delay = delays.Sinusoidal(5e-3, 5e-3, 20)
     ctrl = s.FuzzyStateFeedback(gains, ranges)
     res = s.simulate(car, ctrl, bump, 1.5, delay=delay, stroke_limit=0.1)
 
@@ -355,7 +355,7 @@ def test_fuzzy_feedback_with_delay_and_varying_masses_matches_numpy():
 
 
 def test_premise_outside_its_range():
-    car = s.QuarterCar(m_s=s.Sinusoid(973, 150))
+    car = s.QuarterCar(m_s=s.SinusoidalMass(973, 150))
     ctrl = s.FuzzyStateFeedback(T.K_5_29, T.RANGES_5_5)
     with pytest.raises(s.ControllerError, match="^premise range: .* outside its range"):
         s.simulate(car, ctrl, roads.Bump(), 1.0)
@@ -379,7 +379,7 @@ def test_premise_outside_its_range():
             roads.Bump(),
             1.0,
         )
-    with pytest.raises(s.ControllerError, match="^ranges: 'm_x'"):
+    with pytest.raises(s.ControllerError, match="^mass_ranges: 'm_x'"):
         s.simulate(
             s.QuarterCar(), s.FuzzyStateFeedback(T.K_5_29, {"m_x": (1, 2)}), roads.Bump(), 1.0
         )

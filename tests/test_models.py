@@ -248,13 +248,13 @@ def test_to_control_keeps_the_matrices():
 
 
 def test_time_varying_masses_are_evaluated_at_t():
-    car = s.QuarterCar(m_s=s.Sinusoid(973, 100), m_u=s.Sinusoid.cosine(114, 10))
+    car = s.QuarterCar(m_s=s.SinusoidalMass(973, 100), m_u=s.SinusoidalMass.cosine(114, 10))
     assert car.time_varying
     at = car.state_space(t=math.pi / 2)
     fixed = s.QuarterCar(m_s=1073, m_u=114 + 10 * math.cos(math.pi / 2)).state_space()
     np.testing.assert_allclose(at.A, fixed.A, rtol=1e-14)
     np.testing.assert_allclose(at.C2, fixed.C2, rtol=1e-14)  # (m_s(t) + m_u(t)) g of Ch. 5
-    samples = s.Samples([0.0, 10.0], [900.0, 1000.0])
+    samples = s.SampledMass([0.0, 10.0], [900.0, 1000.0])
     np.testing.assert_allclose(
         s.QuarterCar(m_s=samples).state_space(t=5.0).A,
         s.QuarterCar(m_s=950).state_space().A,
@@ -271,7 +271,7 @@ def test_time_varying_masses_are_evaluated_at_t():
         (dict(k_s=float("inf")), "k_s"),
         (dict(c_s=-1), "c_s"),
         (dict(m_s="heavy"), "m_s"),
-        (dict(m_s=s.Sinusoid(50, 100)), "m_s"),
+        (dict(m_s=s.SinusoidalMass(50, 100)), "m_s"),
     ],
 )
 def test_bad_parameters_raise_model_error_naming_them(kwargs, name):

@@ -141,7 +141,7 @@ def test_chapter_3_figures_tables_and_gammas(tmp_path):
     for case, ref in (
         ("Theorem 3.2, m = 1 (3.37)", T.GAMMA_3_2["m1"]),
         ("Corollary 3.2 (3.77), controller I", T.GAMMA_3_77),
-        ("Table 3.1, Theorem 3.4, d_bar = 20 ms", T.TABLE_3_1[20]),
+        ("Table 3.1, Theorem 3.4, d_bar = 20 ms", T.TABLE_3_1[0.020]),
     ):
         assert float(rows[case]["ours"]) == pytest.approx(ref, rel=0.03), case
     table = list(csv.DictReader((tmp_path / "tables" / "table_3_1.csv").open()))

@@ -146,9 +146,9 @@ def numpy_reference(ss, K, w, duration, h, delay_of_t):
 @pytest.mark.parametrize(
     "delay, delay_of_t",
     [
-        (delays.Constant(20), lambda t: 20e-3),  # 20 whole steps of 1 ms
-        (delays.Constant(3), lambda t: 3e-3),
-        (delays.Sinusoidal(1, 4, 1, absolute=True), lambda t: 1e-3 + 4e-3 * abs(math.sin(t))),
+        (delays.Constant(0.02), lambda t: 20e-3),  # 20 whole steps of 1 ms
+        (delays.Constant(3e-3), lambda t: 3e-3),
+        (delays.Sinusoidal(1e-3, 4e-3, 1, absolute=True), lambda t: 1e-3 + 4e-3 * abs(math.sin(t))),
     ],
 )
 def test_delayed_loop_matches_an_independent_numpy_reference(delay, delay_of_t):
@@ -170,7 +170,7 @@ def test_delayed_loop_matches_an_independent_numpy_reference(delay, delay_of_t):
 
 
 def test_time_varying_masses_match_solve_ivp():
-    car = s.QuarterCar(m_s=s.Sinusoid(973, 100), m_u=s.Sinusoid.cosine(114, 10))
+    car = s.QuarterCar(m_s=s.SinusoidalMass(973, 100), m_u=s.SinusoidalMass.cosine(114, 10))
     bump, duration, dt = roads.Bump(0.05, 5, 36), 2.0, 1e-3  # kinks on the grid
     res = s.simulate(car, s.StateFeedback(K_S), bump, duration, dt, stroke_limit=0.1)
 
@@ -352,7 +352,7 @@ def test_exact_discretisation_on_the_random_road_with_delay_agrees_with_rk4():
     exact at 1 ms against RK4 at 0.25 ms on the same road, RMS within 0.1 %."""
     car = s.QuarterCar()
     road = roads.RandomRoad(64e-6, 36, seed=4)
-    common = dict(delay=delays.Constant(5), record_every=0)
+    common = dict(delay=delays.Constant(5e-3), record_every=0)
     rk4 = s.simulate(car, s.StateFeedback(K_S), road, 20.0, 1e-3, substeps=4, **common)
     exact = s.simulate(car, s.StateFeedback(K_S), road, 20.0, 1e-3, method="exact", **common)
     for name, v in rk4.rms().items():
@@ -360,7 +360,7 @@ def test_exact_discretisation_on_the_random_road_with_delay_agrees_with_rk4():
 
 
 def test_exact_discretisation_names_what_it_cannot_do():
-    varying = s.QuarterCar(m_s=s.Sinusoid(973, 100))
+    varying = s.QuarterCar(m_s=s.SinusoidalMass(973, 100))
     with pytest.raises(s.SettingsError, match="method"):
         s.simulate(varying, None, roads.Bump(0.06, 5, 30), 1.0, method="exact")
     with pytest.raises(s.SettingsError, match="method: expected one of"):

@@ -196,7 +196,7 @@ def test_fault_tolerant_bad_input():
 
 @pytest.fixture(scope="module")
 def theorem_6_1():
-    return syn.sliding_mode_design(s.HalfCar(), T.RANGES_6_4, tyre_rows="printed")
+    return syn.sliding_mode_design(s.HalfCar(), T.RANGES_6_4, stroke_limit=0.1, tyre_rows="printed")
 
 
 def test_theorem_6_1_reproduces_section_6_4(theorem_6_1):
@@ -213,7 +213,7 @@ def test_theorem_6_1_reproduces_section_6_4(theorem_6_1):
 def test_theorem_6_1_design_hands_the_sliding_law_to_the_simulator(theorem_6_1):
     ctrl = theorem_6_1.controller(lambda_=0.5, eta=0.1)
     assert isinstance(ctrl, s.SlidingMode) and len(ctrl.gains) == 8
-    np.testing.assert_array_equal(ctrl.G, T.SURFACE_6_18)
+    np.testing.assert_array_equal(ctrl.G, -T.SURFACE_6_18)  # the sign that reaches s = 0
 
 
 def syn_vertices():
@@ -248,7 +248,7 @@ def test_uncertainty_vertices():
         (1073, 104),
         (1073, 124),
     ]  # Table 5.1
-    with pytest.raises(s.ModelError, match="^intervals"):
+    with pytest.raises(s.ModelError, match="^mass_ranges"):
         polytope_vertices(s.HalfCar(), {"m_x": (1, 2)})
 
 
@@ -256,7 +256,9 @@ def test_uncertainty_vertices():
 
 
 def test_corollary_5_2_reproduces_section_5_5():
-    d = syn.fuzzy_state_feedback(s.QuarterCar(), T.RANGES_5_5, delay_bound=0.01, mu=0.1)
+    d = syn.fuzzy_state_feedback(
+        s.QuarterCar(), T.RANGES_5_5, delay_max=0.01, mu=0.1, stroke_limit=0.1
+    )
     assert d.verified
     assert d.gamma == pytest.approx(T.GAMMA_5_29, rel=0.03)
     assert d.gamma <= T.GAMMA_5_29 * 1.01
@@ -273,7 +275,7 @@ def test_corollary_5_2_reproduces_section_5_5():
         assert norm <= d.gamma  # the delay-free loop at each vertex
     assert max(d.delayed_hinf_norm[0.01]) <= d.gamma  # and with the constant 10 ms delay
     # the design runs in the native loop with the thesis's delay and varying masses
-    car = s.QuarterCar(m_s=s.Sinusoid(973, 100), m_u=s.Sinusoid.cosine(114, 10))
+    car = s.QuarterCar(m_s=s.SinusoidalMass(973, 100), m_u=s.SinusoidalMass.cosine(114, 10))
     ctrl = s.FuzzyStateFeedback(d.K, T.RANGES_5_5)
     res = s.simulate(
         car,
@@ -281,24 +283,25 @@ def test_corollary_5_2_reproduces_section_5_5():
         roads.Bump(0.05, 6, 35),
         3.0,
         stroke_limit=0.1,
-        delay=s.delays.Sinusoidal(5, 5, 20),
+        delay=s.delays.Sinusoidal(5e-3, 5e-3, 20),
     )
     assert res.constraints_ok()
 
 
 def test_fuzzy_bad_input():
-    with pytest.raises(s.SettingsError, match="^delay_bound"):
-        syn.fuzzy_state_feedback(s.QuarterCar(), T.RANGES_5_5, delay_bound=0, mu=0.1)
+    with pytest.raises(s.SettingsError, match="^delay_max"):
+        syn.fuzzy_state_feedback(s.QuarterCar(), T.RANGES_5_5, delay_max=0, mu=0.1)
     with pytest.raises(s.SettingsError, match="^mu"):
-        syn.fuzzy_state_feedback(s.QuarterCar(), T.RANGES_5_5, delay_bound=0.01, mu=1.5)
+        syn.fuzzy_state_feedback(s.QuarterCar(), T.RANGES_5_5, delay_max=0.01, mu=1.5)
 
 
 def test_theorem_5_2_printed_gamma_is_the_value_at_j_a_0_8():
     d = syn.fuzzy_state_feedback(
         s.QuarterCar(),
         T.RANGES_5_5,
-        delay_bound=0.01,
+        delay_max=0.01,
         mu=0.1,
+        stroke_limit=0.1,
         fault=(0.1, 0.5),
         fault_ratio=0.8,
         margin=1e-5,
@@ -318,7 +321,13 @@ def test_theorem_5_2_at_the_stated_fault_interval(ratio, expected):
     the definition J_a = (hi - lo)/(hi + lo) = 0.667 and at the printed J_a = 0.2, against
     the values re-derived with Clarabel in ../shared/thesis-notes.md."""
     d = syn.fuzzy_state_feedback(
-        s.QuarterCar(), T.RANGES_5_5, delay_bound=0.01, mu=0.1, fault=(0.1, 0.5), fault_ratio=ratio
+        s.QuarterCar(),
+        T.RANGES_5_5,
+        delay_max=0.01,
+        mu=0.1,
+        stroke_limit=0.1,
+        fault=(0.1, 0.5),
+        fault_ratio=ratio,
     )
     assert d.verified and d.theorem == "Theorem 5.2"
     assert d.gamma == pytest.approx(expected, rel=0.01)
@@ -359,7 +368,7 @@ def test_delayed_frequency_response_matches_the_native_delay_line():
     ctrl = s.StateFeedback(T.K_4_33)
     omega, amp = 2 * np.pi * 1.5, 0.01  # road z_r = amp sin(w t): velocity amplitude amp w
     res = s.simulate(
-        car, ctrl, roads.SineSum(((amp, omega),)), 20.0, dt=1e-4, delay=s.delays.Constant(20)
+        car, ctrl, roads.SineSum(((amp, omega),)), 20.0, dt=1e-4, delay=s.delays.Constant(0.02)
     )
     tail = res.t > 14.0
     measured = np.max(np.abs(res.z1[tail, 0])) / (amp * omega)
@@ -377,7 +386,7 @@ def test_corollary_5_1_certifies_the_printed_gains():
     from suspension.uncertainty import fuzzy_model
 
     a = syn.analyze_fuzzy_state_feedback(
-        s.QuarterCar(), T.K_5_29, T.RANGES_5_5, delay_bound=0.01, mu=0.1
+        s.QuarterCar(), T.K_5_29, T.RANGES_5_5, delay_max=0.01, mu=0.1, stroke_limit=0.1
     )
     assert a.verified and a.theorem == "Corollary 5.1"
     assert a.gamma < T.GAMMA_5_29
@@ -387,13 +396,13 @@ def test_corollary_5_1_certifies_the_printed_gains():
             assert peak < a.gamma
     with pytest.raises(s.SettingsError, match="^gains: expected 4"):
         syn.analyze_fuzzy_state_feedback(
-            s.QuarterCar(), T.K_5_29[:2], T.RANGES_5_5, delay_bound=0.01, mu=0.1
+            s.QuarterCar(), T.K_5_29[:2], T.RANGES_5_5, delay_max=0.01, mu=0.1, stroke_limit=0.1
         )
 
 
 # ------------------------------------------------------ Theorem 3.2 / 3.1, Chapter 3.2
 
-DP = dict(eta_min=1e-3, eta_max=5e-3, tyre_rows="printed")
+DP = dict(delay_min=1e-3, delay_max=5e-3, tyre_rows="printed")
 
 
 @pytest.fixture(scope="module")
@@ -423,7 +432,7 @@ def test_theorem_3_2_reproduces_section_3_2(theorem_3_2):
 def test_theorem_3_2_design_holds_its_limits_under_the_section_3_2_delay(theorem_3_2):
     """d(t) = 1 + 4 |sin t| ms on the bump (3.41): stable, strokes and tyre loads within 1."""
     t = np.linspace(0, 3, 3001)
-    delay = s.delays.Samples(t, 1 + 4 * np.abs(np.sin(t)))
+    delay = s.delays.Sampled(t, 1e-3 + 4e-3 * np.abs(np.sin(t)))
     bump = roads.Bump(height=0.1, length=2.0, speed_kmh=10.0)
     res = s.simulate(
         s.HalfCar(), theorem_3_2.controller(), bump, 3.0, dt=1e-4, delay=delay, tyre_rows="printed"
@@ -439,11 +448,11 @@ def test_theorem_3_1_certifies_the_design_and_a_quarter_car(theorem_3_2):
     assert a.gamma <= theorem_3_2.gamma * (1 + 1e-3)  # analysis needs no S - 2P bound
     # another parameter set: the quarter car with m = 2 and a 2-6 ms delay range
     d = syn.delay_partitioned_state_feedback(
-        s.QuarterCar(), eta_min=2e-3, eta_max=6e-3, partitions=2, stroke_limit=0.08
+        s.QuarterCar(), delay_min=2e-3, delay_max=6e-3, partitions=2, stroke_limit=0.08
     )
     assert d.verified and d.hinf_norm[0] <= d.gamma
     longer = syn.delay_partitioned_state_feedback(
-        s.QuarterCar(), eta_min=2e-3, eta_max=15e-3, partitions=2, stroke_limit=0.08
+        s.QuarterCar(), delay_min=2e-3, delay_max=15e-3, partitions=2, stroke_limit=0.08
     )
     assert longer.gamma > d.gamma  # a longer delay costs performance
 
@@ -452,13 +461,13 @@ def test_theorem_3_2_infeasible_request_raises():
     ss = s.QuarterCar().state_space(0.08)
     unstable = dataclasses.replace(ss, A=ss.A + 5.0 * np.eye(4), B=np.zeros((4, 1)))
     with pytest.raises(s.synthesis.SynthesisError):
-        syn.delay_partitioned_state_feedback(unstable, eta_min=1e-3, eta_max=5e-3)
+        syn.delay_partitioned_state_feedback(unstable, delay_min=1e-3, delay_max=5e-3)
 
 
 @pytest.mark.skipif(not lmi.sdpa_installed(), reason="the sdpa extra is not installed")
 def test_theorem_3_2_sdpa_and_clarabel_agree():
     """The two solvers of the delay designs reach the same gamma, each point verified."""
-    args = dict(eta_min=2e-3, eta_max=6e-3, partitions=2, stroke_limit=0.08)
+    args = dict(delay_min=2e-3, delay_max=6e-3, partitions=2, stroke_limit=0.08)
     by = {
         name: syn.delay_partitioned_state_feedback(s.QuarterCar(), solver=name, **args)
         for name in ("sdpa", "clarabel")
@@ -491,24 +500,24 @@ def test_solver_auto_falls_back_to_clarabel(monkeypatch):
         lmi.solver_choice("sdpa")
     with pytest.raises(s.SettingsError, match="^solver: expected one of"):
         syn.delay_partitioned_state_feedback(
-            s.QuarterCar(), eta_min=1e-3, eta_max=5e-3, solver="mosek"
+            s.QuarterCar(), delay_min=1e-3, delay_max=5e-3, solver="mosek"
         )
 
 
 def test_delay_partitioned_bad_input():
-    with pytest.raises(s.SettingsError, match="^eta_min, eta_max"):
-        syn.delay_partitioned_state_feedback(s.QuarterCar(), eta_min=5e-3, eta_max=1e-3)
+    with pytest.raises(s.SettingsError, match="^delay_min, delay_max"):
+        syn.delay_partitioned_state_feedback(s.QuarterCar(), delay_min=5e-3, delay_max=1e-3)
     with pytest.raises(s.SettingsError, match="^plant: expected at least one vertex"):
-        syn.delay_partitioned_state_feedback([], eta_min=1e-3, eta_max=5e-3)
+        syn.delay_partitioned_state_feedback([], delay_min=1e-3, delay_max=5e-3)
     with pytest.raises(s.SettingsError, match="^partitions"):
         syn.delay_partitioned_state_feedback(
-            s.QuarterCar(), eta_min=1e-3, eta_max=5e-3, partitions=0
+            s.QuarterCar(), delay_min=1e-3, delay_max=5e-3, partitions=0
         )
-    with pytest.raises(s.SettingsError, match="^eta_min"):
-        syn.delay_partitioned_state_feedback(s.QuarterCar(), eta_min=np.nan, eta_max=5e-3)
+    with pytest.raises(s.SettingsError, match="^delay_min"):
+        syn.delay_partitioned_state_feedback(s.QuarterCar(), delay_min=np.nan, delay_max=5e-3)
     with pytest.raises(s.SettingsError, match=r"^K: expected shape \(2, 8\)"):
         syn.analyze_delay_partitioned_state_feedback(
-            s.HalfCar(), np.zeros((1, 4)), eta_min=1e-3, eta_max=5e-3
+            s.HalfCar(), np.zeros((1, 4)), delay_min=1e-3, delay_max=5e-3
         )
 
 
@@ -574,13 +583,13 @@ def test_output_feedback_other_car_infeasible_and_bad_input():
 
 @pytest.fixture(scope="module")
 def theorem_3_4():
-    return syn.output_feedback(s.QuarterCar(), delay_bound=5e-3, **OF)
+    return syn.output_feedback(s.QuarterCar(), delay_max=5e-3, **OF)
 
 
 def test_theorem_3_4_reproduces_table_3_1_at_5_ms(theorem_3_4):
     d = theorem_3_4
     assert d.theorem == "Theorem 3.4"
-    assert d.gamma == pytest.approx(T.TABLE_3_1[5], rel=0.03)
+    assert d.gamma == pytest.approx(T.TABLE_3_1[0.005], rel=0.03)
     assert d.verified and d.hinf_norm <= d.gamma
     assert np.any(d.K.Acd != 0)  # the delayed controller-state term of (3.46)
     # the bound covers every constant delay up to d_bar: the exact delayed response peak
@@ -592,7 +601,7 @@ def test_theorem_3_4_reproduces_table_3_1_at_5_ms(theorem_3_4):
 
 
 def test_theorem_3_3_certifies_the_delayed_design(theorem_3_4):
-    a = syn.analyze_output_feedback(s.QuarterCar(), theorem_3_4.K, delay_bound=5e-3, **OF)
+    a = syn.analyze_output_feedback(s.QuarterCar(), theorem_3_4.K, delay_max=5e-3, **OF)
     assert a.theorem == "Theorem 3.3" and a.verified
     # Theorem 3.4's certificate maps onto one of Theorem 3.3 at its gamma; the analysis
     # solve is less accurate on this stiff loop (poles to -1e4 rad/s), see docs
@@ -600,25 +609,25 @@ def test_theorem_3_3_certifies_the_delayed_design(theorem_3_4):
 
 
 def test_a_longer_delay_bound_costs_performance(theorem_3_4):
-    longer = syn.output_feedback(s.QuarterCar(), delay_bound=10e-3, **OF)
+    longer = syn.output_feedback(s.QuarterCar(), delay_max=10e-3, **OF)
     assert longer.verified and longer.gamma > theorem_3_4.gamma
-    assert longer.gamma == pytest.approx(T.TABLE_3_1[10], rel=0.03)
+    assert longer.gamma == pytest.approx(T.TABLE_3_1[0.010], rel=0.03)
 
 
 def test_theorem_3_4_on_another_car():
     car = s.QuarterCar(m_s=320, m_u=40, k_s=18000, k_t=200000, c_s=1000, c_t=10)
-    d = syn.output_feedback(car, u_max=1000, stroke_limit=0.1, delay_bound=10e-3)
+    d = syn.output_feedback(car, u_max=1000, stroke_limit=0.1, delay_max=10e-3)
     assert d.verified and d.hinf_norm <= d.gamma
     assert d.delayed_hinf_norm[10e-3][0] <= d.gamma
 
 
 def test_delayed_output_feedback_bad_input():
     with pytest.raises(s.SettingsError, match="^mu"):
-        syn.output_feedback(s.QuarterCar(), u_max=2000, delay_bound=5e-3, mu=1.5)
+        syn.output_feedback(s.QuarterCar(), u_max=2000, delay_max=5e-3, mu=1.5)
     with pytest.raises(s.SettingsError, match="^theta_r"):
-        syn.output_feedback(s.QuarterCar(), u_max=2000, delay_bound=5e-3, theta_r=0)
-    with pytest.raises(s.SettingsError, match="^delay_bound"):
-        syn.output_feedback(s.QuarterCar(), u_max=2000, delay_bound=-5e-3)
+        syn.output_feedback(s.QuarterCar(), u_max=2000, delay_max=5e-3, theta_r=0)
+    with pytest.raises(s.SettingsError, match="^delay_max"):
+        syn.output_feedback(s.QuarterCar(), u_max=2000, delay_max=-5e-3)
 
 
 def test_theorem_5_1_analyses_the_printed_reliable_gains():
@@ -628,7 +637,7 @@ def test_theorem_5_1_analyses_the_printed_reliable_gains():
         s.QuarterCar(),
         T.K_5_32,
         T.RANGES_5_5,
-        delay_bound=0.01,
+        delay_max=0.01,
         mu=0.1,
         stroke_limit=0.1,
         fault=(0.1, 0.5),
@@ -640,7 +649,9 @@ def test_theorem_5_1_analyses_the_printed_reliable_gains():
 
 
 def test_theorem_6_1_analysis_certifies_the_printed_gains(theorem_6_1):
-    a = syn.analyze_sliding_mode_design(s.HalfCar(), T.K_6_4, T.RANGES_6_4, tyre_rows="printed")
+    a = syn.analyze_sliding_mode_design(
+        s.HalfCar(), T.K_6_4, T.RANGES_6_4, stroke_limit=0.1, tyre_rows="printed"
+    )
     assert a.verified
     assert a.gamma >= theorem_6_1.gamma * (1 - 1e-4)  # the synthesis optimum is a lower bound
     assert a.gamma == pytest.approx(T.GAMMA_6_4, rel=0.03)

@@ -7,8 +7,8 @@ Rust (``suspension._native``) and everything else in Python.
     >>> import suspension as s
     >>> car = s.QuarterCar()
     >>> res = s.simulate(car, s.Passive(), s.roads.Bump(0.06, 5, 30), duration=3.0)
-    >>> round(res.peak()["body_acceleration"], 2) > 0
-    True
+    >>> round(res.peak()["body_acceleration"], 2)
+    3.11
 """
 
 from . import controllers, delays, faults, roads
@@ -30,10 +30,11 @@ from .errors import (
     SuspensionError,
 )
 from .faults import MarkovFaults
-from .models import FullCar, HalfCar, QuarterCar, Samples, Sinusoid, StateSpace
+from .linear import StateSpace
+from .models import FullCar, HalfCar, QuarterCar, SampledMass, SinusoidalMass
 from .sim import SimulationResult, batch_seed, simulate, simulate_batch
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
 
 __all__ = [
     "ControllerError",
@@ -49,11 +50,11 @@ __all__ = [
     "Passive",
     "QuarterCar",
     "RoadError",
-    "Samples",
+    "SampledMass",
     "SettingsError",
     "SimulationError",
     "SimulationResult",
-    "Sinusoid",
+    "SinusoidalMass",
     "StateFeedback",
     "StateSpace",
     "SuspensionError",

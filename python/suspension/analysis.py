@@ -1,19 +1,48 @@
-"""Closed-loop analysis beside the LMI bounds: the true H-infinity norm from w to z1."""
+"""Closed-loop analysis beside the LMI bounds: the true H-infinity norm from w to z1, the exact
+delayed frequency response and its stability, ISO 2631-1 comfort weighting, an LQR baseline.
+
+Every function taking a plant takes a built-in car (with its default z2 normalisation) or any
+:class:`~suspension.linear.StateSpace`; delays are in s."""
 
 from __future__ import annotations
 
 import numpy as np
 
+from .controllers import OutputFeedback, Passive, StateFeedback
+from .errors import ControllerError
+from .models import as_state_space
 
-def closed_loop(ss, K):
-    """(A + B K, B1, C1 + D1 K, 0) of u = K x on a StateSpace."""
+
+def closed_loop(plant, K):
+    """(A + B K, B1, C1 + D1 K, 0): the loop from w to z1 under u = K x.
+
+    Parameters
+    ----------
+    plant : QuarterCar, HalfCar, FullCar or StateSpace
+        The plant (a car with its default normalisation).
+    K : array_like
+        The gain, shape (inputs, states).
+    """
+    ss = as_state_space(plant)
     K = np.asarray(K, float)
     return ss.A + ss.B @ K, ss.B1, ss.C1 + ss.D1 @ K, np.zeros((ss.C1.shape[0], ss.B1.shape[1]))
 
 
 def hinf_norm(A, B, C, D=None) -> float:
-    """H-infinity norm of (A, B, C, D) (python-control's linfnorm, SLICOT AB13DD); inf when A
-    is not Hurwitz."""
+    """The H-infinity norm of (A, B, C, D) (python-control's linfnorm, SLICOT AB13DD).
+
+    Parameters
+    ----------
+    A, B, C : array_like
+        The system's matrices.
+    D : array_like, optional
+        Its feedthrough (zero when omitted).
+
+    Returns
+    -------
+    float
+        The norm; inf when A is not Hurwitz.
+    """
     import control
 
     A = np.asarray(A, float)
@@ -24,23 +53,47 @@ def hinf_norm(A, B, C, D=None) -> float:
     return float(gpeak)
 
 
-def state_feedback_hinf_norm(ss, K) -> float:
-    """The delay-free closed-loop H-infinity norm from w to z1 under u = K x."""
+def state_feedback_hinf_norm(plant, K) -> float:
+    """The delay-free closed-loop H-infinity norm from w to z1 under u = K x.
+
+    Parameters
+    ----------
+    plant : QuarterCar, HalfCar, FullCar or StateSpace
+        The plant (a car with its default normalisation).
+    K : array_like
+        The gain, shape (inputs, states).
+    """
+    ss = as_state_space(plant)
     return hinf_norm(*closed_loop(ss, K))
 
 
-def output_feedback_hinf_norm(ss, controller) -> float:
+def output_feedback_hinf_norm(plant, controller) -> float:
     """The delay-free closed-loop H-infinity norm from w to z1 under a dynamic output feedback
-    (3.58) or (3.46) with d = 0 (Acd acting on the current controller state)."""
-    a0, ad, b1, c0, cd = _closed_loop_delayed(ss, controller)
+    (3.58) or (3.46) with d = 0 (Acd acting on the current controller state).
+
+    Parameters
+    ----------
+    plant : QuarterCar, HalfCar, FullCar or StateSpace
+        The plant.
+    controller : OutputFeedback
+        The controller.
+    """
+    a0, ad, b1, c0, cd = delayed_closed_loop(plant, controller)
     return hinf_norm(a0 + ad, b1, c0 + cd)
 
 
-def _closed_loop_delayed(ss, controller):
+def delayed_closed_loop(plant, controller):
     """(A0, Ad, B1, C0, Cd) of the loop x' = A0 x + Ad x(t - d) + B1 w, z1 = C0 x + Cd x(t - d)
-    for passive, state-feedback (3.4) and dynamic output-feedback (3.47) controllers."""
-    from .controllers import OutputFeedback, Passive, StateFeedback
+    for passive, state-feedback (3.4) and dynamic output-feedback (3.47) controllers.
 
+    Parameters
+    ----------
+    plant : QuarterCar, HalfCar, FullCar or StateSpace
+        The plant.
+    controller : Passive, StateFeedback or OutputFeedback
+        The law (None is passive); the force limit is not part of a linear loop.
+    """
+    ss = as_state_space(plant)
     n = ss.A.shape[0]
     if isinstance(controller, Passive) or controller is None:
         z = np.zeros((n, n))
@@ -57,7 +110,49 @@ def _closed_loop_delayed(ss, controller):
         c0 = np.hstack([ss.C1, np.zeros((ss.C1.shape[0], nc))])
         cd = np.hstack([np.zeros_like(ss.C1), ss.D1 @ controller.Cc])
         return a0, ad, b1, c0, cd
-    raise TypeError(f"controller: no linear closed loop for {controller!r}")
+    raise ControllerError(
+        f"controller: expected Passive, StateFeedback or OutputFeedback (a linear loop), got "
+        f"{type(controller).__name__}"
+    )
+
+
+def fastest_pole(plant, controller) -> float:
+    """The largest |lambda| of the delay-free closed loop: the eigenvalue an explicit
+    integration step must resolve. A mode-dependent, fuzzy or sliding-mode law counts each of
+    its gains (on the nominal plant).
+
+    Parameters
+    ----------
+    plant : QuarterCar, HalfCar, FullCar or StateSpace
+        The plant (a car's masses at t = 0).
+    controller : a law of :mod:`suspension.controllers`, or None (passive)
+        The law.
+    """
+    ss = as_state_space(plant)
+    if isinstance(controller, Passive | StateFeedback | OutputFeedback) or controller is None:
+        a0, ad, *_ = delayed_closed_loop(plant, controller)
+        loops = [a0 + ad]
+    elif hasattr(controller, "gains"):
+        loops = [ss.A + ss.B @ k for k in controller.gains]
+    else:
+        raise ControllerError(f"controller: expected a law, got {type(controller).__name__}")
+    return float(max(np.max(np.abs(np.linalg.eigvals(a))) for a in loops))
+
+
+def stable_substeps(plant, controller, dt: float) -> int:
+    """RK4 steps per output step ``dt`` that resolve the loop's fastest pole: the smallest k
+    with |lambda| dt / k < 1, well inside RK4's stability region (|lambda h| < 2.78 on the
+    real axis). The output-feedback designs of Section 3.3 have poles near -5e4 rad/s, the
+    sliding-mode gains of Theorem 6.1 near -1e6 rad/s.
+
+    Parameters
+    ----------
+    plant, controller
+        As in :func:`fastest_pole`.
+    dt : float
+        The output step, s.
+    """
+    return max(1, int(np.floor(fastest_pole(plant, controller) * dt)) + 1)
 
 
 def _chebyshev(n: int) -> tuple[np.ndarray, np.ndarray]:
@@ -76,7 +171,17 @@ def delayed_spectral_abscissa(a0, ad, delay: float, nodes: int = 40) -> float:
     """The largest real part of the characteristic roots of x' = A0 x + Ad x(t - delay), from
     the pseudospectral discretisation of the delay equation's infinitesimal generator on
     [-delay, 0] (Breda, Maset and Vermiglio, SIAM J. Sci. Comput. 27, 2005), whose rightmost
-    eigenvalues converge spectrally to the system's. The loop is stable when it is < 0."""
+    eigenvalues converge spectrally to the system's. The loop is stable when it is < 0.
+
+    Parameters
+    ----------
+    a0, ad : array_like
+        The undelayed and delayed state matrices.
+    delay : float
+        The constant delay, s.
+    nodes : int
+        The Chebyshev nodes of the discretisation.
+    """
     a0, ad = np.asarray(a0, float), np.asarray(ad, float)
     if delay <= 0.0:
         return float(np.max(np.linalg.eigvals(a0 + ad).real))
@@ -90,18 +195,40 @@ def delayed_spectral_abscissa(a0, ad, delay: float, nodes: int = 40) -> float:
     return float(np.max(np.linalg.eigvals(gen).real))
 
 
-def delayed_loop_is_stable(ss, controller, delay: float) -> bool:
-    """Whether the loop of ``controller`` on ``ss`` is stable under the constant input delay
-    ``delay`` (s): the condition under which its frequency response is its steady state."""
-    a0, ad, *_ = _closed_loop_delayed(ss, controller)
+def delayed_loop_is_stable(plant, controller, delay: float) -> bool:
+    """Whether the loop of ``controller`` on ``plant`` is stable under a constant input delay:
+    the condition under which its frequency response is its steady state.
+
+    Parameters
+    ----------
+    plant, controller
+        As in :func:`delayed_closed_loop`.
+    delay : float
+        The constant delay, s.
+    """
+    a0, ad, *_ = delayed_closed_loop(plant, controller)
     return delayed_spectral_abscissa(a0, ad, delay) < 0.0
 
 
-def frequency_response(ss, controller, omega, delay: float = 0.0) -> np.ndarray:
-    """The exact closed-loop response from w to z1 at angular frequencies ``omega`` (rad/s)
-    with a constant actuator delay ``delay`` (s), evaluated with e^{-j w d} (no Pade):
-    T(jw) = (C0 + Cd e^{-jwd}) (jw I - A0 - Ad e^{-jwd})^-1 B1, shape (len(omega), z1, w)."""
-    a0, ad, b1, c0, cd = _closed_loop_delayed(ss, controller)
+def frequency_response(plant, controller, omega, delay: float = 0.0) -> np.ndarray:
+    """The exact closed-loop response from w to z1 with a constant actuator delay, evaluated
+    with e^{-j w d} (no Pade): T(jw) = (C0 + Cd e^{-jwd}) (jw I - A0 - Ad e^{-jwd})^-1 B1.
+
+    Parameters
+    ----------
+    plant, controller
+        As in :func:`delayed_closed_loop`.
+    omega : array_like
+        Angular frequencies, rad/s.
+    delay : float
+        The constant delay, s.
+
+    Returns
+    -------
+    numpy.ndarray
+        Complex, shape (len(omega), z1 outputs, disturbances).
+    """
+    a0, ad, b1, c0, cd = delayed_closed_loop(plant, controller)
     eye = np.eye(a0.shape[0])
     out = []
     for w in np.atleast_1d(np.asarray(omega, float)):
@@ -110,17 +237,26 @@ def frequency_response(ss, controller, omega, delay: float = 0.0) -> np.ndarray:
     return np.array(out)
 
 
-def frequency_response_peak(ss, controller, delay: float = 0.0, omega=None) -> tuple:
+def frequency_response_peak(plant, controller, delay: float = 0.0, omega=None) -> tuple:
     """(peak gain, frequency in rad/s) of the largest singular value of
-    :func:`frequency_response` over ``omega`` (default 0.01-1000 rad/s, log-spaced), refined
-    around the grid's maximum. It equals the H-infinity norm when the delayed loop is stable;
-    it does not check stability."""
+    :func:`frequency_response`, refined around the grid's maximum. It equals the H-infinity
+    norm when the delayed loop is stable; it does not check stability.
+
+    Parameters
+    ----------
+    plant, controller
+        As in :func:`delayed_closed_loop`.
+    delay : float
+        The constant delay, s.
+    omega : array_like, optional
+        The grid, rad/s (default 0.01-1000 rad/s, log-spaced).
+    """
     from scipy.optimize import minimize_scalar
 
     grid = np.logspace(-2, 3, 2000) if omega is None else np.asarray(omega, float)
 
     def gain(w):
-        return float(np.linalg.norm(frequency_response(ss, controller, [w], delay)[0], 2))
+        return float(np.linalg.norm(frequency_response(plant, controller, [w], delay)[0], 2))
 
     values = np.array([gain(w) for w in grid])
     k = int(np.argmax(values))
@@ -129,14 +265,24 @@ def frequency_response_peak(ss, controller, delay: float = 0.0, omega=None) -> t
         lambda w: -gain(w), bounds=(lo, hi), method="bounded", options={"xatol": 1e-10 * hi}
     )
     if -best.fun > values[k]:
-        return -best.fun, float(best.x)
+        return float(-best.fun), float(best.x)
     return float(values[k]), float(grid[k])
 
 
 def delayed_hinf_norms(plants, controllers, delays) -> dict:
-    """{delay: [peak gain per vertex]} of the exact delayed closed loop at constant delays (s),
-    each vertex plant with its controller. For a design whose LMI certifies stability over
-    the delay range, each value is the true H-infinity norm from w to z1 at that delay."""
+    """{delay: [peak gain per vertex]} of the exact delayed closed loop at constant delays.
+    For a design whose LMI certifies stability over the delay range, each value is the true
+    H-infinity norm from w to z1 at that delay.
+
+    Parameters
+    ----------
+    plants : sequence of StateSpace
+        The vertex plants.
+    controllers : sequence
+        Each vertex's law (as in :func:`delayed_closed_loop`).
+    delays : sequence of float
+        The constant delays, s.
+    """
     return {
         float(d): [
             frequency_response_peak(p, c, delay=float(d))[0] for p, c in zip(plants, controllers)
@@ -153,7 +299,13 @@ _WK = dict(f1=0.4, f2=100.0, f3=12.5, f4=12.5, q4=0.63, f5=2.37, q5=0.91, f6=3.3
 
 def iso2631_wk(frequency_hz) -> np.ndarray:
     """|W_k(j 2 pi f)| of ISO 2631-1 (the product of its band-limiting, transition and
-    upward-step filters)."""
+    upward-step filters).
+
+    Parameters
+    ----------
+    frequency_hz : array_like
+        Frequencies, Hz (the unit ISO 2631-1 tabulates W_k in).
+    """
     from scipy import signal
 
     b, a = iso2631_wk_filter()
@@ -179,8 +331,16 @@ def iso2631_wk_filter() -> tuple[np.ndarray, np.ndarray]:
 
 
 def weighted_rms(t, acceleration) -> float:
-    """The ISO 2631-1 W_k frequency-weighted RMS of an acceleration trace sampled uniformly
-    at times ``t`` (the analog W_k discretised by the bilinear transform at that rate)."""
+    """The ISO 2631-1 W_k frequency-weighted RMS of an acceleration trace (the analog W_k
+    discretised by the bilinear transform at the trace's rate).
+
+    Parameters
+    ----------
+    t : array_like
+        Uniformly spaced times, s.
+    acceleration : array_like
+        The vertical acceleration at those times, m/s^2.
+    """
     from scipy import signal
 
     t = np.asarray(t, float)
@@ -192,11 +352,20 @@ def weighted_rms(t, acceleration) -> float:
     return float(np.sqrt(np.trapezoid(weighted**2, t) / (t[-1] - t[0])))
 
 
-def lqr_baseline(ss, u_max: float) -> np.ndarray:
+def lqr_baseline(plant, u_max: float) -> np.ndarray:
     """A linear-quadratic regulator to compare the LMI designs with: u = K x minimising
     the integral of |z1|^2 + |z2|^2 + |u / u_max|^2 (body acceleration, the normalised stroke
     and tyre load, and the force relative to its limit), with the cross term z1 carries
-    through D1 (python-control's lqr with N = C1^T D1)."""
+    through D1 (python-control's lqr with N = C1^T D1).
+
+    Parameters
+    ----------
+    plant : QuarterCar, HalfCar, FullCar or StateSpace
+        The plant.
+    u_max : float
+        The force that weighs as much as a unit of z1 or z2, N.
+    """
+    ss = as_state_space(plant)
     import control
 
     C1, D1, C2 = ss.C1, ss.D1, ss.C2
@@ -210,8 +379,13 @@ def lqr_baseline(ss, u_max: float) -> np.ndarray:
 
 def certified_bound_samples(plants, K, **options):
     """The bound Corollary 4.1 certifies for the gain K on each sampled plant, natively and in
-    parallel: ``suspension.synthesis.certified_bound_samples`` (the options are documented
-    there)."""
+    parallel: ``suspension.synthesis.certified_bound_samples``.
+
+    Parameters
+    ----------
+    plants, K, **options
+        As in ``suspension.synthesis.certified_bound_samples``.
+    """
     from .synthesis.samples import certified_bound_samples as samples
 
     return samples(plants, K, **options)

@@ -51,7 +51,7 @@ def native(model, duration, method="rk4", delay=True):
         _road(model),
         duration,
         DT,
-        delays.Sinusoidal(1, 4, 1, absolute=True) if delay else None,
+        delays.Sinusoidal(1e-3, 4e-3, 1, absolute=True) if delay else None,
         record_every=0,
         method=method,
     )
@@ -316,10 +316,10 @@ def law_costs(duration: float) -> list[tuple[str, float, float]]:
         SlidingMode,
     )
     from .faults import MarkovFaults
-    from .models import Sinusoid
+    from .models import SinusoidalMass
 
     quarter, half = QuarterCar(), HalfCar(m_s=700, m_uf=40.4, m_ur=45)
-    varying = QuarterCar(m_s=Sinusoid(973, 100), m_u=Sinusoid.cosine(114, 10))
+    varying = QuarterCar(m_s=SinusoidalMass(973, 100), m_u=SinusoidalMass.cosine(114, 10))
     ss = quarter.state_space()
     c = np.array([[1.0, 1.0, 1.0, 0.0]])
     observer = OutputFeedback(
@@ -354,7 +354,7 @@ def law_costs(duration: float) -> list[tuple[str, float, float]]:
     steps = round(duration / DT)
     rows, base = [], {}
     for model_name, law, model, ctrl, extra in cases:
-        delay = delays.Sinusoidal(1, 4, 1, absolute=True) if model_name == "quarter" else None
+        delay = delays.Sinusoidal(1e-3, 4e-3, 1, absolute=True) if model_name == "quarter" else None
         run = dict(duration=duration, dt=DT, delay=delay, record_every=0, stroke_limit=0.1, **extra)
         simulate(model, ctrl, _road(model), **{**run, "duration": 1.0})  # warm-up
         start = time.process_time()
@@ -368,7 +368,7 @@ def law_costs(duration: float) -> list[tuple[str, float, float]]:
 def input_costs(duration: float, repeats: int = 5) -> list[tuple[str, float, float]]:
     """Native exact-discretisation steps/s of the quarter car under the thesis's gain (4.33)
     as the inputs get cheaper: the delay profile's sine evaluated in the loop, the same delay
-    given as samples at every step (``delays.Samples``, a table read in O(1)), a constant
+    given as samples at every step (``delays.Sampled``, a table read in O(1)), a constant
     delay, and a flat road with the constant delay (the step and its statistics alone). Best
     of ``repeats`` alternating rounds. The third value is the relative change of the RMS body
     acceleration against the first row, for the tabulated delay (nan for the others, whose
@@ -377,12 +377,16 @@ def input_costs(duration: float, repeats: int = 5) -> list[tuple[str, float, flo
 
     model = QuarterCar()
     t = np.arange(round(duration / DT) + 1) * DT
-    table = delays.Samples(None, 1 + 4 * np.abs(np.sin(t)))
+    table = delays.Sampled(None, 1e-3 + 4e-3 * np.abs(np.sin(t)))
     cases = [
-        ("random road, delay 1 + 4|sin t| ms", _road(model), delays.Sinusoidal(1, 4, 1, True)),
+        (
+            "random road, delay 1 + 4|sin t| ms",
+            _road(model),
+            delays.Sinusoidal(1e-3, 4e-3, 1, True),
+        ),
         ("random road, the same delay as samples", _road(model), table),
-        ("random road, constant delay 3 ms", _road(model), 3.0),
-        ("flat road, constant delay 3 ms", roads.Flat(), 3.0),
+        ("random road, constant delay 3 ms", _road(model), 3e-3),
+        ("flat road, constant delay 3 ms", roads.Flat(), 3e-3),
     ]
     gain = StateFeedback(T.K_4_33)
     best = [math.inf] * len(cases)
@@ -416,7 +420,7 @@ def batch_rate(
         _road(model),
         duration,
         DT,
-        delays.Sinusoidal(1, 4, 1, absolute=True),
+        delays.Sinusoidal(1e-3, 4e-3, 1, absolute=True),
         n_runs=runs,
         threads=threads,
         method=method,

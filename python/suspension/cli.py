@@ -2,6 +2,7 @@
 
 suspension simulate --model quarter --road bump
 suspension simulate --model half --road random --grade C --speed-kmh 25 --duration 100
+suspension simulate --model half --road random --grade C --grades thesis --delay 0.005
 suspension simulate --model quarter --road bump --gain="-26.1,3888.6,-5262,-200.3" --u-max 1500
 suspension model --model half
 suspension reproduce [--chapter 4|all] [--out DIR] [--quick]
@@ -46,7 +47,7 @@ def _road(args) -> object:
     speed = args.speed_kmh if args.speed_kmh is not None else 25.0
     if args.road == "sine":
         return roads.SineSum(speed_kmh=speed if args.model != "quarter" else None)
-    g_q = args.g_q if args.g_q is not None else roads.thesis_grade(args.grade)
+    g_q = args.g_q if args.g_q is not None else GRADES[args.grades](args.grade)
     if args.road == "random":
         return roads.RandomRoad(
             g_q,
@@ -59,11 +60,16 @@ def _road(args) -> object:
 
 
 def _delay(args):
-    if args.delay_ms is not None:
-        return delays.Constant(args.delay_ms)
+    if args.delay is not None:
+        return delays.Constant(args.delay)
     if args.thesis_delay:
-        return delays.Sinusoidal(1, 4, 1, absolute=True)  # Section 3.2.3: 1 + 4|sin t| ms
+        return delays.Sinusoidal(1e-3, 4e-3, 1, absolute=True)  # Section 3.2.3: 1 + 4|sin t| ms
     return None
+
+
+GRADES = {"iso": roads.iso8608, "thesis": roads.thesis_grade}
+"""Road grade letters to G_q(n0): ISO 8608's classes A-H, or the thesis's grades B-E (one ISO
+class rougher: the thesis's C is ISO's B, 64e-6 m^3)."""
 
 
 def _table(rows: list[tuple[str, list[float]]], headers: list[str]) -> str:
@@ -93,6 +99,8 @@ def cmd_simulate(args) -> int:
             model, StateFeedback(_gain(args.gain), u_max=args.u_max), road, **common
         )
     print(f"{type(model).__name__} on {road}, {args.duration:g} s at dt = {args.dt:g} s")
+    if args.road in ("random", "spatial") and args.g_q is None:
+        print(f"road grade {args.grade} ({args.grades} convention): G_q(n0) = {road.g_q:g} m^3")
     if delay is not None:
         print(f"actuator delay: {delay}")
     headers, columns = [], []
@@ -180,13 +188,20 @@ def parser() -> argparse.ArgumentParser:
     sim.add_argument("--height", type=float, help="bump height, m")
     sim.add_argument("--length", type=float, help="bump length, m")
     sim.add_argument("--speed-kmh", type=float, help="vehicle speed, km/h")
-    sim.add_argument("--grade", default="C", help="thesis road grade B-E (random roads)")
+    sim.add_argument("--grade", default="C", help="road grade letter (random roads)")
+    sim.add_argument(
+        "--grades",
+        choices=list(GRADES),
+        default="iso",
+        help="grade convention: ISO 8608 classes A-H (default), or the thesis's B-E (one class "
+        "rougher than ISO's letters: the thesis's C is 64e-6 m^3, ISO's C 256e-6 m^3)",
+    )
     sim.add_argument("--g-q", type=float, help="road roughness G_q(n0), m^3 (overrides --grade)")
     sim.add_argument("--convention", choices=["psd", "thesis"], default="psd")
     sim.add_argument("--seed", type=int, default=0)
     sim.add_argument("--duration", type=float, default=5.0, help="s")
     sim.add_argument("--dt", type=float, default=1e-3, help="output step, s")
-    sim.add_argument("--delay-ms", type=float, help="constant actuator delay, ms")
+    sim.add_argument("--delay", type=float, help="constant actuator delay, s (0.02 is 20 ms)")
     sim.add_argument("--thesis-delay", action="store_true", help="d(t) = 1 + 4|sin t| ms")
     sim.add_argument("--gain", help="state-feedback gain K: 'k1,k2,...' (rows split by ';')")
     sim.add_argument("--u-max", type=float, help="actuator force limit, N")

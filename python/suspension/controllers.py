@@ -1,11 +1,10 @@
-"""Controller specifications handed to the native simulator as plain numbers.
+"""Controller laws, handed to the native simulator as plain numbers.
 
-Every law takes ``u_max`` (N): each commanded force is clipped to [-u_max, u_max].
+Every law takes ``u_max`` (N): each commanded force is clipped to [-u_max, u_max]. A design's
+own law, its force limit included, is ``design.controller()``.
 """
 
 from __future__ import annotations
-
-from dataclasses import dataclass
 
 import numpy as np
 
@@ -57,18 +56,49 @@ def _gains(gains, name="gains") -> tuple[np.ndarray, ...]:
     return tuple(_matrix(k, f"{name}[{i}]") for i, k in enumerate(gains))
 
 
-@dataclass(frozen=True)
-class Passive:
+class _Law:
+    """What every law shares: the force limit, and equality by value (arrays included)."""
+
+    u_max: float | None
+
+    def __eq__(self, other) -> bool:
+        if type(other) is not type(self):
+            return NotImplemented
+        mine, theirs = vars(self), vars(other)
+        return mine.keys() == theirs.keys() and all(_same(mine[k], theirs[k]) for k in mine)
+
+    __hash__ = None
+
+
+def _same(a, b) -> bool:
+    if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
+        return np.array_equal(a, b)
+    if isinstance(a, tuple | list) and isinstance(b, tuple | list):
+        return len(a) == len(b) and all(_same(x, y) for x, y in zip(a, b))
+    return a == b
+
+
+class Passive(_Law):
     """u = 0: the passive suspension."""
+
+    u_max = None
 
     def _spec(self, model=None) -> dict:
         return {"kind": "passive", "u_max": None}
 
+    def __repr__(self) -> str:
+        return "Passive()"
 
-class StateFeedback:
-    """u = K x (eq. (3.3)), each force clipped to [-u_max, u_max] N when ``u_max`` is given.
 
-    K has shape (inputs, states); a 1-D K is taken as the single row of a one-input model.
+class StateFeedback(_Law):
+    """u = K x, eq. (3.3).
+
+    Parameters
+    ----------
+    K : array_like
+        The gain, shape (inputs, states); a 1-D K is the single row of a one-input plant.
+    u_max : float, optional
+        Actuator force limit, N: each commanded force is clipped to [-u_max, u_max].
     """
 
     def __init__(self, K, u_max: float | None = None):
@@ -82,9 +112,17 @@ class StateFeedback:
         return f"StateFeedback(K={self.K.tolist()!r}, u_max={self.u_max!r})"
 
 
-class ModeFeedback:
+class ModeFeedback(_Law):
     """u = K_{r_t} x (Theorem 4.2): one gain per fault mode of the run's
-    :class:`~suspension.MarkovFaults`, switched with the mode."""
+    :class:`~suspension.MarkovFaults`, switched with the mode.
+
+    Parameters
+    ----------
+    gains : sequence of array_like
+        One gain per fault mode, each of shape (inputs, states).
+    u_max : float, optional
+        Actuator force limit, N.
+    """
 
     def __init__(self, gains, u_max: float | None = None):
         self.gains = _gains(gains)
@@ -97,24 +135,49 @@ class ModeFeedback:
         return f"ModeFeedback({len(self.gains)} gains, u_max={self.u_max!r})"
 
 
-def _rule_base(ranges, rules, clamp, model) -> dict:
-    """Premises (mass index, min, max) in the model's mass order, and the rule table."""
-    if not isinstance(ranges, dict) or not ranges:
+def rule_base(mass_ranges, rules, clamp, model) -> dict:
+    """The premises (mass index, min, max) of ``mass_ranges`` in the model's mass order, and
+    the rule table (Table 5.1 for two premises, Table 6.1 for three, every vertex otherwise).
+
+    Parameters
+    ----------
+    mass_ranges : dict
+        Each premise mass and its (min, max), kg.
+    rules : sequence of sequence of int or None
+        The rule table, as in :class:`FuzzyStateFeedback`; None for the default.
+    clamp : bool
+        Clamp a mass outside its range to the range.
+    model : QuarterCar, HalfCar or FullCar
+        The car whose masses the premises are.
+
+    Raises
+    ------
+    ControllerError
+        A model without masses (a StateSpace), a range of a mass the model does not have, or a
+        range that is not a (min, max) pair of numbers.
+    """
+    names = list(getattr(model, "mass_names", ()))
+    if not names:
         raise ControllerError(
-            "ranges: expected a dict of premise mass ranges, e.g. "
+            "mass_ranges: the rule premises are masses, and this plant "
+            f"({type(model).__name__}) has none; use a QuarterCar, HalfCar or FullCar"
+        )
+    if not isinstance(mass_ranges, dict) or not mass_ranges:
+        raise ControllerError(
+            "mass_ranges: expected a dict of premise mass ranges, e.g. "
             "{'m_s': (873, 1073), 'm_u': (104, 124)}"
         )
-    names = list(model._mass_names)
     premises = []
-    for name, rng in ranges.items():
+    for name, rng in mass_ranges.items():
         if name not in names:
             raise ControllerError(
-                f"ranges: {name!r} is not a mass of {type(model).__name__} ({', '.join(names)})"
+                f"mass_ranges: {name!r} is not a mass of {type(model).__name__} "
+                f"({', '.join(names)})"
             )
         try:
             lo, hi = (float(v) for v in rng)
         except (TypeError, ValueError) as e:
-            raise ControllerError(f"ranges[{name!r}]: expected (min, max), got {rng!r}") from e
+            raise ControllerError(f"mass_ranges[{name!r}]: expected (min, max), got {rng!r}") from e
         premises.append((names.index(name), lo, hi))
     premises.sort()
     if rules is None:
@@ -134,21 +197,33 @@ def _rule_base(ranges, rules, clamp, model) -> dict:
     return {"premises": premises, "rules": rules, "clamp": bool(clamp)}
 
 
-class FuzzyStateFeedback:
-    """PDC fuzzy state feedback u = sum_j h_j(xi(t)) K_j x (5.5).
+class FuzzyStateFeedback(_Law):
+    """PDC fuzzy state feedback u = sum_j h_j(xi(t)) K_j x, eq. (5.5).
 
-    ``ranges`` maps each premise mass to its (min, max) in kg, e.g. Section 5.5's
-    ``{"m_s": (873, 1073), "m_u": (104, 124)}``; the premise variables are xi = 1/m with the
-    sector memberships of Chapter 5. ``rules`` lists, per rule, the membership index (0: the
-    vertex at the smallest mass, 1: at the largest) of each premise in the model's mass order;
-    by default Table 5.1 for two premises and Table 6.1 for three. One gain per rule. Under an
-    actuator delay the applied force is the delayed command, so it carries h_j(xi(t - d(t))).
-    A mass leaving its range is an error unless ``clamp``.
+    The premise variables are xi = 1/m of the masses in ``mass_ranges``, with the sector
+    memberships of Chapter 5. Under an actuator delay the applied force is the delayed
+    command, so it carries h_j(xi(t - d(t))).
+
+    Parameters
+    ----------
+    gains : sequence of array_like
+        One gain per rule, each of shape (inputs, states).
+    mass_ranges : dict
+        Each premise mass and its (min, max) in kg, e.g. Section 5.5's
+        ``{"m_s": (873, 1073), "m_u": (104, 124)}``.
+    rules : sequence of sequence of int, optional
+        Per rule, the membership index of each premise in the model's mass order (0: the vertex
+        at the smallest mass, 1: at the largest); Table 5.1 for two premises and Table 6.1 for
+        three by default.
+    clamp : bool
+        Clamp a mass that leaves its range to the range; otherwise it is an error.
+    u_max : float, optional
+        Actuator force limit, N.
     """
 
-    def __init__(self, gains, ranges, rules=None, clamp=False, u_max: float | None = None):
+    def __init__(self, gains, mass_ranges, rules=None, clamp=False, u_max: float | None = None):
         self.gains = _gains(gains)
-        self.ranges = dict(ranges) if isinstance(ranges, dict) else ranges
+        self.mass_ranges = dict(mass_ranges) if isinstance(mass_ranges, dict) else mass_ranges
         self.rules = rules
         self.clamp = clamp
         self.u_max = _u_max(u_max)
@@ -157,15 +232,31 @@ class FuzzyStateFeedback:
         return {
             "kind": "fuzzy_state_feedback",
             "gains": list(self.gains),
-            **_rule_base(self.ranges, self.rules, self.clamp, model),
+            **rule_base(self.mass_ranges, self.rules, self.clamp, model),
             "u_max": self.u_max,
         }
 
+    def __repr__(self) -> str:
+        return (
+            f"FuzzyStateFeedback({len(self.gains)} gains, mass_ranges={self.mass_ranges!r}, "
+            f"u_max={self.u_max!r})"
+        )
 
-class OutputFeedback:
+
+class OutputFeedback(_Law):
     """Dynamic output feedback (3.46): x_c' = Ac x_c + Acd x_c(t - d(t)) + Bc y, y = C x,
-    u = Cc x_c. ``Acd=None`` (or zeros) is the delay-free controller (3.58); ``C`` defaults to
-    the thesis's [1 1 1 0]. The controller state starts at zero, with zero history."""
+    u = Cc x_c. The controller state starts at zero, with zero history.
+
+    Parameters
+    ----------
+    Ac, Acd, Bc, Cc : array_like
+        The controller's matrices, shapes (n_c, n_c), (n_c, n_c), (n_c, n_y), (inputs, n_c);
+        ``Acd=None`` (or zeros) is the delay-free controller (3.58); a 1-D Bc is a column.
+    C : array_like
+        The measurement y = C x, shape (n_y, states); the thesis's [1 1 1 0] by default.
+    u_max : float, optional
+        Actuator force limit, N.
+    """
 
     def __init__(self, Ac, Acd, Bc, Cc, C=THESIS_MEASUREMENT, u_max: float | None = None):
         self.Ac = _matrix(Ac, "Ac")
@@ -173,6 +264,7 @@ class OutputFeedback:
         self.Bc = _matrix(Bc, "Bc")
         if self.Bc.shape[0] == 1 and self.Ac.shape[0] > 1:
             self.Bc = self.Bc.T.copy()  # a 1-D Bc is a column
+            self.Bc.setflags(write=False)
         self.Cc = _matrix(Cc, "Cc")
         self.C = _matrix(C, "C")
         self.u_max = _u_max(u_max)
@@ -189,25 +281,53 @@ class OutputFeedback:
             "u_max": self.u_max,
         }
 
+    def __repr__(self) -> str:
+        return f"OutputFeedback({self.Ac.shape[0]} controller states, u_max={self.u_max!r})"
 
-class SlidingMode:
+
+class SlidingMode(_Law):
     """Adaptive sliding-mode control of Chapter 6.
 
     Switching surface (6.4): s = G x - int_0^t G sum_i sum_j h_i h_j (A_i + B_i K_j) x dt, with
-    the rule vertices A_i, B_i of the model at the premise ranges' ends. Law (6.17):
+    the rule vertices A_i, B_i of the model at the ends of the premise mass ranges. Law (6.17):
     u = sum_j h_j K_j x - rho sgn(s), rho = lambda_ + delta_hat ||x||, with the adaptation
-    delta_hat' = eta ||s|| ||x|| from ``delta0``; ``eta=None`` keeps delta_hat = delta0, the
-    non-adaptive law (6.16) for a known bound delta. ``compensation=Gamma`` subtracts a known
-    g(x) = Gamma x, as the equivalent control (6.5) does. The thesis prints sgn(x(t)); its
-    proofs need sgn(s) (see docs/reproduction.md). ``boundary_layer=phi`` replaces sgn(s) with
-    sat(s / phi). Section 6.4: lambda_ = 0.5, eta = 0.1, and G of (6.18), whose sign fails the
-    reaching condition on the half car (:meth:`reaching_margin`); -G satisfies it.
+    delta_hat' = eta ||s|| ||x|| from ``delta0``. The thesis prints sgn(x(t)); its proofs need
+    sgn(s) (see docs/reproduction.md). Section 6.4: lambda_ = 0.5, eta = 0.1, and G of
+    (6.18), whose sign fails the reaching condition on the half car (:meth:`reaching_margin`);
+    -G satisfies it.
+
+    Parameters
+    ----------
+    gains : sequence of array_like
+        One gain K_j per rule, each of shape (inputs, states).
+    mass_ranges : dict
+        Each premise mass and its (min, max) in kg, as in :class:`FuzzyStateFeedback`.
+    G : array_like
+        The surface matrix, shape (inputs, states).
+    lambda_ : float
+        The constant part of the switching gain rho.
+    eta : float or None
+        The adaptation gain; None keeps delta_hat = delta0, the non-adaptive law (6.16) for a
+        known bound delta.
+    delta0 : float
+        The initial estimate delta_hat(0).
+    boundary_layer : float, optional
+        phi: sat(s / phi) replaces sgn(s).
+    compensation : array_like, optional
+        Gamma of a known actuator nonlinearity g(x) = Gamma x, subtracted from the command as
+        the equivalent control (6.5) does.
+    rules : sequence of sequence of int, optional
+        As in :class:`FuzzyStateFeedback` (Table 6.1 for three premises).
+    clamp : bool
+        As in :class:`FuzzyStateFeedback`.
+    u_max : float, optional
+        Actuator force limit, N.
     """
 
     def __init__(
         self,
         gains,
-        ranges,
+        mass_ranges,
         G,
         lambda_: float = 0.5,
         eta: float | None = 0.1,
@@ -219,9 +339,9 @@ class SlidingMode:
         u_max: float | None = None,
     ):
         self.gains = _gains(gains)
-        self.ranges = dict(ranges) if isinstance(ranges, dict) else ranges
+        self.mass_ranges = dict(mass_ranges) if isinstance(mass_ranges, dict) else mass_ranges
         self.G = _matrix(G, "G")
-        self.lambda_ = _number(lambda_, "lambda", ControllerError)
+        self.lambda_ = _number(lambda_, "lambda_", ControllerError)
         self.eta = None if eta is None else _number(eta, "eta", ControllerError)
         self.compensation = None if compensation is None else _matrix(compensation, "compensation")
         self.delta0 = _number(delta0, "delta0", ControllerError)
@@ -240,9 +360,15 @@ class SlidingMode:
         The reaching proofs of Theorems 6.2-6.3 take V = s^T (sum_i h_i G B_i)^-1 s / 2 as a
         Lyapunov function, which needs this margin to be positive. With (6.18)'s G on the half
         car it is negative (the wheel rows -1/m_u of B dominate), and the law drives s away
-        from 0; -G restores the condition (docs/reproduction.md)."""
-        spec = _rule_base(self.ranges, self.rules, self.clamp, model)
-        names = model._mass_names
+        from 0; -G restores the condition (docs/reproduction.md).
+
+        Parameters
+        ----------
+        model : QuarterCar, HalfCar or FullCar
+            The car whose rule vertices give B_i.
+        """
+        spec = rule_base(self.mass_ranges, self.rules, self.clamp, model)
+        names = model.mass_names
         margin = np.inf
         for rule in spec["rules"]:
             masses = dict(model.params)
@@ -257,7 +383,7 @@ class SlidingMode:
         return {
             "kind": "sliding_mode",
             "gains": list(self.gains),
-            **_rule_base(self.ranges, self.rules, self.clamp, model),
+            **rule_base(self.mass_ranges, self.rules, self.clamp, model),
             "G": np.ascontiguousarray(self.G),
             "lambda": self.lambda_,
             "eta": self.eta,
@@ -269,6 +395,8 @@ class SlidingMode:
             "u_max": self.u_max,
         }
 
-
-THESIS_SURFACE = np.array([[0, 0, 0, 0, 0, 1, 1, 1], [0, 0, 0, 0, 1, 0, 1, 1]], dtype=float)
-"""G of (6.18) for the half car."""
+    def __repr__(self) -> str:
+        return (
+            f"SlidingMode({len(self.gains)} gains, mass_ranges={self.mass_ranges!r}, "
+            f"lambda_={self.lambda_!r}, eta={self.eta!r}, u_max={self.u_max!r})"
+        )

@@ -45,15 +45,24 @@ def _realisation(effectiveness) -> dict:
     )
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class MarkovFaults:
     """Markov-switching actuator faults, passed to ``simulate(..., faults=...)``.
 
-    ``generator`` is the s x s rate matrix Xi (off-diagonal rates >= 0, rows summing to 0);
-    ``modes`` one (lo, hi) effectiveness interval per mode; ``effectiveness`` how m_a moves
-    inside the current mode's interval: 'mid' (default), 'low', 'high' or a fraction f
-    (m_a = lo + f (hi - lo)), 'uniform' (a fresh uniform draw per sojourn), or
-    ('sinusoid', omega) (mid + half-width sin(omega t)).
+    Parameters
+    ----------
+    generator : array_like
+        The s x s rate matrix Xi of (4.4): off-diagonal rates >= 0 (1/s), rows summing to 0.
+    modes : sequence of (float, float)
+        One effectiveness interval (lo, hi) per mode, 0 <= lo <= hi <= 1.
+    initial_mode : int
+        The mode at t = 0.
+    seed : int
+        The seed of the mode path (and of 'uniform' effectiveness draws).
+    effectiveness : str, float or ('sinusoid', float)
+        How m_a moves inside the current mode's interval: 'mid' (default), 'low', 'high' or a
+        fraction f (m_a = lo + f (hi - lo)), 'uniform' (a fresh uniform draw per sojourn), or
+        ('sinusoid', omega) (mid + half-width sin(omega t), omega in rad/s).
     """
 
     generator: np.ndarray
@@ -64,11 +73,40 @@ class MarkovFaults:
 
     @classmethod
     def fixed(cls, lo: float, hi: float | None = None, effectiveness="low") -> MarkovFaults:
-        """One permanent fault mode m_a in [lo, hi] (Chapter 5: [0.1, 0.5])."""
+        """One permanent fault mode m_a in [lo, hi] (Chapter 5: [0.1, 0.5]).
+
+        Parameters
+        ----------
+        lo : float
+            The lowest effectiveness.
+        hi : float, optional
+            The highest (``lo`` when omitted: m_a = lo).
+        effectiveness : str, float or ('sinusoid', float)
+            As in :class:`MarkovFaults`; 'low' (m_a = lo) by default.
+        """
         return cls(np.zeros((1, 1)), ((lo, lo if hi is None else hi),), 0, 0, effectiveness)
 
     def with_seed(self, seed: int) -> MarkovFaults:
+        """The same faults with another seed.
+
+        Parameters
+        ----------
+        seed : int
+            The new seed.
+        """
         return replace(self, seed=seed)
+
+    def __eq__(self, other) -> bool:
+        if not isinstance(other, MarkovFaults):
+            return NotImplemented
+        return np.array_equal(self.generator, other.generator) and (
+            tuple(map(tuple, self.modes)),
+            self.initial_mode,
+            self.seed,
+            self.effectiveness,
+        ) == (tuple(map(tuple, other.modes)), other.initial_mode, other.seed, other.effectiveness)
+
+    __hash__ = None
 
     def _spec(self) -> dict:
         try:
@@ -96,7 +134,13 @@ class MarkovFaults:
         }
 
     def sample_path(self, duration: float) -> tuple[np.ndarray, np.ndarray]:
-        """Jump times (s, starting at 0) and the mode entered at each, over [0, duration]."""
+        """Jump times (s, starting at 0) and the mode entered at each, over [0, duration].
+
+        Parameters
+        ----------
+        duration : float
+            The length of the path, s.
+        """
         return _native.sample_markov_path(self._spec(), float(duration))
 
     def stationary_distribution(self) -> np.ndarray:

@@ -1,30 +1,50 @@
 """Quarter-, half- and full-car models of Chapter 2 (Tables 2.1-2.3), thin over the native core.
 
 Parameters are in SI units (kg, N/m, N s/m, m, kg m^2) with the thesis symbols as keyword names.
-A mass may be a number or a schedule (:class:`Sinusoid`, :class:`Samples`) to make it vary in
-time, as Chapter 5 does with ``m_s(t) = 973 + 100 sin t``; the simulator re-evaluates the
-matrices as it steps.
+A mass may be a number or a schedule (:class:`SinusoidalMass`, :class:`SampledMass`) to make it
+vary in time, as Chapter 5 does with ``m_s(t) = 973 + 100 sin t``; the simulator re-evaluates
+the matrices as it steps. Each car's :meth:`~_Vehicle.state_space` is a
+:class:`~suspension.linear.StateSpace`, the form any other plant is written in.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
 from . import _native
-from .errors import ModelError
+from .errors import ModelError, SettingsError
+from .linear import StateSpace
 
 GRAVITY = _native.GRAVITY
+"""The thesis's gravitational acceleration, m/s^2 (it reproduces F_f = 4014.5 N)."""
+
+STROKE_LIMIT = 0.08
+"""The suspension stroke limit z_max (m) that normalises a car's z2 when none is given: Sections
+3.2.3 and 4.4. A design records the limit it was solved with, and ``design.simulate`` uses it."""
+
+TYRE_ROWS = ("physical", "printed")
 
 
 @dataclass(frozen=True)
-class Sinusoid:
-    """m(t) = offset + amplitude sin(omega t + phase), kg, omega in rad/s.
+class SinusoidalMass:
+    """A mass schedule m(t) = offset + amplitude sin(omega t + phase).
 
-    ``Sinusoid(973, 100)`` is the thesis's m_s(t) = 973 + 100 sin t; ``114 + 10 cos t`` is
-    ``Sinusoid(114, 10, phase=math.pi / 2)``.
+    Parameters
+    ----------
+    offset, amplitude : float
+        kg.
+    omega : float
+        Angular frequency, rad/s (t in s).
+    phase : float
+        rad.
+
+    Examples
+    --------
+    ``SinusoidalMass(973, 100)`` is Chapter 5's m_s(t) = 973 + 100 sin t; 114 + 10 cos t is
+    ``SinusoidalMass(114, 10, phase=math.pi / 2)`` or ``SinusoidalMass.cosine(114, 10)``.
     """
 
     offset: float
@@ -45,16 +65,29 @@ class Sinusoid:
         return self.offset + self.amplitude * np.sin(self.omega * np.asarray(t) + self.phase)
 
     @staticmethod
-    def cosine(offset: float, amplitude: float, omega: float = 1.0) -> Sinusoid:
-        """m(t) = offset + amplitude cos(omega t)."""
-        return Sinusoid(offset, amplitude, omega, math.pi / 2)
+    def cosine(offset: float, amplitude: float, omega: float = 1.0) -> SinusoidalMass:
+        """m(t) = offset + amplitude cos(omega t).
+
+        Parameters
+        ----------
+        offset, amplitude : float
+            kg.
+        omega : float
+            Angular frequency, rad/s.
+        """
+        return SinusoidalMass(offset, amplitude, omega, math.pi / 2)
 
 
-@dataclass(frozen=True)
-class Samples:
-    """m(t) by linear interpolation of samples (t in s, strictly increasing; masses in kg).
+@dataclass(frozen=True, eq=False)
+class SampledMass:
+    """A mass schedule m(t) by linear interpolation of samples.
 
-    The samples must span the simulated run [0, duration].
+    Parameters
+    ----------
+    t : array_like
+        Times, s, strictly increasing; they must span the simulated run [0, duration].
+    values : array_like
+        The mass at each time, kg.
     """
 
     t: np.ndarray
@@ -69,6 +102,13 @@ class Samples:
 
     def __call__(self, t):
         return np.interp(t, self.t, self.values)
+
+    def __eq__(self, other) -> bool:
+        if not isinstance(other, SampledMass):
+            return NotImplemented
+        return np.array_equal(self.t, other.t) and np.array_equal(self.values, other.values)
+
+    __hash__ = None
 
 
 def _float_array(value, name, error, ndim=1):
@@ -90,52 +130,6 @@ def _number(value, name, error):
         raise error(f"{name}: expected a number, got {value!r}") from e
 
 
-@dataclass(frozen=True)
-class StateSpace:
-    """x' = A x + B u + B1 w,  z1 = C1 x + D1 u,  z2 = C2 x + D2 w (numpy float64 arrays).
-
-    z1 is the performance output (body accelerations), z2 the constraint outputs normalised so
-    that |z2| <= 1 is the hard limit. D2 is zero except for the full car, whose disturbance w
-    is the road displacement and enters the tyre loads directly.
-    """
-
-    A: np.ndarray
-    B: np.ndarray
-    B1: np.ndarray
-    C1: np.ndarray
-    D1: np.ndarray
-    C2: np.ndarray
-    D2: np.ndarray
-    state_names: tuple[str, ...] = field(default=())
-    input_names: tuple[str, ...] = field(default=())
-    performance_names: tuple[str, ...] = field(default=())
-    constraint_names: tuple[str, ...] = field(default=())
-
-    def to_control(self):
-        """A :class:`control.StateSpace` with inputs [u, w] and outputs [z1, z2]."""
-        import control
-
-        n_u, n_w = self.B.shape[1], self.B1.shape[1]
-        n_z1, n_z2 = self.C1.shape[0], self.C2.shape[0]
-        b = np.hstack([self.B, self.B1])
-        c = np.vstack([self.C1, self.C2])
-        d = np.block(
-            [
-                [self.D1, np.zeros((n_z1, n_w))],
-                [np.zeros((n_z2, n_u)), self.D2],
-            ]
-        )
-        return control.ss(
-            self.A,
-            b,
-            c,
-            d,
-            inputs=[*self.input_names, *(f"w{i}" for i in range(n_w))],
-            outputs=[*self.performance_names, *self.constraint_names],
-            states=list(self.state_names),
-        )
-
-
 class _Vehicle:
     """Shared machinery of the three models; subclasses declare the parameters."""
 
@@ -146,7 +140,7 @@ class _Vehicle:
         self._params: dict[str, float] = {}
         self._schedules: dict[str, object] = {}
         for name, value in params.items():
-            if name in self._mass_names and isinstance(value, Sinusoid | Samples):
+            if name in self._mass_names and isinstance(value, SinusoidalMass | SampledMass):
                 self._schedules[name] = value
                 value = value(0.0)
             self._params[name] = _number(value, name, ModelError)
@@ -154,7 +148,7 @@ class _Vehicle:
         self._info = info
         if self._schedules:
             # checks the schedules (a positive mass throughout) in the core
-            _native.state_space(self._spec(), _limits_spec(0.08, "physical"), 0.0)
+            _native.state_space(self._spec(), _limits_spec(STROKE_LIMIT, "physical"), 0.0)
 
     def _model_spec(self) -> dict:
         return {"kind": self.kind, "params": dict(self._params), "masses": None}
@@ -169,6 +163,13 @@ class _Vehicle:
                 for m in self._mass_names
             ]
         return spec
+
+    def __eq__(self, other) -> bool:
+        if type(other) is not type(self):
+            return NotImplemented
+        return self._params == other._params and self._schedules == other._schedules
+
+    __hash__ = None
 
     @property
     def params(self) -> dict[str, float]:
@@ -196,9 +197,19 @@ class _Vehicle:
         return tuple(self._info["constraints"])
 
     @property
+    def mass_names(self) -> tuple[str, ...]:
+        """The masses that may follow a schedule (and be premises of fuzzy rules)."""
+        return self._mass_names
+
+    @property
     def wheels(self) -> tuple[tuple[str, float], ...]:
         """(name, distance behind the front axle in m) of each wheel."""
-        return tuple((n, o) for n, o in self._info["wheels"])
+        return tuple((n, o) for n, o, _ in self._info["wheels"])
+
+    @property
+    def disturbance_names(self) -> tuple[str, ...]:
+        """The channels of w: the road under each wheel ('road_front', ...)."""
+        return tuple(f"road_{n.replace(' ', '_')}" for n, _, _ in self._info["wheels"])
 
     @property
     def disturbance(self) -> str:
@@ -206,14 +217,27 @@ class _Vehicle:
         return self._info["disturbance"]
 
     def state_space(
-        self, stroke_limit=0.08, *, tyre_rows: str = "physical", t: float = 0.0
+        self, stroke_limit=None, *, tyre_rows: str | None = None, t: float = 0.0
     ) -> StateSpace:
-        """The model's matrices; z2 normalised by ``stroke_limit`` (m; a number, or a
-        (front, rear) pair) and the static tyre loads.
+        """The model's matrices, names and wheels as a :class:`StateSpace`.
 
-        ``tyre_rows="printed"`` builds the half car's tyre rows of C2 with k_sf, k_sr as (2.17)
-        prints them (the thesis's Theorem 3.2 and 6.1 numbers use them); the default
-        ``"physical"`` uses the tyre stiffnesses k_tf, k_tr. ``t`` evaluates mass schedules.
+        Parameters
+        ----------
+        stroke_limit : float or (float, float), optional
+            The stroke limit z_max (m) that normalises the stroke rows of z2: one number, or a
+            (front, rear) pair; :data:`STROKE_LIMIT` when omitted. The tyre-load rows are
+            normalised by the static tyre loads.
+        tyre_rows : {'physical', 'printed'}, optional
+            'physical' (default) builds the half car's tyre rows of C2 (2.17) with the tyre
+            stiffnesses k_tf, k_tr; 'printed' with k_sf, k_sr as (2.17) prints them (the
+            thesis's Theorem 3.2 and 6.1 numbers use them).
+        t : float
+            Time (s) at which mass schedules are evaluated.
+
+        Raises
+        ------
+        ModelError
+            A non-positive stroke limit or an unknown ``tyre_rows``.
         """
         t = _number(t, "t", ModelError)
         m = _native.state_space(self._spec(), _limits_spec(stroke_limit, tyre_rows), t)
@@ -223,6 +247,10 @@ class _Vehicle:
             input_names=self.input_names,
             performance_names=self.performance_names,
             constraint_names=self.constraint_names,
+            disturbance_names=self.disturbance_names,
+            disturbance=self.disturbance,
+            wheel_offsets=tuple(o for _, o, _ in self._info["wheels"]),
+            wheel_tracks=tuple(k for _, _, k in self._info["wheels"]),
         )
 
     def _static_loads(self) -> list[float]:
@@ -237,6 +265,10 @@ class _Vehicle:
 
 
 def _limits_spec(stroke_limit, tyre_rows) -> dict:
+    """The native limits of a car's z2: ``stroke_limit`` (None: :data:`STROKE_LIMIT`) and
+    ``tyre_rows`` (None: 'physical')."""
+    stroke_limit = STROKE_LIMIT if stroke_limit is None else stroke_limit
+    tyre_rows = TYRE_ROWS[0] if tyre_rows is None else tyre_rows
     if isinstance(stroke_limit, tuple | list | np.ndarray):
         if len(stroke_limit) != 2:
             raise ModelError(
@@ -245,7 +277,7 @@ def _limits_spec(stroke_limit, tyre_rows) -> dict:
         front, rear = (_number(v, "stroke_limit", ModelError) for v in stroke_limit)
     else:
         front = rear = _number(stroke_limit, "stroke_limit", ModelError)
-    if tyre_rows not in ("physical", "printed"):
+    if tyre_rows not in TYRE_ROWS:
         raise ModelError(f"tyre_rows: expected 'physical' or 'printed', got {tyre_rows!r}")
     spec = {"stroke": (front, rear), "tyre_rows": tyre_rows}
     _native.check_limits(spec)
@@ -253,7 +285,29 @@ def _limits_spec(stroke_limit, tyre_rows) -> dict:
 
 
 class QuarterCar(_Vehicle):
-    """Quarter car (2.1)-(2.5), Table 2.1. x = [z_s - z_u, z_u - z_r, z_s', z_u'], w = z_r'."""
+    """Quarter car (2.1)-(2.5) with the parameters of Table 2.1 by default.
+
+    x = [z_s - z_u, z_u - z_r, z_s', z_u'], w = z_r' (the road's vertical velocity), u the
+    actuator force; z1 the body acceleration, z2 the stroke over its limit and the dynamic
+    tyre load over the static one.
+
+    Parameters
+    ----------
+    m_s, m_u : float or mass schedule
+        Sprung and unsprung mass, kg; a number or a
+        schedule (:class:`SinusoidalMass`, :class:`SampledMass`).
+    k_s, k_t : float
+        Suspension and tyre stiffness, N/m.
+    c_s, c_t : float
+        Suspension and tyre damping, N s/m.
+    g : float
+        Gravitational acceleration, m/s^2 (the static tyre load of (2.4)).
+
+    Raises
+    ------
+    ModelError
+        A parameter that is not a positive finite number (dampings may be zero).
+    """
 
     kind = "quarter"
     _mass_names = ("m_s", "m_u")
@@ -276,10 +330,27 @@ class QuarterCar(_Vehicle):
 
 
 class HalfCar(_Vehicle):
-    """Half car (2.6)-(2.17), Table 2.2.
+    """Half car (2.6)-(2.17) with the parameters of Table 2.2 by default.
 
     x = [z_sf - z_uf, z_sr - z_ur, z_uf - z_rf, z_ur - z_rr, z_sf', z_sr', z_uf', z_ur'],
-    w = [z_rf', z_rr'], u = [u_f, u_r].
+    w = [z_rf', z_rr'] (the road velocity under each axle; the rear sees the front profile
+    (l1 + l2)/V later), u = [u_f, u_r].
+
+    Parameters
+    ----------
+    m_s, m_uf, m_ur : float or mass schedule
+        Sprung mass and front and rear unsprung masses, kg; a number or a
+        schedule (:class:`SinusoidalMass`, :class:`SampledMass`).
+    I_phi : float
+        Pitch moment of inertia, kg m^2.
+    k_sf, k_sr, k_tf, k_tr : float
+        Front and rear suspension and tyre stiffnesses, N/m.
+    c_sf, c_sr : float
+        Front and rear suspension damping, N s/m.
+    l1, l2 : float
+        Distances of the front and rear axles from the centre of mass, m.
+    g : float
+        Gravitational acceleration, m/s^2.
     """
 
     kind = "half"
@@ -324,12 +395,31 @@ class HalfCar(_Vehicle):
 
 
 class FullCar(_Vehicle):
-    """Full car (2.18)-(2.21), Table 2.3: 7 degrees of freedom, 14 states.
+    """Full car (2.18)-(2.21) with the parameters of Table 2.3 by default: 7 degrees of
+    freedom, 14 states.
 
     x = [z_s, theta, phi, z_2fl, z_2fr, z_2rl, z_2rr, and their velocities],
     w = road displacement under the wheels [fl, fr, rl, rr], u = actuator forces (positive
     lifts the body). z1 = [heave, pitch, roll accelerations]; z2 = four strokes / z_max and four
     dynamic tyre loads / static wheel loads.
+
+    Parameters
+    ----------
+    m_s, m_uf, m_ur : float or mass schedule
+        Sprung mass and front and rear unsprung masses (each wheel), kg; a number or a
+        schedule (:class:`SinusoidalMass`, :class:`SampledMass`).
+    I_theta, I_phi : float
+        Pitch and roll moments of inertia, kg m^2.
+    k_sf, k_sr, k_tf, k_tr : float
+        Front and rear suspension and tyre stiffnesses, N/m.
+    c_sf, c_sr : float
+        Front and rear suspension damping, N s/m.
+    l_f, l_r : float
+        Distances of the front and rear axles from the centre of mass, m.
+    t_f, t_r : float
+        Front and rear half-tracks, m.
+    g : float
+        Gravitational acceleration, m/s^2.
     """
 
     kind = "full"
@@ -376,3 +466,59 @@ class FullCar(_Vehicle):
     def static_tyre_loads(self) -> tuple[float, float, float, float]:
         """Static load of each tyre (fl, fr, rl, rr), N."""
         return tuple(self._static_loads())
+
+
+def limits_of(plant, stroke_limit=None, tyre_rows: str | None = None) -> dict | None:
+    """The native limits that normalise ``plant``'s z2: a car's from ``stroke_limit`` and
+    ``tyre_rows`` (defaults :data:`STROKE_LIMIT` and 'physical'), None for a StateSpace,
+    whose z2 its author normalised (then neither may be given).
+
+    Parameters
+    ----------
+    plant : QuarterCar, HalfCar, FullCar or StateSpace
+        The plant.
+    stroke_limit, tyre_rows
+        As in ``QuarterCar.state_space``.
+
+    Raises
+    ------
+    SettingsError
+        ``plant`` is neither, or a StateSpace came with a ``stroke_limit`` or ``tyre_rows``.
+    ModelError
+        A car's limits are invalid.
+    """
+    if isinstance(plant, _Vehicle):
+        return _limits_spec(stroke_limit, tyre_rows)
+    if not isinstance(plant, StateSpace):
+        raise SettingsError(
+            "plant: expected a QuarterCar, HalfCar, FullCar or StateSpace, got "
+            f"{type(plant).__name__}"
+        )
+    for name, value in (("stroke_limit", stroke_limit), ("tyre_rows", tyre_rows)):
+        if value is not None:
+            raise SettingsError(
+                f"{name}: a StateSpace's z2 is normalised already; {name} applies to the "
+                f"built-in cars only, got {value!r}"
+            )
+    return None
+
+
+def as_state_space(plant, stroke_limit=None, tyre_rows: str | None = None) -> StateSpace:
+    """The :class:`StateSpace` of ``plant``: a car's matrices or a StateSpace itself.
+
+    Parameters
+    ----------
+    plant : QuarterCar, HalfCar, FullCar or StateSpace
+        The plant.
+    stroke_limit, tyre_rows
+        Normalise a car's z2, as in ``QuarterCar.state_space``; a StateSpace's z2 is
+        normalised already (then neither may be given).
+
+    Raises
+    ------
+    SettingsError, ModelError
+        As in :func:`limits_of`.
+    """
+    if limits_of(plant, stroke_limit, tyre_rows) is None:
+        return plant
+    return plant.state_space(stroke_limit, tyre_rows=tyre_rows)

@@ -1,7 +1,9 @@
 """The simulation front end: one run (:func:`simulate`) or many (:func:`simulate_batch`).
 
-Time is in s, forces in N. The native core integrates the closed loop with fixed-step RK4
-(``dt`` the output step, ``substeps`` RK4 steps per output step), with the GIL released.
+Times and delays are in s, forces in N. The native core integrates the closed loop with
+fixed-step RK4 or the exact discretisation (``dt`` the output step, ``substeps`` steps per
+output step), with the GIL released. The plant is one of the built-in cars or any
+:class:`~suspension.linear.StateSpace`.
 """
 
 from __future__ import annotations
@@ -16,21 +18,56 @@ from . import _native
 from .controllers import Passive, SlidingMode
 from .delays import as_delay
 from .errors import ControllerError, SettingsError, SuspensionError
-from .models import _float_array, _limits_spec, _number, _Vehicle
+from .models import _float_array, _number, limits_of
 from .roads import Flat
 
 GROUPS = ("x", "z1", "z2", "u", "u_applied", "w")
 
+DT = 1e-3
+"""The output step (s) where none is given."""
+
+DURATION = 10.0
+"""The simulated time (s) where none is given."""
+
+DIVERGENCE_LIMIT = 1e6
+"""A state beyond this magnitude ends a run with a SimulationError, where no limit is given."""
+
 
 @dataclass(frozen=True)
 class SimulationResult:
-    """Traces (rows = stored times) and streaming statistics of one run.
+    """Traces (rows = stored times) and streaming statistics of one run, labelled by the
+    plant's channel names. The statistics cover every output step, whatever ``record_every``
+    stored.
 
-    ``x`` states, ``z1`` performance outputs (body accelerations), ``z2`` constraint outputs
-    (|z2| <= 1 is the limit), ``u`` the commanded force, ``u_applied`` the force the actuator
-    applies u(t - d(t)), ``w`` the disturbance as the model takes it (road velocity; road
-    displacement for the full car). The statistics cover every output step, whatever
-    ``record_every`` stored.
+    Attributes
+    ----------
+    t : numpy.ndarray
+        The stored times, s.
+    x : numpy.ndarray
+        The states, one row per stored time.
+    z1 : numpy.ndarray
+        The performance outputs (accelerations).
+    z2 : numpy.ndarray
+        The constraint outputs (|z2| <= 1 is the limit).
+    u : numpy.ndarray
+        The commanded forces, N.
+    u_applied : numpy.ndarray
+        The forces the actuator applies, m_a(t) u(t - d(t)) (+ g(x)), N.
+    w : numpy.ndarray
+        The disturbance as the plant takes it (road velocity, or displacement for the full
+        car).
+    xc : numpy.ndarray
+        The controller's states (output feedback: x_c; sliding mode: [sigma, delta_hat]).
+    mode : numpy.ndarray
+        The fault mode (0 without faults).
+    effectiveness : numpy.ndarray
+        The actuator effectiveness m_a (1 without faults).
+    duration : float
+        The simulated time, s.
+    names : dict
+        The channel names of each group ('x', 'z1', 'z2', 'u', 'u_applied', 'w').
+    s, delta_hat : numpy.ndarray or None
+        Under a sliding-mode law, the sliding variable and the adaptive gain.
     """
 
     t: np.ndarray
@@ -50,15 +87,14 @@ class SimulationResult:
     delta_hat: np.ndarray | None = None
 
     @classmethod
-    def _from_native(cls, out: dict, model: _Vehicle, controller=None) -> SimulationResult:
-        wheels = [name.replace(" ", "_") for name, _ in model.wheels]
+    def _from_native(cls, out: dict, model, controller=None) -> SimulationResult:
         names = {
             "x": model.state_names,
             "z1": model.performance_names,
             "z2": model.constraint_names,
             "u": model.input_names,
             "u_applied": tuple(f"applied_{n}" for n in model.input_names),
-            "w": tuple(f"road_{w}" for w in wheels),
+            "w": model.disturbance_names,
         }
         return cls(
             t=out["t"],
@@ -80,6 +116,9 @@ class SimulationResult:
     def _by_name(self, values: np.ndarray, groups) -> dict[str, float]:
         if isinstance(groups, str):
             groups = (groups,)
+        unknown = [g for g in groups if g not in GROUPS]
+        if unknown:
+            raise SettingsError(f"groups: expected names among {GROUPS}, got {unknown}")
         out, i = {}, 0
         for g in GROUPS:
             n = len(self.names[g])
@@ -89,23 +128,56 @@ class SimulationResult:
         return out
 
     def rms(self, groups=("z1", "z2", "u")) -> dict[str, float]:
-        """sqrt((1/T) int_0^T y^2 dt) of every channel of ``groups`` (trapezoidal rule over
-        every output step), keyed by channel name."""
+        """sqrt((1/T) int_0^T y^2 dt) of every channel of ``groups`` (the trapezoidal rule
+        over every output step), keyed by channel name.
+
+        Parameters
+        ----------
+        groups : str or sequence of str
+            Among 'x', 'z1', 'z2', 'u', 'u_applied', 'w'.
+        """
         return self._by_name(np.sqrt(self._stats["integral_sq"] / self.duration), groups)
 
     def mean(self, groups=("z1", "z2", "u")) -> dict[str, float]:
+        """(1/T) int_0^T y dt of every channel of ``groups``, keyed by channel name.
+
+        Parameters
+        ----------
+        groups : str or sequence of str
+            As in :meth:`rms`.
+        """
         return self._by_name(self._stats["integral"] / self.duration, groups)
 
     def peak(self, groups=("z1", "z2", "u")) -> dict[str, float]:
-        """max |y(t)| over every output step, keyed by channel name."""
+        """max |y(t)| over every output step of every channel of ``groups``, keyed by channel
+        name.
+
+        Parameters
+        ----------
+        groups : str or sequence of str
+            As in :meth:`rms`.
+        """
         return self._by_name(self._stats["peak"], groups)
 
     def peak_time(self, groups=("z1", "z2", "u")) -> dict[str, float]:
+        """The time (s) of each channel's peak, for the channels of ``groups``.
+
+        Parameters
+        ----------
+        groups : str or sequence of str
+            As in :meth:`rms`.
+        """
         return self._by_name(self._stats["peak_time"], groups)
 
     def constraints_ok(self, u_max: float | None = None) -> bool:
-        """True when every constraint output stayed within |z2| <= 1 (and, given ``u_max``,
-        every commanded force within |u| <= u_max)."""
+        """True when every constraint output stayed within |z2| <= 1 and, given ``u_max``,
+        every commanded force within |u| <= u_max.
+
+        Parameters
+        ----------
+        u_max : float, optional
+            The force limit, N.
+        """
         ok = all(v <= 1.0 for v in self.peak("z2").values())
         if u_max is not None:
             ok = ok and all(v <= u_max for v in self.peak("u").values())
@@ -142,11 +214,22 @@ def _settings(duration, dt, substeps, record_every, x0, divergence_limit, method
     }
 
 
-def _run_spec(model, controller, road, duration, dt, delay, options) -> dict:
-    if not isinstance(model, _Vehicle):
-        raise SettingsError(f"model: expected a QuarterCar, HalfCar or FullCar, got {model!r}")
+def _plant_spec(plant, stroke_limit, tyre_rows) -> tuple[dict, dict | None]:
+    """The native plant spec and the limits that normalise a car's z2 (None for a
+    StateSpace)."""
+    limits = limits_of(plant, stroke_limit, tyre_rows)  # names a wrong plant first
+    return plant._spec(), limits
+
+
+def _run_spec(plant, controller, road, duration, dt, delay, options) -> dict:
+    plant_spec, limits = _plant_spec(plant, options["stroke_limit"], options["tyre_rows"])
     controller = Passive() if controller is None else controller
     road = Flat() if road is None else road
+    for name, value in (("controller", controller), ("road", road)):
+        if not hasattr(value, "_spec"):
+            raise SettingsError(
+                f"{name}: expected a {name} object of suspension, got {type(value).__name__}"
+            )
     settings = _settings(
         duration,
         dt,
@@ -158,12 +241,12 @@ def _run_spec(model, controller, road, duration, dt, delay, options) -> dict:
     )
     faults = options.get("faults")
     if faults is not None and not hasattr(faults, "_spec"):
-        raise SettingsError(f"faults: expected a MarkovFaults, got {faults!r}")
+        raise SettingsError(f"faults: expected a MarkovFaults, got {type(faults).__name__}")
     gamma = options.get("actuator_nonlinearity")
     return {
-        "model": model._spec(),
-        "limits": _limits_spec(options["stroke_limit"], options["tyre_rows"]),
-        "controller": controller._spec(model),
+        "model": plant_spec,
+        "limits": limits,
+        "controller": controller._spec(plant),
         "road": road._spec(),
         "delay": as_delay(delay)._spec(settings["duration"], settings["dt"]),
         "faults": None if faults is None else faults._spec(),
@@ -200,43 +283,66 @@ def _progress_callback(progress, label: str, unit: str, total: int | None):
     return update, bar.close
 
 
+_SHARED_PARAMETERS = """
+    plant : QuarterCar, HalfCar, FullCar or StateSpace
+        The plant: a built-in car (its masses may follow schedules) or any linear plant.
+    controller : law of :mod:`suspension.controllers`, optional
+        Passive when None. Laws whose premises are masses (FuzzyStateFeedback, SlidingMode)
+        need a car.
+    road : road of :mod:`suspension.roads`, optional
+        Flat when None.
+    duration : float
+        Simulated time, s: a whole number of output steps.
+    dt : float
+        Output step, s: traces and statistics are taken on this grid.
+    delay : float or delay profile, optional
+        The actuator delay: None, a constant delay in s (``0.02`` is 20 ms) or a profile of
+        :mod:`suspension.delays`.
+    substeps : int
+        Integration steps per output step (internal step dt / substeps).
+    x0 : array_like, optional
+        Initial state (zero by default).
+    stroke_limit : float or (float, float), optional
+        A car's stroke limit z_max (m) that normalises z2, as in ``QuarterCar.state_space``
+        (:data:`suspension.models.STROKE_LIMIT` when omitted); not for a StateSpace.
+    tyre_rows : {'physical', 'printed'}, optional
+        A car's tyre-load rows of C2 (default 'physical'); not for a StateSpace.
+    divergence_limit : float
+        A state whose magnitude exceeds this ends the run with a SimulationError.
+    faults : MarkovFaults, optional
+        Actuator faults: the applied force is scaled by m_a(t).
+    actuator_nonlinearity : array_like, optional
+        Gamma (inputs x states) of g(x) = Gamma x added to the applied force (Chapter 6's
+        g(x) = [0.5 x1, 0.5 x2]).
+    method : {'rk4', 'exact'}
+        'rk4' integrates the continuous closed loop with classical Runge-Kutta; 'exact'
+        advances a time-invariant plant under a linear law (passive, state or mode feedback;
+        constant masses, no actuator nonlinearity) by its exact discretisation (matrix
+        exponential computed once), with the applied force and the road held linearly over
+        each step: exact for a piecewise-constant white-noise road, second order in the step
+        for the force of a continuous law."""
+
+
 def simulate(
-    model,
+    plant,
     controller=None,
     road=None,
-    duration: float = 10.0,
-    dt: float = 1e-3,
+    duration: float = DURATION,
+    dt: float = DT,
     delay=None,
     *,
     substeps: int = 1,
     record_every: int = 1,
     x0=None,
-    stroke_limit=0.08,
-    tyre_rows: str = "physical",
-    divergence_limit: float = 1e6,
+    stroke_limit=None,
+    tyre_rows: str | None = None,
+    divergence_limit: float = DIVERGENCE_LIMIT,
     faults=None,
     actuator_nonlinearity=None,
     progress: bool | Callable[[int, int], None] = False,
     method: str = "rk4",
 ) -> SimulationResult:
-    """Simulates ``model`` under ``controller`` (passive when None) on ``road`` for ``duration``
-    s with output step ``dt`` s and actuator ``delay`` (None, a number of ms, or a profile from
-    :mod:`suspension.delays`).
-
-    ``record_every=k`` stores every k-th output sample (0: statistics only, constant memory);
-    ``stroke_limit`` (m) and ``tyre_rows`` normalise z2 as in :meth:`state_space`. A diverging
-    closed loop raises :class:`SimulationError` naming the time and the state.
-    ``faults`` (a :class:`MarkovFaults`) scales the applied force by m_a(t);
-    ``actuator_nonlinearity`` (a matrix Gamma, inputs x states) adds g(x) = Gamma x to it
-    (Chapter 6's g(x) = [0.5 x1, 0.5 x2]).
-
-    ``method="rk4"`` (default) integrates the continuous closed loop with classical
-    Runge-Kutta; ``method="exact"`` advances a time-invariant plant under a linear law
-    (passive, state or mode feedback; constant masses, no actuator nonlinearity) by its exact
-    discretisation (matrix exponential computed once), with the applied force and the road held
-    linearly over each step: exact for a piecewise-constant white-noise road, second order in
-    the step for the force of a continuous law.
-    """
+    # the docstring, with the parameters shared with simulate_batch, is set below
     options = dict(
         method=method,
         substeps=substeps,
@@ -248,7 +354,7 @@ def simulate(
         faults=faults,
         actuator_nonlinearity=actuator_nonlinearity,
     )
-    spec = _run_spec(model, controller, road, duration, dt, delay, options)
+    spec = _run_spec(plant, controller, road, duration, dt, delay, options)
     callback, close = _progress_callback(
         progress, "simulate", "step", _expected_steps(spec["settings"])
     )
@@ -256,11 +362,55 @@ def simulate(
         out = _native.simulate(spec, callback)
     finally:
         close()
-    return SimulationResult._from_native(out, model, controller)
+    return SimulationResult._from_native(out, plant, controller)
+
+
+simulate.__doc__ = (
+    """Simulates one closed loop: ``plant`` under ``controller`` on ``road``.
+
+    Parameters
+    ----------"""
+    + _SHARED_PARAMETERS
+    + """
+    record_every : int
+        Store every k-th output sample in the traces; 0 stores none (statistics only, in
+        constant memory). The statistics cover every output step either way.
+    progress : bool or callable
+        True shows a tqdm bar; a callable is called as ``progress(done, total)`` in steps.
+
+    Returns
+    -------
+    SimulationResult
+        Traces and statistics, labelled by the plant's channel names.
+
+    Raises
+    ------
+    SettingsError, ModelError, RoadError, DelayError, ControllerError
+        A bad input, named, before any step is taken.
+    SimulationError
+        The closed loop diverged (the time and the state are named).
+
+    Examples
+    --------
+    >>> import suspension as s
+    >>> bump = s.roads.Bump(0.06, 5, 30)
+    >>> res = s.simulate(s.QuarterCar(), s.Passive(), bump, duration=3.0, delay=0.02)
+    >>> sorted(res.peak())
+    ['body_acceleration', 'force', 'stroke_ratio', 'tyre_load_ratio']
+    """
+)
 
 
 def batch_seed(seed: int, index: int) -> int:
-    """The road seed of run ``index`` of a batch whose road has seed ``seed``."""
+    """The seed of run ``index`` of a batch whose road (or fault path) has seed ``seed``.
+
+    Parameters
+    ----------
+    seed : int
+        The road's (or fault process's) own seed.
+    index : int
+        The run's index in the batch.
+    """
     return _native.derive_seed(seed, index)
 
 
@@ -273,11 +423,11 @@ def _per_run(value, n: int, name: str):
 
 
 def simulate_batch(
-    model,
+    plant,
     controller=None,
     road=None,
-    duration: float = 10.0,
-    dt: float = 1e-3,
+    duration: float = DURATION,
+    dt: float = DT,
     delay=None,
     *,
     n_runs: int | None = None,
@@ -288,34 +438,19 @@ def simulate_batch(
     substeps: int = 1,
     record_every: int = 0,
     x0=None,
-    stroke_limit=0.08,
-    tyre_rows: str = "physical",
-    divergence_limit: float = 1e6,
+    stroke_limit=None,
+    tyre_rows: str | None = None,
+    divergence_limit: float = DIVERGENCE_LIMIT,
     faults=None,
     actuator_nonlinearity=None,
     method: str = "rk4",
     lanes: bool = True,
 ) -> list[SimulationResult]:
-    """Runs independent simulations in parallel (rayon, GIL released).
-
-    ``model``, ``controller``, ``road`` and ``delay`` are each one object shared by every run or
-    a list with one per run; ``n_runs`` is their common length (or given). With ``seed_runs``,
-    run i's random road (and fault path) uses the seed :func:`batch_seed` (seed, i), so the
-    runs differ and
-    results do not depend on ``threads`` (all cores when None). Statistics only by default
-    (``record_every=0``). ``errors="return"`` puts the exception of a failed run in its place
-    instead of raising the first one. ``method`` as in :func:`simulate`.
-
-    With ``lanes`` (the default), runs under a passive or state-feedback law, or under RK4 a
-    full-order output feedback, without faults or actuator nonlinearity (RK4 also needs constant
-    masses) that differ only in their road (and ``x0``) advance eight at a time in structure of
-    arrays (SIMD across runs): each result is bitwise what the run gives alone, so
-    ``lanes=False`` changes the speed only (2.4-4.9 x faster in lanes, docs/performance.md).
-    """
+    # the docstring, with the parameters shared with simulate, is set below
     lists = {
         k: v
         for k, v in (
-            ("model", model),
+            ("plant", plant),
             ("controller", controller),
             ("road", road),
             ("delay", delay),
@@ -340,7 +475,7 @@ def simulate_batch(
         raise SettingsError(f"lanes: expected True or False, got {lanes!r}")
     if errors not in ("raise", "return"):
         raise SettingsError(f"errors: expected 'raise' or 'return', got {errors!r}")
-    models = _per_run(model, n_runs, "model")
+    plants = _per_run(plant, n_runs, "plant")
     controllers = _per_run(controller, n_runs, "controller")
     roads = _per_run(road, n_runs, "road")
     delays = _per_run(delay, n_runs, "delay")
@@ -363,7 +498,7 @@ def simulate_batch(
         if seed_runs and f is not None:
             f = f.with_seed(batch_seed(f.seed, i))
         run_options = {**options, "faults": f}
-        specs.append(_run_spec(models[i], controllers[i], r, duration, dt, delays[i], run_options))
+        specs.append(_run_spec(plants[i], controllers[i], r, duration, dt, delays[i], run_options))
     callback, close = _progress_callback(progress, "simulate_batch", "run", n_runs)
     try:
         outs = _native.simulate_batch(specs, threads, callback, lanes)
@@ -376,8 +511,51 @@ def simulate_batch(
                 raise type(out)(f"run {i}: {out}") from out
             results.append(out)
         else:
-            results.append(SimulationResult._from_native(out, models[i], controllers[i]))
+            results.append(SimulationResult._from_native(out, plants[i], controllers[i]))
     return results
+
+
+simulate_batch.__doc__ = (
+    """Runs independent simulations in parallel (rayon, GIL released).
+
+    ``plant``, ``controller``, ``road``, ``delay`` and ``faults`` are each one object shared
+    by every run or a list with one per run. With ``seed_runs``, run i's random road (and fault
+    path) uses the seed :func:`batch_seed` (seed, i), so the runs differ and the results do
+    not depend on ``threads``.
+
+    Runs under a passive or state-feedback law, or under RK4 a full-order output feedback,
+    without faults or actuator nonlinearity (RK4 also needs constant masses), on a plant of a
+    built-in car's dimensions, that differ only in their road (and ``x0``), advance eight at a
+    time in structure of arrays (SIMD across runs): each result is bitwise what the run gives
+    alone, so ``lanes=False`` changes the speed only (docs/performance.md). Other runs (a
+    plant of other dimensions among them) run one by one on the threads.
+
+    Parameters
+    ----------"""
+    + _SHARED_PARAMETERS
+    + """
+    n_runs : int, optional
+        The number of runs: the common length of the per-run lists, or 1.
+    threads : int, optional
+        Worker threads (all cores when None).
+    seed_runs : bool
+        Seed run i's random road and fault path with ``batch_seed(seed, i)``.
+    errors : {'raise', 'return'}
+        'raise' raises the first failed run's error; 'return' puts each failed run's
+        exception in its place.
+    progress : bool or callable
+        True shows a tqdm bar; a callable is called as ``progress(done, total)`` in runs.
+    record_every : int
+        As in :func:`simulate`; 0 (statistics only) by default.
+    lanes : bool
+        Advance compatible runs together in SIMD lanes.
+
+    Returns
+    -------
+    list of SimulationResult
+        One per run, in order (or its exception with ``errors="return"``).
+    """
+)
 
 
 __all__ = ["SimulationResult", "simulate", "simulate_batch", "batch_seed"]

@@ -115,7 +115,8 @@ CONTROLLER_3_78 = dict(
     Bc=1e5 * np.array([[0.0006], [-0.0207], [0.9207], [-1.6905]]),
     Cc=1e3 * np.array([[-0.5971, 1.0063, 0.0396, -0.0200]]),
 )
-TABLE_3_1 = {5: 9.8577, 10: 10.2824, 15: 11.1341, 20: 12.6120, 25: 19.8366}
+TABLE_3_1 = {0.005: 9.8577, 0.010: 10.2824, 0.015: 11.1341, 0.020: 12.6120, 0.025: 19.8366}
+"""Table 3.1: gamma_min of Theorem 3.4 by the delay bound d-bar, here in s (printed in ms)."""
 
 # ---- Chapter 4: quarter car, fault-tolerant state feedback, (4.33)-(4.40)
 GAMMA_4_33 = 8.1706

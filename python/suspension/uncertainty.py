@@ -1,9 +1,10 @@
 """Mass uncertainty as polytopes of vertex systems and as T-S fuzzy sector models.
 
-A polytope takes every combination of the ends of the mass intervals (Section 3.2.3: m_uf in
+A polytope takes every combination of the ends of the mass ranges (Section 3.2.3: m_uf in
 40 +- 4 kg, m_ur in 45 +- 4.5 kg gives four vertices). A T-S sector model (Chapters 5, 6) has
 one local model per fuzzy rule, at the rule's vertex of the premise ranges (membership 0: the
-smallest mass, 1: the largest), in the order of Table 5.1 or 6.1.
+smallest mass, 1: the largest), in the order of Table 5.1 or 6.1. Both take ``mass_ranges``, a
+dict of each uncertain mass and its (min, max) in kg.
 """
 
 from __future__ import annotations
@@ -12,7 +13,7 @@ import itertools
 
 import numpy as np
 
-from .controllers import _rule_base
+from .controllers import rule_base
 from .errors import ModelError
 from .models import StateSpace, _Vehicle
 
@@ -23,44 +24,83 @@ def _vertex_model(model: _Vehicle, masses: dict) -> _Vehicle:
     return type(model)(**params)
 
 
-def _intervals(model: _Vehicle, intervals: dict) -> list[tuple[str, float, float]]:
-    if not isinstance(intervals, dict) or not intervals:
-        raise ModelError("intervals: expected a dict of mass intervals, e.g. {'m_uf': (36, 44)}")
+def _mass_ranges(model, mass_ranges: dict) -> list[tuple[str, float, float]]:
+    if not isinstance(model, _Vehicle):
+        raise ModelError(
+            "model: mass ranges need a car with masses (QuarterCar, HalfCar, FullCar), got "
+            f"{type(model).__name__}"
+        )
+    if not isinstance(mass_ranges, dict) or not mass_ranges:
+        raise ModelError(
+            "mass_ranges: expected a dict of mass ranges in kg, e.g. {'m_uf': (36, 44)}"
+        )
     out = []
-    for name, rng in intervals.items():
-        if name not in model._mass_names:
-            raise ModelError(f"intervals: {name!r} is not a mass of {type(model).__name__}")
+    for name, rng in mass_ranges.items():
+        if name not in model.mass_names:
+            raise ModelError(
+                f"mass_ranges: {name!r} is not a mass of {type(model).__name__} "
+                f"({', '.join(model.mass_names)})"
+            )
         try:
             lo, hi = (float(v) for v in rng)
         except (TypeError, ValueError) as e:
-            raise ModelError(f"intervals[{name!r}]: expected (min, max), got {rng!r}") from e
+            raise ModelError(f"mass_ranges[{name!r}]: expected (min, max), got {rng!r}") from e
         if not (0 < lo <= hi):
-            raise ModelError(f"intervals[{name!r}]: expected 0 < min <= max, got ({lo}, {hi})")
+            raise ModelError(f"mass_ranges[{name!r}]: expected 0 < min <= max, got ({lo}, {hi})")
         out.append((name, lo, hi))
     return out
 
 
-def polytope_vertices(model: _Vehicle, intervals: dict) -> list[_Vehicle]:
-    """The 2^k vertex models of the mass intervals (each combination of interval ends)."""
-    ranges = _intervals(model, intervals)
+def polytope_vertices(model: _Vehicle, mass_ranges: dict) -> list[_Vehicle]:
+    """The 2^k vertex cars of the k mass ranges (each combination of range ends).
+
+    Parameters
+    ----------
+    model : QuarterCar, HalfCar or FullCar
+        The nominal car; the masses not in ``mass_ranges`` keep its values.
+    mass_ranges : dict
+        Each uncertain mass and its (min, max), kg.
+    """
+    ranges = _mass_ranges(model, mass_ranges)
     return [
         _vertex_model(model, {name: (lo, hi)[which] for (name, lo, hi), which in zip(ranges, ends)})
         for ends in itertools.product((0, 1), repeat=len(ranges))
     ]
 
 
-def polytope(model: _Vehicle, intervals: dict, stroke_limit=0.08, tyre_rows="physical"):
-    """The vertex StateSpaces of the polytope of mass intervals."""
+def polytope(
+    model: _Vehicle, mass_ranges: dict, stroke_limit=None, tyre_rows: str | None = None
+) -> list[StateSpace]:
+    """The vertex StateSpaces of the polytope of mass ranges.
+
+    Parameters
+    ----------
+    model, mass_ranges
+        As in :func:`polytope_vertices`.
+    stroke_limit, tyre_rows
+        Normalise each vertex's z2, as in ``QuarterCar.state_space``.
+    """
     return [
         v.state_space(stroke_limit, tyre_rows=tyre_rows)
-        for v in polytope_vertices(model, intervals)
+        for v in polytope_vertices(model, mass_ranges)
     ]
 
 
-def fuzzy_vertices(model: _Vehicle, ranges: dict, rules=None) -> list[_Vehicle]:
-    """One local model per T-S rule, at the rule's vertex of the premise ranges."""
-    spec = _rule_base(ranges, rules, False, model)
-    names = model._mass_names
+def fuzzy_vertices(model: _Vehicle, mass_ranges: dict, rules=None) -> list[_Vehicle]:
+    """One local car per T-S rule, at the rule's vertex of the premise mass ranges.
+
+    Parameters
+    ----------
+    model : QuarterCar, HalfCar or FullCar
+        The nominal car.
+    mass_ranges : dict
+        Each premise mass and its (min, max), kg.
+    rules : sequence of sequence of int, optional
+        The rule table (Table 5.1 for two premises, Table 6.1 for three by default), as in
+        :class:`suspension.FuzzyStateFeedback`.
+    """
+    spec = rule_base(mass_ranges, rules, False, model)
+    names = model.mass_names
     return [
         _vertex_model(
             model,
@@ -74,27 +114,50 @@ def fuzzy_vertices(model: _Vehicle, ranges: dict, rules=None) -> list[_Vehicle]:
 
 
 def fuzzy_model(
-    model: _Vehicle, ranges: dict, rules=None, stroke_limit=0.08, tyre_rows="physical"
+    model: _Vehicle,
+    mass_ranges: dict,
+    rules=None,
+    stroke_limit=None,
+    tyre_rows: str | None = None,
 ) -> list[StateSpace]:
-    """The local StateSpaces of the T-S sector model (Tables 5.1 and 6.1 by default)."""
+    """The local StateSpaces of the T-S sector model (Tables 5.1 and 6.1 by default).
+
+    Parameters
+    ----------
+    model, mass_ranges, rules
+        As in :func:`fuzzy_vertices`.
+    stroke_limit, tyre_rows
+        Normalise each local model's z2, as in ``QuarterCar.state_space``.
+    """
     return [
         v.state_space(stroke_limit, tyre_rows=tyre_rows)
-        for v in fuzzy_vertices(model, ranges, rules)
+        for v in fuzzy_vertices(model, mass_ranges, rules)
     ]
 
 
 def sampled_plants(
     model: _Vehicle,
-    intervals: dict,
+    mass_ranges: dict,
     count: int,
     seed: int = 0,
-    stroke_limit=0.08,
-    tyre_rows="physical",
+    stroke_limit=None,
+    tyre_rows: str | None = None,
 ) -> list[StateSpace]:
-    """``count`` StateSpaces with each mass of ``intervals`` drawn uniformly in its interval
-    (numpy's default generator with ``seed``; the same seed gives the same plants), for Monte
-    Carlo over the polytope's interior: ``synthesis.certified_bound_samples``."""
-    ranges = _intervals(model, intervals)
+    """StateSpaces with each mass of ``mass_ranges`` drawn uniformly in its range, for Monte
+    Carlo over the polytope's interior (``synthesis.certified_bound_samples``).
+
+    Parameters
+    ----------
+    model, mass_ranges
+        As in :func:`polytope_vertices`.
+    count : int
+        How many plants.
+    seed : int
+        The seed of numpy's default generator: the same seed gives the same plants.
+    stroke_limit, tyre_rows
+        Normalise each plant's z2, as in ``QuarterCar.state_space``.
+    """
+    ranges = _mass_ranges(model, mass_ranges)
     if not isinstance(count, int) or count < 1:
         raise ModelError(f"count: expected a positive integer, got {count!r}")
     rng = np.random.default_rng(seed)

@@ -5,7 +5,7 @@
 
 use crate::error::{all_finite, finite, positive, Error, Kind, Result};
 use crate::fuzzy::RuleBase;
-use crate::model::{ConstraintLimits, Dims, Vehicle};
+use crate::model::{ConstraintLimits, Dims, Model};
 use nalgebra::DMatrix;
 
 #[derive(Debug, Clone, PartialEq)]
@@ -182,10 +182,43 @@ impl Controller {
         }
     }
 
-    /// Checks shapes and numbers against the model.
+    /// The law's name in the Python API, for messages.
+    fn name(&self) -> &'static str {
+        match &self.law {
+            Law::Passive => "Passive",
+            Law::StateFeedback { .. } => "StateFeedback",
+            Law::ModeFeedback { .. } => "ModeFeedback",
+            Law::FuzzyStateFeedback { .. } => "FuzzyStateFeedback",
+            Law::OutputFeedback { .. } => "OutputFeedback",
+            Law::SlidingMode(_) => "SlidingMode",
+        }
+    }
+
+    /// The error of a law whose premises are masses, on a plant without masses.
+    fn needs_masses(&self) -> Error {
+        Error::invalid(
+            Kind::Controller,
+            "controller",
+            format!(
+                "{}'s rule premises are masses, and this plant (a StateSpace) has none; \
+                 simulate it on a QuarterCar, HalfCar or FullCar",
+                self.name()
+            ),
+        )
+    }
+
+    /// Checks shapes and numbers against the model (`mass_count` schedulable masses: none for
+    /// a linear plant, on which laws whose premises are masses cannot run).
     pub fn validate(&self, dims: Dims, mass_count: usize) -> Result<()> {
         if let Some(u_max) = self.u_max {
             positive(Kind::Controller, "u_max", u_max)?;
+        }
+        let premised = matches!(
+            self.law,
+            Law::FuzzyStateFeedback { .. } | Law::SlidingMode(_)
+        );
+        if premised && mass_count == 0 {
+            return Err(self.needs_masses());
         }
         match &self.law {
             Law::Passive => {}
@@ -259,7 +292,14 @@ impl Controller {
 
     /// Builds what a law needs from the plant: the sliding surface's vertex matrices
     /// (G A_i, G B_i), with G B_i checked nonsingular (6.18).
-    pub fn prepare(&mut self, vehicle: &Vehicle, limits: &ConstraintLimits) -> Result<()> {
+    pub fn prepare(&mut self, model: &Model, limits: &ConstraintLimits) -> Result<()> {
+        let vehicle = match model {
+            Model::Vehicle(v) => *v,
+            Model::Linear(_) if matches!(self.law, Law::SlidingMode(_)) => {
+                return Err(self.needs_masses())
+            }
+            Model::Linear(_) => return Ok(()),
+        };
         if let Law::SlidingMode(sm) = &mut self.law {
             let nominal = vehicle.masses();
             sm.vertices.clear();

@@ -83,9 +83,9 @@ impl Delay {
             ..
         } = &profile
         {
-            finite(Kind::Delay, "delay offset", *offset)?;
-            finite(Kind::Delay, "delay amplitude", *amplitude)?;
-            finite(Kind::Delay, "delay omega", *omega)?;
+            finite(Kind::Delay, "offset", *offset)?;
+            finite(Kind::Delay, "amplitude", *amplitude)?;
+            finite(Kind::Delay, "omega", *omega)?;
         }
         if let DelayProfile::Constant(d) = &profile {
             finite(Kind::Delay, "delay", *d)?;
@@ -98,25 +98,18 @@ impl Delay {
             return Err(Error::invalid(
                 Kind::Delay,
                 "delay",
-                format!(
-                    "the delay reaches {:.6} ms; expected a non-negative delay",
-                    lo * 1e3
-                ),
+                format!("the delay reaches {lo:e} s; expected a non-negative delay"),
             ));
         }
         let bound = match bound {
-            Some(b) => non_negative(Kind::Delay, "delay bound", b)?,
+            Some(b) => non_negative(Kind::Delay, "delay_max", b)?,
             None => hi,
         };
         if hi > bound * (1.0 + 1e-12) {
             return Err(Error::invalid(
                 Kind::Delay,
                 "delay",
-                format!(
-                    "the delay reaches {:.6} ms, above its bound {:.6} ms",
-                    hi * 1e3,
-                    bound * 1e3
-                ),
+                format!("the delay reaches {hi:e} s, above its delay_max {bound:e} s"),
             ));
         }
         Ok(Delay { profile, bound })
@@ -287,7 +280,7 @@ mod tests {
         let delay = Delay::new(d.clone(), None, 10.0, 1e-3).unwrap();
         assert!((delay.bound - 5e-3).abs() < 1e-15);
         let above = Delay::new(d, Some(4e-3), 10.0, 1e-3).unwrap_err();
-        assert!(above.to_string().contains("above its bound"), "{above}");
+        assert!(above.to_string().contains("above its delay_max"), "{above}");
     }
 
     #[test]

@@ -8,7 +8,7 @@
 
 use crate::error::{positive, Error, Kind, Result};
 
-/// One premise: which schedulable mass (index into `Vehicle::mass_names`) and its range.
+/// One premise: which schedulable mass (index into `Model::mass_names`) and its range.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Premise {
     pub mass: usize,

@@ -3,10 +3,13 @@
 //!
 //! Every wheel reads the same profile, shifted by its distance behind the front axle
 //! (the rear wheels of the half car see the front profile (l1 + l2)/V later); left and right
-//! tracks are one profile unless the random road asks for independent tracks.
+//! tracks are one profile unless the random road asks for independent tracks. A plant reads
+//! the road's velocity or its displacement under each wheel, as its disturbance w takes it;
+//! a road given as samples of w (a measured signal) is w itself, one series per channel.
 
 use crate::error::{finite, positive, Error, Kind, Result};
-use crate::model::{Track, Wheel};
+use crate::model::{Disturbance, Track, Wheel};
+use crate::tabulated::Tabulated;
 use rand::SeedableRng;
 use rand_distr::{Distribution, StandardNormal, Uniform};
 use rand_xoshiro::Xoshiro256PlusPlus;
@@ -72,6 +75,12 @@ pub enum RoadProfile {
         seed: u64,
         independent_tracks: bool,
     },
+    /// The disturbance w itself, one series of samples per channel at the times `t` (s),
+    /// read by linear interpolation; the samples must span the run.
+    Samples {
+        t: Vec<f64>,
+        values: Vec<Vec<f64>>,
+    },
 }
 
 impl RoadProfile {
@@ -98,7 +107,7 @@ impl RoadProfile {
 
     fn speed(&self) -> Option<f64> {
         match self {
-            RoadProfile::Flat => None,
+            RoadProfile::Flat | RoadProfile::Samples { .. } => None,
             RoadProfile::Bump { speed, .. }
             | RoadProfile::WhiteNoise { speed, .. }
             | RoadProfile::SpatialSines { speed, .. } => Some(*speed),
@@ -163,6 +172,20 @@ impl RoadProfile {
                     return Err(Error::invalid(k, "count", "expected at least one sinusoid"));
                 }
             }
+            RoadProfile::Samples { values, .. } => {
+                if values.is_empty() {
+                    return Err(Error::invalid(k, "w", "expected at least one channel"));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Checks that a sampled road spans the run [0, duration] (to half a step `dt`).
+    pub fn check_covers(&self, duration: f64, dt: f64) -> Result<()> {
+        if let RoadProfile::Samples { t, values } = self {
+            let first = Tabulated::new(Kind::Road, "w", t.clone(), values[0].clone())?;
+            first.check_covers(Kind::Road, "road samples", duration, 0.5 * dt)?;
         }
         Ok(())
     }
@@ -235,6 +258,15 @@ impl NoiseTrack {
         let (z, v) = self.sample(i);
         z + (s - i as f64 * self.ts) * v
     }
+
+    /// Road velocity at track time s: the sample held over its interval (zero before the
+    /// start).
+    fn velocity(&mut self, s: f64) -> f64 {
+        if s <= 0.0 {
+            return 0.0;
+        }
+        self.sample((s * self.inv_ts) as i64).1
+    }
 }
 
 /// Phases and amplitudes of one track of the spatial sum of sinusoids.
@@ -260,17 +292,22 @@ enum Source {
         speed: f64,
         tracks: Vec<SineTrack>,
     },
+    /// w itself, one series per channel.
+    Signal(Vec<Tabulated>),
 }
 
-/// A road as the simulator reads it: for each integration step, the displacement and the
-/// velocity under every wheel at the three RK4 stage times t, t + h/2, t + h.
+/// A road as the simulator reads it: for each integration step, the disturbance w (the
+/// displacement or the velocity under every wheel, as the plant takes it) at the three RK4
+/// stage times t, t + h/2, t + h.
 #[derive(Debug, Clone)]
 pub struct RoadState {
     source: Source,
+    /// What w is under each wheel (a sampled road is w whatever this says).
+    reads: Disturbance,
     /// Per wheel: time lag behind the front axle (s) and track index.
     lags: Vec<(f64, usize)>,
-    displacement: Vec<f64>,
-    velocity: Vec<f64>,
+    /// w at the three stages, stage by stage.
+    w: Vec<f64>,
 }
 
 /// Derives an independent 64-bit seed from (seed, stream) (SplitMix64 finaliser).
@@ -284,11 +321,33 @@ pub fn derive_seed(seed: u64, stream: u64) -> u64 {
 }
 
 impl RoadState {
-    pub fn new(profile: &RoadProfile, wheels: &[Wheel], step: f64) -> Result<Self> {
+    /// The road under `wheels` (one per channel of w, read as `reads` says), for steps of
+    /// length `step`.
+    pub fn new(
+        profile: &RoadProfile,
+        wheels: &[Wheel],
+        reads: Disturbance,
+        step: f64,
+    ) -> Result<Self> {
         profile.validate()?;
+        if let RoadProfile::Samples { values, .. } = profile {
+            if values.len() != wheels.len() {
+                return Err(Error::invalid(
+                    Kind::Road,
+                    "road",
+                    format!(
+                        "the sampled road has {} channels, and this plant takes {} \
+                         disturbances (the columns of B1)",
+                        values.len(),
+                        wheels.len()
+                    ),
+                ));
+            }
+        }
         let max_offset = wheels.iter().map(|w| w.offset).fold(0.0, f64::max);
         let speed = profile.speed();
-        if max_offset > 0.0 && speed.is_none() && !matches!(profile, RoadProfile::Flat) {
+        let lagged = !matches!(profile, RoadProfile::Flat | RoadProfile::Samples { .. });
+        if max_offset > 0.0 && speed.is_none() && lagged {
             return Err(Error::invalid(
                 Kind::Road,
                 "speed_kmh",
@@ -396,11 +455,17 @@ impl RoadState {
                     tracks,
                 }
             }
+            RoadProfile::Samples { t, values } => Source::Signal(
+                values
+                    .iter()
+                    .map(|v| Tabulated::new(Kind::Road, "w", t.clone(), v.clone()))
+                    .collect::<Result<_>>()?,
+            ),
         };
         Ok(RoadState {
             source,
-            displacement: vec![0.0; 3 * lags.len()],
-            velocity: vec![0.0; 3 * lags.len()],
+            reads,
+            w: vec![0.0; 3 * lags.len()],
             lags,
         })
     }
@@ -441,25 +506,87 @@ impl RoadState {
                 Source::SineSum(components) => sine_sum_stages(components, &times),
                 Source::Noise(tracks) => noise_stages(&mut tracks[track], &times, inv_h, ends_only),
                 Source::Sines { speed, tracks } => sines_stages(*speed, &tracks[track], &times),
+                Source::Signal(channels) => {
+                    let values = times.map(|s| channels[w].value(s));
+                    (values, values)
+                }
             };
-            for stage in 0..3 {
-                self.displacement[stage * wheels + w] = z[stage];
-                self.velocity[stage * wheels + w] = v[stage];
+            let value = match self.reads {
+                Disturbance::RoadVelocity => v,
+                Disturbance::RoadDisplacement => z,
+            };
+            for (stage, w_stage) in value.into_iter().enumerate() {
+                self.w[stage * wheels + w] = w_stage;
             }
         }
     }
 
-    /// Road displacement under each wheel at stage 0, 1, 2 (t, t + h/2, t + h).
-    pub fn displacement(&self, stage: usize) -> &[f64] {
+    /// The disturbance w (one value per wheel) at stage 0, 1, 2 (t, t + h/2, t + h).
+    pub fn w(&self, stage: usize) -> &[f64] {
         let n = self.lags.len();
-        &self.displacement[stage * n..(stage + 1) * n]
+        &self.w[stage * n..(stage + 1) * n]
     }
 
-    /// Road velocity under each wheel at stage 0, 1, 2.
-    pub fn velocity(&self, stage: usize) -> &[f64] {
-        let n = self.lags.len();
-        &self.velocity[stage * n..(stage + 1) * n]
+    /// w at the instant t, one value per wheel, into `out`: the continuous-time road the
+    /// steps average (a white-noise velocity is its sample's value, constant over the sample
+    /// interval). Times must not decrease from one call to the next.
+    fn instant(&mut self, t: f64, out: &mut [f64]) {
+        let velocity = self.reads == Disturbance::RoadVelocity;
+        for ((o, &(lag, track)), w) in out.iter_mut().zip(&self.lags).zip(0..) {
+            let s = t - lag;
+            let (z, v) = match &mut self.source {
+                Source::Flat => (0.0, 0.0),
+                Source::Bump {
+                    height,
+                    passage,
+                    omega,
+                } => bump(*height, *passage, *omega, s),
+                Source::SineSum(components) => {
+                    let (z, v) = sine_sum_stages(components, &[s; 3]);
+                    (z[0], v[0])
+                }
+                Source::Noise(tracks) => {
+                    let track = &mut tracks[track];
+                    (track.displacement(s), track.velocity(s))
+                }
+                Source::Sines { speed, tracks } => {
+                    let (z, v) = sines_stages(*speed, &tracks[track], &[s; 3]);
+                    (z[0], v[0])
+                }
+                Source::Signal(channels) => {
+                    let value = channels[w].value(s);
+                    (value, value)
+                }
+            };
+            *o = if velocity { v } else { z };
+        }
     }
+}
+
+/// The disturbance w a road applies to a plant with these wheels at each of `times` (s,
+/// non-decreasing), row by row (one row per time, one value per wheel): the signal the
+/// simulator's steps integrate, for plotting or for an independent integration.
+pub fn signal(
+    profile: &RoadProfile,
+    wheels: &[Wheel],
+    reads: Disturbance,
+    times: &[f64],
+) -> Result<Vec<f64>> {
+    crate::error::all_finite(Kind::Road, "t", times)?;
+    if let Some(i) = times.windows(2).position(|p| p[1] < p[0]) {
+        return Err(Error::invalid(
+            Kind::Road,
+            "t",
+            format!("expected non-decreasing times, t[{}] > t[{}]", i, i + 1),
+        ));
+    }
+    let mut road = RoadState::new(profile, wheels, reads, 0.0)?;
+    let n = wheels.len();
+    let mut out = vec![0.0; times.len() * n];
+    for (row, &t) in out.chunks_exact_mut(n.max(1)).zip(times) {
+        road.instant(t, row);
+    }
+    Ok(out)
 }
 
 #[inline(never)]
@@ -531,6 +658,9 @@ mod tests {
     use super::*;
     use crate::model::Vehicle;
 
+    const DISPLACEMENT: Disturbance = Disturbance::RoadDisplacement;
+    const VELOCITY: Disturbance = Disturbance::RoadVelocity;
+
     fn half_wheels() -> Vec<Wheel> {
         Vehicle::Half(Default::default()).wheels()
     }
@@ -550,17 +680,17 @@ mod tests {
             length: 2.0,
             speed,
         };
-        let mut state = RoadState::new(&road, &half_wheels(), 1e-3).unwrap();
+        let mut state = RoadState::new(&road, &half_wheels(), DISPLACEMENT, 1e-3).unwrap();
         let lag = 2.8 / speed;
         state.prepare_step(0.3, 1e-3);
-        let front = state.displacement(0)[0];
+        let front = state.w(0)[0];
         state.prepare_step(0.3 + lag, 1e-3);
-        let rear = state.displacement(0)[1];
+        let rear = state.w(0)[1];
         assert!(front > 0.0);
         assert!((front - rear).abs() < 1e-12);
         // the front bump ends after length / V
         state.prepare_step(2.0 / speed + 1e-3, 1e-3);
-        assert_eq!(state.displacement(0)[0], 0.0);
+        assert_eq!(state.w(0)[0], 0.0);
     }
 
     #[test]
@@ -574,12 +704,14 @@ mod tests {
             independent_tracks: false,
         };
         let h = 1e-3;
-        let mut state = RoadState::new(&road, &half_wheels(), h).unwrap();
+        let mut displacement = RoadState::new(&road, &half_wheels(), DISPLACEMENT, h).unwrap();
+        let mut velocity = RoadState::new(&road, &half_wheels(), VELOCITY, h).unwrap();
         let mut z = 0.0;
         for k in 0..5000 {
-            state.prepare_step(k as f64 * h, h);
-            assert!((state.displacement(0)[0] - z).abs() < 1e-12);
-            z += h * state.velocity(0)[0];
+            displacement.prepare_step(k as f64 * h, h);
+            velocity.prepare_step(k as f64 * h, h);
+            assert!((displacement.w(0)[0] - z).abs() < 1e-12);
+            z += h * velocity.w(0)[0];
         }
     }
 
@@ -594,12 +726,13 @@ mod tests {
             seed: 11,
             independent_tracks: false,
         };
-        let mut state = RoadState::new(&road, &[half_wheels()[0]], ts).unwrap();
+        let wheel = half_wheels()[0].clone();
+        let mut state = RoadState::new(&road, &[wheel], VELOCITY, ts).unwrap();
         let n = 200_000;
         let mut sum_sq = 0.0;
         for k in 0..n {
             state.prepare_step(k as f64 * ts, ts);
-            sum_sq += state.velocity(0)[0].powi(2);
+            sum_sq += state.w(0)[0].powi(2);
         }
         let expected = 4.0 * PI * PI * g_q * N0 * N0 * speed / (2.0 * ts);
         let ratio = sum_sq / n as f64 / expected;
@@ -625,7 +758,7 @@ mod tests {
             .map(|_| sigma * Distribution::<f64>::sample(&StandardNormal, &mut rng))
             .collect();
         let wheels = half_wheels();
-        let mut state = RoadState::new(&road, &wheels, h).unwrap();
+        let mut state = RoadState::new(&road, &wheels, VELOCITY, h).unwrap();
         let lag = wheels[1].offset / (25.0 / 3.6);
         for k in 0..(2 * NOISE_BLOCK * 4) {
             state.prepare_step(k as f64 * h, h);
@@ -635,7 +768,7 @@ mod tests {
                 } else {
                     0.0
                 };
-                let got = state.velocity(0)[w];
+                let got = state.w(0)[w];
                 // the step's mean velocity is the sample's unless the step crosses a boundary
                 let i = (s / ts).floor();
                 if s > 0.0 && ((s + h) / ts).floor() == i {
@@ -656,9 +789,9 @@ mod tests {
             independent_tracks: false,
         };
         let first = |seed| {
-            let mut s = RoadState::new(&road(seed), &half_wheels(), 1e-3).unwrap();
+            let mut s = RoadState::new(&road(seed), &half_wheels(), VELOCITY, 1e-3).unwrap();
             s.prepare_step(0.0, 1e-3);
-            s.velocity(0)[0]
+            s.w(0)[0]
         };
         assert_eq!(first(1), first(1));
         assert_ne!(first(1), first(2));
@@ -678,7 +811,8 @@ mod tests {
             seed: 5,
             independent_tracks: false,
         };
-        let RoadState { source, .. } = RoadState::new(&road, &half_wheels(), 1e-3).unwrap();
+        let RoadState { source, .. } =
+            RoadState::new(&road, &half_wheels(), DISPLACEMENT, 1e-3).unwrap();
         let Source::Sines { tracks, .. } = source else {
             panic!("expected sines")
         };
@@ -698,7 +832,62 @@ mod tests {
             components: vec![(0.0254, 2.0 * PI)],
             speed: None,
         };
-        let e = RoadState::new(&road, &half_wheels(), 1e-3).unwrap_err();
+        let e = RoadState::new(&road, &half_wheels(), DISPLACEMENT, 1e-3).unwrap_err();
         assert!(e.to_string().starts_with("speed_kmh"), "{e}");
+    }
+
+    #[test]
+    fn a_sampled_road_is_w_itself_and_needs_one_series_per_channel() {
+        let road = RoadProfile::Samples {
+            t: vec![0.0, 1.0, 2.0],
+            values: vec![vec![0.0, 1.0, -1.0], vec![2.0, 2.0, 2.0]],
+        };
+        let mut state = RoadState::new(&road, &half_wheels(), VELOCITY, 0.5).unwrap();
+        state.prepare_step(0.5, 0.5);
+        assert_eq!(state.w(0), &[0.5, 2.0]);
+        assert_eq!(state.w(2), &[1.0, 2.0]);
+        let one = [half_wheels()[0].clone()];
+        let e = RoadState::new(&road, &one, VELOCITY, 0.5).unwrap_err();
+        assert!(e.to_string().contains("2 channels"), "{e}");
+    }
+
+    #[test]
+    fn the_signal_is_what_the_steps_read() {
+        let road = RoadProfile::WhiteNoise {
+            g_q: 64e-6,
+            speed: 25.0 / 3.6,
+            sample_dt: 1e-3,
+            scaling: NoiseScaling::Psd,
+            seed: 9,
+            independent_tracks: false,
+        };
+        let wheels = half_wheels();
+        let lag = wheels[1].offset / (25.0 / 3.6);
+        let h = 2.5e-4;
+        let times: Vec<f64> = (0..12000).map(|k| k as f64 * h).collect();
+        let z = signal(&road, &wheels, DISPLACEMENT, &times).unwrap();
+        let v = signal(&road, &wheels, VELOCITY, &times).unwrap();
+        let mut displacement = RoadState::new(&road, &wheels, DISPLACEMENT, h).unwrap();
+        let mut velocity = RoadState::new(&road, &wheels, VELOCITY, h).unwrap();
+        for (k, &t) in times.iter().enumerate() {
+            displacement.prepare_step(t, h);
+            velocity.prepare_step(t, h);
+            assert_eq!(displacement.w(0), &z[2 * k..2 * k + 2], "t = {t}");
+            for (w, s) in [(0, t), (1, t - lag)] {
+                // a step inside one sample interval reads that sample's velocity
+                if s > 0.0 && (s / 1e-3).floor() == ((s + h) / 1e-3).floor() {
+                    let (a, b) = (velocity.w(0)[w], v[2 * k + w]);
+                    assert!(
+                        (a - b).abs() <= 1e-9 * b.abs().max(1e-3),
+                        "t = {t}: {a} {b}"
+                    );
+                }
+            }
+        }
+        let e = signal(&road, &wheels, VELOCITY, &[1.0, 0.5]).unwrap_err();
+        assert!(
+            e.to_string().starts_with("t: expected non-decreasing"),
+            "{e}"
+        );
     }
 }

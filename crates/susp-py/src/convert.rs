@@ -13,7 +13,10 @@ use susp_core::control::{Controller, Law, SlidingMode};
 use susp_core::delay::DelayProfile;
 use susp_core::fault::{FaultSpec, Realisation};
 use susp_core::fuzzy::{Premise, RuleBase};
-use susp_core::model::{ConstraintLimits, FullCar, HalfCar, QuarterCar, TyreRows, Vehicle};
+use susp_core::model::{
+    ConstraintLimits, Disturbance, FullCar, HalfCar, LinearPlant, QuarterCar, SignalNames,
+    StateSpace, Track, TyreRows, Vehicle, Wheel,
+};
 use susp_core::road::{NoiseScaling, RoadProfile};
 use susp_core::schedule::Schedule;
 use susp_core::sim::{Method, PlantSpec, RunSpec, Settings};
@@ -52,6 +55,13 @@ fn dict<'py>(d: &Bound<'py, PyDict>, key: &str) -> PyResult<Bound<'py, PyDict>> 
     item(d, key)?
         .cast_into::<PyDict>()
         .map_err(|_| PyTypeError::new_err(format!("spec key '{key}': expected a dict")))
+}
+
+fn optional_dict<'py>(d: &Bound<'py, PyDict>, key: &str) -> PyResult<Option<Bound<'py, PyDict>>> {
+    match d.get_item(key)? {
+        Some(v) if !v.is_none() => Ok(Some(dict(d, key)?)),
+        _ => Ok(None),
+    }
 }
 
 fn vector<'py>(d: &Bound<'py, PyDict>, key: &str) -> PyResult<Vec<f64>> {
@@ -164,13 +174,78 @@ pub(crate) fn limits(d: &Bound<'_, PyDict>) -> PyResult<ConstraintLimits> {
     ConstraintLimits::new(stroke.0, stroke.1, rows).map_err(|e| to_py(d.py(), e))
 }
 
+fn disturbance(d: &Bound<'_, PyDict>) -> PyResult<Disturbance> {
+    match get::<String>(d, "disturbance")?.as_str() {
+        "road_velocity" => Ok(Disturbance::RoadVelocity),
+        "road_displacement" => Ok(Disturbance::RoadDisplacement),
+        other => Err(PyTypeError::new_err(format!(
+            "disturbance: expected 'road_velocity' or 'road_displacement', got '{other}'"
+        ))),
+    }
+}
+
+fn wheels(d: &Bound<'_, PyDict>) -> PyResult<Vec<Wheel>> {
+    let list: Vec<(String, f64, String)> = get(d, "wheels")?;
+    list.into_iter()
+        .map(|(name, offset, track)| {
+            let track = match track.as_str() {
+                "left" => Track::Left,
+                "right" => Track::Right,
+                other => {
+                    return Err(PyTypeError::new_err(format!(
+                        "wheel track: expected 'left' or 'right', got '{other}'"
+                    )))
+                }
+            };
+            Ok(Wheel {
+                name,
+                offset,
+                track,
+            })
+        })
+        .collect()
+}
+
+/// A linear plant spec: its seven matrices, signal names, disturbance kind and wheels.
+fn linear(d: &Bound<'_, PyDict>) -> PyResult<LinearPlant> {
+    let names = dict(d, "names")?;
+    Ok(LinearPlant {
+        ss: StateSpace {
+            a: matrix(d, "A")?,
+            b: matrix(d, "B")?,
+            b1: matrix(d, "B1")?,
+            c1: matrix(d, "C1")?,
+            d1: matrix(d, "D1")?,
+            c2: matrix(d, "C2")?,
+            d2: matrix(d, "D2")?,
+        },
+        names: SignalNames {
+            states: get(&names, "states")?,
+            inputs: get(&names, "inputs")?,
+            performance: get(&names, "performance")?,
+            constraints: get(&names, "constraints")?,
+        },
+        disturbance: disturbance(d)?,
+        wheels: wheels(d)?,
+    })
+}
+
+/// A model spec and the limits that normalise a car's z2 (None for a linear plant, whose z2
+/// is normalised already).
 pub(crate) fn plant<'py>(
     model: &Bound<'py, PyDict>,
-    limits_spec: &Bound<'py, PyDict>,
+    limits_spec: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<PlantSpec> {
     let py = model.py();
+    let limits = match limits_spec {
+        Some(l) => limits(l)?,
+        None => ConstraintLimits::default(),
+    };
+    if get::<String>(model, "kind")? == "linear" {
+        return Ok(PlantSpec::new(linear(model)?, limits));
+    }
     let vehicle = vehicle(model)?;
-    let mut spec = PlantSpec::new(vehicle, limits(limits_spec)?);
+    let mut spec = PlantSpec::new(vehicle, limits);
     if let Some(list) = opt::<Vec<Bound<'py, PyAny>>>(model, "masses")? {
         for (s, name) in list.iter().zip(vehicle.mass_names()) {
             let d = s
@@ -277,7 +352,7 @@ pub(crate) fn faults(d: &Bound<'_, PyDict>) -> PyResult<FaultSpec> {
     })
 }
 
-fn road(d: &Bound<'_, PyDict>) -> PyResult<RoadProfile> {
+pub(crate) fn road(d: &Bound<'_, PyDict>) -> PyResult<RoadProfile> {
     let kind: String = get(d, "kind")?;
     Ok(match kind.as_str() {
         "flat" => RoadProfile::Flat,
@@ -316,6 +391,14 @@ fn road(d: &Bound<'_, PyDict>) -> PyResult<RoadProfile> {
             seed: get(d, "seed")?,
             independent_tracks: get(d, "independent_tracks")?,
         },
+        "samples" => {
+            let values: PyReadonlyArray2<'_, f64> = get(d, "values")?;
+            let view = values.as_array();
+            RoadProfile::Samples {
+                t: vector(d, "t")?,
+                values: view.columns().into_iter().map(|c| c.to_vec()).collect(),
+            }
+        }
         other => return Err(PyTypeError::new_err(format!("unknown road kind '{other}'"))),
     })
 }
@@ -368,7 +451,7 @@ pub(crate) fn run_spec(d: &Bound<'_, PyDict>) -> PyResult<RunSpec> {
     let py = d.py();
     let delay_spec = dict(d, "delay")?;
     Ok(RunSpec {
-        plant: plant(&dict(d, "model")?, &dict(d, "limits")?)?,
+        plant: plant(&dict(d, "model")?, optional_dict(d, "limits")?.as_ref())?,
         controller: controller(&dict(d, "controller")?)?,
         road: road(&dict(d, "road")?)?,
         delay: delay(py, &delay_spec)?,

@@ -5,7 +5,7 @@ mod convert;
 #[cfg(feature = "native-lmi")]
 mod lmi;
 
-use convert::{limits, plant, run_spec, vehicle};
+use convert::{limits, plant, road, run_spec, vehicle};
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -14,7 +14,7 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::mpsc::RecvTimeoutError;
 use std::time::Duration;
-use susp_core::model::Vehicle;
+use susp_core::model::{Model, Vehicle};
 use susp_core::sim::{run_batch, Run, SimOutput};
 use susp_core::{Error, Kind};
 
@@ -91,18 +91,19 @@ fn state_space<'py>(
     limits_spec: &Bound<'py, PyDict>,
     t: f64,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let spec = plant(model, limits_spec)?;
+    let spec = plant(model, Some(limits_spec))?;
     let masses: Vec<f64> = spec.masses.iter().map(|s| s.value(t)).collect();
-    let v = if masses.is_empty() {
-        spec.vehicle
-    } else {
-        for (s, name) in spec.masses.iter().zip(spec.vehicle.mass_names()) {
-            s.validate(name, t.max(0.0), f64::INFINITY)
-                .map_err(|e| to_py(py, e))?;
+    let m = match &spec.model {
+        Model::Vehicle(v) if !masses.is_empty() => {
+            for (s, name) in spec.masses.iter().zip(v.mass_names()) {
+                s.validate(name, t.max(0.0), f64::INFINITY)
+                    .map_err(|e| to_py(py, e))?;
+            }
+            Model::Vehicle(v.with_masses(&masses))
         }
-        spec.vehicle.with_masses(&masses)
+        other => other.clone(),
     };
-    let ss = guarded(|| v.state_space(&spec.limits))?.map_err(|e| to_py(py, e))?;
+    let ss = guarded(|| m.state_space(&spec.limits))?.map_err(|e| to_py(py, e))?;
     let out = PyDict::new(py);
     for (name, m) in [
         ("A", &ss.a),
@@ -138,10 +139,16 @@ fn model_info<'py>(py: Python<'py>, model: &Bound<'py, PyDict>) -> PyResult<Boun
             susp_core::model::Disturbance::RoadDisplacement => "road_displacement",
         },
     )?;
-    let wheels: Vec<(String, f64)> = v
+    let wheels: Vec<(String, f64, &str)> = v
         .wheels()
-        .iter()
-        .map(|w| (w.name.to_string(), w.offset))
+        .into_iter()
+        .map(|w| {
+            let track = match w.track {
+                susp_core::model::Track::Left => "left",
+                susp_core::model::Track::Right => "right",
+            };
+            (w.name, w.offset, track)
+        })
         .collect();
     out.set_item("wheels", wheels)?;
     let loads: Vec<f64> = match v {
@@ -339,6 +346,30 @@ fn sample_markov_path<'py>(
     ))
 }
 
+/// The disturbance w a road applies to a model at the times `t` (s, non-decreasing): an array
+/// of shape (len(t), disturbances).
+#[pyfunction]
+#[pyo3(signature = (road_spec, model, t, limits_spec = None))]
+fn road_signal<'py>(
+    py: Python<'py>,
+    road_spec: &Bound<'py, PyDict>,
+    model: &Bound<'py, PyDict>,
+    t: numpy::PyReadonlyArray1<'py, f64>,
+    limits_spec: Option<Bound<'py, PyDict>>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let spec = plant(model, limits_spec.as_ref())?;
+    spec.model.validate().map_err(|e| to_py(py, e))?;
+    let profile = road(road_spec)?;
+    let times = t.as_array().to_vec();
+    let (wheels, reads) = (spec.model.wheels(), spec.model.disturbance());
+    let values = py
+        .detach(|| guarded(|| susp_core::road::signal(&profile, &wheels, reads, &times)))?
+        .map_err(|e| to_py(py, e))?;
+    Ok(PyArray1::from_vec(py, values)
+        .reshape([times.len(), wheels.len()])?
+        .into_any())
+}
+
 /// The seed of run `index` of a batch whose road has seed `seed`.
 #[pyfunction]
 fn derive_seed(seed: u64, index: u64) -> u64 {
@@ -361,6 +392,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(derive_seed, m)?)?;
     m.add_function(wrap_pyfunction!(sample_markov_path, m)?)?;
     m.add_function(wrap_pyfunction!(iso8608_roughness, m)?)?;
+    m.add_function(wrap_pyfunction!(road_signal, m)?)?;
     #[cfg(feature = "native-lmi")]
     m.add_function(wrap_pyfunction!(lmi::analyze_state_feedback_samples, m)?)?;
     m.add("NATIVE_LMI", cfg!(feature = "native-lmi"))?;

@@ -17,7 +17,7 @@ import numpy as np
 
 from .. import thesis as T
 from ..analysis import (
-    _closed_loop_delayed,
+    delayed_closed_loop,
     delayed_loop_is_stable,
     iso2631_wk,
     lqr_baseline,
@@ -45,7 +45,7 @@ from .base import (
     response_summary,
 )
 
-DELAY_3_2 = Sinusoidal(1, 4, 1, absolute=True)
+DELAY_3_2 = Sinusoidal(1e-3, 4e-3, 1, absolute=True)
 """Section 3.2.3: d(t) = 1 + 4 |sin t| ms, in [eta_m, eta_M] = [1, 5] ms."""
 BUMP_3_2 = Bump(0.1, 2.0, 10.0)
 OF = dict(u_max=2000.0, stroke_limit=0.035)
@@ -69,7 +69,7 @@ def run(quick: bool = False, seed: int = 2026) -> ChapterResult:
 
 
 def _section_3_2(res: ChapterResult, quick: bool) -> None:
-    dp = dict(eta_min=1e-3, eta_max=5e-3, tyre_rows="printed")
+    dp = dict(delay_min=1e-3, delay_max=5e-3, tyre_rows="printed")
     gains = {}
     for m in (1,) if quick else (1, 2, 3, 4):
         d = delay_partitioned_state_feedback(HalfCar(), partitions=m, **dp)
@@ -101,7 +101,7 @@ def _section_3_2(res: ChapterResult, quick: bool) -> None:
         polytope_gains = {}
         for (f, r), key in (((4, 4.5), "polytope_4"), ((8, 9), "polytope_8")):
             d = delay_partitioned_state_feedback(
-                HalfCar(), intervals={"m_uf": (40 - f, 40 + f), "m_ur": (45 - r, 45 + r)}, **dp
+                HalfCar(), mass_ranges={"m_uf": (40 - f, 40 + f), "m_ur": (45 - r, 45 + r)}, **dp
             )
             res.gammas.append(
                 gamma_of(
@@ -200,7 +200,7 @@ def _three_figures(res, runs, numbers, where) -> None:
 
 def _response(ss, controller, C_out, omega, delay):
     """Exact delayed response from w to C_out x-bar (x-bar = plant and controller states)."""
-    a0, ad, b1, c0, cd = _closed_loop_delayed(ss, controller)
+    a0, ad, b1, c0, cd = delayed_closed_loop(ss, controller)
     n = a0.shape[0]
     C = np.hstack([C_out, np.zeros((C_out.shape[0], n - C_out.shape[1]))])
     out = []
@@ -211,7 +211,7 @@ def _response(ss, controller, C_out, omega, delay):
 
 
 def _z1_response(ss, controller, omega, delay):
-    a0, ad, b1, c0, cd = _closed_loop_delayed(ss, controller)
+    a0, ad, b1, c0, cd = delayed_closed_loop(ss, controller)
     n = a0.shape[0]
     out = []
     for w in omega:
@@ -246,7 +246,7 @@ def _rms_exact(ss, controller, delay, g_q) -> dict:
 def _fine_step(ss, controller) -> dict:
     """simulate()'s dt and record_every for the loop: an RK4 step safe for its fastest pole,
     the output recorded every 1 ms."""
-    a0, ad, *_ = _closed_loop_delayed(ss, controller)
+    a0, ad, *_ = delayed_closed_loop(ss, controller)
     fastest = np.max(np.abs(np.linalg.eigvals(a0 + ad)))
     dt = next((h for h in (1e-3, 2e-4, 1e-4, 5e-5, 2e-5, 1e-5, 5e-6) if fastest * h < 1.0), 2e-6)
     return {"dt": dt, "record_every": max(1, round(1e-3 / dt))}
@@ -278,7 +278,7 @@ def _monte_carlo_table(car, ss, columns, stable, exact, quick, seed) -> Table:
                 n,
                 seed,
                 **step,
-                delay=Constant(20),
+                delay=Constant(0.02),
                 stroke_limit=OF["stroke_limit"],
             )
         for g in "BCDE":
@@ -321,8 +321,9 @@ def _section_3_3(res: ChapterResult, quick: bool, seed: int) -> None:
         )
     )
     rows, two = [], {}
-    for ms, ref in T.TABLE_3_1.items():
-        d = output_feedback(car, delay_bound=ms * 1e-3, **OF)
+    for d_bar, ref in T.TABLE_3_1.items():
+        ms = round(d_bar * 1e3)
+        d = output_feedback(car, delay_max=d_bar, **OF)
         two[ms] = d
         note = "theta_R = 1, mu = 0 (not stated)"
         if d.settings.get("margin", 0) > 1e-4:
@@ -348,11 +349,15 @@ def _section_3_3(res: ChapterResult, quick: bool, seed: int) -> None:
             "steeply upward and needs the strictness margin 1e-3 (docs/reproduction.md)",
         )
     )
-    controllers = {"controller I": one.controller(), "controller II (20 ms)": two[20].controller()}
+    # unclipped, as the thesis simulates them (its figures show the force within u_max)
+    controllers = {
+        "controller I": one.controller(u_max=None),
+        "controller II (20 ms)": two[20].controller(u_max=None),
+    }
     steps = {label: _fine_step(ss, c) for label, c in controllers.items()}
     lqr = StateFeedback(lqr_baseline(ss, OF["u_max"]))
     if not quick:
-        extra = {ms: output_feedback(car, delay_bound=ms * 1e-3, **OF) for ms in (1,)}
+        extra = {ms: output_feedback(car, delay_max=ms * 1e-3, **OF) for ms in (1,)}
         two.update(extra)
     omega = np.logspace(-1, np.log10(2 * np.pi * 50), 600)
     hz = omega / (2 * np.pi)
@@ -388,7 +393,10 @@ def _section_3_3(res: ChapterResult, quick: bool, seed: int) -> None:
         ii = two.get(ms, two[20])  # quick mode: the 20 ms design stands in for 1 ms
         label = f"controller II ({ms if ms in two else 20} ms design)"
         panels.append(
-            bode(ms * 1e-3, {"controller I": controllers["controller I"], label: ii.controller()})
+            bode(
+                ms * 1e-3,
+                {"controller I": controllers["controller I"], label: ii.controller(u_max=None)},
+            )
         )
     res.figures.append(
         Figure(
@@ -412,7 +420,7 @@ def _section_3_3(res: ChapterResult, quick: bool, seed: int) -> None:
             runs,
             LQR_LABEL,
             lambda ms=ms: simulate(
-                car, lqr, BUMP_3_3, 2.0, delay=Constant(ms), stroke_limit=OF["stroke_limit"]
+                car, lqr, BUMP_3_3, 2.0, delay=Constant(ms * 1e-3), stroke_limit=OF["stroke_limit"]
             ),
             res.notes,
         )
@@ -423,7 +431,7 @@ def _section_3_3(res: ChapterResult, quick: bool, seed: int) -> None:
                 BUMP_3_3,
                 2.0,
                 **steps[label],
-                delay=Constant(ms),
+                delay=Constant(ms * 1e-3),
                 stroke_limit=OF["stroke_limit"],
             )
         a, b = 14 + 2 * k, 15 + 2 * k
@@ -549,7 +557,7 @@ def _section_3_3(res: ChapterResult, quick: bool, seed: int) -> None:
                 road,
                 duration,
                 **steps[lab],
-                delay=Constant(20),
+                delay=Constant(0.02),
                 stroke_limit=OF["stroke_limit"],
             )
     for n, (group, i, name) in zip(

@@ -14,8 +14,7 @@ from ..analysis import lqr_baseline
 from ..controllers import FuzzyStateFeedback, Passive, StateFeedback
 from ..delays import Sinusoidal
 from ..faults import MarkovFaults
-from ..models import QuarterCar
-from ..models import Sinusoid as MassSchedule
+from ..models import QuarterCar, SinusoidalMass
 from ..roads import Bump, RandomRoad, SineSum, thesis_grade
 from ..sim import simulate
 from ..synthesis import analyze_fuzzy_state_feedback, fuzzy_state_feedback
@@ -33,7 +32,7 @@ from .base import (
 )
 
 Z_MAX = 0.1
-DELAY = Sinusoidal(5, 5, 20)
+DELAY = Sinusoidal(5e-3, 5e-3, 20)
 """d(t) = 5 + 5 sin(t/50) ms with t in ms (docs/reproduction.md): bound 10 ms, mu = 0.1."""
 FAULT = (0.1, 0.5)
 """Section 5.5's effectiveness interval m_a in [0.1, 0.5]."""
@@ -42,7 +41,7 @@ SPEED_KMH = 35.0
 
 def varying_car() -> QuarterCar:
     """m_s(t) = 973 + 100 sin t kg, m_u(t) = 114 + 10 cos t kg (Section 5.5)."""
-    return QuarterCar(m_s=MassSchedule(973, 100), m_u=MassSchedule.cosine(114, 10))
+    return QuarterCar(m_s=SinusoidalMass(973, 100), m_u=SinusoidalMass.cosine(114, 10))
 
 
 def _split_panels(runs: dict, u_max=None) -> tuple[list[Panel], list[Panel]]:
@@ -66,7 +65,7 @@ def _split_panels(runs: dict, u_max=None) -> tuple[list[Panel], list[Panel]]:
 def run(quick: bool = False, seed: int = 2026) -> ChapterResult:
     start = time.perf_counter()
     res = ChapterResult("5", "Reliable fuzzy H-infinity control with delay and actuator fault")
-    kw = dict(delay_bound=0.01, mu=0.1, stroke_limit=Z_MAX)
+    kw = dict(delay_max=0.01, mu=0.1, stroke_limit=Z_MAX)
     fuzzy = fuzzy_state_feedback(QuarterCar(), T.RANGES_5_5, **kw)
     reliable = fuzzy_state_feedback(QuarterCar(), T.RANGES_5_5, fault=FAULT, **kw)
     reliable_08 = fuzzy_state_feedback(

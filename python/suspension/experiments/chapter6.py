@@ -55,9 +55,10 @@ def _panels(runs: dict, group: str, names, ylabel_suffix: str = "", limits=None)
 def run(quick: bool = False, seed: int = 2026) -> ChapterResult:
     start = time.perf_counter()
     res = ChapterResult("6", "Adaptive sliding-mode control over a T-S model of the masses")
-    design = sliding_mode_design(HalfCar(), T.RANGES_6_4, tyre_rows="printed")
-    printed = analyze_sliding_mode_design(HalfCar(), T.K_6_4, T.RANGES_6_4, tyre_rows="printed")
-    physical = sliding_mode_design(HalfCar(), T.RANGES_6_4)
+    printed_rows = dict(stroke_limit=Z_MAX, tyre_rows="printed")
+    design = sliding_mode_design(HalfCar(), T.RANGES_6_4, **printed_rows)
+    printed = analyze_sliding_mode_design(HalfCar(), T.K_6_4, T.RANGES_6_4, **printed_rows)
+    physical = sliding_mode_design(HalfCar(), T.RANGES_6_4, stroke_limit=Z_MAX)
     res.gammas += [
         gamma_of(
             "Theorem 6.1 (printed tyre rows k_s/F)",

@@ -44,7 +44,7 @@ def main(argv=None) -> int:
     print(f"{'':<50}{'':>10}{'':>10}{'s':>10}{'s':>10}{'s':>10}")
     solvers = ("sdpa", "clarabel") if sdpa_installed() else ("clarabel",)
     for solver in solvers:
-        dp = dict(eta_min=1e-3, eta_max=5e-3, tyre_rows="printed", solver=solver)
+        dp = dict(delay_min=1e-3, delay_max=5e-3, tyre_rows="printed", solver=solver)
         for m in (1,) if quick else (1, 2, 3, 4):
             _row(
                 f"Theorem 3.2, m = {m} ({solver})",
@@ -57,7 +57,7 @@ def main(argv=None) -> int:
                     f"Theorem 3.2, polytope +-{f}/{r} kg ({solver})",
                     lambda f=f, r=r, dp=dp: delay_partitioned_state_feedback(
                         HalfCar(),
-                        intervals={"m_uf": (40 - f, 40 + f), "m_ur": (45 - r, 45 + r)},
+                        mass_ranges={"m_uf": (40 - f, 40 + f), "m_ur": (45 - r, 45 + r)},
                         **dp,
                     ),
                     T.GAMMA_3_2[key],
@@ -65,10 +65,10 @@ def main(argv=None) -> int:
     of = dict(u_max=2000, stroke_limit=0.035)
     _row("Corollary 3.2", lambda: output_feedback(QuarterCar(), **of), T.GAMMA_3_77)
     sweep = 0.0
-    for ms, ref in T.TABLE_3_1.items():
+    for d_bar, ref in T.TABLE_3_1.items():
         sweep += _row(
-            f"Table 3.1, d_bar = {ms} ms",
-            lambda ms=ms: output_feedback(QuarterCar(), delay_bound=ms * 1e-3, **of),
+            f"Table 3.1, d_bar = {d_bar * 1e3:g} ms",
+            lambda d_bar=d_bar: output_feedback(QuarterCar(), delay_max=d_bar, **of),
             ref,
         )
     print(f"{'Table 3.1 sweep':<50}{'':>50}{sweep:>0.2f}")
@@ -110,7 +110,7 @@ def main(argv=None) -> int:
     _row(
         "Corollary 5.2",
         lambda: fuzzy_state_feedback(
-            QuarterCar(), T.RANGES_5_5, delay_bound=0.01, mu=0.1, stroke_limit=0.1
+            QuarterCar(), T.RANGES_5_5, delay_max=0.01, mu=0.1, stroke_limit=0.1
         ),
         T.GAMMA_5_29,
     )

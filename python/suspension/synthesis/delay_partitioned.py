@@ -21,6 +21,7 @@ dimensions (2 x 2 on the half car); C2 already carries 1/z_max, so every output 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import cvxpy as cp
 import numpy as np
@@ -28,9 +29,12 @@ import numpy as np
 from ..analysis import delayed_hinf_norms, state_feedback_hinf_norm
 from ..controllers import StateFeedback
 from ..errors import SettingsError
-from ..models import StateSpace, _Vehicle
-from .design import Design
+from ..linear import StateSpace
+from ..uncertainty import polytope
+from ._common import delay_interval, plant_of, positive, solve_settings
+from .design import Design, solved_design
 from .lmi import (
+    RHO,
     Scaling,
     Verification,
     as_matrix,
@@ -42,7 +46,6 @@ from .lmi import (
     with_solver_fallback,
     xi_congruence,
 )
-from .state_feedback import _positive, plant_of
 
 
 def _solver_options(solver: str, vertices) -> dict:
@@ -300,16 +303,16 @@ def _analysis_parts(vertices, K, v, eta_m, eta_M, m, rho, xp, eliminate_x=False)
     return out
 
 
-def _vertices(plant, intervals, stroke_limit, tyre_rows) -> list[StateSpace]:
-    """The vertex plants: a model (with ``intervals``: its polytope), a StateSpace, or a
+def _vertices(plant, mass_ranges, stroke_limit, tyre_rows) -> list[StateSpace]:
+    """The vertex plants: a car (with ``mass_ranges``: its polytope), a StateSpace, or a
     non-empty list of StateSpaces of equal dimensions."""
-    from ..uncertainty import polytope
-
-    if intervals is not None:
-        if not isinstance(plant, _Vehicle):
-            raise SettingsError("intervals: a polytope needs a vehicle model as plant")
-        limit = 0.08 if stroke_limit is None else stroke_limit
-        return polytope(plant, intervals, limit, tyre_rows)
+    if mass_ranges is not None:
+        if isinstance(plant, StateSpace | list | tuple):
+            raise SettingsError(
+                "mass_ranges: a polytope of masses needs a car (QuarterCar, HalfCar, FullCar) "
+                f"as plant, got {type(plant).__name__}"
+            )
+        return polytope(plant, mass_ranges, stroke_limit, tyre_rows)
     if isinstance(plant, list | tuple):
         if not plant:
             raise SettingsError("plant: expected at least one vertex StateSpace, got []")
@@ -322,13 +325,8 @@ def _vertices(plant, intervals, stroke_limit, tyre_rows) -> list[StateSpace]:
     return [plant_of(plant, stroke_limit, tyre_rows)]
 
 
-def _delay_range(eta_min, eta_max, partitions) -> tuple[float, float, int]:
-    eta_m = _positive(eta_min, "eta_min")
-    eta_M = _positive(eta_max, "eta_max")
-    if eta_M < eta_m:
-        raise SettingsError(
-            f"eta_min, eta_max: expected 0 < eta_min <= eta_max (s), got {eta_m} > {eta_M}"
-        )
+def _delay_range(delay_min, delay_max, partitions) -> tuple[float, float, int]:
+    eta_m, eta_M = delay_interval(delay_min, delay_max)
     if isinstance(partitions, bool) or not isinstance(partitions, int | np.integer):
         raise SettingsError(f"partitions: expected a positive integer, got {partitions!r}")
     if partitions < 1:
@@ -390,75 +388,161 @@ def _verify(orig, positive, parts, what, status) -> Verification:
     return verification
 
 
-def _settings(eta_m, eta_M, m, rho, vertices) -> dict:
-    return {
-        "eta_min": eta_m,
-        "eta_max": eta_M,
+@dataclass(frozen=True)
+class _Problem:
+    """The data of Theorems 3.1/3.2: the plant as given and its vertex plants, the delay
+    interval and its partitions, and the record of every setting."""
+
+    plant: object
+    vertices: list
+    eta_m: float
+    eta_M: float
+    m: int
+    rho: float
+    force_scale: float
+    vertex_free_matrices: bool
+    settings: dict
+
+
+def _problem(
+    plant,
+    delay_min,
+    delay_max,
+    partitions,
+    rho,
+    mass_ranges,
+    stroke_limit,
+    tyre_rows,
+    force_scale,
+    vertex_free_matrices,
+    margin,
+) -> _Problem:
+    """The checked data of a Theorem 3.1/3.2 problem."""
+    vertices = _vertices(plant, mass_ranges, stroke_limit, tyre_rows)
+    eta_m, eta_M, m = _delay_range(delay_min, delay_max, partitions)
+    rho = positive(rho, "rho")
+    force_scale = positive(force_scale, "force_scale")
+    settings = {
+        "delay_min": eta_m,
+        "delay_max": eta_M,
         "partitions": m,
-        "rho": rho,
-        "vertices": len(vertices),
+        "mass_ranges": None if mass_ranges is None else dict(mass_ranges),
+        "u_max": None,
+        "vertex_free_matrices": vertex_free_matrices,
+        **solve_settings(plant, stroke_limit, tyre_rows, rho, margin, force_scale=force_scale),
     }
+    return _Problem(
+        plant, vertices, eta_m, eta_M, m, rho, force_scale, vertex_free_matrices, settings
+    )
 
 
 def delay_partitioned_state_feedback(
     plant,
     *,
-    eta_min: float,
-    eta_max: float,
+    delay_min: float,
+    delay_max: float,
     partitions: int = 1,
-    rho: float = 1.0,
-    intervals: dict | None = None,
+    rho: float = RHO,
+    mass_ranges: dict | None = None,
     stroke_limit=None,
-    tyre_rows: str = "physical",
+    tyre_rows: str | None = None,
     force_scale: float = 1e2,
     vertex_free_matrices: bool = False,
     margin: float = 1e-5,
     solver: str = "auto",
 ) -> Design:
-    """Theorem 3.2: the state feedback u = K x(t - d(t)) minimising gamma for every input delay
-    ``eta_min`` <= d(t) <= ``eta_max`` (s, no bound on d'), with |z2_q| <= 1, over the vertices
-    of the plant (a model, its polytope of mass ``intervals``, a StateSpace or a list of vertex
-    StateSpaces), with the constant delay part split into ``partitions`` pieces (m).
-
-    Section 3.2.3: ``delay_partitioned_state_feedback(HalfCar(), eta_min=1e-3, eta_max=5e-3,
-    partitions=1)`` (thesis 7.1277; the thesis used the printed tyre rows, tyre_rows="printed");
-    with intervals={"m_uf": (36, 44), "m_ur": (40.5, 49.5)} the four-vertex polytope (7.9560).
-    ``force_scale`` (N) rescales the force for the solver only. The strictness ``margin`` is
-    1e-5 here: Clarabel ends these problems with 'almost solved' points, which at 1e-6 fail
-    the rebuilt check (retried with a ten times larger margin when the check fails).
-
-    On a polytope the thesis lets the free matrices Y_j, M_j depend on the vertex (with the
-    pair conditions (3.27)); ``vertex_free_matrices=False`` (the default) uses one set for all
-    vertices, for which the pairs follow from (3.26), a restriction that is much cheaper: the
-    four-vertex half car takes over 10 minutes and 3 GB with vertex-dependent matrices (see
-    docs/reproduction.md for what it costs in gamma). X_j is eliminated exactly either way.
-
-    ``solver``: 'clarabel', 'sdpa' (the optional extra ``suspension[sdpa]``) or 'auto' (SDPA
-    when installed, Clarabel if SDPA fails). SDPA's Schur-complement interior point suits these
-    few-variable problems with dense 60-90-row inequalities: 4-8 x faster than Clarabel here
-    (m = 4: 15 s against 71 s; the polytopes 16-18 s against 133-146 s), the same gamma to
-    1e-4, and every point passes the same rebuilt check (docs/performance.md).
-    Raises SynthesisError when no gain exists."""
-    vertices = _vertices(plant, intervals, stroke_limit, tyre_rows)
-    eta_m, eta_M, m = _delay_range(eta_min, eta_max, partitions)
-    rho = _positive(rho, "rho")
-    force_scale = _positive(force_scale, "force_scale")
+    problem = _problem(
+        plant,
+        delay_min,
+        delay_max,
+        partitions,
+        rho,
+        mass_ranges,
+        stroke_limit,
+        tyre_rows,
+        force_scale,
+        vertex_free_matrices,
+        margin,
+    )
     return with_solver_fallback(
         lambda name: with_margin_retry(
-            lambda mg: _theorem_3_2(
-                vertices, eta_m, eta_M, m, rho, force_scale, vertex_free_matrices, mg, name
-            ),
-            margin,
-            attempts=2,
+            lambda mg: _theorem_3_2(problem, mg, name), margin, attempts=2
         ),
         solver,
     )
 
 
-def _theorem_3_2(
-    vertices, eta_m, eta_M, m, rho, force_scale, vertex_free_matrices, margin, solver
-) -> Design:
+_PARAMETERS = """
+    delay_min, delay_max : float
+        The interval 0 < delay_min <= d(t) <= delay_max of the input delay, s (the thesis's
+        eta_m, eta_M); d(t) may vary at any rate.
+    partitions : int
+        m, the number of pieces the constant part delay_min is split into (3.10)-(3.13).
+    rho : float
+        The level of the ellipsoid on which |z2_q| <= 1 is certified.
+    mass_ranges : dict, optional
+        With a car as plant, the mass ranges whose polytope of vertex plants is certified
+        (Section 3.2.3: ``{"m_uf": (36, 44), "m_ur": (40.5, 49.5)}``).
+    stroke_limit, tyre_rows
+        Normalise a car's z2, as in ``HalfCar.state_space`` (default 0.08 m and 'physical').
+    force_scale : float
+        Rescales the force for the solver only, N.
+    vertex_free_matrices : bool
+        On a polytope, let the free matrices Y_j, M_j depend on the vertex (with the pair
+        conditions (3.27)), as the thesis does; False (the default) uses one set for all
+        vertices, a restriction that is much cheaper (docs/reproduction.md says what it
+        costs in gamma). X_j is eliminated exactly either way.
+    margin : float
+        The strictness margin, 1e-5 here: Clarabel ends these problems with 'almost solved'
+        points, which at 1e-6 fail the rebuilt check (retried with a ten times larger margin
+        when the check fails).
+    solver : {'auto', 'clarabel', 'sdpa'}
+        'sdpa' needs the optional extra ``suspension[sdpa]``; 'auto' takes SDPA when installed
+        and Clarabel if SDPA fails in any way (docs/performance.md)."""
+
+
+delay_partitioned_state_feedback.__doc__ = (
+    """Theorem 3.2: the state feedback u = K x(t - d(t)) minimising gamma for every input delay
+    delay_min <= d(t) <= delay_max, with |z2_q| <= 1, over the vertices of the plant.
+
+    Parameters
+    ----------
+    plant : QuarterCar, HalfCar, FullCar, StateSpace or list of StateSpace
+        The plant: a car (with ``mass_ranges``, its polytope), a StateSpace, or the vertex
+        StateSpaces of a polytope."""
+    + _PARAMETERS
+    + """
+
+    Returns
+    -------
+    Design
+        ``K``, ``gamma``, the certificate, ``hinf_norm`` per vertex and ``delayed_hinf_norm``
+        at delay_min and delay_max.
+
+    Raises
+    ------
+    SynthesisError
+        No gain exists, or no solution passes the rebuilt check.
+
+    Examples
+    --------
+    Section 3.2.3 (thesis 7.1277, computed with ``tyre_rows="printed"``)::
+
+        delay_partitioned_state_feedback(HalfCar(), delay_min=1e-3, delay_max=5e-3)
+
+    and its four-vertex polytope (thesis 7.9560)::
+
+        delay_partitioned_state_feedback(
+            HalfCar(), delay_min=1e-3, delay_max=5e-3,
+            mass_ranges={"m_uf": (36, 44), "m_ur": (40.5, 49.5)})
+    """
+)
+
+
+def _theorem_3_2(p: _Problem, margin: float, solver: str) -> Design:
     """The solve of Theorem 3.2 at one strictness margin."""
+    vertices, eta_m, eta_M, m = p.vertices, p.eta_m, p.eta_M, p.m
+    rho, force_scale, vertex_free_matrices = p.rho, p.force_scale, p.vertex_free_matrices
     scaling = Scaling.for_constraints(vertices[0].C2, force_scale)
     scaled = [scaling.plant(p.A, p.B, p.B1, p.C1, p.D1, p.C2) for p in vertices]
     n, nu = vertices[0].B.shape
@@ -492,20 +576,19 @@ def _theorem_3_2(
     certificate = {k: orig[k] for k in (*positive, "Kb")}
     certificate.update({k: full[k] for k in ("X", "Y", "M")})
     certificate["P"] = np.linalg.inv(orig["Pb"])
-    return Design(
-        theorem="Theorem 3.2",
+    return solved_design(
+        "Theorem 3.2",
+        solved,
         K=K,
         gamma=math.sqrt(orig["g"]),
+        plant=p.plant,
+        settings={**p.settings, "solver": solver},
         certificate=certificate,
-        status=solved.status,
-        compile_time=solved.compile_time,
-        solve_time=solved.solve_time,
         verification=verification,
         hinf_norm=[state_feedback_hinf_norm(p, K) for p in vertices],
         delayed_hinf_norm=delayed_hinf_norms(
             vertices, [StateFeedback(K)] * len(vertices), (eta_m, eta_M)
         ),
-        settings={**_settings(eta_m, eta_M, m, rho, vertices), "solver": solver},
     )
 
 
@@ -513,46 +596,75 @@ def analyze_delay_partitioned_state_feedback(
     plant,
     K,
     *,
-    eta_min: float,
-    eta_max: float,
+    delay_min: float,
+    delay_max: float,
     partitions: int = 1,
-    rho: float = 1.0,
-    intervals: dict | None = None,
+    rho: float = RHO,
+    mass_ranges: dict | None = None,
     stroke_limit=None,
-    tyre_rows: str = "physical",
+    tyre_rows: str | None = None,
     force_scale: float = 1e2,
     vertex_free_matrices: bool = False,
     margin: float = 1e-5,
     solver: str = "clarabel",
 ) -> Design:
-    """Theorem 3.1: the smallest gamma that (3.23)-(3.25) certify for a given gain K under every
-    input delay eta_min <= d(t) <= eta_max (s), over the plant's vertices. ``solver`` as in
-    delay_partitioned_state_feedback, but Clarabel by default: on the analysis (fewer
-    variables, no gain) SDPA's defaults proved fragile, a false 'infeasible' on the quarter
-    car at m = 2 and gammas that moved by 0.7 % with its starting point; these problems are
-    small enough for Clarabel. Raises SynthesisError when K cannot be certified."""
-    vertices = _vertices(plant, intervals, stroke_limit, tyre_rows)
-    eta_m, eta_M, m = _delay_range(eta_min, eta_max, partitions)
-    rho = _positive(rho, "rho")
-    force_scale = _positive(force_scale, "force_scale")
-    n, nu = vertices[0].B.shape
+    problem = _problem(
+        plant,
+        delay_min,
+        delay_max,
+        partitions,
+        rho,
+        mass_ranges,
+        stroke_limit,
+        tyre_rows,
+        force_scale,
+        vertex_free_matrices,
+        margin,
+    )
+    n, nu = problem.vertices[0].B.shape
     K = as_matrix(K, "K", (nu, n))
     return with_solver_fallback(
         lambda name: with_margin_retry(
-            lambda mg: _theorem_3_1(
-                vertices, K, eta_m, eta_M, m, rho, force_scale, vertex_free_matrices, mg, name
-            ),
-            margin,
-            attempts=2,
+            lambda mg: _theorem_3_1(problem, K, mg, name), margin, attempts=2
         ),
         solver,
     )
 
 
-def _theorem_3_1(
-    vertices, K, eta_m, eta_M, m, rho, force_scale, vertex_free_matrices, margin, solver
-) -> Design:
+analyze_delay_partitioned_state_feedback.__doc__ = (
+    """Theorem 3.1: the smallest gamma that (3.23)-(3.25) certify for a given gain K under every
+    input delay delay_min <= d(t) <= delay_max, over the plant's vertices.
+
+    Parameters
+    ----------
+    plant : QuarterCar, HalfCar, FullCar, StateSpace or list of StateSpace
+        As in :func:`delay_partitioned_state_feedback`.
+    K : array_like
+        The gain, shape (inputs, states)."""
+    + _PARAMETERS.replace(
+        "solver : {'auto', 'clarabel', 'sdpa'}",
+        "solver : {'clarabel', 'auto', 'sdpa'}\n        Clarabel by default: on the analysis "
+        "SDPA's defaults proved fragile (a false\n        'infeasible' on the quarter car at m = "
+        "2).",
+    )
+    + """
+
+    Returns
+    -------
+    Design
+
+    Raises
+    ------
+    SynthesisError
+        K cannot be certified.
+    """
+)
+
+
+def _theorem_3_1(p: _Problem, K, margin: float, solver: str) -> Design:
     """The solve of Theorem 3.1 at one strictness margin."""
+    vertices, eta_m, eta_M, m = p.vertices, p.eta_m, p.eta_M, p.m
+    rho, force_scale, vertex_free_matrices = p.rho, p.force_scale, p.vertex_free_matrices
     n = vertices[0].B.shape[0]
     nw = vertices[0].B1.shape[1]
     scaling = Scaling.for_constraints(vertices[0].C2, force_scale)
@@ -583,15 +695,14 @@ def _theorem_3_1(
     verification = _verify(orig, positive, parts, what, solved.status)
     certificate = {k: orig[k] for k in positive}
     certificate.update(full)
-    return Design(
-        theorem="Theorem 3.1",
+    return solved_design(
+        "Theorem 3.1",
+        solved,
         K=K,
         gamma=math.sqrt(orig["g"]),
+        plant=p.plant,
+        settings={**p.settings, "solver": solver},
         certificate=certificate,
-        status=solved.status,
-        compile_time=solved.compile_time,
-        solve_time=solved.solve_time,
         verification=verification,
         hinf_norm=[state_feedback_hinf_norm(p, K) for p in vertices],
-        settings={**_settings(eta_m, eta_M, m, rho, vertices), "solver": solver},
     )

@@ -27,9 +27,11 @@ import numpy as np
 
 from ..analysis import state_feedback_hinf_norm
 from ..errors import SettingsError
-from .design import Design
+from ._common import plant_of, positive, solve_settings
+from .design import Design, solved_design
 from .lmi import (
     MARGIN,
+    RHO,
     Scaling,
     Verification,
     as_matrix,
@@ -38,7 +40,6 @@ from .lmi import (
     solve,
     strictly_negative,
 )
-from .state_feedback import _positive, plant_of
 
 
 def _generator(generator) -> np.ndarray:
@@ -212,13 +213,14 @@ def _problem(plant_s, structure, u_scaled, rho, margin, fixed_gains_s):
     return built
 
 
-def _solve_modes(ss, generator, modes, u_max, rho, fixed_gains, margin, what):
-    """Shared by synthesis (fixed_gains None) and analysis (gains given)."""
+def _solve_modes(ss, generator, modes, u_max, rho, fixed_gains, margin, what, theorem, normalised):
+    """Shared by synthesis (fixed_gains None) and analysis (gains given); ``normalised`` is
+    (plant, stroke_limit, tyre_rows): the plant as given and how its z2 was normalised."""
     gen = _generator(generator)
     s = gen.shape[0]
     modes = _modes(modes, s)
-    rho = _positive(rho, "rho")
-    u = None if u_max is None else _positive(u_max, "u_max")
+    rho = positive(rho, "rho")
+    u = None if u_max is None else positive(u_max, "u_max")
     mid = [0.5 * (lo + hi) for lo, hi in modes]
     half = [0.5 * (hi - lo) for lo, hi in modes]
     structure = _structure(gen, half)
@@ -252,12 +254,12 @@ def _solve_modes(ss, generator, modes, u_max, rho, fixed_gains, margin, what):
     e1v = [e.value * scaling.force**2 if half[i] != 0 else 0.0 for i, e in enumerate(e1)]
     e2v = [e.value if half[i] != 0 else 0.0 for i, e in enumerate(e2)]
     kb = [k @ p for k, p in zip(gains, pb)]
-    plant = (ss.A, ss.B, ss.B1, ss.C1, ss.D1, ss.C2)
+    matrices = (ss.A, ss.B, ss.B1, ss.C1, ss.D1, ss.C2)
     verification = Verification()
     for i in range(s):
         verification.add(f"Pb_{i + 1} > 0", pb[i], sense="pos")
         for name, M in _mode_lmis(
-            plant,
+            matrices,
             i,
             pb,
             kb,
@@ -275,17 +277,21 @@ def _solve_modes(ss, generator, modes, u_max, rho, fixed_gains, margin, what):
             verification.add(name, M)
     check_verified(verification, what, solved.status)
     norms = [state_feedback_hinf_norm(ss, mid[i] * gains[i]) for i in range(s)]
-    return Design(
-        theorem="",
+    return solved_design(
+        theorem,
+        solved,
         K=gains,
         gamma=math.sqrt(g.value),
+        plant=normalised[0],
+        settings={
+            "generator": gen,
+            "modes": modes,
+            "u_max": u,
+            **solve_settings(*normalised, rho, margin),
+        },
         certificate={"P": [np.linalg.inv(p) for p in pb], "Pbar": pb, "eps1": e1v, "eps2": e2v},
-        status=solved.status,
-        compile_time=solved.compile_time,
-        solve_time=solved.solve_time,
         verification=verification,
         hinf_norm=norms,
-        settings={"u_max": u, "rho": rho, "modes": modes, "generator": gen.tolist()},
     )
 
 
@@ -295,24 +301,61 @@ def fault_tolerant_state_feedback(
     generator,
     modes,
     u_max: float,
-    rho: float = 1.0,
+    rho: float = RHO,
     stroke_limit=None,
-    tyre_rows: str = "physical",
+    tyre_rows: str | None = None,
     margin: float = MARGIN,
 ) -> Design:
-    """Theorem 4.2: mode-dependent gains u = K_{r_t} x minimising gamma for the Markov fault
-    modes ``modes`` = [(lo, hi), ...] with generator ``generator``, with |z2_q| <= 1 and
-    |m_a u| <= u_max. ``hinf_norm`` lists, per mode, the delay-free H-infinity norm of the
-    loop frozen in that mode with m_a at its midpoint (not bounded by gamma, which is the
-    jump system's: the outage mode frozen is the passive car). Section 4.4: generator Xi,
-    modes (0.1, 0.9), (0.2, 0.8), (0.3, 0.7), u_max = 1500 N, z_max = 0.08 m (thesis gamma
-    20.0930)."""
+    """Theorem 4.2: mode-dependent gains u = K_{r_t} x minimising gamma for Markov-switching
+    actuator faults, with |z2_q| <= 1 and |m_a u| <= u_max.
+
+    Parameters
+    ----------
+    plant : QuarterCar, HalfCar, FullCar or StateSpace
+        The plant; a car's z2 is normalised by ``stroke_limit`` and ``tyre_rows``.
+    generator : array_like
+        The transition-rate matrix Xi of the fault modes (off-diagonal rates >= 0, rows
+        summing to zero).
+    modes : sequence of (float, float)
+        One actuator-effectiveness interval (lo, hi) per mode, 0 <= lo <= hi <= 1.
+    u_max : float
+        The actuator force limit, N.
+    rho : float
+        The level of the ellipsoid on which the limits are certified.
+    stroke_limit, tyre_rows
+        Normalise a car's z2, as in ``QuarterCar.state_space``.
+    margin : float
+        The strictness margin of every LMI in scaled units.
+
+    Returns
+    -------
+    Design
+        ``K`` one gain per mode; ``hinf_norm`` per mode the delay-free H-infinity norm of the
+        loop frozen in that mode with m_a at its midpoint (not bounded by gamma, which is the
+        jump system's: the outage mode frozen is the passive car).
+
+    Examples
+    --------
+    Section 4.4 (thesis gamma 20.0930)::
+
+        fault_tolerant_state_feedback(QuarterCar(), generator=thesis.GENERATOR_4_4,
+                                      modes=thesis.MODES_4_35, u_max=1500, stroke_limit=0.08)
+    """
     ss = plant_of(plant, stroke_limit, tyre_rows)
     if u_max is None:
         raise SettingsError("u_max: expected the actuator force limit, N")
-    d = _solve_modes(ss, generator, modes, u_max, rho, None, margin, "Theorem 4.2 fault-tolerant")
-    d.theorem = "Theorem 4.2"
-    return d
+    return _solve_modes(
+        ss,
+        generator,
+        modes,
+        u_max,
+        rho,
+        None,
+        margin,
+        "Theorem 4.2 fault-tolerant",
+        "Theorem 4.2",
+        (plant, stroke_limit, tyre_rows),
+    )
 
 
 def analyze_fault_tolerant_state_feedback(
@@ -322,18 +365,41 @@ def analyze_fault_tolerant_state_feedback(
     generator,
     modes,
     u_max: float | None = None,
-    rho: float = 1.0,
+    rho: float = RHO,
     stroke_limit=None,
-    tyre_rows: str = "physical",
+    tyre_rows: str | None = None,
     margin: float = MARGIN,
 ) -> Design:
-    """Theorem 4.1: the smallest gamma certified for given mode gains K_i (the congruent
-    form (4.27)-(4.29) with Kb_i = K_i Pb_i, linear in Pb_i for fixed gains)."""
+    """Theorem 4.1: the smallest gamma certified for given mode gains K_i (the congruent form
+    (4.27)-(4.29) with Kb_i = K_i Pb_i, linear in Pb_i for fixed gains).
+
+    Parameters
+    ----------
+    plant, generator, modes, rho, stroke_limit, tyre_rows, margin
+        As in :func:`fault_tolerant_state_feedback`.
+    gains : sequence of array_like
+        One gain per mode, each of shape (inputs, states).
+    u_max : float, optional
+        The force limit, N: the force LMI only when given.
+
+    Returns
+    -------
+    Design
+    """
     ss = plant_of(plant, stroke_limit, tyre_rows)
     n, m = ss.B.shape
     if not isinstance(gains, list | tuple):
         raise SettingsError("gains: expected one gain matrix per mode")
     gains = [as_matrix(k, f"gains[{i}]", (m, n)) for i, k in enumerate(gains)]
-    d = _solve_modes(ss, generator, modes, u_max, rho, gains, margin, "Theorem 4.1 analysis")
-    d.theorem = "Theorem 4.1"
-    return d
+    return _solve_modes(
+        ss,
+        generator,
+        modes,
+        u_max,
+        rho,
+        gains,
+        margin,
+        "Theorem 4.1 analysis",
+        "Theorem 4.1",
+        (plant, stroke_limit, tyre_rows),
+    )

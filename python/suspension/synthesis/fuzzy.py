@@ -27,10 +27,11 @@ import numpy as np
 from ..analysis import delayed_hinf_norms, state_feedback_hinf_norm
 from ..controllers import StateFeedback
 from ..errors import SettingsError
-from ..models import _Vehicle
-from .design import Design
+from ._common import delay_rate, positive, rule_plants, solve_settings
+from .design import Design, solved_design
 from .lmi import (
     MARGIN,
+    RHO,
     Verification,
     check_verified,
     output_constraint,
@@ -38,7 +39,6 @@ from .lmi import (
     strictly_negative,
     xi_congruence,
 )
-from .state_feedback import _positive, rule_plants
 
 
 def _blocks(vertices, v, d_bar, mu, rho, xp, fault=None):
@@ -104,18 +104,6 @@ def _blocks(vertices, v, d_bar, mu, rho, xp, fault=None):
     return out
 
 
-def _delay(delay_bound, mu) -> tuple[float, float]:
-    """(d_bar, mu): a positive delay bound (s) and a derivative bound below 1."""
-    d_bar = _positive(delay_bound, "delay_bound")
-    try:
-        mu = float(mu)
-    except (TypeError, ValueError) as e:
-        raise SettingsError(f"mu: expected a number below 1, got {mu!r}") from e
-    if not (math.isfinite(mu) and mu < 1):
-        raise SettingsError(f"mu: expected a number below 1, got {mu!r}")
-    return d_bar, mu
-
-
 def _fault(fault, fault_ratio) -> tuple[float, float | None]:
     """(M_a0, J_a) of an actuator effectiveness interval m_a in [lo, hi]: M_a0 = (lo + hi)/2,
     J_a = (hi - lo)/(hi + lo) (or ``fault_ratio``); J_a None without a fault or when zero."""
@@ -128,7 +116,7 @@ def _fault(fault, fault_ratio) -> tuple[float, float | None]:
     if not (0 < lo <= hi <= 1):
         raise SettingsError(f"fault: expected 0 < lo <= hi <= 1, got ({lo}, {hi})")
     m_a0 = 0.5 * (lo + hi)
-    j_a = (hi - lo) / (hi + lo) if fault_ratio is None else _positive(fault_ratio, "fault_ratio")
+    j_a = (hi - lo) / (hi + lo) if fault_ratio is None else positive(fault_ratio, "fault_ratio")
     if not j_a < 1:
         raise SettingsError(f"fault_ratio: expected J_a < 1, got {j_a}")
     if j_a == 0:
@@ -136,37 +124,54 @@ def _fault(fault, fault_ratio) -> tuple[float, float | None]:
     return m_a0, j_a
 
 
+_PARAMETERS = """
+    model : QuarterCar, HalfCar or FullCar
+        The nominal car (its z2 normalised by ``stroke_limit`` and ``tyre_rows``).
+    mass_ranges : dict
+        Each premise mass and its (min, max), kg: the T-S sector model's vertices.
+    delay_max : float
+        The bound 0 <= d(t) <= delay_max of the actuator delay, s (the thesis's d-bar).
+    mu : float
+        The bound d'(t) <= mu, in [0, 1).
+    rho : float
+        The level of the ellipsoid on which the limits are certified.
+    stroke_limit, tyre_rows
+        Normalise the car's z2, as in ``QuarterCar.state_space`` (default 0.08 m and
+        'physical'; Section 5.5 uses 0.1 m).
+    rules : sequence of sequence of int, optional
+        The rule table, as in :class:`~suspension.FuzzyStateFeedback` (Table 5.1 for two
+        premises by default).
+    fault : (float, float), optional
+        An actuator effectiveness interval m_a in [lo, hi]: the reliable design (Theorem 5.2)
+        or analysis (Theorem 5.1).
+    fault_ratio : float, optional
+        J_a, by default (hi - lo)/(hi + lo) as the thesis defines it.
+    force_scale : float
+        Rescales the force for the solver only, N.
+    margin : float
+        The strictness margin of every LMI in scaled units."""
+
+
 def fuzzy_state_feedback(
-    model: _Vehicle,
-    ranges: dict,
+    model,
+    mass_ranges: dict,
     *,
-    delay_bound: float,
+    delay_max: float,
     mu: float,
-    rho: float = 1.0,
-    stroke_limit=0.1,
-    tyre_rows: str = "physical",
+    rho: float = RHO,
+    stroke_limit=None,
+    tyre_rows: str | None = None,
     rules=None,
     fault=None,
     fault_ratio: float | None = None,
     force_scale: float = 1e4,
     margin: float = MARGIN,
 ) -> Design:
-    """Corollary 5.2: PDC gains K_j minimising gamma under an actuator delay 0 <= d(t) <=
-    ``delay_bound`` (s) with d'(t) <= ``mu``, with |z2_q| <= 1, over the T-S vertices of
-    ``ranges`` (Table 5.1 for two premises). Section 5.5: the quarter car with m_s in
-    [873, 1073], m_u in [104, 124] kg, d_bar = 10 ms, mu = 0.1, z_max = 0.1 m (thesis gamma
-    5.3011).
-
-    With ``fault=(lo, hi)``, Theorem 5.2: reliable gains for an actuator delivering m_a u with
-    m_a in [lo, hi] (M_a0 = (lo + hi)/2, J_a = (hi - lo)/(hi + lo) by the thesis's definition,
-    or ``fault_ratio``); K_j = M_a0^-1 Y_j Pb^-1. Section 5.5 states [0.1, 0.5] and J_a = 0.2,
-    which contradicts the definition (0.667); the printed gamma 28.6991 is what J_a = 0.8
-    gives (docs/reproduction.md)."""
     plants, scaling, scaled = rule_plants(
-        model, ranges, rules, stroke_limit, tyre_rows, force_scale
+        model, mass_ranges, rules, stroke_limit, tyre_rows, force_scale
     )
-    d_bar, mu = _delay(delay_bound, mu)
-    rho = _positive(rho, "rho")
+    d_bar, mu = delay_rate(delay_max, mu)
+    rho = positive(rho, "rho")
     m_a0, j_a = _fault(fault, fault_ratio)
     n, m = plants[0].B.shape
     nw = plants[0].B1.shape[1]
@@ -212,29 +217,91 @@ def fuzzy_state_feedback(
     for name, M in _blocks(originals, orig, d_bar, mu, rho, np, j_a).items():
         verification.add(name, M)
     check_verified(verification, what, solved.status)
-    return Design(
-        theorem="Corollary 5.2" if fault is None else "Theorem 5.2",
+    return solved_design(
+        "Corollary 5.2" if fault is None else "Theorem 5.2",
+        solved,
         K=gains,
         gamma=math.sqrt(orig["g"]),
-        certificate={"P": np.linalg.inv(orig["Pb"]), **orig},
-        status=solved.status,
-        compile_time=solved.compile_time,
-        solve_time=solved.solve_time,
+        plant=model,
+        settings=_settings(
+            model,
+            mass_ranges,
+            d_bar,
+            mu,
+            rho,
+            stroke_limit,
+            tyre_rows,
+            rules,
+            fault,
+            j_a,
+            force_scale,
+            margin,
+        ),
+        certificate={"P": np.linalg.inv(orig["Pb"]), "M_a0": m_a0, **orig},
         verification=verification,
         hinf_norm=[state_feedback_hinf_norm(p, m_a0 * k) for p, k in zip(plants, gains)],
         delayed_hinf_norm=delayed_hinf_norms(
             plants, [StateFeedback(m_a0 * k) for k in gains], (d_bar,)
         ),
-        settings={
-            "rho": rho,
-            "ranges": dict(ranges),
-            "delay_bound": d_bar,
-            "mu": mu,
-            "fault": fault,
-            "fault_ratio": j_a,
-            "M_a0": m_a0,
-        },
     )
+
+
+fuzzy_state_feedback.__doc__ = (
+    """Corollary 5.2: PDC gains K_j minimising gamma under an actuator delay 0 <= d(t) <=
+    delay_max with d'(t) <= mu, with |z2_q| <= 1, over the T-S vertices of the mass ranges;
+    with ``fault``, Theorem 5.2's reliable gains for an actuator delivering m_a u, m_a in
+    [lo, hi] (M_a0 = (lo + hi)/2, K_j = M_a0^-1 Y_j Pb^-1).
+
+    Parameters
+    ----------"""
+    + _PARAMETERS
+    + """
+
+    Returns
+    -------
+    Design
+        ``K`` one gain per rule.
+
+    Raises
+    ------
+    SynthesisError
+        No gains meet the conditions.
+
+    Notes
+    -----
+    Section 5.5: the quarter car with m_s in [873, 1073], m_u in [104, 124] kg,
+    delay_max = 10 ms, mu = 0.1, z_max = 0.1 m (thesis gamma 5.3011). It states the fault
+    [0.1, 0.5] and J_a = 0.2, which contradicts the definition (0.667); the printed gamma
+    28.6991 is what J_a = 0.8 gives (docs/reproduction.md).
+    """
+)
+
+
+def _settings(
+    model,
+    mass_ranges,
+    d_bar,
+    mu,
+    rho,
+    stroke_limit,
+    tyre_rows,
+    rules,
+    fault,
+    j_a,
+    force_scale,
+    margin,
+) -> dict:
+    """The design's record of its settings."""
+    return {
+        "mass_ranges": dict(mass_ranges),
+        "rules": None if rules is None else [list(r) for r in rules],
+        "delay_max": d_bar,
+        "mu": mu,
+        "fault": None if fault is None else tuple(float(v) for v in fault),
+        "fault_ratio": j_a,
+        "u_max": None,
+        **solve_settings(model, stroke_limit, tyre_rows, rho, margin, force_scale=force_scale),
+    }
 
 
 def _analysis_blocks(vertices, gains, v, d_bar, mu, rho, xp, fault=None):
@@ -306,32 +373,28 @@ def _analysis_blocks(vertices, gains, v, d_bar, mu, rho, xp, fault=None):
 
 
 def analyze_fuzzy_state_feedback(
-    model: _Vehicle,
+    model,
     gains,
-    ranges: dict,
+    mass_ranges: dict,
     *,
-    delay_bound: float,
+    delay_max: float,
     mu: float,
-    rho: float = 1.0,
-    stroke_limit=0.1,
-    tyre_rows: str = "physical",
+    rho: float = RHO,
+    stroke_limit=None,
+    tyre_rows: str | None = None,
     rules=None,
     fault=None,
     fault_ratio: float | None = None,
     force_scale: float = 1e4,
     margin: float = MARGIN,
 ) -> Design:
-    """Corollary 5.1: the smallest gamma that (5.23)-(5.25) certify for given rule gains K_j
-    under the delay 0 <= d(t) <= ``delay_bound`` (s), d'(t) <= ``mu``. With ``fault=(lo,
-    hi)`` (and optionally ``fault_ratio``, as in :func:`fuzzy_state_feedback`), Theorem 5.1's
-    (5.8)-(5.10) for the reliable gains K_aj under an effectiveness m_a in [lo, hi]."""
     from .lmi import as_matrix
 
     plants, scaling, scaled = rule_plants(
-        model, ranges, rules, stroke_limit, tyre_rows, force_scale
+        model, mass_ranges, rules, stroke_limit, tyre_rows, force_scale
     )
-    d_bar, mu = _delay(delay_bound, mu)
-    rho = _positive(rho, "rho")
+    d_bar, mu = delay_rate(delay_max, mu)
+    rho = positive(rho, "rho")
     n, m = plants[0].B.shape
     nw = plants[0].B1.shape[1]
     if not isinstance(gains, list | tuple) or len(gains) != len(plants):
@@ -374,23 +437,46 @@ def analyze_fuzzy_state_feedback(
     for name, M in _analysis_blocks(originals, applied, orig, d_bar, mu, rho, np, j_a).items():
         verification.add(name, M)
     check_verified(verification, what, solved.status)
-    return Design(
-        theorem="Corollary 5.1" if fault is None else "Theorem 5.1",
+    return solved_design(
+        "Corollary 5.1" if fault is None else "Theorem 5.1",
+        solved,
         K=gains,
         gamma=math.sqrt(orig["g"]),
-        certificate=orig,
-        status=solved.status,
-        compile_time=solved.compile_time,
-        solve_time=solved.solve_time,
+        plant=model,
+        settings=_settings(
+            model,
+            mass_ranges,
+            d_bar,
+            mu,
+            rho,
+            stroke_limit,
+            tyre_rows,
+            rules,
+            fault,
+            j_a,
+            force_scale,
+            margin,
+        ),
+        certificate={"M_a0": m_a0, **orig},
         verification=verification,
         hinf_norm=[state_feedback_hinf_norm(p, k) for p, k in zip(plants, applied)],
-        settings={
-            "rho": rho,
-            "ranges": dict(ranges),
-            "delay_bound": d_bar,
-            "mu": mu,
-            "fault": fault,
-            "fault_ratio": j_a,
-            "M_a0": m_a0,
-        },
     )
+
+
+analyze_fuzzy_state_feedback.__doc__ = (
+    """Corollary 5.1: the smallest gamma that (5.23)-(5.25) certify for given rule gains K_j
+    under the delay 0 <= d(t) <= delay_max, d'(t) <= mu; with ``fault``, Theorem 5.1's
+    (5.8)-(5.10) for reliable gains under an effectiveness m_a in [lo, hi].
+
+    Parameters
+    ----------
+    gains : sequence of array_like
+        One gain per rule, each of shape (inputs, states)."""
+    + _PARAMETERS
+    + """
+
+    Returns
+    -------
+    Design
+    """
+)

@@ -28,23 +28,51 @@ from ..errors import SynthesisError
 MARGIN = 1e-6
 """Strictness margin of every LMI in scaled units: M <= -MARGIN I."""
 
+RHO = 1.0
+"""The level rho of the ellipsoid x^T P x < rho on which the constraints are certified, where
+none is given: the thesis's case studies take rho = 1."""
+
 ACCEPTED = ("optimal", "optimal_inaccurate")
 
 
 def sym(m):
-    """M + M^T (the thesis's sym(.)), for numpy arrays and cvxpy expressions."""
+    """M + M^T, the thesis's sym(.).
+
+    Parameters
+    ----------
+    m : numpy.ndarray or cvxpy expression
+        A square matrix.
+    """
     return m + m.T
 
 
 def symmetric(m):
     """The symmetric part (M + M^T)/2 of a block expression: cvxpy's PSD constraints need an
-    expression it can see is symmetric."""
+    expression it can see is symmetric.
+
+    Parameters
+    ----------
+    m : numpy.ndarray or cvxpy expression
+        A square matrix.
+    """
     return 0.5 * (m + m.T)
 
 
 def output_constraint(bmat, Pb, cq, rho: float):
     """[-Pb, sqrt(rho) Pb c_q^T; *, -1] < 0: |z2_q| <= 1 on the ellipsoid x^T Pb^-1 x < rho
-    ((4.32), (4.29), (5.18)/(5.28), (6.10)); ``bmat`` is np.block or cp.bmat."""
+    ((4.32), (4.29), (5.18)/(5.28), (6.10)).
+
+    Parameters
+    ----------
+    bmat : callable
+        ``np.block`` or ``cp.bmat``.
+    Pb : numpy.ndarray or cvxpy expression
+        P^-1, n x n.
+    cq : numpy.ndarray
+        Row q of C2, 1 x n.
+    rho : float
+        The ellipsoid's level.
+    """
     return bmat(
         [
             [-Pb, math.sqrt(rho) * Pb @ cq.T],
@@ -54,13 +82,29 @@ def output_constraint(bmat, Pb, cq, rho: float):
 
 
 def strictly_negative(blocks, margin: float) -> list:
-    """cvxpy constraints M <= -margin I for every block expression M."""
+    """cvxpy constraints M <= -margin I for every block expression M.
+
+    Parameters
+    ----------
+    blocks : iterable of cvxpy expressions
+        Square block matrices.
+    margin : float
+        The strictness margin.
+    """
     return [symmetric(M) << -margin * np.eye(M.shape[0]) for M in blocks]
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Scaling:
-    """x = T x_s (T diagonal), u = u_scale u_s."""
+    """The solver's units: x = T x_s (T diagonal), u = u_scale u_s.
+
+    Parameters
+    ----------
+    states : numpy.ndarray
+        The diagonal of T.
+    force : float
+        u_scale, N.
+    """
 
     states: np.ndarray
     force: float
@@ -79,22 +123,53 @@ class Scaling:
         return np.diag(self.states)
 
     def plant(self, A, B, B1, C1, D1, C2):
-        """The scaled plant (A_s, B_s, B1_s, C1_s, D1_s, C2_s)."""
+        """The scaled plant (A_s, B_s, B1_s, C1_s, D1_s, C2_s).
+
+        Parameters
+        ----------
+        A, B, B1, C1, D1, C2 : numpy.ndarray
+            The plant in original units.
+        """
         t, ti = self.T, np.diag(1.0 / self.states)
         return (ti @ A @ t, ti @ B * self.force, ti @ B1, C1 @ t, D1 * self.force, C2 @ t)
 
     def gain_back(self, K_s: np.ndarray) -> np.ndarray:
-        """u = u_scale K_s x_s = (u_scale K_s T^-1) x."""
+        """The gain in original units: u = u_scale K_s x_s = (u_scale K_s T^-1) x.
+
+        Parameters
+        ----------
+        K_s : numpy.ndarray
+            The gain in scaled units.
+        """
         return self.force * K_s @ np.diag(1.0 / self.states)
 
     def gain_in(self, K: np.ndarray) -> np.ndarray:
+        """The gain in scaled units, K T / u_scale.
+
+        Parameters
+        ----------
+        K : numpy.ndarray
+            The gain in original units.
+        """
         return K @ self.T / self.force
 
 
 def xi_congruence(E: np.ndarray, blocks: int, nw: int, w_scale: float = 1.0) -> np.ndarray:
-    """diag(E, ..., E, w_scale I_nw) with ``blocks`` copies of E: the congruence carrying a
-    free-weighting matrix over xi = [x-blocks..., w] between the solver's and the original
-    coordinates (the rows of M, N, X, Y of the delay theorems)."""
+    """diag(E, ..., E, w_scale I_nw): the congruence carrying a free-weighting matrix over
+    xi = [x-blocks..., w] between the solver's and the original coordinates (the rows of M,
+    N, X, Y of the delay theorems).
+
+    Parameters
+    ----------
+    E : numpy.ndarray
+        The state congruence.
+    blocks : int
+        The copies of E.
+    nw : int
+        The disturbances.
+    w_scale : float
+        The scale of the w block.
+    """
     k = E.shape[0] * blocks
     return np.block(
         [
@@ -106,12 +181,28 @@ def xi_congruence(E: np.ndarray, blocks: int, nw: int, w_scale: float = 1.0) -> 
 
 @dataclass
 class Verification:
-    """Largest eigenvalue of each rebuilt inequality, normalised by its diagonal."""
+    """The largest eigenvalue of each rebuilt inequality, normalised by its diagonal.
+
+    Attributes
+    ----------
+    margins : dict
+        {inequality name: its largest normalised eigenvalue} (negative where it holds).
+    """
 
     margins: dict[str, float] = field(default_factory=dict)
 
     def add(self, name: str, matrix: np.ndarray, sense: str = "neg") -> None:
-        """Records lambda_max of D M D (sense 'neg': M < 0 wanted) or of -D M D ('pos')."""
+        """Records lambda_max of D M D (D = |diag M|^-1/2), or of -D M D.
+
+        Parameters
+        ----------
+        name : str
+            The inequality, e.g. '(4.30) performance'.
+        matrix : numpy.ndarray
+            Its matrix M, rebuilt in original units.
+        sense : {'neg', 'pos'}
+            'neg' when M < 0 is wanted, 'pos' when M > 0.
+        """
         m = 0.5 * (matrix + matrix.T)
         if sense == "pos":
             m = -m
@@ -131,6 +222,18 @@ class Verification:
 
 @dataclass
 class Solved:
+    """A solved problem.
+
+    Attributes
+    ----------
+    problem : cvxpy.Problem
+        The problem, its variables holding the solution.
+    status : str
+        The solver's status.
+    compile_time, solve_time : float
+        s.
+    """
+
     problem: cp.Problem
     status: str
     compile_time: float
@@ -151,7 +254,13 @@ def sdpa_installed() -> bool:
 
 
 def solver_choice(solver: str) -> str:
-    """The solver ``solver`` names ('auto' resolved), or a SettingsError."""
+    """The solver ``solver`` names, 'auto' resolved, or a SettingsError.
+
+    Parameters
+    ----------
+    solver : {'auto', 'clarabel', 'sdpa'}
+        As in :data:`SOLVERS`.
+    """
     from ..errors import SettingsError
 
     if solver not in SOLVERS:
@@ -168,7 +277,15 @@ def solver_choice(solver: str) -> str:
 def with_solver_fallback(design, solver: str):
     """``design(name)`` with the solver ``solver`` names; when 'auto' chose SDPA and SDPA
     fails in any way (an error, a status, a point that fails the rebuilt check), the design is
-    solved again with Clarabel, so 'auto' is never less reliable than Clarabel alone."""
+    solved again with Clarabel, so 'auto' is never less reliable than Clarabel alone.
+
+    Parameters
+    ----------
+    design : callable
+        ``design(solver_name) -> Design``.
+    solver : {'auto', 'clarabel', 'sdpa'}
+        As in :func:`solver_choice`.
+    """
     chosen = solver_choice(solver)
     try:
         return design(chosen)
@@ -200,9 +317,33 @@ def _native_output_silenced():
             os.close(fd)
 
 
-def solve(problem: cp.Problem, what: str, solver: str = "clarabel", **solver_options) -> Solved:
-    """Solves with Clarabel (or SDPA, ``solver="sdpa"``); raises SynthesisError unless the
-    status is (inaccurately) optimal."""
+ADVICE = "a larger strictness margin (margin=...) or other limits may let it solve"
+"""What a failed solve's message suggests: options every synthesis function takes."""
+
+
+def solve(
+    problem: cp.Problem,
+    what: str,
+    solver: str = "clarabel",
+    advice: str = ADVICE,
+    **solver_options,
+) -> Solved:
+    """Solves with Clarabel (or SDPA); raises SynthesisError unless the status is
+    (inaccurately) optimal.
+
+    Parameters
+    ----------
+    problem : cvxpy.Problem
+        The problem.
+    what : str
+        What is solved, for messages ('Corollary 4.2 state feedback').
+    solver : {'clarabel', 'sdpa'}
+        The solver.
+    advice : str
+        What the message of a failed solve suggests (options the caller takes).
+    **solver_options
+        Passed to the solver through cvxpy.
+    """
     start = time.perf_counter()
     try:
         with warnings.catch_warnings():
@@ -216,7 +357,13 @@ def solve(problem: cp.Problem, what: str, solver: str = "clarabel", **solver_opt
             else:
                 problem.solve(solver=cp.CLARABEL, **solver_options)
     except cp.error.SolverError as e:
-        raise SynthesisError(f"{what}: the solver failed: {e}", status="solver_error") from e
+        # cvxpy's own advice (another solver, verbose=True) names options this library's
+        # functions do not take; say what failed, and what can be changed
+        failure = str(e).split(". ")[0]
+        raise SynthesisError(
+            f"{what}: {failure} (a numerical failure, not a proof of infeasibility); {advice}",
+            status="solver_error",
+        ) from e
     total = time.perf_counter() - start
     stats = problem.solver_stats
     compiling = problem.compilation_time or 0.0
@@ -229,14 +376,25 @@ def solve(problem: cp.Problem, what: str, solver: str = "clarabel", **solver_opt
     status = problem.status
     if status not in ACCEPTED:
         raise SynthesisError(
-            f"{what}: no solution, solver status '{status}' (infeasible constraints: the "
-            "requested limits cannot be met with these conditions)",
+            f"{what}: no solution, solver status '{status}' (the requested limits cannot be "
+            f"met with these conditions; {advice})",
             status=status,
         )
     return Solved(problem, status, max(total - solve_time, 0.0), solve_time)
 
 
 def check_verified(verification: Verification, what: str, status: str) -> None:
+    """Raises SynthesisError (status 'unverified') unless every rebuilt inequality holds.
+
+    Parameters
+    ----------
+    verification : Verification
+        The rebuilt inequalities.
+    what : str
+        What was solved, for the message.
+    status : str
+        The solver's status, for the message.
+    """
     if not verification.ok:
         bad = {k: v for k, v in verification.margins.items() if v >= 0}
         raise SynthesisError(
@@ -247,7 +405,17 @@ def check_verified(verification: Verification, what: str, status: str) -> None:
 
 
 def as_matrix(value, name: str, shape=None) -> np.ndarray:
-    """A finite float64 matrix, optionally of a given shape, or a typed error."""
+    """A finite float64 matrix, optionally of a given shape, or a SettingsError.
+
+    Parameters
+    ----------
+    value : array_like
+        The matrix (a 1-D array is one row).
+    name : str
+        The argument, for messages.
+    shape : tuple of int, optional
+        The shape it must have.
+    """
     from ..errors import SettingsError
 
     try:
@@ -270,7 +438,17 @@ def with_margin_retry(design, margin: float, attempts: int = 3):
     fails or its point fails the rebuilt check (Clarabel ends the delay problems of Chapter 3
     with 'almost solved' points whose accuracy varies with the data): a larger margin asks
     for a more interior point and costs a slightly larger gamma. The margin used is recorded
-    in the design's settings; the last error is raised when every attempt fails."""
+    in the design's settings; the last error is raised when every attempt fails.
+
+    Parameters
+    ----------
+    design : callable
+        ``design(margin) -> Design``.
+    margin : float
+        The first margin.
+    attempts : int
+        How many margins to try.
+    """
     error = None
     for k in range(attempts):
         m = margin * 10**k

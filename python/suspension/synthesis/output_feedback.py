@@ -34,10 +34,11 @@ import scipy.linalg
 from ..analysis import delayed_hinf_norms, hinf_norm, output_feedback_hinf_norm
 from ..controllers import THESIS_MEASUREMENT, OutputFeedback
 from ..errors import SettingsError, SynthesisError
-from .design import Design
-from .fuzzy import _delay
+from ._common import delay_rate, plant_of, positive, solve_settings
+from .design import Design, solved_design
 from .lmi import (
     MARGIN,
+    RHO,
     Scaling,
     Verification,
     as_matrix,
@@ -47,7 +48,12 @@ from .lmi import (
     with_margin_retry,
     xi_congruence,
 )
-from .state_feedback import _positive, plant_of
+
+S_BOUND_ADVICE = (
+    "another bound on S (s_bound=..., None for none: the default suits the thesis's quarter "
+    "car), a larger strictness margin (margin=...) or other limits may let it solve"
+)
+"""What a failed output-feedback synthesis suggests."""
 
 
 def _synthesis_blocks(A, B, B1, C1, D1, C2, C, v, u_max, rho, xp) -> dict:
@@ -127,48 +133,91 @@ def output_feedback(
     plant,
     *,
     u_max: float,
-    delay_bound: float | None = None,
+    delay_max: float | None = None,
     mu: float = 0.0,
     theta_r: float = 1.0,
-    rho: float = 1.0,
+    rho: float = RHO,
     C=None,
     stroke_limit=None,
-    tyre_rows: str = "physical",
+    tyre_rows: str | None = None,
     s_bound: float | None = 1e4,
     margin: float = MARGIN,
 ) -> Design:
     """Corollary 3.2: the full-order dynamic output feedback (3.58) from y = C x minimising
-    gamma with |z2_q| <= 1 and |u| <= u_max (N). Section 3.3.3: the quarter car with
-    ``stroke_limit=0.035``, ``u_max=2000`` (thesis gamma 9.6468).
+    gamma with |z2_q| <= 1 and |u| <= u_max; with ``delay_max``, Theorem 3.4's controller
+    (3.46) with the delayed term A_cd x_c(t - d) for an actuator delay 0 < d(t) <= delay_max.
 
-    With ``delay_bound`` (s), Theorem 3.4: the controller (3.46) with the delayed term
-    A_cd x_c(t - d) for an actuator delay 0 < d(t) <= delay_bound with d'(t) <= ``mu``;
-    ``theta_r`` is the scalar of -P R^-1 P <= theta_R^2 R - 2 theta_R P (Remark 3.7; the case
-    study uses 1). The thesis does not state mu; 0 is the default here (Table 3.1: 5-25 ms).
+    Parameters
+    ----------
+    plant : QuarterCar, HalfCar, FullCar or StateSpace
+        The plant; a car's z2 is normalised by ``stroke_limit`` and ``tyre_rows``.
+    u_max : float
+        The actuator force limit, N.
+    delay_max : float, optional
+        The bound of the actuator delay, s (the thesis's d-bar): Theorem 3.4.
+    mu : float
+        The bound d'(t) <= mu, in [0, 1). The thesis does not state it; 0 here (Table 3.1).
+    theta_r : float
+        The scalar of -P R^-1 P <= theta_R^2 R - 2 theta_R P (Remark 3.7; the case study
+        uses 1).
+    rho : float
+        The level of the ellipsoid on which the limits are certified.
+    C : array_like, optional
+        The measurement y = C x; the thesis's [1 1 1 0] by default.
+    stroke_limit, tyre_rows
+        Normalise a car's z2, as in ``QuarterCar.state_space``.
+    s_bound : float or None
+        The measurement is noise-free, so the infimum is not attained: S <= s_bound I in the
+        solver's scaled units (states by their constraint ranges, force by u_max) makes the
+        problem well posed; None leaves it free, where the solver stops near the unattained
+        infimum.
+    margin : float
+        The strictness margin of every LMI in scaled units.
 
-    The measurement is noise-free, so the infimum is not attained: ``s_bound`` bounds S
-    (S <= s_bound I in the solver's scaled units: states by their constraint ranges, force by
-    u_max; None leaves it free, where the solver stops near the unattained infimum).
-    ``Design.K`` is the OutputFeedback controller; ``certificate`` holds the solved variables
-    in original units. Raises SynthesisError when no controller meets the limits."""
+    Returns
+    -------
+    Design
+        ``K`` the :class:`~suspension.OutputFeedback` controller; ``certificate`` the solved
+        variables in original units.
+
+    Raises
+    ------
+    SynthesisError
+        No controller meets the limits.
+
+    Examples
+    --------
+    Section 3.3.3 (thesis gamma 9.6468, and 12.6120 for a 20 ms delay)::
+
+        output_feedback(QuarterCar(), u_max=2000, stroke_limit=0.035)
+        output_feedback(QuarterCar(), u_max=2000, stroke_limit=0.035, delay_max=0.02)
+    """
     ss = plant_of(plant, stroke_limit, tyre_rows)
     n = ss.B.shape[0]
     C = _measurement(C, n)
-    u_max = _positive(u_max, "u_max")
-    rho = _positive(rho, "rho")
+    u_max = positive(u_max, "u_max")
+    rho = positive(rho, "rho")
     if s_bound is not None:
-        s_bound = _positive(s_bound, "s_bound")
-    if delay_bound is None:
-        return with_margin_retry(lambda m: _corollary_3_2(ss, C, u_max, rho, s_bound, m), margin)
-    d_bar, mu, theta_r = _delay_settings(delay_bound, mu, theta_r)
+        s_bound = positive(s_bound, "s_bound")
+    settings = {
+        "u_max": u_max,
+        "C": C,
+        **solve_settings(plant, stroke_limit, tyre_rows, rho, margin, s_bound=s_bound),
+    }
+    if delay_max is None:
+        return with_margin_retry(
+            lambda m: _corollary_3_2(ss, C, u_max, rho, s_bound, m, plant, settings), margin
+        )
+    d_bar, mu, theta_r = _delay_settings(delay_max, mu, theta_r)
+    settings.update(delay_max=d_bar, mu=mu, theta_r=theta_r)
     return with_margin_retry(
-        lambda m: _theorem_3_4(ss, C, u_max, d_bar, mu, theta_r, rho, s_bound, m),
+        lambda m: _theorem_3_4(ss, C, u_max, d_bar, mu, theta_r, rho, s_bound, m, plant, settings),
         margin,
         attempts=4,
     )
 
 
-def _corollary_3_2(ss, C, u_max, rho, s_bound, margin) -> Design:
+def _corollary_3_2(ss, C, u_max, rho, s_bound, margin, plant, settings) -> Design:
     n, nu = ss.B.shape
     scaling = Scaling.for_constraints(ss.C2, u_max)
     A, B, B1, C1, D1, C2 = scaling.plant(ss.A, ss.B, ss.B1, ss.C1, ss.D1, ss.C2)
@@ -187,7 +236,7 @@ def _corollary_3_2(ss, C, u_max, rho, s_bound, margin) -> Design:
     if s_bound is not None:
         constraints.append(v["S"] << s_bound * np.eye(n))
     what = "Corollary 3.2 output feedback"
-    solved = solve(cp.Problem(cp.Minimize(v["g"]), constraints), what)
+    solved = solve(cp.Problem(cp.Minimize(v["g"]), constraints), what, advice=S_BOUND_ADVICE)
     # back to original units (x = T x_s, u = u_max u_s): R = T R_s T, S = T^-1 S_s T^-1,
     # script-A = T^-1 sA_s T, script-B = T^-1 sB_s, script-C = u_max sC_s T
     T, Ti = scaling.T, np.diag(1.0 / scaling.states)
@@ -207,17 +256,16 @@ def _corollary_3_2(ss, C, u_max, rho, s_bound, margin) -> Design:
     check_verified(verification, what, solved.status)
     Ac, Bc, Cc = _reconstruct(ss.A, ss.B, C, *(orig[k] for k in ("R", "S", "sA", "sB", "sC")))
     controller = OutputFeedback(Ac, None, Bc, Cc, C=C)
-    return Design(
-        theorem="Corollary 3.2",
+    return solved_design(
+        "Corollary 3.2",
+        solved,
         K=controller,
         gamma=math.sqrt(orig["g"]),
+        plant=plant,
+        settings=dict(settings),
         certificate=orig,
-        status=solved.status,
-        compile_time=solved.compile_time,
-        solve_time=solved.solve_time,
         verification=verification,
         hinf_norm=output_feedback_hinf_norm(ss, controller),
-        settings={"u_max": u_max, "rho": rho, "s_bound": s_bound},
     )
 
 
@@ -249,23 +297,48 @@ def analyze_output_feedback(
     controller: OutputFeedback,
     *,
     u_max: float | None = None,
-    delay_bound: float | None = None,
+    delay_max: float | None = None,
     mu: float = 0.0,
-    rho: float = 1.0,
+    rho: float = RHO,
     stroke_limit=None,
-    tyre_rows: str = "physical",
+    tyre_rows: str | None = None,
     margin: float = 1e-5,
 ) -> Design:
     """Corollary 3.1: the smallest gamma that (3.60)-(3.62) certify for a given delay-free
-    dynamic output feedback (the force LMI only when ``u_max`` is given); with
-    ``delay_bound`` (s) and ``mu``, Theorem 3.3's (3.50)-(3.53) for the controller (3.46)
-    under an actuator delay 0 < d(t) <= delay_bound, d'(t) <= mu.
+    dynamic output feedback; with ``delay_max``, Theorem 3.3's (3.50)-(3.53) for the
+    controller (3.46) under an actuator delay 0 < d(t) <= delay_max, d'(t) <= mu.
 
-    The solve runs in the coordinates where the delay-free closed loop's Lyapunov solution is
-    the identity, with a margin of 1e-5 there (the designs of Corollary 3.2 have poles from
-    -1 to -1e5 rad/s, on which a smaller margin leaves certificates that fail the rebuilt
-    check by rounding). Raises SynthesisError when the controller cannot be certified (for
-    example an unstable loop)."""
+    Parameters
+    ----------
+    plant : QuarterCar, HalfCar, FullCar or StateSpace
+        As in :func:`output_feedback`.
+    controller : OutputFeedback
+        The controller to certify.
+    u_max : float, optional
+        The force limit, N: the force LMI only when given.
+    delay_max : float, optional
+        The bound of the actuator delay, s: Theorem 3.3.
+    mu : float
+        The bound d'(t) <= mu, in [0, 1).
+    rho : float
+        The level of the ellipsoid on which the limits are certified.
+    stroke_limit, tyre_rows
+        Normalise a car's z2, as in ``QuarterCar.state_space``.
+    margin : float
+        The strictness margin, in the coordinates where the delay-free closed loop's Lyapunov
+        solution is the identity (1e-5: the designs of Corollary 3.2 have poles from -1 to
+        -1e5 rad/s, on which a smaller margin leaves certificates that fail the rebuilt check
+        by rounding).
+
+    Returns
+    -------
+    Design
+
+    Raises
+    ------
+    SynthesisError
+        The controller cannot be certified (for example an unstable loop).
+    """
     ss = plant_of(plant, stroke_limit, tyre_rows)
     if not isinstance(controller, OutputFeedback):
         raise SettingsError(f"controller: expected an OutputFeedback, got {controller!r}")
@@ -275,11 +348,13 @@ def analyze_output_feedback(
         raise SettingsError(
             f"controller: Cc must have {nu} rows and Bc {C.shape[0]} columns for this plant"
         )
-    rho = _positive(rho, "rho")
-    u = None if u_max is None else _positive(u_max, "u_max")
-    delayed = delay_bound is not None
+    rho = positive(rho, "rho")
+    u = None if u_max is None else positive(u_max, "u_max")
+    delayed = delay_max is not None
+    settings = {"u_max": u, **solve_settings(plant, stroke_limit, tyre_rows, rho, margin)}
     if delayed:
-        d_bar, mu, _ = _delay_settings(delay_bound, mu, 1.0)
+        d_bar, mu, _ = _delay_settings(delay_max, mu, 1.0)
+        settings.update(delay_max=d_bar, mu=mu)
     what = "Theorem 3.3 analysis" if delayed else "Corollary 3.1 analysis"
     scaling = Scaling.for_constraints(ss.C2, u or 1.0)
     A, B, B1, C1, D1, C2 = scaling.plant(ss.A, ss.B, ss.B1, ss.C1, ss.D1, ss.C2)
@@ -367,20 +442,16 @@ def analyze_output_feedback(
         for name, M in rebuilt.items():
             verification.add(name, M)
         check_verified(verification, what, solved.status)
-        settings = {"u_max": u, "rho": rho}
-        if delayed:
-            settings.update(delay_bound=d_bar, mu=mu)
-        return Design(
-            theorem="Theorem 3.3" if delayed else "Corollary 3.1",
+        return solved_design(
+            "Theorem 3.3" if delayed else "Corollary 3.1",
+            solved,
             K=controller,
             gamma=math.sqrt(orig["g"]),
+            plant=plant,
+            settings=dict(settings),
             certificate=orig,
-            status=solved.status,
-            compile_time=solved.compile_time,
-            solve_time=solved.solve_time,
             verification=verification,
             hinf_norm=output_feedback_hinf_norm(ss, controller),
-            settings=settings,
         )
 
     return with_margin_retry(attempt, margin)
@@ -508,13 +579,13 @@ def _theorem_3_4_blocks(A, B, B1, C1, D1, C2, C, v, d_bar, mu, theta_r, u_max, r
     return out
 
 
-def _delay_settings(delay_bound, mu, theta_r):
-    """(d_bar, mu, theta_R): a positive delay bound (s), mu below 1, a positive theta_R."""
-    d_bar, mu = _delay(delay_bound, mu)
-    return d_bar, mu, _positive(theta_r, "theta_r")
+def _delay_settings(delay_max, mu, theta_r):
+    """(d_bar, mu, theta_R): a positive delay bound (s), 0 <= mu < 1, a positive theta_R."""
+    d_bar, mu = delay_rate(delay_max, mu)
+    return d_bar, mu, positive(theta_r, "theta_r")
 
 
-def _theorem_3_4(ss, C, u_max, d_bar, mu, theta_r, rho, s_bound, margin) -> Design:
+def _theorem_3_4(ss, C, u_max, d_bar, mu, theta_r, rho, s_bound, margin, plant, settings):
     n, nu = ss.B.shape
     scaling = Scaling.for_constraints(ss.C2, u_max)
     A, B, B1, C1, D1, C2 = scaling.plant(ss.A, ss.B, ss.B1, ss.C1, ss.D1, ss.C2)
@@ -540,7 +611,7 @@ def _theorem_3_4(ss, C, u_max, d_bar, mu, theta_r, rho, s_bound, margin) -> Desi
     if s_bound is not None:
         constraints.append(v["S"] << s_bound * np.eye(n))
     what = "Theorem 3.4 delayed output feedback"
-    solved = solve(cp.Problem(cp.Minimize(v["g"]), constraints), what)
+    solved = solve(cp.Problem(cp.Minimize(v["g"]), constraints), what, advice=S_BOUND_ADVICE)
     # back to original units: the Phi1 coordinates scale as D = diag(T, T^-1) per x-bar block
     T, Ti = scaling.T, np.diag(1.0 / scaling.states)
     D = np.block([[T, np.zeros((n, n))], [np.zeros((n, n)), Ti]])
@@ -566,25 +637,17 @@ def _theorem_3_4(ss, C, u_max, d_bar, mu, theta_r, rho, s_bound, margin) -> Desi
     check_verified(verification, what, solved.status)
     Ac, Acd, Bc, Cc = _reconstruct_delayed(ss.A, ss.B, C, orig)
     controller = OutputFeedback(Ac, Acd, Bc, Cc, C=C)
-    return Design(
-        theorem="Theorem 3.4",
+    return solved_design(
+        "Theorem 3.4",
+        solved,
         K=controller,
         gamma=math.sqrt(orig["g"]),
+        plant=plant,
+        settings=dict(settings),
         certificate=orig,
-        status=solved.status,
-        compile_time=solved.compile_time,
-        solve_time=solved.solve_time,
         verification=verification,
         hinf_norm=output_feedback_hinf_norm(ss, controller),
         delayed_hinf_norm=delayed_hinf_norms([ss], [controller], (d_bar,)),
-        settings={
-            "u_max": u_max,
-            "rho": rho,
-            "delay_bound": d_bar,
-            "mu": mu,
-            "theta_r": theta_r,
-            "s_bound": s_bound,
-        },
     )
 
 

@@ -21,8 +21,9 @@ import cvxpy as cp
 import numpy as np
 
 from ..errors import SettingsError
-from .lmi import MARGIN, Scaling, Verification, as_matrix, strictly_negative
-from .state_feedback import _lmis, _positive, plant_of
+from ._common import plant_of, positive
+from .lmi import MARGIN, RHO, Scaling, Verification, as_matrix, strictly_negative
+from .state_feedback import _lmis
 
 BACKENDS = ("auto", "native", "cvxpy")
 
@@ -50,10 +51,26 @@ def _backend(backend: str) -> str:
 
 @dataclass
 class BoundSamples:
-    """Per sample: ``gamma`` the certified bound (NaN where no certificate exists),
-    ``verified`` whether the rebuilt inequalities hold, ``status`` the solver's word; and the
-    total wall time of the solves and of the verification, and the sum of Clarabel's own
-    solve times (s; on several threads it can exceed the wall time)."""
+    """The bounds certified on sampled plants.
+
+    Attributes
+    ----------
+    gamma : numpy.ndarray
+        Per sample, the certified bound (NaN where no certificate exists).
+    verified : numpy.ndarray
+        Per sample, whether the rebuilt inequalities hold.
+    status : list of str
+        Per sample, the solver's word.
+    backend : str
+        'native' or 'cvxpy'.
+    solve_time, verify_time : float
+        The total wall time of the solves and of the verification, s.
+    solver_time : float
+        The sum of Clarabel's own solve times, s (on several threads it can exceed the wall
+        time).
+    certificates : list
+        Per sample, the solved Pbar and its verification (None where none).
+    """
 
     gamma: np.ndarray
     verified: np.ndarray
@@ -162,21 +179,42 @@ def certified_bound_samples(
     K,
     *,
     u_max: float | None = None,
-    rho: float = 1.0,
+    rho: float = RHO,
     stroke_limit=None,
-    tyre_rows: str = "physical",
+    tyre_rows: str | None = None,
     backend: str = "auto",
     threads: int = 0,
     margin: float = MARGIN,
 ) -> BoundSamples:
-    """Corollary 4.1 for the gain ``K`` on each of ``plants`` (StateSpaces or vehicle models,
-    for example ``uncertainty.sampled_plants(...)``): the distribution of the certified
-    H-infinity bound over sampled masses, with the force LMI (4.31) when ``u_max`` (N) is
-    given. ``backend`` 'native' (Clarabel's Rust crate on ``threads`` threads, 0 = all; an
-    opt-in build feature), 'cvxpy' (one compiled DPP problem reused) or 'auto' (native when
-    built); the values agree to about 1e-8. A sample whose loop K cannot certify gets gamma
-    NaN and the solver's status; every other sample is rebuilt and checked in numpy in
-    original units (``verified``)."""
+    """Corollary 4.1 for the gain ``K`` on each of ``plants``: the distribution of the
+    certified H-infinity bound over sampled masses.
+
+    Parameters
+    ----------
+    plants : sequence of StateSpace or cars
+        The plants, for example ``uncertainty.sampled_plants(...)``.
+    K : array_like
+        The gain, shape (inputs, states).
+    u_max : float, optional
+        The force limit, N: the force LMI (4.31) only when given.
+    rho : float
+        The level of the ellipsoid on which the limits are certified.
+    stroke_limit, tyre_rows
+        Normalise the z2 of plants given as cars, as in ``QuarterCar.state_space``.
+    backend : {'auto', 'native', 'cvxpy'}
+        'native' (Clarabel's Rust crate, an opt-in build feature), 'cvxpy' (one compiled DPP
+        problem reused) or 'auto' (native when built); the values agree to about 1e-8.
+    threads : int
+        The native backend's threads, 0 for all.
+    margin : float
+        The strictness margin of every LMI in scaled units.
+
+    Returns
+    -------
+    BoundSamples
+        A sample whose loop K cannot certify gets gamma NaN and the solver's status; every
+        other sample is rebuilt and checked in numpy in original units (``verified``).
+    """
     backend = _backend(backend)
     if isinstance(plants, (str, bytes)) or not hasattr(plants, "__iter__"):
         raise SettingsError(f"plants: expected a list of plants, got {plants!r}")
@@ -185,9 +223,9 @@ def certified_bound_samples(
         raise SettingsError("plants: expected at least one plant")
     n, nu = plants[0].B.shape
     K = as_matrix(K, "K", (nu, n))
-    rho = _positive(rho, "rho")
-    u = None if u_max is None else _positive(u_max, "u_max")
-    margin = _positive(margin, "margin")
+    rho = positive(rho, "rho")
+    u = None if u_max is None else positive(u_max, "u_max")
+    margin = positive(margin, "margin")
     if not isinstance(threads, int) or threads < 0:
         raise SettingsError(f"threads: expected a non-negative integer, got {threads!r}")
     for i, p in enumerate(plants):

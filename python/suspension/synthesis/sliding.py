@@ -18,18 +18,21 @@ import math
 import cvxpy as cp
 import numpy as np
 
+from .. import thesis
+from ..analysis import state_feedback_hinf_norm
 from ..errors import SettingsError
-from ..models import _Vehicle
-from .design import Design
+from ._common import positive, rule_plants, solve_settings
+from .design import Design, solved_design
 from .lmi import (
     MARGIN,
+    RHO,
     Verification,
+    as_matrix,
     check_verified,
     output_constraint,
     solve,
     strictly_negative,
 )
-from .state_feedback import _positive, rule_plants
 
 
 def _psi(v, Pb, Kb_j, g, xp):
@@ -64,7 +67,17 @@ def _blocks(vertices, Pb, Kb, g, rho, xp):
 
 
 def check_surface(G, vertex_plants, tol=1e-9) -> None:
-    """(6.18): G B_i nonsingular and G B1_i = 0 at every vertex, or a SettingsError."""
+    """(6.18): G B_i nonsingular and G B1_i = 0 at every vertex, or a SettingsError.
+
+    Parameters
+    ----------
+    G : array_like
+        The surface matrix, shape (inputs, states).
+    vertex_plants : sequence of StateSpace
+        The rule vertices.
+    tol : float
+        |G B1_i| <= tol max(1, |G|) counts as zero.
+    """
     for i, ss in enumerate(vertex_plants):
         gb, gb1 = G @ ss.B, G @ ss.B1
         if np.max(np.abs(gb1)) > tol * max(1.0, np.max(np.abs(G))):
@@ -73,61 +86,122 @@ def check_surface(G, vertex_plants, tol=1e-9) -> None:
             raise SettingsError(f"G: G B_{i + 1} is singular; (6.18) needs it nonsingular")
 
 
+_PARAMETERS = """
+    model : QuarterCar, HalfCar or FullCar
+        The nominal car.
+    mass_ranges : dict
+        Each premise mass and its (min, max), kg: the T-S vertices (Table 6.1 for three).
+    G : array_like, optional
+        The surface matrix, checked against (6.18). By default the thesis's (6.18) with its
+        sign reversed: the sign that satisfies the reaching condition on the half car, so
+        that the designed law (``controller()``) reaches the surface (docs/reproduction.md;
+        the LMIs, and so the gains and gamma, do not depend on the sign).
+    rho : float
+        The level of the ellipsoid on which |z2_q| <= 1 is certified.
+    stroke_limit, tyre_rows
+        Normalise the car's z2, as in ``HalfCar.state_space`` (default 0.08 m and 'physical';
+        Section 6.4 uses 0.1 m).
+    rules : sequence of sequence of int, optional
+        The rule table, as in :class:`~suspension.FuzzyStateFeedback`.
+    force_scale : float
+        Rescales the force for the solver only, N.
+    margin : float
+        The strictness margin of every LMI in scaled units."""
+
+
 def sliding_mode_design(
-    model: _Vehicle,
-    ranges: dict,
+    model,
+    mass_ranges: dict,
     *,
     G=None,
-    rho: float = 1.0,
-    stroke_limit=0.1,
-    tyre_rows: str = "physical",
+    rho: float = RHO,
+    stroke_limit=None,
+    tyre_rows: str | None = None,
     rules=None,
     force_scale: float = 1e3,
     margin: float = MARGIN,
 ) -> Design:
-    """Theorem 6.1: the rule gains K_j of the sliding motion minimising gamma with |z2_q| <= 1,
-    over the T-S vertices of ``ranges`` (Table 6.1 for three premises), and the surface ``G``
-    checked against (6.18) (default: the thesis's (6.18)). Section 6.4: the half car with
-    m_s in [621, 759], m_uf in [39.6, 40.4], m_ur in [44.55, 45.45] kg, z_max = 0.1 m (thesis
-    gamma 5.8483, computed with the printed tyre rows: ``tyre_rows="printed"``)."""
     return _theorem_6_1(
-        model, None, ranges, G, rho, stroke_limit, tyre_rows, rules, force_scale, margin
+        model, None, mass_ranges, G, rho, stroke_limit, tyre_rows, rules, force_scale, margin
     )
+
+
+sliding_mode_design.__doc__ = (
+    """Theorem 6.1: the rule gains K_j of the sliding motion (6.6) minimising gamma with
+    |z2_q| <= 1 over the T-S vertices of the mass ranges, and the surface G checked against
+    (6.18).
+
+    Parameters
+    ----------"""
+    + _PARAMETERS
+    + """
+
+    Returns
+    -------
+    Design
+        ``K`` one gain per rule; ``certificate["G"]`` the surface. ``controller()`` is the
+        sliding-mode law (6.17) over them.
+
+    Notes
+    -----
+    Section 6.4: the half car with m_s in [621, 759], m_uf in [39.6, 40.4], m_ur in
+    [44.55, 45.45] kg, z_max = 0.1 m (thesis gamma 5.8483, computed with the printed tyre
+    rows: ``tyre_rows="printed"``).
+    """
+)
 
 
 def analyze_sliding_mode_design(
-    model: _Vehicle,
+    model,
     gains,
-    ranges: dict,
+    mass_ranges: dict,
     *,
     G=None,
-    rho: float = 1.0,
-    stroke_limit=0.1,
-    tyre_rows: str = "physical",
+    rho: float = RHO,
+    stroke_limit=None,
+    tyre_rows: str | None = None,
     rules=None,
     force_scale: float = 1e3,
     margin: float = MARGIN,
 ) -> Design:
-    """Theorem 6.1 as an analysis: the smallest gamma that (6.8)-(6.10) certify for given rule
-    gains K_j of the sliding motion (6.6), linear in P-bar once K-bar_j = K_j P-bar. Section
-    6.4's printed gains: ``analyze_sliding_mode_design(HalfCar(), thesis.K_6_4,
-    thesis.RANGES_6_4, tyre_rows="printed")``."""
     return _theorem_6_1(
-        model, gains, ranges, G, rho, stroke_limit, tyre_rows, rules, force_scale, margin
+        model, gains, mass_ranges, G, rho, stroke_limit, tyre_rows, rules, force_scale, margin
     )
+
+
+analyze_sliding_mode_design.__doc__ = (
+    """Theorem 6.1 as an analysis: the smallest gamma that (6.8)-(6.10) certify for given rule
+    gains K_j of the sliding motion (6.6), linear in P-bar once K-bar_j = K_j P-bar.
+
+    Parameters
+    ----------
+    gains : sequence of array_like
+        One gain per rule, each of shape (inputs, states)."""
+    + _PARAMETERS
+    + """
+
+    Returns
+    -------
+    Design
+
+    Examples
+    --------
+    Section 6.4's printed gains::
+
+        analyze_sliding_mode_design(HalfCar(), thesis.K_6_4, thesis.RANGES_6_4,
+                                    stroke_limit=0.1, tyre_rows="printed")
+    """
+)
 
 
 def _theorem_6_1(
-    model, gains, ranges, G, rho, stroke_limit, tyre_rows, rules, force_scale, margin
+    model, gains, mass_ranges, G, rho, stroke_limit, tyre_rows, rules, force_scale, margin
 ) -> Design:
-    from .. import thesis
-    from .lmi import as_matrix
-
     plants, scaling, scaled = rule_plants(
-        model, ranges, rules, stroke_limit, tyre_rows, force_scale
+        model, mass_ranges, rules, stroke_limit, tyre_rows, force_scale
     )
-    rho = _positive(rho, "rho")
-    G = thesis.SURFACE_6_18 if G is None else np.asarray(G, float)
+    rho = positive(rho, "rho")
+    G = -thesis.SURFACE_6_18 if G is None else as_matrix(G, "G")
     if G.shape != plants[0].B.T.shape:
         raise SettingsError(f"G: expected shape {plants[0].B.T.shape}, got {G.shape}")
     check_surface(G, plants)
@@ -156,17 +230,20 @@ def _theorem_6_1(
     for name, M in _blocks(originals, pb, [k @ pb for k in gains], g.value, rho, np).items():
         verification.add(name, M)
     check_verified(verification, what, solved.status)
-    from ..analysis import state_feedback_hinf_norm
-
-    return Design(
-        theorem="Theorem 6.1",
+    return solved_design(
+        "Theorem 6.1",
+        solved,
         K=gains,
         gamma=math.sqrt(g.value),
+        plant=model,
+        settings={
+            "mass_ranges": dict(mass_ranges),
+            "rules": None if rules is None else [list(r) for r in rules],
+            "G": G,
+            "u_max": None,
+            **solve_settings(model, stroke_limit, tyre_rows, rho, margin, force_scale=force_scale),
+        },
         certificate={"P": np.linalg.inv(pb), "Pbar": pb, "G": G},
-        status=solved.status,
-        compile_time=solved.compile_time,
-        solve_time=solved.solve_time,
         verification=verification,
         hinf_norm=[state_feedback_hinf_norm(p, k) for p, k in zip(plants, gains)],
-        settings={"rho": rho, "ranges": dict(ranges), "tyre_rows": tyre_rows},
     )

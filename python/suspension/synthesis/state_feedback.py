@@ -16,11 +16,11 @@ import cvxpy as cp
 import numpy as np
 
 from ..analysis import state_feedback_hinf_norm
-from ..errors import SettingsError
-from ..models import StateSpace, _Vehicle
-from .design import Design
+from ._common import plant_of, positive, solve_settings
+from .design import Design, solved_design
 from .lmi import (
     MARGIN,
+    RHO,
     Scaling,
     Verification,
     as_matrix,
@@ -29,44 +29,6 @@ from .lmi import (
     solve,
     strictly_negative,
 )
-
-
-def plant_of(plant, stroke_limit=None, tyre_rows="physical") -> StateSpace:
-    """A StateSpace from a model (with its stroke limit) or a StateSpace itself."""
-    if isinstance(plant, StateSpace):
-        return plant
-    if isinstance(plant, _Vehicle):
-        return plant.state_space(
-            0.08 if stroke_limit is None else stroke_limit, tyre_rows=tyre_rows
-        )
-    raise SettingsError(f"plant: expected a vehicle model or a StateSpace, got {plant!r}")
-
-
-def rule_plants(model, ranges, rules, stroke_limit, tyre_rows, force_scale):
-    """The T-S vertex plants of ``ranges`` and their common scaling (the nominal model's
-    constraint ranges, the force by ``force_scale``): (plants, scaling, scaled plants)."""
-    from ..uncertainty import fuzzy_vertices
-
-    if not isinstance(model, _Vehicle):
-        raise SettingsError(f"model: expected a vehicle model, got {model!r}")
-    plants = [
-        v.state_space(stroke_limit, tyre_rows=tyre_rows)
-        for v in fuzzy_vertices(model, ranges, rules)
-    ]
-    nominal = model.state_space(stroke_limit, tyre_rows=tyre_rows)
-    scaling = Scaling.for_constraints(nominal.C2, force_scale)
-    scaled = [scaling.plant(p.A, p.B, p.B1, p.C1, p.D1, p.C2) for p in plants]
-    return plants, scaling, scaled
-
-
-def _positive(value, name) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError) as e:
-        raise SettingsError(f"{name}: expected a positive number, got {value!r}") from e
-    if not (math.isfinite(v) and v > 0):
-        raise SettingsError(f"{name}: expected a positive number, got {value!r}")
-    return v
 
 
 def _lmis(A, B, B1, C1, D1, C2, Pb, Kb, g, u_max, rho, xp):
@@ -97,9 +59,10 @@ def _lmis(A, B, B1, C1, D1, C2, Pb, Kb, g, u_max, rho, xp):
     return blocks
 
 
-def _corollary_4(ss, K, u_max, rho, margin, what, theorem) -> Design:
+def _corollary_4(ss, K, u_max, rho, margin, what, theorem, plant, settings) -> Design:
     """Solves (4.30)-(4.32) in scaled units for the gain (K None) or, for a fixed K, for the
-    certificate only; transforms back, verifies and returns the Design."""
+    certificate only; transforms back, verifies and returns the Design of ``plant`` with its
+    ``settings``."""
     scaling = Scaling.for_constraints(ss.C2, u_max or 1.0)
     A, B, B1, C1, D1, C2 = scaling.plant(ss.A, ss.B, ss.B1, ss.C1, ss.D1, ss.C2)
     n, m = B.shape
@@ -122,42 +85,91 @@ def _corollary_4(ss, K, u_max, rho, margin, what, theorem) -> Design:
     ).items():
         verification.add(name, M)
     check_verified(verification, what, solved.status)
-    return Design(
-        theorem=theorem,
+    return solved_design(
+        theorem,
+        solved,
         K=K,
         gamma=math.sqrt(g.value),
-        certificate={"P": np.linalg.inv(pb), "Pbar": pb},
-        status=solved.status,
-        compile_time=solved.compile_time,
-        solve_time=solved.solve_time,
+        plant=plant,
+        settings=settings,
+        certificate={"P": np.linalg.inv(pb), "Pbar": pb, "scaling": scaling.states},
         verification=verification,
         hinf_norm=state_feedback_hinf_norm(ss, K),
-        settings={"u_max": u_max, "rho": rho, "scaling": scaling.states.tolist()},
     )
+
+
+_PLANT_PARAMETERS = """
+    plant : QuarterCar, HalfCar, FullCar or StateSpace
+        The plant; a car's z2 is normalised by ``stroke_limit`` and ``tyre_rows``.
+    rho : float
+        The level of the invariant ellipsoid x^T P x < rho: disturbances of energy up to
+        (rho - V(0)) / gamma^2 keep the constraints.
+    stroke_limit : float or (float, float), optional
+        A car's stroke limit z_max, m (:data:`suspension.models.STROKE_LIMIT` when omitted).
+    tyre_rows : {'physical', 'printed'}, optional
+        A car's tyre-load rows of C2 (default 'physical').
+    margin : float
+        Strictness margin of every LMI in the solver's scaled units: M <= -margin I."""
 
 
 def state_feedback(
     plant,
     *,
     u_max: float,
-    rho: float = 1.0,
+    rho: float = RHO,
     stroke_limit=None,
-    tyre_rows: str = "physical",
+    tyre_rows: str | None = None,
     margin: float = MARGIN,
 ) -> Design:
-    """Corollary 4.2: the state feedback u = K x minimising gamma with |z2_q| <= 1 and
-    |u| <= u_max (N) for disturbances of energy up to rho / gamma^2.
-
-    ``plant`` is a model (``stroke_limit`` normalises its C2) or a StateSpace. Section 4.4:
-    ``state_feedback(QuarterCar(), u_max=1500, stroke_limit=0.08)`` (thesis gamma 8.1706).
-    Raises SynthesisError when no gain meets the limits.
-    """
     ss = plant_of(plant, stroke_limit, tyre_rows)
-    u_max = _positive(u_max, "u_max")
-    rho = _positive(rho, "rho")
+    u_max = positive(u_max, "u_max")
+    rho = positive(rho, "rho")
+    settings = {"u_max": u_max, **solve_settings(plant, stroke_limit, tyre_rows, rho, margin)}
     return _corollary_4(
-        ss, None, u_max, rho, margin, "Corollary 4.2 state feedback", "Corollary 4.2"
+        ss,
+        None,
+        u_max,
+        rho,
+        margin,
+        "Corollary 4.2 state feedback",
+        "Corollary 4.2",
+        plant,
+        settings,
     )
+
+
+state_feedback.__doc__ = (
+    """Corollary 4.2: the state feedback u = K x minimising gamma with |z2_q| <= 1 and
+    |u| <= u_max for disturbances of energy up to rho / gamma^2.
+
+    Parameters
+    ----------
+    u_max : float
+        The actuator force limit, N."""
+    + _PLANT_PARAMETERS
+    + """
+
+    Returns
+    -------
+    Design
+        ``K`` the gain, ``gamma``, the certificate P, verified in numpy.
+
+    Raises
+    ------
+    SynthesisError
+        No gain meets the limits (the solver's status), or the solution fails the rebuilt
+        check.
+
+    Examples
+    --------
+    Section 4.4 (thesis gamma 8.1706):
+
+    >>> from suspension import QuarterCar, synthesis
+    >>> d = synthesis.state_feedback(QuarterCar(), u_max=1500, stroke_limit=0.08)
+    >>> round(d.gamma, 2), d.verified
+    (8.16, True)
+    """
+)
 
 
 def analyze_state_feedback(
@@ -165,18 +177,43 @@ def analyze_state_feedback(
     K,
     *,
     u_max: float | None = None,
-    rho: float = 1.0,
+    rho: float = RHO,
     stroke_limit=None,
-    tyre_rows: str = "physical",
+    tyre_rows: str | None = None,
     margin: float = MARGIN,
 ) -> Design:
-    """Corollary 4.1: the smallest gamma that (4.24)-(4.26) certify for a given gain K (the
-    force LMI (4.25) only when ``u_max`` is given), solved and verified in the congruent form
-    (4.30)-(4.32) with Pb = P^-1 and Kb = K Pb, which is linear in Pb for a fixed K. Raises
-    SynthesisError when K cannot be certified (for example an unstable closed loop)."""
     ss = plant_of(plant, stroke_limit, tyre_rows)
     n, m = ss.B.shape
     K = as_matrix(K, "K", (m, n))
-    rho = _positive(rho, "rho")
-    u = None if u_max is None else _positive(u_max, "u_max")
-    return _corollary_4(ss, K, u, rho, margin, "Corollary 4.1 analysis", "Corollary 4.1")
+    rho = positive(rho, "rho")
+    u = None if u_max is None else positive(u_max, "u_max")
+    settings = {"u_max": u, **solve_settings(plant, stroke_limit, tyre_rows, rho, margin)}
+    return _corollary_4(
+        ss, K, u, rho, margin, "Corollary 4.1 analysis", "Corollary 4.1", plant, settings
+    )
+
+
+analyze_state_feedback.__doc__ = (
+    """Corollary 4.1: the smallest gamma that (4.24)-(4.26) certify for a given gain K, solved
+    and verified in the congruent form (4.30)-(4.32) with Pb = P^-1 and Kb = K Pb, which is
+    linear in Pb for a fixed K.
+
+    Parameters
+    ----------
+    K : array_like
+        The gain, shape (inputs, states).
+    u_max : float, optional
+        The force limit, N: the force LMI (4.25) only when given."""
+    + _PLANT_PARAMETERS
+    + """
+
+    Returns
+    -------
+    Design
+
+    Raises
+    ------
+    SynthesisError
+        K cannot be certified (for example an unstable closed loop).
+    """
+)

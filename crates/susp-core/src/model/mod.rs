@@ -1,4 +1,5 @@
-//! Vehicle models of Chapter 2: parameters -> state space in the thesis's state order.
+//! Vehicle models of Chapter 2 (parameters -> state space in the thesis's state order) and
+//! linear plants given by their matrices (`linear.rs`); `Model` is either.
 //!
 //! Every model produces
 //!   x' = A x + B u + B1 w,   z1 = C1 x + D1 u,   z2 = C2 x + D2 w,
@@ -7,14 +8,17 @@
 
 mod full;
 mod half;
+mod linear;
 mod quarter;
 
 pub use full::FullCar;
 pub use half::HalfCar;
+pub use linear::{LinearPlant, SignalNames};
 pub use quarter::QuarterCar;
 
 use crate::error::{positive, Kind, Result};
 use nalgebra::DMatrix;
+use std::sync::Arc;
 
 /// The thesis's gravitational acceleration (it reproduces F_f = 4014.5 N, F_r = 3580.5 N).
 pub const GRAVITY: f64 = 9.8;
@@ -88,9 +92,9 @@ pub enum Track {
 }
 
 /// A wheel: where it meets the road, relative to the front axle.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Wheel {
-    pub name: &'static str,
+    pub name: String,
     /// Distance behind the front axle, m (the wheelbase for rear wheels).
     pub offset: f64,
     pub track: Track,
@@ -189,18 +193,18 @@ impl Vehicle {
     pub fn wheels(&self) -> Vec<Wheel> {
         match self {
             Vehicle::Quarter(_) => vec![Wheel {
-                name: "wheel",
+                name: "wheel".into(),
                 offset: 0.0,
                 track: Track::Left,
             }],
             Vehicle::Half(m) => vec![
                 Wheel {
-                    name: "front",
+                    name: "front".into(),
                     offset: 0.0,
                     track: Track::Left,
                 },
                 Wheel {
-                    name: "rear",
+                    name: "rear".into(),
                     offset: m.l1 + m.l2,
                     track: Track::Left,
                 },
@@ -209,22 +213,22 @@ impl Vehicle {
                 let base = m.l_f + m.l_r;
                 vec![
                     Wheel {
-                        name: "front left",
+                        name: "front left".into(),
                         offset: 0.0,
                         track: Track::Left,
                     },
                     Wheel {
-                        name: "front right",
+                        name: "front right".into(),
                         offset: 0.0,
                         track: Track::Right,
                     },
                     Wheel {
-                        name: "rear left",
+                        name: "rear left".into(),
                         offset: base,
                         track: Track::Left,
                     },
                     Wheel {
-                        name: "rear right",
+                        name: "rear right".into(),
                         offset: base,
                         track: Track::Right,
                     },
@@ -324,6 +328,113 @@ impl Vehicle {
                 "rear_left_force",
                 "rear_right_force",
             ],
+        }
+    }
+}
+
+/// What the simulator runs: one of the thesis's cars (matrices from physical parameters,
+/// masses that may follow a schedule) or a linear plant given by its matrices.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Model {
+    Vehicle(Vehicle),
+    /// Shared, so that the runs of a batch do not each copy the matrices.
+    Linear(Arc<LinearPlant>),
+}
+
+impl From<Vehicle> for Model {
+    fn from(v: Vehicle) -> Self {
+        Model::Vehicle(v)
+    }
+}
+
+impl From<LinearPlant> for Model {
+    fn from(p: LinearPlant) -> Self {
+        Model::Linear(Arc::new(p))
+    }
+}
+
+impl Model {
+    pub fn validate(&self) -> Result<()> {
+        match self {
+            Model::Vehicle(v) => v.validate(),
+            Model::Linear(p) => p.validate(),
+        }
+    }
+
+    pub fn dims(&self) -> Dims {
+        match self {
+            Model::Vehicle(v) => v.dims(),
+            Model::Linear(p) => p.dims(),
+        }
+    }
+
+    /// The matrices, after validating the model (`limits` normalise a car's z2; a linear
+    /// plant's z2 is normalised already).
+    pub fn state_space(&self, limits: &ConstraintLimits) -> Result<StateSpace> {
+        match self {
+            Model::Vehicle(v) => v.state_space(limits),
+            Model::Linear(p) => {
+                p.validate()?;
+                Ok(p.ss.clone())
+            }
+        }
+    }
+
+    pub fn disturbance(&self) -> Disturbance {
+        match self {
+            Model::Vehicle(v) => v.disturbance(),
+            Model::Linear(p) => p.disturbance,
+        }
+    }
+
+    pub fn wheels(&self) -> Vec<Wheel> {
+        match self {
+            Model::Vehicle(v) => v.wheels(),
+            Model::Linear(p) => p.wheels.clone(),
+        }
+    }
+
+    /// Names of the masses that may follow a schedule (none for a linear plant).
+    pub fn mass_names(&self) -> &[&'static str] {
+        match self {
+            Model::Vehicle(v) => v.mass_names(),
+            Model::Linear(_) => &[],
+        }
+    }
+
+    /// The schedulable masses, in `mass_names` order.
+    pub fn masses(&self) -> Vec<f64> {
+        match self {
+            Model::Vehicle(v) => v.masses(),
+            Model::Linear(_) => Vec::new(),
+        }
+    }
+
+    pub fn state_names(&self) -> Vec<&str> {
+        match self {
+            Model::Vehicle(v) => v.state_names().to_vec(),
+            Model::Linear(p) => p.names.states.iter().map(String::as_str).collect(),
+        }
+    }
+
+    pub fn input_names(&self) -> Vec<&str> {
+        match self {
+            Model::Vehicle(v) => v.input_names().to_vec(),
+            Model::Linear(p) => p.names.inputs.iter().map(String::as_str).collect(),
+        }
+    }
+
+    pub fn performance_names(&self) -> Vec<&str> {
+        match self {
+            Model::Vehicle(v) => v.performance_names().to_vec(),
+            Model::Linear(p) => p.names.performance.iter().map(String::as_str).collect(),
+        }
+    }
+
+    pub fn constraint_names(&self) -> Vec<&str> {
+        match self {
+            Model::Vehicle(v) => v.constraint_names().to_vec(),
+            Model::Linear(p) => p.names.constraints.iter().map(String::as_str).collect(),
         }
     }
 }

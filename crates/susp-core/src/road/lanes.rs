@@ -5,6 +5,7 @@
 //! Z_{i+1} = Z_i + ts v_i and the reads as `NoiseTrack` does, so the values are bitwise its own.
 
 use super::{NoiseTrack, RoadState, Source, NOISE_BLOCK};
+use crate::model::Disturbance;
 use rand_distr::{Distribution, StandardNormal};
 use rand_xoshiro::Xoshiro256PlusPlus;
 
@@ -65,6 +66,8 @@ impl<const L: usize> TrackLanes<L> {
 
 /// The white-noise roads of a group of runs.
 pub(crate) struct NoiseLanes<const L: usize> {
+    /// Whether w is the road velocity (else its displacement).
+    velocity: bool,
     /// Per wheel: time lag behind the front axle (s) and track index.
     lags: Vec<(f64, usize)>,
     tracks: Vec<TrackLanes<L>>,
@@ -91,6 +94,7 @@ impl<const L: usize> NoiseLanes<L> {
         for r in &roads {
             let tracks = tracks_of(r)?;
             if r.lags != roads[0].lags
+                || r.reads != roads[0].reads
                 || tracks.len() != first.len()
                 || !tracks.iter().zip(first).all(|(a, b)| same(a, b))
             {
@@ -115,23 +119,17 @@ impl<const L: usize> NoiseLanes<L> {
             })
             .collect();
         Some(NoiseLanes {
+            velocity: roads[0].reads == Disturbance::RoadVelocity,
             lags: roads[0].lags.clone(),
             tracks,
         })
     }
 
-    /// The road at the ends of the step [t, t + h], as `RoadState::prepare_ends` followed by
-    /// `displacement(0)`, `displacement(2)` (`velocity == false`) or `velocity(0)`,
-    /// `velocity(2)`: one row per wheel.
+    /// w at the ends of the step [t, t + h], as `RoadState::prepare_ends` followed by
+    /// `w(0)`, `w(2)`: one row per wheel.
     #[inline(always)]
-    pub fn ends(
-        &mut self,
-        t: f64,
-        h: f64,
-        velocity: bool,
-        start: &mut [[f64; L]],
-        end: &mut [[f64; L]],
-    ) {
+    pub fn ends(&mut self, t: f64, h: f64, start: &mut [[f64; L]], end: &mut [[f64; L]]) {
+        let velocity = self.velocity;
         let inv_h = 1.0 / h;
         for (w, &(lag, track)) in self.lags.iter().enumerate() {
             let s0 = t - lag;
@@ -147,17 +145,11 @@ impl<const L: usize> NoiseLanes<L> {
         }
     }
 
-    /// The road at the three stages t, t + h/2, t + h of the step, as `RoadState::
-    /// prepare_step` followed by `displacement(stage)` (`velocity == false`) or
-    /// `velocity(stage)`: `stages[stage][wheel]`.
+    /// w at the three stages t, t + h/2, t + h of the step, as `RoadState::prepare_step`
+    /// followed by `w(stage)`: `stages[stage][wheel]`.
     #[inline(always)]
-    pub fn stages<const W: usize>(
-        &mut self,
-        t: f64,
-        h: f64,
-        velocity: bool,
-        stages: &mut [[[f64; L]; W]; 3],
-    ) {
+    pub fn stages<const W: usize>(&mut self, t: f64, h: f64, stages: &mut [[[f64; L]; W]; 3]) {
+        let velocity = self.velocity;
         let inv_h = 1.0 / h;
         for (w, &(lag, track)) in self.lags.iter().enumerate() {
             let s0 = t - lag;

@@ -16,26 +16,27 @@ use crate::control::Controller;
 use crate::delay::DelayProfile;
 use crate::error::{Error, Kind, Result};
 use crate::fault::FaultSpec;
-use crate::model::{ConstraintLimits, Vehicle};
+use crate::model::{ConstraintLimits, Model};
 use crate::road::RoadProfile;
 use crate::schedule::Schedule;
 use nalgebra::DMatrix;
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
-/// A vehicle with optional mass schedules and the limits that normalise z2.
+/// A car with optional mass schedules and the limits that normalise its z2, or a linear plant
+/// (no masses; its z2 normalised already, so the limits are not read).
 #[derive(Debug, Clone, PartialEq)]
 pub struct PlantSpec {
-    pub vehicle: Vehicle,
-    /// One schedule per `vehicle.mass_names()`, or empty for constant masses.
+    pub model: Model,
+    /// One schedule per `model.mass_names()`, or empty for constant masses.
     pub masses: Vec<Schedule>,
     pub limits: ConstraintLimits,
 }
 
 impl PlantSpec {
-    pub fn new(vehicle: Vehicle, limits: ConstraintLimits) -> Self {
+    pub fn new(model: impl Into<Model>, limits: ConstraintLimits) -> Self {
         PlantSpec {
-            vehicle,
+            model: model.into(),
             masses: Vec::new(),
             limits,
         }

@@ -3,12 +3,13 @@
 
 use super::{PlantSpec, Settings};
 use crate::error::{Error, Kind, Result};
-use crate::model::{ConstraintLimits, StateSpace, Vehicle};
+use crate::model::{ConstraintLimits, Model, StateSpace};
 use crate::schedule::Schedule;
 
 #[derive(Debug, Clone)]
 pub(super) struct Plant {
-    pub vehicle: Vehicle,
+    /// The model, a car's masses at the last evaluated time.
+    pub model: Model,
     schedules: Vec<Schedule>,
     limits: ConstraintLimits,
     pub ss: StateSpace,
@@ -20,22 +21,12 @@ pub(super) struct Plant {
 
 impl Plant {
     pub fn new(spec: &PlantSpec, settings: &Settings) -> Result<Self> {
-        let vehicle = spec.vehicle;
-        let names = vehicle.mass_names();
-        let ss = vehicle.state_space(&spec.limits)?;
+        let names = spec.model.mass_names();
+        let ss = spec.model.state_space(&spec.limits)?;
         let mut schedules = Vec::new();
         if !spec.masses.is_empty() {
             if spec.masses.len() != names.len() {
-                return Err(Error::invalid(
-                    Kind::Model,
-                    "masses",
-                    format!(
-                        "expected {} schedules ({}), got {}",
-                        names.len(),
-                        names.join(", "),
-                        spec.masses.len()
-                    ),
-                ));
+                return Err(wrong_schedule_count(names, spec.masses.len()));
             }
             for (s, name) in spec.masses.iter().zip(names) {
                 s.validate(name, settings.duration, 0.5 * settings.dt)?;
@@ -46,7 +37,7 @@ impl Plant {
         }
         let mass_count = names.len();
         let mut plant = Plant {
-            vehicle,
+            model: spec.model.clone(),
             schedules,
             limits: spec.limits,
             ss,
@@ -54,19 +45,21 @@ impl Plant {
             mass_count,
             evaluated_at: f64::NAN,
         };
-        if !spec.masses.is_empty() {
-            let start: Vec<f64> = spec.masses.iter().map(|s| s.value(0.0)).collect();
-            plant.vehicle = vehicle.with_masses(&start);
-            plant.vehicle.fill(&plant.limits, &mut plant.ss);
+        if let Model::Vehicle(v) = &mut plant.model {
+            if !spec.masses.is_empty() {
+                let start: Vec<f64> = spec.masses.iter().map(|s| s.value(0.0)).collect();
+                *v = v.with_masses(&start);
+                v.fill(&plant.limits, &mut plant.ss);
+            }
         }
-        plant.masses[..mass_count].copy_from_slice(&plant.vehicle.masses());
+        plant.masses[..mass_count].copy_from_slice(&plant.model.masses());
         Ok(plant)
     }
 
     /// Smallest and largest value of each schedulable mass over the run.
     pub fn mass_ranges(spec: &PlantSpec) -> Vec<(f64, f64)> {
         if spec.masses.is_empty() {
-            spec.vehicle.masses().iter().map(|m| (*m, *m)).collect()
+            spec.model.masses().iter().map(|m| (*m, *m)).collect()
         } else {
             spec.masses.iter().map(Schedule::range).collect()
         }
@@ -81,8 +74,10 @@ impl Plant {
         for (m, s) in self.masses.iter_mut().zip(&self.schedules) {
             *m = s.value(t);
         }
-        self.vehicle = self.vehicle.with_masses(&self.masses[..self.mass_count]);
-        self.vehicle.fill(&self.limits, &mut self.ss);
+        if let Model::Vehicle(v) = &mut self.model {
+            *v = v.with_masses(&self.masses[..self.mass_count]);
+            v.fill(&self.limits, &mut self.ss);
+        }
     }
 
     /// Whether the matrices stay fixed over the run (no mass follows a schedule).
@@ -90,7 +85,7 @@ impl Plant {
         self.schedules.is_empty()
     }
 
-    /// The masses at the last evaluated time, in `Vehicle::mass_names` order.
+    /// The masses at the last evaluated time, in `Model::mass_names` order.
     pub fn masses(&self) -> &[f64] {
         &self.masses[..self.mass_count]
     }
@@ -98,4 +93,17 @@ impl Plant {
     pub fn limits(&self) -> &ConstraintLimits {
         &self.limits
     }
+}
+
+fn wrong_schedule_count(names: &[&str], got: usize) -> Error {
+    let message = if names.is_empty() {
+        format!("a linear plant has no masses to schedule, got {got} schedules")
+    } else {
+        format!(
+            "expected {} schedules ({}), got {got}",
+            names.len(),
+            names.join(", ")
+        )
+    };
+    Error::invalid(Kind::Model, "masses", message)
 }

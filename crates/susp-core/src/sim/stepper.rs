@@ -13,7 +13,6 @@ use crate::control::{mul_add, Context, Controller, Law, Scratch};
 use crate::delay::{ControlHistory, Delay};
 use crate::error::{all_finite, positive, Error, Kind, Result};
 use crate::fault::FaultProcess;
-use crate::model::Disturbance;
 use crate::road::RoadState;
 use nalgebra::DMatrix;
 
@@ -33,8 +32,7 @@ pub struct Simulation {
     faults: Option<FaultProcess>,
     nonlinearity: Option<DMatrix<f64>>,
     settings: Settings,
-    state_names: &'static [&'static str],
-    disturbance: Disturbance,
+    state_names: Vec<String>,
     h: f64,
     /// Output steps to take, and taken so far.
     total: u64,
@@ -140,12 +138,12 @@ impl Simulation {
         let s = &spec.settings;
         let total = check_settings(s)?;
         let plant = Plant::new(&spec.plant, s)?;
-        let vehicle = spec.plant.vehicle;
-        let dims = vehicle.dims();
+        let model = &spec.plant.model;
+        let dims = model.dims();
         let mut controller = spec.controller.clone();
-        controller.validate(dims, vehicle.mass_names().len())?;
+        controller.validate(dims, model.mass_names().len())?;
         check_premise_ranges(&controller, &Plant::mass_ranges(&spec.plant))?;
-        controller.prepare(&plant.vehicle, plant.limits())?;
+        controller.prepare(&plant.model, plant.limits())?;
         let faults = match &spec.faults {
             Some(f) => Some(FaultProcess::new(f)?),
             None => None,
@@ -202,7 +200,8 @@ impl Simulation {
                 })
             }
         };
-        let road = RoadState::new(&spec.road, &vehicle.wheels(), h)?;
+        spec.road.check_covers(s.duration, s.dt)?;
+        let road = RoadState::new(&spec.road, &model.wheels(), model.disturbance(), h)?;
         let delay = Delay::new(spec.delay.clone(), spec.delay_bound, s.duration, s.dt)?;
         let delayed_states = controller.delayed_states();
         let line = dims.inputs + delayed_states;
@@ -261,8 +260,7 @@ impl Simulation {
             faults,
             nonlinearity,
             settings: s.clone(),
-            state_names: vehicle.state_names(),
-            disturbance: vehicle.disturbance(),
+            state_names: model.state_names().into_iter().map(String::from).collect(),
             h,
             total,
             done: 0,
@@ -358,10 +356,7 @@ impl Simulation {
             mode: self.mode,
         };
         let n_u = self.u_applied.len();
-        let w = match self.disturbance {
-            Disturbance::RoadVelocity => self.road.velocity(stage),
-            Disturbance::RoadDisplacement => self.road.displacement(stage),
-        };
+        let w = self.road.w(stage);
         let ss = &self.plant.ss;
         let out = &mut self.k[slot];
         out.fill(0.0);
@@ -382,10 +377,7 @@ impl Simulation {
     fn take_sample(&mut self) {
         let [n, nz1, nz2, nu, nw, _] = self.sizes;
         let ss = &self.plant.ss;
-        let w = match self.disturbance {
-            Disturbance::RoadVelocity => self.road.velocity(0),
-            Disturbance::RoadDisplacement => self.road.displacement(0),
-        };
+        let w = self.road.w(0);
         let (xs, rest) = self.sample.split_at_mut(n);
         let (z1, rest) = rest.split_at_mut(nz1);
         let (z2, rest) = rest.split_at_mut(nz2);
@@ -451,7 +443,7 @@ impl Simulation {
     fn diverged(&self, time: f64, index: usize, value: f64) -> Error {
         let n = self.x.len();
         let state_name = if index < n {
-            self.state_names[index].to_string()
+            self.state_names[index].clone()
         } else {
             format!("controller state {}", index - n + 1)
         };
@@ -519,10 +511,7 @@ impl Simulation {
         };
         let tau1 = t1 - self.delay_at(t1);
         let n_u = self.u_applied.len();
-        let (w0, w1) = match self.disturbance {
-            Disturbance::RoadVelocity => (self.road.velocity(0), self.road.velocity(2)),
-            Disturbance::RoadDisplacement => (self.road.displacement(0), self.road.displacement(2)),
-        };
+        let (w0, w1) = (self.road.w(0), self.road.w(2));
         let ex = self
             .exact
             .as_mut()
@@ -548,7 +537,7 @@ impl Simulation {
             // u(tau1) = (1 - s) u(t) + s K x(t + h), s in (0, 1]
             let s = ((tau1 - t) / h).clamp(0.0, 1.0);
             if self.controller.u_max.is_some() {
-                return Err(short_delay_needs_unclipped_law());
+                return Err(short_delay_needs_unclipped_law(self.delay.is_zero()));
             }
             for ((df, u), f0) in ex
                 .df
@@ -645,14 +634,22 @@ impl Simulation {
     }
 }
 
-/// The exact step's end force depends on the end state through u = K x; a clipped law is not
-/// linear in it.
-fn short_delay_needs_unclipped_law() -> Error {
+/// The exact step's end force depends on the end state through u = K x when the delay is
+/// shorter than the step (or absent); a clipped law is not linear in it.
+fn short_delay_needs_unclipped_law(no_delay: bool) -> Error {
+    let why = if no_delay {
+        "without a delay"
+    } else {
+        "with a delay shorter than the step"
+    };
     Error::invalid(
         Kind::Settings,
         "method",
-        "method='exact' with a delay shorter than the step needs an unclipped law \
-         (u_max=None); use method='rk4' or a step at most the delay",
+        format!(
+            "method='exact' {why}, the force at a step's end depends on the state there, which \
+             a clipped law (u_max) is not linear in; use method='rk4', an unclipped law \
+             (u_max=None), or a step no longer than the delay"
+        ),
     )
 }
 

@@ -19,7 +19,7 @@ mod kernel;
 use super::Simulation;
 use crate::control::Law;
 use crate::error::{Error, Result};
-use crate::model::Vehicle;
+use crate::model::{Dims, FullCar, HalfCar, QuarterCar};
 use crate::schedule::Schedule;
 use crate::sim::{Method, RunSpec, Settings, SimOutput};
 use kernel::Kernel;
@@ -27,11 +27,31 @@ use kernel::Kernel;
 /// Runs advanced together: eight doubles, one AVX-512 register, two AVX2 or four SSE2 ones.
 pub const LANES: usize = 8;
 
-/// Whether a run can be advanced in a lane: the exact method under a passive or state-feedback
-/// law, or RK4 of a time-invariant plant under those or a full-order dynamic output feedback;
-/// no faults, no actuator nonlinearity.
+/// The plant shapes with a kernel: those of the three cars, whatever plant has them (a car,
+/// or a linear plant of the same dimensions).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Shape {
+    Quarter,
+    Half,
+    Full,
+}
+
+fn shape(dims: Dims) -> Option<Shape> {
+    [
+        (QuarterCar::DIMS, Shape::Quarter),
+        (HalfCar::DIMS, Shape::Half),
+        (FullCar::DIMS, Shape::Full),
+    ]
+    .into_iter()
+    .find_map(|(d, s)| (d == dims).then_some(s))
+}
+
+/// Whether a run can be advanced in a lane: a plant of a kernel's shape, the exact method under
+/// a passive or state-feedback law, or RK4 of a time-invariant plant under those or a
+/// full-order dynamic output feedback; no faults, no actuator nonlinearity.
 pub fn eligible(spec: &RunSpec) -> bool {
-    let states = spec.plant.vehicle.dims().states;
+    let dims = spec.plant.model.dims();
+    let states = dims.states;
     let linear = matches!(
         spec.controller.law,
         Law::Passive | Law::StateFeedback { .. }
@@ -46,7 +66,7 @@ pub fn eligible(spec: &RunSpec) -> bool {
             spec.plant.masses.iter().all(Schedule::is_constant) && (linear || full_order)
         }
     };
-    law && spec.faults.is_none() && spec.actuator_nonlinearity.is_none()
+    law && shape(dims).is_some() && spec.faults.is_none() && spec.actuator_nonlinearity.is_none()
 }
 
 /// Whether two eligible runs can share a group: equal but for the road and x0.
@@ -62,7 +82,7 @@ pub fn compatible(a: &RunSpec, b: &RunSpec) -> bool {
         && without_x0(&a.settings) == without_x0(&b.settings)
 }
 
-/// One kernel per model.
+/// One kernel per plant shape.
 enum Kernels<const L: usize> {
     Quarter(Box<Kernel<L, 4, 1, 1, 1, 2, 10, 0, 1>>),
     Half(Box<Kernel<L, 8, 2, 2, 2, 4, 20, 0, 2>>),
@@ -102,13 +122,14 @@ impl<const L: usize> LaneGroup<L> {
     pub fn new(sims: Vec<Simulation>) -> Self {
         assert!(!sims.is_empty() && sims.len() <= L);
         let output = sims[0].controller.states() > 0;
-        let kernels = match (sims[0].plant.vehicle, output) {
-            (Vehicle::Quarter(_), false) => Kernels::Quarter(Kernel::new(&sims)),
-            (Vehicle::Half(_), false) => Kernels::Half(Kernel::new(&sims)),
-            (Vehicle::Full(_), false) => Kernels::Full(Kernel::new(&sims)),
-            (Vehicle::Quarter(_), true) => Kernels::QuarterOutput(Kernel::new(&sims)),
-            (Vehicle::Half(_), true) => Kernels::HalfOutput(Kernel::new(&sims)),
-            (Vehicle::Full(_), true) => Kernels::FullOutput(Kernel::new(&sims)),
+        let shape = shape(sims[0].plant.model.dims()).expect("eligible runs have a kernel shape");
+        let kernels = match (shape, output) {
+            (Shape::Quarter, false) => Kernels::Quarter(Kernel::new(&sims)),
+            (Shape::Half, false) => Kernels::Half(Kernel::new(&sims)),
+            (Shape::Full, false) => Kernels::Full(Kernel::new(&sims)),
+            (Shape::Quarter, true) => Kernels::QuarterOutput(Kernel::new(&sims)),
+            (Shape::Half, true) => Kernels::HalfOutput(Kernel::new(&sims)),
+            (Shape::Full, true) => Kernels::FullOutput(Kernel::new(&sims)),
         };
         LaneGroup {
             failed: (0..sims.len()).map(|_| None).collect(),
@@ -232,7 +253,7 @@ mod tests {
     use super::*;
     use crate::control::Controller;
     use crate::delay::DelayProfile;
-    use crate::model::{ConstraintLimits, HalfCar};
+    use crate::model::{ConstraintLimits, Vehicle};
     use crate::road::{NoiseScaling, RoadProfile};
     use crate::sim::PlantSpec;
     use nalgebra::DMatrix;

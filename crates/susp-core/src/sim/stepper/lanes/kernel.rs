@@ -10,7 +10,6 @@ use super::super::{short_delay_needs_unclipped_law, singular_implicit_end, Simul
 use crate::control::Law;
 use crate::delay::{HistoryIndex, Reading};
 use crate::error::{Error, Result};
-use crate::model::Disturbance;
 use crate::road::NoiseLanes;
 use crate::sim::exact::{Discretised, ImplicitEnd, RowMajor};
 use crate::sim::ChannelStats;
@@ -265,7 +264,6 @@ pub(super) struct Kernel<
     dt: f64,
     divergence_limit: f64,
     u_max: Option<f64>,
-    disturbance: Disturbance,
     /// The lanes' white-noise roads side by side, when every road is one with the same
     /// parameters; otherwise each lane's road is evaluated on its own.
     noise: Option<NoiseLanes<L>>,
@@ -365,7 +363,6 @@ impl<
             dt: first.settings.dt,
             divergence_limit: first.settings.divergence_limit,
             u_max: first.controller.u_max,
-            disturbance: first.disturbance,
             noise: NoiseLanes::new(sims.iter().map(|s| &s.road)),
             scheme,
             gain,
@@ -401,18 +398,12 @@ impl<
     #[inline(always)]
     fn roads(&mut self, sims: &mut [Simulation], t: f64) {
         if let Some(noise) = &mut self.noise {
-            let velocity = matches!(self.disturbance, Disturbance::RoadVelocity);
-            noise.ends(t, self.h, velocity, &mut self.w0, &mut self.w1);
+            noise.ends(t, self.h, &mut self.w0, &mut self.w1);
             return;
         }
         for (l, sim) in sims.iter_mut().enumerate() {
             sim.road.prepare_ends(t, self.h);
-            let (a, b) = match self.disturbance {
-                Disturbance::RoadVelocity => (sim.road.velocity(0), sim.road.velocity(2)),
-                Disturbance::RoadDisplacement => {
-                    (sim.road.displacement(0), sim.road.displacement(2))
-                }
-            };
+            let (a, b) = (sim.road.w(0), sim.road.w(2));
             for k in 0..NW {
                 self.w0[k][l] = a[k];
                 self.w1[k][l] = b[k];
@@ -424,18 +415,13 @@ impl<
     /// `RoadState::prepare_step`; `w0` gets stage 0 (for the sample).
     #[inline(always)]
     fn road_stages(&mut self, sims: &mut [Simulation], t: f64, w: &mut [[[f64; L]; NW]; 3]) {
-        let velocity = matches!(self.disturbance, Disturbance::RoadVelocity);
         if let Some(noise) = &mut self.noise {
-            noise.stages(t, self.h, velocity, w);
+            noise.stages(t, self.h, w);
         } else {
             for (l, sim) in sims.iter_mut().enumerate() {
                 sim.road.prepare_step(t, self.h);
                 for (stage, ws) in w.iter_mut().enumerate() {
-                    let values = if velocity {
-                        sim.road.velocity(stage)
-                    } else {
-                        sim.road.displacement(stage)
-                    };
+                    let values = sim.road.w(stage);
                     for k in 0..NW {
                         ws[k][l] = values[k];
                     }
@@ -689,7 +675,7 @@ impl<
         } else {
             let s = ((tau1 - t) / h).clamp(0.0, 1.0);
             if self.u_max.is_some() {
-                return Err(short_delay_needs_unclipped_law());
+                return Err(short_delay_needs_unclipped_law(sims[0].delay.is_zero()));
             }
             for k in 0..NU {
                 for l in 0..L {

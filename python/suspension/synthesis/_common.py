@@ -1,0 +1,94 @@
+"""What the synthesis modules share: checked settings, the plant's matrices and the record of
+how its z2 was normalised, the T-S vertex plants."""
+
+from __future__ import annotations
+
+import math
+
+from ..errors import SettingsError
+from ..linear import StateSpace
+from ..models import STROKE_LIMIT, TYRE_ROWS, as_state_space
+from ..uncertainty import fuzzy_vertices
+from .lmi import Scaling
+
+
+def positive(value, name: str) -> float:
+    """``value`` as a finite positive float, or a SettingsError naming ``name``."""
+    if isinstance(value, bool | str):
+        raise SettingsError(f"{name}: expected a positive number, got {value!r}")
+    try:
+        v = float(value)
+    except (TypeError, ValueError) as e:
+        raise SettingsError(f"{name}: expected a positive number, got {value!r}") from e
+    if not (math.isfinite(v) and v > 0):
+        raise SettingsError(f"{name}: expected a positive number, got {value!r}")
+    return v
+
+
+def plant_of(plant, stroke_limit=None, tyre_rows=None) -> StateSpace:
+    """The StateSpace of a car (z2 normalised by ``stroke_limit``, ``tyre_rows``) or a
+    StateSpace itself."""
+    return as_state_space(plant, stroke_limit, tyre_rows)
+
+
+def normalisation(plant, stroke_limit=None, tyre_rows=None) -> dict:
+    """How ``plant``'s z2 was normalised, for a design's settings: the stroke limit and tyre
+    rows a car was built with (defaults resolved), None for a StateSpace (normalised by its
+    author)."""
+    if isinstance(plant, StateSpace) or isinstance(plant, list | tuple):
+        return {"stroke_limit": None, "tyre_rows": None}
+    limit = STROKE_LIMIT if stroke_limit is None else stroke_limit
+    if isinstance(limit, list):
+        limit = tuple(limit)
+    return {"stroke_limit": limit, "tyre_rows": TYRE_ROWS[0] if tyre_rows is None else tyre_rows}
+
+
+def solve_settings(plant, stroke_limit, tyre_rows, rho, margin, solver="clarabel", **more) -> dict:
+    """The settings every design records: how the plant's z2 was normalised
+    (:func:`normalisation`), rho, the strictness margin, the solver, and ``more`` by argument
+    name."""
+    return {
+        **normalisation(plant, stroke_limit, tyre_rows),
+        "rho": rho,
+        **more,
+        "margin": margin,
+        "solver": solver,
+    }
+
+
+def rule_plants(model, mass_ranges, rules, stroke_limit, tyre_rows, force_scale):
+    """The T-S vertex plants of ``mass_ranges`` and their common scaling (the nominal model's
+    constraint ranges, the force by ``force_scale``): (plants, scaling, scaled plants)."""
+    plants = [
+        v.state_space(stroke_limit, tyre_rows=tyre_rows)
+        for v in fuzzy_vertices(model, mass_ranges, rules)
+    ]
+    nominal = model.state_space(stroke_limit, tyre_rows=tyre_rows)
+    scaling = Scaling.for_constraints(nominal.C2, force_scale)
+    scaled = [scaling.plant(p.A, p.B, p.B1, p.C1, p.D1, p.C2) for p in plants]
+    return plants, scaling, scaled
+
+
+def delay_interval(delay_min, delay_max) -> tuple[float, float]:
+    """(delay_min, delay_max): 0 < delay_min <= delay_max, s."""
+    low = positive(delay_min, "delay_min")
+    high = positive(delay_max, "delay_max")
+    if high < low:
+        raise SettingsError(
+            f"delay_min, delay_max: expected 0 < delay_min <= delay_max (s), got {low} > {high}"
+        )
+    return low, high
+
+
+def delay_rate(delay_max, mu) -> tuple[float, float]:
+    """(delay_max, mu): a positive delay bound (s) and a bound 0 <= mu < 1 on d'(t)."""
+    d_bar = positive(delay_max, "delay_max")
+    if isinstance(mu, bool | str):
+        raise SettingsError(f"mu: expected a number in [0, 1), got {mu!r}")
+    try:
+        mu = float(mu)
+    except (TypeError, ValueError) as e:
+        raise SettingsError(f"mu: expected a number in [0, 1), got {mu!r}") from e
+    if not (math.isfinite(mu) and 0 <= mu < 1):
+        raise SettingsError(f"mu: expected a number in [0, 1) (the bound on d'(t)), got {mu!r}")
+    return d_bar, mu
