@@ -63,6 +63,16 @@ def test_road_grades_say_their_convention(capsys):
     assert "actuator delay: Constant(delay=0.02" in out
 
 
+def test_a_gain_may_start_with_a_minus_and_may_not_be_empty(capsys):
+    common = ["simulate", "--duration", "1", "--u-max", "1500"]
+    assert cli.main([*common, "--gain", "-26.1,3888.6,-5262,-200.3"]) == 0
+    assert "RMS controlled" in capsys.readouterr().out
+    assert cli.main([*common, "--gain", ""]) == 2
+    assert "gain: expected comma-separated numbers" in capsys.readouterr().err
+    assert cli.main([*common, "--gain", "1,2;3"]) == 2
+    assert "gain: expected rows of equal length" in capsys.readouterr().err
+
+
 def test_errors_are_reported_not_raised(capsys):
     assert cli.main(["simulate", "--dt", "-1"]) == 2
     assert "dt: expected a positive number" in capsys.readouterr().err

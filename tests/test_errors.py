@@ -33,8 +33,8 @@ def test_gain_of_the_wrong_shape(K):
 
 def test_bad_gains_and_limits():
     with pytest.raises(s.ControllerError, match="^K: expected finite"):
-        run(s.StateFeedback([[0.0, np.nan, 0.0, 0.0]]))
-    with pytest.raises(s.ControllerError, match="^K: expected a matrix"):
+        s.StateFeedback([[0.0, np.nan, 0.0, 0.0]])
+    with pytest.raises(s.ControllerError, match="^K: expected an array of real numbers"):
         s.StateFeedback([["a", 1, 2, 3]])
     with pytest.raises(s.ControllerError, match="^K: expected a 2-D"):
         s.StateFeedback(np.zeros((1, 4, 1)))
@@ -110,7 +110,7 @@ def test_bad_roads():
 def test_bad_mass_schedules():
     with pytest.raises(s.ModelError, match=r"^m_s: samples span"):
         run(model=s.QuarterCar(m_s=s.SampledMass([0.0, 0.5], [900.0, 1000.0])))
-    with pytest.raises(s.ModelError, match="^m_u"):
+    with pytest.raises(s.ModelError, match="^SampledMass: expected positive mass samples"):
         s.QuarterCar(m_u=s.SampledMass([0.0, 1.0], [100.0, -1.0]))
 
 

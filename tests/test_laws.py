@@ -230,9 +230,8 @@ def test_markov_chain_statistics_follow_the_generator():
     ],
 )
 def test_non_generators_are_rejected(generator, message):
-    faults = s.MarkovFaults(np.array(generator), ((0.1, 0.9),) * len(generator))
     with pytest.raises(s.ControllerError, match=f"^generator: .*{message}"):
-        s.simulate(s.QuarterCar(), s.Passive(), roads.Bump(), 1.0, faults=faults)
+        s.MarkovFaults(np.array(generator), ((0.1, 0.9),) * len(generator))
 
 
 def test_bad_fault_specs():
@@ -361,14 +360,14 @@ def test_premise_outside_its_range():
         s.simulate(car, ctrl, roads.Bump(), 1.0)
     clamped = s.FuzzyStateFeedback(T.K_5_29, T.RANGES_5_5, clamp=True)
     assert s.simulate(car, clamped, roads.Bump(), 1.0).peak()["force"] > 0
-    with pytest.raises(s.ControllerError, match="^premise range: premise 0: expected min < max"):
+    with pytest.raises(s.ControllerError, match=r"^mass_ranges\['m_s'\]: expected min < max"):
         s.simulate(
             s.QuarterCar(),
             s.FuzzyStateFeedback(T.K_5_29, {"m_s": (1000, 900), "m_u": (104, 124)}),
             roads.Bump(),
             1.0,
         )
-    with pytest.raises(s.ControllerError, match=r"^gains: expected 4 gains"):
+    with pytest.raises(s.ControllerError, match=r"^gains: expected one gain per rule \(4 for 2"):
         s.simulate(
             s.QuarterCar(), s.FuzzyStateFeedback(T.K_5_29[:3], T.RANGES_5_5), roads.Bump(), 1.0
         )
@@ -381,7 +380,7 @@ def test_premise_outside_its_range():
         )
     with pytest.raises(s.ControllerError, match="^mass_ranges: 'm_x'"):
         s.simulate(
-            s.QuarterCar(), s.FuzzyStateFeedback(T.K_5_29, {"m_x": (1, 2)}), roads.Bump(), 1.0
+            s.QuarterCar(), s.FuzzyStateFeedback(T.K_5_29[:2], {"m_x": (1, 2)}), roads.Bump(), 1.0
         )
 
 
@@ -527,13 +526,12 @@ def test_sliding_variable_reaches_zero_and_the_estimate_grows():
 def test_sliding_mode_bad_input():
     car = s.HalfCar(m_s=700, m_uf=40.4, m_ur=45)
     for kw, name in [
-        (dict(lambda_=0.0), "lambda"),
+        (dict(lambda_=0.0), "lambda_"),
         (dict(eta=-0.1), "eta"),
         (dict(boundary_layer=0.0), "boundary_layer"),
     ]:
-        ctrl = s.SlidingMode(T.K_6_4, T.RANGES_6_4, T.SURFACE_6_18, **kw)
-        with pytest.raises(s.ControllerError, match=f"^{name}"):
-            s.simulate(car, ctrl, roads.Bump(), 0.1)
+        with pytest.raises(s.ControllerError, match=f"^{name}: expected a positive number"):
+            s.SlidingMode(T.K_6_4, T.RANGES_6_4, T.SURFACE_6_18, **kw)
     ctrl = s.SlidingMode(T.K_6_4, T.RANGES_6_4, np.zeros((2, 8)))
     with pytest.raises(s.ControllerError, match="^G: G B_1 is singular"):
         s.simulate(car, ctrl, roads.Bump(), 0.1)

@@ -271,12 +271,24 @@ def test_time_varying_masses_are_evaluated_at_t():
         (dict(k_s=float("inf")), "k_s"),
         (dict(c_s=-1), "c_s"),
         (dict(m_s="heavy"), "m_s"),
-        (dict(m_s=s.SinusoidalMass(50, 100)), "m_s"),
     ],
 )
 def test_bad_parameters_raise_model_error_naming_them(kwargs, name):
     with pytest.raises(s.ModelError, match=rf"^{name}"):
         s.QuarterCar(**kwargs)
+
+
+def test_a_schedule_is_checked_when_built():
+    with pytest.raises(s.ModelError, match="^SinusoidalMass: the sinusoid 50 \\+ 100"):
+        s.SinusoidalMass(50, 100)
+    with pytest.raises(s.ModelError, match="^SampledMass: expected at least two samples"):
+        s.SampledMass([], [])
+    with pytest.raises(s.ModelError, match="same length"):
+        s.SampledMass([0.0, 1.0], [900.0])
+    with pytest.raises(s.ModelError, match="positive mass samples"):
+        s.SampledMass([0.0, 1.0], [900.0, -1.0])
+    with pytest.raises(s.ModelError, match="^offset: expected a number, got str"):
+        s.SinusoidalMass("973", 100)
 
 
 def test_bad_half_and_full_car_parameters():

@@ -18,7 +18,7 @@ import numpy as np
 
 from . import delays, roads
 from .controllers import Passive, StateFeedback
-from .errors import SuspensionError
+from .errors import ControllerError, SuspensionError
 from .models import FullCar, HalfCar, QuarterCar
 from .sim import simulate
 
@@ -31,9 +31,32 @@ DEFAULT_BUMPS = {"quarter": (0.06, 5.0, 30.0), "half": (0.1, 2.0, 10.0), "full":
 def _gain(text: str) -> np.ndarray:
     """'k11,k12,...;k21,...' -> a matrix (rows separated by ';')."""
     try:
-        return np.array([[float(v) for v in row.split(",")] for row in text.split(";")])
+        rows = [[float(v) for v in row.split(",")] for row in text.split(";")]
     except ValueError as e:
-        raise SystemExit(f"--gain: expected comma-separated numbers, rows split by ';': {e}") from e
+        raise ControllerError(
+            f"gain: expected comma-separated numbers, rows split by ';', got {text!r}"
+        ) from e
+    if len({len(r) for r in rows}) != 1:
+        raise ControllerError(f"gain: expected rows of equal length, got {text!r}")
+    return np.array(rows)
+
+
+VALUE_OPTIONS = ("--gain",)
+"""Options whose value may start with '-' (a gain's first entry): argparse would read
+``--gain -26.1,...`` as two options, so the value is joined to it first."""
+
+
+def _joined(argv: list[str]) -> list[str]:
+    """``argv`` with ``--gain VALUE`` written ``--gain=VALUE``."""
+    out, i = [], 0
+    while i < len(argv):
+        if argv[i] in VALUE_OPTIONS and i + 1 < len(argv):
+            out.append(f"{argv[i]}={argv[i + 1]}")
+            i += 2
+        else:
+            out.append(argv[i])
+            i += 1
+    return out
 
 
 def _road(args) -> object:
@@ -93,11 +116,10 @@ def cmd_simulate(args) -> int:
         stroke_limit=args.stroke_limit,
         progress=args.progress,
     )
-    runs = {"passive": simulate(model, Passive(), road, **common)}
-    if args.gain:
-        runs["controlled"] = simulate(
-            model, StateFeedback(_gain(args.gain), u_max=args.u_max), road, **common
-        )
+    laws = {"passive": Passive()}
+    if args.gain is not None:
+        laws["controlled"] = StateFeedback(_gain(args.gain), u_max=args.u_max)
+    runs = {label: simulate(model, law, road, **common) for label, law in laws.items()}
     print(f"{type(model).__name__} on {road}, {args.duration:g} s at dt = {args.dt:g} s")
     if args.road in ("random", "spatial") and args.g_q is None:
         print(f"road grade {args.grade} ({args.grades} convention): G_q(n0) = {road.g_q:g} m^3")
@@ -234,7 +256,7 @@ def parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
-    args = parser().parse_args(argv)
+    args = parser().parse_args(_joined(sys.argv[1:] if argv is None else list(argv)))
     try:
         return args.func(args)
     except SuspensionError as e:

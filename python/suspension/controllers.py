@@ -8,8 +8,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ._validate import boolean, integer, matrix, number, optional_number
 from .errors import ControllerError
-from .models import _number
 
 THESIS_MEASUREMENT = np.array([[1.0, 1.0, 1.0, 0.0]])
 """y = C x of Section 3.3 (quarter car): C = [1 1 1 0]."""
@@ -32,20 +32,11 @@ TABLE_6_1 = (
 
 
 def _u_max(u_max):
-    return None if u_max is None else _number(u_max, "u_max", ControllerError)
+    return optional_number(u_max, "u_max", ControllerError, positive=True)
 
 
-def _matrix(value, name, ndim=2) -> np.ndarray:
-    try:
-        m = np.array(value, dtype=np.float64)
-    except (TypeError, ValueError) as e:
-        raise ControllerError(f"{name}: expected a matrix of numbers, got {value!r}") from e
-    if m.ndim == 1 and ndim == 2:
-        m = m[np.newaxis, :]
-    if m.ndim != ndim:
-        raise ControllerError(f"{name}: expected a {ndim}-D array, got shape {m.shape}")
-    m.setflags(write=False)
-    return m
+def _matrix(value, name) -> np.ndarray:
+    return matrix(value, name, ControllerError)
 
 
 def _gains(gains, name="gains") -> tuple[np.ndarray, ...]:
@@ -54,6 +45,19 @@ def _gains(gains, name="gains") -> tuple[np.ndarray, ...]:
     if not isinstance(gains, list | tuple) or not gains:
         raise ControllerError(f"{name}: expected a non-empty list of gain matrices")
     return tuple(_matrix(k, f"{name}[{i}]") for i, k in enumerate(gains))
+
+
+def _fuzzy_parts(gains, mass_ranges, rules):
+    """The gains, ranges and rule table of a fuzzy law, checked against each other."""
+    gains = _gains(gains)
+    ranges = premise_ranges(mass_ranges)
+    table = rule_table(rules, len(ranges))
+    if len(gains) != len(table):
+        raise ControllerError(
+            f"gains: expected one gain per rule ({len(table)} for {len(ranges)} premises), "
+            f"got {len(gains)}"
+        )
+    return gains, ranges, rules
 
 
 class _Law:
@@ -135,9 +139,83 @@ class ModeFeedback(_Law):
         return f"ModeFeedback({len(self.gains)} gains, u_max={self.u_max!r})"
 
 
+def premise_ranges(mass_ranges) -> dict[str, tuple[float, float]]:
+    """``mass_ranges`` checked: a non-empty dict of mass name -> (min, max), 0 < min < max (kg).
+
+    Parameters
+    ----------
+    mass_ranges : dict
+        Each premise mass and its (min, max), kg.
+
+    Raises
+    ------
+    ControllerError
+        Not a dict, a name that is not a string, or a range that is not two positive numbers
+        in increasing order.
+    """
+    if not isinstance(mass_ranges, dict) or not mass_ranges:
+        raise ControllerError(
+            "mass_ranges: expected a dict of premise mass ranges in kg, e.g. "
+            "{'m_s': (873, 1073), 'm_u': (104, 124)}"
+        )
+    out = {}
+    for name, rng in mass_ranges.items():
+        label = f"mass_ranges[{name!r}]"
+        if not isinstance(name, str):
+            raise ControllerError(f"mass_ranges: expected mass names as keys, got {name!r}")
+        if isinstance(rng, str) or np.ndim(rng) != 1 or len(rng) != 2:
+            raise ControllerError(f"{label}: expected (min, max), got {rng!r}")
+        lo, hi = (number(v, label, ControllerError, positive=True) for v in rng)
+        if not lo < hi:
+            raise ControllerError(f"{label}: expected min < max, got ({lo}, {hi})")
+        out[name] = (lo, hi)
+    return out
+
+
+def rule_table(rules, premises: int) -> list[list[int]]:
+    """The rule table of ``premises`` premises, checked: one membership index (0 or 1) per
+    premise in each rule, and each of the 2^premises vertices exactly once (so that the rule
+    weights sum to one). None gives Table 5.1 for two premises, Table 6.1 for three, and every
+    vertex in binary order otherwise.
+
+    Parameters
+    ----------
+    rules : sequence of sequence of int or None
+        The table.
+    premises : int
+        The number of premises.
+
+    Raises
+    ------
+    ControllerError
+        A row of the wrong length, an index other than 0 or 1, a vertex repeated or missing.
+    """
+    if rules is None:
+        defaults = {2: TABLE_5_1, 3: TABLE_6_1}
+        rules = defaults.get(premises) or tuple(
+            tuple((r >> (premises - 1 - p)) & 1 for p in range(premises))
+            for r in range(2**premises)
+        )
+    if isinstance(rules, str) or np.ndim(rules) != 2 or np.shape(rules)[1] != premises:
+        raise ControllerError(
+            f"rules: expected rows of {premises} membership indices (0 or 1), got {rules!r}"
+        )
+    table = [
+        [integer(m, f"rules[{r}]", ControllerError, low=0, high=1) for m in row]
+        for r, row in enumerate(rules)
+    ]
+    vertices = {tuple(row) for row in table}
+    if len(table) != 2**premises or len(vertices) != len(table):
+        raise ControllerError(
+            f"rules: expected each of the {2**premises} vertices of {premises} premises "
+            f"exactly once, got {len(table)} rules covering {len(vertices)}"
+        )
+    return table
+
+
 def rule_base(mass_ranges, rules, clamp, model) -> dict:
     """The premises (mass index, min, max) of ``mass_ranges`` in the model's mass order, and
-    the rule table (Table 5.1 for two premises, Table 6.1 for three, every vertex otherwise).
+    the rule table (:func:`rule_table`).
 
     Parameters
     ----------
@@ -153,8 +231,8 @@ def rule_base(mass_ranges, rules, clamp, model) -> dict:
     Raises
     ------
     ControllerError
-        A model without masses (a StateSpace), a range of a mass the model does not have, or a
-        range that is not a (min, max) pair of numbers.
+        A model without masses (a StateSpace), a range of a mass the model does not have, or
+        a range or table :func:`premise_ranges` or :func:`rule_table` refuses.
     """
     names = list(getattr(model, "mass_names", ()))
     if not names:
@@ -162,39 +240,17 @@ def rule_base(mass_ranges, rules, clamp, model) -> dict:
             "mass_ranges: the rule premises are masses, and this plant "
             f"({type(model).__name__}) has none; use a QuarterCar, HalfCar or FullCar"
         )
-    if not isinstance(mass_ranges, dict) or not mass_ranges:
-        raise ControllerError(
-            "mass_ranges: expected a dict of premise mass ranges, e.g. "
-            "{'m_s': (873, 1073), 'm_u': (104, 124)}"
-        )
     premises = []
-    for name, rng in mass_ranges.items():
+    for name, (lo, hi) in premise_ranges(mass_ranges).items():
         if name not in names:
             raise ControllerError(
                 f"mass_ranges: {name!r} is not a mass of {type(model).__name__} "
                 f"({', '.join(names)})"
             )
-        try:
-            lo, hi = (float(v) for v in rng)
-        except (TypeError, ValueError) as e:
-            raise ControllerError(f"mass_ranges[{name!r}]: expected (min, max), got {rng!r}") from e
         premises.append((names.index(name), lo, hi))
     premises.sort()
-    if rules is None:
-        if len(premises) == 2:
-            rules = TABLE_5_1
-        elif len(premises) == 3:
-            rules = TABLE_6_1
-        else:
-            rules = tuple(
-                tuple((r >> (len(premises) - 1 - p)) & 1 for p in range(len(premises)))
-                for r in range(2 ** len(premises))
-            )
-    try:
-        rules = [[int(m) for m in rule] for rule in rules]
-    except (TypeError, ValueError) as e:
-        raise ControllerError(f"rules: expected rows of membership indices, got {rules!r}") from e
-    return {"premises": premises, "rules": rules, "clamp": bool(clamp)}
+    table = rule_table(rules, len(premises))
+    return {"premises": premises, "rules": table, "clamp": boolean(clamp, "clamp", ControllerError)}
 
 
 class FuzzyStateFeedback(_Law):
@@ -222,10 +278,8 @@ class FuzzyStateFeedback(_Law):
     """
 
     def __init__(self, gains, mass_ranges, rules=None, clamp=False, u_max: float | None = None):
-        self.gains = _gains(gains)
-        self.mass_ranges = dict(mass_ranges) if isinstance(mass_ranges, dict) else mass_ranges
-        self.rules = rules
-        self.clamp = clamp
+        self.gains, self.mass_ranges, self.rules = _fuzzy_parts(gains, mass_ranges, rules)
+        self.clamp = boolean(clamp, "clamp", ControllerError)
         self.u_max = _u_max(u_max)
 
     def _spec(self, model) -> dict:
@@ -338,20 +392,16 @@ class SlidingMode(_Law):
         clamp=False,
         u_max: float | None = None,
     ):
-        self.gains = _gains(gains)
-        self.mass_ranges = dict(mass_ranges) if isinstance(mass_ranges, dict) else mass_ranges
+        self.gains, self.mass_ranges, self.rules = _fuzzy_parts(gains, mass_ranges, rules)
         self.G = _matrix(G, "G")
-        self.lambda_ = _number(lambda_, "lambda_", ControllerError)
-        self.eta = None if eta is None else _number(eta, "eta", ControllerError)
+        self.lambda_ = number(lambda_, "lambda_", ControllerError, positive=True)
+        self.eta = optional_number(eta, "eta", ControllerError, positive=True)
         self.compensation = None if compensation is None else _matrix(compensation, "compensation")
-        self.delta0 = _number(delta0, "delta0", ControllerError)
-        self.boundary_layer = (
-            None
-            if boundary_layer is None
-            else _number(boundary_layer, "boundary_layer", ControllerError)
+        self.delta0 = number(delta0, "delta0", ControllerError, non_negative=True)
+        self.boundary_layer = optional_number(
+            boundary_layer, "boundary_layer", ControllerError, positive=True
         )
-        self.rules = rules
-        self.clamp = clamp
+        self.clamp = boolean(clamp, "clamp", ControllerError)
         self.u_max = _u_max(u_max)
 
     def reaching_margin(self, model) -> float:

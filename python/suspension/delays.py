@@ -11,12 +11,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import _native
+from ._validate import boolean, number, optional_number, real_array
 from .errors import DelayError
-from .models import _float_array, _number
 
 
 def _bound(delay_max):
-    return None if delay_max is None else _number(delay_max, "delay_max", DelayError)
+    return optional_number(delay_max, "delay_max", DelayError, non_negative=True)
 
 
 @dataclass(frozen=True)
@@ -42,10 +43,13 @@ class Constant:
     delay: float
     delay_max: float | None = None
 
+    def __post_init__(self):
+        _native.check_delay(self._spec(0.0, 0.0))
+
     def _spec(self, duration: float, dt: float) -> dict:
         return {
             "kind": "constant",
-            "value": _number(self.delay, "delay", DelayError),
+            "value": number(self.delay, "delay", DelayError),
             "bound": _bound(self.delay_max),
         }
 
@@ -78,13 +82,16 @@ class Sinusoidal:
     absolute: bool = False
     delay_max: float | None = None
 
+    def __post_init__(self):
+        _native.check_delay(self._spec(0.0, 0.0))
+
     def _spec(self, duration: float, dt: float) -> dict:
         return {
             "kind": "sinusoidal",
-            "offset": _number(self.offset, "offset", DelayError),
-            "amplitude": _number(self.amplitude, "amplitude", DelayError),
-            "omega": _number(self.omega, "omega", DelayError),
-            "absolute": bool(self.absolute),
+            "offset": number(self.offset, "offset", DelayError),
+            "amplitude": number(self.amplitude, "amplitude", DelayError),
+            "omega": number(self.omega, "omega", DelayError),
+            "absolute": boolean(self.absolute, "absolute", DelayError),
             "bound": _bound(self.delay_max),
         }
 
@@ -108,8 +115,20 @@ class Sampled:
     values: np.ndarray
     delay_max: float | None = None
 
+    def __post_init__(self):
+        values = real_array(self.values, "values", DelayError)
+        t = np.arange(len(values), dtype=float) if self.t is None else self.t
+        _native.check_delay(
+            {
+                "kind": "samples",
+                "t": real_array(t, "t", DelayError),
+                "values": values,
+                "bound": _bound(self.delay_max),
+            }
+        )
+
     def _spec(self, duration: float, dt: float) -> dict:
-        d = _float_array(self.values, "values", DelayError)
+        d = real_array(self.values, "values", DelayError)
         if self.t is None:
             expected = int(round(duration / dt)) + 1
             if len(d) != expected:
@@ -119,7 +138,7 @@ class Sampled:
                 )
             t = np.arange(expected) * dt
         else:
-            t = _float_array(self.t, "t", DelayError)
+            t = real_array(self.t, "t", DelayError)
         return {"kind": "samples", "t": t, "values": d, "bound": _bound(self.delay_max)}
 
 
@@ -133,10 +152,10 @@ def as_delay(delay):
     """
     if delay is None:
         return NoDelay()
+    if isinstance(delay, NoDelay | Constant | Sinusoidal | Sampled):
+        return delay
     if isinstance(delay, int | float | np.integer | np.floating) and not isinstance(delay, bool):
         return Constant(float(delay))
-    if hasattr(delay, "_spec"):
-        return delay
     raise DelayError(
         f"delay: expected None, a delay in s or a profile of suspension.delays, got {delay!r}"
     )

@@ -12,8 +12,9 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from . import _native
-from .errors import ControllerError
-from .models import _number
+from ._validate import integer, matrix, number
+from ._validate import seed as checked_seed
+from .errors import ControllerError, SettingsError
 
 THESIS_GENERATOR = np.array([[-2.0, 1.0, 1.0], [2.0, -4.0, 2.0], [1.0, 2.0, -3.0]])
 """The transition-rate matrix of Section 4.4."""
@@ -35,10 +36,15 @@ def _realisation(effectiveness) -> dict:
     ):
         return {
             "realisation": "sinusoid",
-            "omega": _number(effectiveness[1], "omega", ControllerError),
+            "omega": number(effectiveness[1], "omega", ControllerError),
         }
-    if isinstance(effectiveness, int | float) and not isinstance(effectiveness, bool):
-        return {"realisation": "constant", "fraction": float(effectiveness)}
+    if isinstance(effectiveness, int | float | np.integer | np.floating) and not isinstance(
+        effectiveness, bool
+    ):
+        return {
+            "realisation": "constant",
+            "fraction": number(effectiveness, "effectiveness", ControllerError),
+        }
     raise ControllerError(
         "effectiveness: expected 'low', 'mid', 'high', a fraction in [0, 1] of each mode's "
         f"bounds, 'uniform' or ('sinusoid', omega), got {effectiveness!r}"
@@ -108,28 +114,23 @@ class MarkovFaults:
 
     __hash__ = None
 
+    def __post_init__(self):
+        object.__setattr__(self, "generator", matrix(self.generator, "generator", ControllerError))
+        _native.check_faults(self._spec())
+
     def _spec(self) -> dict:
         try:
-            gen = np.ascontiguousarray(self.generator, dtype=np.float64)
-        except (TypeError, ValueError) as e:
-            raise ControllerError(
-                f"generator: expected a matrix of rates, got {self.generator!r}"
-            ) from e
-        if gen.ndim != 2:
-            raise ControllerError(f"generator: expected a square matrix, got shape {gen.shape}")
-        try:
-            modes = [(float(lo), float(hi)) for lo, hi in self.modes]
-        except (TypeError, ValueError) as e:
+            pairs = [tuple(m) for m in self.modes]
+        except TypeError as e:
             raise ControllerError(f"modes: expected (lo, hi) pairs, got {self.modes!r}") from e
-        seed, initial = self.seed, self.initial_mode
-        for name, v in (("seed", seed), ("initial_mode", initial)):
-            if isinstance(v, bool) or not isinstance(v, int | np.integer) or v < 0:
-                raise ControllerError(f"{name}: expected a non-negative integer, got {v!r}")
+        if not all(len(p) == 2 for p in pairs):
+            raise ControllerError(f"modes: expected (lo, hi) pairs, got {pairs!r}")
+        modes = [tuple(number(v, "modes", ControllerError) for v in p) for p in pairs]
         return {
-            "generator": gen,
+            "generator": np.ascontiguousarray(self.generator),
             "modes": modes,
-            "initial_mode": int(initial),
-            "seed": int(seed),
+            "initial_mode": integer(self.initial_mode, "initial_mode", ControllerError),
+            "seed": checked_seed(self.seed, "seed", ControllerError),
             **_realisation(self.effectiveness),
         }
 
@@ -139,9 +140,11 @@ class MarkovFaults:
         Parameters
         ----------
         duration : float
-            The length of the path, s.
+            The length of the path, s: finite, and short enough that the path holds at most
+            about 1e7 jumps at the fastest leaving rate.
         """
-        return _native.sample_markov_path(self._spec(), float(duration))
+        duration = number(duration, "duration", SettingsError, non_negative=True)
+        return _native.sample_markov_path(self._spec(), duration)
 
     def stationary_distribution(self) -> np.ndarray:
         """pi with pi Xi = 0, sum pi = 1."""

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import _native
+from ._validate import choice, number, real_array
 from .errors import ModelError, SettingsError
 from .linear import StateSpace
 
@@ -52,13 +53,18 @@ class SinusoidalMass:
     omega: float = 1.0
     phase: float = 0.0
 
+    def __post_init__(self):
+        for name in ("offset", "amplitude", "omega", "phase"):
+            object.__setattr__(self, name, number(getattr(self, name), name, ModelError))
+        _native.check_schedule(self._spec(), "SinusoidalMass")
+
     def _spec(self) -> dict:
         return {
             "kind": "sinusoid",
-            "offset": float(self.offset),
-            "amplitude": float(self.amplitude),
-            "omega": float(self.omega),
-            "phase": float(self.phase),
+            "offset": self.offset,
+            "amplitude": self.amplitude,
+            "omega": self.omega,
+            "phase": self.phase,
         }
 
     def __call__(self, t):
@@ -94,8 +100,9 @@ class SampledMass:
     values: np.ndarray
 
     def __post_init__(self):
-        object.__setattr__(self, "t", _float_array(self.t, "schedule t", ModelError))
-        object.__setattr__(self, "values", _float_array(self.values, "schedule values", ModelError))
+        object.__setattr__(self, "t", real_array(self.t, "t", ModelError))
+        object.__setattr__(self, "values", real_array(self.values, "values", ModelError))
+        _native.check_schedule(self._spec(), "SampledMass")
 
     def _spec(self) -> dict:
         return {"kind": "samples", "t": self.t, "values": self.values}
@@ -111,25 +118,6 @@ class SampledMass:
     __hash__ = None
 
 
-def _float_array(value, name, error, ndim=1):
-    try:
-        a = np.ascontiguousarray(value, dtype=np.float64)
-    except (TypeError, ValueError) as e:
-        raise error(f"{name}: expected an array of numbers, got {value!r}") from e
-    if a.ndim != ndim:
-        raise error(f"{name}: expected a {ndim}-D array, got shape {a.shape}")
-    return a
-
-
-def _number(value, name, error):
-    if isinstance(value, bool):
-        raise error(f"{name}: expected a number, got {value!r}")
-    try:
-        return float(value)
-    except (TypeError, ValueError) as e:
-        raise error(f"{name}: expected a number, got {value!r}") from e
-
-
 class _Vehicle:
     """Shared machinery of the three models; subclasses declare the parameters."""
 
@@ -143,7 +131,7 @@ class _Vehicle:
             if name in self._mass_names and isinstance(value, SinusoidalMass | SampledMass):
                 self._schedules[name] = value
                 value = value(0.0)
-            self._params[name] = _number(value, name, ModelError)
+            self._params[name] = number(value, name, ModelError)
         info = _native.model_info(self._model_spec())
         self._info = info
         if self._schedules:
@@ -239,7 +227,7 @@ class _Vehicle:
         ModelError
             A non-positive stroke limit or an unknown ``tyre_rows``.
         """
-        t = _number(t, "t", ModelError)
+        t = number(t, "t", ModelError)
         m = _native.state_space(self._spec(), _limits_spec(stroke_limit, tyre_rows), t)
         return StateSpace(
             **m,
@@ -274,11 +262,10 @@ def _limits_spec(stroke_limit, tyre_rows) -> dict:
             raise ModelError(
                 f"stroke_limit: expected a number or a (front, rear) pair, got {stroke_limit!r}"
             )
-        front, rear = (_number(v, "stroke_limit", ModelError) for v in stroke_limit)
+        front, rear = (number(v, "stroke_limit", ModelError, positive=True) for v in stroke_limit)
     else:
-        front = rear = _number(stroke_limit, "stroke_limit", ModelError)
-    if tyre_rows not in TYRE_ROWS:
-        raise ModelError(f"tyre_rows: expected 'physical' or 'printed', got {tyre_rows!r}")
+        front = rear = number(stroke_limit, "stroke_limit", ModelError, positive=True)
+    choice(tyre_rows, "tyre_rows", ModelError, TYRE_ROWS)
     spec = {"stroke": (front, rear), "tyre_rows": tyre_rows}
     _native.check_limits(spec)
     return spec

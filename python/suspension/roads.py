@@ -17,9 +17,11 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from . import _native
+from ._validate import boolean, choice, integer, number, real_array
+from ._validate import seed as checked_seed
 from .errors import RoadError
 from .linear import StateSpace
-from .models import _float_array, _number, _Vehicle
+from .models import _Vehicle
 
 KMH = 1.0 / 3.6
 """One km/h in m/s."""
@@ -66,7 +68,10 @@ def thesis_grade(grade: str) -> float:
 
 
 class _Road:
-    """What every road does: apply its disturbance to a model."""
+    """What every road does: apply its disturbance to a model; checked when built."""
+
+    def __post_init__(self):
+        _native.check_road(self._spec())
 
     def _spec(self) -> dict:
         raise NotImplementedError
@@ -94,7 +99,7 @@ class _Road:
         RoadError
             Times that are not finite or decrease, or a road the plant cannot take.
         """
-        times = _float_array(t, "t", RoadError)
+        times = real_array(t, "t", RoadError)
         if not isinstance(plant, StateSpace | _Vehicle):
             raise RoadError(
                 "plant: expected a QuarterCar, HalfCar, FullCar or StateSpace, got "
@@ -136,9 +141,9 @@ class Bump(_Road):
     def _spec(self) -> dict:
         return {
             "kind": "bump",
-            "height": _number(self.height, "height", RoadError),
-            "length": _number(self.length, "length", RoadError),
-            "speed": _number(self.speed_kmh, "speed_kmh", RoadError) * KMH,
+            "height": number(self.height, "height", RoadError),
+            "length": number(self.length, "length", RoadError),
+            "speed": number(self.speed_kmh, "speed_kmh", RoadError) * KMH,
         }
 
     @property
@@ -168,21 +173,21 @@ class SineSum(_Road):
 
     def _spec(self) -> dict:
         try:
-            comps = [(float(a), float(w)) for a, w in self.components]
-        except (TypeError, ValueError) as e:
+            pairs = [tuple(c) for c in self.components]
+        except TypeError as e:
             raise RoadError(
                 f"components: expected (amplitude, omega) pairs, got {self.components!r}"
             ) from e
+        if not all(len(p) == 2 for p in pairs):
+            raise RoadError(f"components: expected (amplitude, omega) pairs, got {pairs!r}")
+        comps = [
+            (number(a, "components amplitude", RoadError), number(w, "components omega", RoadError))
+            for a, w in pairs
+        ]
         speed = None
         if self.speed_kmh is not None:
-            speed = _number(self.speed_kmh, "speed_kmh", RoadError) * KMH
+            speed = number(self.speed_kmh, "speed_kmh", RoadError) * KMH
         return {"kind": "sine_sum", "components": comps, "speed": speed}
-
-
-def _seed(seed) -> int:
-    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**64:
-        raise RoadError(f"seed: expected an integer in [0, 2**64), got {seed!r}")
-    return seed
 
 
 @dataclass(frozen=True)
@@ -239,16 +244,15 @@ class RandomRoad(_Road):
         return replace(self, seed=seed)
 
     def _spec(self) -> dict:
-        if self.convention not in ("psd", "thesis"):
-            raise RoadError(f"convention: expected 'psd' or 'thesis', got {self.convention!r}")
+        choice(self.convention, "convention", RoadError, ("psd", "thesis"))
         return {
             "kind": "white_noise",
-            "g_q": _number(self.g_q, "g_q", RoadError),
-            "speed": _number(self.speed_kmh, "speed_kmh", RoadError) * KMH,
-            "sample_dt": _number(self.sample_dt, "sample_dt", RoadError),
+            "g_q": number(self.g_q, "g_q", RoadError),
+            "speed": number(self.speed_kmh, "speed_kmh", RoadError) * KMH,
+            "sample_dt": number(self.sample_dt, "sample_dt", RoadError),
             "scaling": self.convention,
-            "seed": _seed(self.seed),
-            "independent_tracks": bool(self.independent_tracks),
+            "seed": checked_seed(self.seed, "seed", RoadError),
+            "independent_tracks": boolean(self.independent_tracks, "independent_tracks", RoadError),
         }
 
     def velocity_psd(self) -> float:
@@ -311,18 +315,16 @@ class SpatialRandomRoad(_Road):
         return replace(self, seed=seed)
 
     def _spec(self) -> dict:
-        if isinstance(self.count, bool) or not isinstance(self.count, int) or self.count < 1:
-            raise RoadError(f"count: expected a positive integer, got {self.count!r}")
         return {
             "kind": "spatial_sines",
-            "g_q": _number(self.g_q, "g_q", RoadError),
-            "speed": _number(self.speed_kmh, "speed_kmh", RoadError) * KMH,
-            "n_min": _number(self.n_min, "n_min", RoadError),
-            "n_max": _number(self.n_max, "n_max", RoadError),
-            "count": self.count,
-            "waviness": _number(self.waviness, "waviness", RoadError),
-            "seed": _seed(self.seed),
-            "independent_tracks": bool(self.independent_tracks),
+            "g_q": number(self.g_q, "g_q", RoadError),
+            "speed": number(self.speed_kmh, "speed_kmh", RoadError) * KMH,
+            "n_min": number(self.n_min, "n_min", RoadError),
+            "n_max": number(self.n_max, "n_max", RoadError),
+            "count": integer(self.count, "count", RoadError, low=1),
+            "waviness": number(self.waviness, "waviness", RoadError),
+            "seed": checked_seed(self.seed, "seed", RoadError),
+            "independent_tracks": boolean(self.independent_tracks, "independent_tracks", RoadError),
         }
 
 
@@ -351,9 +353,9 @@ class SampledRoad(_Road):
     w: np.ndarray
 
     def __post_init__(self):
-        object.__setattr__(self, "t", _float_array(self.t, "t", RoadError))
+        object.__setattr__(self, "t", real_array(self.t, "t", RoadError))
         shape = np.shape(self.w)
-        w = _float_array(self.w, "w", RoadError, ndim=2 if len(shape) == 2 else 1)
+        w = real_array(self.w, "w", RoadError, ndim=2 if len(shape) == 2 else 1)
         if w.ndim == 1:
             w = w[:, np.newaxis]
         if w.shape[0] != len(self.t):
@@ -362,6 +364,7 @@ class SampledRoad(_Road):
                 f"{np.shape(self.w)}"
             )
         object.__setattr__(self, "w", w)
+        super().__post_init__()
 
     def _spec(self) -> dict:
         return {"kind": "samples", "t": self.t, "values": self.w}

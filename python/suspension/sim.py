@@ -15,10 +15,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import _native
+from ._validate import U64_MAX, boolean, choice, integer, number, real_array
+from ._validate import seed as checked_seed
 from .controllers import Passive, SlidingMode
 from .delays import as_delay
 from .errors import ControllerError, SettingsError, SuspensionError
-from .models import _float_array, _number, limits_of
+from .models import limits_of
 from .roads import Flat
 
 GROUPS = ("x", "z1", "z2", "u", "u_applied", "w")
@@ -31,6 +33,18 @@ DURATION = 10.0
 
 DIVERGENCE_LIMIT = 1e6
 """A state beyond this magnitude ends a run with a SimulationError, where no limit is given."""
+
+MEMORY_BUDGET = int(_native.MEMORY_BUDGET)
+"""The bytes one call of :func:`simulate` or :func:`simulate_batch` may allocate where no
+``memory_budget`` is given (4 GiB); assign another value here to change it for the session.
+A run or batch that would need more is refused, naming the setting that needs the most."""
+
+MAX_THREADS = 4096
+"""The most worker threads a batch may ask for."""
+
+RESULT_OVERHEAD = 8192
+"""About the bytes of a SimulationResult beyond its traces (its Python objects and
+statistics), for a batch's budget."""
 
 
 @dataclass(frozen=True)
@@ -195,23 +209,27 @@ def _sliding_traces(out: dict, controller) -> dict:
 METHODS = ("rk4", "exact")
 
 
-def _settings(duration, dt, substeps, record_every, x0, divergence_limit, method="rk4") -> dict:
-    if method not in METHODS:
-        raise SettingsError(f"method: expected one of {METHODS}, got {method!r}")
-    duration = _number(duration, "duration", SettingsError)
-    dt = _number(dt, "dt", SettingsError)
-    for name, v in (("substeps", substeps), ("record_every", record_every)):
-        if isinstance(v, bool) or not isinstance(v, int | np.integer) or v < 0:
-            raise SettingsError(f"{name}: expected a non-negative integer, got {v!r}")
+def _settings(options: dict, duration, dt) -> dict:
+    """The native settings of a run, every value checked."""
+    x0 = options["x0"]
     return {
-        "duration": duration,
-        "dt": dt,
-        "substeps": int(substeps),
-        "record_every": int(record_every),
-        "x0": None if x0 is None else _float_array(x0, "x0", SettingsError),
-        "divergence_limit": _number(divergence_limit, "divergence_limit", SettingsError),
-        "method": method,
+        "duration": number(duration, "duration", SettingsError, positive=True),
+        "dt": number(dt, "dt", SettingsError, positive=True),
+        "substeps": integer(options["substeps"], "substeps", SettingsError, low=1),
+        "record_every": integer(options["record_every"], "record_every", SettingsError),
+        "x0": None if x0 is None else real_array(x0, "x0", SettingsError),
+        "divergence_limit": number(
+            options["divergence_limit"], "divergence_limit", SettingsError, positive=True
+        ),
+        "method": choice(options.get("method", "rk4"), "method", SettingsError, METHODS),
+        "memory_budget": _memory_budget(options.get("memory_budget")),
     }
+
+
+def _memory_budget(value) -> int:
+    """The memory budget of a call, bytes: ``value``, or :data:`MEMORY_BUDGET` when None."""
+    budget = MEMORY_BUDGET if value is None else value
+    return integer(budget, "memory_budget", SettingsError, low=1, high=U64_MAX)
 
 
 def _plant_spec(plant, stroke_limit, tyre_rows) -> tuple[dict, dict | None]:
@@ -230,15 +248,7 @@ def _run_spec(plant, controller, road, duration, dt, delay, options) -> dict:
             raise SettingsError(
                 f"{name}: expected a {name} object of suspension, got {type(value).__name__}"
             )
-    settings = _settings(
-        duration,
-        dt,
-        options["substeps"],
-        options["record_every"],
-        options["x0"],
-        options["divergence_limit"],
-        options.get("method", "rk4"),
-    )
+    settings = _settings(options, duration, dt)
     faults = options.get("faults")
     if faults is not None and not hasattr(faults, "_spec"):
         raise SettingsError(f"faults: expected a MarkovFaults, got {type(faults).__name__}")
@@ -252,7 +262,7 @@ def _run_spec(plant, controller, road, duration, dt, delay, options) -> dict:
         "faults": None if faults is None else faults._spec(),
         "actuator_nonlinearity": None
         if gamma is None
-        else _float_array(gamma, "actuator_nonlinearity", ControllerError, ndim=2),
+        else real_array(gamma, "actuator_nonlinearity", ControllerError, ndim=2),
         "settings": settings,
     }
 
@@ -320,7 +330,10 @@ _SHARED_PARAMETERS = """
         constant masses, no actuator nonlinearity) by its exact discretisation (matrix
         exponential computed once), with the applied force and the road held linearly over
         each step: exact for a piecewise-constant white-noise road, second order in the step
-        for the force of a continuous law."""
+        for the force of a continuous law.
+    memory_budget : int, optional
+        The bytes the call may allocate (:data:`MEMORY_BUDGET` when None); a run or batch that
+        would need more is refused before any work, naming the setting that needs the most."""
 
 
 def simulate(
@@ -341,6 +354,7 @@ def simulate(
     actuator_nonlinearity=None,
     progress: bool | Callable[[int, int], None] = False,
     method: str = "rk4",
+    memory_budget: int | None = None,
 ) -> SimulationResult:
     # the docstring, with the parameters shared with simulate_batch, is set below
     options = dict(
@@ -353,6 +367,7 @@ def simulate(
         divergence_limit=divergence_limit,
         faults=faults,
         actuator_nonlinearity=actuator_nonlinearity,
+        memory_budget=memory_budget,
     )
     spec = _run_spec(plant, controller, road, duration, dt, delay, options)
     callback, close = _progress_callback(
@@ -401,6 +416,26 @@ simulate.__doc__ = (
 )
 
 
+def _check_batch_memory(plant, n_runs, duration, dt, record_every, memory_budget) -> None:
+    """Refuses a batch whose results would take more than the memory budget."""
+    first = plant[0] if isinstance(plant, list | tuple) and plant else plant
+    names = ("state_names", "performance_names", "constraint_names", "disturbance_names")
+    width = sum(len(getattr(first, n, ())) for n in names) + 2 * len(
+        getattr(first, "input_names", ())
+    )
+    every = integer(record_every, "record_every", SettingsError)
+    steps = number(duration, "duration", SettingsError) / number(dt, "dt", SettingsError)
+    rows = 0.0 if every == 0 else steps / every + 1
+    need = n_runs * (RESULT_OVERHEAD + 8.0 * rows * (width + 2))
+    budget = _memory_budget(memory_budget)
+    if need > budget:
+        raise SettingsError(
+            f"n_runs: {n_runs} results would need about {need / 1e9:.1f} GB, more than the "
+            f"memory budget of {budget / 1e9:.1f} GB (memory_budget); split the batch, keep "
+            "statistics only (record_every=0) or raise the budget"
+        )
+
+
 def batch_seed(seed: int, index: int) -> int:
     """The seed of run ``index`` of a batch whose road (or fault path) has seed ``seed``.
 
@@ -411,7 +446,9 @@ def batch_seed(seed: int, index: int) -> int:
     index : int
         The run's index in the batch.
     """
-    return _native.derive_seed(seed, index)
+    return _native.derive_seed(
+        checked_seed(seed, "seed", SettingsError), checked_seed(index, "index", SettingsError)
+    )
 
 
 def _per_run(value, n: int, name: str):
@@ -445,6 +482,7 @@ def simulate_batch(
     actuator_nonlinearity=None,
     method: str = "rk4",
     lanes: bool = True,
+    memory_budget: int | None = None,
 ) -> list[SimulationResult]:
     # the docstring, with the parameters shared with simulate, is set below
     lists = {
@@ -465,16 +503,12 @@ def simulate_batch(
                 f"per-run lists have different lengths: { {k: len(v) for k, v in lists.items()} }"
             )
         n_runs = lengths.pop() if lengths else 1
-    if isinstance(n_runs, bool) or not isinstance(n_runs, int) or n_runs < 0:
-        raise SettingsError(f"n_runs: expected a non-negative integer, got {n_runs!r}")
-    if threads is None:
-        threads = 0
-    if isinstance(threads, bool) or not isinstance(threads, int) or threads < 0:
-        raise SettingsError(f"threads: expected a positive integer or None, got {threads!r}")
-    if not isinstance(lanes, bool):
-        raise SettingsError(f"lanes: expected True or False, got {lanes!r}")
-    if errors not in ("raise", "return"):
-        raise SettingsError(f"errors: expected 'raise' or 'return', got {errors!r}")
+    n_runs = integer(n_runs, "n_runs", SettingsError)
+    threads = 0 if threads is None else integer(threads, "threads", SettingsError, high=MAX_THREADS)
+    lanes = boolean(lanes, "lanes", SettingsError)
+    seed_runs = boolean(seed_runs, "seed_runs", SettingsError)
+    choice(errors, "errors", SettingsError, ("raise", "return"))
+    _check_batch_memory(plant, n_runs, duration, dt, record_every, memory_budget)
     plants = _per_run(plant, n_runs, "plant")
     controllers = _per_run(controller, n_runs, "controller")
     roads = _per_run(road, n_runs, "road")
@@ -489,6 +523,7 @@ def simulate_batch(
         tyre_rows=tyre_rows,
         divergence_limit=divergence_limit,
         actuator_nonlinearity=actuator_nonlinearity,
+        memory_budget=memory_budget,
     )
     specs = []
     for i in range(n_runs):

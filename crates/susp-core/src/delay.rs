@@ -76,22 +76,29 @@ impl Delay {
     /// Checks the profile is non-negative, at most `bound` (default: its own maximum) and, for
     /// samples, spans exactly the run [0, duration].
     pub fn new(profile: DelayProfile, bound: Option<f64>, duration: f64, dt: f64) -> Result<Self> {
+        if let DelayProfile::Samples(s) = &profile {
+            s.check_covers(Kind::Delay, "delay samples", duration, 0.5 * dt)?;
+        }
+        let bound = Delay::check(&profile, bound)?;
+        Ok(Delay { profile, bound })
+    }
+
+    /// Checks the profile is finite, non-negative and at most `bound` (default: its own
+    /// maximum), whatever the run; returns the bound.
+    pub fn check(profile: &DelayProfile, bound: Option<f64>) -> Result<f64> {
         if let DelayProfile::Sinusoidal {
             offset,
             amplitude,
             omega,
             ..
-        } = &profile
+        } = profile
         {
             finite(Kind::Delay, "offset", *offset)?;
             finite(Kind::Delay, "amplitude", *amplitude)?;
             finite(Kind::Delay, "omega", *omega)?;
         }
-        if let DelayProfile::Constant(d) = &profile {
+        if let DelayProfile::Constant(d) = profile {
             finite(Kind::Delay, "delay", *d)?;
-        }
-        if let DelayProfile::Samples(s) = &profile {
-            s.check_covers(Kind::Delay, "delay samples", duration, 0.5 * dt)?;
         }
         let (lo, hi) = profile.range();
         if lo < 0.0 {
@@ -112,7 +119,7 @@ impl Delay {
                 format!("the delay reaches {hi:e} s, above its delay_max {bound:e} s"),
             ));
         }
-        Ok(Delay { profile, bound })
+        Ok(bound)
     }
 
     pub fn is_zero(&self) -> bool {
@@ -145,6 +152,14 @@ pub(crate) struct HistoryIndex {
 }
 
 impl HistoryIndex {
+    /// The bytes a ring of `line` values per slot takes for a delay `bound` at step `step`
+    /// (computed in floating point: no bound overflows it).
+    pub fn bytes(step: f64, bound: f64, line: usize) -> f64 {
+        let slots = (bound / step).ceil() + 3.0;
+        let capacity = 2f64.powf(slots.log2().ceil());
+        8.0 * capacity * line as f64
+    }
+
     pub fn new(step: f64, bound: f64) -> Self {
         HistoryIndex {
             step,
@@ -206,13 +221,15 @@ pub struct ControlHistory {
 }
 
 impl ControlHistory {
-    pub fn new(inputs: usize, step: f64, bound: f64) -> Self {
+    /// A ring for a delay up to `bound` (its size checked against the budget beforehand,
+    /// `HistoryIndex::bytes`, and allocated fallibly).
+    pub fn new(inputs: usize, step: f64, bound: f64) -> Result<Self> {
         let index = HistoryIndex::new(step, bound);
-        ControlHistory {
+        Ok(ControlHistory {
             inputs,
-            data: vec![0.0; index.capacity * inputs],
+            data: crate::budget::filled(index.capacity * inputs, 0.0, "delay")?,
             index,
-        }
+        })
     }
 
     /// The ring's index (runs advanced in lanes start from a copy of it).
@@ -304,7 +321,7 @@ mod tests {
 
     #[test]
     fn the_first_stage_without_delay_reads_its_own_command() {
-        let hist = ControlHistory::new(1, 1e-3, 0.0);
+        let hist = ControlHistory::new(1, 1e-3, 0.0).unwrap();
         let mut out = [0.0];
         hist.read(0.0, 0.0, &[3.5], &mut out);
         assert_eq!(out[0], 3.5);
@@ -313,7 +330,7 @@ mod tests {
     #[test]
     fn history_reads_whole_steps_exactly_and_interpolates_between() {
         let h = 1e-3;
-        let mut hist = ControlHistory::new(1, h, 5e-3);
+        let mut hist = ControlHistory::new(1, h, 5e-3).unwrap();
         for j in 0..20 {
             hist.push(&[j as f64]);
         }

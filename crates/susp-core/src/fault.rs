@@ -5,7 +5,8 @@
 //! The chain is sampled exactly: a sojourn in mode i lasts an exponential time of rate -pi_ii,
 //! then the chain jumps to j != i with probability pi_ij / -pi_ii.
 
-use crate::error::{finite, Error, Kind, Result};
+use crate::budget::MAX_JUMPS_PER_STEP;
+use crate::error::{finite, non_negative, Error, Kind, Result};
 use nalgebra::DMatrix;
 use rand::SeedableRng;
 use rand_distr::{Distribution, Exp1, StandardUniform};
@@ -69,6 +70,32 @@ impl Generator {
 
     pub fn modes(&self) -> usize {
         self.rates.nrows()
+    }
+
+    /// The fastest leaving rate, 1/s: the expected jumps per unit of time at most.
+    pub fn fastest_rate(&self) -> f64 {
+        (0..self.modes())
+            .map(|i| self.leaving_rate(i))
+            .fold(0.0, f64::max)
+    }
+
+    /// Refuses rates that would make more than `MAX_JUMPS_PER_STEP` jumps per step `h`:
+    /// such a chain switches faster than the simulation can resolve.
+    pub fn check_step(&self, h: f64) -> Result<()> {
+        let jumps = self.fastest_rate() * h;
+        if jumps > MAX_JUMPS_PER_STEP {
+            return Err(Error::invalid(
+                Kind::Controller,
+                "generator",
+                format!(
+                    "a leaving rate of {:e}/s makes about {jumps:e} mode jumps per step of \
+                     {h:e} s; expected at most {MAX_JUMPS_PER_STEP} (slower rates or a smaller \
+                     step)",
+                    self.fastest_rate()
+                ),
+            ));
+        }
+        Ok(())
     }
 
     /// Total leaving rate -pi_ii of mode i.
@@ -259,6 +286,11 @@ impl FaultProcess {
         self.bounds.len()
     }
 
+    /// As `Generator::check_step`.
+    pub fn check_step(&self, h: f64) -> Result<()> {
+        self.path.generator.check_step(h)
+    }
+
     fn draw_sojourn_value(&mut self) {
         if let Realisation::UniformPerSojourn = self.realisation {
             let (lo, hi) = self.bounds[self.path.mode()];
@@ -292,14 +324,39 @@ pub fn sample_path(
     seed: u64,
     duration: f64,
 ) -> Result<Vec<(f64, usize)>> {
-    let mut path = MarkovPath::new(Generator::new(generator)?, initial_mode, seed)?;
+    non_negative(Kind::Settings, "duration", duration)?;
+    let generator = Generator::new(generator)?;
+    let expected = generator.fastest_rate() * duration;
+    if expected > MAX_PATH_JUMPS {
+        return Err(Error::invalid(
+            Kind::Settings,
+            "duration",
+            format!(
+                "a path of {duration:e} s at leaving rates up to {:e}/s has about {expected:e} \
+                 jumps; expected at most {MAX_PATH_JUMPS:e}",
+                generator.fastest_rate()
+            ),
+        ));
+    }
+    let mut path = MarkovPath::new(generator, initial_mode, seed)?;
     let mut out = vec![(0.0, initial_mode)];
     while path.next_jump <= duration {
+        // the expected count is bounded above; a path of twice the bound is no draw to wait for
+        if out.len() as f64 > 2.0 * MAX_PATH_JUMPS {
+            return Err(Error::invalid(
+                Kind::Settings,
+                "duration",
+                format!("the path has more than {:e} jumps", 2.0 * MAX_PATH_JUMPS),
+            ));
+        }
         path.jump();
         out.push((path.entered(), path.mode()));
     }
     Ok(out)
 }
+
+/// The most jumps a sampled path (`sample_path`) is expected to hold.
+pub const MAX_PATH_JUMPS: f64 = 1e7;
 
 #[cfg(test)]
 mod tests {

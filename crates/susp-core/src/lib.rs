@@ -5,6 +5,7 @@
 //! closed-loop simulator with streaming statistics and parallel batches. Pure Rust: the Python
 //! bindings live in `susp-py`.
 
+pub mod budget;
 pub mod control;
 pub mod delay;
 pub mod error;

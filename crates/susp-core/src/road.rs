@@ -7,6 +7,7 @@
 //! the road's velocity or its displacement under each wheel, as its disturbance w takes it;
 //! a road given as samples of w (a measured signal) is w itself, one series per channel.
 
+use crate::budget::{MAX_SAMPLES_PER_STEP, MAX_SINES};
 use crate::error::{finite, positive, Error, Kind, Result};
 use crate::model::{Disturbance, Track, Wheel};
 use crate::tabulated::Tabulated;
@@ -172,13 +173,69 @@ impl RoadProfile {
                     return Err(Error::invalid(k, "count", "expected at least one sinusoid"));
                 }
             }
-            RoadProfile::Samples { values, .. } => {
+            RoadProfile::Samples { t, values } => {
                 if values.is_empty() {
                     return Err(Error::invalid(k, "w", "expected at least one channel"));
+                }
+                for v in values {
+                    Tabulated::new(k, "w", t.clone(), v.clone())?;
                 }
             }
         }
         Ok(())
+    }
+
+    /// The bytes the road takes under `wheels` at integration step `step` (the white-noise
+    /// ring over the rear wheels' lag, the spatial sinusoids, a sampled road's copies), after
+    /// refusing work no model needs: more than `MAX_SAMPLES_PER_STEP` noise samples per step,
+    /// more than `MAX_SINES` sinusoids. Computed in floating point, so that no input overflows.
+    pub fn footprint(&self, wheels: &[Wheel], step: f64) -> Result<f64> {
+        self.validate()?;
+        let tracks = if self.independent_tracks() { 2.0 } else { 1.0 };
+        Ok(match self {
+            RoadProfile::WhiteNoise {
+                sample_dt, speed, ..
+            } => {
+                let per_step = step / sample_dt;
+                if per_step > MAX_SAMPLES_PER_STEP {
+                    return Err(Error::invalid(
+                        Kind::Road,
+                        "sample_dt",
+                        format!(
+                            "a sample every {sample_dt:e} s draws {per_step:e} samples per step \
+                             of {step:e} s; expected at most {MAX_SAMPLES_PER_STEP}"
+                        ),
+                    ));
+                }
+                let lag = wheels.iter().map(|w| w.offset).fold(0.0, f64::max) / speed;
+                16.0 * tracks * noise_capacity(lag, step, *sample_dt)
+            }
+            RoadProfile::SpatialSines { count, .. } => {
+                if *count > MAX_SINES {
+                    return Err(Error::invalid(
+                        Kind::Road,
+                        "count",
+                        format!("expected at most {MAX_SINES} sinusoids, got {count}"),
+                    ));
+                }
+                24.0 * tracks * *count as f64
+            }
+            RoadProfile::Samples { t, values } => 16.0 * (t.len() * values.len()) as f64,
+            _ => 0.0,
+        })
+    }
+
+    fn independent_tracks(&self) -> bool {
+        matches!(
+            self,
+            RoadProfile::WhiteNoise {
+                independent_tracks: true,
+                ..
+            } | RoadProfile::SpatialSines {
+                independent_tracks: true,
+                ..
+            }
+        )
     }
 
     /// Checks that a sampled road spans the run [0, duration] (to half a step `dt`).
@@ -207,16 +264,17 @@ struct NoiseTrack {
 }
 
 impl NoiseTrack {
-    fn new(seed: u64, sigma: f64, ts: f64, capacity: usize) -> Self {
-        NoiseTrack {
+    /// A track whose ring holds `capacity` samples (a power of two, `noise_capacity`).
+    fn new(seed: u64, sigma: f64, ts: f64, capacity: usize) -> Result<Self> {
+        Ok(NoiseTrack {
             rng: Xoshiro256PlusPlus::seed_from_u64(seed),
             sigma,
             ts,
             inv_ts: 1.0 / ts,
-            mask: capacity.next_power_of_two() - 1,
-            ring: vec![(0.0, 0.0); capacity.next_power_of_two()],
+            mask: capacity - 1,
+            ring: crate::budget::filled(capacity, (0.0, 0.0), "sample_dt")?,
             newest: -1,
-        }
+        })
     }
 
     fn sample(&mut self, i: i64) -> (f64, f64) {
@@ -310,6 +368,13 @@ pub struct RoadState {
     w: Vec<f64>,
 }
 
+/// The white-noise ring's slots: the rear wheels' lag, a step, and the samples drawn ahead,
+/// rounded up to a power of two (in floating point: no input overflows it).
+fn noise_capacity(lag: f64, step: f64, sample_dt: f64) -> f64 {
+    let slots = ((lag + step) / sample_dt).ceil() + 4.0 + NOISE_BLOCK as f64;
+    2f64.powf(slots.log2().ceil())
+}
+
 /// Derives an independent 64-bit seed from (seed, stream) (SplitMix64 finaliser).
 pub fn derive_seed(seed: u64, stream: u64) -> u64 {
     let mut z = seed
@@ -355,16 +420,7 @@ impl RoadState {
                  rear wheels; give speed_kmh",
             ));
         }
-        let independent = matches!(
-            profile,
-            RoadProfile::WhiteNoise {
-                independent_tracks: true,
-                ..
-            } | RoadProfile::SpatialSines {
-                independent_tracks: true,
-                ..
-            }
-        );
+        let independent = profile.independent_tracks();
         let lags = wheels
             .iter()
             .map(|w| {
@@ -406,8 +462,14 @@ impl RoadState {
                     }
                     NoiseScaling::Thesis => 2.0 * PI * N0 * (g_q * speed).sqrt(),
                 };
-                // the rear wheels' lag, a step, and the samples drawn ahead
-                let capacity = ((max_lag + step) / sample_dt).ceil() as usize + 4 + NOISE_BLOCK;
+                let capacity = noise_capacity(max_lag, step, *sample_dt);
+                if capacity > crate::budget::DEFAULT_BUDGET as f64 {
+                    return Err(Error::invalid(
+                        Kind::Road,
+                        "sample_dt",
+                        format!("the noise ring would hold {capacity:e} samples"),
+                    ));
+                }
                 Source::Noise(
                     (0..tracks)
                         .map(|j| {
@@ -415,10 +477,10 @@ impl RoadState {
                                 derive_seed(*seed, j as u64),
                                 sigma,
                                 *sample_dt,
-                                capacity,
+                                capacity as usize,
                             )
                         })
-                        .collect(),
+                        .collect::<Result<_>>()?,
                 )
             }
             RoadProfile::SpatialSines {
@@ -563,6 +625,9 @@ impl RoadState {
     }
 }
 
+/// The most white-noise samples `signal` draws (a few seconds of work).
+pub const MAX_SIGNAL_SAMPLES: f64 = 1e8;
+
 /// The disturbance w a road applies to a plant with these wheels at each of `times` (s,
 /// non-decreasing), row by row (one row per time, one value per wheel): the signal the
 /// simulator's steps integrate, for plotting or for an independent integration.
@@ -580,6 +645,25 @@ pub fn signal(
             format!("expected non-decreasing times, t[{}] > t[{}]", i, i + 1),
         ));
     }
+    if let (RoadProfile::WhiteNoise { sample_dt, .. }, Some(last)) = (profile, times.last()) {
+        let draws = last / sample_dt;
+        if draws > MAX_SIGNAL_SAMPLES {
+            return Err(Error::invalid(
+                Kind::Road,
+                "t",
+                format!(
+                    "sampling the noise to t = {last:e} s draws {draws:e} samples; expected at \
+                     most {MAX_SIGNAL_SAMPLES:e}"
+                ),
+            ));
+        }
+    }
+    crate::budget::check(
+        "road",
+        "the road's samples or sinusoids",
+        profile.footprint(wheels, 0.0)?,
+        crate::budget::DEFAULT_BUDGET,
+    )?;
     let mut road = RoadState::new(profile, wheels, reads, 0.0)?;
     let n = wheels.len();
     let mut out = vec![0.0; times.len() * n];

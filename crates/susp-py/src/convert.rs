@@ -140,7 +140,7 @@ pub(crate) fn vehicle(d: &Bound<'_, PyDict>) -> PyResult<Vehicle> {
     })
 }
 
-fn schedule(py: Python<'_>, d: &Bound<'_, PyDict>, name: &str) -> PyResult<Schedule> {
+pub(crate) fn schedule(py: Python<'_>, d: &Bound<'_, PyDict>, name: &str) -> PyResult<Schedule> {
     let kind: String = get(d, "kind")?;
     Ok(match kind.as_str() {
         "constant" => Schedule::Constant(get(d, "value")?),
@@ -403,7 +403,7 @@ pub(crate) fn road(d: &Bound<'_, PyDict>) -> PyResult<RoadProfile> {
     })
 }
 
-fn delay(py: Python<'_>, d: &Bound<'_, PyDict>) -> PyResult<DelayProfile> {
+pub(crate) fn delay(py: Python<'_>, d: &Bound<'_, PyDict>) -> PyResult<DelayProfile> {
     let kind: String = get(d, "kind")?;
     Ok(match kind.as_str() {
         "none" => DelayProfile::None,
@@ -434,6 +434,7 @@ fn settings(d: &Bound<'_, PyDict>) -> PyResult<Settings> {
             _ => None,
         },
         divergence_limit: get(d, "divergence_limit")?,
+        memory_budget: opt(d, "memory_budget")?.unwrap_or(susp_core::budget::DEFAULT_BUDGET),
         method: match opt::<String>(d, "method")?.as_deref() {
             None | Some("rk4") => Method::Rk4,
             Some("exact") => Method::Exact,

@@ -5,7 +5,7 @@ mod convert;
 #[cfg(feature = "native-lmi")]
 mod lmi;
 
-use convert::{limits, plant, road, run_spec, vehicle};
+use convert::{delay, limits, plant, road, run_spec, schedule, vehicle};
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -212,9 +212,6 @@ fn output_dict<'py>(py: Python<'py>, out: SimOutput) -> PyResult<Bound<'py, PyDi
     Ok(d)
 }
 
-/// Output steps per chunk of a single run between progress reports and Ctrl-C checks.
-const CHUNK: u64 = 1 << 17;
-
 /// Runs one simulation with the GIL released; `progress(done, total)` after each chunk.
 #[pyfunction]
 #[pyo3(signature = (spec, progress = None))]
@@ -226,9 +223,11 @@ fn simulate<'py>(
     let spec = run_spec(spec)?;
     let mut sim = guarded(|| Run::new(&spec))?.map_err(|e| to_py(py, e))?;
     let total = sim.total_steps();
+    // a few milliseconds of steps between looks at Ctrl-C, whatever the substeps
+    let chunk = susp_core::sim::chunk(spec.settings.substeps);
     while !sim.is_finished() {
         let step = py
-            .detach(|| guarded(|| sim.advance(CHUNK)))?
+            .detach(|| guarded(|| sim.advance(chunk)))?
             .map_err(|e| to_py(py, e));
         step?;
         if let Some(cb) = &progress {
@@ -370,6 +369,43 @@ fn road_signal<'py>(
         .into_any())
 }
 
+/// Checks a road spec by the core's rules (raises RoadError), whatever the run.
+#[pyfunction]
+fn check_road(py: Python<'_>, spec: &Bound<'_, PyDict>) -> PyResult<()> {
+    let profile = road(spec)?;
+    profile.footprint(&[], 0.0).map_err(|e| to_py(py, e))?;
+    Ok(())
+}
+
+/// Checks a delay spec by the core's rules (raises DelayError), whatever the run.
+#[pyfunction]
+fn check_delay(py: Python<'_>, spec: &Bound<'_, PyDict>) -> PyResult<()> {
+    let profile = delay(py, spec)?;
+    let bound: Option<f64> = match spec.get_item("bound")? {
+        Some(b) if !b.is_none() => Some(b.extract()?),
+        _ => None,
+    };
+    susp_core::delay::Delay::check(&profile, bound).map_err(|e| to_py(py, e))?;
+    Ok(())
+}
+
+/// Checks a mass schedule spec (a positive mass throughout; raises ModelError).
+#[pyfunction]
+fn check_schedule(py: Python<'_>, spec: &Bound<'_, PyDict>, name: &str) -> PyResult<()> {
+    let s = schedule(py, spec, name)?;
+    s.validate(name, 0.0, f64::INFINITY)
+        .map_err(|e| to_py(py, e))
+}
+
+/// Checks a fault process spec (a generator, one interval per mode; raises ControllerError).
+#[pyfunction]
+fn check_faults(py: Python<'_>, spec: &Bound<'_, PyDict>) -> PyResult<()> {
+    let f = convert::faults(spec)?;
+    guarded(|| susp_core::fault::FaultProcess::new(&f))?
+        .map(|_| ())
+        .map_err(|e| to_py(py, e))
+}
+
 /// The seed of run `index` of a batch whose road has seed `seed`.
 #[pyfunction]
 fn derive_seed(seed: u64, index: u64) -> u64 {
@@ -393,6 +429,11 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sample_markov_path, m)?)?;
     m.add_function(wrap_pyfunction!(iso8608_roughness, m)?)?;
     m.add_function(wrap_pyfunction!(road_signal, m)?)?;
+    m.add_function(wrap_pyfunction!(check_road, m)?)?;
+    m.add_function(wrap_pyfunction!(check_delay, m)?)?;
+    m.add_function(wrap_pyfunction!(check_schedule, m)?)?;
+    m.add_function(wrap_pyfunction!(check_faults, m)?)?;
+    m.add("MEMORY_BUDGET", susp_core::budget::DEFAULT_BUDGET)?;
     #[cfg(feature = "native-lmi")]
     m.add_function(wrap_pyfunction!(lmi::analyze_state_feedback_samples, m)?)?;
     m.add("NATIVE_LMI", cfg!(feature = "native-lmi"))?;

@@ -3,8 +3,7 @@ how its z2 was normalised, the T-S vertex plants."""
 
 from __future__ import annotations
 
-import math
-
+from .._validate import number
 from ..errors import SettingsError
 from ..linear import StateSpace
 from ..models import STROKE_LIMIT, TYRE_ROWS, as_state_space
@@ -14,15 +13,7 @@ from .lmi import Scaling
 
 def positive(value, name: str) -> float:
     """``value`` as a finite positive float, or a SettingsError naming ``name``."""
-    if isinstance(value, bool | str):
-        raise SettingsError(f"{name}: expected a positive number, got {value!r}")
-    try:
-        v = float(value)
-    except (TypeError, ValueError) as e:
-        raise SettingsError(f"{name}: expected a positive number, got {value!r}") from e
-    if not (math.isfinite(v) and v > 0):
-        raise SettingsError(f"{name}: expected a positive number, got {value!r}")
-    return v
+    return number(value, name, SettingsError, positive=True)
 
 
 def plant_of(plant, stroke_limit=None, tyre_rows=None) -> StateSpace:
@@ -83,12 +74,7 @@ def delay_interval(delay_min, delay_max) -> tuple[float, float]:
 def delay_rate(delay_max, mu) -> tuple[float, float]:
     """(delay_max, mu): a positive delay bound (s) and a bound 0 <= mu < 1 on d'(t)."""
     d_bar = positive(delay_max, "delay_max")
-    if isinstance(mu, bool | str):
-        raise SettingsError(f"mu: expected a number in [0, 1), got {mu!r}")
-    try:
-        mu = float(mu)
-    except (TypeError, ValueError) as e:
-        raise SettingsError(f"mu: expected a number in [0, 1), got {mu!r}") from e
-    if not (math.isfinite(mu) and 0 <= mu < 1):
-        raise SettingsError(f"mu: expected a number in [0, 1) (the bound on d'(t)), got {mu!r}")
+    mu = number(mu, "mu", SettingsError, non_negative=True)
+    if not mu < 1:
+        raise SettingsError(f"mu: expected a number in [0, 1) (the bound on d'(t)), got {mu}")
     return d_bar, mu

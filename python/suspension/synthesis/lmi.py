@@ -23,7 +23,8 @@ from dataclasses import dataclass, field
 import cvxpy as cp
 import numpy as np
 
-from ..errors import SynthesisError
+from .._validate import matrix
+from ..errors import SettingsError, SynthesisError
 
 MARGIN = 1e-6
 """Strictness margin of every LMI in scaled units: M <= -MARGIN I."""
@@ -261,8 +262,6 @@ def solver_choice(solver: str) -> str:
     solver : {'auto', 'clarabel', 'sdpa'}
         As in :data:`SOLVERS`.
     """
-    from ..errors import SettingsError
-
     if solver not in SOLVERS:
         raise SettingsError(f"solver: expected one of {SOLVERS}, got {solver!r}")
     if solver == "sdpa" and not sdpa_installed():
@@ -405,7 +404,7 @@ def check_verified(verification: Verification, what: str, status: str) -> None:
 
 
 def as_matrix(value, name: str, shape=None) -> np.ndarray:
-    """A finite float64 matrix, optionally of a given shape, or a SettingsError.
+    """A finite, real float64 matrix, optionally of a given shape, or a SettingsError.
 
     Parameters
     ----------
@@ -416,21 +415,7 @@ def as_matrix(value, name: str, shape=None) -> np.ndarray:
     shape : tuple of int, optional
         The shape it must have.
     """
-    from ..errors import SettingsError
-
-    try:
-        m = np.array(value, dtype=np.float64)
-    except (TypeError, ValueError) as e:
-        raise SettingsError(f"{name}: expected a matrix of numbers, got {value!r}") from e
-    if m.ndim == 1:
-        m = m[np.newaxis, :]
-    if m.ndim != 2:
-        raise SettingsError(f"{name}: expected a 2-D matrix, got shape {m.shape}")
-    if shape is not None and m.shape != tuple(shape):
-        raise SettingsError(f"{name}: expected shape {tuple(shape)}, got {m.shape}")
-    if not np.all(np.isfinite(m)):
-        raise SettingsError(f"{name}: expected finite entries")
-    return m
+    return matrix(value, name, SettingsError, shape)
 
 
 def with_margin_retry(design, margin: float, attempts: int = 3):

@@ -67,6 +67,13 @@ pub(super) struct Discretised {
 }
 
 impl Discretised {
+    /// About the bytes `new` takes at its peak: the augmented generator and the working
+    /// matrices of its exponential (nalgebra's Pade scaling and squaring keeps a handful).
+    pub fn bytes(n: usize, nu: usize, nw: usize) -> f64 {
+        let size = (n + 2 * nu + 2 * nw) as f64;
+        8.0 * 8.0 * size * size
+    }
+
     pub fn new(ss: &StateSpace, h: f64) -> Self {
         let n = ss.a.nrows();
         let nu = ss.b.ncols();

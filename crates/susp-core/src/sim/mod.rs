@@ -70,6 +70,8 @@ pub struct Settings {
     /// A state whose magnitude exceeds this ends the run with `Error::Diverged`.
     pub divergence_limit: f64,
     pub method: Method,
+    /// The bytes the run's buffers (traces, delay history, road) may take (`budget.rs`).
+    pub memory_budget: u64,
 }
 
 impl Default for Settings {
@@ -82,6 +84,7 @@ impl Default for Settings {
             x0: None,
             divergence_limit: 1e6,
             method: Method::Rk4,
+            memory_budget: crate::budget::DEFAULT_BUDGET,
         }
     }
 }
@@ -121,6 +124,32 @@ pub struct Trace {
     /// Fault mode index and actuator effectiveness m_a (mode 0, m_a = 1 without faults).
     pub mode: Vec<u32>,
     pub effectiveness: Vec<f64>,
+}
+
+impl Trace {
+    /// Room for the rows a run of `total` output steps records every `record_every` steps
+    /// (none when 0), allocated fallibly; `sizes` are those of x, z1, z2, u, w, xc.
+    pub(crate) fn for_run(total: u64, record_every: usize, sizes: [usize; 6]) -> Result<Self> {
+        let mut trace = Trace::default();
+        if record_every == 0 {
+            return Ok(trace);
+        }
+        let rows = (total / record_every as u64 + 1) as usize;
+        let [n, nz1, nz2, nu, nw, nc] = sizes;
+        let arg = "record_every";
+        let reserve = crate::budget::reserve::<f64>;
+        reserve(&mut trace.t, rows, arg)?;
+        reserve(&mut trace.x, rows * n, arg)?;
+        reserve(&mut trace.z1, rows * nz1, arg)?;
+        reserve(&mut trace.z2, rows * nz2, arg)?;
+        reserve(&mut trace.u, rows * nu, arg)?;
+        reserve(&mut trace.u_applied, rows * nu, arg)?;
+        reserve(&mut trace.w, rows * nw, arg)?;
+        reserve(&mut trace.xc, rows * nc, arg)?;
+        crate::budget::reserve(&mut trace.mode, rows, arg)?;
+        reserve(&mut trace.effectiveness, rows, arg)?;
+        Ok(trace)
+    }
 }
 
 /// Streaming statistics of one channel over the output grid.
@@ -230,8 +259,14 @@ pub fn run(spec: &RunSpec) -> Result<SimOutput> {
     Ok(r.finish())
 }
 
-/// Output steps per chunk between progress reports and cancellation checks.
-const CHUNK: u64 = 1 << 16;
+/// Integration steps per chunk between progress reports and cancellation checks: a few
+/// milliseconds of any law, so that a run stops soon after it is asked to.
+pub const CHUNK_STEPS: u64 = 1 << 14;
+
+/// Output steps per chunk for runs of `substeps` integration steps per output step.
+pub fn chunk(substeps: usize) -> u64 {
+    (CHUNK_STEPS / substeps.max(1) as u64).max(1)
+}
 
 /// Runs independent simulations in parallel on `threads` threads (all cores when 0). Every
 /// run is deterministic on its own, so results do not depend on the thread count; `finished`
@@ -322,7 +357,7 @@ fn run_one(spec: &RunSpec, finished: &AtomicUsize, cancel: &AtomicBool) -> Resul
         if cancel.load(Ordering::Relaxed) {
             return Err(Error::Cancelled);
         }
-        sim.advance(CHUNK)?;
+        sim.advance(chunk(spec.settings.substeps))?;
     }
     let out = sim.finish();
     finished.fetch_add(1, Ordering::Relaxed);
@@ -350,13 +385,14 @@ fn run_lanes<'a>(
     let mut outputs = if sims.is_empty() {
         Vec::new()
     } else {
+        let substeps = sims[0].substeps();
         let mut group = stepper::LaneGroup::<{ stepper::LANES }>::new(sims);
         while !group.is_finished() {
             if cancel.load(Ordering::Relaxed) {
                 group.fail_all(Error::Cancelled);
                 break;
             }
-            group.advance(CHUNK);
+            group.advance(chunk(substeps));
         }
         group.finish()
     }

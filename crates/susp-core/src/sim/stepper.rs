@@ -9,10 +9,12 @@
 use super::exact::{Discretised, ImplicitEnd};
 use super::plant::Plant;
 use super::{ChannelStats, Method, RunSpec, Settings, SimOutput, Stats, Trace};
+use crate::budget::MAX_SUBSTEPS;
 use crate::control::{mul_add, Context, Controller, Law, Scratch};
-use crate::delay::{ControlHistory, Delay};
+use crate::delay::{ControlHistory, Delay, HistoryIndex};
 use crate::error::{all_finite, positive, Error, Kind, Result};
 use crate::fault::FaultProcess;
+use crate::model::Dims;
 use crate::road::RoadState;
 use nalgebra::DMatrix;
 
@@ -73,6 +75,19 @@ struct ExactStep {
     df: Vec<f64>,
 }
 
+impl ExactStep {
+    fn new(plant: &Plant, dims: Dims, h: f64) -> Self {
+        ExactStep {
+            d: Discretised::new(&plant.ss, h),
+            implicit: ImplicitEnd::default(),
+            next: vec![0.0; dims.states],
+            line_end: vec![0.0; dims.inputs],
+            dw: vec![0.0; dims.disturbances],
+            df: vec![0.0; dims.inputs],
+        }
+    }
+}
+
 /// Exact discretisation needs a time-invariant linear loop: constant masses, no actuator
 /// nonlinearity, and a law u = K x (passive, state or mode feedback).
 fn check_exact(plant: &Plant, controller: &Controller, spec: &RunSpec) -> Result<()> {
@@ -103,11 +118,15 @@ fn check_settings(s: &Settings) -> Result<u64> {
     positive(Kind::Settings, "duration", s.duration)?;
     positive(Kind::Settings, "dt", s.dt)?;
     positive(Kind::Settings, "divergence_limit", s.divergence_limit)?;
-    if s.substeps == 0 {
+    if s.substeps == 0 || s.substeps > MAX_SUBSTEPS {
         return Err(Error::invalid(
             Kind::Settings,
             "substeps",
-            "expected at least one RK4 step per output step",
+            format!(
+                "expected 1 to {MAX_SUBSTEPS} integration steps per output step, got {} (a \
+                 smaller output step dt resolves a faster loop)",
+                s.substeps
+            ),
         ));
     }
     let steps = s.duration / s.dt;
@@ -133,6 +152,126 @@ fn check_settings(s: &Settings) -> Result<u64> {
     Ok(total as u64)
 }
 
+/// The run's fault process, checked against its law (a mode-dependent law needs one, with one
+/// gain per mode) and against the step (no more jumps per step than can be resolved).
+fn fault_process(spec: &RunSpec, controller: &Controller, h: f64) -> Result<Option<FaultProcess>> {
+    let faults = match &spec.faults {
+        Some(f) => Some(FaultProcess::new(f)?),
+        None => None,
+    };
+    match (controller.modes(), &faults) {
+        (Some(_), None) => Err(Error::invalid(
+            Kind::Controller,
+            "faults",
+            "a mode-dependent law needs a fault process (faults=MarkovFaults(...))",
+        )),
+        (Some(n), Some(f)) if n != f.modes() => Err(Error::invalid(
+            Kind::Controller,
+            "gains",
+            format!("expected one gain per fault mode ({}), got {n}", f.modes()),
+        )),
+        _ => {
+            if let Some(f) = &faults {
+                f.check_step(h)?;
+            }
+            Ok(faults)
+        }
+    }
+}
+
+/// The actuator nonlinearity g(x) = Gamma x, checked against the plant.
+fn actuator_nonlinearity(spec: &RunSpec, dims: Dims) -> Result<Option<DMatrix<f64>>> {
+    let Some(g) = &spec.actuator_nonlinearity else {
+        return Ok(None);
+    };
+    if g.shape() != (dims.inputs, dims.states) {
+        return Err(Error::invalid(
+            Kind::Controller,
+            "actuator_nonlinearity",
+            format!(
+                "expected a matrix of shape ({}, {}) (g(x) = Gamma x), got ({}, {})",
+                dims.inputs,
+                dims.states,
+                g.nrows(),
+                g.ncols()
+            ),
+        ));
+    }
+    all_finite(Kind::Controller, "actuator_nonlinearity", g.as_slice())?;
+    Ok(Some(g.clone()))
+}
+
+/// x(0): zero, or the given states.
+fn initial_state(s: &Settings, n: usize) -> Result<Vec<f64>> {
+    let Some(x0) = &s.x0 else {
+        return Ok(vec![0.0; n]);
+    };
+    if x0.len() != n {
+        return Err(Error::invalid(
+            Kind::Settings,
+            "x0",
+            format!("expected {n} initial states, got {}", x0.len()),
+        ));
+    }
+    all_finite(Kind::Settings, "x0", x0)?;
+    Ok(x0.clone())
+}
+
+/// Refuses a run whose buffers sized by the user's input (the traces, the delay history, the
+/// road's samples or sinusoids, the exact step's matrices) would take more than its memory
+/// budget, naming the input that needs the most.
+fn check_footprint(
+    spec: &RunSpec,
+    total: u64,
+    nc: usize,
+    line: usize,
+    h: f64,
+    history_bound: f64,
+    wheels: &[crate::model::Wheel],
+) -> Result<()> {
+    let s = &spec.settings;
+    let d = spec.plant.model.dims();
+    let rows = if s.record_every == 0 {
+        0.0
+    } else {
+        (total / s.record_every as u64) as f64 + 1.0
+    };
+    let width = 1 + d.states + d.performance + d.constraints + 2 * d.inputs + d.disturbances + nc;
+    // one f64 per channel, the effectiveness, and the mode as a u32
+    let trace = rows * (8.0 * (width + 1) as f64 + 4.0);
+    let history = HistoryIndex::bytes(h, history_bound, line);
+    let road = spec.road.footprint(wheels, h)?;
+    let exact = match s.method {
+        Method::Rk4 => 0.0,
+        Method::Exact => Discretised::bytes(d.states, d.inputs, d.disturbances),
+    };
+    let parts = [
+        (
+            "record_every",
+            "the traces, a row every record_every output steps",
+            trace,
+        ),
+        (
+            "delay",
+            "the history of past forces over the delay bound",
+            history,
+        ),
+        ("road", "the road's samples or sinusoids", road),
+        ("method", "the exact step's matrices", exact),
+    ];
+    let total_bytes: f64 = parts.iter().map(|p| p.2).sum();
+    let (argument, what, _) = parts
+        .iter()
+        .max_by(|a, b| a.2.total_cmp(&b.2))
+        .expect("four parts");
+    crate::budget::check(
+        argument,
+        &format!("the run ({what}, most of it)"),
+        total_bytes,
+        s.memory_budget,
+    )
+}
+
 impl Simulation {
     pub fn new(spec: &RunSpec) -> Result<Self> {
         let s = &spec.settings;
@@ -144,85 +283,29 @@ impl Simulation {
         controller.validate(dims, model.mass_names().len())?;
         check_premise_ranges(&controller, &Plant::mass_ranges(&spec.plant))?;
         controller.prepare(&plant.model, plant.limits())?;
-        let faults = match &spec.faults {
-            Some(f) => Some(FaultProcess::new(f)?),
-            None => None,
-        };
-        match (controller.modes(), &faults) {
-            (Some(_), None) => {
-                return Err(Error::invalid(
-                    Kind::Controller,
-                    "faults",
-                    "a mode-dependent law needs a fault process (faults=MarkovFaults(...))",
-                ))
-            }
-            (Some(n), Some(f)) if n != f.modes() => {
-                return Err(Error::invalid(
-                    Kind::Controller,
-                    "gains",
-                    format!("expected one gain per fault mode ({}), got {n}", f.modes()),
-                ))
-            }
-            _ => {}
-        }
-        let nonlinearity = match &spec.actuator_nonlinearity {
-            None => None,
-            Some(g) => {
-                if g.shape() != (dims.inputs, dims.states) {
-                    return Err(Error::invalid(
-                        Kind::Controller,
-                        "actuator_nonlinearity",
-                        format!(
-                            "expected a matrix of shape ({}, {}) (g(x) = Gamma x), got ({}, {})",
-                            dims.inputs,
-                            dims.states,
-                            g.nrows(),
-                            g.ncols()
-                        ),
-                    ));
-                }
-                all_finite(Kind::Controller, "actuator_nonlinearity", g.as_slice())?;
-                Some(g.clone())
-            }
-        };
         let h = s.dt / s.substeps as f64;
+        let faults = fault_process(spec, &controller, h)?;
+        let nonlinearity = actuator_nonlinearity(spec, dims)?;
+        let x = initial_state(s, dims.states)?;
+        spec.road.check_covers(s.duration, s.dt)?;
+        let delay = Delay::new(spec.delay.clone(), spec.delay_bound, s.duration, s.dt)?;
+        let delayed_states = controller.delayed_states();
+        let line = dims.inputs + delayed_states;
+        let nc = controller.states();
+        // a delay beyond the run only ever reads the zero history before t = 0
+        let history_bound = delay.bound.min(s.duration + h);
+        let wheels = model.wheels();
+        check_footprint(spec, total, nc, line, h, history_bound, &wheels)?;
         let exact = match s.method {
             Method::Rk4 => None,
             Method::Exact => {
                 check_exact(&plant, &controller, spec)?;
-                Some(ExactStep {
-                    d: Discretised::new(&plant.ss, h),
-                    implicit: ImplicitEnd::default(),
-                    next: vec![0.0; dims.states],
-                    line_end: vec![0.0; dims.inputs],
-                    dw: vec![0.0; dims.disturbances],
-                    df: vec![0.0; dims.inputs],
-                })
+                Some(ExactStep::new(&plant, dims, h))
             }
         };
-        spec.road.check_covers(s.duration, s.dt)?;
-        let road = RoadState::new(&spec.road, &model.wheels(), model.disturbance(), h)?;
-        let delay = Delay::new(spec.delay.clone(), spec.delay_bound, s.duration, s.dt)?;
-        let delayed_states = controller.delayed_states();
-        let line = dims.inputs + delayed_states;
-        // a delay beyond the run only ever reads the zero history before t = 0
-        let history = ControlHistory::new(line, h, delay.bound.min(s.duration + h));
+        let road = RoadState::new(&spec.road, &wheels, model.disturbance(), h)?;
+        let history = ControlHistory::new(line, h, history_bound)?;
         let n = dims.states;
-        let x = match &s.x0 {
-            None => vec![0.0; n],
-            Some(x0) => {
-                if x0.len() != n {
-                    return Err(Error::invalid(
-                        Kind::Settings,
-                        "x0",
-                        format!("expected {n} initial states, got {}", x0.len()),
-                    ));
-                }
-                all_finite(Kind::Settings, "x0", x0)?;
-                x0.clone()
-            }
-        };
-        let nc = controller.states();
         let mut xc = vec![0.0; nc];
         controller.initial_state(&mut xc);
         let sizes = [
@@ -234,20 +317,7 @@ impl Simulation {
             nc,
         ];
         let width = n + dims.performance + dims.constraints + 2 * dims.inputs + dims.disturbances;
-        let mut trace = Trace::default();
-        if s.record_every > 0 {
-            let rows = (total / s.record_every as u64 + 1) as usize;
-            trace.t.reserve_exact(rows);
-            trace.x.reserve_exact(rows * n);
-            trace.z1.reserve_exact(rows * dims.performance);
-            trace.z2.reserve_exact(rows * dims.constraints);
-            trace.u.reserve_exact(rows * dims.inputs);
-            trace.u_applied.reserve_exact(rows * dims.inputs);
-            trace.w.reserve_exact(rows * dims.disturbances);
-            trace.xc.reserve_exact(rows * nc);
-            trace.mode.reserve_exact(rows);
-            trace.effectiveness.reserve_exact(rows);
-        }
+        let trace = Trace::for_run(total, s.record_every, sizes)?;
         let scratch = controller.scratch(dims);
         Ok(Simulation {
             plant,
@@ -289,6 +359,11 @@ impl Simulation {
     /// Output steps of the whole run.
     pub fn total_steps(&self) -> u64 {
         self.total
+    }
+
+    /// Integration steps per output step.
+    pub fn substeps(&self) -> usize {
+        self.settings.substeps
     }
 
     pub fn steps_done(&self) -> u64 {
