@@ -3,6 +3,8 @@ force limit included) and ``design.simulate(...)`` runs the certified loop (its 
 constraint normalisation, a certified delay and fault process) without the user repeating a
 setting."""
 
+import json
+
 import numpy as np
 import pytest
 
@@ -174,3 +176,32 @@ def test_a_state_space_design_simulates_its_own_normalisation():
     assert d.gamma == pytest.approx(by_car.gamma, rel=1e-9)
     a, b = d.simulate(BIG_BUMP, 0.6), by_car.simulate(BIG_BUMP, 0.6)
     assert a.peak()["stroke_ratio"] == pytest.approx(b.peak()["stroke_ratio"], rel=1e-6)
+
+
+def test_every_design_round_trips_through_a_file_equal_and_verified(design, tmp_path):
+    path = design.save(tmp_path / "design.json")
+    loaded = syn.load_design(path)
+    assert loaded == design and loaded.verified
+    assert loaded.verification.margins == design.verification.margins
+    assert json.loads(path.read_text())["library_version"] == s.__version__
+
+
+def test_an_altered_design_file_does_not_load(tmp_path):
+    d = solved("Corollary 4.2")
+    path = d.save(tmp_path / "d.json")
+    document = json.loads(path.read_text())
+    document["design"]["gamma"] = d.gamma / 2  # a bound the certificate does not support
+    document["design"]["certificate"]["g"] = (d.gamma / 2) ** 2
+    path.write_text(json.dumps(document))
+    with pytest.raises(s.SynthesisError, match="rebuilt inequalities fail") as e:
+        syn.load_design(path)
+    assert e.value.status == "unverified"
+    with pytest.raises(s.SettingsError, match="not a design file"):
+        (tmp_path / "x.json").write_text("{}")
+        syn.load_design(tmp_path / "x.json")
+    with pytest.raises(s.SettingsError, match="^path: cannot read"):
+        syn.load_design(tmp_path / "missing.json")
+    document["format_version"] = 99
+    path.write_text(json.dumps(document))
+    with pytest.raises(s.SettingsError, match="format version 99"):
+        syn.load_design(path)

@@ -28,13 +28,14 @@ from .errors import (
     SettingsError,
     SimulationError,
     SuspensionError,
+    SynthesisError,
 )
 from .faults import MarkovFaults
 from .linear import StateSpace
 from .models import FullCar, HalfCar, QuarterCar, SampledMass, SinusoidalMass
 from .sim import SimulationResult, batch_seed, simulate, simulate_batch
 
-__version__ = "0.2.0"
+__version__ = "0.3.0"
 
 __all__ = [
     "ControllerError",
@@ -58,6 +59,7 @@ __all__ = [
     "StateFeedback",
     "StateSpace",
     "SuspensionError",
+    "SynthesisError",
     "batch_seed",
     "controllers",
     "delays",

@@ -161,7 +161,7 @@ def cmd_reproduce(args) -> int:
     import time
 
     from . import report
-    from .experiments import CHAPTERS, base, run_chapter
+    from .experiments import base, run_chapter, selected, store
 
     base.VERBOSE = True
     if args.update_docs:
@@ -170,8 +170,9 @@ def cmd_reproduce(args) -> int:
         except (OSError, ValueError) as e:
             print(f"suspension: error: --update-docs: {e}", file=sys.stderr)
             return 2
-
-    chapters = list(CHAPTERS) if args.chapter == "all" else [args.chapter]
+    chapters = selected(args.chapter)
+    partial = report.begin(args.out)
+    store.FOLDER = partial / report.DESIGNS
     start = time.perf_counter()
     results = []
     for ch in chapters:
@@ -184,18 +185,22 @@ def cmd_reproduce(args) -> int:
         )
         results.append(res)
     wall = time.perf_counter() - start
-    index = report.write(results, args.out, wall, args.quick)
+    report.write(results, partial, wall, args.quick)
+    out = report.finish(partial, args.out)
+    index = out / "index.html"
     for res in results:
         for g in res.gammas:
             diff = "" if g.rel_diff is None else f"{100 * g.rel_diff:+.2f} %"
             thesis = "" if g.thesis is None else f"{g.thesis:.4f}"
             print(f"  {g.case:<52} thesis {thesis:>9}  ours {g.ours:9.4f}  {diff}")
+    counts = store.COUNTS
+    print(f"designs: {counts['solved']} solved, {counts['reused']} reused from an interrupted run")
     print(f"report: {index} (wall time {wall:.1f} s)")
     if args.update_docs:
-        report.update_docs(Path(args.update_docs), (Path(args.out) / "numbers.md").read_text())
+        report.update_docs(Path(args.update_docs), (out / "numbers.md").read_text())
         print(f"numbers section of {args.update_docs} regenerated")
     if args.screenshot:
-        png = report.screenshot(index, Path(args.out) / "screenshot.png")
+        png = report.screenshot(index, out / "screenshot.png")
         print(f"screenshot: {png}")
     return 0
 

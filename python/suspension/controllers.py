@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ._compare import same
 from ._validate import boolean, integer, matrix, number, optional_number
 from .errors import ControllerError
 
@@ -60,7 +61,7 @@ def _fuzzy_parts(gains, mass_ranges, rules):
     return gains, ranges, rules
 
 
-class _Law:
+class ControlLaw:
     """What every law shares: the force limit, and equality by value (arrays included)."""
 
     u_max: float | None
@@ -68,21 +69,12 @@ class _Law:
     def __eq__(self, other) -> bool:
         if type(other) is not type(self):
             return NotImplemented
-        mine, theirs = vars(self), vars(other)
-        return mine.keys() == theirs.keys() and all(_same(mine[k], theirs[k]) for k in mine)
+        return same(vars(self), vars(other))
 
     __hash__ = None
 
 
-def _same(a, b) -> bool:
-    if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
-        return np.array_equal(a, b)
-    if isinstance(a, tuple | list) and isinstance(b, tuple | list):
-        return len(a) == len(b) and all(_same(x, y) for x, y in zip(a, b))
-    return a == b
-
-
-class Passive(_Law):
+class Passive(ControlLaw):
     """u = 0: the passive suspension."""
 
     u_max = None
@@ -94,7 +86,7 @@ class Passive(_Law):
         return "Passive()"
 
 
-class StateFeedback(_Law):
+class StateFeedback(ControlLaw):
     """u = K x, eq. (3.3).
 
     Parameters
@@ -116,7 +108,7 @@ class StateFeedback(_Law):
         return f"StateFeedback(K={self.K.tolist()!r}, u_max={self.u_max!r})"
 
 
-class ModeFeedback(_Law):
+class ModeFeedback(ControlLaw):
     """u = K_{r_t} x (Theorem 4.2): one gain per fault mode of the run's
     :class:`~suspension.MarkovFaults`, switched with the mode.
 
@@ -253,7 +245,7 @@ def rule_base(mass_ranges, rules, clamp, model) -> dict:
     return {"premises": premises, "rules": table, "clamp": boolean(clamp, "clamp", ControllerError)}
 
 
-class FuzzyStateFeedback(_Law):
+class FuzzyStateFeedback(ControlLaw):
     """PDC fuzzy state feedback u = sum_j h_j(xi(t)) K_j x, eq. (5.5).
 
     The premise variables are xi = 1/m of the masses in ``mass_ranges``, with the sector
@@ -297,7 +289,7 @@ class FuzzyStateFeedback(_Law):
         )
 
 
-class OutputFeedback(_Law):
+class OutputFeedback(ControlLaw):
     """Dynamic output feedback (3.46): x_c' = Ac x_c + Acd x_c(t - d(t)) + Bc y, y = C x,
     u = Cc x_c. The controller state starts at zero, with zero history.
 
@@ -339,7 +331,7 @@ class OutputFeedback(_Law):
         return f"OutputFeedback({self.Ac.shape[0]} controller states, u_max={self.u_max!r})"
 
 
-class SlidingMode(_Law):
+class SlidingMode(ControlLaw):
     """Adaptive sliding-mode control of Chapter 6.
 
     Switching surface (6.4): s = G x - int_0^t G sum_i sum_j h_i h_j (A_i + B_i K_j) x dt, with

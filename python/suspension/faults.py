@@ -141,7 +141,7 @@ class MarkovFaults:
         ----------
         duration : float
             The length of the path, s: finite, and short enough that the path holds at most
-            about 1e7 jumps at the fastest leaving rate.
+            about 1e6 jumps at the fastest leaving rate.
         """
         duration = number(duration, "duration", SettingsError, non_negative=True)
         return _native.sample_markov_path(self._spec(), duration)

@@ -165,6 +165,11 @@ class _Vehicle:
         return dict(self._params)
 
     @property
+    def schedules(self) -> dict:
+        """The masses that follow a schedule: name -> SinusoidalMass or SampledMass."""
+        return dict(self._schedules)
+
+    @property
     def time_varying(self) -> bool:
         return bool(self._schedules)
 

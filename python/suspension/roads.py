@@ -4,7 +4,7 @@ disturbance given as samples (a measured signal).
 Speeds are given in km/h (``speed_kmh``, the unit road standards use) and converted to m/s once,
 here. Every wheel of a model reads the same profile shifted by its distance behind the front
 axle, so the rear wheels see the front profile (l1 + l2)/V later; left and right tracks are one
-profile unless a random road asks for ``independent_tracks``. Each road's :meth:`~_Road.signal`
+profile unless a random road asks for ``independent_tracks``. Each road's :meth:`~Road.signal`
 gives the disturbance w it applies to a model, as the model takes it (road velocity or
 displacement under each wheel).
 """
@@ -67,7 +67,7 @@ def thesis_grade(grade: str) -> float:
         raise RoadError(f"grade: expected one of B, C, D, E, got {grade!r}") from None
 
 
-class _Road:
+class Road:
     """What every road does: apply its disturbance to a model; checked when built."""
 
     def __post_init__(self):
@@ -109,7 +109,7 @@ class _Road:
 
 
 @dataclass(frozen=True)
-class Flat(_Road):
+class Flat(Road):
     """No road input."""
 
     def _spec(self) -> dict:
@@ -117,7 +117,7 @@ class Flat(_Road):
 
 
 @dataclass(frozen=True)
-class Bump(_Road):
+class Bump(Road):
     """A bump z_r(t) = height/2 (1 - cos(2 pi V t / length)) for 0 <= t <= length/V, eq. (3.41).
 
     Parameters
@@ -143,7 +143,7 @@ class Bump(_Road):
             "kind": "bump",
             "height": number(self.height, "height", RoadError),
             "length": number(self.length, "length", RoadError),
-            "speed": number(self.speed_kmh, "speed_kmh", RoadError) * KMH,
+            "speed": number(self.speed_kmh, "speed_kmh", RoadError, positive=True) * KMH,
         }
 
     @property
@@ -157,7 +157,7 @@ THESIS_SINE_SUM = ((0.0254, 2 * math.pi), (0.005, 10.5 * math.pi), (0.001, 21.5 
 
 
 @dataclass(frozen=True)
-class SineSum(_Road):
+class SineSum(Road):
     """A sum of sines z_r(t) = sum a_i sin(omega_i t), eq. (5.30) by default.
 
     Parameters
@@ -186,12 +186,12 @@ class SineSum(_Road):
         ]
         speed = None
         if self.speed_kmh is not None:
-            speed = number(self.speed_kmh, "speed_kmh", RoadError) * KMH
+            speed = number(self.speed_kmh, "speed_kmh", RoadError, positive=True) * KMH
         return {"kind": "sine_sum", "components": comps, "speed": speed}
 
 
 @dataclass(frozen=True)
-class RandomRoad(_Road):
+class RandomRoad(Road):
     """White-noise ground velocity for the displacement PSD (3.80) at a constant speed.
 
     Parameters
@@ -248,7 +248,7 @@ class RandomRoad(_Road):
         return {
             "kind": "white_noise",
             "g_q": number(self.g_q, "g_q", RoadError),
-            "speed": number(self.speed_kmh, "speed_kmh", RoadError) * KMH,
+            "speed": number(self.speed_kmh, "speed_kmh", RoadError, positive=True) * KMH,
             "sample_dt": number(self.sample_dt, "sample_dt", RoadError),
             "scaling": self.convention,
             "seed": checked_seed(self.seed, "seed", RoadError),
@@ -261,7 +261,7 @@ class RandomRoad(_Road):
 
 
 @dataclass(frozen=True)
-class SpatialRandomRoad(_Road):
+class SpatialRandomRoad(Road):
     """A spatial sum of sinusoids with the displacement PSD G_q(n) = G_q(n0) (n/n0)^-waviness.
 
     Parameters
@@ -318,7 +318,7 @@ class SpatialRandomRoad(_Road):
         return {
             "kind": "spatial_sines",
             "g_q": number(self.g_q, "g_q", RoadError),
-            "speed": number(self.speed_kmh, "speed_kmh", RoadError) * KMH,
+            "speed": number(self.speed_kmh, "speed_kmh", RoadError, positive=True) * KMH,
             "n_min": number(self.n_min, "n_min", RoadError),
             "n_max": number(self.n_max, "n_max", RoadError),
             "count": integer(self.count, "count", RoadError, low=1),
@@ -329,7 +329,7 @@ class SpatialRandomRoad(_Road):
 
 
 @dataclass(frozen=True, eq=False)
-class SampledRoad(_Road):
+class SampledRoad(Road):
     """The disturbance w itself, given as samples (a measured signal), read by linear
     interpolation.
 

@@ -15,13 +15,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import _native
-from ._validate import U64_MAX, boolean, choice, integer, number, real_array
+from ._validate import U64_MAX, boolean, choice, instance, integer, number, real_array
 from ._validate import seed as checked_seed
-from .controllers import Passive, SlidingMode
+from .controllers import ControlLaw, Passive, SlidingMode
 from .delays import as_delay
 from .errors import ControllerError, SettingsError, SuspensionError
+from .faults import MarkovFaults
 from .models import limits_of
-from .roads import Flat
+from .roads import Flat, Road
 
 GROUPS = ("x", "z1", "z2", "u", "u_applied", "w")
 
@@ -243,15 +244,12 @@ def _run_spec(plant, controller, road, duration, dt, delay, options) -> dict:
     plant_spec, limits = _plant_spec(plant, options["stroke_limit"], options["tyre_rows"])
     controller = Passive() if controller is None else controller
     road = Flat() if road is None else road
-    for name, value in (("controller", controller), ("road", road)):
-        if not hasattr(value, "_spec"):
-            raise SettingsError(
-                f"{name}: expected a {name} object of suspension, got {type(value).__name__}"
-            )
+    instance(controller, "controller", SettingsError, ControlLaw, "a law of suspension.controllers")
+    instance(road, "road", SettingsError, Road, "a road of suspension.roads")
     settings = _settings(options, duration, dt)
     faults = options.get("faults")
-    if faults is not None and not hasattr(faults, "_spec"):
-        raise SettingsError(f"faults: expected a MarkovFaults, got {type(faults).__name__}")
+    if faults is not None:
+        instance(faults, "faults", SettingsError, MarkovFaults, "a MarkovFaults")
     gamma = options.get("actuator_nonlinearity")
     return {
         "model": plant_spec,

@@ -356,7 +356,7 @@ pub fn sample_path(
 }
 
 /// The most jumps a sampled path (`sample_path`) is expected to hold.
-pub const MAX_PATH_JUMPS: f64 = 1e7;
+pub const MAX_PATH_JUMPS: f64 = 1e6;
 
 #[cfg(test)]
 mod tests {

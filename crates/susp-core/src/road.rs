@@ -84,6 +84,79 @@ pub enum RoadProfile {
     },
 }
 
+/// The standard deviation (m/s) of the white-noise road velocity's samples.
+fn noise_sigma(g_q: f64, speed: f64, sample_dt: f64, scaling: NoiseScaling) -> f64 {
+    match scaling {
+        NoiseScaling::Psd => {
+            let psd = 4.0 * PI * PI * g_q * N0 * N0 * speed; // eq. (3.82)
+            (psd / (2.0 * sample_dt)).sqrt()
+        }
+        NoiseScaling::Thesis => 2.0 * PI * N0 * (g_q * speed).sqrt(),
+    }
+}
+
+/// The amplitude (m) and spatial angular frequency (rad/m) of sinusoid k of a spatial random
+/// road: band [n_min r^k, n_min r^(k+1)] of the spatial PSD (3.80) at its geometric centre.
+fn spatial_component(g_q: f64, n_min: f64, ratio: f64, waviness: f64, k: usize) -> (f64, f64) {
+    let lo = n_min * ratio.powi(k as i32);
+    let hi = lo * ratio;
+    let n = (lo * hi).sqrt();
+    let psd = g_q * (n / N0).powf(-waviness); // eq. (3.80)
+    ((2.0 * psd * (hi - lo)).sqrt(), 2.0 * PI * n)
+}
+
+/// A spatial road whose first or last sinusoid has a non-finite amplitude, rate or road
+/// velocity (each parameter in its range, together beyond what a float resolves) is
+/// refused: the PSD is monotone in n, so the ends bound every sinusoid.
+fn check_spatial_scale(
+    g_q: f64,
+    speed: f64,
+    n_min: f64,
+    n_max: f64,
+    count: usize,
+    waviness: f64,
+) -> Result<()> {
+    let ratio = (n_max / n_min).powf(1.0 / count as f64);
+    for k in [0, count - 1] {
+        let (amplitude, omega) = spatial_component(g_q, n_min, ratio, waviness, k);
+        let velocity = amplitude * omega * speed;
+        if !(amplitude.is_finite() && velocity.is_finite() && ratio.is_finite()) {
+            return Err(Error::invalid(
+                Kind::Road,
+                "n_min",
+                format!(
+                    "sinusoid {k} of the band [{n_min}, {n_max}] 1/m (g_q {g_q}, waviness \
+                     {waviness}) has amplitude {amplitude} m and road velocity {velocity} \
+                     m/s: expected finite ones"
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// A bump whose passage time length / speed, angular rate 2 pi speed / length or peak road
+/// velocity pi height speed / length is not a positive finite number (each parameter in its
+/// range, together beyond what a float resolves) is refused.
+fn check_bump_scale(height: f64, length: f64, speed: f64) -> Result<()> {
+    let passage = length / speed;
+    let omega = 2.0 * PI * speed / length;
+    let resolved = passage > 0.0 && passage.is_finite() && omega.is_finite();
+    if resolved && (0.5 * height * omega).is_finite() {
+        return Ok(());
+    }
+    Err(Error::invalid(
+        Kind::Road,
+        "length",
+        format!(
+            "a bump of length {length} m at {speed} m/s (height {height} m) passes in \
+             {passage} s at a peak road velocity {} m/s: expected a positive finite passage \
+             time and velocity",
+            0.5 * height * omega
+        ),
+    ))
+}
+
 impl RoadProfile {
     /// The same road with another random seed (identity for deterministic roads).
     pub fn with_seed(&self, new_seed: u64) -> RoadProfile {
@@ -128,11 +201,13 @@ impl RoadProfile {
                 finite(k, "height", *height)?;
                 positive(k, "length", *length)?;
                 positive(k, "speed", *speed)?;
+                check_bump_scale(*height, *length, *speed)?;
             }
             RoadProfile::SineSum { components, speed } => {
                 for (i, (a, w)) in components.iter().enumerate() {
                     finite(k, &format!("components[{i}] amplitude"), *a)?;
                     finite(k, &format!("components[{i}] omega"), *w)?;
+                    finite(k, &format!("components[{i}] amplitude x omega"), a * w)?;
                 }
                 if let Some(v) = speed {
                     positive(k, "speed", *v)?;
@@ -142,11 +217,23 @@ impl RoadProfile {
                 g_q,
                 speed,
                 sample_dt,
+                scaling,
                 ..
             } => {
                 positive(k, "g_q", *g_q)?;
                 positive(k, "speed", *speed)?;
                 positive(k, "sample_dt", *sample_dt)?;
+                let sigma = noise_sigma(*g_q, *speed, *sample_dt, *scaling);
+                if !sigma.is_finite() {
+                    return Err(Error::invalid(
+                        k,
+                        "g_q",
+                        format!(
+                            "g_q {g_q} m^3 at {speed} m/s sampled every {sample_dt} s gives \
+                             a road velocity of standard deviation {sigma}: expected a finite one"
+                        ),
+                    ));
+                }
             }
             RoadProfile::SpatialSines {
                 g_q,
@@ -172,6 +259,7 @@ impl RoadProfile {
                 if *count == 0 {
                     return Err(Error::invalid(k, "count", "expected at least one sinusoid"));
                 }
+                check_spatial_scale(*g_q, *speed, *n_min, *n_max, *count, *waviness)?;
             }
             RoadProfile::Samples { t, values } => {
                 if values.is_empty() {
@@ -455,13 +543,7 @@ impl RoadState {
                 seed,
                 ..
             } => {
-                let sigma = match scaling {
-                    NoiseScaling::Psd => {
-                        let psd = 4.0 * PI * PI * g_q * N0 * N0 * speed; // eq. (3.82)
-                        (psd / (2.0 * sample_dt)).sqrt()
-                    }
-                    NoiseScaling::Thesis => 2.0 * PI * N0 * (g_q * speed).sqrt(),
-                };
+                let sigma = noise_sigma(*g_q, *speed, *sample_dt, *scaling);
                 let capacity = noise_capacity(max_lag, step, *sample_dt);
                 if capacity > crate::budget::DEFAULT_BUDGET as f64 {
                     return Err(Error::invalid(
@@ -501,12 +583,9 @@ impl RoadState {
                         let phase = Uniform::new(0.0, 2.0 * PI).expect("valid range");
                         let components = (0..*count)
                             .map(|k| {
-                                let lo = n_min * ratio.powi(k as i32);
-                                let hi = lo * ratio;
-                                let n = (lo * hi).sqrt();
-                                let psd = g_q * (n / N0).powf(-waviness); // eq. (3.80)
-                                let amplitude = (2.0 * psd * (hi - lo)).sqrt();
-                                (amplitude, 2.0 * PI * n, phase.sample(&mut rng))
+                                let (amplitude, omega) =
+                                    spatial_component(*g_q, *n_min, ratio, *waviness, k);
+                                (amplitude, omega, phase.sample(&mut rng))
                             })
                             .collect();
                         SineTrack { components }
@@ -625,8 +704,8 @@ impl RoadState {
     }
 }
 
-/// The most white-noise samples `signal` draws (a few seconds of work).
-pub const MAX_SIGNAL_SAMPLES: f64 = 1e8;
+/// The most white-noise samples `signal` draws (a tenth of a second of work).
+pub const MAX_SIGNAL_SAMPLES: f64 = 1e7;
 
 /// The disturbance w a road applies to a plant with these wheels at each of `times` (s,
 /// non-decreasing), row by row (one row per time, one value per wheel): the signal the

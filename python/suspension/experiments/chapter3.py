@@ -44,6 +44,7 @@ from .base import (
     monte_carlo,
     response_summary,
 )
+from .store import designed
 
 DELAY_3_2 = Sinusoidal(1e-3, 4e-3, 1, absolute=True)
 """Section 3.2.3: d(t) = 1 + 4 |sin t| ms, in [eta_m, eta_M] = [1, 5] ms."""
@@ -72,7 +73,7 @@ def _section_3_2(res: ChapterResult, quick: bool) -> None:
     dp = dict(delay_min=1e-3, delay_max=5e-3, tyre_rows="printed")
     gains = {}
     for m in (1,) if quick else (1, 2, 3, 4):
-        d = delay_partitioned_state_feedback(HalfCar(), partitions=m, **dp)
+        d = designed(delay_partitioned_state_feedback, HalfCar(), partitions=m, **dp)
         res.gammas.append(
             gamma_of(
                 f"Theorem 3.2, m = {m} (3.{36 + m})",
@@ -82,7 +83,7 @@ def _section_3_2(res: ChapterResult, quick: bool) -> None:
             )
         )
         gains[f"K_m{m} (ours)"] = d.K
-    printed = analyze_delay_partitioned_state_feedback(HalfCar(), T.K_3_37, **dp)
+    printed = designed(analyze_delay_partitioned_state_feedback, HalfCar(), T.K_3_37, **dp)
     res.gammas.append(
         gamma_of(
             "Theorem 3.1 on the printed K_m1 (3.37)",
@@ -100,8 +101,11 @@ def _section_3_2(res: ChapterResult, quick: bool) -> None:
     else:
         polytope_gains = {}
         for (f, r), key in (((4, 4.5), "polytope_4"), ((8, 9), "polytope_8")):
-            d = delay_partitioned_state_feedback(
-                HalfCar(), mass_ranges={"m_uf": (40 - f, 40 + f), "m_ur": (45 - r, 45 + r)}, **dp
+            d = designed(
+                delay_partitioned_state_feedback,
+                HalfCar(),
+                mass_ranges={"m_uf": (40 - f, 40 + f), "m_ur": (45 - r, 45 + r)},
+                **dp,
             )
             res.gammas.append(
                 gamma_of(
@@ -310,7 +314,7 @@ def _monte_carlo_table(car, ss, columns, stable, exact, quick, seed) -> Table:
 def _section_3_3(res: ChapterResult, quick: bool, seed: int) -> None:
     car = QuarterCar()
     ss = car.state_space(OF["stroke_limit"])
-    one = output_feedback(car, **OF)
+    one = designed(output_feedback, car, **OF)
     res.gammas.append(
         gamma_of(
             "Corollary 3.2 (3.77), controller I",
@@ -323,7 +327,7 @@ def _section_3_3(res: ChapterResult, quick: bool, seed: int) -> None:
     rows, two = [], {}
     for d_bar, ref in T.TABLE_3_1.items():
         ms = round(d_bar * 1e3)
-        d = output_feedback(car, delay_max=d_bar, **OF)
+        d = designed(output_feedback, car, delay_max=d_bar, **OF)
         two[ms] = d
         note = "theta_R = 1, mu = 0 (not stated)"
         if d.settings.get("margin", 0) > 1e-4:
@@ -357,7 +361,7 @@ def _section_3_3(res: ChapterResult, quick: bool, seed: int) -> None:
     steps = {label: _fine_step(ss, c) for label, c in controllers.items()}
     lqr = StateFeedback(lqr_baseline(ss, OF["u_max"]))
     if not quick:
-        extra = {ms: output_feedback(car, delay_max=ms * 1e-3, **OF) for ms in (1,)}
+        extra = {ms: designed(output_feedback, car, delay_max=ms * 1e-3, **OF) for ms in (1,)}
         two.update(extra)
     omega = np.logspace(-1, np.log10(2 * np.pi * 50), 600)
     hz = omega / (2 * np.pi)

@@ -36,6 +36,7 @@ from .base import (
     response_panels,
     response_summary,
 )
+from .store import designed
 
 LIMITS = dict(u_max=1500.0, stroke_limit=0.08)
 JUMP = dict(with_norm=False)  # no single delay-free norm for a Markov jump design
@@ -68,18 +69,22 @@ def run(quick: bool = False, seed: int = 2026) -> ChapterResult:
     start = time.perf_counter()
     res = ChapterResult("4", "Fault-tolerant H-infinity control under Markov actuator faults")
     car = QuarterCar()
-    standard = state_feedback(car, **LIMITS)
-    faulty = fault_tolerant_state_feedback(
-        car, generator=T.GENERATOR_4_4, modes=T.MODES_4_35, **LIMITS
+    standard = designed(state_feedback, car, **LIMITS)
+    faulty = designed(
+        fault_tolerant_state_feedback, car, generator=T.GENERATOR_4_4, modes=T.MODES_4_35, **LIMITS
     )
-    outage = fault_tolerant_state_feedback(
-        car, generator=T.GENERATOR_4_4, modes=T.MODES_4_38, **LIMITS
+    outage = designed(
+        fault_tolerant_state_feedback, car, generator=T.GENERATOR_4_4, modes=T.MODES_4_38, **LIMITS
     )
     markov = dict(generator=T.GENERATOR_4_4, **LIMITS)
     printed = [
-        analyze_state_feedback(car, T.K_4_33, **LIMITS),
-        analyze_fault_tolerant_state_feedback(car, T.K_4_35, modes=T.MODES_4_35, **markov),
-        analyze_fault_tolerant_state_feedback(car, T.K_4_38, modes=T.MODES_4_38, **markov),
+        designed(analyze_state_feedback, car, T.K_4_33, **LIMITS),
+        designed(
+            analyze_fault_tolerant_state_feedback, car, T.K_4_35, modes=T.MODES_4_35, **markov
+        ),
+        designed(
+            analyze_fault_tolerant_state_feedback, car, T.K_4_38, modes=T.MODES_4_38, **markov
+        ),
     ]
     res.gammas += [
         gamma_of("Corollary 4.2 (4.33), standard K_s", T.GAMMA_4_33, standard),
@@ -93,8 +98,12 @@ def run(quick: bool = False, seed: int = 2026) -> ChapterResult:
     # Tables 4.1 and 4.2: sweeps of the generator scale and of faulty model II's lower bound
     rows = []
     for k, ref in T.TABLE_4_1.items():
-        d = fault_tolerant_state_feedback(
-            car, generator=k * T.GENERATOR_4_4, modes=T.MODES_4_38, **LIMITS
+        d = designed(
+            fault_tolerant_state_feedback,
+            car,
+            generator=k * T.GENERATOR_4_4,
+            modes=T.MODES_4_38,
+            **LIMITS,
         )
         res.gammas.append(gamma_of(f"Table 4.1, {k} Xi", ref, d, **JUMP))
         rows.append(_gamma_row({"generator": f"{k} Xi"}, ref, d))
@@ -103,8 +112,12 @@ def run(quick: bool = False, seed: int = 2026) -> ChapterResult:
     )
     rows = []
     for lo, ref in T.TABLE_4_2.items():
-        d = fault_tolerant_state_feedback(
-            car, generator=T.GENERATOR_4_4, modes=((1, 1), (lo, 1), (0, 0)), **LIMITS
+        d = designed(
+            fault_tolerant_state_feedback,
+            car,
+            generator=T.GENERATOR_4_4,
+            modes=((1, 1), (lo, 1), (0, 0)),
+            **LIMITS,
         )
         res.gammas.append(gamma_of(f"Table 4.2, lower bound {lo}", ref, d, **JUMP))
         rows.append(_gamma_row({"faulty model II lower bound": lo}, ref, d))
@@ -233,7 +246,7 @@ def _mass_uncertainty(standard, lqr, quick: bool, seed: int) -> Table:
         ("LQR baseline", lqr.K),
     ):
         try:
-            nominal = analyze_state_feedback(car, K, **LIMITS).gamma
+            nominal = designed(analyze_state_feedback, car, K, **LIMITS).gamma
         except SynthesisError:  # a gain the nominal car cannot certify: NaN, not a failure
             nominal = np.nan
         out = certified_bound_samples(plants, K, u_max=LIMITS["u_max"])

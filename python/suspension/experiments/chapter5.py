@@ -30,6 +30,7 @@ from .base import (
     monte_carlo,
     response_summary,
 )
+from .store import designed
 
 Z_MAX = 0.1
 DELAY = Sinusoidal(5e-3, 5e-3, 20)
@@ -66,18 +67,30 @@ def run(quick: bool = False, seed: int = 2026) -> ChapterResult:
     start = time.perf_counter()
     res = ChapterResult("5", "Reliable fuzzy H-infinity control with delay and actuator fault")
     kw = dict(delay_max=0.01, mu=0.1, stroke_limit=Z_MAX)
-    fuzzy = fuzzy_state_feedback(QuarterCar(), T.RANGES_5_5, **kw)
-    reliable = fuzzy_state_feedback(QuarterCar(), T.RANGES_5_5, fault=FAULT, **kw)
-    reliable_08 = fuzzy_state_feedback(
-        QuarterCar(), T.RANGES_5_5, fault=FAULT, fault_ratio=0.8, margin=1e-5, **kw
+    fuzzy = designed(fuzzy_state_feedback, QuarterCar(), T.RANGES_5_5, **kw)
+    reliable = designed(fuzzy_state_feedback, QuarterCar(), T.RANGES_5_5, fault=FAULT, **kw)
+    reliable_08 = designed(
+        fuzzy_state_feedback,
+        QuarterCar(),
+        T.RANGES_5_5,
+        fault=FAULT,
+        fault_ratio=0.8,
+        margin=1e-5,
+        **kw,
     )
     printed = {
-        "5.29": analyze_fuzzy_state_feedback(QuarterCar(), T.K_5_29, T.RANGES_5_5, **kw),
-        0.667: analyze_fuzzy_state_feedback(
-            QuarterCar(), T.K_5_32, T.RANGES_5_5, fault=FAULT, **kw
+        "5.29": designed(analyze_fuzzy_state_feedback, QuarterCar(), T.K_5_29, T.RANGES_5_5, **kw),
+        0.667: designed(
+            analyze_fuzzy_state_feedback, QuarterCar(), T.K_5_32, T.RANGES_5_5, fault=FAULT, **kw
         ),
-        0.8: analyze_fuzzy_state_feedback(
-            QuarterCar(), T.K_5_32, T.RANGES_5_5, fault=FAULT, fault_ratio=0.8, **kw
+        0.8: designed(
+            analyze_fuzzy_state_feedback,
+            QuarterCar(),
+            T.K_5_32,
+            T.RANGES_5_5,
+            fault=FAULT,
+            fault_ratio=0.8,
+            **kw,
         ),
     }
     res.gammas += [

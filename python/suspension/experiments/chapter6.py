@@ -25,6 +25,7 @@ from .base import (
     gamma_of,
     response_summary,
 )
+from .store import designed
 
 Z_MAX = 0.1
 BUMP = Bump(0.1, 2.5, 20.0)
@@ -56,9 +57,11 @@ def run(quick: bool = False, seed: int = 2026) -> ChapterResult:
     start = time.perf_counter()
     res = ChapterResult("6", "Adaptive sliding-mode control over a T-S model of the masses")
     printed_rows = dict(stroke_limit=Z_MAX, tyre_rows="printed")
-    design = sliding_mode_design(HalfCar(), T.RANGES_6_4, **printed_rows)
-    printed = analyze_sliding_mode_design(HalfCar(), T.K_6_4, T.RANGES_6_4, **printed_rows)
-    physical = sliding_mode_design(HalfCar(), T.RANGES_6_4, stroke_limit=Z_MAX)
+    design = designed(sliding_mode_design, HalfCar(), T.RANGES_6_4, **printed_rows)
+    printed = designed(
+        analyze_sliding_mode_design, HalfCar(), T.K_6_4, T.RANGES_6_4, **printed_rows
+    )
+    physical = designed(sliding_mode_design, HalfCar(), T.RANGES_6_4, stroke_limit=Z_MAX)
     res.gammas += [
         gamma_of(
             "Theorem 6.1 (printed tyre rows k_s/F)",

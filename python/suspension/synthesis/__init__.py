@@ -6,7 +6,7 @@ from .delay_partitioned import (
     analyze_delay_partitioned_state_feedback,
     delay_partitioned_state_feedback,
 )
-from .design import Design
+from .design import Design, load_design
 from .fault_tolerant import analyze_fault_tolerant_state_feedback, fault_tolerant_state_feedback
 from .fuzzy import analyze_fuzzy_state_feedback, fuzzy_state_feedback
 from .lmi import MARGIN, Scaling, Verification
@@ -35,5 +35,6 @@ __all__ = [
     "sliding_mode_design",
     "fault_tolerant_state_feedback",
     "fuzzy_state_feedback",
+    "load_design",
     "state_feedback",
 ]

@@ -50,6 +50,7 @@ def solve_settings(plant, stroke_limit, tyre_rows, rho, margin, solver="clarabel
 def rule_plants(model, mass_ranges, rules, stroke_limit, tyre_rows, force_scale):
     """The T-S vertex plants of ``mass_ranges`` and their common scaling (the nominal model's
     constraint ranges, the force by ``force_scale``): (plants, scaling, scaled plants)."""
+    force_scale = positive(force_scale, "force_scale")
     plants = [
         v.state_space(stroke_limit, tyre_rows=tyre_rows)
         for v in fuzzy_vertices(model, mass_ranges, rules)

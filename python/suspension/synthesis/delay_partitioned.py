@@ -26,19 +26,19 @@ from dataclasses import dataclass
 import cvxpy as cp
 import numpy as np
 
+from .._validate import integer
 from ..analysis import delayed_hinf_norms, state_feedback_hinf_norm
 from ..controllers import StateFeedback
 from ..errors import SettingsError
 from ..linear import StateSpace
 from ..uncertainty import polytope
 from ._common import delay_interval, plant_of, positive, solve_settings
-from .design import Design, solved_design
+from .design import Design, verified_design, verifier
 from .lmi import (
     RHO,
     Scaling,
     Verification,
     as_matrix,
-    check_verified,
     output_constraint,
     solve,
     strictly_negative,
@@ -46,6 +46,10 @@ from .lmi import (
     with_solver_fallback,
     xi_congruence,
 )
+
+MAX_PARTITIONS = 32
+"""The most delay partitions taken: the inequalities grow as the square of the partitions (the
+thesis uses up to 4; 32 on a quarter car is already a matrix of order about 300 per vertex)."""
 
 
 def _solver_options(solver: str, vertices) -> dict:
@@ -327,11 +331,8 @@ def _vertices(plant, mass_ranges, stroke_limit, tyre_rows) -> list[StateSpace]:
 
 def _delay_range(delay_min, delay_max, partitions) -> tuple[float, float, int]:
     eta_m, eta_M = delay_interval(delay_min, delay_max)
-    if isinstance(partitions, bool) or not isinstance(partitions, int | np.integer):
-        raise SettingsError(f"partitions: expected a positive integer, got {partitions!r}")
-    if partitions < 1:
-        raise SettingsError(f"partitions: expected a positive integer, got {partitions}")
-    return eta_m, eta_M, int(partitions)
+    m = integer(partitions, "partitions", SettingsError, low=1, high=MAX_PARTITIONS)
+    return eta_m, eta_M, m
 
 
 def _split(var, sizes):
@@ -377,15 +378,49 @@ def _add_jensen_x(orig, full, R, layout, h, vertices) -> None:
     full["X"] = [np.vstack(x_blocks) for _ in vertices]
 
 
-def _verify(orig, positive, parts, what, status) -> Verification:
+def _verification(orig, positive, parts) -> Verification:
     """Every positive matrix and every rebuilt inequality of ``parts`` (name -> matrix)."""
     verification = Verification()
     for k in positive:
         verification.add(f"{k} > 0", orig[k], sense="pos")
     for name, M in parts.items():
         verification.add(name, M)
-    check_verified(verification, what, status)
     return verification
+
+
+SYNTHESIS_POSITIVE = ("Pb", "Q1", "Q2", "S1", "S2")
+ANALYSIS_POSITIVE = ("P", "Q1", "Q2", "S1", "S2")
+
+
+def _rebuilt(design: Design, matrices) -> tuple:
+    """From a design: its vertex plants (original units), delay interval, partitions, rho,
+    and its certificate with the free matrices X, Y, M split by the blocks of xi (3.15)."""
+    s, c = design.settings, design.certificate
+    vertices = _vertices(design.plant, s["mass_ranges"], s["stroke_limit"], s["tyre_rows"])
+    n, nw = vertices[0].A.shape[0], vertices[0].B1.shape[1]
+    xi = _layout(n, nw, 1, s["partitions"])["xi_sizes"]
+    orig = {k: c[k] for k in matrices}
+    orig["g"] = c["g"]
+    for k in ("X", "Y", "M"):
+        orig[k] = [_split(z, xi) for z in c[k]]
+    originals = [(p.A, p.B, p.B1, p.C1, p.D1, p.C2) for p in vertices]
+    return originals, s["delay_min"], s["delay_max"], s["partitions"], s["rho"], orig
+
+
+@verifier("Theorem 3.2")
+def _verify_3_2(design: Design) -> Verification:
+    """(3.26)-(3.30) rebuilt from the design's certificate, with X_j at its minimum."""
+    originals, eta_m, eta_M, m, rho, orig = _rebuilt(design, (*SYNTHESIS_POSITIVE, "Kb"))
+    parts = _synthesis_parts(originals, orig, eta_m, eta_M, m, rho, np)
+    return _verification(orig, SYNTHESIS_POSITIVE, parts)
+
+
+@verifier("Theorem 3.1")
+def _verify_3_1(design: Design) -> Verification:
+    """(3.23)-(3.25) rebuilt from the design's certificate for its gain."""
+    originals, eta_m, eta_M, m, rho, orig = _rebuilt(design, ANALYSIS_POSITIVE)
+    parts = _analysis_parts(originals, design.K, orig, eta_m, eta_M, m, rho, np)
+    return _verification(orig, ANALYSIS_POSITIVE, parts)
 
 
 @dataclass(frozen=True)
@@ -421,6 +456,7 @@ def _problem(
     vertices = _vertices(plant, mass_ranges, stroke_limit, tyre_rows)
     eta_m, eta_M, m = _delay_range(delay_min, delay_max, partitions)
     rho = positive(rho, "rho")
+    margin = positive(margin, "margin")
     force_scale = positive(force_scale, "force_scale")
     settings = {
         "delay_min": eta_m,
@@ -466,7 +502,7 @@ def delay_partitioned_state_feedback(
     )
     return with_solver_fallback(
         lambda name: with_margin_retry(
-            lambda mg: _theorem_3_2(problem, mg, name), margin, attempts=2
+            lambda mg: _theorem_3_2(problem, mg, name), problem.settings["margin"], attempts=2
         ),
         solver,
     )
@@ -552,7 +588,7 @@ def _theorem_3_2(p: _Problem, margin: float, solver: str) -> Design:
     sets = len(vertices) if vertex_free_matrices else 1
     v, free = _variables("Pb", n, m, xi, sets)
     v["Kb"] = cp.Variable((nu, n))
-    positive = ("Pb", "Q1", "Q2", "S1", "S2")
+    positive = SYNTHESIS_POSITIVE
     constraints = [v[k] >> margin * np.eye(v[k].shape[0]) for k in positive]
     blocks = _synthesis_parts(scaled, v, eta_m, eta_M, m, rho, cp, eliminate_x=True)
     # 2 Pb - S1b > 0, the X_j column's diagonal block of (3.29)/(3.30), kept apart
@@ -570,21 +606,19 @@ def _theorem_3_2(p: _Problem, margin: float, solver: str) -> Design:
     orig["Kb"] = scaling.force * v["Kb"].value @ T
     _add_jensen_x(orig, full, 2 * orig["Pb"] - orig["S1"], layout, eta_m / m, vertices)
     K = orig["Kb"] @ np.linalg.inv(orig["Pb"])
-    originals = [(p.A, p.B, p.B1, p.C1, p.D1, p.C2) for p in vertices]
-    parts = _synthesis_parts(originals, orig, eta_m, eta_M, m, rho, np)
-    verification = _verify(orig, positive, parts, what, solved.status)
     certificate = {k: orig[k] for k in (*positive, "Kb")}
     certificate.update({k: full[k] for k in ("X", "Y", "M")})
     certificate["P"] = np.linalg.inv(orig["Pb"])
-    return solved_design(
+    certificate["g"] = float(orig["g"])
+    return verified_design(
         "Theorem 3.2",
         solved,
+        what,
         K=K,
         gamma=math.sqrt(orig["g"]),
         plant=p.plant,
         settings={**p.settings, "solver": solver},
         certificate=certificate,
-        verification=verification,
         hinf_norm=[state_feedback_hinf_norm(p, K) for p in vertices],
         delayed_hinf_norm=delayed_hinf_norms(
             vertices, [StateFeedback(K)] * len(vertices), (eta_m, eta_M)
@@ -625,7 +659,7 @@ def analyze_delay_partitioned_state_feedback(
     K = as_matrix(K, "K", (nu, n))
     return with_solver_fallback(
         lambda name: with_margin_retry(
-            lambda mg: _theorem_3_1(problem, K, mg, name), margin, attempts=2
+            lambda mg: _theorem_3_1(problem, K, mg, name), problem.settings["margin"], attempts=2
         ),
         solver,
     )
@@ -673,7 +707,7 @@ def _theorem_3_1(p: _Problem, K, margin: float, solver: str) -> Design:
     xi = layout["xi_sizes"]
     sets = len(vertices) if vertex_free_matrices else 1
     v, free = _variables("P", n, m, xi, sets)
-    positive = ("P", "Q1", "Q2", "S1", "S2")
+    positive = ANALYSIS_POSITIVE
     constraints = [v[k] >> margin * np.eye(v[k].shape[0]) for k in positive]
     blocks = _analysis_parts(
         scaled, scaling.gain_in(K), v, eta_m, eta_M, m, rho, cp, eliminate_x=True
@@ -690,19 +724,17 @@ def _theorem_3_1(p: _Problem, K, margin: float, solver: str) -> Design:
     Ti = np.diag(1.0 / scaling.states)
     orig, full = _original_units(v, free, Ti, "P", m, nw, xi, len(vertices) // sets)
     _add_jensen_x(orig, full, orig["S1"], layout, eta_m / m, vertices)
-    originals = [(p.A, p.B, p.B1, p.C1, p.D1, p.C2) for p in vertices]
-    parts = _analysis_parts(originals, K, orig, eta_m, eta_M, m, rho, np)
-    verification = _verify(orig, positive, parts, what, solved.status)
     certificate = {k: orig[k] for k in positive}
     certificate.update(full)
-    return solved_design(
+    certificate["g"] = float(orig["g"])
+    return verified_design(
         "Theorem 3.1",
         solved,
+        what,
         K=K,
         gamma=math.sqrt(orig["g"]),
         plant=p.plant,
         settings={**p.settings, "solver": solver},
         certificate=certificate,
-        verification=verification,
         hinf_norm=[state_feedback_hinf_norm(p, K) for p in vertices],
     )

@@ -4,8 +4,9 @@ certified loop itself, as a controller and as a simulation."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 
+from .._compare import same
 from ..analysis import stable_substeps
 from ..controllers import (
     FuzzyStateFeedback,
@@ -19,7 +20,8 @@ from ..errors import SettingsError
 from ..faults import MarkovFaults
 from ..linear import StateSpace
 from ..sim import DT, DURATION, simulate, simulate_batch
-from .lmi import Verification
+from . import design_file
+from .lmi import Verification, check_verified
 
 
 class _FromDesign:
@@ -36,6 +38,17 @@ FROM_DESIGN = _FromDesign()
 FUZZY_THEOREMS = ("Corollary 5.1", "Corollary 5.2", "Theorem 5.1", "Theorem 5.2")
 MODE_THEOREMS = ("Theorem 4.1", "Theorem 4.2")
 SLIDING_THEOREMS = ("Theorem 6.1",)
+
+
+def load_design(path) -> Design:
+    """The design saved in ``path``, verified again: :meth:`Design.load`.
+
+    Parameters
+    ----------
+    path : str or Path
+        A file written by :meth:`Design.save`.
+    """
+    return Design.load(path)
 
 
 @dataclass(eq=False)
@@ -92,6 +105,24 @@ class Design:
     def verified(self) -> bool:
         """Whether every rebuilt inequality holds with its margin."""
         return self.verification.ok
+
+    def verify(self) -> Verification:
+        """Rebuilds every inequality of the theorem in numpy from the plant, settings, gains
+        and certificate this design carries, in original units, independently of the solver:
+        each matrix's largest eigenvalue after diagonal normalisation (all negative when the
+        design holds).
+
+        Returns
+        -------
+        Verification
+        """
+        try:
+            rebuild = VERIFIERS[self.theorem]
+        except KeyError:
+            raise SettingsError(
+                f"theorem: expected one of {sorted(VERIFIERS)}, got {self.theorem!r}"
+            ) from None
+        return rebuild(self)
 
     def controller(self, u_max=FROM_DESIGN, **law_options):
         """The law this design certified.
@@ -262,6 +293,53 @@ class Design:
         run = self._substeps(run, dt, options)
         return simulate_batch(road=road, duration=duration, dt=dt, **run)
 
+    def __eq__(self, other) -> bool:
+        if not isinstance(other, Design):
+            return NotImplemented
+        return all(same(getattr(self, f.name), getattr(other, f.name)) for f in fields(self))
+
+    __hash__ = None
+
+    def save(self, path):
+        """Writes the design to ``path`` as JSON (the format of
+        :mod:`suspension.synthesis.design_file`: every field, floats that read back bitwise).
+
+        Parameters
+        ----------
+        path : str or Path
+            The file.
+
+        Returns
+        -------
+        Path
+        """
+        values = {f.name: getattr(self, f.name) for f in fields(self)}
+        return design_file.write(design_file.to_json(values), path)
+
+    @classmethod
+    def load(cls, path) -> Design:
+        """The design saved in ``path``, its inequalities rebuilt from the file's numbers and
+        checked (:meth:`verify`).
+
+        Parameters
+        ----------
+        path : str or Path
+            A file written by :meth:`save`.
+
+        Raises
+        ------
+        SettingsError
+            The file cannot be read or is not a design file of this format version.
+        SynthesisError
+            The design's inequalities do not hold (status 'unverified').
+        """
+        names = [f.name for f in fields(cls)]
+        values = design_file.from_json(design_file.read(path), names, str(path))
+        design = cls(**values)
+        design.verification = design.verify()
+        check_verified(design.verification, f"{path}: {design.theorem}", design.status)
+        return design
+
     def __repr__(self) -> str:
         norm = self.hinf_norm
         norm_text = f", hinf_norm={norm:.4f}" if isinstance(norm, float) else ""
@@ -269,6 +347,55 @@ class Design:
             f"Design({self.theorem}: gamma={self.gamma:.4f}{norm_text}, verified={self.verified}, "
             f"status={self.status!r}, solve {self.solve_time:.2f} s)"
         )
+
+
+VERIFIERS: dict = {}
+"""theorem -> the function rebuilding its inequalities from a Design (the plant, settings,
+gains and certificate it carries) in numpy: one per theorem module, registered with
+:func:`verifier`. The same function checks a fresh solution and a design read from a file."""
+
+
+def verifier(*theorems: str):
+    """Registers the decorated ``verify(design) -> Verification`` for ``theorems``.
+
+    Parameters
+    ----------
+    *theorems : str
+        The theorems the function rebuilds ('Corollary 4.1', 'Corollary 4.2').
+    """
+
+    def register(function):
+        for theorem in theorems:
+            VERIFIERS[theorem] = function
+        return function
+
+    return register
+
+
+def verified_design(theorem: str, solved, what: str, **fields) -> Design:
+    """The Design of a solve, its inequalities rebuilt from what it carries and checked.
+
+    Parameters
+    ----------
+    theorem : str
+        The theorem or corollary.
+    solved : Solved
+        The solve (:func:`suspension.synthesis.lmi.solve`).
+    what : str
+        What was solved, for the message of a failed check.
+    **fields
+        The Design's other fields (its certificate holds every solved matrix, gamma^2 as
+        ``g``).
+
+    Raises
+    ------
+    SynthesisError
+        The rebuilt inequalities fail (status 'unverified').
+    """
+    design = solved_design(theorem, solved, **fields)
+    design.verification = design.verify()
+    check_verified(design.verification, what, solved.status)
+    return design
 
 
 def solved_design(theorem: str, solved, **fields) -> Design:

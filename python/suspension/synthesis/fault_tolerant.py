@@ -28,14 +28,13 @@ import numpy as np
 from ..analysis import state_feedback_hinf_norm
 from ..errors import SettingsError
 from ._common import plant_of, positive, solve_settings
-from .design import Design, solved_design
+from .design import Design, verified_design, verifier
 from .lmi import (
     MARGIN,
     RHO,
     Scaling,
     Verification,
     as_matrix,
-    check_verified,
     output_constraint,
     solve,
     strictly_negative,
@@ -220,6 +219,7 @@ def _solve_modes(ss, generator, modes, u_max, rho, fixed_gains, margin, what, th
     s = gen.shape[0]
     modes = _modes(modes, s)
     rho = positive(rho, "rho")
+    margin = positive(margin, "margin")
     u = None if u_max is None else positive(u_max, "u_max")
     mid = [0.5 * (lo + hi) for lo, hi in modes]
     half = [0.5 * (hi - lo) for lo, hi in modes]
@@ -253,33 +253,11 @@ def _solve_modes(ss, generator, modes, u_max, rho, fixed_gains, margin, what, th
     # the scaling multiplies (4.27)'s epsilon rows by u_scale, so e1 = u_scale^2 e1_s, e2 = e2_s
     e1v = [e.value * scaling.force**2 if half[i] != 0 else 0.0 for i, e in enumerate(e1)]
     e2v = [e.value if half[i] != 0 else 0.0 for i, e in enumerate(e2)]
-    kb = [k @ p for k, p in zip(gains, pb)]
-    matrices = (ss.A, ss.B, ss.B1, ss.C1, ss.D1, ss.C2)
-    verification = Verification()
-    for i in range(s):
-        verification.add(f"Pb_{i + 1} > 0", pb[i], sense="pos")
-        for name, M in _mode_lmis(
-            matrices,
-            i,
-            pb,
-            kb,
-            e1v,
-            e2v,
-            g.value,
-            _numeric_rates(gen),
-            mid,
-            half,
-            u,
-            rho,
-            np,
-            structure,
-        ).items():
-            verification.add(name, M)
-    check_verified(verification, what, solved.status)
     norms = [state_feedback_hinf_norm(ss, mid[i] * gains[i]) for i in range(s)]
-    return solved_design(
+    return verified_design(
         theorem,
         solved,
+        what,
         K=gains,
         gamma=math.sqrt(g.value),
         plant=normalised[0],
@@ -289,10 +267,52 @@ def _solve_modes(ss, generator, modes, u_max, rho, fixed_gains, margin, what, th
             "u_max": u,
             **solve_settings(*normalised, rho, margin),
         },
-        certificate={"P": [np.linalg.inv(p) for p in pb], "Pbar": pb, "eps1": e1v, "eps2": e2v},
-        verification=verification,
+        certificate={
+            "P": [np.linalg.inv(p) for p in pb],
+            "Pbar": pb,
+            "eps1": e1v,
+            "eps2": e2v,
+            "g": float(g.value),
+        },
         hinf_norm=norms,
     )
+
+
+@verifier("Theorem 4.1", "Theorem 4.2")
+def _verify(design: Design) -> Verification:
+    """(4.27)-(4.29) of every mode rebuilt in numpy: Kb_i = K_i Pb_i in original units."""
+    st, c = design.settings, design.certificate
+    ss = plant_of(design.plant, st["stroke_limit"], st["tyre_rows"])
+    gen, modes = st["generator"], st["modes"]
+    mid = [0.5 * (lo + hi) for lo, hi in modes]
+    half = [0.5 * (hi - lo) for lo, hi in modes]
+    structure = _structure(gen, half)
+    pb = c["Pbar"]
+    kb = [k @ p for k, p in zip(design.K, pb)]
+    matrices = (ss.A, ss.B, ss.B1, ss.C1, ss.D1, ss.C2)
+    rates = _numeric_rates(gen)
+    verification = Verification()
+    for i in range(gen.shape[0]):
+        verification.add(f"Pb_{i + 1} > 0", pb[i], sense="pos")
+        blocks = _mode_lmis(
+            matrices,
+            i,
+            pb,
+            kb,
+            c["eps1"],
+            c["eps2"],
+            c["g"],
+            rates,
+            mid,
+            half,
+            st["u_max"],
+            st["rho"],
+            np,
+            structure,
+        )
+        for name, M in blocks.items():
+            verification.add(name, M)
+    return verification
 
 
 def fault_tolerant_state_feedback(

@@ -28,12 +28,11 @@ from ..analysis import delayed_hinf_norms, state_feedback_hinf_norm
 from ..controllers import StateFeedback
 from ..errors import SettingsError
 from ._common import delay_rate, positive, rule_plants, solve_settings
-from .design import Design, solved_design
+from .design import Design, verified_design, verifier
 from .lmi import (
     MARGIN,
     RHO,
     Verification,
-    check_verified,
     output_constraint,
     solve,
     strictly_negative,
@@ -172,6 +171,7 @@ def fuzzy_state_feedback(
     )
     d_bar, mu = delay_rate(delay_max, mu)
     rho = positive(rho, "rho")
+    margin = positive(margin, "margin")
     m_a0, j_a = _fault(fault, fault_ratio)
     n, m = plants[0].B.shape
     nw = plants[0].B1.shape[1]
@@ -210,16 +210,11 @@ def fuzzy_state_feedback(
         for k in ("e1", "e2"):
             orig[k] = [[scaling.force**2 * e.value for e in row] for row in v[k]]
     gains = [y @ np.linalg.inv(orig["Pb"]) / m_a0 for y in orig["Y"]]
-    verification = Verification()
-    for k in ("Pb", "Qb", "Sb", "Rb"):
-        verification.add(f"{k} > 0", orig[k], sense="pos")
-    originals = [(p.A, p.B, p.B1, p.C1, p.D1, p.C2) for p in plants]
-    for name, M in _blocks(originals, orig, d_bar, mu, rho, np, j_a).items():
-        verification.add(name, M)
-    check_verified(verification, what, solved.status)
-    return solved_design(
+    orig["g"] = float(orig["g"])
+    return verified_design(
         "Corollary 5.2" if fault is None else "Theorem 5.2",
         solved,
+        what,
         K=gains,
         gamma=math.sqrt(orig["g"]),
         plant=model,
@@ -238,7 +233,6 @@ def fuzzy_state_feedback(
             margin,
         ),
         certificate={"P": np.linalg.inv(orig["Pb"]), "M_a0": m_a0, **orig},
-        verification=verification,
         hinf_norm=[state_feedback_hinf_norm(p, m_a0 * k) for p, k in zip(plants, gains)],
         delayed_hinf_norm=delayed_hinf_norms(
             plants, [StateFeedback(m_a0 * k) for k in gains], (d_bar,)
@@ -395,6 +389,7 @@ def analyze_fuzzy_state_feedback(
     )
     d_bar, mu = delay_rate(delay_max, mu)
     rho = positive(rho, "rho")
+    margin = positive(margin, "margin")
     n, m = plants[0].B.shape
     nw = plants[0].B1.shape[1]
     if not isinstance(gains, list | tuple) or len(gains) != len(plants):
@@ -430,16 +425,11 @@ def analyze_fuzzy_state_feedback(
         # the congruence undoing the force scaling divides the fault columns by u_scale
         for k in ("e1", "e2"):
             orig[k] = [[e.value / scaling.force**2 for e in row] for row in v[k]]
-    verification = Verification()
-    for k in ("P", "Q", "S", "R"):
-        verification.add(f"{k} > 0", orig[k], sense="pos")
-    originals = [(p.A, p.B, p.B1, p.C1, p.D1, p.C2) for p in plants]
-    for name, M in _analysis_blocks(originals, applied, orig, d_bar, mu, rho, np, j_a).items():
-        verification.add(name, M)
-    check_verified(verification, what, solved.status)
-    return solved_design(
+    orig["g"] = float(orig["g"])
+    return verified_design(
         "Corollary 5.1" if fault is None else "Theorem 5.1",
         solved,
+        what,
         K=gains,
         gamma=math.sqrt(orig["g"]),
         plant=model,
@@ -458,7 +448,6 @@ def analyze_fuzzy_state_feedback(
             margin,
         ),
         certificate={"M_a0": m_a0, **orig},
-        verification=verification,
         hinf_norm=[state_feedback_hinf_norm(p, k) for p, k in zip(plants, applied)],
     )
 
@@ -480,3 +469,44 @@ analyze_fuzzy_state_feedback.__doc__ = (
     Design
     """
 )
+
+
+def _vertices(design: Design) -> list:
+    """The design's T-S vertex plants, in original units."""
+    s = design.settings
+    plants, _, _ = rule_plants(
+        design.plant, s["mass_ranges"], s["rules"], s["stroke_limit"], s["tyre_rows"], 1.0
+    )
+    return [(p.A, p.B, p.B1, p.C1, p.D1, p.C2) for p in plants]
+
+
+def _positive_part(orig, keys) -> Verification:
+    verification = Verification()
+    for k in keys:
+        verification.add(f"{k} > 0", orig[k], sense="pos")
+    return verification
+
+
+@verifier("Corollary 5.2", "Theorem 5.2")
+def _verify_synthesis(design: Design) -> Verification:
+    """(5.26)-(5.28), or (5.16)-(5.18) with a fault, rebuilt from the design's certificate."""
+    s, c = design.settings, design.certificate
+    verification = _positive_part(c, ("Pb", "Qb", "Sb", "Rb"))
+    blocks = _blocks(_vertices(design), c, s["delay_max"], s["mu"], s["rho"], np, s["fault_ratio"])
+    for name, M in blocks.items():
+        verification.add(name, M)
+    return verification
+
+
+@verifier("Corollary 5.1", "Theorem 5.1")
+def _verify_analysis(design: Design) -> Verification:
+    """(5.23)-(5.25), or (5.8)-(5.10) with a fault, rebuilt for the applied gains M_a0 K_j."""
+    s, c = design.settings, design.certificate
+    applied = [c["M_a0"] * k for k in design.K]
+    verification = _positive_part(c, ("P", "Q", "S", "R"))
+    blocks = _analysis_blocks(
+        _vertices(design), applied, c, s["delay_max"], s["mu"], s["rho"], np, s["fault_ratio"]
+    )
+    for name, M in blocks.items():
+        verification.add(name, M)
+    return verification

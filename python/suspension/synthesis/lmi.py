@@ -14,8 +14,10 @@ from __future__ import annotations
 import contextlib
 import io
 import math
+import multiprocessing
 import os
 import sys
+import threading
 import time
 import warnings
 from dataclasses import dataclass, field
@@ -316,6 +318,94 @@ def _native_output_silenced():
             os.close(fd)
 
 
+def _run_solver(problem: cp.Problem, solver: str, options: dict):
+    """Solves ``problem`` (compiled already) with ``solver``: (status, the solver's own solve
+    time or None)."""
+    with warnings.catch_warnings():
+        # an inaccurate solve is reported by the status and caught by the verification
+        warnings.simplefilter("ignore", UserWarning)
+        if solver == "sdpa":
+            # SDPA's own feasibility recomputation warns when its eigenvalue solve fails
+            warnings.simplefilter("ignore", RuntimeWarning)
+            with _native_output_silenced():
+                problem.solve(solver=cp.SDPA, **options)
+        else:
+            problem.solve(solver=cp.CLARABEL, **options)
+    stats = problem.solver_stats
+    reported = float(stats.solve_time) if stats and stats.solve_time is not None else None
+    return problem.status, reported
+
+
+POLL = 0.02
+"""s between looks at Ctrl-C while a solve runs in its own process."""
+
+
+def _can_fork_solver() -> bool:
+    return (
+        threading.current_thread() is threading.main_thread()
+        and not multiprocessing.current_process().daemon
+        and "fork" in multiprocessing.get_all_start_methods()
+    )
+
+
+def interruptible(run, variables):
+    """``run()`` for a cvxpy solve, in a forked process, so that Ctrl-C stops it within
+    :data:`POLL` s (neither Clarabel's nor SDPA's Python interface checks for signals, so a
+    solve in this process would hold the interrupt until it ends). The child sends back the
+    values of the problem's variables, which are set here as cvxpy sets them. ``run()`` runs
+    here where no interrupt can reach it or no child can be made: off the main thread (Python
+    delivers signals to the main thread only), in a daemonic process (a Dask or
+    multiprocessing worker, which may not have children), where processes cannot be forked.
+
+    Parameters
+    ----------
+    run : callable
+        A function of no arguments that solves a problem (``problem.solve``, which leaves its
+        variables set) and returns a picklable result.
+    variables : list of cvxpy.Variable
+        The variables ``run`` sets.
+    """
+    if not _can_fork_solver():
+        return run()
+    context = multiprocessing.get_context("fork")
+    receive, send = context.Pipe(duplex=False)
+
+    def child():
+        try:
+            result = run()
+            send.send(("ok", result, [v.value for v in variables]))
+        except cp.error.SolverError as e:
+            send.send(("solver_error", str(e), None))
+        except BaseException as e:  # noqa: BLE001 - reported to the parent, which raises it
+            send.send(("error", f"{type(e).__name__}: {e}", None))
+
+    process = context.Process(target=child, daemon=True)
+    process.start()
+    send.close()
+    try:
+        while not receive.poll(POLL):
+            if not process.is_alive() and not receive.poll(0):
+                raise SynthesisError(
+                    f"the solver's process ended without a result (exit code {process.exitcode})",
+                    status="solver_error",
+                )
+        kind, result, values = receive.recv()
+    except BaseException:
+        process.kill()
+        raise
+    finally:
+        process.join()
+        receive.close()
+    if kind == "solver_error":
+        raise cp.error.SolverError(result)
+    if kind == "error":
+        raise SynthesisError(f"the solve failed: {result}", status="solver_error")
+    for variable, value in zip(variables, values):
+        if value is not None:
+            variable.save_value(value)
+    return result
+
+
 ADVICE = "a larger strictness margin (margin=...) or other limits may let it solve"
 """What a failed solve's message suggests: options every synthesis function takes."""
 
@@ -344,17 +434,15 @@ def solve(
         Passed to the solver through cvxpy.
     """
     start = time.perf_counter()
+    name = cp.SDPA if solver == "sdpa" else cp.CLARABEL
     try:
         with warnings.catch_warnings():
-            # an inaccurate solve is reported by the status and caught by the verification
             warnings.simplefilter("ignore", UserWarning)
-            if solver == "sdpa":
-                # SDPA's own feasibility recomputation warns when its eigenvalue solve fails
-                warnings.simplefilter("ignore", RuntimeWarning)
-                with _native_output_silenced():
-                    problem.solve(solver=cp.SDPA, **solver_options)
-            else:
-                problem.solve(solver=cp.CLARABEL, **solver_options)
+            problem.get_problem_data(name)  # compiled here, so the cache stays with the caller
+        compiling = time.perf_counter() - start
+        status, reported = interruptible(
+            lambda: _run_solver(problem, solver, solver_options), problem.variables()
+        )
     except cp.error.SolverError as e:
         # cvxpy's own advice (another solver, verbose=True) names options this library's
         # functions do not take; say what failed, and what can be changed
@@ -364,15 +452,8 @@ def solve(
             status="solver_error",
         ) from e
     total = time.perf_counter() - start
-    stats = problem.solver_stats
-    compiling = problem.compilation_time or 0.0
-    # SDPA's interface reports no solve time: then everything after cvxpy's compilation
-    solve_time = (
-        float(stats.solve_time)
-        if stats and stats.solve_time is not None
-        else max(total - compiling, 0.0)
-    )
-    status = problem.status
+    # SDPA's interface reports no solve time: then everything after the compilation
+    solve_time = reported if reported is not None else max(total - compiling, 0.0)
     if status not in ACCEPTED:
         raise SynthesisError(
             f"{what}: no solution, solver status '{status}' (the requested limits cannot be "

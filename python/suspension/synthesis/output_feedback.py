@@ -35,7 +35,7 @@ from ..analysis import delayed_hinf_norms, hinf_norm, output_feedback_hinf_norm
 from ..controllers import THESIS_MEASUREMENT, OutputFeedback
 from ..errors import SettingsError, SynthesisError
 from ._common import delay_rate, plant_of, positive, solve_settings
-from .design import Design, solved_design
+from .design import Design, solved_design, verifier
 from .lmi import (
     MARGIN,
     RHO,
@@ -197,6 +197,7 @@ def output_feedback(
     C = _measurement(C, n)
     u_max = positive(u_max, "u_max")
     rho = positive(rho, "rho")
+    margin = positive(margin, "margin")
     if s_bound is not None:
         s_bound = positive(s_bound, "s_bound")
     settings = {
@@ -248,11 +249,7 @@ def _corollary_3_2(ss, C, u_max, rho, s_bound, margin, plant, settings) -> Desig
         "sC": u_max * v["sC"].value @ T,
         "g": v["g"].value,
     }
-    verification = Verification()
-    for name, M in _synthesis_blocks(
-        ss.A, ss.B, ss.B1, ss.C1, ss.D1, ss.C2, C, orig, u_max, rho, np
-    ).items():
-        verification.add(name, M)
+    verification = _rebuilt_3_2(ss, C, orig, u_max, rho)
     check_verified(verification, what, solved.status)
     Ac, Bc, Cc = _reconstruct(ss.A, ss.B, C, *(orig[k] for k in ("R", "S", "sA", "sB", "sC")))
     controller = OutputFeedback(Ac, None, Bc, Cc, C=C)
@@ -267,6 +264,71 @@ def _corollary_3_2(ss, C, u_max, rho, s_bound, margin, plant, settings) -> Desig
         verification=verification,
         hinf_norm=output_feedback_hinf_norm(ss, controller),
     )
+
+
+def _rebuilt_3_2(ss, C, orig, u_max, rho) -> Verification:
+    """Corollary 3.2's inequalities rebuilt in numpy from the solved variables."""
+    verification = Verification()
+    for name, M in _synthesis_blocks(
+        ss.A, ss.B, ss.B1, ss.C1, ss.D1, ss.C2, C, orig, u_max, rho, np
+    ).items():
+        verification.add(name, M)
+    return verification
+
+
+def _plant(design: Design):
+    """The design's plant as the StateSpace it was solved on."""
+    s = design.settings
+    return plant_of(design.plant, s["stroke_limit"], s["tyre_rows"])
+
+
+@verifier("Corollary 3.2")
+def _verify_3_2(design: Design) -> Verification:
+    s = design.settings
+    return _rebuilt_3_2(_plant(design), s["C"], design.certificate, s["u_max"], s["rho"])
+
+
+@verifier("Theorem 3.4")
+def _verify_3_4(design: Design) -> Verification:
+    s = design.settings
+    return _rebuilt_3_4(
+        _plant(design),
+        s["C"],
+        design.certificate,
+        s["delay_max"],
+        s["mu"],
+        s["theta_r"],
+        s["u_max"],
+        s["rho"],
+    )
+
+
+@verifier("Corollary 3.1", "Theorem 3.3")
+def _verify_3_1(design: Design) -> Verification:
+    s, ss, k = design.settings, _plant(design), design.K
+    loop = _closed_loop_3_47(ss.A, ss.B, ss.B1, ss.C1, ss.D1, ss.C2, k.C, k.Ac, k.Acd, k.Bc, k.Cc)
+    positive = ("P", "Q", "S", "R") if design.theorem == "Theorem 3.3" else ("P",)
+    return _rebuilt_3_1(
+        loop, design.certificate, positive, s.get("delay_max"), s.get("mu"), s["u_max"], s["rho"]
+    )
+
+
+def _rebuilt_3_1(original, orig, positive, d_bar, mu, u, rho) -> Verification:
+    """Corollary 3.1's (3.60)-(3.62), or with ``d_bar`` Theorem 3.3's (3.50)-(3.53), rebuilt
+    in numpy on the closed loop (3.47) ``original`` from the solved variables ``orig``."""
+    verification = Verification()
+    for key in positive:
+        verification.add(f"{key} > 0", orig[key], sense="pos")
+    if d_bar is not None:
+        rebuilt = _theorem_3_3_blocks(original, orig, d_bar, mu, u, rho, np)
+    else:
+        Ab0, Bb0, B1b0, C1b0, D1b0, C2b0, Ccb0 = original
+        rebuilt = _analysis_blocks(
+            Ab0 + Bb0, B1b0, C1b0 + D1b0, C2b0, Ccb0, orig["P"], orig["g"], u, rho, np
+        )
+    for name, M in rebuilt.items():
+        verification.add(name, M)
+    return verification
 
 
 def _analysis_blocks(At, B1t, C1t, C2t, Cct, P, g, u_max, rho, xp) -> dict:
@@ -349,6 +411,7 @@ def analyze_output_feedback(
             f"controller: Cc must have {nu} rows and Bc {C.shape[0]} columns for this plant"
         )
     rho = positive(rho, "rho")
+    margin = positive(margin, "margin")
     u = None if u_max is None else positive(u_max, "u_max")
     delayed = delay_max is not None
     settings = {"u_max": u, **solve_settings(plant, stroke_limit, tyre_rows, rho, margin)}
@@ -426,21 +489,12 @@ def analyze_output_feedback(
         solved = solve(cp.Problem(cp.Minimize(v["g"]), constraints), what)
         orig = {key: Ei.T @ v[key].value @ Ei for key in positive}
         orig["g"] = v["g"].value * g0**2
-        verification = Verification()
-        for key in positive:
-            verification.add(f"{key} > 0", orig[key], sense="pos")
         if delayed:
             Exi = xi_congruence(Ei, 3, nw, w_scale=g0)  # the w block carries w_w = g0 w
             for key in ("M", "N"):
                 orig[key] = Exi.T @ v[key].value @ Ei
-            rebuilt = _theorem_3_3_blocks(original, orig, d_bar, mu, u, rho, np)
-        else:
-            Ab0, Bb0, B1b0, C1b0, D1b0, C2b0, Ccb0 = original
-            rebuilt = _analysis_blocks(
-                Ab0 + Bb0, B1b0, C1b0 + D1b0, C2b0, Ccb0, orig["P"], orig["g"], u, rho, np
-            )
-        for name, M in rebuilt.items():
-            verification.add(name, M)
+        d = d_bar if delayed else None
+        verification = _rebuilt_3_1(original, orig, positive, d, mu, u, rho)
         check_verified(verification, what, solved.status)
         return solved_design(
             "Theorem 3.3" if delayed else "Corollary 3.1",
@@ -629,11 +683,7 @@ def _theorem_3_4(ss, C, u_max, d_bar, mu, theta_r, rho, s_bound, margin, plant, 
         orig[key] = D @ v[key].value @ D
     for key in ("Mb", "Nb"):
         orig[key] = Dxi @ v[key].value @ D
-    verification = Verification()
-    for name, M in _theorem_3_4_blocks(
-        ss.A, ss.B, ss.B1, ss.C1, ss.D1, ss.C2, C, orig, d_bar, mu, theta_r, u_max, rho, np
-    ).items():
-        verification.add(name, M)
+    verification = _rebuilt_3_4(ss, C, orig, d_bar, mu, theta_r, u_max, rho)
     check_verified(verification, what, solved.status)
     Ac, Acd, Bc, Cc = _reconstruct_delayed(ss.A, ss.B, C, orig)
     controller = OutputFeedback(Ac, Acd, Bc, Cc, C=C)
@@ -649,6 +699,16 @@ def _theorem_3_4(ss, C, u_max, d_bar, mu, theta_r, rho, s_bound, margin, plant, 
         hinf_norm=output_feedback_hinf_norm(ss, controller),
         delayed_hinf_norm=delayed_hinf_norms([ss], [controller], (d_bar,)),
     )
+
+
+def _rebuilt_3_4(ss, C, orig, d_bar, mu, theta_r, u_max, rho) -> Verification:
+    """Theorem 3.4's (3.63)-(3.67) rebuilt in numpy from the solved variables."""
+    verification = Verification()
+    for name, M in _theorem_3_4_blocks(
+        ss.A, ss.B, ss.B1, ss.C1, ss.D1, ss.C2, C, orig, d_bar, mu, theta_r, u_max, rho, np
+    ).items():
+        verification.add(name, M)
+    return verification
 
 
 def _reconstruct_delayed(A, B, C, v):

@@ -103,10 +103,17 @@ def _native(scaled, K, u_max, rho, margin, threads):
         for _, scaling, data in scaled
     ]
     u = None if u_max is None else 1.0
+    # in chunks, so that Ctrl-C (looked at between native calls) stops a long Monte Carlo
+    chunks = (specs[i : i + NATIVE_CHUNK] for i in range(0, len(specs), NATIVE_CHUNK))
     return [
         (r.get("gamma_squared"), r.get("pbar"), r["status"], r.get("solve_time", 0.0))
-        for r in native.analyze_state_feedback_samples(specs, u, rho, margin, threads)
+        for chunk in chunks
+        for r in native.analyze_state_feedback_samples(chunk, u, rho, margin, threads)
     ]
+
+
+NATIVE_CHUNK = 32
+"""Samples per native call: a few tens of milliseconds of solves between looks at Ctrl-C."""
 
 
 class _Compiled:

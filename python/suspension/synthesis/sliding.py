@@ -22,13 +22,12 @@ from .. import thesis
 from ..analysis import state_feedback_hinf_norm
 from ..errors import SettingsError
 from ._common import positive, rule_plants, solve_settings
-from .design import Design, solved_design
+from .design import Design, verified_design, verifier
 from .lmi import (
     MARGIN,
     RHO,
     Verification,
     as_matrix,
-    check_verified,
     output_constraint,
     solve,
     strictly_negative,
@@ -201,6 +200,7 @@ def _theorem_6_1(
         model, mass_ranges, rules, stroke_limit, tyre_rows, force_scale
     )
     rho = positive(rho, "rho")
+    margin = positive(margin, "margin")
     G = -thesis.SURFACE_6_18 if G is None else as_matrix(G, "G")
     if G.shape != plants[0].B.T.shape:
         raise SettingsError(f"G: expected shape {plants[0].B.T.shape}, got {G.shape}")
@@ -224,15 +224,10 @@ def _theorem_6_1(
     if gains is None:
         pb_inv_s = np.linalg.inv(Pb.value)
         gains = [scaling.gain_back(k.value @ pb_inv_s) for k in Kb]
-    originals = [(p.A, p.B, p.B1, p.C1, p.D1, p.C2) for p in plants]
-    verification = Verification()
-    verification.add("Pb > 0", pb, sense="pos")
-    for name, M in _blocks(originals, pb, [k @ pb for k in gains], g.value, rho, np).items():
-        verification.add(name, M)
-    check_verified(verification, what, solved.status)
-    return solved_design(
+    return verified_design(
         "Theorem 6.1",
         solved,
+        what,
         K=gains,
         gamma=math.sqrt(g.value),
         plant=model,
@@ -243,7 +238,23 @@ def _theorem_6_1(
             "u_max": None,
             **solve_settings(model, stroke_limit, tyre_rows, rho, margin, force_scale=force_scale),
         },
-        certificate={"P": np.linalg.inv(pb), "Pbar": pb, "G": G},
-        verification=verification,
+        certificate={"P": np.linalg.inv(pb), "Pbar": pb, "G": G, "g": float(g.value)},
         hinf_norm=[state_feedback_hinf_norm(p, k) for p, k in zip(plants, gains)],
     )
+
+
+@verifier("Theorem 6.1")
+def _verify(design: Design) -> Verification:
+    """(6.8)-(6.10) rebuilt in numpy from the design's P-bar and gains at every rule vertex."""
+    s, c = design.settings, design.certificate
+    plants, _, _ = rule_plants(
+        design.plant, s["mass_ranges"], s["rules"], s["stroke_limit"], s["tyre_rows"], 1.0
+    )
+    originals = [(p.A, p.B, p.B1, p.C1, p.D1, p.C2) for p in plants]
+    pb = c["Pbar"]
+    verification = Verification()
+    verification.add("Pb > 0", pb, sense="pos")
+    blocks = _blocks(originals, pb, [k @ pb for k in design.K], c["g"], s["rho"], np)
+    for name, M in blocks.items():
+        verification.add(name, M)
+    return verification

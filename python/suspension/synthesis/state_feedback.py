@@ -17,14 +17,13 @@ import numpy as np
 
 from ..analysis import state_feedback_hinf_norm
 from ._common import plant_of, positive, solve_settings
-from .design import Design, solved_design
+from .design import Design, verified_design, verifier
 from .lmi import (
     MARGIN,
     RHO,
     Scaling,
     Verification,
     as_matrix,
-    check_verified,
     output_constraint,
     solve,
     strictly_negative,
@@ -78,24 +77,38 @@ def _corollary_4(ss, K, u_max, rho, margin, what, theorem, plant, settings) -> D
     pb = T @ Pb.value @ T
     if K is None:
         K = scaling.gain_back(Kb.value @ np.linalg.inv(Pb.value))
-    verification = Verification()
-    verification.add("Pb > 0", pb, sense="pos")
-    for name, M in _lmis(
-        ss.A, ss.B, ss.B1, ss.C1, ss.D1, ss.C2, pb, K @ pb, g.value, u_max, rho, np
-    ).items():
-        verification.add(name, M)
-    check_verified(verification, what, solved.status)
-    return solved_design(
+    return verified_design(
         theorem,
         solved,
+        what,
         K=K,
         gamma=math.sqrt(g.value),
         plant=plant,
         settings=settings,
-        certificate={"P": np.linalg.inv(pb), "Pbar": pb, "scaling": scaling.states},
-        verification=verification,
+        certificate={
+            "P": np.linalg.inv(pb),
+            "Pbar": pb,
+            "g": float(g.value),
+            "scaling": scaling.states,
+        },
         hinf_norm=state_feedback_hinf_norm(ss, K),
     )
+
+
+@verifier("Corollary 4.1", "Corollary 4.2")
+def _verify(design: Design) -> Verification:
+    """(4.30)-(4.32) rebuilt from the design: Pb > 0 and each inequality in original units."""
+    s, c = design.settings, design.certificate
+    ss = plant_of(design.plant, s["stroke_limit"], s["tyre_rows"])
+    pb = c["Pbar"]
+    verification = Verification()
+    verification.add("Pb > 0", pb, sense="pos")
+    blocks = _lmis(
+        ss.A, ss.B, ss.B1, ss.C1, ss.D1, ss.C2, pb, design.K @ pb, c["g"], s["u_max"], s["rho"], np
+    )
+    for name, M in blocks.items():
+        verification.add(name, M)
+    return verification
 
 
 _PLANT_PARAMETERS = """
@@ -124,6 +137,7 @@ def state_feedback(
     ss = plant_of(plant, stroke_limit, tyre_rows)
     u_max = positive(u_max, "u_max")
     rho = positive(rho, "rho")
+    margin = positive(margin, "margin")
     settings = {"u_max": u_max, **solve_settings(plant, stroke_limit, tyre_rows, rho, margin)}
     return _corollary_4(
         ss,
@@ -186,6 +200,7 @@ def analyze_state_feedback(
     n, m = ss.B.shape
     K = as_matrix(K, "K", (m, n))
     rho = positive(rho, "rho")
+    margin = positive(margin, "margin")
     u = None if u_max is None else positive(u_max, "u_max")
     settings = {"u_max": u, **solve_settings(plant, stroke_limit, tyre_rows, rho, margin)}
     return _corollary_4(

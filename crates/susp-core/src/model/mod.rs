@@ -16,7 +16,7 @@ pub use half::HalfCar;
 pub use linear::{LinearPlant, SignalNames};
 pub use quarter::QuarterCar;
 
-use crate::error::{positive, Kind, Result};
+use crate::error::{positive, Error, Kind, Result};
 use nalgebra::DMatrix;
 use std::sync::Arc;
 
@@ -48,6 +48,22 @@ impl StateSpace {
             c2: DMatrix::zeros(d.constraints, d.states),
             d2: DMatrix::zeros(d.constraints, d.disturbances),
         }
+    }
+
+    /// The first matrix with a non-finite entry, by its name in (2.3).
+    fn non_finite(&self) -> Option<&'static str> {
+        [
+            ("A", &self.a),
+            ("B", &self.b),
+            ("B1", &self.b1),
+            ("C1", &self.c1),
+            ("D1", &self.d1),
+            ("C2", &self.c2),
+            ("D2", &self.d2),
+        ]
+        .into_iter()
+        .find(|(_, m)| m.iter().any(|v| !v.is_finite()))
+        .map(|(name, _)| name)
     }
 
     fn clear(&mut self) {
@@ -148,11 +164,30 @@ pub enum Vehicle {
 }
 
 impl Vehicle {
+    /// Checks each parameter's range, then that together they give finite matrices (a mass
+    /// of 1e-320 is positive, but k / m overflows).
     pub fn validate(&self) -> Result<()> {
         match self {
             Vehicle::Quarter(m) => m.validate(),
             Vehicle::Half(m) => m.validate(),
             Vehicle::Full(m) => m.validate(),
+        }?;
+        self.finite_matrices(&ConstraintLimits::default())
+    }
+
+    fn finite_matrices(&self, limits: &ConstraintLimits) -> Result<()> {
+        let mut ss = StateSpace::zeros(self.dims());
+        self.fill(limits, &mut ss);
+        match ss.non_finite() {
+            None => Ok(()),
+            Some(name) => Err(Error::invalid(
+                Kind::Model,
+                "parameters",
+                format!(
+                    "the model's {name} matrix has non-finite entries: the parameters are \
+                     out of any physical scale"
+                ),
+            )),
         }
     }
 
@@ -178,6 +213,7 @@ impl Vehicle {
     /// The model's state space, after validating its parameters.
     pub fn state_space(&self, limits: &ConstraintLimits) -> Result<StateSpace> {
         self.validate()?;
+        self.finite_matrices(limits)?;
         let mut ss = StateSpace::zeros(self.dims());
         self.fill(limits, &mut ss);
         Ok(ss)

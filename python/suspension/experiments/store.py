@@ -1,0 +1,68 @@
+"""Solved designs kept on disk between runs of the reproduction: a run interrupted after its
+designs were solved, run again with the same ``--out``, loads them (each verified again on
+load) instead of solving them again.
+
+A design is kept under a key of the synthesis function, its arguments and the library's
+version, so that a design is reused only for exactly the problem that produced it.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from pathlib import Path
+
+from .. import __version__
+from ..errors import SuspensionError
+from ..synthesis import Design
+from ..synthesis.design_file import encode
+
+FOLDER: Path | None = None
+"""Where solved designs are kept; None keeps none (every design is solved)."""
+
+COUNTS = {"solved": 0, "reused": 0}
+"""How many designs this process solved, and how many it loaded from ``FOLDER``."""
+
+
+def key(function, args: tuple, kwargs: dict) -> str:
+    """The file name of the design ``function(*args, **kwargs)`` returns.
+
+    Parameters
+    ----------
+    function : callable
+        The synthesis or analysis function.
+    args, kwargs
+        Its arguments.
+    """
+    problem = [function.__name__, encode(list(args)), encode(kwargs), __version__]
+    digest = hashlib.sha256(json.dumps(problem, sort_keys=True).encode()).hexdigest()
+    return f"{function.__name__}-{digest[:16]}.json"
+
+
+def designed(function, *args, **kwargs) -> Design:
+    """``function(*args, **kwargs)``, the design kept in :data:`FOLDER` when there is one
+    (loaded and verified again), solved and kept there otherwise.
+
+    Parameters
+    ----------
+    function : callable
+        A synthesis or analysis function of :mod:`suspension.synthesis`.
+    *args, **kwargs
+        Its arguments.
+    """
+    if FOLDER is None:
+        return function(*args, **kwargs)
+    path = FOLDER / key(function, args, kwargs)
+    if path.exists():
+        try:
+            design = Design.load(path)
+        except SuspensionError:
+            pass  # a file that does not verify is solved again
+        else:
+            COUNTS["reused"] += 1
+            return design
+    design = function(*args, **kwargs)
+    FOLDER.mkdir(parents=True, exist_ok=True)
+    design.save(path)
+    COUNTS["solved"] += 1
+    return design

@@ -1,0 +1,98 @@
+"""Ctrl-C stops every long call within a tenth of a second: each call runs in a child process,
+which is sent SIGINT once the call is under way and reports when KeyboardInterrupt reached it."""
+
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+
+import pytest
+
+PRELUDE = """
+import signal, sys, time
+signal.signal(signal.SIGINT, signal.default_int_handler)
+import numpy as np
+import suspension as s
+from suspension import roads, synthesis, thesis as T
+"""
+
+CALLS = {
+    "a long single run": "s.simulate(s.QuarterCar(), None, roads.RandomRoad(64e-6, 20), "
+    "1e5, record_every=0)",
+    "a run of many substeps": "s.simulate(s.QuarterCar(), None, roads.Bump(), 1e4, "
+    "substeps=10000, record_every=0)",
+    "a batch in lanes": "s.simulate_batch(s.QuarterCar(), s.StateFeedback(T.K_4_33), "
+    "roads.RandomRoad(64e-6, 20), 1e4, n_runs=64, method='exact')",
+    "a batch of the general stepper": "s.simulate_batch(s.HalfCar(m_s=700, m_uf=40.4, m_ur=45),"
+    " s.SlidingMode(T.K_6_4, T.RANGES_6_4, -T.SURFACE_6_18), roads.Bump(), 1e3, n_runs=8)",
+    "an LMI solve (Clarabel)": "synthesis.delay_partitioned_state_feedback(s.HalfCar(), "
+    "delay_min=1e-3, delay_max=5e-3, partitions=3, solver='clarabel')",
+    "a Monte Carlo of certified bounds": "synthesis.certified_bound_samples(PLANTS, T.K_4_33, "
+    "u_max=1500)",
+}
+
+SETUP = {
+    "a Monte Carlo of certified bounds": "PLANTS = s.uncertainty.sampled_plants(s.QuarterCar(), "
+    "{'m_s': (900, 1050)}, 20000)",
+}
+
+
+def child(name: str) -> str:
+    call = CALLS[name]
+    return PRELUDE + textwrap.dedent(
+        f"""
+        {SETUP.get(name, "")}
+        print("started", flush=True)
+        try:
+            {call}
+            print("finished", flush=True)
+        except KeyboardInterrupt:
+            print("interrupted", repr(time.time()), flush=True)
+        """
+    )
+
+
+@pytest.mark.parametrize("name", list(CALLS))
+def test_ctrl_c_stops_a_long_call_within_a_tenth_of_a_second(name):
+    process = subprocess.Popen(
+        [sys.executable, "-c", child(name)], stdout=subprocess.PIPE, text=True
+    )
+    assert process.stdout.readline().strip() == "started"
+    time.sleep(1.5)  # well into the call
+    sent = time.time()
+    process.send_signal(signal.SIGINT)
+    out, _ = process.communicate(timeout=60)
+    word, *stamp = out.split()
+    assert word == "interrupted", f"{name}: {out!r}"
+    assert float(stamp[0]) - sent < 0.1, f"{name}: {float(stamp[0]) - sent:.3f} s"
+
+
+def _solve_state_feedback(queue=None):
+    import suspension as s
+    from suspension import synthesis
+
+    gamma = synthesis.state_feedback(s.QuarterCar(), u_max=1500.0).gamma
+    if queue is None:
+        return gamma
+    queue.put(gamma)
+
+
+def test_solves_off_the_main_thread_and_in_daemonic_workers_run_in_place():
+    """A Dask or multiprocessing worker is daemonic (it may not fork a solver), a thread gets
+    no signals: there the solve runs in place, with the same result."""
+    import multiprocessing
+    import threading
+
+    here = _solve_state_feedback()
+    found = []
+    thread = threading.Thread(target=lambda: found.append(_solve_state_feedback()))
+    thread.start()
+    thread.join(120)
+    context = multiprocessing.get_context("spawn")
+    queue = context.Queue()
+    worker = context.Process(target=_solve_state_feedback, args=(queue,), daemon=True)
+    worker.start()
+    found.append(queue.get(timeout=60))
+    worker.join(60)
+    assert found == [here, here]
