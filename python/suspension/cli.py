@@ -194,7 +194,10 @@ def cmd_reproduce(args) -> int:
             thesis = "" if g.thesis is None else f"{g.thesis:.4f}"
             print(f"  {g.case:<52} thesis {thesis:>9}  ours {g.ours:9.4f}  {diff}")
     counts = store.COUNTS
-    print(f"designs: {counts['solved']} solved, {counts['reused']} reused from an interrupted run")
+    print(
+        f"designs: {counts['solved']} solved, {counts['reused']} reused from an interrupted run"
+        + (f", {counts['repeated']} posed twice and solved once" if counts["repeated"] else "")
+    )
     print(f"report: {index} (wall time {wall:.1f} s)")
     if args.update_docs:
         report.update_docs(Path(args.update_docs), (out / "numbers.md").read_text())

@@ -20,8 +20,12 @@ from ..synthesis.design_file import encode
 FOLDER: Path | None = None
 """Where solved designs are kept; None keeps none (every design is solved)."""
 
-COUNTS = {"solved": 0, "reused": 0}
-"""How many designs this process solved, and how many it loaded from ``FOLDER``."""
+COUNTS = {"solved": 0, "reused": 0, "repeated": 0}
+"""How many designs this process solved, how many it loaded from ``FOLDER`` as an earlier run
+left them, and how many it loaded again because two experiments pose the same problem."""
+
+_WRITTEN: set[Path] = set()
+"""The design files this process wrote."""
 
 
 def key(function, args: tuple, kwargs: dict) -> str:
@@ -59,10 +63,11 @@ def designed(function, *args, **kwargs) -> Design:
         except SuspensionError:
             pass  # a file that does not verify is solved again
         else:
-            COUNTS["reused"] += 1
+            COUNTS["repeated" if path in _WRITTEN else "reused"] += 1
             return design
     design = function(*args, **kwargs)
     FOLDER.mkdir(parents=True, exist_ok=True)
     design.save(path)
+    _WRITTEN.add(path)
     COUNTS["solved"] += 1
     return design
