@@ -319,7 +319,7 @@ def test_legitimate_inputs_of_unusual_types_are_accepted():
         record_every=np.int64(2),
     )
     assert res.duration == 0.5
-    assert s.simulate_batch(car, None, roads.Bump(), 0.5, n_runs=np.int64(2)) != []
+    assert len(s.simulate_batch(car, None, roads.Bump(), 0.5, n_runs=np.int64(2))) == 2
     assert s.StateFeedback(T.K_4_33, u_max=np.float32(1500)).u_max == 1500.0
 
 
