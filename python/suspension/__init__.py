@@ -33,11 +33,13 @@ from .errors import (
 from .faults import MarkovFaults
 from .linear import StateSpace
 from .models import FullCar, HalfCar, QuarterCar, SampledMass, SinusoidalMass
-from .sim import SimulationResult, batch_seed, simulate, simulate_batch
+from .results import BatchResult, SimulationResult
+from .sim import batch_seed, simulate, simulate_batch
 
 __version__ = "0.3.0"
 
 __all__ = [
+    "BatchResult",
     "ControllerError",
     "DelayError",
     "FullCar",

@@ -10,21 +10,17 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
-
-import numpy as np
 
 from . import _native
 from ._validate import U64_MAX, boolean, choice, instance, integer, number, real_array
 from ._validate import seed as checked_seed
-from .controllers import ControlLaw, Passive, SlidingMode
+from .controllers import ControlLaw, Passive
 from .delays import as_delay
 from .errors import ControllerError, SettingsError, SuspensionError
 from .faults import MarkovFaults
 from .models import limits_of
+from .results import BatchResult, SimulationResult
 from .roads import Flat, Road
-
-GROUPS = ("x", "z1", "z2", "u", "u_applied", "w")
 
 DT = 1e-3
 """The output step (s) where none is given."""
@@ -46,165 +42,6 @@ MAX_THREADS = 4096
 RESULT_OVERHEAD = 8192
 """About the bytes of a SimulationResult beyond its traces (its Python objects and
 statistics), for a batch's budget."""
-
-
-@dataclass(frozen=True)
-class SimulationResult:
-    """Traces (rows = stored times) and streaming statistics of one run, labelled by the
-    plant's channel names. The statistics cover every output step, whatever ``record_every``
-    stored.
-
-    Attributes
-    ----------
-    t : numpy.ndarray
-        The stored times, s.
-    x : numpy.ndarray
-        The states, one row per stored time.
-    z1 : numpy.ndarray
-        The performance outputs (accelerations).
-    z2 : numpy.ndarray
-        The constraint outputs (|z2| <= 1 is the limit).
-    u : numpy.ndarray
-        The commanded forces, N.
-    u_applied : numpy.ndarray
-        The forces the actuator applies, m_a(t) u(t - d(t)) (+ g(x)), N.
-    w : numpy.ndarray
-        The disturbance as the plant takes it (road velocity, or displacement for the full
-        car).
-    xc : numpy.ndarray
-        The controller's states (output feedback: x_c; sliding mode: [sigma, delta_hat]).
-    mode : numpy.ndarray
-        The fault mode (0 without faults).
-    effectiveness : numpy.ndarray
-        The actuator effectiveness m_a (1 without faults).
-    duration : float
-        The simulated time, s.
-    names : dict
-        The channel names of each group ('x', 'z1', 'z2', 'u', 'u_applied', 'w').
-    s, delta_hat : numpy.ndarray or None
-        Under a sliding-mode law, the sliding variable and the adaptive gain.
-    """
-
-    t: np.ndarray
-    x: np.ndarray
-    z1: np.ndarray
-    z2: np.ndarray
-    u: np.ndarray
-    u_applied: np.ndarray
-    w: np.ndarray
-    xc: np.ndarray
-    mode: np.ndarray
-    effectiveness: np.ndarray
-    duration: float
-    names: dict
-    _stats: dict
-    s: np.ndarray | None = None
-    delta_hat: np.ndarray | None = None
-
-    @classmethod
-    def _from_native(cls, out: dict, model, controller=None) -> SimulationResult:
-        names = {
-            "x": model.state_names,
-            "z1": model.performance_names,
-            "z2": model.constraint_names,
-            "u": model.input_names,
-            "u_applied": tuple(f"applied_{n}" for n in model.input_names),
-            "w": model.disturbance_names,
-        }
-        return cls(
-            t=out["t"],
-            x=out["x"],
-            z1=out["z1"],
-            z2=out["z2"],
-            u=out["u"],
-            u_applied=out["u_applied"],
-            w=out["w"],
-            xc=out["xc"],
-            mode=out["mode"].astype(np.int64),
-            effectiveness=out["effectiveness"],
-            duration=out["duration"],
-            names=names,
-            _stats=out["stats"],
-            **_sliding_traces(out, controller),
-        )
-
-    def _by_name(self, values: np.ndarray, groups) -> dict[str, float]:
-        if isinstance(groups, str):
-            groups = (groups,)
-        unknown = [g for g in groups if g not in GROUPS]
-        if unknown:
-            raise SettingsError(f"groups: expected names among {GROUPS}, got {unknown}")
-        out, i = {}, 0
-        for g in GROUPS:
-            n = len(self.names[g])
-            if g in groups:
-                out.update(zip(self.names[g], (float(v) for v in values[i : i + n]), strict=True))
-            i += n
-        return out
-
-    def rms(self, groups=("z1", "z2", "u")) -> dict[str, float]:
-        """sqrt((1/T) int_0^T y^2 dt) of every channel of ``groups`` (the trapezoidal rule
-        over every output step), keyed by channel name.
-
-        Parameters
-        ----------
-        groups : str or sequence of str
-            Among 'x', 'z1', 'z2', 'u', 'u_applied', 'w'.
-        """
-        return self._by_name(np.sqrt(self._stats["integral_sq"] / self.duration), groups)
-
-    def mean(self, groups=("z1", "z2", "u")) -> dict[str, float]:
-        """(1/T) int_0^T y dt of every channel of ``groups``, keyed by channel name.
-
-        Parameters
-        ----------
-        groups : str or sequence of str
-            As in :meth:`rms`.
-        """
-        return self._by_name(self._stats["integral"] / self.duration, groups)
-
-    def peak(self, groups=("z1", "z2", "u")) -> dict[str, float]:
-        """max |y(t)| over every output step of every channel of ``groups``, keyed by channel
-        name.
-
-        Parameters
-        ----------
-        groups : str or sequence of str
-            As in :meth:`rms`.
-        """
-        return self._by_name(self._stats["peak"], groups)
-
-    def peak_time(self, groups=("z1", "z2", "u")) -> dict[str, float]:
-        """The time (s) of each channel's peak, for the channels of ``groups``.
-
-        Parameters
-        ----------
-        groups : str or sequence of str
-            As in :meth:`rms`.
-        """
-        return self._by_name(self._stats["peak_time"], groups)
-
-    def constraints_ok(self, u_max: float | None = None) -> bool:
-        """True when every constraint output stayed within |z2| <= 1 and, given ``u_max``,
-        every commanded force within |u| <= u_max.
-
-        Parameters
-        ----------
-        u_max : float, optional
-            The force limit, N.
-        """
-        ok = all(v <= 1.0 for v in self.peak("z2").values())
-        if u_max is not None:
-            ok = ok and all(v <= u_max for v in self.peak("u").values())
-        return ok
-
-
-def _sliding_traces(out: dict, controller) -> dict:
-    if not isinstance(controller, SlidingMode):
-        return {}
-    n_u = controller.G.shape[0]
-    xc = out["xc"]
-    return {"s": out["x"] @ controller.G.T - xc[:, :n_u], "delta_hat": xc[:, n_u].copy()}
 
 
 METHODS = ("rk4", "exact")
@@ -375,7 +212,7 @@ def simulate(
         out = _native.simulate(spec, callback)
     finally:
         close()
-    return SimulationResult._from_native(out, plant, controller)
+    return SimulationResult.from_native(out, plant, controller)
 
 
 simulate.__doc__ = (
@@ -481,7 +318,7 @@ def simulate_batch(
     method: str = "rk4",
     lanes: bool = True,
     memory_budget: int | None = None,
-) -> list[SimulationResult]:
+) -> BatchResult:
     # the docstring, with the parameters shared with simulate, is set below
     lists = {
         k: v
@@ -523,13 +360,15 @@ def simulate_batch(
         actuator_nonlinearity=actuator_nonlinearity,
         memory_budget=memory_budget,
     )
-    specs = []
+    specs, seeds, fault_seeds = [], [], []
     for i in range(n_runs):
         r, f = roads[i], fault_list[i]
         if seed_runs and hasattr(r, "with_seed"):
             r = r.with_seed(batch_seed(r.seed, i))
         if seed_runs and f is not None:
             f = f.with_seed(batch_seed(f.seed, i))
+        seeds.append(getattr(r, "seed", None))
+        fault_seeds.append(None if f is None else f.seed)
         run_options = {**options, "faults": f}
         specs.append(_run_spec(plants[i], controllers[i], r, duration, dt, delays[i], run_options))
     callback, close = _progress_callback(progress, "simulate_batch", "run", n_runs)
@@ -544,8 +383,8 @@ def simulate_batch(
                 raise type(out)(f"run {i}: {out}") from out
             results.append(out)
         else:
-            results.append(SimulationResult._from_native(out, plants[i], controllers[i]))
-    return results
+            results.append(SimulationResult.from_native(out, plants[i], controllers[i]))
+    return BatchResult(results, seeds, fault_seeds)
 
 
 simulate_batch.__doc__ = (
@@ -585,10 +424,12 @@ simulate_batch.__doc__ = (
 
     Returns
     -------
-    list of SimulationResult
-        One per run, in order (or its exception with ``errors="return"``).
+    BatchResult
+        The runs in order (a failed run's exception in its place with ``errors="return"``),
+        their seeds, ``to_frame()`` (one row of statistics per run) and ``summary()`` (the
+        batch's mean, spread and quantiles).
     """
 )
 
 
-__all__ = ["SimulationResult", "simulate", "simulate_batch", "batch_seed"]
+__all__ = ["BatchResult", "SimulationResult", "simulate", "simulate_batch", "batch_seed"]

@@ -36,6 +36,7 @@ from .lmi import (
     output_constraint,
     solve,
     strictly_negative,
+    with_margin_retry,
     xi_congruence,
 )
 
@@ -173,6 +174,46 @@ def fuzzy_state_feedback(
     rho = positive(rho, "rho")
     margin = positive(margin, "margin")
     m_a0, j_a = _fault(fault, fault_ratio)
+    problem = dict(
+        model=model,
+        mass_ranges=mass_ranges,
+        plants=plants,
+        scaling=scaling,
+        scaled=scaled,
+        d_bar=d_bar,
+        mu=mu,
+        rho=rho,
+        m_a0=m_a0,
+        j_a=j_a,
+        stroke_limit=stroke_limit,
+        tyre_rows=tyre_rows,
+        rules=rules,
+        fault=fault,
+        force_scale=force_scale,
+    )
+    return with_margin_retry(lambda m: _solve(margin=m, **problem), margin)
+
+
+def _solve(
+    *,
+    model,
+    mass_ranges,
+    plants,
+    scaling,
+    scaled,
+    d_bar,
+    mu,
+    rho,
+    m_a0,
+    j_a,
+    stroke_limit,
+    tyre_rows,
+    rules,
+    fault,
+    force_scale,
+    margin,
+) -> Design:
+    """Corollary 5.2 or Theorem 5.2 at one strictness margin, solved and verified."""
     n, m = plants[0].B.shape
     nw = plants[0].B1.shape[1]
     v = {

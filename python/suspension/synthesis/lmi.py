@@ -476,10 +476,12 @@ def check_verified(verification: Verification, what: str, status: str) -> None:
         The solver's status, for the message.
     """
     if not verification.ok:
-        bad = {k: v for k, v in verification.margins.items() if v >= 0}
+        bad = sorted(((v, k) for k, v in verification.margins.items() if v >= 0), reverse=True)
+        worst = ", ".join(f"{k}: {v:.3g}" for v, k in bad[:3])
         raise SynthesisError(
-            f"{what}: the solver reported '{status}' but the rebuilt inequalities fail: "
-            f"{bad} (largest eigenvalues after diagonal normalisation)",
+            f"{what}: the solver reported '{status}' but {len(bad)} of "
+            f"{len(verification.margins)} rebuilt inequalities fail (largest eigenvalues after "
+            f"diagonal normalisation: {worst}{', ...' if len(bad) > 3 else ''}); {ADVICE}",
             status="unverified",
         )
 
@@ -517,7 +519,7 @@ def with_margin_retry(design, margin: float, attempts: int = 3):
     """
     error = None
     for k in range(attempts):
-        m = margin * 10**k
+        m = float(f"{margin * 10**k:.15g}")  # 1e-05, not 9.999999999999999e-06
         try:
             result = design(m)
         except SynthesisError as e:

@@ -21,6 +21,7 @@ import numpy as np
 from .. import thesis
 from ..analysis import state_feedback_hinf_norm
 from ..errors import SettingsError
+from ..models import HalfCar
 from ._common import positive, rule_plants, solve_settings
 from .design import Design, verified_design, verifier
 from .lmi import (
@@ -85,16 +86,39 @@ def check_surface(G, vertex_plants, tol=1e-9) -> None:
             raise SettingsError(f"G: G B_{i + 1} is singular; (6.18) needs it nonsingular")
 
 
+def default_surface(model, vertex_plants) -> np.ndarray:
+    """The sliding surface used when none is given: for the half car, (6.18) with its sign
+    reversed (the sign that satisfies the reaching condition, docs/reproduction.md); for other
+    cars, G = B^T (I - W W^+) with B the vertices' mean input matrix and W every vertex's B1
+    side by side, scaled to a largest entry of one: G B1_i = 0 at every vertex as (6.18)
+    needs, and G B_i near B^T (I - W W^+) B, positive definite (nonsingular, of the half car's
+    sign) wherever the force reaches states the road does not.
+
+    Parameters
+    ----------
+    model : QuarterCar, HalfCar or FullCar
+        The nominal car.
+    vertex_plants : sequence of StateSpace
+        The rule vertices.
+    """
+    if isinstance(model, HalfCar):
+        return -thesis.SURFACE_6_18
+    B = np.mean([ss.B for ss in vertex_plants], axis=0)
+    W = np.hstack([ss.B1 for ss in vertex_plants])
+    G = B.T @ (np.eye(B.shape[0]) - W @ np.linalg.pinv(W))
+    return G / np.max(np.abs(G))
+
+
 _PARAMETERS = """
     model : QuarterCar, HalfCar or FullCar
         The nominal car.
     mass_ranges : dict
         Each premise mass and its (min, max), kg: the T-S vertices (Table 6.1 for three).
     G : array_like, optional
-        The surface matrix, checked against (6.18). By default the thesis's (6.18) with its
-        sign reversed: the sign that satisfies the reaching condition on the half car, so
-        that the designed law (``controller()``) reaches the surface (docs/reproduction.md;
-        the LMIs, and so the gains and gamma, do not depend on the sign).
+        The surface matrix, checked against (6.18). By default :func:`default_surface`: for
+        the half car the thesis's (6.18) with its sign reversed, the sign that satisfies the
+        reaching condition, so that the designed law (``controller()``) reaches the surface
+        (docs/reproduction.md; the LMIs, and so the gains and gamma, do not depend on G).
     rho : float
         The level of the ellipsoid on which |z2_q| <= 1 is certified.
     stroke_limit, tyre_rows
@@ -201,7 +225,7 @@ def _theorem_6_1(
     )
     rho = positive(rho, "rho")
     margin = positive(margin, "margin")
-    G = -thesis.SURFACE_6_18 if G is None else as_matrix(G, "G")
+    G = default_surface(model, plants) if G is None else as_matrix(G, "G")
     if G.shape != plants[0].B.T.shape:
         raise SettingsError(f"G: expected shape {plants[0].B.T.shape}, got {G.shape}")
     check_surface(G, plants)

@@ -1,0 +1,52 @@
+"""The ``suspension`` command line.
+
+suspension simulate --model quarter --road bump
+suspension simulate --vehicle car.toml --road random --speed-kmh 72 --runs 200 --format csv
+suspension simulate --vehicle car.toml --design design.json --road bump --format json
+suspension simulate --model quarter --road bump --gain -26.1,3888.6,-5262,-200.3 --u-max 1500
+suspension design state-feedback --vehicle car.toml --u-max 1500 --out design.json
+suspension design fuzzy --vehicle car.toml --delay-max 0.01 --mu 0.1 --out fuzzy.json
+suspension model --vehicle car.toml
+suspension reproduce [--chapter 4|all] [--out DIR] [--quick]
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from ..errors import SuspensionError
+from . import design, model, reproduce, simulate
+from .arguments import joined
+
+COMMANDS = (simulate, design, model, reproduce)
+"""The commands, each a module with ``add(subparsers)``."""
+
+
+def parser() -> argparse.ArgumentParser:
+    """The command line's parser, every command added."""
+    p = argparse.ArgumentParser(
+        prog="suspension",
+        description=__doc__.split("\n\n")[0],
+        epilog="\n".join(__doc__.split("\n\n")[1:]),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    sub = p.add_subparsers(dest="command", required=True)
+    for command in COMMANDS:
+        command.add(sub)
+    return p
+
+
+def main(argv=None) -> int:
+    """Runs the command line (``argv``, or the process's arguments); returns the exit code:
+    0, or 2 with the error on stderr."""
+    args = parser().parse_args(joined(sys.argv[1:] if argv is None else list(argv)))
+    try:
+        return args.func(args)
+    except SuspensionError as e:
+        print(f"suspension: error: {e}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

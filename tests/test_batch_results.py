@@ -1,0 +1,77 @@
+"""A batch's table and summary: one row per run with its seeds and statistics, the summary
+equal to numpy's statistics of the runs' own RMS and peaks; a run's traces as a table."""
+
+import numpy as np
+import pandas as pd
+import pytest
+
+import suspension as s
+from suspension import roads
+from suspension import thesis as T
+
+ROAD = roads.RandomRoad(256e-6, 72.0, seed=11)
+
+
+@pytest.fixture(scope="module")
+def batch():
+    return s.simulate_batch(s.QuarterCar(), s.StateFeedback(T.K_4_33), ROAD, 2.0, n_runs=40)
+
+
+def test_a_batch_is_a_sequence_of_runs_with_their_seeds(batch):
+    assert len(batch) == 40 and isinstance(batch[3], s.SimulationResult)
+    assert [r.rms() for r in batch[:2]] == [batch[0].rms(), batch[1].rms()]
+    assert batch.seeds == tuple(s.batch_seed(11, i) for i in range(40))
+    assert batch.fault_seeds == (None,) * 40
+    assert batch.failed == {}
+
+
+def test_the_summary_is_numpys_statistics_of_the_runs(batch):
+    summary = batch.summary()
+    for statistic in ("rms", "peak"):
+        for channel in batch[0].rms():
+            values = np.array([getattr(r, statistic)()[channel] for r in batch])
+            row = summary.loc[(statistic, channel)]
+            assert row["runs"] == 40
+            assert row["mean"] == pytest.approx(np.mean(values), rel=1e-12)
+            assert row["std"] == pytest.approx(np.std(values, ddof=1), rel=1e-12)
+            for q, label in ((0.05, "5%"), (0.5, "50%"), (0.95, "95%")):
+                assert row[label] == pytest.approx(np.quantile(values, q), rel=1e-12)
+    assert summary.loc[("rms", "body_acceleration"), "std"] > 0  # the roads differ
+
+
+def test_the_table_has_one_row_per_run(batch):
+    frame = batch.to_frame()
+    assert list(frame.index) == list(range(40)) and frame.index.name == "run"
+    assert list(frame["seed"]) == list(batch.seeds)
+    assert frame["fault_seed"].isna().all() and (frame["error"] == "").all()
+    for i in (0, 17):
+        for channel, value in batch[i].rms().items():
+            assert frame.loc[i, f"rms_{channel}"] == value
+        for channel, value in batch[i].peak_time().items():
+            assert frame.loc[i, f"peak_time_{channel}"] == value
+    states = batch.to_frame("x")
+    assert set(states.columns) >= {"rms_suspension_stroke", "mean_unsprung_velocity"}
+
+
+def test_failed_runs_are_rows_with_their_error_and_out_of_the_summary():
+    unstable = s.StateFeedback([[0.0, 0.0, 5.0e4, 0.0]])
+    batch = s.simulate_batch(
+        s.QuarterCar(), [s.Passive(), unstable, s.Passive()], roads.Bump(), 3.0, errors="return"
+    )
+    assert list(batch.failed) == [1] and "diverged" in str(batch.failed[1])
+    frame = batch.to_frame()
+    assert "diverged" in frame.loc[1, "error"] and np.isnan(frame.loc[1, "rms_force"])
+    assert frame.loc[0, "rms_force"] == 0.0
+    assert (batch.summary()["runs"] == 2).all()
+
+
+def test_a_runs_traces_as_a_table():
+    run = s.simulate(s.QuarterCar(), s.StateFeedback(T.K_4_33), roads.Bump(), 1.0)
+    frame = run.to_frame()
+    assert frame.index.name == "t" and np.array_equal(frame.index, run.t)
+    assert np.array_equal(frame["body_acceleration"], run.z1[:, 0])
+    assert np.array_equal(frame["applied_force"], run.u_applied[:, 0])
+    assert list(run.to_frame(["x"]).columns) == list(run.names["x"])
+    with pytest.raises(s.SettingsError, match="^groups"):
+        run.to_frame("bogus")
+    assert isinstance(frame, pd.DataFrame)
