@@ -9,16 +9,19 @@ import pytest
 import suspension
 from suspension import (
     analysis,
+    c_export,
     controllers,
     delays,
     errors,
     faults,
     linear,
     models,
+    results,
     roads,
     sim,
     synthesis,
     uncertainty,
+    vehicle_file,
 )
 from suspension.synthesis import design, lmi
 
@@ -31,12 +34,15 @@ MODULES = [
     faults,
     linear,
     models,
+    results,
     roads,
     sim,
     synthesis,
     design,
     lmi,
     uncertainty,
+    vehicle_file,
+    c_export,
 ]
 """The library users call. Left out: ``experiments``, ``report``, ``cli`` and the benchmarks,
 the reproduction's own machinery behind ``suspension reproduce``, and ``thesis`` (data)."""

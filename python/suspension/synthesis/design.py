@@ -8,6 +8,7 @@ from dataclasses import dataclass, field, fields
 
 from .._compare import same
 from ..analysis import stable_substeps
+from ..c_export import export_c
 from ..controllers import (
     FuzzyStateFeedback,
     ModeFeedback,
@@ -287,7 +288,7 @@ class Design:
 
         Returns
         -------
-        list of SimulationResult
+        BatchResult
         """
         run = self._run(plant, controller, delay, faults, options)
         run = self._substeps(run, dt, options)
@@ -299,6 +300,39 @@ class Design:
         return all(same(getattr(self, f.name), getattr(other, f.name)) for f in fields(self))
 
     __hash__ = None
+
+    def export_c(self, prefix, *, sample_time=None, delay_samples=None, name=None):
+        """Writes the certified law (:meth:`controller`, its force limit included) as C99,
+        ``<prefix>.h`` and ``<prefix>.c``, for an embedded team
+        (:func:`suspension.c_export.export_c`).
+
+        Parameters
+        ----------
+        prefix : str or Path
+            The files' path without the suffix.
+        sample_time : float, optional
+            T, s: the sample time an output feedback is discretised at (required for it).
+        delay_samples : int, optional
+            The actuator delay in samples, for an output feedback that reads its own delayed
+            state (Theorem 3.4).
+        name : str, optional
+            The prefix of every C name (the file's name by default).
+
+        Returns
+        -------
+        (Path, Path)
+            The header and the source.
+        """
+        plant = None if isinstance(self.plant, list | tuple) else self.plant
+        return export_c(
+            self.controller(),
+            prefix,
+            plant=plant,
+            sample_time=sample_time,
+            delay_samples=delay_samples,
+            name=name,
+            title=f"the law of {self.theorem} (gamma = {self.gamma:.6g})",
+        )
 
     def save(self, path):
         """Writes the design to ``path`` as JSON (the format of
