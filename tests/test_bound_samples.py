@@ -6,7 +6,7 @@ import pytest
 import suspension as s
 from suspension import synthesis as syn
 from suspension import thesis as T
-from suspension.analysis import certified_bound_samples
+from suspension.synthesis import certified_bound_samples
 from suspension.synthesis import samples as samples_module
 from suspension.uncertainty import sampled_plants
 

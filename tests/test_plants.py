@@ -223,7 +223,7 @@ def test_bad_state_spaces_are_refused_by_name():
         s.StateSpace(*parts[:5], ss.C2[:, :5])
     with pytest.raises(s.ModelError, match="^A: expected finite"):
         s.StateSpace(np.full((6, 6), np.nan), *parts[1:])
-    with pytest.raises(s.ModelError, match="^A: expected a real matrix"):
+    with pytest.raises(s.ModelError, match="^A: expected an array of real numbers"):
         s.StateSpace(ss.A + 1j, *parts[1:])
     with pytest.raises(s.ModelError, match="repeated"):
         s.StateSpace(*parts, performance_names=("x1",))

@@ -12,6 +12,7 @@ Rust (``suspension._native``) and everything else in Python.
 """
 
 from . import controllers, delays, faults, roads
+from ._version import __version__
 from .controllers import (
     FuzzyStateFeedback,
     ModeFeedback,
@@ -32,14 +33,15 @@ from .errors import (
 )
 from .faults import MarkovFaults
 from .linear import StateSpace
-from .models import FullCar, HalfCar, QuarterCar, SampledMass, SinusoidalMass
+from .models import Car, CarParameter, FullCar, HalfCar, QuarterCar, SampledMass, SinusoidalMass
 from .results import BatchResult, SimulationResult
 from .sim import batch_seed, simulate, simulate_batch
 
-__version__ = "0.3.0"
-
 __all__ = [
+    "__version__",
     "BatchResult",
+    "Car",
+    "CarParameter",
     "ControllerError",
     "DelayError",
     "FullCar",

@@ -210,9 +210,10 @@ def delayed_loop_is_stable(plant, controller, delay: float) -> bool:
     return delayed_spectral_abscissa(a0, ad, delay) < 0.0
 
 
-def frequency_response(plant, controller, omega, delay: float = 0.0) -> np.ndarray:
-    """The exact closed-loop response from w to z1 with a constant actuator delay, evaluated
-    with e^{-j w d} (no Pade): T(jw) = (C0 + Cd e^{-jwd}) (jw I - A0 - Ad e^{-jwd})^-1 B1.
+def frequency_response(plant, controller, omega, delay: float = 0.0, output=None) -> np.ndarray:
+    """The exact closed-loop response from w to z1 (or to ``output`` x) with a constant
+    actuator delay, evaluated with e^{-j w d} (no Pade):
+    T(jw) = (C0 + Cd e^{-jwd}) (jw I - A0 - Ad e^{-jwd})^-1 B1.
 
     Parameters
     ----------
@@ -222,18 +223,26 @@ def frequency_response(plant, controller, omega, delay: float = 0.0) -> np.ndarr
         Angular frequencies, rad/s.
     delay : float
         The constant delay, s.
+    output : array_like, optional
+        A matrix on the plant's states (C2, say) whose response to give instead of z1's; the
+        controller's states, if any, do not enter it.
 
     Returns
     -------
     numpy.ndarray
-        Complex, shape (len(omega), z1 outputs, disturbances).
+        Complex, shape (len(omega), outputs, disturbances).
     """
     a0, ad, b1, c0, cd = delayed_closed_loop(plant, controller)
-    eye = np.eye(a0.shape[0])
+    n = a0.shape[0]
+    eye = np.eye(n)
+    if output is not None:
+        rows = np.asarray(output, float)
+        c_out = np.hstack([rows, np.zeros((rows.shape[0], n - rows.shape[1]))])
     out = []
     for w in np.atleast_1d(np.asarray(omega, float)):
         e = np.exp(-1j * w * delay)
-        out.append((c0 + cd * e) @ np.linalg.solve(1j * w * eye - a0 - ad * e, b1))
+        c = c0 + cd * e if output is None else c_out
+        out.append(c @ np.linalg.solve(1j * w * eye - a0 - ad * e, b1))
     return np.array(out)
 
 
@@ -375,17 +384,3 @@ def lqr_baseline(plant, u_max: float) -> np.ndarray:
     N = C1.T @ D1
     K, _, _ = control.lqr(ss.A, ss.B, Q, R, N)
     return -np.asarray(K)
-
-
-def certified_bound_samples(plants, K, **options):
-    """The bound Corollary 4.1 certifies for the gain K on each sampled plant, natively and in
-    parallel: ``suspension.synthesis.certified_bound_samples``.
-
-    Parameters
-    ----------
-    plants, K, **options
-        As in ``suspension.synthesis.certified_bound_samples``.
-    """
-    from .synthesis.samples import certified_bound_samples as samples
-
-    return samples(plants, K, **options)

@@ -28,8 +28,8 @@ from pathlib import Path
 import numpy as np
 import scipy.signal
 
-from . import __version__
 from ._validate import integer, number
+from ._version import __version__
 from .controllers import (
     FuzzyStateFeedback,
     ModeFeedback,

@@ -16,6 +16,7 @@ from dataclasses import dataclass, field, fields
 
 import numpy as np
 
+from ._validate import matrix
 from .errors import ModelError
 
 DISTURBANCES = ("road_velocity", "road_displacement")
@@ -27,19 +28,8 @@ MATRICES = ("A", "B", "B1", "C1", "D1", "C2", "D2")
 
 
 def _matrix(value, name: str) -> np.ndarray:
-    """A read-only, finite, 2-D float64 copy of ``value`` (a 1-D row is one row)."""
-    if isinstance(value, str) or np.iscomplexobj(value):
-        raise ModelError(f"{name}: expected a real matrix of numbers, got {value!r}")
-    try:
-        m = np.array(value, dtype=np.float64)
-    except (TypeError, ValueError) as e:
-        raise ModelError(f"{name}: expected a matrix of numbers, got {value!r}") from e
-    if m.ndim != 2:
-        raise ModelError(f"{name}: expected a 2-D matrix, got shape {m.shape}")
-    if not np.all(np.isfinite(m)):
-        raise ModelError(f"{name}: expected finite entries")
-    m.setflags(write=False)
-    return m
+    """A read-only, finite, real 2-D float64 copy of ``value``, or a ModelError."""
+    return matrix(value, name, ModelError, row=False)
 
 
 def _names(value, count: int, name: str, default: str) -> tuple[str, ...]:

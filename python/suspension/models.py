@@ -3,12 +3,13 @@
 Parameters are in SI units (kg, N/m, N s/m, m, kg m^2) with the thesis symbols as keyword names.
 A mass may be a number or a schedule (:class:`SinusoidalMass`, :class:`SampledMass`) to make it
 vary in time, as Chapter 5 does with ``m_s(t) = 973 + 100 sin t``; the simulator re-evaluates
-the matrices as it steps. Each car's :meth:`~_Vehicle.state_space` is a
+the matrices as it steps. Each car's :meth:`~Car.state_space` is a
 :class:`~suspension.linear.StateSpace`, the form any other plant is written in.
 """
 
 from __future__ import annotations
 
+import inspect
 import math
 from dataclasses import dataclass
 
@@ -118,17 +119,103 @@ class SampledMass:
     __hash__ = None
 
 
-class _Vehicle:
-    """Shared machinery of the three models; subclasses declare the parameters."""
+@dataclass(frozen=True)
+class CarParameter:
+    """One physical parameter of a built-in car, as the core declares it.
+
+    Attributes
+    ----------
+    name : str
+        The thesis's symbol, the keyword argument ('m_s', 'I_phi').
+    default : float
+        The value of the thesis's table.
+    unit : str
+        Its SI unit ('kg', 'N/m').
+    description : str
+        What it is ('Sprung mass').
+    range : {'positive', 'non-negative'}
+        The values it may take.
+    schedulable : bool
+        Whether it is a mass that may follow a schedule (and be a fuzzy premise).
+    """
+
+    name: str
+    default: float
+    unit: str
+    description: str
+    range: str
+    schedulable: bool
+
+    def numpydoc(self, table: str) -> str:
+        """This parameter's entry in a numpydoc Parameters section.
+
+        Parameters
+        ----------
+        table : str
+            The thesis table whose value is the default ('2.1').
+        """
+        kind = "float or mass schedule" if self.schedulable else "float"
+        return (
+            f"{self.name} : {kind}\n    {self.description}, {self.unit} "
+            f"(Table {table}: {self.default:g})."
+        )
+
+
+def _parameters_section(table: tuple[CarParameter, ...], number: str) -> str:
+    entries = "\n".join(p.numpydoc(number) for p in table)
+    return "Parameters\n----------\n".replace("\n", "\n    ") + entries.replace("\n", "\n    ")
+
+
+class Car:
+    """A built-in car model (the base of :class:`QuarterCar`, :class:`HalfCar`,
+    :class:`FullCar`): its parameters, declared once in the core with their thesis values,
+    units and ranges, give each subclass its signature and Parameters section.
+
+    Parameters
+    ----------
+    *args, **kwargs : float or mass schedule
+        The subclass's parameters, by position or by name (the thesis's values by default).
+
+    Attributes
+    ----------
+    kind : str
+        'quarter', 'half' or 'full'.
+    PARAMETERS : tuple of CarParameter
+        The car's parameters in the thesis's order.
+    """
 
     kind: str = ""
-    _mass_names: tuple[str, ...] = ()
+    PARAMETERS: tuple[CarParameter, ...] = ()
 
-    def __init__(self, **params):
+    def __init_subclass__(cls, *, kind: str, table: str, **kwargs):
+        super().__init_subclass__(**kwargs)
+        cls.kind = kind
+        cls.PARAMETERS = tuple(CarParameter(**p) for p in _native.car_parameters(kind))
+        cls.__signature__ = inspect.Signature(
+            [
+                inspect.Parameter(
+                    p.name, inspect.Parameter.POSITIONAL_OR_KEYWORD, default=p.default
+                )
+                for p in cls.PARAMETERS
+            ]
+        )
+        cls.__doc__ = cls.__doc__.replace(
+            "{parameters}", _parameters_section(cls.PARAMETERS, table)
+        )
+
+    def __init__(self, *args, **kwargs):
+        if not self.PARAMETERS:
+            raise TypeError("Car is the base of QuarterCar, HalfCar and FullCar, not a model")
+        try:
+            bound = self.__signature__.bind(*args, **kwargs)
+        except TypeError as e:
+            names = ", ".join(p.name for p in self.PARAMETERS)
+            raise TypeError(f"{type(self).__name__}: {e}; its parameters are {names}") from None
+        bound.apply_defaults()
         self._params: dict[str, float] = {}
         self._schedules: dict[str, object] = {}
-        for name, value in params.items():
-            if name in self._mass_names and isinstance(value, SinusoidalMass | SampledMass):
+        for name, value in bound.arguments.items():
+            if name in self.mass_names and isinstance(value, SinusoidalMass | SampledMass):
                 self._schedules[name] = value
                 value = value(0.0)
             self._params[name] = number(value, name, ModelError)
@@ -148,7 +235,7 @@ class _Vehicle:
                 self._schedules[m]._spec()
                 if m in self._schedules
                 else {"kind": "constant", "value": self._params[m]}
-                for m in self._mass_names
+                for m in self.mass_names
             ]
         return spec
 
@@ -192,7 +279,7 @@ class _Vehicle:
     @property
     def mass_names(self) -> tuple[str, ...]:
         """The masses that may follow a schedule (and be premises of fuzzy rules)."""
-        return self._mass_names
+        return tuple(p.name for p in self.PARAMETERS if p.schedulable)
 
     @property
     def wheels(self) -> tuple[tuple[str, float], ...]:
@@ -276,109 +363,44 @@ def _limits_spec(stroke_limit, tyre_rows) -> dict:
     return spec
 
 
-class QuarterCar(_Vehicle):
+class QuarterCar(Car, kind="quarter", table="2.1"):
     """Quarter car (2.1)-(2.5) with the parameters of Table 2.1 by default.
 
     x = [z_s - z_u, z_u - z_r, z_s', z_u'], w = z_r' (the road's vertical velocity), u the
     actuator force; z1 the body acceleration, z2 the stroke over its limit and the dynamic
     tyre load over the static one.
 
-    Parameters
-    ----------
-    m_s, m_u : float or mass schedule
-        Sprung and unsprung mass, kg; a number or a
-        schedule (:class:`SinusoidalMass`, :class:`SampledMass`).
-    k_s, k_t : float
-        Suspension and tyre stiffness, N/m.
-    c_s, c_t : float
-        Suspension and tyre damping, N s/m.
-    g : float
-        Gravitational acceleration, m/s^2 (the static tyre load of (2.4)).
+    {parameters}
 
     Raises
     ------
     ModelError
         A parameter that is not a positive finite number (dampings may be zero).
+    TypeError
+        A parameter the car does not have.
     """
-
-    kind = "quarter"
-    _mass_names = ("m_s", "m_u")
-
-    def __init__(
-        self,
-        m_s=973.0,
-        m_u=114.0,
-        k_s=42720.0,
-        k_t=101115.0,
-        c_s=1095.0,
-        c_t=14.6,
-        g=GRAVITY,
-    ):
-        super().__init__(m_s=m_s, m_u=m_u, k_s=k_s, k_t=k_t, c_s=c_s, c_t=c_t, g=g)
 
     def static_tyre_load(self) -> float:
         """(m_s + m_u) g of (2.4), N."""
         return self._static_loads()[0]
 
 
-class HalfCar(_Vehicle):
+class HalfCar(Car, kind="half", table="2.2"):
     """Half car (2.6)-(2.17) with the parameters of Table 2.2 by default.
 
     x = [z_sf - z_uf, z_sr - z_ur, z_uf - z_rf, z_ur - z_rr, z_sf', z_sr', z_uf', z_ur'],
     w = [z_rf', z_rr'] (the road velocity under each axle; the rear sees the front profile
     (l1 + l2)/V later), u = [u_f, u_r].
 
-    Parameters
-    ----------
-    m_s, m_uf, m_ur : float or mass schedule
-        Sprung mass and front and rear unsprung masses, kg; a number or a
-        schedule (:class:`SinusoidalMass`, :class:`SampledMass`).
-    I_phi : float
-        Pitch moment of inertia, kg m^2.
-    k_sf, k_sr, k_tf, k_tr : float
-        Front and rear suspension and tyre stiffnesses, N/m.
-    c_sf, c_sr : float
-        Front and rear suspension damping, N s/m.
-    l1, l2 : float
-        Distances of the front and rear axles from the centre of mass, m.
-    g : float
-        Gravitational acceleration, m/s^2.
+    {parameters}
+
+    Raises
+    ------
+    ModelError
+        A parameter that is not a positive finite number (dampings may be zero).
+    TypeError
+        A parameter the car does not have.
     """
-
-    kind = "half"
-    _mass_names = ("m_s", "m_uf", "m_ur")
-
-    def __init__(
-        self,
-        m_s=690.0,
-        I_phi=1222.0,
-        m_uf=40.0,
-        m_ur=45.0,
-        k_sf=18000.0,
-        k_sr=22000.0,
-        k_tf=200000.0,
-        k_tr=200000.0,
-        c_sf=1000.0,
-        c_sr=1000.0,
-        l1=1.3,
-        l2=1.5,
-        g=GRAVITY,
-    ):
-        super().__init__(
-            m_s=m_s,
-            I_phi=I_phi,
-            m_uf=m_uf,
-            m_ur=m_ur,
-            k_sf=k_sf,
-            k_sr=k_sr,
-            k_tf=k_tf,
-            k_tr=k_tr,
-            c_sf=c_sf,
-            c_sr=c_sr,
-            l1=l1,
-            l2=l2,
-            g=g,
-        )
 
     def static_tyre_loads(self) -> tuple[float, float]:
         """(F_f, F_r) of (2.14)-(2.15), N: 4014.5 N and 3580.5 N for Table 2.2."""
@@ -386,7 +408,7 @@ class HalfCar(_Vehicle):
         return front, rear
 
 
-class FullCar(_Vehicle):
+class FullCar(Car, kind="full", table="2.3"):
     """Full car (2.18)-(2.21) with the parameters of Table 2.3 by default: 7 degrees of
     freedom, 14 states.
 
@@ -395,65 +417,15 @@ class FullCar(_Vehicle):
     lifts the body). z1 = [heave, pitch, roll accelerations]; z2 = four strokes / z_max and four
     dynamic tyre loads / static wheel loads.
 
-    Parameters
-    ----------
-    m_s, m_uf, m_ur : float or mass schedule
-        Sprung mass and front and rear unsprung masses (each wheel), kg; a number or a
-        schedule (:class:`SinusoidalMass`, :class:`SampledMass`).
-    I_theta, I_phi : float
-        Pitch and roll moments of inertia, kg m^2.
-    k_sf, k_sr, k_tf, k_tr : float
-        Front and rear suspension and tyre stiffnesses, N/m.
-    c_sf, c_sr : float
-        Front and rear suspension damping, N s/m.
-    l_f, l_r : float
-        Distances of the front and rear axles from the centre of mass, m.
-    t_f, t_r : float
-        Front and rear half-tracks, m.
-    g : float
-        Gravitational acceleration, m/s^2.
+    {parameters}
+
+    Raises
+    ------
+    ModelError
+        A parameter that is not a positive finite number (dampings may be zero).
+    TypeError
+        A parameter the car does not have.
     """
-
-    kind = "full"
-    _mass_names = ("m_s", "m_uf", "m_ur")
-
-    def __init__(
-        self,
-        m_s=1400.0,
-        I_theta=2100.0,
-        I_phi=460.0,
-        m_uf=40.0,
-        m_ur=40.0,
-        k_sf=23500.0,
-        k_sr=25500.0,
-        k_tf=190000.0,
-        k_tr=190000.0,
-        c_sf=1000.0,
-        c_sr=1100.0,
-        l_f=0.96,
-        l_r=1.44,
-        t_f=0.71,
-        t_r=1.44,
-        g=GRAVITY,
-    ):
-        super().__init__(
-            m_s=m_s,
-            I_theta=I_theta,
-            I_phi=I_phi,
-            m_uf=m_uf,
-            m_ur=m_ur,
-            k_sf=k_sf,
-            k_sr=k_sr,
-            k_tf=k_tf,
-            k_tr=k_tr,
-            c_sf=c_sf,
-            c_sr=c_sr,
-            l_f=l_f,
-            l_r=l_r,
-            t_f=t_f,
-            t_r=t_r,
-            g=g,
-        )
 
     def static_tyre_loads(self) -> tuple[float, float, float, float]:
         """Static load of each tyre (fl, fr, rl, rr), N."""
@@ -479,7 +451,7 @@ def limits_of(plant, stroke_limit=None, tyre_rows: str | None = None) -> dict | 
     ModelError
         A car's limits are invalid.
     """
-    if isinstance(plant, _Vehicle):
+    if isinstance(plant, Car):
         return _limits_spec(stroke_limit, tyre_rows)
     if not isinstance(plant, StateSpace):
         raise SettingsError(

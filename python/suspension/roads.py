@@ -21,7 +21,7 @@ from ._validate import boolean, choice, integer, number, real_array
 from ._validate import seed as checked_seed
 from .errors import RoadError
 from .linear import StateSpace
-from .models import _Vehicle
+from .models import Car
 
 KMH = 1.0 / 3.6
 """One km/h in m/s."""
@@ -100,7 +100,7 @@ class Road:
             Times that are not finite or decrease, or a road the plant cannot take.
         """
         times = real_array(t, "t", RoadError)
-        if not isinstance(plant, StateSpace | _Vehicle):
+        if not isinstance(plant, StateSpace | Car):
             raise RoadError(
                 "plant: expected a QuarterCar, HalfCar, FullCar or StateSpace, got "
                 f"{type(plant).__name__}"

@@ -15,17 +15,17 @@ import numpy as np
 
 from .controllers import rule_base
 from .errors import ModelError
-from .models import StateSpace, _Vehicle
+from .models import Car, StateSpace
 
 
-def _vertex_model(model: _Vehicle, masses: dict) -> _Vehicle:
+def _vertex_model(model: Car, masses: dict) -> Car:
     params = model.params
     params.update(masses)
     return type(model)(**params)
 
 
 def _mass_ranges(model, mass_ranges: dict) -> list[tuple[str, float, float]]:
-    if not isinstance(model, _Vehicle):
+    if not isinstance(model, Car):
         raise ModelError(
             "model: mass ranges need a car with masses (QuarterCar, HalfCar, FullCar), got "
             f"{type(model).__name__}"
@@ -51,7 +51,7 @@ def _mass_ranges(model, mass_ranges: dict) -> list[tuple[str, float, float]]:
     return out
 
 
-def polytope_vertices(model: _Vehicle, mass_ranges: dict) -> list[_Vehicle]:
+def polytope_vertices(model: Car, mass_ranges: dict) -> list[Car]:
     """The 2^k vertex cars of the k mass ranges (each combination of range ends).
 
     Parameters
@@ -69,7 +69,7 @@ def polytope_vertices(model: _Vehicle, mass_ranges: dict) -> list[_Vehicle]:
 
 
 def polytope(
-    model: _Vehicle, mass_ranges: dict, stroke_limit=None, tyre_rows: str | None = None
+    model: Car, mass_ranges: dict, stroke_limit=None, tyre_rows: str | None = None
 ) -> list[StateSpace]:
     """The vertex StateSpaces of the polytope of mass ranges.
 
@@ -86,7 +86,7 @@ def polytope(
     ]
 
 
-def fuzzy_vertices(model: _Vehicle, mass_ranges: dict, rules=None) -> list[_Vehicle]:
+def fuzzy_vertices(model: Car, mass_ranges: dict, rules=None) -> list[Car]:
     """One local car per T-S rule, at the rule's vertex of the premise mass ranges.
 
     Parameters
@@ -114,7 +114,7 @@ def fuzzy_vertices(model: _Vehicle, mass_ranges: dict, rules=None) -> list[_Vehi
 
 
 def fuzzy_model(
-    model: _Vehicle,
+    model: Car,
     mass_ranges: dict,
     rules=None,
     stroke_limit=None,
@@ -136,7 +136,7 @@ def fuzzy_model(
 
 
 def sampled_plants(
-    model: _Vehicle,
+    model: Car,
     mass_ranges: dict,
     count: int,
     seed: int = 0,

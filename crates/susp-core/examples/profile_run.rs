@@ -24,49 +24,51 @@ use susp_core::tabulated::Tabulated;
 
 const DT: f64 = 1e-3;
 
-fn main() {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    // positional arguments: all but the options and their values
-    let mut positional = Vec::new();
-    let mut i = 0;
-    while i < args.len() {
-        match args[i].as_str() {
-            "--delay" | "--seconds" => i += 1,
-            a if !a.starts_with("--") => positional.push(a),
-            _ => {}
+/// The command line: positional words (options and their values aside) and options.
+struct Args {
+    words: Vec<String>,
+    all: Vec<String>,
+}
+
+impl Args {
+    fn read() -> Self {
+        let all: Vec<String> = std::env::args().skip(1).collect();
+        let mut words = Vec::new();
+        let mut i = 0;
+        while i < all.len() {
+            match all[i].as_str() {
+                "--delay" | "--seconds" => i += 1,
+                a if !a.starts_with("--") => words.push(a.to_string()),
+                _ => {}
+            }
+            i += 1;
         }
-        i += 1;
+        Args { words, all }
     }
-    let positional = |k: usize| positional.get(k).copied().unwrap_or("");
-    let option = |name: &str| {
-        args.iter()
-            .position(|a| a == name)
-            .and_then(|i| args.get(i + 1))
-            .map(String::as_str)
-    };
-    let mode = positional(0);
-    let method = match (mode, positional(2)) {
-        ("exact", _) | ("lanes" | "ratio", "exact" | "") => Method::Exact,
-        _ => Method::Rk4,
-    };
-    let vehicle = match positional(1) {
-        "half" => Vehicle::Half(HalfCar::default()),
-        "full" => Vehicle::Full(FullCar::default()),
-        _ => Vehicle::Quarter(QuarterCar::default()),
-    };
-    let default_seconds = if mode == "exact" || mode == "rk4" {
-        100.0
-    } else {
-        20.0
-    };
-    let seconds: f64 = option("--seconds").map_or(default_seconds, |s| s.parse().expect("S"));
+
+    fn word(&self, k: usize) -> &str {
+        self.words.get(k).map_or("", String::as_str)
+    }
+
+    fn option(&self, name: &str) -> Option<&str> {
+        let i = self.all.iter().position(|a| a == name)?;
+        self.all.get(i + 1).map(String::as_str)
+    }
+
+    fn flag(&self, name: &str) -> bool {
+        self.all.iter().any(|a| a == name)
+    }
+}
+
+/// The delay named on the command line over a run of `seconds`.
+fn delay_of(name: &str, seconds: f64) -> DelayProfile {
     let sine = DelayProfile::Sinusoidal {
         offset: 1e-3,
         amplitude: 4e-3,
         omega: 1.0,
         absolute: true,
     };
-    let delay = match option("--delay").unwrap_or("sine") {
+    match name {
         "samples" => {
             let t: Vec<f64> = (0..=(seconds / DT).round() as usize)
                 .map(|i| i as f64 * DT)
@@ -77,25 +79,50 @@ fn main() {
         "constant" => DelayProfile::Constant(3e-3),
         "none" => DelayProfile::None,
         _ => sine,
+    }
+}
+
+/// The white-noise road of grade "C" at 25 km/h, or a flat road.
+fn road_of(flat: bool) -> RoadProfile {
+    if flat {
+        return RoadProfile::Flat;
+    }
+    RoadProfile::WhiteNoise {
+        g_q: 64e-6,
+        speed: 25.0 / 3.6,
+        sample_dt: 1e-3,
+        scaling: NoiseScaling::Psd,
+        seed: 1,
+        independent_tracks: true,
+    }
+}
+
+/// The run the command line asks for, and its duration in s.
+fn spec_of(args: &Args) -> (RunSpec, f64) {
+    let mode = args.word(0);
+    let method = match (mode, args.word(2)) {
+        ("exact", _) | ("lanes" | "ratio", "exact" | "") => Method::Exact,
+        _ => Method::Rk4,
     };
-    let road = if args.iter().any(|a| a == "--flat") {
-        RoadProfile::Flat
+    let vehicle = match args.word(1) {
+        "half" => Vehicle::Half(HalfCar::default()),
+        "full" => Vehicle::Full(FullCar::default()),
+        _ => Vehicle::Quarter(QuarterCar::default()),
+    };
+    let default_seconds = if mode == "exact" || mode == "rk4" {
+        100.0
     } else {
-        RoadProfile::WhiteNoise {
-            g_q: 64e-6,
-            speed: 25.0 / 3.6,
-            sample_dt: 1e-3,
-            scaling: NoiseScaling::Psd,
-            seed: 1,
-            independent_tracks: true,
-        }
+        20.0
     };
+    let seconds: f64 = args
+        .option("--seconds")
+        .map_or(default_seconds, |s| s.parse().expect("S"));
     let dims = vehicle.dims();
     let spec = RunSpec {
         plant: PlantSpec::new(vehicle, ConstraintLimits::default()),
         controller: Controller::state_feedback(DMatrix::zeros(dims.inputs, dims.states), None),
-        road,
-        delay,
+        road: road_of(args.flag("--flat")),
+        delay: delay_of(args.option("--delay").unwrap_or("sine"), seconds),
         delay_bound: None,
         faults: None,
         actuator_nonlinearity: None,
@@ -106,18 +133,12 @@ fn main() {
             ..Settings::default()
         },
     };
-    let steps = seconds / DT;
-    if mode == "exact" || mode == "rk4" {
-        let start = std::time::Instant::now();
-        let out = run(&spec).expect("runs");
-        let secs = start.elapsed().as_secs_f64();
-        let rate = steps / secs;
-        println!(
-            "{method:?}: {rate:.3e} steps/s, rms x1 {:.6e}",
-            out.stats.rms(0)
-        );
-        return;
-    }
+    (spec, seconds)
+}
+
+/// (steps per second over the batch, RMS of x1 in the first run) of 16 runs differing by
+/// road seed, on one thread, in lanes or run by run.
+fn batch(spec: &RunSpec, steps: f64, lanes: bool) -> (f64, f64) {
     let specs: Vec<RunSpec> = (0..16)
         .map(|seed| {
             let mut s = spec.clone();
@@ -130,26 +151,43 @@ fn main() {
             s
         })
         .collect();
-    let batch = |lanes: bool| {
-        let (done, cancel) = (AtomicUsize::new(0), AtomicBool::new(false));
-        let start = std::time::Instant::now();
-        let outs = run_batch(&specs, 1, lanes, &done, &cancel);
-        let secs = start.elapsed().as_secs_f64();
-        let rms = outs[0].as_ref().expect("runs").stats.rms(0);
-        (16.0 * steps / secs, rms)
-    };
-    if mode == "ratio" {
-        let (mut runs, mut lanes) = (0.0_f64, 0.0_f64);
-        for _ in 0..7 {
-            runs = runs.max(batch(false).0);
-            lanes = lanes.max(batch(true).0);
+    let (done, cancel) = (AtomicUsize::new(0), AtomicBool::new(false));
+    let start = std::time::Instant::now();
+    let outs = run_batch(&specs, 1, lanes, &done, &cancel);
+    let secs = start.elapsed().as_secs_f64();
+    let rms = outs[0].as_ref().expect("runs").stats.rms(0);
+    (16.0 * steps / secs, rms)
+}
+
+fn main() {
+    let args = Args::read();
+    let (spec, seconds) = spec_of(&args);
+    let method = spec.settings.method;
+    let steps = seconds / DT;
+    match args.word(0) {
+        "exact" | "rk4" => {
+            let start = std::time::Instant::now();
+            let out = run(&spec).expect("runs");
+            let rate = steps / start.elapsed().as_secs_f64();
+            println!(
+                "{method:?}: {rate:.3e} steps/s, rms x1 {:.6e}",
+                out.stats.rms(0)
+            );
         }
-        println!(
-            "{method:?}: run by run {runs:.3e}, in lanes {lanes:.3e} steps/s: {:.2} x",
-            lanes / runs
-        );
-        return;
+        "ratio" => {
+            let (mut runs, mut lanes) = (0.0_f64, 0.0_f64);
+            for _ in 0..7 {
+                runs = runs.max(batch(&spec, steps, false).0);
+                lanes = lanes.max(batch(&spec, steps, true).0);
+            }
+            println!(
+                "{method:?}: run by run {runs:.3e}, in lanes {lanes:.3e} steps/s: {:.2} x",
+                lanes / runs
+            );
+        }
+        _ => {
+            let (rate, rms) = batch(&spec, steps, true);
+            println!("lanes: {rate:.3e} steps/s, rms x1 {rms:.6e}");
+        }
     }
-    let (rate, rms) = batch(true);
-    println!("lanes: {rate:.3e} steps/s, rms x1 {rms:.6e}");
 }

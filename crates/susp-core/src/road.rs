@@ -219,22 +219,7 @@ impl RoadProfile {
                 sample_dt,
                 scaling,
                 ..
-            } => {
-                positive(k, "g_q", *g_q)?;
-                positive(k, "speed", *speed)?;
-                positive(k, "sample_dt", *sample_dt)?;
-                let sigma = noise_sigma(*g_q, *speed, *sample_dt, *scaling);
-                if !sigma.is_finite() {
-                    return Err(Error::invalid(
-                        k,
-                        "g_q",
-                        format!(
-                            "g_q {g_q} m^3 at {speed} m/s sampled every {sample_dt} s gives \
-                             a road velocity of standard deviation {sigma}: expected a finite one"
-                        ),
-                    ));
-                }
-            }
+            } => check_noise(*g_q, *speed, *sample_dt, *scaling)?,
             RoadProfile::SpatialSines {
                 g_q,
                 speed,
@@ -243,24 +228,7 @@ impl RoadProfile {
                 count,
                 waviness,
                 ..
-            } => {
-                positive(k, "g_q", *g_q)?;
-                positive(k, "speed", *speed)?;
-                positive(k, "n_min", *n_min)?;
-                positive(k, "n_max", *n_max)?;
-                finite(k, "waviness", *waviness)?;
-                if n_max <= n_min {
-                    return Err(Error::invalid(
-                        k,
-                        "n_max",
-                        format!("expected n_max > n_min, got {n_max} <= {n_min}"),
-                    ));
-                }
-                if *count == 0 {
-                    return Err(Error::invalid(k, "count", "expected at least one sinusoid"));
-                }
-                check_spatial_scale(*g_q, *speed, *n_min, *n_max, *count, *waviness)?;
-            }
+            } => check_spatial(*g_q, *speed, *n_min, *n_max, *count, *waviness)?,
             RoadProfile::Samples { t, values } => {
                 if values.is_empty() {
                     return Err(Error::invalid(k, "w", "expected at least one channel"));
@@ -473,57 +441,155 @@ pub fn derive_seed(seed: u64, stream: u64) -> u64 {
     z ^ (z >> 31)
 }
 
-impl RoadState {
-    /// The road under `wheels` (one per channel of w, read as `reads` says), for steps of
-    /// length `step`.
-    pub fn new(
-        profile: &RoadProfile,
-        wheels: &[Wheel],
-        reads: Disturbance,
-        step: f64,
-    ) -> Result<Self> {
-        profile.validate()?;
-        if let RoadProfile::Samples { values, .. } = profile {
-            if values.len() != wheels.len() {
-                return Err(Error::invalid(
-                    Kind::Road,
-                    "road",
-                    format!(
-                        "the sampled road has {} channels, and this plant takes {} \
-                         disturbances (the columns of B1)",
-                        values.len(),
-                        wheels.len()
-                    ),
-                ));
-            }
-        }
-        let max_offset = wheels.iter().map(|w| w.offset).fold(0.0, f64::max);
-        let speed = profile.speed();
-        let lagged = !matches!(profile, RoadProfile::Flat | RoadProfile::Samples { .. });
-        if max_offset > 0.0 && speed.is_none() && lagged {
+/// Checks a white-noise road (3.82): positive inputs giving a finite velocity deviation.
+fn check_noise(g_q: f64, speed: f64, sample_dt: f64, scaling: NoiseScaling) -> Result<()> {
+    let k = Kind::Road;
+    positive(k, "g_q", g_q)?;
+    positive(k, "speed", speed)?;
+    positive(k, "sample_dt", sample_dt)?;
+    let sigma = noise_sigma(g_q, speed, sample_dt, scaling);
+    if !sigma.is_finite() {
+        return Err(Error::invalid(
+            k,
+            "g_q",
+            format!(
+                "g_q {g_q} m^3 at {speed} m/s sampled every {sample_dt} s gives \
+                 a road velocity of standard deviation {sigma}: expected a finite one"
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// Checks a spatial sum of sinusoids (3.80): a band n_min < n_max, at least one sinusoid,
+/// amplitudes on a physical scale.
+fn check_spatial(
+    g_q: f64,
+    speed: f64,
+    n_min: f64,
+    n_max: f64,
+    count: usize,
+    waviness: f64,
+) -> Result<()> {
+    let k = Kind::Road;
+    positive(k, "g_q", g_q)?;
+    positive(k, "speed", speed)?;
+    positive(k, "n_min", n_min)?;
+    positive(k, "n_max", n_max)?;
+    finite(k, "waviness", waviness)?;
+    if n_max <= n_min {
+        return Err(Error::invalid(
+            k,
+            "n_max",
+            format!("expected n_max > n_min, got {n_max} <= {n_min}"),
+        ));
+    }
+    if count == 0 {
+        return Err(Error::invalid(k, "count", "expected at least one sinusoid"));
+    }
+    check_spatial_scale(g_q, speed, n_min, n_max, count, waviness)
+}
+
+/// Checks that `profile` can drive a plant with `wheels`: as many sampled channels as
+/// disturbances, and a speed when rear wheels must see the front profile later.
+fn check_fits(profile: &RoadProfile, wheels: &[Wheel]) -> Result<()> {
+    if let RoadProfile::Samples { values, .. } = profile {
+        if values.len() != wheels.len() {
             return Err(Error::invalid(
                 Kind::Road,
-                "speed_kmh",
-                "a model with front and rear axles needs the vehicle speed to delay the \
-                 rear wheels; give speed_kmh",
+                "road",
+                format!(
+                    "the sampled road has {} channels, and this plant takes {} \
+                     disturbances (the columns of B1)",
+                    values.len(),
+                    wheels.len()
+                ),
             ));
         }
-        let independent = profile.independent_tracks();
-        let lags = wheels
-            .iter()
-            .map(|w| {
-                let lag = speed.map_or(0.0, |v| w.offset / v);
-                let track = if independent && w.track == Track::Right {
-                    1
-                } else {
-                    0
-                };
-                (lag, track)
-            })
-            .collect::<Vec<_>>();
-        let tracks = if independent { 2 } else { 1 };
-        let max_lag = lags.iter().map(|l| l.0).fold(0.0, f64::max);
-        let source = match profile {
+    }
+    let max_offset = wheels.iter().map(|w| w.offset).fold(0.0, f64::max);
+    let lagged = !matches!(profile, RoadProfile::Flat | RoadProfile::Samples { .. });
+    if max_offset > 0.0 && profile.speed().is_none() && lagged {
+        return Err(Error::invalid(
+            Kind::Road,
+            "speed_kmh",
+            "a model with front and rear axles needs the vehicle speed to delay the \
+             rear wheels; give speed_kmh",
+        ));
+    }
+    Ok(())
+}
+
+/// (lag behind the front axle in s, track index) of each wheel.
+fn wheel_lags(profile: &RoadProfile, wheels: &[Wheel]) -> Vec<(f64, usize)> {
+    let speed = profile.speed();
+    let independent = profile.independent_tracks();
+    wheels
+        .iter()
+        .map(|w| {
+            let lag = speed.map_or(0.0, |v| w.offset / v);
+            let right = independent && w.track == Track::Right;
+            (lag, usize::from(right))
+        })
+        .collect()
+}
+
+/// The white-noise tracks of (3.82): one ring per track, sized for the largest lag.
+fn noise_source(
+    (g_q, speed, sample_dt, scaling, seed): (f64, f64, f64, NoiseScaling, u64),
+    tracks: usize,
+    max_lag: f64,
+    step: f64,
+) -> Result<Source> {
+    let sigma = noise_sigma(g_q, speed, sample_dt, scaling);
+    let capacity = noise_capacity(max_lag, step, sample_dt);
+    if capacity > crate::budget::DEFAULT_BUDGET as f64 {
+        return Err(Error::invalid(
+            Kind::Road,
+            "sample_dt",
+            format!("the noise ring would hold {capacity:e} samples"),
+        ));
+    }
+    let tracks = (0..tracks)
+        .map(|j| {
+            NoiseTrack::new(
+                derive_seed(seed, j as u64),
+                sigma,
+                sample_dt,
+                capacity as usize,
+            )
+        })
+        .collect::<Result<_>>()?;
+    Ok(Source::Noise(tracks))
+}
+
+/// The spatial sums of sinusoids of (3.80), one random phase set per track.
+fn spatial_source(
+    (g_q, speed, n_min, n_max, count, waviness, seed): (f64, f64, f64, f64, usize, f64, u64),
+    tracks: usize,
+) -> Source {
+    let ratio = (n_max / n_min).powf(1.0 / count as f64);
+    let tracks = (0..tracks)
+        .map(|j| {
+            let mut rng = Xoshiro256PlusPlus::seed_from_u64(derive_seed(seed, j as u64));
+            let phase = Uniform::new(0.0, 2.0 * PI).expect("valid range");
+            let components = (0..count)
+                .map(|k| {
+                    let (amplitude, omega) = spatial_component(g_q, n_min, ratio, waviness, k);
+                    (amplitude, omega, phase.sample(&mut rng))
+                })
+                .collect();
+            SineTrack { components }
+        })
+        .collect();
+    Source::Sines { speed, tracks }
+}
+
+impl Source {
+    /// The signal source of `profile` on `tracks` tracks, for wheels lagging up to `max_lag`
+    /// s and steps of `step` s.
+    fn new(profile: &RoadProfile, tracks: usize, max_lag: f64, step: f64) -> Result<Self> {
+        Ok(match profile {
             RoadProfile::Flat => Source::Flat,
             RoadProfile::Bump {
                 height,
@@ -542,29 +608,12 @@ impl RoadState {
                 scaling,
                 seed,
                 ..
-            } => {
-                let sigma = noise_sigma(*g_q, *speed, *sample_dt, *scaling);
-                let capacity = noise_capacity(max_lag, step, *sample_dt);
-                if capacity > crate::budget::DEFAULT_BUDGET as f64 {
-                    return Err(Error::invalid(
-                        Kind::Road,
-                        "sample_dt",
-                        format!("the noise ring would hold {capacity:e} samples"),
-                    ));
-                }
-                Source::Noise(
-                    (0..tracks)
-                        .map(|j| {
-                            NoiseTrack::new(
-                                derive_seed(*seed, j as u64),
-                                sigma,
-                                *sample_dt,
-                                capacity as usize,
-                            )
-                        })
-                        .collect::<Result<_>>()?,
-                )
-            }
+            } => noise_source(
+                (*g_q, *speed, *sample_dt, *scaling, *seed),
+                tracks,
+                max_lag,
+                step,
+            )?,
             RoadProfile::SpatialSines {
                 g_q,
                 speed,
@@ -574,37 +623,36 @@ impl RoadState {
                 waviness,
                 seed,
                 ..
-            } => {
-                let ratio = (n_max / n_min).powf(1.0 / *count as f64);
-                let tracks = (0..tracks)
-                    .map(|j| {
-                        let mut rng =
-                            Xoshiro256PlusPlus::seed_from_u64(derive_seed(*seed, j as u64));
-                        let phase = Uniform::new(0.0, 2.0 * PI).expect("valid range");
-                        let components = (0..*count)
-                            .map(|k| {
-                                let (amplitude, omega) =
-                                    spatial_component(*g_q, *n_min, ratio, *waviness, k);
-                                (amplitude, omega, phase.sample(&mut rng))
-                            })
-                            .collect();
-                        SineTrack { components }
-                    })
-                    .collect();
-                Source::Sines {
-                    speed: *speed,
-                    tracks,
-                }
-            }
+            } => spatial_source(
+                (*g_q, *speed, *n_min, *n_max, *count, *waviness, *seed),
+                tracks,
+            ),
             RoadProfile::Samples { t, values } => Source::Signal(
                 values
                     .iter()
                     .map(|v| Tabulated::new(Kind::Road, "w", t.clone(), v.clone()))
                     .collect::<Result<_>>()?,
             ),
-        };
+        })
+    }
+}
+
+impl RoadState {
+    /// The road under `wheels` (one per channel of w, read as `reads` says), for steps of
+    /// length `step`.
+    pub fn new(
+        profile: &RoadProfile,
+        wheels: &[Wheel],
+        reads: Disturbance,
+        step: f64,
+    ) -> Result<Self> {
+        profile.validate()?;
+        check_fits(profile, wheels)?;
+        let lags = wheel_lags(profile, wheels);
+        let tracks = if profile.independent_tracks() { 2 } else { 1 };
+        let max_lag = lags.iter().map(|l| l.0).fold(0.0, f64::max);
         Ok(RoadState {
-            source,
+            source: Source::new(profile, tracks, max_lag, step)?,
             reads,
             w: vec![0.0; 3 * lags.len()],
             lags,

@@ -100,3 +100,39 @@ fn invalid_parameters_name_the_argument() {
     );
     assert!(ConstraintLimits::new(0.0, 0.08, TyreRows::Physical).is_err());
 }
+
+#[test]
+fn every_parameter_is_declared_once_with_its_default_and_range() {
+    use susp_core::model::Range;
+    let defaults = [
+        ("quarter", Vehicle::Quarter(QuarterCar::default())),
+        ("half", Vehicle::Half(HalfCar::default())),
+        ("full", Vehicle::Full(susp_core::model::FullCar::default())),
+    ];
+    for (kind, default) in defaults {
+        let table = Vehicle::parameters_of(kind).unwrap();
+        assert_eq!(default.parameters(), table);
+        let value = |name: &str| table.iter().find(|p| p.name == name).unwrap().default;
+        let car = Vehicle::from_named(kind, |n| Ok::<f64, ()>(value(n))).unwrap();
+        assert_eq!(car, Ok(default));
+        for p in table {
+            assert_eq!(default.get(p.name), Some(p.default));
+            let bad = match p.range {
+                Range::Positive => 0.0,
+                Range::NonNegative => -1.0,
+            };
+            let broken = Vehicle::from_named(kind, |n| {
+                Ok::<f64, ()>(if n == p.name { bad } else { value(n) })
+            });
+            let message = broken.unwrap().unwrap().validate().unwrap_err().to_string();
+            assert!(message.contains(p.name), "{kind} {}: {message}", p.name);
+        }
+        let masses: Vec<&str> = table
+            .iter()
+            .filter(|p| p.schedulable)
+            .map(|p| p.name)
+            .collect();
+        assert_eq!(default.mass_names(), masses);
+    }
+    assert!(Vehicle::from_named("boat", |_| Ok::<f64, ()>(1.0)).is_none());
+}

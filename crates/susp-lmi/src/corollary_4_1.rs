@@ -17,16 +17,9 @@ use rayon::prelude::*;
 use crate::conic::{ConicProblem, Sense};
 use crate::LmiError;
 
-/// x' = A x + B u + B1 w, z1 = C1 x + D1 u, z2 = C2 x (constrained outputs, bound 1).
-#[derive(Clone, Debug)]
-pub struct Plant {
-    pub a: DMatrix<f64>,
-    pub b: DMatrix<f64>,
-    pub b1: DMatrix<f64>,
-    pub c1: DMatrix<f64>,
-    pub d1: DMatrix<f64>,
-    pub c2: DMatrix<f64>,
-}
+/// The plant: the core's state space, x' = A x + B u + B1 w, z1 = C1 x + D1 u, z2 = C2 x
+/// (constrained outputs, bound 1). Corollary 4.1 reads no D2.
+pub use susp_core::model::StateSpace as Plant;
 
 /// The limits of the analysis: the force bound (None: no force LMI), the energy level rho of
 /// the disturbance, and the strictness margin of every inequality.
@@ -75,23 +68,22 @@ fn check(
     Ok(())
 }
 
-impl Plant {
-    fn validate(&self, k: &DMatrix<f64>) -> Result<(), LmiError> {
-        let n = self.a.nrows();
-        let (nu, nw, nz, nq) = (
-            self.b.ncols(),
-            self.b1.ncols(),
-            self.c1.nrows(),
-            self.c2.nrows(),
-        );
-        check(&self.a, "A", n, n)?;
-        check(&self.b, "B", n, nu)?;
-        check(&self.b1, "B1", n, nw)?;
-        check(&self.c1, "C1", nz, n)?;
-        check(&self.d1, "D1", nz, nu)?;
-        check(&self.c2, "C2", nq, n)?;
-        check(k, "K", nu, n)
-    }
+/// Checks the shapes and entries of `plant`'s matrices and of the gain `k`.
+fn validate(plant: &Plant, k: &DMatrix<f64>) -> Result<(), LmiError> {
+    let n = plant.a.nrows();
+    let (nu, nw, nz, nq) = (
+        plant.b.ncols(),
+        plant.b1.ncols(),
+        plant.c1.nrows(),
+        plant.c2.nrows(),
+    );
+    check(&plant.a, "A", n, n)?;
+    check(&plant.b, "B", n, nu)?;
+    check(&plant.b1, "B1", n, nw)?;
+    check(&plant.c1, "C1", nz, n)?;
+    check(&plant.d1, "D1", nz, nu)?;
+    check(&plant.c2, "C2", nq, n)?;
+    check(k, "K", nu, n)
 }
 
 /// Pb from the decision vector: its upper triangle column by column, then gamma^2.
@@ -110,7 +102,7 @@ fn pbar(x: &[f64], n: usize) -> DMatrix<f64> {
 
 /// Corollary 4.1 on one plant: minimise gamma^2 over Pb for the gain `k`.
 pub fn analyze(plant: &Plant, k: &DMatrix<f64>, limits: Limits) -> Result<Analysis, LmiError> {
-    plant.validate(k)?;
+    validate(plant, k)?;
     for (value, argument) in [(limits.rho, "rho"), (limits.margin, "margin")] {
         if !(value.is_finite() && value > 0.0) {
             return Err(LmiError::Input {
@@ -222,6 +214,7 @@ mod tests {
             c1: DMatrix::from_element(1, 1, 1.0),
             d1: DMatrix::zeros(1, 1),
             c2: DMatrix::from_element(1, 1, 0.1),
+            d2: DMatrix::zeros(1, 1),
         }
     }
 

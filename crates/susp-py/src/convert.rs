@@ -3,7 +3,7 @@
 //! The package builds these dicts; a missing or mistyped key is a bug there and raises
 //! TypeError. Out-of-domain values are checked by the core and raise the typed errors.
 
-use crate::to_py;
+use crate::errors::NativeResult;
 use nalgebra::DMatrix;
 use numpy::{PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::exceptions::PyTypeError;
@@ -14,8 +14,8 @@ use susp_core::delay::DelayProfile;
 use susp_core::fault::{FaultSpec, Realisation};
 use susp_core::fuzzy::{Premise, RuleBase};
 use susp_core::model::{
-    ConstraintLimits, Disturbance, FullCar, HalfCar, LinearPlant, QuarterCar, SignalNames,
-    StateSpace, Track, TyreRows, Vehicle, Wheel,
+    ConstraintLimits, Disturbance, LinearPlant, SignalNames, StateSpace, Track, TyreRows, Vehicle,
+    Wheel,
 };
 use susp_core::road::{NoiseScaling, RoadProfile};
 use susp_core::schedule::Schedule;
@@ -76,71 +76,23 @@ pub(crate) fn matrix<'py>(d: &Bound<'py, PyDict>, key: &str) -> PyResult<DMatrix
     Ok(DMatrix::from_fn(shape[0], shape[1], |i, j| view[[i, j]]))
 }
 
-fn tabulated(
-    py: Python<'_>,
-    d: &Bound<'_, PyDict>,
-    kind: Kind,
-    argument: &str,
-) -> PyResult<Tabulated> {
-    Tabulated::new(kind, argument, vector(d, "t")?, vector(d, "values")?).map_err(|e| to_py(py, e))
+fn tabulated(d: &Bound<'_, PyDict>, kind: Kind, argument: &str) -> NativeResult<Tabulated> {
+    Ok(Tabulated::new(
+        kind,
+        argument,
+        vector(d, "t")?,
+        vector(d, "values")?,
+    )?)
 }
 
 pub(crate) fn vehicle(d: &Bound<'_, PyDict>) -> PyResult<Vehicle> {
     let kind: String = get(d, "kind")?;
     let p = dict(d, "params")?;
-    let f = |k: &str| get::<f64>(&p, k);
-    Ok(match kind.as_str() {
-        "quarter" => Vehicle::Quarter(QuarterCar {
-            m_s: f("m_s")?,
-            m_u: f("m_u")?,
-            k_s: f("k_s")?,
-            k_t: f("k_t")?,
-            c_s: f("c_s")?,
-            c_t: f("c_t")?,
-            g: f("g")?,
-        }),
-        "half" => Vehicle::Half(HalfCar {
-            m_s: f("m_s")?,
-            i_phi: f("I_phi")?,
-            m_uf: f("m_uf")?,
-            m_ur: f("m_ur")?,
-            k_sf: f("k_sf")?,
-            k_sr: f("k_sr")?,
-            k_tf: f("k_tf")?,
-            k_tr: f("k_tr")?,
-            c_sf: f("c_sf")?,
-            c_sr: f("c_sr")?,
-            l1: f("l1")?,
-            l2: f("l2")?,
-            g: f("g")?,
-        }),
-        "full" => Vehicle::Full(FullCar {
-            m_s: f("m_s")?,
-            i_theta: f("I_theta")?,
-            i_phi: f("I_phi")?,
-            m_uf: f("m_uf")?,
-            m_ur: f("m_ur")?,
-            k_sf: f("k_sf")?,
-            k_sr: f("k_sr")?,
-            k_tf: f("k_tf")?,
-            k_tr: f("k_tr")?,
-            c_sf: f("c_sf")?,
-            c_sr: f("c_sr")?,
-            l_f: f("l_f")?,
-            l_r: f("l_r")?,
-            t_f: f("t_f")?,
-            t_r: f("t_r")?,
-            g: f("g")?,
-        }),
-        other => {
-            return Err(PyTypeError::new_err(format!(
-                "unknown model kind '{other}'"
-            )))
-        }
-    })
+    Vehicle::from_named(&kind, |name| get::<f64>(&p, name))
+        .unwrap_or_else(|| Err(PyTypeError::new_err(format!("unknown model kind '{kind}'"))))
 }
 
-pub(crate) fn schedule(py: Python<'_>, d: &Bound<'_, PyDict>, name: &str) -> PyResult<Schedule> {
+pub(crate) fn schedule(d: &Bound<'_, PyDict>, name: &str) -> PyResult<Schedule> {
     let kind: String = get(d, "kind")?;
     Ok(match kind.as_str() {
         "constant" => Schedule::Constant(get(d, "value")?),
@@ -150,7 +102,7 @@ pub(crate) fn schedule(py: Python<'_>, d: &Bound<'_, PyDict>, name: &str) -> PyR
             omega: get(d, "omega")?,
             phase: get(d, "phase")?,
         },
-        "samples" => Schedule::Samples(tabulated(py, d, Kind::Model, name)?),
+        "samples" => Schedule::Samples(tabulated(d, Kind::Model, name)?),
         other => {
             return Err(PyTypeError::new_err(format!(
                 "unknown schedule kind '{other}'"
@@ -159,7 +111,7 @@ pub(crate) fn schedule(py: Python<'_>, d: &Bound<'_, PyDict>, name: &str) -> PyR
     })
 }
 
-pub(crate) fn limits(d: &Bound<'_, PyDict>) -> PyResult<ConstraintLimits> {
+pub(crate) fn limits(d: &Bound<'_, PyDict>) -> NativeResult<ConstraintLimits> {
     let stroke: (f64, f64) = get(d, "stroke")?;
     let rows: String = get(d, "tyre_rows")?;
     let rows = match rows.as_str() {
@@ -168,10 +120,11 @@ pub(crate) fn limits(d: &Bound<'_, PyDict>) -> PyResult<ConstraintLimits> {
         other => {
             return Err(PyTypeError::new_err(format!(
                 "tyre_rows: expected 'physical' or 'printed', got '{other}'"
-            )))
+            ))
+            .into())
         }
     };
-    ConstraintLimits::new(stroke.0, stroke.1, rows).map_err(|e| to_py(d.py(), e))
+    Ok(ConstraintLimits::new(stroke.0, stroke.1, rows)?)
 }
 
 fn disturbance(d: &Bound<'_, PyDict>) -> PyResult<Disturbance> {
@@ -236,7 +189,6 @@ pub(crate) fn plant<'py>(
     model: &Bound<'py, PyDict>,
     limits_spec: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<PlantSpec> {
-    let py = model.py();
     let limits = match limits_spec {
         Some(l) => limits(l)?,
         None => ConstraintLimits::default(),
@@ -251,7 +203,7 @@ pub(crate) fn plant<'py>(
             let d = s
                 .cast::<PyDict>()
                 .map_err(|_| PyTypeError::new_err("masses: expected schedule dicts"))?;
-            spec.masses.push(schedule(py, d, name)?);
+            spec.masses.push(schedule(d, name)?);
         }
     }
     Ok(spec)
@@ -403,7 +355,7 @@ pub(crate) fn road(d: &Bound<'_, PyDict>) -> PyResult<RoadProfile> {
     })
 }
 
-pub(crate) fn delay(py: Python<'_>, d: &Bound<'_, PyDict>) -> PyResult<DelayProfile> {
+pub(crate) fn delay(d: &Bound<'_, PyDict>) -> PyResult<DelayProfile> {
     let kind: String = get(d, "kind")?;
     Ok(match kind.as_str() {
         "none" => DelayProfile::None,
@@ -414,7 +366,7 @@ pub(crate) fn delay(py: Python<'_>, d: &Bound<'_, PyDict>) -> PyResult<DelayProf
             omega: get(d, "omega")?,
             absolute: get(d, "absolute")?,
         },
-        "samples" => DelayProfile::Samples(tabulated(py, d, Kind::Delay, "delay samples")?),
+        "samples" => DelayProfile::Samples(tabulated(d, Kind::Delay, "delay samples")?),
         other => {
             return Err(PyTypeError::new_err(format!(
                 "unknown delay kind '{other}'"
@@ -449,13 +401,12 @@ fn settings(d: &Bound<'_, PyDict>) -> PyResult<Settings> {
 
 /// A full run spec: {model, limits, controller, road, delay, settings}.
 pub(crate) fn run_spec(d: &Bound<'_, PyDict>) -> PyResult<RunSpec> {
-    let py = d.py();
     let delay_spec = dict(d, "delay")?;
     Ok(RunSpec {
         plant: plant(&dict(d, "model")?, optional_dict(d, "limits")?.as_ref())?,
         controller: controller(&dict(d, "controller")?)?,
         road: road(&dict(d, "road")?)?,
-        delay: delay(py, &delay_spec)?,
+        delay: delay(&delay_spec)?,
         delay_bound: opt(&delay_spec, "bound")?,
         faults: match d.get_item("faults")? {
             Some(f) if !f.is_none() => Some(faults(&dict(d, "faults")?)?),

@@ -2,74 +2,23 @@
 //! arrays, in SI units) to the core's types, run, and convert the results back. Nothing else.
 
 mod convert;
+mod errors;
 #[cfg(feature = "native-lmi")]
 mod lmi;
+mod watch;
 
 use convert::{delay, limits, plant, road, run_spec, schedule, vehicle};
+use errors::{core_error, guarded, NativeResult};
 use numpy::{PyArray1, PyArrayMethods};
+use pyo3::exceptions::PyTypeError;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
-use std::panic::{catch_unwind, AssertUnwindSafe};
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
-use std::sync::mpsc::RecvTimeoutError;
-use std::time::Duration;
-use susp_core::model::{Model, Vehicle};
+use susp_core::model::Vehicle;
 use susp_core::sim::{run_batch, Run, SimOutput};
-use susp_core::{Error, Kind};
+use watch::watched;
 
-pyo3::import_exception!(suspension.errors, SuspensionError);
-pyo3::import_exception!(suspension.errors, ModelError);
-pyo3::import_exception!(suspension.errors, RoadError);
-pyo3::import_exception!(suspension.errors, DelayError);
-pyo3::import_exception!(suspension.errors, ControllerError);
-pyo3::import_exception!(suspension.errors, SettingsError);
-pyo3::import_exception!(suspension.errors, SimulationError);
-
-/// Maps a core error to the Python exception of its kind.
-pub(crate) fn to_py(py: Python<'_>, e: Error) -> PyErr {
-    let text = e.to_string();
-    match e {
-        Error::Invalid { kind, .. } => match kind {
-            Kind::Model => ModelError::new_err(text),
-            Kind::Road => RoadError::new_err(text),
-            Kind::Delay => DelayError::new_err(text),
-            Kind::Controller => ControllerError::new_err(text),
-            Kind::Settings => SettingsError::new_err(text),
-        },
-        Error::Diverged {
-            time,
-            state,
-            state_name,
-            value,
-            ..
-        } => {
-            let err = SimulationError::new_err(text);
-            let value_obj = err.value(py);
-            // attributes for programmatic use; a failure to set them keeps the message
-            let _ = value_obj.setattr("time", time);
-            let _ = value_obj.setattr("state", state);
-            let _ = value_obj.setattr("state_name", state_name);
-            let _ = value_obj.setattr("value", value);
-            err
-        }
-        Error::Cancelled => SimulationError::new_err(text),
-    }
-}
-
-/// Runs `f`, turning a Rust panic into a Python exception instead of unwinding further.
-fn guarded<T>(f: impl FnOnce() -> T) -> PyResult<T> {
-    catch_unwind(AssertUnwindSafe(f)).map_err(|p| {
-        let what = p
-            .downcast_ref::<&str>()
-            .map(|s| s.to_string())
-            .or_else(|| p.downcast_ref::<String>().cloned())
-            .unwrap_or_else(|| "unknown panic".into());
-        SuspensionError::new_err(format!("internal error in the native core: {what}"))
-    })
-}
-
-fn matrix<'py>(py: Python<'py>, m: &nalgebra::DMatrix<f64>) -> PyResult<Bound<'py, PyAny>> {
+fn matrix<'py>(py: Python<'py>, m: &nalgebra::DMatrix<f64>) -> NativeResult<Bound<'py, PyAny>> {
     // nalgebra is column-major; numpy rows are the matrix rows
     let rows = m.nrows();
     let cols = m.ncols();
@@ -90,20 +39,9 @@ fn state_space<'py>(
     model: &Bound<'py, PyDict>,
     limits_spec: &Bound<'py, PyDict>,
     t: f64,
-) -> PyResult<Bound<'py, PyDict>> {
+) -> NativeResult<Bound<'py, PyDict>> {
     let spec = plant(model, Some(limits_spec))?;
-    let masses: Vec<f64> = spec.masses.iter().map(|s| s.value(t)).collect();
-    let m = match &spec.model {
-        Model::Vehicle(v) if !masses.is_empty() => {
-            for (s, name) in spec.masses.iter().zip(v.mass_names()) {
-                s.validate(name, t.max(0.0), f64::INFINITY)
-                    .map_err(|e| to_py(py, e))?;
-            }
-            Model::Vehicle(v.with_masses(&masses))
-        }
-        other => other.clone(),
-    };
-    let ss = guarded(|| m.state_space(&spec.limits))?.map_err(|e| to_py(py, e))?;
+    let ss = guarded(|| spec.state_space_at(t))??;
     let out = PyDict::new(py);
     for (name, m) in [
         ("A", &ss.a),
@@ -119,11 +57,40 @@ fn state_space<'py>(
     Ok(out)
 }
 
+/// The parameter table of a built-in car (`kind` "quarter", "half" or "full"): for each
+/// parameter its symbol, the thesis's value, unit, description, range and whether it may follow
+/// a schedule.
+#[pyfunction]
+fn car_parameters<'py>(py: Python<'py>, kind: &str) -> NativeResult<Vec<Bound<'py, PyDict>>> {
+    let table = Vehicle::parameters_of(kind)
+        .ok_or_else(|| PyTypeError::new_err(format!("unknown model kind '{kind}'")))?;
+    table
+        .iter()
+        .map(|p| {
+            let d = PyDict::new(py);
+            d.set_item("name", p.name)?;
+            d.set_item("default", p.default)?;
+            d.set_item("unit", p.unit)?;
+            d.set_item("description", p.description)?;
+            let range = match p.range {
+                susp_core::model::Range::Positive => "positive",
+                susp_core::model::Range::NonNegative => "non-negative",
+            };
+            d.set_item("range", range)?;
+            d.set_item("schedulable", p.schedulable)?;
+            Ok(d)
+        })
+        .collect()
+}
+
 /// Names, sizes, wheels and static tyre loads of a model spec.
 #[pyfunction]
-fn model_info<'py>(py: Python<'py>, model: &Bound<'py, PyDict>) -> PyResult<Bound<'py, PyDict>> {
+fn model_info<'py>(
+    py: Python<'py>,
+    model: &Bound<'py, PyDict>,
+) -> NativeResult<Bound<'py, PyDict>> {
     let v = vehicle(model)?;
-    v.validate().map_err(|e| to_py(py, e))?;
+    v.validate()?;
     let out = PyDict::new(py);
     let d = v.dims();
     out.set_item("states", v.state_names().to_vec())?;
@@ -151,25 +118,17 @@ fn model_info<'py>(py: Python<'py>, model: &Bound<'py, PyDict>) -> PyResult<Boun
         })
         .collect();
     out.set_item("wheels", wheels)?;
-    let loads: Vec<f64> = match v {
-        Vehicle::Quarter(q) => vec![q.static_tyre_load()],
-        Vehicle::Half(h) => {
-            let (f, r) = h.static_tyre_loads();
-            vec![f, r]
-        }
-        Vehicle::Full(f) => f.static_tyre_loads().to_vec(),
-    };
-    out.set_item("static_tyre_loads", loads)?;
+    out.set_item("static_tyre_loads", v.static_tyre_loads())?;
     Ok(out)
 }
 
 /// Checks a limits spec (raises on bad stroke limits).
 #[pyfunction]
-fn check_limits(spec: &Bound<'_, PyDict>) -> PyResult<()> {
+fn check_limits(spec: &Bound<'_, PyDict>) -> NativeResult<()> {
     limits(spec).map(|_| ())
 }
 
-fn output_dict<'py>(py: Python<'py>, out: SimOutput) -> PyResult<Bound<'py, PyDict>> {
+fn output_dict<'py>(py: Python<'py>, out: SimOutput) -> NativeResult<Bound<'py, PyDict>> {
     let [n, nz1, nz2, nu, nw, nc] = out.sizes;
     let tr = out.trace;
     let rows = tr.t.len();
@@ -219,16 +178,14 @@ fn simulate<'py>(
     py: Python<'py>,
     spec: &Bound<'py, PyDict>,
     progress: Option<Bound<'py, PyAny>>,
-) -> PyResult<Bound<'py, PyDict>> {
+) -> NativeResult<Bound<'py, PyDict>> {
     let spec = run_spec(spec)?;
-    let mut sim = guarded(|| Run::new(&spec))?.map_err(|e| to_py(py, e))?;
+    let mut sim = guarded(|| Run::new(&spec))??;
     let total = sim.total_steps();
     // a few milliseconds of steps between looks at Ctrl-C, whatever the substeps
     let chunk = susp_core::sim::chunk(spec.settings.substeps);
     while !sim.is_finished() {
-        let step = py
-            .detach(|| guarded(|| sim.advance(chunk)))?
-            .map_err(|e| to_py(py, e));
+        let step = py.detach(|| guarded(|| sim.advance(chunk)))?;
         step?;
         if let Some(cb) = &progress {
             cb.call1((sim.steps_done(), total))?;
@@ -250,7 +207,7 @@ fn simulate_batch<'py>(
     threads: usize,
     progress: Option<Bound<'py, PyAny>>,
     lanes: bool,
-) -> PyResult<Bound<'py, PyList>> {
+) -> NativeResult<Bound<'py, PyList>> {
     let specs = specs
         .iter()
         .enumerate()
@@ -261,65 +218,14 @@ fn simulate_batch<'py>(
             run_spec(d)
         })
         .collect::<PyResult<Vec<_>>>()?;
-    let total = specs.len();
-    let finished = AtomicUsize::new(0);
-    let cancel = AtomicBool::new(false);
-    let progress = progress.map(|p| p.unbind());
-    let mut interrupt: Option<PyErr> = None;
-    let results = py.detach(|| {
-        std::thread::scope(|scope| {
-            // the worker says when it ends, so a short batch returns at once rather than at
-            // the next 20 ms look at signals and progress
-            let (ended, end) = std::sync::mpsc::channel::<()>();
-            let (specs, finished, cancel) = (&specs, &finished, &cancel);
-            let worker = scope.spawn(move || {
-                let out = catch_unwind(AssertUnwindSafe(|| {
-                    run_batch(specs, threads, lanes, finished, cancel)
-                }));
-                drop(ended);
-                out
-            });
-            let mut reported = usize::MAX;
-            while end.recv_timeout(Duration::from_millis(20)) == Err(RecvTimeoutError::Timeout) {
-                let done = finished.load(Ordering::Relaxed);
-                Python::attach(|py| {
-                    if let Err(e) = py.check_signals() {
-                        cancel.store(true, Ordering::Relaxed);
-                        interrupt.get_or_insert(e);
-                    }
-                    if let Some(cb) = &progress {
-                        if done != reported {
-                            if let Err(e) = cb.call1(py, (done, total)) {
-                                cancel.store(true, Ordering::Relaxed);
-                                interrupt.get_or_insert(e);
-                            }
-                        }
-                    }
-                });
-                reported = done;
-            }
-            worker.join()
-        })
-    });
-    if let Some(e) = interrupt {
-        return Err(e);
-    }
-    let results = match results {
-        Ok(Ok(r)) => r,
-        _ => {
-            return Err(SuspensionError::new_err(
-                "internal error in the native core: a batch worker panicked",
-            ))
-        }
-    };
-    if let Some(cb) = &progress {
-        cb.call1(py, (total, total))?;
-    }
+    let results = watched(py, specs.len(), progress.as_ref(), |p| {
+        run_batch(&specs, threads, lanes, &p.finished, &p.cancel)
+    })?;
     let out = PyList::empty(py);
     for r in results {
         match r {
             Ok(o) => out.append(output_dict(py, o)?)?,
-            Err(e) => out.append(to_py(py, e).value(py))?,
+            Err(e) => out.append(core_error(py, e).value(py))?,
         }
     }
     Ok(out)
@@ -331,12 +237,11 @@ fn sample_markov_path<'py>(
     py: Python<'py>,
     spec: &Bound<'py, PyDict>,
     duration: f64,
-) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
+) -> NativeResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
     let f = convert::faults(spec)?;
     let path = guarded(|| {
         susp_core::fault::sample_path(f.generator.clone(), f.initial_mode, f.seed, duration)
-    })?
-    .map_err(|e| to_py(py, e))?;
+    })??;
     let times: Vec<f64> = path.iter().map(|p| p.0).collect();
     let modes: Vec<u32> = path.iter().map(|p| p.1 as u32).collect();
     Ok((
@@ -355,15 +260,14 @@ fn road_signal<'py>(
     model: &Bound<'py, PyDict>,
     t: numpy::PyReadonlyArray1<'py, f64>,
     limits_spec: Option<Bound<'py, PyDict>>,
-) -> PyResult<Bound<'py, PyAny>> {
+) -> NativeResult<Bound<'py, PyAny>> {
     let spec = plant(model, limits_spec.as_ref())?;
-    spec.model.validate().map_err(|e| to_py(py, e))?;
+    spec.model.validate()?;
     let profile = road(road_spec)?;
     let times = t.as_array().to_vec();
     let (wheels, reads) = (spec.model.wheels(), spec.model.disturbance());
-    let values = py
-        .detach(|| guarded(|| susp_core::road::signal(&profile, &wheels, reads, &times)))?
-        .map_err(|e| to_py(py, e))?;
+    let values =
+        py.detach(|| guarded(|| susp_core::road::signal(&profile, &wheels, reads, &times)))??;
     Ok(PyArray1::from_vec(py, values)
         .reshape([times.len(), wheels.len()])?
         .into_any())
@@ -371,39 +275,37 @@ fn road_signal<'py>(
 
 /// Checks a road spec by the core's rules (raises RoadError), whatever the run.
 #[pyfunction]
-fn check_road(py: Python<'_>, spec: &Bound<'_, PyDict>) -> PyResult<()> {
+fn check_road(spec: &Bound<'_, PyDict>) -> NativeResult<()> {
     let profile = road(spec)?;
-    profile.footprint(&[], 0.0).map_err(|e| to_py(py, e))?;
+    profile.footprint(&[], 0.0)?;
     Ok(())
 }
 
 /// Checks a delay spec by the core's rules (raises DelayError), whatever the run.
 #[pyfunction]
-fn check_delay(py: Python<'_>, spec: &Bound<'_, PyDict>) -> PyResult<()> {
-    let profile = delay(py, spec)?;
+fn check_delay(spec: &Bound<'_, PyDict>) -> NativeResult<()> {
+    let profile = delay(spec)?;
     let bound: Option<f64> = match spec.get_item("bound")? {
         Some(b) if !b.is_none() => Some(b.extract()?),
         _ => None,
     };
-    susp_core::delay::Delay::check(&profile, bound).map_err(|e| to_py(py, e))?;
+    susp_core::delay::Delay::check(&profile, bound)?;
     Ok(())
 }
 
 /// Checks a mass schedule spec (a positive mass throughout; raises ModelError).
 #[pyfunction]
-fn check_schedule(py: Python<'_>, spec: &Bound<'_, PyDict>, name: &str) -> PyResult<()> {
-    let s = schedule(py, spec, name)?;
-    s.validate(name, 0.0, f64::INFINITY)
-        .map_err(|e| to_py(py, e))
+fn check_schedule(spec: &Bound<'_, PyDict>, name: &str) -> NativeResult<()> {
+    let s = schedule(spec, name)?;
+    Ok(s.validate(name, 0.0, f64::INFINITY)?)
 }
 
 /// Checks a fault process spec (a generator, one interval per mode; raises ControllerError).
 #[pyfunction]
-fn check_faults(py: Python<'_>, spec: &Bound<'_, PyDict>) -> PyResult<()> {
+fn check_faults(spec: &Bound<'_, PyDict>) -> NativeResult<()> {
     let f = convert::faults(spec)?;
-    guarded(|| susp_core::fault::FaultProcess::new(&f))?
-        .map(|_| ())
-        .map_err(|e| to_py(py, e))
+    guarded(|| susp_core::fault::FaultProcess::new(&f))??;
+    Ok(())
 }
 
 /// The seed of run `index` of a batch whose road has seed `seed`.
@@ -422,6 +324,7 @@ fn iso8608_roughness(class_index: u32) -> f64 {
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(state_space, m)?)?;
     m.add_function(wrap_pyfunction!(model_info, m)?)?;
+    m.add_function(wrap_pyfunction!(car_parameters, m)?)?;
     m.add_function(wrap_pyfunction!(check_limits, m)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(simulate_batch, m)?)?;
@@ -439,5 +342,6 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("NATIVE_LMI", cfg!(feature = "native-lmi"))?;
     m.add("N0", susp_core::road::N0)?;
     m.add("GRAVITY", susp_core::model::GRAVITY)?;
+    m.add("VERSION", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

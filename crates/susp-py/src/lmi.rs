@@ -5,18 +5,22 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use susp_lmi::{analyze_batch, Limits, LmiError, Plant};
 
-use crate::{guarded, matrix, SettingsError};
+use crate::errors::{guarded, SettingsError};
+use crate::matrix;
 
 fn sample(d: &Bound<'_, PyDict>) -> PyResult<(Plant, DMatrix<f64>)> {
     let m = |key: &str| crate::convert::matrix(d, key);
+    let c2 = m("C2")?;
+    let b1 = m("B1")?;
     Ok((
         Plant {
             a: m("A")?,
             b: m("B")?,
-            b1: m("B1")?,
+            d2: DMatrix::zeros(c2.nrows(), b1.ncols()), // Corollary 4.1 reads no D2
+            b1,
             c1: m("C1")?,
             d1: m("D1")?,
-            c2: m("C2")?,
+            c2,
         },
         m("K")?,
     ))

@@ -19,6 +19,7 @@ from .. import thesis as T
 from ..analysis import (
     delayed_closed_loop,
     delayed_loop_is_stable,
+    frequency_response,
     iso2631_wk,
     lqr_baseline,
 )
@@ -202,28 +203,6 @@ def _three_figures(res, runs, numbers, where) -> None:
 # ---------------------------------------------------------------------------- Section 3.3
 
 
-def _response(ss, controller, C_out, omega, delay):
-    """Exact delayed response from w to C_out x-bar (x-bar = plant and controller states)."""
-    a0, ad, b1, c0, cd = delayed_closed_loop(ss, controller)
-    n = a0.shape[0]
-    C = np.hstack([C_out, np.zeros((C_out.shape[0], n - C_out.shape[1]))])
-    out = []
-    for w in omega:
-        e = np.exp(-1j * w * delay)
-        out.append(C @ np.linalg.solve(1j * w * np.eye(n) - a0 - ad * e, b1))
-    return np.array(out)[:, :, 0]
-
-
-def _z1_response(ss, controller, omega, delay):
-    a0, ad, b1, c0, cd = delayed_closed_loop(ss, controller)
-    n = a0.shape[0]
-    out = []
-    for w in omega:
-        e = np.exp(-1j * w * delay)
-        out.append(((c0 + cd * e) @ np.linalg.solve(1j * w * np.eye(n) - a0 - ad * e, b1))[0, 0])
-    return np.array(out)
-
-
 def _thesis_input_psd(g_q: float, f: np.ndarray, dt: float = 1e-3) -> np.ndarray:
     """One-sided PSD (per Hz) of the thesis's ground velocity: a normal sample of standard
     deviation 2 pi n0 sqrt(G_q V) held over each dt (RandomRoad(convention='thesis'))."""
@@ -238,8 +217,8 @@ def _rms_exact(ss, controller, delay, g_q) -> dict:
     f = np.concatenate([np.linspace(1e-3, 30, 6000), np.linspace(30, 500, 4000)[1:]])
     w = 2 * np.pi * f
     s_in = _thesis_input_psd(g_q, f)
-    z1 = np.abs(_z1_response(ss, controller, w, delay)) ** 2
-    z2 = np.abs(_response(ss, controller, ss.C2, w, delay)) ** 2
+    z1 = np.abs(frequency_response(ss, controller, w, delay)[:, 0, 0]) ** 2
+    z2 = np.abs(frequency_response(ss, controller, w, delay, ss.C2)[:, :, 0]) ** 2
     out = {"acc": np.sqrt(np.trapezoid(z1 * s_in, f))}
     out["wk"] = np.sqrt(np.trapezoid(iso2631_wk(f) ** 2 * z1 * s_in, f))  # ISO 2631-1 W_k
     out["stroke"] = OF["stroke_limit"] * np.sqrt(np.trapezoid(z2[:, 0] * s_in, f))
@@ -366,10 +345,13 @@ def _section_3_3(res: ChapterResult, quick: bool, seed: int) -> None:
     omega = np.logspace(-1, np.log10(2 * np.pi * 50), 600)
     hz = omega / (2 * np.pi)
 
+    def gain(controller, delay):
+        return np.abs(frequency_response(ss, controller, omega, delay)[:, 0, 0])
+
     def bode(delay, ctrls):
-        series = [Series("passive", hz, np.abs(_z1_response(ss, Passive(), omega, 0.0)))]
+        series = [Series("passive", hz, gain(Passive(), 0.0))]
         for label, c in ctrls.items():
-            series.append(Series(label, hz, np.abs(_z1_response(ss, c, omega, delay))))
+            series.append(Series(label, hz, gain(c, delay)))
         return Panel(
             f"|T(jw)| at d = {delay * 1e3:g} ms",
             series,
@@ -472,7 +454,7 @@ def _section_3_3(res: ChapterResult, quick: bool, seed: int) -> None:
         Series(
             f"grade {g}",
             f,
-            np.abs(_z1_response(ss, c2, 2 * np.pi * f, 0.02)) ** 2
+            np.abs(frequency_response(ss, c2, 2 * np.pi * f, 0.02)[:, 0, 0]) ** 2
             * _thesis_input_psd(thesis_grade(g), f),
         )
         for g in "BCDE"

@@ -12,7 +12,7 @@ import hashlib
 import json
 from pathlib import Path
 
-from .. import __version__
+from .._version import __version__
 from ..errors import SuspensionError
 from ..synthesis import Design
 from ..synthesis.design_file import encode

@@ -36,6 +36,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._version import __version__
 from ..controllers import OutputFeedback
 from ..errors import SettingsError
 from ..linear import StateSpace
@@ -141,7 +142,6 @@ def to_json(values: dict) -> str:
     values : dict
         Every field of the design.
     """
-    from .. import __version__
 
     document = {
         "format": FORMAT,

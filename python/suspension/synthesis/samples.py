@@ -23,7 +23,7 @@ import numpy as np
 from ..errors import SettingsError
 from ._common import plant_of, positive
 from .lmi import MARGIN, RHO, Scaling, Verification, as_matrix, strictly_negative
-from .state_feedback import _lmis
+from .state_feedback import corollary_4_1_blocks
 
 BACKENDS = ("auto", "native", "cvxpy")
 
@@ -258,7 +258,7 @@ def certified_bound_samples(
         pb = scaling.T @ np.asarray(pb_s) @ scaling.T
         check = Verification()
         check.add("Pb > 0", pb, sense="pos")
-        for name, M in _lmis(
+        for name, M in corollary_4_1_blocks(
             ss.A, ss.B, ss.B1, ss.C1, ss.D1, ss.C2, pb, K @ pb, g, u, rho, np
         ).items():
             check.add(name, M)

@@ -30,7 +30,7 @@ from .lmi import (
 )
 
 
-def _lmis(A, B, B1, C1, D1, C2, Pb, Kb, g, u_max, rho, xp):
+def corollary_4_1_blocks(A, B, B1, C1, D1, C2, Pb, Kb, g, u_max, rho, xp):
     """The blocks of (4.30)-(4.32); ``xp`` is numpy or cvxpy (bmat)."""
     n, m = B.shape
     nw, nz = B1.shape[1], C1.shape[0]
@@ -69,7 +69,7 @@ def _corollary_4(ss, K, u_max, rho, margin, what, theorem, plant, settings) -> D
     Kb = cp.Variable((m, n)) if K is None else scaling.gain_in(K) @ Pb
     g = cp.Variable(nonneg=True)
     u_scaled = None if u_max is None else 1.0
-    blocks = _lmis(A, B, B1, C1, D1, C2, Pb, Kb, g, u_scaled, rho, cp)
+    blocks = corollary_4_1_blocks(A, B, B1, C1, D1, C2, Pb, Kb, g, u_scaled, rho, cp)
     constraints = [Pb >> margin * np.eye(n), *strictly_negative(blocks.values(), margin)]
     solved = solve(cp.Problem(cp.Minimize(g), constraints), what)
     # back to original units: Pb = T Pb_s T, K = u_scale K_s T^-1 with K_s = Kb_s Pb_s^-1
@@ -103,7 +103,7 @@ def _verify(design: Design) -> Verification:
     pb = c["Pbar"]
     verification = Verification()
     verification.add("Pb > 0", pb, sense="pos")
-    blocks = _lmis(
+    blocks = corollary_4_1_blocks(
         ss.A, ss.B, ss.B1, ss.C1, ss.D1, ss.C2, pb, design.K @ pb, c["g"], s["u_max"], s["rho"], np
     )
     for name, M in blocks.items():

@@ -8,63 +8,31 @@
 //! [four strokes / z_max, four dynamic tyre loads / static wheel loads] are this library's
 //! choice, built as for the half car.
 
-use super::{check_non_negative, check_positive, ConstraintLimits, Dims, StateSpace, GRAVITY};
-use crate::error::Result;
+use super::parameters::car_parameters;
+use super::{ConstraintLimits, Dims, StateSpace, GRAVITY};
 
-/// Full-car parameters (SI units).
-///
-/// x = [z_s, theta, phi, z_2fl, z_2fr, z_2rl, z_2rr, and their velocities] (the thesis's
-/// z_m and z_m'), w = road displacement under the wheels fl, fr, rl, rr, u = actuator forces.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct FullCar {
-    /// Sprung mass, kg.
-    pub m_s: f64,
-    /// Pitch and roll moments of inertia, kg m^2.
-    pub i_theta: f64,
-    pub i_phi: f64,
-    /// Unsprung mass of each front and each rear wheel, kg.
-    pub m_uf: f64,
-    pub m_ur: f64,
-    /// Front and rear suspension stiffnesses, N/m.
-    pub k_sf: f64,
-    pub k_sr: f64,
-    /// Front and rear tyre stiffnesses, N/m.
-    pub k_tf: f64,
-    pub k_tr: f64,
-    /// Front and rear suspension damping, N s/m.
-    pub c_sf: f64,
-    pub c_sr: f64,
-    /// Distances from the centre of gravity to the front and rear axles, m.
-    pub l_f: f64,
-    pub l_r: f64,
-    /// Half track widths at the front and the rear, m.
-    pub t_f: f64,
-    pub t_r: f64,
-    /// Gravitational acceleration, m/s^2.
-    pub g: f64,
-}
-
-impl Default for FullCar {
-    /// Table 2.3.
-    fn default() -> Self {
-        FullCar {
-            m_s: 1400.0,
-            i_theta: 2100.0,
-            i_phi: 460.0,
-            m_uf: 40.0,
-            m_ur: 40.0,
-            k_sf: 23500.0,
-            k_sr: 25500.0,
-            k_tf: 190000.0,
-            k_tr: 190000.0,
-            c_sf: 1000.0,
-            c_sr: 1100.0,
-            l_f: 0.96,
-            l_r: 1.44,
-            t_f: 0.71,
-            t_r: 1.44,
-            g: GRAVITY,
-        }
+car_parameters! {
+    /// Full-car parameters (SI units).
+    ///
+    /// x = [z_s, theta, phi, z_2fl, z_2fr, z_2rl, z_2rr, and their velocities] (the thesis's
+    /// z_m and z_m'), w = road displacement under the wheels fl, fr, rl, rr, u = actuator forces.
+    pub struct FullCar {
+        m_s: "m_s", 1400.0, "kg", Positive, true, "Sprung mass";
+        i_theta: "I_theta", 2100.0, "kg m^2", Positive, false, "Pitch moment of inertia";
+        i_phi: "I_phi", 460.0, "kg m^2", Positive, false, "Roll moment of inertia";
+        m_uf: "m_uf", 40.0, "kg", Positive, true, "Unsprung mass of each front wheel";
+        m_ur: "m_ur", 40.0, "kg", Positive, true, "Unsprung mass of each rear wheel";
+        k_sf: "k_sf", 23500.0, "N/m", Positive, false, "Front suspension stiffness";
+        k_sr: "k_sr", 25500.0, "N/m", Positive, false, "Rear suspension stiffness";
+        k_tf: "k_tf", 190000.0, "N/m", Positive, false, "Front tyre stiffness";
+        k_tr: "k_tr", 190000.0, "N/m", Positive, false, "Rear tyre stiffness";
+        c_sf: "c_sf", 1000.0, "N s/m", NonNegative, false, "Front suspension damping";
+        c_sr: "c_sr", 1100.0, "N s/m", NonNegative, false, "Rear suspension damping";
+        l_f: "l_f", 0.96, "m", Positive, false, "Distance from the centre of gravity to the front axle";
+        l_r: "l_r", 1.44, "m", Positive, false, "Distance from the centre of gravity to the rear axle";
+        t_f: "t_f", 0.71, "m", Positive, false, "Front half track";
+        t_r: "t_r", 1.44, "m", Positive, false, "Rear half track";
+        g: "g", GRAVITY, "m/s^2", Positive, false, "Gravitational acceleration";
     }
 }
 
@@ -92,26 +60,6 @@ impl FullCar {
         "rear_left_wheel_velocity",
         "rear_right_wheel_velocity",
     ];
-
-    pub fn validate(&self) -> Result<()> {
-        check_positive(&[
-            ("m_s", self.m_s),
-            ("I_theta", self.i_theta),
-            ("I_phi", self.i_phi),
-            ("m_uf", self.m_uf),
-            ("m_ur", self.m_ur),
-            ("k_sf", self.k_sf),
-            ("k_sr", self.k_sr),
-            ("k_tf", self.k_tf),
-            ("k_tr", self.k_tr),
-            ("l_f", self.l_f),
-            ("l_r", self.l_r),
-            ("t_f", self.t_f),
-            ("t_r", self.t_r),
-            ("g", self.g),
-        ])?;
-        check_non_negative(&[("c_sf", self.c_sf), ("c_sr", self.c_sr)])
-    }
 
     /// Static load of each tyre [fl, fr, rl, rr], N: the body weight shared by the axles
     /// in proportion to the lever arms, plus the wheel's own weight.

@@ -1,57 +1,27 @@
 //! Half car, eqs (2.6)-(2.17); parameters of Table 2.2.
 
-use super::{
-    check_non_negative, check_positive, ConstraintLimits, Dims, StateSpace, TyreRows, GRAVITY,
-};
-use crate::error::Result;
+use super::parameters::car_parameters;
+use super::{ConstraintLimits, Dims, StateSpace, TyreRows, GRAVITY};
 
-/// Half-car parameters (SI units).
-///
-/// x = [z_sf - z_uf, z_sr - z_ur, z_uf - z_rf, z_ur - z_rr, z_sf', z_sr', z_uf', z_ur'],
-/// w = [z_rf', z_rr'], u = [u_f, u_r].
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct HalfCar {
-    /// Sprung (body) mass, kg.
-    pub m_s: f64,
-    /// Pitch moment of inertia, kg m^2.
-    pub i_phi: f64,
-    /// Front and rear unsprung masses, kg.
-    pub m_uf: f64,
-    pub m_ur: f64,
-    /// Front and rear suspension stiffnesses, N/m.
-    pub k_sf: f64,
-    pub k_sr: f64,
-    /// Front and rear tyre stiffnesses, N/m.
-    pub k_tf: f64,
-    pub k_tr: f64,
-    /// Front and rear suspension damping, N s/m.
-    pub c_sf: f64,
-    pub c_sr: f64,
-    /// Distances from the centre of mass to the front and rear axles, m.
-    pub l1: f64,
-    pub l2: f64,
-    /// Gravitational acceleration, m/s^2.
-    pub g: f64,
-}
-
-impl Default for HalfCar {
-    /// Table 2.2.
-    fn default() -> Self {
-        HalfCar {
-            m_s: 690.0,
-            i_phi: 1222.0,
-            m_uf: 40.0,
-            m_ur: 45.0,
-            k_sf: 18000.0,
-            k_sr: 22000.0,
-            k_tf: 200000.0,
-            k_tr: 200000.0,
-            c_sf: 1000.0,
-            c_sr: 1000.0,
-            l1: 1.3,
-            l2: 1.5,
-            g: GRAVITY,
-        }
+car_parameters! {
+    /// Half-car parameters (SI units).
+    ///
+    /// x = [z_sf - z_uf, z_sr - z_ur, z_uf - z_rf, z_ur - z_rr, z_sf', z_sr', z_uf', z_ur'],
+    /// w = [z_rf', z_rr'], u = [u_f, u_r].
+    pub struct HalfCar {
+        m_s: "m_s", 690.0, "kg", Positive, true, "Sprung (body) mass";
+        i_phi: "I_phi", 1222.0, "kg m^2", Positive, false, "Pitch moment of inertia";
+        m_uf: "m_uf", 40.0, "kg", Positive, true, "Front unsprung mass";
+        m_ur: "m_ur", 45.0, "kg", Positive, true, "Rear unsprung mass";
+        k_sf: "k_sf", 18000.0, "N/m", Positive, false, "Front suspension stiffness";
+        k_sr: "k_sr", 22000.0, "N/m", Positive, false, "Rear suspension stiffness";
+        k_tf: "k_tf", 200000.0, "N/m", Positive, false, "Front tyre stiffness";
+        k_tr: "k_tr", 200000.0, "N/m", Positive, false, "Rear tyre stiffness";
+        c_sf: "c_sf", 1000.0, "N s/m", NonNegative, false, "Front suspension damping";
+        c_sr: "c_sr", 1000.0, "N s/m", NonNegative, false, "Rear suspension damping";
+        l1: "l1", 1.3, "m", Positive, false, "Distance from the centre of mass to the front axle";
+        l2: "l2", 1.5, "m", Positive, false, "Distance from the centre of mass to the rear axle";
+        g: "g", GRAVITY, "m/s^2", Positive, false, "Gravitational acceleration";
     }
 }
 
@@ -74,23 +44,6 @@ impl HalfCar {
         "rear_wheel_velocity",
     ];
 
-    pub fn validate(&self) -> Result<()> {
-        check_positive(&[
-            ("m_s", self.m_s),
-            ("I_phi", self.i_phi),
-            ("m_uf", self.m_uf),
-            ("m_ur", self.m_ur),
-            ("k_sf", self.k_sf),
-            ("k_sr", self.k_sr),
-            ("k_tf", self.k_tf),
-            ("k_tr", self.k_tr),
-            ("l1", self.l1),
-            ("l2", self.l2),
-            ("g", self.g),
-        ])?;
-        check_non_negative(&[("c_sf", self.c_sf), ("c_sr", self.c_sr)])
-    }
-
     /// Static tyre loads (F_f, F_r) of (2.14)-(2.15), N.
     pub fn static_tyre_loads(&self) -> (f64, f64) {
         let wheelbase = self.l1 + self.l2;
@@ -99,6 +52,7 @@ impl HalfCar {
         (f_f, f_r)
     }
 
+    /// Writes the matrices of (2.9)-(2.11) and (2.17) into `ss` (zeroed, of this car's size).
     pub(super) fn fill(&self, limits: &ConstraintLimits, ss: &mut StateSpace) {
         let HalfCar {
             m_s,
@@ -152,7 +106,25 @@ impl HalfCar {
         b[(7, 1)] = -1.0 / m_ur;
         ss.b1[(2, 0)] = -1.0;
         ss.b1[(3, 1)] = -1.0;
-        // eq. (2.17): z1 = [heave acceleration, pitch acceleration]
+        self.fill_outputs(limits, ss);
+    }
+
+    /// The outputs of (2.17): z1 = [heave, pitch accelerations], z2 = [strokes / z_max,
+    /// dynamic tyre loads / static tyre loads].
+    fn fill_outputs(&self, limits: &ConstraintLimits, ss: &mut StateSpace) {
+        let HalfCar {
+            m_s,
+            i_phi,
+            k_sf,
+            k_sr,
+            k_tf,
+            k_tr,
+            c_sf,
+            c_sr,
+            l1,
+            l2,
+            ..
+        } = *self;
         let c1 = &mut ss.c1;
         c1[(0, 0)] = -k_sf / m_s;
         c1[(0, 1)] = -k_sr / m_s;
@@ -170,7 +142,6 @@ impl HalfCar {
         ss.d1[(0, 1)] = 1.0 / m_s;
         ss.d1[(1, 0)] = -l1 / i_phi;
         ss.d1[(1, 1)] = l2 / i_phi;
-        // eq. (2.17): z2 = [strokes / z_max, dynamic tyre loads / static tyre loads]
         let (f_f, f_r) = self.static_tyre_loads();
         let (k_front, k_rear) = match limits.tyre_rows {
             TyreRows::Physical => (k_tf, k_tr),

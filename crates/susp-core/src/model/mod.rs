@@ -9,11 +9,13 @@
 mod full;
 mod half;
 mod linear;
+pub mod parameters;
 mod quarter;
 
 pub use full::FullCar;
 pub use half::HalfCar;
 pub use linear::{LinearPlant, SignalNames};
+pub use parameters::{Parameter, Range};
 pub use quarter::QuarterCar;
 
 use crate::error::{positive, Error, Kind, Result};
@@ -273,43 +275,94 @@ impl Vehicle {
         }
     }
 
-    /// Names of the masses that may follow a schedule, in the order of `masses()`.
-    pub fn mass_names(&self) -> &'static [&'static str] {
+    /// The car named by `kind` ("quarter", "half", "full") with the values `value(symbol)`
+    /// gives for each of its parameters (unchecked: see `validate`).
+    pub fn from_named<E>(
+        kind: &str,
+        value: impl FnMut(&'static str) -> std::result::Result<f64, E>,
+    ) -> Option<std::result::Result<Vehicle, E>> {
+        Some(match kind {
+            "quarter" => QuarterCar::from_named(value).map(Vehicle::Quarter),
+            "half" => HalfCar::from_named(value).map(Vehicle::Half),
+            "full" => FullCar::from_named(value).map(Vehicle::Full),
+            _ => return None,
+        })
+    }
+
+    /// The parameter table of the car named by `kind`, None for an unknown kind.
+    pub fn parameters_of(kind: &str) -> Option<&'static [Parameter]> {
+        Some(match kind {
+            "quarter" => QuarterCar::PARAMETERS,
+            "half" => HalfCar::PARAMETERS,
+            "full" => FullCar::PARAMETERS,
+            _ => return None,
+        })
+    }
+
+    /// This car's parameter table.
+    pub fn parameters(&self) -> &'static [Parameter] {
         match self {
-            Vehicle::Quarter(_) => &["m_s", "m_u"],
-            Vehicle::Half(_) | Vehicle::Full(_) => &["m_s", "m_uf", "m_ur"],
+            Vehicle::Quarter(_) => QuarterCar::PARAMETERS,
+            Vehicle::Half(_) => HalfCar::PARAMETERS,
+            Vehicle::Full(_) => FullCar::PARAMETERS,
         }
     }
 
-    pub fn masses(&self) -> Vec<f64> {
+    /// The value of the parameter with the thesis symbol `name`.
+    pub fn get(&self, name: &str) -> Option<f64> {
         match self {
-            Vehicle::Quarter(m) => vec![m.m_s, m.m_u],
-            Vehicle::Half(m) => vec![m.m_s, m.m_uf, m.m_ur],
-            Vehicle::Full(m) => vec![m.m_s, m.m_uf, m.m_ur],
+            Vehicle::Quarter(m) => m.get(name),
+            Vehicle::Half(m) => m.get(name),
+            Vehicle::Full(m) => m.get(name),
         }
+    }
+
+    fn set(&mut self, name: &str, value: f64) -> Result<()> {
+        match self {
+            Vehicle::Quarter(m) => m.set(name, value),
+            Vehicle::Half(m) => m.set(name, value),
+            Vehicle::Full(m) => m.set(name, value),
+        }
+    }
+
+    /// The static load of each tyre, N, in `wheels()` order: (2.4) for the quarter car,
+    /// (2.14)-(2.15) for the half car, the axle shares plus the wheel's weight for the full car.
+    pub fn static_tyre_loads(&self) -> Vec<f64> {
+        match self {
+            Vehicle::Quarter(q) => vec![q.static_tyre_load()],
+            Vehicle::Half(h) => {
+                let (front, rear) = h.static_tyre_loads();
+                vec![front, rear]
+            }
+            Vehicle::Full(f) => f.static_tyre_loads().to_vec(),
+        }
+    }
+
+    /// Names of the masses that may follow a schedule, in the order of `masses()`.
+    pub fn mass_names(&self) -> Vec<&'static str> {
+        self.parameters()
+            .iter()
+            .filter(|p| p.schedulable)
+            .map(|p| p.name)
+            .collect()
+    }
+
+    /// The schedulable masses, in `mass_names` order.
+    pub fn masses(&self) -> Vec<f64> {
+        self.mass_names()
+            .iter()
+            .map(|n| self.get(n).unwrap_or(f64::NAN))
+            .collect()
     }
 
     /// A copy with the schedulable masses replaced (same order as `mass_names`).
     pub fn with_masses(&self, masses: &[f64]) -> Vehicle {
-        match *self {
-            Vehicle::Quarter(m) => Vehicle::Quarter(QuarterCar {
-                m_s: masses[0],
-                m_u: masses[1],
-                ..m
-            }),
-            Vehicle::Half(m) => Vehicle::Half(HalfCar {
-                m_s: masses[0],
-                m_uf: masses[1],
-                m_ur: masses[2],
-                ..m
-            }),
-            Vehicle::Full(m) => Vehicle::Full(FullCar {
-                m_s: masses[0],
-                m_uf: masses[1],
-                m_ur: masses[2],
-                ..m
-            }),
+        let mut car = *self;
+        for (name, m) in self.mass_names().into_iter().zip(masses) {
+            // every name comes from the car's own table
+            let _ = car.set(name, *m);
         }
+        car
     }
 
     pub fn state_names(&self) -> &'static [&'static str] {
@@ -431,10 +484,10 @@ impl Model {
     }
 
     /// Names of the masses that may follow a schedule (none for a linear plant).
-    pub fn mass_names(&self) -> &[&'static str] {
+    pub fn mass_names(&self) -> Vec<&'static str> {
         match self {
             Model::Vehicle(v) => v.mass_names(),
-            Model::Linear(_) => &[],
+            Model::Linear(_) => Vec::new(),
         }
     }
 
@@ -473,19 +526,4 @@ impl Model {
             Model::Linear(p) => p.names.constraints.iter().map(String::as_str).collect(),
         }
     }
-}
-
-/// Validates the physical parameters common to every model.
-pub(crate) fn check_positive(params: &[(&str, f64)]) -> Result<()> {
-    for (name, value) in params {
-        positive(Kind::Model, name, *value)?;
-    }
-    Ok(())
-}
-
-pub(crate) fn check_non_negative(params: &[(&str, f64)]) -> Result<()> {
-    for (name, value) in params {
-        crate::error::non_negative(Kind::Model, name, *value)?;
-    }
-    Ok(())
 }

@@ -1,39 +1,18 @@
 //! Quarter car, eqs (2.1), (2.2), (2.5); parameters of Table 2.1.
 
-use super::{check_non_negative, check_positive, ConstraintLimits, Dims, StateSpace, GRAVITY};
-use crate::error::Result;
+use super::parameters::car_parameters;
+use super::{ConstraintLimits, Dims, StateSpace, GRAVITY};
 
-/// Quarter-car parameters (SI units). State x = [z_s - z_u, z_u - z_r, z_s', z_u'], w = z_r'.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct QuarterCar {
-    /// Sprung mass, kg.
-    pub m_s: f64,
-    /// Unsprung mass, kg.
-    pub m_u: f64,
-    /// Suspension stiffness, N/m.
-    pub k_s: f64,
-    /// Tyre stiffness, N/m.
-    pub k_t: f64,
-    /// Suspension damping, N s/m.
-    pub c_s: f64,
-    /// Tyre damping, N s/m.
-    pub c_t: f64,
-    /// Gravitational acceleration, m/s^2.
-    pub g: f64,
-}
-
-impl Default for QuarterCar {
-    /// Table 2.1.
-    fn default() -> Self {
-        QuarterCar {
-            m_s: 973.0,
-            m_u: 114.0,
-            k_s: 42720.0,
-            k_t: 101115.0,
-            c_s: 1095.0,
-            c_t: 14.6,
-            g: GRAVITY,
-        }
+car_parameters! {
+    /// Quarter-car parameters (SI units). State x = [z_s - z_u, z_u - z_r, z_s', z_u'], w = z_r'.
+    pub struct QuarterCar {
+        m_s: "m_s", 973.0, "kg", Positive, true, "Sprung mass";
+        m_u: "m_u", 114.0, "kg", Positive, true, "Unsprung mass";
+        k_s: "k_s", 42720.0, "N/m", Positive, false, "Suspension stiffness";
+        k_t: "k_t", 101115.0, "N/m", Positive, false, "Tyre stiffness";
+        c_s: "c_s", 1095.0, "N s/m", NonNegative, false, "Suspension damping";
+        c_t: "c_t", 14.6, "N s/m", NonNegative, false, "Tyre damping";
+        g: "g", GRAVITY, "m/s^2", Positive, false, "Gravitational acceleration";
     }
 }
 
@@ -51,17 +30,6 @@ impl QuarterCar {
         "sprung_velocity",
         "unsprung_velocity",
     ];
-
-    pub fn validate(&self) -> Result<()> {
-        check_positive(&[
-            ("m_s", self.m_s),
-            ("m_u", self.m_u),
-            ("k_s", self.k_s),
-            ("k_t", self.k_t),
-            ("g", self.g),
-        ])?;
-        check_non_negative(&[("c_s", self.c_s), ("c_t", self.c_t)])
-    }
 
     /// Static tyre load (m_s + m_u) g of (2.4), N.
     pub fn static_tyre_load(&self) -> f64 {

@@ -16,7 +16,7 @@ use crate::control::Controller;
 use crate::delay::DelayProfile;
 use crate::error::{Error, Kind, Result};
 use crate::fault::FaultSpec;
-use crate::model::{ConstraintLimits, Model};
+use crate::model::{ConstraintLimits, Model, StateSpace};
 use crate::road::RoadProfile;
 use crate::schedule::Schedule;
 use nalgebra::DMatrix;
@@ -40,6 +40,22 @@ impl PlantSpec {
             masses: Vec::new(),
             limits,
         }
+    }
+
+    /// The plant's matrices at time `t` (s): a car's with its mass schedules evaluated there
+    /// (each checked to stay a positive mass up to `t`), a linear plant's as given.
+    pub fn state_space_at(&self, t: f64) -> Result<StateSpace> {
+        let model = match &self.model {
+            Model::Vehicle(v) if !self.masses.is_empty() => {
+                for (s, name) in self.masses.iter().zip(v.mass_names()) {
+                    s.validate(name, t.max(0.0), f64::INFINITY)?;
+                }
+                let masses: Vec<f64> = self.masses.iter().map(|s| s.value(t)).collect();
+                Model::Vehicle(v.with_masses(&masses))
+            }
+            other => other.clone(),
+        };
+        model.state_space(&self.limits)
     }
 }
 

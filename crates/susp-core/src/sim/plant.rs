@@ -26,9 +26,9 @@ impl Plant {
         let mut schedules = Vec::new();
         if !spec.masses.is_empty() {
             if spec.masses.len() != names.len() {
-                return Err(wrong_schedule_count(names, spec.masses.len()));
+                return Err(wrong_schedule_count(&names, spec.masses.len()));
             }
-            for (s, name) in spec.masses.iter().zip(names) {
+            for (s, name) in spec.masses.iter().zip(&names) {
                 s.validate(name, settings.duration, 0.5 * settings.dt)?;
             }
             if spec.masses.iter().any(|s| !s.is_constant()) {

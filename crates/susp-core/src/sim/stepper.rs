@@ -272,8 +272,27 @@ fn check_footprint(
     )
 }
 
-impl Simulation {
-    pub fn new(spec: &RunSpec) -> Result<Self> {
+/// What a run is made of once its spec is checked: the plant, the law and the processes that
+/// drive it, before the stepper's work buffers are sized around them.
+struct Parts {
+    plant: Plant,
+    controller: Controller,
+    road: RoadState,
+    delay: Delay,
+    history: ControlHistory,
+    faults: Option<FaultProcess>,
+    nonlinearity: Option<DMatrix<f64>>,
+    exact: Option<ExactStep>,
+    trace: Trace,
+    x: Vec<f64>,
+    h: f64,
+    total: u64,
+    delayed_states: usize,
+}
+
+impl Parts {
+    /// Checks `spec` (settings, plant, law, faults, road, delay, memory) and builds the parts.
+    fn new(spec: &RunSpec) -> Result<Self> {
         let s = &spec.settings;
         let total = check_settings(s)?;
         let plant = Plant::new(&spec.plant, s)?;
@@ -303,44 +322,75 @@ impl Simulation {
                 Some(ExactStep::new(&plant, dims, h))
             }
         };
-        let road = RoadState::new(&spec.road, &wheels, model.disturbance(), h)?;
-        let history = ControlHistory::new(line, h, history_bound)?;
-        let n = dims.states;
-        let mut xc = vec![0.0; nc];
-        controller.initial_state(&mut xc);
-        let sizes = [
-            n,
-            dims.performance,
-            dims.constraints,
-            dims.inputs,
-            dims.disturbances,
-            nc,
-        ];
-        let width = n + dims.performance + dims.constraints + 2 * dims.inputs + dims.disturbances;
-        let trace = Trace::for_run(total, s.record_every, sizes)?;
-        let scratch = controller.scratch(dims);
-        Ok(Simulation {
+        let sizes = run_sizes(spec, nc);
+        Ok(Parts {
+            road: RoadState::new(&spec.road, &wheels, model.disturbance(), h)?,
+            history: ControlHistory::new(line, h, history_bound)?,
+            trace: Trace::for_run(total, s.record_every, sizes)?,
             plant,
-            scratch,
             controller,
-            road,
             delay,
-            delay_memo: [(f64::NAN, 0.0); 2],
-            history,
             faults,
             nonlinearity,
-            settings: s.clone(),
-            state_names: model.state_names().into_iter().map(String::from).collect(),
+            exact,
+            x,
             h,
             total,
-            done: 0,
-            sizes,
             delayed_states,
+        })
+    }
+}
+
+/// Sizes of x, z1, z2, u, w and xc for a run whose law has `nc` states.
+fn run_sizes(spec: &RunSpec, nc: usize) -> [usize; 6] {
+    let d = spec.plant.model.dims();
+    [
+        d.states,
+        d.performance,
+        d.constraints,
+        d.inputs,
+        d.disturbances,
+        nc,
+    ]
+}
+
+impl Simulation {
+    /// A run of `spec`, checked and ready to step.
+    pub fn new(spec: &RunSpec) -> Result<Self> {
+        Ok(Self::with_buffers(Parts::new(spec)?, spec))
+    }
+
+    /// The run of checked `parts`, with its work buffers sized for them.
+    fn with_buffers(parts: Parts, spec: &RunSpec) -> Self {
+        let model = &spec.plant.model;
+        let dims = model.dims();
+        let nc = parts.controller.states();
+        let (n, line) = (dims.states, dims.inputs + parts.delayed_states);
+        let mut xc = vec![0.0; nc];
+        parts.controller.initial_state(&mut xc);
+        let width = n + dims.performance + dims.constraints + 2 * dims.inputs + dims.disturbances;
+        Simulation {
+            scratch: parts.controller.scratch(dims),
+            plant: parts.plant,
+            controller: parts.controller,
+            road: parts.road,
+            delay: parts.delay,
+            delay_memo: [(f64::NAN, 0.0); 2],
+            history: parts.history,
+            faults: parts.faults,
+            nonlinearity: parts.nonlinearity,
+            settings: spec.settings.clone(),
+            state_names: model.state_names().into_iter().map(String::from).collect(),
+            h: parts.h,
+            total: parts.total,
+            done: 0,
+            sizes: run_sizes(spec, nc),
+            delayed_states: parts.delayed_states,
             stage_x: vec![0.0; n],
             stage_xc: vec![0.0; nc],
             k: std::array::from_fn(|_| vec![0.0; n]),
             kc: std::array::from_fn(|_| vec![0.0; nc]),
-            x,
+            x: parts.x,
             xc,
             line_now: vec![0.0; line],
             line_delayed: vec![0.0; line],
@@ -351,9 +401,9 @@ impl Simulation {
             sample: vec![0.0; width],
             first_sample: vec![0.0; width],
             stats: vec![ChannelStats::default(); width],
-            trace,
-            exact,
-        })
+            trace: parts.trace,
+            exact: parts.exact,
+        }
     }
 
     /// Output steps of the whole run.

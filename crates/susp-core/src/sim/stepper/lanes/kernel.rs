@@ -313,50 +313,13 @@ impl<
             "kernel dimensions"
         );
         let ss = &first.plant.ss;
-        let scheme = match &first.exact {
-            Some(ex) => Scheme::Exact(Box::new(ExactPart {
-                phi: from_row_major(&ex.d.phi),
-                gamma0: from_row_major(&ex.d.gamma0),
-                gamma1: from_row_major(&ex.d.gamma1),
-                psi0: from_row_major(&ex.d.psi0),
-                psi1: from_row_major(&ex.d.psi1),
-                discretised: ex.d.clone(),
-                implicit: ImplicitEnd::default(),
-                inverse: None,
-            })),
-            None => Scheme::Rk4(Box::new(Rk4Part {
-                a: from_dmatrix(&ss.a),
-                b: from_dmatrix(&ss.b),
-                b1: from_dmatrix(&ss.b1),
-            })),
-        };
+        let scheme = Self::scheme(first);
         let gain = match &first.controller.law {
             Law::StateFeedback { gain } => Some((gain.clone(), from_dmatrix(gain))),
             _ => None,
         };
-        let output = match &first.controller.law {
-            Law::OutputFeedback { ac, acd, bc, cc, c } => Some(Box::new(OutputPart {
-                ac: from_dmatrix(ac),
-                acd: from_dmatrix(acd),
-                cc: from_dmatrix(cc),
-                bc_columns: (0..bc.ncols())
-                    .map(|j| std::array::from_fn(|r| bc[(r, j)]))
-                    .collect(),
-                c_rows: (0..c.nrows())
-                    .map(|j| std::array::from_fn(|k| c[(j, k)]))
-                    .collect(),
-            })),
-            _ => None,
-        };
-        let (mut x, mut xc) = ([[0.0; L]; N], [[0.0; L]; NC]);
-        for (l, sim) in sims.iter().enumerate() {
-            for (xi, v) in x.iter_mut().zip(&sim.x) {
-                xi[l] = *v;
-            }
-            for (xi, v) in xc.iter_mut().zip(&sim.xc) {
-                xi[l] = *v;
-            }
-        }
+        let output = Self::output_part(&first.controller.law);
+        let (x, xc) = Self::lane_states(sims);
         let index = first.history.index().clone();
         Box::new(Kernel {
             h: first.h,
@@ -392,6 +355,60 @@ impl<
                 peak_time: [[0.0; L]; W],
             },
         })
+    }
+
+    /// The step of the first run's method: its exact discretisation or its RK4 matrices.
+    fn scheme(first: &Simulation) -> Scheme<L, N, NU, NW> {
+        let ss = &first.plant.ss;
+        match &first.exact {
+            Some(ex) => Scheme::Exact(Box::new(ExactPart {
+                phi: from_row_major(&ex.d.phi),
+                gamma0: from_row_major(&ex.d.gamma0),
+                gamma1: from_row_major(&ex.d.gamma1),
+                psi0: from_row_major(&ex.d.psi0),
+                psi1: from_row_major(&ex.d.psi1),
+                discretised: ex.d.clone(),
+                implicit: ImplicitEnd::default(),
+                inverse: None,
+            })),
+            None => Scheme::Rk4(Box::new(Rk4Part {
+                a: from_dmatrix(&ss.a),
+                b: from_dmatrix(&ss.b),
+                b1: from_dmatrix(&ss.b1),
+            })),
+        }
+    }
+
+    /// The fixed-size matrices of a dynamic output feedback (3.46), None for another law.
+    fn output_part(law: &Law) -> Option<Box<OutputPart<N, NU, NC>>> {
+        let Law::OutputFeedback { ac, acd, bc, cc, c } = law else {
+            return None;
+        };
+        Some(Box::new(OutputPart {
+            ac: from_dmatrix(ac),
+            acd: from_dmatrix(acd),
+            cc: from_dmatrix(cc),
+            bc_columns: (0..bc.ncols())
+                .map(|j| std::array::from_fn(|r| bc[(r, j)]))
+                .collect(),
+            c_rows: (0..c.nrows())
+                .map(|j| std::array::from_fn(|k| c[(j, k)]))
+                .collect(),
+        }))
+    }
+
+    /// The runs' plant and controller states, one lane each.
+    fn lane_states(sims: &[Simulation]) -> ([[f64; L]; N], [[f64; L]; NC]) {
+        let (mut x, mut xc) = ([[0.0; L]; N], [[0.0; L]; NC]);
+        for (l, sim) in sims.iter().enumerate() {
+            for (xi, v) in x.iter_mut().zip(&sim.x) {
+                xi[l] = *v;
+            }
+            for (xi, v) in xc.iter_mut().zip(&sim.xc) {
+                xi[l] = *v;
+            }
+        }
+        (x, xc)
     }
 
     /// The lanes' road values at the step ends, each lane's road advanced as its run's.
