@@ -117,7 +117,7 @@ def delayed_closed_loop(plant, controller):
 
 
 def fastest_pole(plant, controller) -> float:
-    """The largest |lambda| of the delay-free closed loop: the eigenvalue an explicit
+    """The largest ``|lambda|`` of the delay-free closed loop: the eigenvalue an explicit
     integration step must resolve. A mode-dependent, fuzzy or sliding-mode law counts each of
     its gains (on the nominal plant).
 
@@ -141,7 +141,7 @@ def fastest_pole(plant, controller) -> float:
 
 def stable_substeps(plant, controller, dt: float) -> int:
     """RK4 steps per output step ``dt`` that resolve the loop's fastest pole: the smallest k
-    with |lambda| dt / k < 1, well inside RK4's stability region (|lambda h| < 2.78 on the
+    with ``|lambda|`` dt / k < 1, well inside RK4's stability region (``|lambda h| < 2.78`` on the
     real axis). The output-feedback designs of Section 3.3 have poles near -5e4 rad/s, the
     sliding-mode gains of Theorem 6.1 near -1e6 rad/s.
 
@@ -307,7 +307,7 @@ _WK = dict(f1=0.4, f2=100.0, f3=12.5, f4=12.5, q4=0.63, f5=2.37, q5=0.91, f6=3.3
 
 
 def iso2631_wk(frequency_hz) -> np.ndarray:
-    """|W_k(j 2 pi f)| of ISO 2631-1 (the product of its band-limiting, transition and
+    """``|W_k(j 2 pi f)|`` of ISO 2631-1 (the product of its band-limiting, transition and
     upward-step filters).
 
     Parameters
@@ -363,8 +363,8 @@ def weighted_rms(t, acceleration) -> float:
 
 def lqr_baseline(plant, u_max: float) -> np.ndarray:
     """A linear-quadratic regulator to compare the LMI designs with: u = K x minimising
-    the integral of |z1|^2 + |z2|^2 + |u / u_max|^2 (body acceleration, the normalised stroke
-    and tyre load, and the force relative to its limit), with the cross term z1 carries
+    the integral of ``|z1|^2 + |z2|^2 + |u / u_max|^2`` (body acceleration, the normalised
+    stroke and tyre load, and the force relative to its limit), with the cross term z1 carries
     through D1 (python-control's lqr with N = C1^T D1).
 
     Parameters

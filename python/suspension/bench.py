@@ -84,124 +84,14 @@ def _hold_matrices(ss, h):
     return e[:n, :n], g0, g1, e[:n, n + 2 * nu :]
 
 
-_NUMBA = {}
-
-
 def _numba_kernels():
-    """The same two loops compiled by numba (None when numba is not installed): RK4 with the
-    delayed force read by linear interpolation, and the exact step; the road's normal samples
-    and the delay's sine are drawn inside the loop, as the native core does."""
-    if "kernels" in _NUMBA:
-        return _NUMBA["kernels"]
+    """The numba contenders (rk4, exact) of :mod:`suspension._bench_numba`, None when numba
+    is not installed."""
     try:
-        import numba
+        from . import _bench_numba
     except ImportError:
-        _NUMBA["kernels"] = None
         return None
-
-    # written as a careful user would: scalar loops over preallocated buffers, no temporary
-    # arrays in the loop (numpy-style expressions allocate and run 5-20 x slower under numba)
-    @numba.njit(cache=False, fastmath=False)
-    def applied_into(t, u_stage, k, u_hist, dt, out):
-        tau = t - (1e-3 + 4e-3 * abs(math.sin(t)))
-        nu = out.shape[0]
-        if tau < 0.0:
-            for i in range(nu):
-                out[i] = 0.0
-            return
-        j = int(tau / dt)
-        if j >= k:
-            span = t - k * dt
-            frac = 0.0 if span <= 0.0 else min((tau - k * dt) / span, 1.0)
-            for i in range(nu):
-                out[i] = u_hist[k, i] + frac * (u_stage[i] - u_hist[k, i])
-            return
-        frac = tau / dt - j
-        for i in range(nu):
-            out[i] = u_hist[j, i] + frac * (u_hist[j + 1, i] - u_hist[j, i])
-
-    @numba.njit(cache=False)
-    def matvec_add(m, v, out):
-        for r in range(m.shape[0]):
-            acc = 0.0
-            for c in range(m.shape[1]):
-                acc += m[r, c] * v[c]
-            out[r] += acc
-
-    @numba.njit(cache=False)
-    def deriv_into(a, b, b1, K, x, w, t, k, u_hist, dt, u, f, out):
-        for i in range(u.shape[0]):
-            u[i] = 0.0
-        matvec_add(K, x, u)
-        applied_into(t, u, k, u_hist, dt, f)
-        for i in range(out.shape[0]):
-            out[i] = 0.0
-        matvec_add(a, x, out)
-        matvec_add(b, f, out)
-        matvec_add(b1, w, out)
-
-    @numba.njit(cache=False)
-    def rk4(a, b, b1, K, sigma, n_steps, dt, seed):
-        np.random.seed(seed)
-        n, nu, nw = a.shape[0], b.shape[1], b1.shape[1]
-        x, xs = np.zeros(n), np.zeros(n)
-        k1, k2, k3, k4 = np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n)
-        u, f = np.zeros(nu), np.zeros(nu)
-        u_hist = np.zeros((n_steps + 1, nu))
-        w = np.zeros(nw)
-        for k in range(n_steps):
-            for i in range(nw):
-                w[i] = sigma * np.random.standard_normal()
-            t = k * dt
-            deriv_into(a, b, b1, K, x, w, t, k, u_hist, dt, u, f, k1)
-            for i in range(nu):
-                u_hist[k, i] = u[i]
-            for i in range(n):
-                xs[i] = x[i] + 0.5 * dt * k1[i]
-            deriv_into(a, b, b1, K, xs, w, t + 0.5 * dt, k, u_hist, dt, u, f, k2)
-            for i in range(n):
-                xs[i] = x[i] + 0.5 * dt * k2[i]
-            deriv_into(a, b, b1, K, xs, w, t + 0.5 * dt, k, u_hist, dt, u, f, k3)
-            for i in range(n):
-                xs[i] = x[i] + dt * k3[i]
-            deriv_into(a, b, b1, K, xs, w, t + dt, k, u_hist, dt, u, f, k4)
-            for i in range(n):
-                x[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
-        return x
-
-    @numba.njit(cache=False)
-    def exact(phi, g0, g1, psi0, K, sigma, n_steps, dt, seed):
-        np.random.seed(seed)
-        n, nu, nw = phi.shape[0], g0.shape[1], psi0.shape[1]
-        x, nxt = np.zeros(n), np.zeros(n)
-        u, f0, f1 = np.zeros(nu), np.zeros(nu), np.zeros(nu)
-        u_hist = np.zeros((n_steps + 1, nu))
-        w = np.zeros(nw)
-        for k in range(n_steps):
-            for i in range(nw):
-                w[i] = sigma * np.random.standard_normal()
-            t = k * dt
-            for i in range(nu):
-                u[i] = 0.0
-            matvec_add(K, x, u)
-            for i in range(nu):
-                u_hist[k, i] = u[i]
-            applied_into(t, u, k, u_hist, dt, f0)
-            applied_into(t + dt, u, k + 1, u_hist, dt, f1)  # d >= dt: from the history
-            for i in range(nu):
-                f1[i] -= f0[i]
-            for i in range(n):
-                nxt[i] = 0.0
-            matvec_add(phi, x, nxt)
-            matvec_add(g0, f0, nxt)
-            matvec_add(g1, f1, nxt)
-            matvec_add(psi0, w, nxt)
-            for i in range(n):
-                x[i] = nxt[i]
-        return x
-
-    _NUMBA["kernels"] = (rk4, exact)
-    return _NUMBA["kernels"]
+    return _bench_numba.rk4, _bench_numba.exact
 
 
 def _numba_run(model, duration, which):
@@ -448,6 +338,18 @@ def lane_rates(
 
 
 def main(argv=None) -> int:
+    """The benchmark's command line: every table, printed.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        The arguments (``sys.argv[1:]`` when None).
+
+    Returns
+    -------
+    int
+        The exit status.
+    """
     p = argparse.ArgumentParser(prog="python -m suspension.bench", description=__doc__)
     p.add_argument("--duration", type=float, default=100.0, help="simulated time, s")
     p.add_argument("--models", nargs="+", choices=list(MODELS), default=list(MODELS))
@@ -464,22 +366,41 @@ def main(argv=None) -> int:
     )
     if _numba_kernels() is None:
         print("numba is not installed: its columns are nan (pip install numba)\n")
-    columns = {
-        "native rk4": native,
-        "native exact": native_exact,
-        "rk4, no delay": native_rk4_undelayed,
-        "exact, no delay": native_exact_undelayed,
-        "numba rk4": numba_rk4,
-        "numba exact": numba_exact,
-        "numpy rk4": numpy_loop,
-        "solve_ivp": scipy_ivp,
-    }
-    print(f"{'model':<9}" + "".join(f"{c:>16}" for c in columns) + "   (steps/s)")
+    _print_contenders(args.models, args.duration, steps)
+    print(f"\n{'controller law (native, same run)':<45}{'steps/s':>12}{'cost vs K x':>14}")
+    for name, rate, cost in law_costs(args.duration):
+        print(f"{name:<45}{rate:>12.3g}{cost:>14.2f}")
+    print(
+        f"\n{'quarter car, exact, inputs (best of 5 rounds)':<45}{'steps/s':>12}"
+        f"{'rms change':>12}   (tabulated against the sine)"
+    )
+    for name, rate, change in input_costs(args.duration):
+        print(f"{name:<45}{rate:>12.3g}{change:>12.1e}")
+    _print_batches(args.models, args.batch_runs, min(args.duration, 20.0))
+    return 0
+
+
+CONTENDERS = {
+    "native rk4": native,
+    "native exact": native_exact,
+    "rk4, no delay": native_rk4_undelayed,
+    "exact, no delay": native_exact_undelayed,
+    "numba rk4": numba_rk4,
+    "numba exact": numba_exact,
+    "numpy rk4": numpy_loop,
+    "solve_ivp": scipy_ivp,
+}
+"""The single-run contenders: column name -> function(model, duration) -> seconds."""
+
+
+def _print_contenders(models, duration: float, steps: int) -> None:
+    """Steps per second of every contender on each model, then the native ratios."""
+    print(f"{'model':<9}" + "".join(f"{c:>16}" for c in CONTENDERS) + "   (steps/s)")
     ratios = []
-    for name in args.models:
+    for name in models:
         model = MODELS[name]()
         native(model, 1.0)  # warm-up: first-call costs stay out of the timing
-        rates = {c: steps / f(model, args.duration) for c, f in columns.items()}
+        rates = {c: steps / f(model, duration) for c, f in CONTENDERS.items()}
         print(f"{name:<9}" + "".join(f"{r:>16.3g}" for r in rates.values()))
         ratios.append((name, rates))
     print(
@@ -493,16 +414,10 @@ def main(argv=None) -> int:
             f"{r['native rk4'] / r['numpy rk4']:>12.1f}{r['native rk4'] / r['solve_ivp']:>10.0f}"
             f"{r['native exact'] / r['native rk4']:>11.2f}"
         )
-    print(f"\n{'controller law (native, same run)':<45}{'steps/s':>12}{'cost vs K x':>14}")
-    for name, rate, cost in law_costs(args.duration):
-        print(f"{name:<45}{rate:>12.3g}{cost:>14.2f}")
-    print(
-        f"\n{'quarter car, exact, inputs (best of 5 rounds)':<45}{'steps/s':>12}"
-        f"{'rms change':>12}   (tabulated against the sine)"
-    )
-    for name, rate, change in input_costs(args.duration):
-        print(f"{name:<45}{rate:>12.3g}{change:>12.1e}")
-    runs, dur = args.batch_runs, min(args.duration, 20.0)
+
+
+def _print_batches(models, runs: int, dur: float) -> None:
+    """Batch throughput: on one and two threads, and run by run against lanes."""
     one = batch_rate(1, runs, dur, lanes=False)
     two = batch_rate(2, runs, dur, lanes=False)
     print(
@@ -514,7 +429,7 @@ def main(argv=None) -> int:
         "alternating rounds; runs: each on its own; lanes: eight runs per SIMD group"
     )
     header = None
-    for name in args.models:
+    for name in models:
         for method in ("exact", "rk4"):
             rates = lane_rates(MODELS[name](), runs, dur, method)
             if header is None:
@@ -528,7 +443,6 @@ def main(argv=None) -> int:
                 + "".join(f"{v:>19.3g}" for v in r)
                 + f"{r[1] / r[0]:>12.2f}"
             )
-    return 0
 
 
 if __name__ == "__main__":

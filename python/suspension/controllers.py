@@ -336,9 +336,9 @@ class SlidingMode(ControlLaw):
 
     Switching surface (6.4): s = G x - int_0^t G sum_i sum_j h_i h_j (A_i + B_i K_j) x dt, with
     the rule vertices A_i, B_i of the model at the ends of the premise mass ranges. Law (6.17):
-    u = sum_j h_j K_j x - rho sgn(s), rho = lambda_ + delta_hat ||x||, with the adaptation
+    u = sum_j h_j K_j x - rho sgn(s), rho = ``lambda_`` + delta_hat ||x||, with the adaptation
     delta_hat' = eta ||s|| ||x|| from ``delta0``. The thesis prints sgn(x(t)); its proofs need
-    sgn(s) (see docs/reproduction.md). Section 6.4: lambda_ = 0.5, eta = 0.1, and G of
+    sgn(s) (see docs/reproduction.md). Section 6.4: ``lambda_`` = 0.5, eta = 0.1, and G of
     (6.18), whose sign fails the reaching condition on the half car (:meth:`reaching_margin`);
     -G satisfies it.
 

@@ -56,7 +56,7 @@ class Constant:
 
 @dataclass(frozen=True)
 class Sinusoidal:
-    """d(t) = offset + amplitude sin(omega t), or offset + amplitude |sin(omega t)| when
+    """d(t) = offset + amplitude sin(omega t), or offset + amplitude ``|sin(omega t)|`` when
     ``absolute``.
 
     Parameters
@@ -66,7 +66,7 @@ class Sinusoidal:
     omega : float
         Angular frequency, rad/s (t in s).
     absolute : bool
-        Take |sin(omega t)|.
+        Take ``|sin(omega t)|``.
     delay_max : float, optional
         The largest delay the buffer holds, s (default: the profile's maximum).
 

@@ -3,7 +3,7 @@
     x' = A x + B u + B1 w,   z1 = C1 x + D1 u,   z2 = C2 x + D2 w
 
 z1 is the performance output (accelerations), z2 the constraint outputs normalised so that
-|z2_q| <= 1 is the hard limit, u the actuator forces and w the road disturbance under the
+``|z2_q| <= 1`` is the hard limit, u the actuator forces and w the road disturbance under the
 wheels: the road's vertical velocity (``disturbance="road_velocity"``, the quarter and half
 cars' convention) or its displacement (``"road_displacement"``, the full car's). A
 :class:`StateSpace` is designed on (``suspension.synthesis``), simulated

@@ -3,7 +3,7 @@ a batch's runs, with a table of their statistics and a summary of their spread
 (:class:`BatchResult`).
 
 The statistics are those the core streams over every output step (whatever was recorded): the
-RMS sqrt((1/T) int y^2 dt), the mean, the peak max |y| and its time.
+RMS sqrt((1/T) int y^2 dt), the mean, the peak max ``|y|`` and its time.
 """
 
 from __future__ import annotations
@@ -54,7 +54,7 @@ class SimulationResult:
     z1 : numpy.ndarray
         The performance outputs (accelerations).
     z2 : numpy.ndarray
-        The constraint outputs (|z2| <= 1 is the limit).
+        The constraint outputs (``|z2| <= 1`` is the limit).
     u : numpy.ndarray
         The commanded forces, N.
     u_applied : numpy.ndarray
@@ -162,7 +162,7 @@ class SimulationResult:
         return self._by_name(self._stats["integral"] / self.duration, groups)
 
     def peak(self, groups=("z1", "z2", "u")) -> dict[str, float]:
-        """max |y(t)| over every output step of every channel of ``groups``, keyed by channel
+        """max ``|y(t)|`` over every output step of every channel of ``groups``, keyed by channel
         name.
 
         Parameters
@@ -204,8 +204,8 @@ class SimulationResult:
         return pd.DataFrame(columns, index=pd.Index(self.t, name="t"))
 
     def constraints_ok(self, u_max: float | None = None) -> bool:
-        """True when every constraint output stayed within |z2| <= 1 and, given ``u_max``,
-        every commanded force within |u| <= u_max.
+        """True when every constraint output stayed within ``|z2| <= 1`` and, given ``u_max``,
+        every commanded force within ``|u| <= u_max``.
 
         Parameters
         ----------

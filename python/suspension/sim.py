@@ -320,35 +320,14 @@ def simulate_batch(
     memory_budget: int | None = None,
 ) -> BatchResult:
     # the docstring, with the parameters shared with simulate, is set below
-    lists = {
-        k: v
-        for k, v in (
-            ("plant", plant),
-            ("controller", controller),
-            ("road", road),
-            ("delay", delay),
-            ("faults", faults),
-        )
-        if isinstance(v, list | tuple)
-    }
-    lengths = {len(v) for v in lists.values()}
-    if n_runs is None:
-        if len(lengths) > 1:
-            raise SettingsError(
-                f"per-run lists have different lengths: { {k: len(v) for k, v in lists.items()} }"
-            )
-        n_runs = lengths.pop() if lengths else 1
-    n_runs = integer(n_runs, "n_runs", SettingsError)
+    per_run = dict(plant=plant, controller=controller, road=road, delay=delay, faults=faults)
+    n_runs = _run_count(per_run, n_runs)
     threads = 0 if threads is None else integer(threads, "threads", SettingsError, high=MAX_THREADS)
     lanes = boolean(lanes, "lanes", SettingsError)
     seed_runs = boolean(seed_runs, "seed_runs", SettingsError)
     choice(errors, "errors", SettingsError, ("raise", "return"))
     _check_batch_memory(plant, n_runs, duration, dt, record_every, memory_budget)
-    plants = _per_run(plant, n_runs, "plant")
-    controllers = _per_run(controller, n_runs, "controller")
-    roads = _per_run(road, n_runs, "road")
-    delays = _per_run(delay, n_runs, "delay")
-    fault_list = _per_run(faults, n_runs, "faults")
+    runs = {name: _per_run(value, n_runs, name) for name, value in per_run.items()}
     options = dict(
         method=method,
         substeps=substeps,
@@ -362,29 +341,50 @@ def simulate_batch(
     )
     specs, seeds, fault_seeds = [], [], []
     for i in range(n_runs):
-        r, f = roads[i], fault_list[i]
-        if seed_runs and hasattr(r, "with_seed"):
-            r = r.with_seed(batch_seed(r.seed, i))
-        if seed_runs and f is not None:
-            f = f.with_seed(batch_seed(f.seed, i))
+        r, f = _seeded(runs["road"][i], runs["faults"][i], i, seed_runs)
         seeds.append(getattr(r, "seed", None))
         fault_seeds.append(None if f is None else f.seed)
+        plant_i, controller_i, delay_i = (runs[k][i] for k in ("plant", "controller", "delay"))
         run_options = {**options, "faults": f}
-        specs.append(_run_spec(plants[i], controllers[i], r, duration, dt, delays[i], run_options))
+        specs.append(_run_spec(plant_i, controller_i, r, duration, dt, delay_i, run_options))
     callback, close = _progress_callback(progress, "simulate_batch", "run", n_runs)
     try:
         outs = _native.simulate_batch(specs, threads, callback, lanes)
     finally:
         close()
-    results = []
-    for i, out in enumerate(outs):
-        if isinstance(out, SuspensionError):
-            if errors == "raise":
-                raise type(out)(f"run {i}: {out}") from out
-            results.append(out)
-        else:
-            results.append(SimulationResult.from_native(out, plants[i], controllers[i]))
+    results = [_batch_result(i, out, runs, errors) for i, out in enumerate(outs)]
     return BatchResult(results, seeds, fault_seeds)
+
+
+def _run_count(per_run: dict, n_runs) -> int:
+    """The number of runs: ``n_runs``, or the common length of the arguments given as lists."""
+    lists = {k: v for k, v in per_run.items() if isinstance(v, list | tuple)}
+    lengths = {len(v) for v in lists.values()}
+    if n_runs is None:
+        if len(lengths) > 1:
+            raise SettingsError(
+                f"per-run lists have different lengths: { {k: len(v) for k, v in lists.items()} }"
+            )
+        n_runs = lengths.pop() if lengths else 1
+    return integer(n_runs, "n_runs", SettingsError)
+
+
+def _seeded(road, faults, i: int, seed_runs: bool) -> tuple:
+    """Run ``i``'s road and fault path, reseeded with :func:`batch_seed` when ``seed_runs``."""
+    if seed_runs and hasattr(road, "with_seed"):
+        road = road.with_seed(batch_seed(road.seed, i))
+    if seed_runs and faults is not None:
+        faults = faults.with_seed(batch_seed(faults.seed, i))
+    return road, faults
+
+
+def _batch_result(i: int, out, runs: dict, errors: str):
+    """Run ``i``'s SimulationResult, or its exception (raised when ``errors`` is 'raise')."""
+    if not isinstance(out, SuspensionError):
+        return SimulationResult.from_native(out, runs["plant"][i], runs["controller"][i])
+    if errors == "raise":
+        raise type(out)(f"run {i}: {out}") from out
+    return out
 
 
 simulate_batch.__doc__ = (

@@ -8,27 +8,41 @@ use crate::fuzzy::RuleBase;
 use crate::model::{ConstraintLimits, Dims, Model};
 use nalgebra::DMatrix;
 
+/// A control law of Chapters 3-6, as the simulator runs it.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Law {
     /// u = 0.
     Passive,
-    /// u = K x with K of shape (inputs, states).
-    StateFeedback { gain: DMatrix<f64> },
+    /// u = K x.
+    StateFeedback {
+        /// K, of shape (inputs, states).
+        gain: DMatrix<f64>,
+    },
     /// u = K_{r_t} x: one gain per fault mode of the simulation's fault process.
-    ModeFeedback { gains: Vec<DMatrix<f64>> },
+    ModeFeedback {
+        /// K_i of each mode i, of shape (inputs, states).
+        gains: Vec<DMatrix<f64>>,
+    },
     /// u = sum_j h_j(xi(t)) K_j x, one gain per rule (5.5). The actuator delay applies the
     /// past command, so the applied force carries the delayed premise h_j(xi(t - d(t))).
     FuzzyStateFeedback {
+        /// K_j of each rule j, of shape (inputs, states).
         gains: Vec<DMatrix<f64>>,
+        /// The premises and rules that give the memberships h_j.
         rules: RuleBase,
     },
     /// x_c' = A_c x_c + A_cd x_c(t - d(t)) + B_c y, y = C x, u = C_c x_c (3.46); A_cd = 0 is
     /// the delay-free controller (3.58).
     OutputFeedback {
+        /// A_c, the controller's own dynamics.
         ac: DMatrix<f64>,
+        /// A_cd, on the controller state delayed by d(t).
         acd: DMatrix<f64>,
+        /// B_c, from the measurement y.
         bc: DMatrix<f64>,
+        /// C_c, to the command u.
         cc: DMatrix<f64>,
+        /// C, the measurement y = C x of the plant's state.
         c: DMatrix<f64>,
     },
     /// Adaptive sliding mode (6.4), (6.17): s = G x - sigma with
@@ -38,17 +52,23 @@ pub enum Law {
     SlidingMode(Box<SlidingMode>),
 }
 
+/// The adaptive sliding-mode law of Chapter 6 and what it was prepared with.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SlidingMode {
+    /// K_j of each rule j, of shape (inputs, states).
     pub gains: Vec<DMatrix<f64>>,
+    /// The premises and rules that give the memberships h_j.
     pub rules: RuleBase,
     /// G of (6.4), shape (inputs, states).
     pub surface: DMatrix<f64>,
+    /// The constant part lambda of the switching gain rho (6.17), N.
     pub lambda: f64,
     /// Adaptation gain of delta_hat (6.17); None keeps delta_hat = delta0 fixed, the
     /// non-adaptive law (6.16) with a known bound delta.
     pub eta: Option<f64>,
+    /// delta_hat(0), the initial estimate of the uncertainty bound.
     pub delta0: f64,
+    /// The width phi of the boundary layer: sat(s / phi) in place of sgn(s); None for sgn.
     pub boundary_layer: Option<f64>,
     /// A known actuator nonlinearity g(x) = Gamma x subtracted from the command, as the
     /// equivalent control (6.5) does; None for the laws (6.16)/(6.17), which do not know g.
@@ -57,8 +77,10 @@ pub struct SlidingMode {
     pub vertices: Vec<(DMatrix<f64>, DMatrix<f64>)>,
 }
 
+/// A law and the force limit it is clipped to.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Controller {
+    /// The control law.
     pub law: Law,
     /// Actuator force limit, N: each commanded force is clipped to [-u_max, u_max].
     pub u_max: Option<f64>,
@@ -67,7 +89,9 @@ pub struct Controller {
 /// What a law may read besides the state: the time, the plant's masses, the fault mode.
 #[derive(Debug, Clone, Copy)]
 pub struct Context<'a> {
+    /// The plant's schedulable masses now, kg (the fuzzy premises).
     pub masses: &'a [f64],
+    /// The fault mode r_t now (0 without faults).
     pub mode: usize,
 }
 
@@ -135,6 +159,7 @@ fn check_gain_list(
 }
 
 impl Controller {
+    /// u = 0, unlimited.
     pub fn passive() -> Self {
         Controller {
             law: Law::Passive,
@@ -142,6 +167,7 @@ impl Controller {
         }
     }
 
+    /// u = K x, clipped to `u_max` when given.
     pub fn state_feedback(gain: DMatrix<f64>, u_max: Option<f64>) -> Self {
         Controller {
             law: Law::StateFeedback { gain },
@@ -323,6 +349,7 @@ impl Controller {
         Ok(())
     }
 
+    /// The work space this law needs on a plant of `dims`.
     pub fn scratch(&self, dims: Dims) -> Scratch {
         let rules = match &self.law {
             Law::FuzzyStateFeedback { rules, .. } => rules.rule_count(),

@@ -7,20 +7,28 @@ use crate::tabulated::Tabulated;
 /// A delay profile, in seconds.
 #[derive(Debug, Clone, PartialEq)]
 pub enum DelayProfile {
+    /// No delay.
     None,
+    /// A constant delay, s.
     Constant(f64),
     /// offset + amplitude sin(omega t), or offset + amplitude |sin(omega t)| when `absolute`
     /// (the thesis's 1 + 4|sin t| ms); omega in rad/s.
     Sinusoidal {
+        /// The offset, s.
         offset: f64,
+        /// The amplitude, s.
         amplitude: f64,
+        /// The angular frequency, rad/s.
         omega: f64,
+        /// Whether the sine enters by its absolute value.
         absolute: bool,
     },
+    /// d(t) by linear interpolation of samples (s against s).
     Samples(Tabulated),
 }
 
 impl DelayProfile {
+    /// d(t), s.
     pub fn at(&self, t: f64) -> f64 {
         match self {
             DelayProfile::None => 0.0,
@@ -68,7 +76,9 @@ impl DelayProfile {
 /// A validated delay: a profile and the bound the history buffer is sized for (eta_M).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Delay {
+    /// d(t).
     pub profile: DelayProfile,
+    /// The largest delay the history keeps, s.
     pub bound: f64,
 }
 
@@ -122,6 +132,7 @@ impl Delay {
         Ok(bound)
     }
 
+    /// Whether there is no delay at all.
     pub fn is_zero(&self) -> bool {
         self.bound == 0.0
     }

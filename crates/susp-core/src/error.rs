@@ -20,12 +20,16 @@ pub enum Kind {
 }
 
 #[derive(Debug, Clone, PartialEq, Error)]
+/// An error of the core: a refused input, a diverged run or a cancelled one.
 pub enum Error {
     /// An input that is out of its domain: the argument and what was expected.
     #[error("{argument}: {message}")]
     Invalid {
+        /// Which kind of input.
         kind: Kind,
+        /// The argument, by its name in the public API.
         argument: String,
+        /// What was expected, and what was given.
         message: String,
     },
     /// The closed loop left the admissible region (a state is non-finite or above the limit).
@@ -35,10 +39,15 @@ pub enum Error {
         state + 1
     )]
     Diverged {
+        /// When, s.
         time: f64,
+        /// Which state (from 0).
         state: usize,
+        /// The state's name.
         state_name: String,
+        /// Its value.
         value: f64,
+        /// The divergence limit it exceeded.
         limit: f64,
     },
     /// The caller asked the run to stop (for example a KeyboardInterrupt in Python).
@@ -46,9 +55,11 @@ pub enum Error {
     Cancelled,
 }
 
+/// The result of a fallible call of the core.
 pub type Result<T> = std::result::Result<T, Error>;
 
 impl Error {
+    /// The error for `argument`, of `kind`, with `message` saying what was expected.
     pub fn invalid(kind: Kind, argument: impl Into<String>, message: impl Into<String>) -> Self {
         Error::Invalid {
             kind,

@@ -19,6 +19,7 @@ pub struct Generator {
 }
 
 impl Generator {
+    /// The generator of `rates` (pi_ij >= 0 off the diagonal, rows summing to zero).
     pub fn new(rates: DMatrix<f64>) -> Result<Self> {
         let k = Kind::Controller;
         let n = rates.nrows();
@@ -68,6 +69,7 @@ impl Generator {
         Ok(Generator { rates })
     }
 
+    /// The number of modes.
     pub fn modes(&self) -> usize {
         self.rates.nrows()
     }
@@ -103,6 +105,7 @@ impl Generator {
         -self.rates[(i, i)]
     }
 
+    /// pi_ij, 1/s.
     pub fn rate(&self, i: usize, j: usize) -> f64 {
         self.rates[(i, j)]
     }
@@ -120,6 +123,7 @@ pub struct MarkovPath {
 }
 
 impl MarkovPath {
+    /// A path of `generator` from `initial_mode`, its sojourns drawn from `seed`.
     pub fn new(generator: Generator, initial_mode: usize, seed: u64) -> Result<Self> {
         if initial_mode >= generator.modes() {
             return Err(Error::invalid(
@@ -184,6 +188,7 @@ impl MarkovPath {
         (self.mode, jumped)
     }
 
+    /// The current mode.
     pub fn mode(&self) -> usize {
         self.mode
     }
@@ -198,11 +203,17 @@ impl MarkovPath {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Realisation {
     /// m_a = lo + fraction (hi - lo), fraction in [0, 1] (0.5: the midpoint).
-    Constant { fraction: f64 },
+    Constant {
+        /// Where m_a lies between the bounds, in [0, 1].
+        fraction: f64,
+    },
     /// A new uniform draw in [lo, hi] at the start of every sojourn.
     UniformPerSojourn,
     /// m_a = mid + half-width sin(omega t).
-    Sinusoid { omega: f64 },
+    Sinusoid {
+        /// The angular frequency, rad/s.
+        omega: f64,
+    },
 }
 
 /// The fault process: a Markov mode path and the effectiveness within each mode.
@@ -218,15 +229,20 @@ pub struct FaultProcess {
 /// The plain-data description of a fault process.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FaultSpec {
+    /// The generator Pi of the mode chain (4.2), 1/s.
     pub generator: DMatrix<f64>,
     /// [m_lo, m_hi] per mode.
     pub bounds: Vec<(f64, f64)>,
+    /// r_0.
     pub initial_mode: usize,
+    /// The seed of the sojourns and of the effectiveness draws.
     pub seed: u64,
+    /// How m_a moves within its mode's bounds.
     pub realisation: Realisation,
 }
 
 impl FaultProcess {
+    /// The process of `spec`, after checking it.
     pub fn new(spec: &FaultSpec) -> Result<Self> {
         let k = Kind::Controller;
         let generator = Generator::new(spec.generator.clone())?;
@@ -282,6 +298,7 @@ impl FaultProcess {
         Ok(process)
     }
 
+    /// The number of modes.
     pub fn modes(&self) -> usize {
         self.bounds.len()
     }

@@ -11,21 +11,27 @@ use crate::error::{positive, Error, Kind, Result};
 /// One premise: which schedulable mass (index into `Model::mass_names`) and its range.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Premise {
+    /// The index of the mass in `Model::mass_names`.
     pub mass: usize,
+    /// The premise's smallest value, kg.
     pub min: f64,
+    /// Its largest value, kg.
     pub max: f64,
 }
 
 /// Premises and rules: rule r takes membership `rules[r][p]` (0 or 1) of premise p.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RuleBase {
+    /// The premise variables.
     pub premises: Vec<Premise>,
+    /// Per rule, which end (0: min, 1: max) of each premise it takes.
     pub rules: Vec<Vec<u8>>,
     /// Clamp a mass outside its range to the range instead of rejecting it.
     pub clamp: bool,
 }
 
 impl RuleBase {
+    /// Checks the premises against a plant with `mass_count` schedulable masses, and the rules.
     pub fn validate(&self, mass_count: usize) -> Result<()> {
         let k = Kind::Controller;
         if self.premises.is_empty() {
@@ -75,6 +81,7 @@ impl RuleBase {
         Ok(())
     }
 
+    /// The number of rules.
     pub fn rule_count(&self) -> usize {
         self.rules.len()
     }

@@ -5,6 +5,8 @@
 //! closed-loop simulator with streaming statistics and parallel batches. Pure Rust: the Python
 //! bindings live in `susp-py`.
 
+#![warn(missing_docs)]
+
 pub mod budget;
 pub mod control;
 pub mod delay;

@@ -41,45 +41,68 @@ pub enum NoiseScaling {
     Thesis,
 }
 
+/// A road profile: what the wheels run over.
 #[derive(Debug, Clone, PartialEq)]
 pub enum RoadProfile {
+    /// No road input.
     Flat,
     /// z_r = height/2 (1 - cos(2 pi V t / length)) for 0 <= t <= length / V, eq. (3.41).
     Bump {
+        /// The bump's height, m.
         height: f64,
+        /// Its length, m.
         length: f64,
+        /// The vehicle speed V, m/s.
         speed: f64,
     },
     /// z_r = sum a_i sin(omega_i t), eq. (5.30); `speed` shifts the rear axle.
     SineSum {
+        /// (a_i in m, omega_i in rad/s) of each component.
         components: Vec<(f64, f64)>,
+        /// The vehicle speed, m/s (None: every wheel sees the same signal).
         speed: Option<f64>,
     },
     /// White-noise ground velocity, one sample per `sample_dt`.
     WhiteNoise {
+        /// The roughness G_q(n0), m^3.
         g_q: f64,
+        /// The vehicle speed, m/s.
         speed: f64,
+        /// How long each sample holds, s.
         sample_dt: f64,
+        /// How the samples' deviation follows from G_q.
         scaling: NoiseScaling,
+        /// The seed of the samples.
         seed: u64,
+        /// Whether the right track has its own samples (full car).
         independent_tracks: bool,
     },
     /// Spatial sum of sinusoids with the displacement PSD G_q(n) = G_q(n0) (n / n0)^-waviness
     /// of (3.80), log-spaced spatial frequencies in [n_min, n_max], random phases.
     SpatialSines {
+        /// The roughness G_q(n0), m^3.
         g_q: f64,
+        /// The vehicle speed, m/s.
         speed: f64,
+        /// The lowest spatial frequency, cycles/m.
         n_min: f64,
+        /// The highest spatial frequency, cycles/m.
         n_max: f64,
+        /// The number of sinusoids.
         count: usize,
+        /// The PSD's exponent (2 in ISO 8608).
         waviness: f64,
+        /// The seed of the phases.
         seed: u64,
+        /// Whether the right track has its own phases (full car).
         independent_tracks: bool,
     },
     /// The disturbance w itself, one series of samples per channel at the times `t` (s),
     /// read by linear interpolation; the samples must span the run.
     Samples {
+        /// The sample times, s, strictly increasing.
         t: Vec<f64>,
+        /// One series per channel of w.
         values: Vec<Vec<f64>>,
     },
 }
@@ -170,6 +193,7 @@ impl RoadProfile {
         road
     }
 
+    /// The seed of a random road, None for a deterministic one.
     pub fn seed(&self) -> Option<u64> {
         match self {
             RoadProfile::WhiteNoise { seed, .. } | RoadProfile::SpatialSines { seed, .. } => {
@@ -189,6 +213,7 @@ impl RoadProfile {
         }
     }
 
+    /// Checks the profile's parameters by themselves (see `footprint` for the work they ask).
     pub fn validate(&self) -> Result<()> {
         let k = Kind::Road;
         match self {
@@ -659,6 +684,7 @@ impl RoadState {
         })
     }
 
+    /// The number of wheels the road drives.
     pub fn wheels(&self) -> usize {
         self.lags.len()
     }

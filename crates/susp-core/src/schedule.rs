@@ -4,20 +4,28 @@
 use crate::error::{finite, positive, Error, Kind, Result};
 use crate::tabulated::Tabulated;
 
+/// A mass as a function of time.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Schedule {
+    /// A constant mass, kg.
     Constant(f64),
     /// offset + amplitude sin(omega t + phase); omega in rad/s.
     Sinusoid {
+        /// kg.
         offset: f64,
+        /// kg.
         amplitude: f64,
+        /// rad/s.
         omega: f64,
+        /// rad.
         phase: f64,
     },
+    /// m(t) by linear interpolation of samples (kg against s).
     Samples(Tabulated),
 }
 
 impl Schedule {
+    /// m(t), kg.
     pub fn value(&self, t: f64) -> f64 {
         match self {
             Schedule::Constant(m) => *m,
@@ -47,6 +55,7 @@ impl Schedule {
         }
     }
 
+    /// Whether the mass stays constant.
     pub fn is_constant(&self) -> bool {
         matches!(self, Schedule::Constant(_))
     }

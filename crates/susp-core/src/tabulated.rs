@@ -3,6 +3,7 @@
 use crate::error::{all_finite, Error, Kind, Result};
 
 #[derive(Debug, Clone, PartialEq)]
+/// Samples (t_k, y_k), t strictly increasing, read by linear interpolation.
 pub struct Tabulated {
     t: Vec<f64>,
     y: Vec<f64>,
@@ -48,14 +49,17 @@ impl Tabulated {
         Ok(Tabulated { t, y, rate })
     }
 
+    /// The first sample time, s.
     pub fn start(&self) -> f64 {
         self.t[0]
     }
 
+    /// The last sample time, s.
     pub fn end(&self) -> f64 {
         self.t[self.t.len() - 1]
     }
 
+    /// The sampled values.
     pub fn values(&self) -> &[f64] {
         &self.y
     }

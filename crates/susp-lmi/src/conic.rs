@@ -30,9 +30,13 @@ pub struct ConicProblem {
 
 /// What Clarabel returned for an accepted solve.
 pub struct Solution {
+    /// The decision variables.
     pub x: Vec<f64>,
+    /// Clarabel's status.
     pub status: SolverStatus,
+    /// Interior-point iterations.
     pub iterations: u32,
+    /// Clarabel's own solve time, s.
     pub solve_time: f64,
 }
 
@@ -53,6 +57,7 @@ fn svec_into(m: &DMatrix<f64>, out: &mut Vec<f64>) {
 }
 
 impl ConicProblem {
+    /// An empty problem over `variables` decision variables.
     pub fn new(variables: usize) -> Self {
         Self {
             columns: vec![Vec::new(); variables],

@@ -25,8 +25,11 @@ pub use susp_core::model::StateSpace as Plant;
 /// the disturbance, and the strictness margin of every inequality.
 #[derive(Clone, Copy, Debug)]
 pub struct Limits {
+    /// The force bound (scaled units); None poses no force LMI (4.31).
     pub u_max: Option<f64>,
+    /// The energy level rho of the disturbance.
     pub rho: f64,
+    /// The strictness margin of every inequality.
     pub margin: f64,
 }
 
@@ -37,7 +40,9 @@ pub struct Analysis {
     pub gamma_squared: f64,
     /// Pb = P^-1 (scaled units)
     pub pbar: DMatrix<f64>,
+    /// Clarabel's status.
     pub status: String,
+    /// Interior-point iterations.
     pub iterations: u32,
     /// seconds, Clarabel's own solve time
     pub solve_time: f64,

@@ -9,6 +9,8 @@
 //! Every result is verified again in Python (numpy) from the solved matrices: this crate only
 //! solves, it certifies nothing on its own.
 
+#![warn(missing_docs)]
+
 pub mod conic;
 pub mod corollary_4_1;
 pub mod error;

@@ -1,6 +1,8 @@
 //! Python bindings of susp-core: convert plain Python specs (dicts of numbers and numpy
 //! arrays, in SI units) to the core's types, run, and convert the results back. Nothing else.
 
+#![warn(missing_docs)]
+
 mod convert;
 mod errors;
 #[cfg(feature = "native-lmi")]

@@ -167,7 +167,7 @@ def response_summary(
 ) -> Table:
     """A table of the runs behind a figure ({label: SimulationResult}): peak and RMS of each
     body acceleration, the ISO 2631-1 W_k weighted RMS of the vertical one (over the run's
-    duration), the largest constraint ratio |z2| (limit 1) and the peak applied force."""
+    duration), the largest constraint ratio ``|z2|`` (limit 1) and the peak applied force."""
     from ..analysis import weighted_rms
 
     first = next(iter(runs.values()))
@@ -202,5 +202,5 @@ def add_run(runs: dict, label: str, make, notes: list | None = None) -> None:
 
 
 LQR_LABEL = "LQR baseline"
-"""An LQR on |z1|^2 + |z2|^2 + |u/u_max|^2 of the nominal plant (analysis.lqr_baseline),
+"""An LQR on ``|z1|^2`` + ``|z2|^2`` + ``|u/u_max|^2`` of the nominal plant (analysis.lqr_baseline),
 designed without delay or uncertainty: the simple alternative every comparison carries."""

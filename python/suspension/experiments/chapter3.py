@@ -48,7 +48,7 @@ from .base import (
 from .store import designed
 
 DELAY_3_2 = Sinusoidal(1e-3, 4e-3, 1, absolute=True)
-"""Section 3.2.3: d(t) = 1 + 4 |sin t| ms, in [eta_m, eta_M] = [1, 5] ms."""
+"""Section 3.2.3: d(t) = 1 + 4 ``|sin t|`` ms, in [eta_m, eta_M] = [1, 5] ms."""
 BUMP_3_2 = Bump(0.1, 2.0, 10.0)
 OF = dict(u_max=2000.0, stroke_limit=0.035)
 BUMP_3_3 = Bump(0.06, 5.0, 25.0)
@@ -70,84 +70,15 @@ def run(quick: bool = False, seed: int = 2026) -> ChapterResult:
 # ---------------------------------------------------------------------------- Section 3.2
 
 
+DP = dict(delay_min=1e-3, delay_max=5e-3, tyre_rows="printed")
+"""Section 3.2's design settings: 1 ms <= d(t) <= 5 ms, the printed tyre rows of (2.17)."""
+
+
 def _section_3_2(res: ChapterResult, quick: bool) -> None:
-    dp = dict(delay_min=1e-3, delay_max=5e-3, tyre_rows="printed")
-    gains = {}
-    for m in (1,) if quick else (1, 2, 3, 4):
-        d = designed(delay_partitioned_state_feedback, HalfCar(), partitions=m, **dp)
-        res.gammas.append(
-            gamma_of(
-                f"Theorem 3.2, m = {m} (3.{36 + m})",
-                T.GAMMA_3_2[f"m{m}"],
-                d,
-                "printed tyre rows k_s/F, as the thesis computed",
-            )
-        )
-        gains[f"K_m{m} (ours)"] = d.K
-    printed = designed(analyze_delay_partitioned_state_feedback, HalfCar(), T.K_3_37, **dp)
-    res.gammas.append(
-        gamma_of(
-            "Theorem 3.1 on the printed K_m1 (3.37)",
-            T.GAMMA_3_2["m1"],
-            printed,
-            "the exact analysis form (no S - 2P bound), so below the synthesis optimum",
-        )
-    )
-    if quick:
-        res.notes.append(
-            "Quick mode: Theorem 3.2 is solved for m = 1 only and the polytope figures use the "
-            "thesis's printed gains (3.42)/(3.43); the full run solves m = 1..4 and both polytopes."
-        )
-        polytope_gains = {4: T.K_3_42, 8: T.K_3_43}
-    else:
-        polytope_gains = {}
-        for (f, r), key in (((4, 4.5), "polytope_4"), ((8, 9), "polytope_8")):
-            d = designed(
-                delay_partitioned_state_feedback,
-                HalfCar(),
-                mass_ranges={"m_uf": (40 - f, 40 + f), "m_ur": (45 - r, 45 + r)},
-                **dp,
-            )
-            res.gammas.append(
-                gamma_of(
-                    f"Theorem 3.2, polytope +-{f} / +-{r} kg",
-                    T.GAMMA_3_2[key],
-                    d,
-                    "one set of Y_j, M_j for all vertices (a restriction, about 0.03 %)",
-                )
-            )
-            polytope_gains[f] = d.K
-    # Fig. 3.1: the ground velocities of the front and rear wheels
-    passive = simulate(HalfCar(), Passive(), BUMP_3_2, 3.0)
-    res.figures.append(
-        Figure(
-            "fig_3_1",
-            "Fig. 3.1: bump inputs from the ground (front, and rear a wheelbase later)",
-            [
-                Panel(
-                    "ground velocity (m/s)",
-                    [
-                        Series(n, passive.t, passive.w[:, k])
-                        for k, n in enumerate(("front", "rear"))
-                    ],
-                )
-            ],
-        )
-    )
-    runs = {"passive": passive}
-    for label, K in gains.items():
-        runs[label] = simulate(
-            HalfCar(), StateFeedback(K), BUMP_3_2, 3.0, delay=DELAY_3_2, tyre_rows="printed"
-        )
-    lqr = StateFeedback(lqr_baseline(HalfCar().state_space(0.08, tyre_rows="printed"), 2000.0))
-    add_run(
-        runs,
-        LQR_LABEL,
-        lambda: simulate(HalfCar(), lqr, BUMP_3_2, 3.0, delay=DELAY_3_2, tyre_rows="printed"),
-        res.notes,
-    )
-    _three_figures(res, runs, (2, 3, 4), "nominal half car, d(t) = 1 + 4|sin t| ms")
-    summary = {f"Figs 3.2-3.4, {label}": run for label, run in runs.items()}
+    """Section 3.2 into ``res``: Theorem 3.2's gammas and the half car's bump figures."""
+    gains = _partition_gains(res, quick)
+    polytope_gains = _polytope_gains(res, quick)
+    summary = _nominal_figures(res, gains)
     for (f, r), first in (((4, 4.5), 5), ((8, 9), 8)):
         runs = {}
         for sf in (1, -1):
@@ -173,6 +104,90 @@ def _section_3_2(res: ChapterResult, quick: bool) -> None:
             2000.0,
         )
     )
+
+
+def _partition_gains(res: ChapterResult, quick: bool) -> dict:
+    """Theorem 3.2 for m = 1..4 partitions (quick: m = 1) and Theorem 3.1 on the printed
+    (3.37), their gammas into ``res``; returns our gains by label."""
+    gains = {}
+    for m in (1,) if quick else (1, 2, 3, 4):
+        d = designed(delay_partitioned_state_feedback, HalfCar(), partitions=m, **DP)
+        res.gammas.append(
+            gamma_of(
+                f"Theorem 3.2, m = {m} (3.{36 + m})",
+                T.GAMMA_3_2[f"m{m}"],
+                d,
+                "printed tyre rows k_s/F, as the thesis computed",
+            )
+        )
+        gains[f"K_m{m} (ours)"] = d.K
+    printed = designed(analyze_delay_partitioned_state_feedback, HalfCar(), T.K_3_37, **DP)
+    res.gammas.append(
+        gamma_of(
+            "Theorem 3.1 on the printed K_m1 (3.37)",
+            T.GAMMA_3_2["m1"],
+            printed,
+            "the exact analysis form (no S - 2P bound), so below the synthesis optimum",
+        )
+    )
+    return gains
+
+
+def _polytope_gains(res: ChapterResult, quick: bool) -> dict:
+    """Theorem 3.2 on the two unsprung-mass polytopes, their gammas into ``res`` (quick: the
+    thesis's printed gains (3.42)/(3.43) instead); returns the gain by the front half-width."""
+    if quick:
+        res.notes.append(
+            "Quick mode: Theorem 3.2 is solved for m = 1 only and the polytope figures use the "
+            "thesis's printed gains (3.42)/(3.43); the full run solves m = 1..4 and both polytopes."
+        )
+        return {4: T.K_3_42, 8: T.K_3_43}
+    polytope_gains = {}
+    for (f, r), key in (((4, 4.5), "polytope_4"), ((8, 9), "polytope_8")):
+        d = designed(
+            delay_partitioned_state_feedback,
+            HalfCar(),
+            mass_ranges={"m_uf": (40 - f, 40 + f), "m_ur": (45 - r, 45 + r)},
+            **DP,
+        )
+        res.gammas.append(
+            gamma_of(
+                f"Theorem 3.2, polytope +-{f} / +-{r} kg",
+                T.GAMMA_3_2[key],
+                d,
+                "one set of Y_j, M_j for all vertices (a restriction, about 0.03 %)",
+            )
+        )
+        polytope_gains[f] = d.K
+    return polytope_gains
+
+
+def _nominal_figures(res: ChapterResult, gains: dict) -> dict:
+    """Figs 3.1-3.4 into ``res``: the bump's ground velocities and the nominal half car's
+    responses under our gains and an LQR baseline; returns the runs by label."""
+    passive = simulate(HalfCar(), Passive(), BUMP_3_2, 3.0)
+    wheels = [Series(n, passive.t, passive.w[:, k]) for k, n in enumerate(("front", "rear"))]
+    res.figures.append(
+        Figure(
+            "fig_3_1",
+            "Fig. 3.1: bump inputs from the ground (front, and rear a wheelbase later)",
+            [Panel("ground velocity (m/s)", wheels)],
+        )
+    )
+    runs = {"passive": passive}
+    for label, K in gains.items():
+        runs[label] = simulate(
+            HalfCar(), StateFeedback(K), BUMP_3_2, 3.0, delay=DELAY_3_2, tyre_rows="printed"
+        )
+    lqr = StateFeedback(lqr_baseline(HalfCar().state_space(0.08, tyre_rows="printed"), 2000.0))
+    add_run(
+        runs,
+        LQR_LABEL,
+        lambda: simulate(HalfCar(), lqr, BUMP_3_2, 3.0, delay=DELAY_3_2, tyre_rows="printed"),
+        res.notes,
+    )
+    _three_figures(res, runs, (2, 3, 4), "nominal half car, d(t) = 1 + 4|sin t| ms")
+    return {f"Figs 3.2-3.4, {label}": run for label, run in runs.items()}
 
 
 def _three_figures(res, runs, numbers, where) -> None:
@@ -291,8 +306,41 @@ def _monte_carlo_table(car, ss, columns, stable, exact, quick, seed) -> Table:
 
 
 def _section_3_3(res: ChapterResult, quick: bool, seed: int) -> None:
+    """Section 3.3 into ``res``: Corollary 3.2 and Table 3.1, the frequency responses, the
+    bump responses under constant delays, and the random-road PSD, tables and responses."""
     car = QuarterCar()
     ss = car.state_space(OF["stroke_limit"])
+    one, two = _output_feedback_designs(res, car)
+    # unclipped, as the thesis simulates them (its figures show the force within u_max)
+    controllers = {
+        "controller I": one.controller(u_max=None),
+        "controller II (20 ms)": two[20].controller(u_max=None),
+    }
+    steps = {label: _fine_step(ss, c) for label, c in controllers.items()}
+    lqr = StateFeedback(lqr_baseline(ss, OF["u_max"]))
+    if not quick:
+        two[1] = designed(output_feedback, car, delay_max=1e-3, **OF)
+    _frequency_figures(res, ss, controllers, two)
+    _delayed_bump_figures(res, car, controllers, steps, lqr)
+    _psd_figure(res, ss, controllers["controller II (20 ms)"])
+    columns = {**controllers, "passive": Passive(), "LQR": lqr}
+    stable = {lab: delayed_loop_is_stable(ss, c, 0.02) for lab, c in columns.items()}
+    nan = dict.fromkeys(("acc", "wk", "stroke", "tyre"), float("nan"))
+    exact = {
+        (g, lab): _rms_exact(ss, c, 0.02, thesis_grade(g)) if stable[lab] else nan
+        for g in "BCDE"
+        for lab, c in columns.items()
+    }
+    unstable = [lab for lab, ok in stable.items() if not ok]
+    for what in RMS_TABLES:
+        res.tables.append(_rms_table(*what, exact, list(controllers), unstable))
+    res.tables.append(_monte_carlo_table(car, ss, columns, stable, exact, quick, seed))
+    _random_figures(res, car, controllers, steps, quick, seed)
+
+
+def _output_feedback_designs(res: ChapterResult, car) -> tuple:
+    """Corollary 3.2 (controller I) and Theorem 3.4 at each delay bound of Table 3.1, their
+    gammas and the table into ``res``: (controller I's design, {d_bar in ms: design})."""
     one = designed(output_feedback, car, **OF)
     res.gammas.append(
         gamma_of(
@@ -332,101 +380,91 @@ def _section_3_3(res: ChapterResult, quick: bool, seed: int) -> None:
             "steeply upward and needs the strictness margin 1e-3 (docs/reproduction.md)",
         )
     )
-    # unclipped, as the thesis simulates them (its figures show the force within u_max)
-    controllers = {
-        "controller I": one.controller(u_max=None),
-        "controller II (20 ms)": two[20].controller(u_max=None),
-    }
-    steps = {label: _fine_step(ss, c) for label, c in controllers.items()}
-    lqr = StateFeedback(lqr_baseline(ss, OF["u_max"]))
-    if not quick:
-        extra = {ms: designed(output_feedback, car, delay_max=ms * 1e-3, **OF) for ms in (1,)}
-        two.update(extra)
-    omega = np.logspace(-1, np.log10(2 * np.pi * 50), 600)
-    hz = omega / (2 * np.pi)
+    return one, two
 
-    def gain(controller, delay):
-        return np.abs(frequency_response(ss, controller, omega, delay)[:, 0, 0])
 
-    def bode(delay, ctrls):
-        series = [Series("passive", hz, gain(Passive(), 0.0))]
-        for label, c in ctrls.items():
-            series.append(Series(label, hz, gain(c, delay)))
-        return Panel(
-            f"|T(jw)| at d = {delay * 1e3:g} ms",
-            series,
-            xlabel="frequency (Hz)",
-            logx=True,
-            logy=True,
-        )
+OMEGA_3_3 = np.logspace(-1, np.log10(2 * np.pi * 50), 600)
+"""The frequency grid of Figs 3.11-3.13, rad/s (0.1 rad/s to 50 Hz)."""
 
+
+def _bode(ss, delay: float, controllers: dict) -> Panel:
+    """``|T(jw)|`` from w to z1 at a constant ``delay`` (s), passive and each controller."""
+    hz = OMEGA_3_3 / (2 * np.pi)
+
+    def gain(controller, d):
+        return np.abs(frequency_response(ss, controller, OMEGA_3_3, d)[:, 0, 0])
+
+    series = [Series("passive", hz, gain(Passive(), 0.0))]
+    for label, c in controllers.items():
+        series.append(Series(label, hz, gain(c, delay)))
+    return Panel(
+        f"|T(jw)| at d = {delay * 1e3:g} ms",
+        series,
+        xlabel="frequency (Hz)",
+        logx=True,
+        logy=True,
+    )
+
+
+def _frequency_figures(res: ChapterResult, ss, controllers: dict, two: dict) -> None:
+    """Figs 3.11-3.13 into ``res``: frequency responses without delay, at 20 ms, and at 1, 5,
+    10 and 20 ms for controller I against the design of that delay bound."""
+    first = {"controller I": controllers["controller I"]}
     res.figures.append(
-        Figure(
-            "fig_3_11",
-            "Fig. 3.11: frequency responses without delay",
-            [bode(0.0, {"controller I": controllers["controller I"]})],
-        )
+        Figure("fig_3_11", "Fig. 3.11: frequency responses without delay", [_bode(ss, 0.0, first)])
     )
     res.figures.append(
         Figure(
             "fig_3_12",
             "Fig. 3.12: frequency responses with a 20 ms delay",
-            [bode(0.02, controllers)],
+            [_bode(ss, 0.02, controllers)],
         )
     )
     panels = []
     for ms in (1, 5, 10, 20):
         ii = two.get(ms, two[20])  # quick mode: the 20 ms design stands in for 1 ms
         label = f"controller II ({ms if ms in two else 20} ms design)"
-        panels.append(
-            bode(
-                ms * 1e-3,
-                {"controller I": controllers["controller I"], label: ii.controller(u_max=None)},
-            )
-        )
+        panels.append(_bode(ss, ms * 1e-3, {**first, label: ii.controller(u_max=None)}))
     res.figures.append(
         Figure(
             "fig_3_13", "Fig. 3.13: frequency responses with delays of 1, 5, 10 and 20 ms", panels
         )
     )
 
-    # Figs 3.14-3.21: bump responses under constant delays of 1, 5, 10 and 20 ms
-    def panel(runs, group, i, unit="", limits=None):
-        first = runs["passive"]
-        return Panel(
-            first.names[group][i].replace("_", " ") + unit,
-            [Series(lab, r.t, getattr(r, group)[:, i]) for lab, r in runs.items()],
-            limits=limits,
-        )
 
+def _panel(runs: dict, group: str, i: int, unit: str = "", limits=None) -> Panel:
+    """Channel ``i`` of ``group`` in every run, in one panel named after the channel."""
+    first = runs["passive"]
+    return Panel(
+        first.names[group][i].replace("_", " ") + unit,
+        [Series(lab, r.t, getattr(r, group)[:, i]) for lab, r in runs.items()],
+        limits=limits,
+    )
+
+
+def _delayed_bump_figures(res: ChapterResult, car, controllers, steps, lqr) -> None:
+    """Figs 3.14-3.21 and their summary table into ``res``: bump responses under constant
+    delays of 1, 5, 10 and 20 ms."""
     summary = {}
+    limit = dict(stroke_limit=OF["stroke_limit"])
     for k, ms in enumerate((1, 5, 10, 20)):
-        runs = {"passive": simulate(car, Passive(), BUMP_3_3, 2.0, stroke_limit=OF["stroke_limit"])}
+        delay = Constant(ms * 1e-3)
+        runs = {"passive": simulate(car, Passive(), BUMP_3_3, 2.0, **limit)}
         add_run(
             runs,
             LQR_LABEL,
-            lambda ms=ms: simulate(
-                car, lqr, BUMP_3_3, 2.0, delay=Constant(ms * 1e-3), stroke_limit=OF["stroke_limit"]
-            ),
+            lambda d=delay: simulate(car, lqr, BUMP_3_3, 2.0, delay=d, **limit),
             res.notes,
         )
         for label, c in controllers.items():
-            runs[label] = simulate(
-                car,
-                c,
-                BUMP_3_3,
-                2.0,
-                **steps[label],
-                delay=Constant(ms * 1e-3),
-                stroke_limit=OF["stroke_limit"],
-            )
+            runs[label] = simulate(car, c, BUMP_3_3, 2.0, **steps[label], delay=delay, **limit)
         a, b = 14 + 2 * k, 15 + 2 * k
         summary.update({f"Figs 3.{a}/3.{b} ({ms} ms), {lab}": r for lab, r in runs.items()})
         res.figures.append(
             Figure(
                 f"fig_3_{a}",
                 f"Fig. 3.{a}: body acceleration and stroke, delay {ms} ms",
-                [panel(runs, "z1", 0, " (m/s^2)"), panel(runs, "z2", 0, limits=(1.0,))],
+                [_panel(runs, "z1", 0, " (m/s^2)"), _panel(runs, "z2", 0, limits=(1.0,))],
             )
         )
         res.figures.append(
@@ -434,8 +472,8 @@ def _section_3_3(res: ChapterResult, quick: bool, seed: int) -> None:
                 f"fig_3_{b}",
                 f"Fig. 3.{b}: tyre load and actuator force, delay {ms} ms",
                 [
-                    panel(runs, "z2", 1, limits=(1.0,)),
-                    panel(runs, "u_applied", 0, " (N)", (OF["u_max"],)),
+                    _panel(runs, "z2", 1, limits=(1.0,)),
+                    _panel(runs, "u_applied", 0, " (N)", (OF["u_max"],)),
                 ],
             )
         )
@@ -447,18 +485,14 @@ def _section_3_3(res: ChapterResult, quick: bool, seed: int) -> None:
             OF["u_max"],
         )
     )
-    # Fig. 3.22 and Tables 3.2-3.4: white-noise road at 25 km/h, grades B-E, d = 20 ms
+
+
+def _psd_figure(res: ChapterResult, ss, controller) -> None:
+    """Fig. 3.22 into ``res``: the body acceleration's PSD under ``controller`` and a 20 ms
+    delay on the thesis's white-noise road of each grade."""
     f = np.logspace(-1, np.log10(50), 500)
-    c2 = controllers["controller II (20 ms)"]
-    psd = [
-        Series(
-            f"grade {g}",
-            f,
-            np.abs(frequency_response(ss, c2, 2 * np.pi * f, 0.02)[:, 0, 0]) ** 2
-            * _thesis_input_psd(thesis_grade(g), f),
-        )
-        for g in "BCDE"
-    ]
+    gain = np.abs(frequency_response(ss, controller, 2 * np.pi * f, 0.02)[:, 0, 0]) ** 2
+    psd = [Series(f"grade {g}", f, gain * _thesis_input_psd(thesis_grade(g), f)) for g in "BCDE"]
     res.figures.append(
         Figure(
             "fig_3_22",
@@ -466,72 +500,60 @@ def _section_3_3(res: ChapterResult, quick: bool, seed: int) -> None:
             [Panel("PSD ((m/s^2)^2/Hz)", psd, xlabel="frequency (Hz)", logx=True, logy=True)],
         )
     )
-    # the frequency response is the steady state only for a stable delayed loop
-    baselines = {"passive": Passive(), "LQR": lqr}
-    columns = {**controllers, **baselines}
-    stable = {lab: delayed_loop_is_stable(ss, c, 0.02) for lab, c in columns.items()}
-    unstable = [lab for lab, ok in stable.items() if not ok]
-    nan = dict.fromkeys(("acc", "wk", "stroke", "tyre"), float("nan"))
-    exact = {
-        (g, lab): _rms_exact(ss, c, 0.02, thesis_grade(g)) if stable[lab] else nan
-        for g in "BCDE"
-        for lab, c in columns.items()
-    }
-    for tid, key, ref_name, title in (
-        ("table_3_2", "acc", "TABLE_3_2", "Table 3.2: RMS body acceleration (m/s^2)"),
-        ("table_3_3", "stroke", "TABLE_3_3", "Table 3.3: RMS suspension stroke (m)"),
-        ("table_3_4", "tyre", "TABLE_3_4", "Table 3.4: RMS relative dynamic tyre load"),
-    ):
-        ref = getattr(T, ref_name)
-        rows = []
-        for g in "BCDE":
-            row = {"grade": g, "G_q": thesis_grade(g)}
-            for s, lab, tv in zip(("I", "II"), controllers, ref[g]):
-                ours = float(exact[g, lab][key])
-                row.update(
-                    {f"{s}_thesis": tv, f"{s}_ours": ours, f"{s}_rel_diff": (ours - tv) / tv}
-                )
-            for lab in baselines:
-                row[f"{lab}_ours"] = float(exact[g, lab][key])
-            if key == "acc":
-                for s, lab in (("I", "controller I"), ("II", "controller II (20 ms)")):
-                    row[f"{s}_wk"] = float(exact[g, lab]["wk"])
-                for lab in baselines:
-                    row[f"{lab}_wk"] = float(exact[g, lab]["wk"])
-            rows.append(row)
-        wk = ["I_wk", "II_wk", "passive_wk", "LQR_wk"] if key == "acc" else []
-        note = (
-            "expected RMS from the exact delayed frequency response (d = 20 ms) for the "
-            "thesis's white-noise road at 25 km/h; our controllers I and II, the passive car "
-            "and the LQR baseline (not in the thesis)"
-        )
+
+
+RMS_TABLES = (
+    ("table_3_2", "acc", T.TABLE_3_2, "Table 3.2: RMS body acceleration (m/s^2)"),
+    ("table_3_3", "stroke", T.TABLE_3_3, "Table 3.3: RMS suspension stroke (m)"),
+    ("table_3_4", "tyre", T.TABLE_3_4, "Table 3.4: RMS relative dynamic tyre load"),
+)
+"""Tables 3.2-3.4: (id, statistic, the thesis's values by grade, title)."""
+BASELINES = ("passive", "LQR")
+
+
+def _rms_table(tid, key, ref, title, exact, controllers, unstable) -> Table:
+    """One of Tables 3.2-3.4: the exact expected RMS ``key`` per grade for controllers I and
+    II beside the thesis's, and for the baselines; ``exact[grade, label]`` holds them."""
+    rows = []
+    for g in "BCDE":
+        row = {"grade": g, "G_q": thesis_grade(g)}
+        for s, lab, tv in zip(("I", "II"), controllers, ref[g]):
+            ours = float(exact[g, lab][key])
+            row.update({f"{s}_thesis": tv, f"{s}_ours": ours, f"{s}_rel_diff": (ours - tv) / tv})
+        for lab in BASELINES:
+            row[f"{lab}_ours"] = float(exact[g, lab][key])
         if key == "acc":
-            note += "; _wk: ISO 2631-1 W_k weighted"
-        if unstable:
-            note += "; unstable under the 20 ms delay (no steady state): " + ", ".join(unstable)
-        res.tables.append(
-            Table(
-                tid,
-                title,
-                [
-                    "grade",
-                    "G_q",
-                    "I_thesis",
-                    "I_ours",
-                    "I_rel_diff",
-                    "II_thesis",
-                    "II_ours",
-                    "II_rel_diff",
-                    "passive_ours",
-                    "LQR_ours",
-                    *wk,
-                ],
-                rows,
-                note=note,
-            )
-        )
-    res.tables.append(_monte_carlo_table(car, ss, columns, stable, exact, quick, seed))
-    # Figs 3.23-3.26: random responses, one road per grade
+            for s, lab in zip(("I", "II"), controllers):
+                row[f"{s}_wk"] = float(exact[g, lab]["wk"])
+            for lab in BASELINES:
+                row[f"{lab}_wk"] = float(exact[g, lab]["wk"])
+        rows.append(row)
+    wk = ["I_wk", "II_wk", "passive_wk", "LQR_wk"] if key == "acc" else []
+    note = (
+        "expected RMS from the exact delayed frequency response (d = 20 ms) for the "
+        "thesis's white-noise road at 25 km/h; our controllers I and II, the passive car "
+        "and the LQR baseline (not in the thesis)"
+    )
+    if key == "acc":
+        note += "; _wk: ISO 2631-1 W_k weighted"
+    if unstable:
+        note += "; unstable under the 20 ms delay (no steady state): " + ", ".join(unstable)
+    columns = ["grade", "G_q", "I_thesis", "I_ours", "I_rel_diff", "II_thesis", "II_ours"]
+    columns += ["II_rel_diff", "passive_ours", "LQR_ours", *wk]
+    return Table(tid, title, columns, rows, note=note)
+
+
+RANDOM_CHANNELS = (
+    ("z1", 0, "body acceleration (m/s^2)"),
+    ("z2", 0, "stroke ratio"),
+    ("z2", 1, "tyre load ratio"),
+    ("u_applied", 0, "actuator force (N)"),
+)
+"""The channels of Figs 3.23-3.26: (group, index, name)."""
+
+
+def _random_figures(res: ChapterResult, car, controllers, steps, quick: bool, seed: int) -> None:
+    """Figs 3.23-3.26 into ``res``: responses on one random road per grade, 20 ms delay."""
     duration = 5.0 if quick else 10.0
     traces = {}
     for g in "BCDE":
@@ -546,15 +568,7 @@ def _section_3_3(res: ChapterResult, quick: bool, seed: int) -> None:
                 delay=Constant(0.02),
                 stroke_limit=OF["stroke_limit"],
             )
-    for n, (group, i, name) in zip(
-        (23, 24, 25, 26),
-        (
-            ("z1", 0, "body acceleration (m/s^2)"),
-            ("z2", 0, "stroke ratio"),
-            ("z2", 1, "tyre load ratio"),
-            ("u_applied", 0, "actuator force (N)"),
-        ),
-    ):
+    for n, (group, i, name) in zip((23, 24, 25, 26), RANDOM_CHANNELS):
         panels = [
             Panel(
                 f"{name}, grade {g}",

@@ -66,9 +66,49 @@ def _percentiles(values) -> dict:
 
 
 def run(quick: bool = False, seed: int = 2026) -> ChapterResult:
+    """Section 4.4: the designs and gammas, Tables 4.1 and 4.2, the bump figures under
+    faults, and Monte Carlo tables over roads, fault paths and masses.
+
+    Parameters
+    ----------
+    quick : bool
+        Fewer and shorter Monte Carlo runs.
+    seed : int
+        The seed of the random roads and the fault paths.
+
+    Returns
+    -------
+    ChapterResult
+    """
     start = time.perf_counter()
     res = ChapterResult("4", "Fault-tolerant H-infinity control under Markov actuator faults")
     car = QuarterCar()
+    standard, faulty, outage = _designs(res, car)
+    _tables_4_1_and_4_2(res, car)
+    lqr = StateFeedback(lqr_baseline(car.state_space(LIMITS["stroke_limit"]), LIMITS["u_max"]))
+    summary = _bump_figures(res, standard, faulty, outage, lqr, seed)
+    res.tables.append(
+        response_summary(
+            "table_4_bump",
+            "Bump responses (Figs 4.1, 4.3-4.7): peaks, RMS and W_k",
+            summary,
+            LIMITS["u_max"],
+        )
+    )
+    res.tables.append(_monte_carlo(standard, faulty, lqr, quick, seed))
+    res.tables.append(_mass_uncertainty(standard, lqr, quick, seed))
+    res.notes.append(
+        "Tables 4.1 and 4.2 and the designs come from the library's own LMI solves "
+        "(docs/reproduction.md, Chapter 4); the thesis's printed gamma values are slightly "
+        "loose bounds, so ours lie 0.1-2.3 % below them."
+    )
+    res.seconds = time.perf_counter() - start
+    return res
+
+
+def _designs(res: ChapterResult, car) -> tuple:
+    """The standard (Corollary 4.2) and the two fault-tolerant (Theorem 4.2) designs, and
+    the analyses of the printed gains, their gammas into ``res``: (standard, faulty, outage)."""
     standard = designed(state_feedback, car, **LIMITS)
     faulty = designed(
         fault_tolerant_state_feedback, car, generator=T.GENERATOR_4_4, modes=T.MODES_4_35, **LIMITS
@@ -77,14 +117,11 @@ def run(quick: bool = False, seed: int = 2026) -> ChapterResult:
         fault_tolerant_state_feedback, car, generator=T.GENERATOR_4_4, modes=T.MODES_4_38, **LIMITS
     )
     markov = dict(generator=T.GENERATOR_4_4, **LIMITS)
+    analyze = analyze_fault_tolerant_state_feedback
     printed = [
         designed(analyze_state_feedback, car, T.K_4_33, **LIMITS),
-        designed(
-            analyze_fault_tolerant_state_feedback, car, T.K_4_35, modes=T.MODES_4_35, **markov
-        ),
-        designed(
-            analyze_fault_tolerant_state_feedback, car, T.K_4_38, modes=T.MODES_4_38, **markov
-        ),
+        designed(analyze, car, T.K_4_35, modes=T.MODES_4_35, **markov),
+        designed(analyze, car, T.K_4_38, modes=T.MODES_4_38, **markov),
     ]
     res.gammas += [
         gamma_of("Corollary 4.2 (4.33), standard K_s", T.GAMMA_4_33, standard),
@@ -94,8 +131,12 @@ def run(quick: bool = False, seed: int = 2026) -> ChapterResult:
         gamma_of("Theorem 4.1 on the printed (4.35)-(4.37)", T.GAMMA_4_35, printed[1], **JUMP),
         gamma_of("Theorem 4.1 on the printed (4.38)-(4.40)", T.GAMMA_4_38, printed[2], **JUMP),
     ]
+    return standard, faulty, outage
 
-    # Tables 4.1 and 4.2: sweeps of the generator scale and of faulty model II's lower bound
+
+def _tables_4_1_and_4_2(res: ChapterResult, car) -> None:
+    """Tables 4.1 and 4.2 into ``res``: gamma_min against the generator's scale and against
+    faulty model II's lower bound, each point's gamma beside the thesis's."""
     rows = []
     for k, ref in T.TABLE_4_1.items():
         d = designed(
@@ -130,12 +171,16 @@ def run(quick: bool = False, seed: int = 2026) -> ChapterResult:
         )
     )
 
-    duration = 2.5
-    u_max = LIMITS["u_max"]
-    passive = Passive()
-    ks = StateFeedback(standard.K)
-    lqr = StateFeedback(lqr_baseline(car.state_space(LIMITS["stroke_limit"]), LIMITS["u_max"]))
-    runs = _bump_runs({"passive": passive, "standard K_s": ks, "LQR baseline": lqr}, duration)
+
+BUMP_DURATION = 2.5
+"""The length of Section 4.4's bump runs, s."""
+
+
+def _bump_figures(res, standard, faulty, outage, lqr, seed: int) -> dict:
+    """Figs 4.1-4.7 into ``res``: bump responses healthy and under thrust losses and Markov
+    faults, and a sampled mode path; returns every run by label, for the summary table."""
+    u_max, passive, ks = LIMITS["u_max"], Passive(), StateFeedback(standard.K)
+    runs = _bump_runs({"passive": passive, "standard K_s": ks, "LQR baseline": lqr}, BUMP_DURATION)
     summary = {f"Fig. 4.1, {label}": run for label, run in runs.items()}
     res.figures.append(
         Figure(
@@ -144,25 +189,13 @@ def run(quick: bool = False, seed: int = 2026) -> ChapterResult:
             response_panels(runs, u_max),
         )
     )
-
-    chain = MarkovFaults(T.GENERATOR_4_4, T.MODES_4_35, initial_mode=0, seed=seed)
-    times, modes = chain.sample_path(10.0)
-    t = np.append(times, 10.0)
-    r = np.append(modes, modes[-1]) + 1
-    res.figures.append(
-        Figure(
-            "fig_4_2",
-            f"Fig. 4.2: a Markov mode path from r_0 = 1 (Section 4.4 generator, seed {seed})",
-            [Panel("mode r_t", [Series("r_t", t, r, style="step")])],
-        )
-    )
-
+    res.figures.append(_mode_path_figure(seed))
     for number, loss in zip((3, 4, 5, 6), (0.3, 0.4, 0.5, 0.6)):
         m_a = 1.0 - loss
         constant = MarkovFaults(T.GENERATOR_4_4, ((m_a, m_a),) * 3, initial_mode=0, seed=seed)
         runs = _bump_runs(
             {"passive": passive, "standard K_s": ks, "fault-tolerant K_ai": ModeFeedback(faulty.K)},
-            duration,
+            BUMP_DURATION,
             faults={"standard K_s": MarkovFaults.fixed(m_a), "fault-tolerant K_ai": constant},
         )
         res.figures.append(
@@ -178,7 +211,7 @@ def run(quick: bool = False, seed: int = 2026) -> ChapterResult:
     )
     runs = _bump_runs(
         {"passive": passive, "fault-tolerant K_ai (4.38)-(4.40)": ModeFeedback(outage.K)},
-        duration,
+        BUMP_DURATION,
         faults={"fault-tolerant K_ai (4.38)-(4.40)": chain_b},
     )
     res.figures.append(
@@ -189,25 +222,21 @@ def run(quick: bool = False, seed: int = 2026) -> ChapterResult:
             note=f"mode path seed {seed}, effectiveness uniform within each sojourn's bounds",
         )
     )
-
     summary.update({f"Fig. 4.7, {label}": run for label, run in runs.items()})
-    res.tables.append(
-        response_summary(
-            "table_4_bump",
-            "Bump responses (Figs 4.1, 4.3-4.7): peaks, RMS and W_k",
-            summary,
-            u_max,
-        )
+    return summary
+
+
+def _mode_path_figure(seed: int) -> Figure:
+    """Fig. 4.2: a Markov mode path of the Section 4.4 generator from r_0 = 1."""
+    chain = MarkovFaults(T.GENERATOR_4_4, T.MODES_4_35, initial_mode=0, seed=seed)
+    times, modes = chain.sample_path(10.0)
+    t = np.append(times, 10.0)
+    r = np.append(modes, modes[-1]) + 1
+    return Figure(
+        "fig_4_2",
+        f"Fig. 4.2: a Markov mode path from r_0 = 1 (Section 4.4 generator, seed {seed})",
+        [Panel("mode r_t", [Series("r_t", t, r, style="step")])],
     )
-    res.tables.append(_monte_carlo(standard, faulty, lqr, quick, seed))
-    res.tables.append(_mass_uncertainty(standard, lqr, quick, seed))
-    res.notes.append(
-        "Tables 4.1 and 4.2 and the designs come from the library's own LMI solves "
-        "(docs/reproduction.md, Chapter 4); the thesis's printed gamma values are slightly "
-        "loose bounds, so ours lie 0.1-2.3 % below them."
-    )
-    res.seconds = time.perf_counter() - start
-    return res
 
 
 _COLUMNS_T = ["generator", "thesis", "ours", "rel_diff", "verified"]

@@ -64,36 +64,71 @@ def _split_panels(runs: dict, u_max=None) -> tuple[list[Panel], list[Panel]]:
 
 
 def run(quick: bool = False, seed: int = 2026) -> ChapterResult:
+    """Section 5.5: the designs and gammas, the sine-road and bump figures, Tables 5.2-5.4.
+
+    Parameters
+    ----------
+    quick : bool
+        Shorter Monte Carlo runs.
+    seed : int
+        The seed of the random roads.
+
+    Returns
+    -------
+    ChapterResult
+    """
     start = time.perf_counter()
     res = ChapterResult("5", "Reliable fuzzy H-infinity control with delay and actuator fault")
-    kw = dict(delay_max=0.01, mu=0.1, stroke_limit=Z_MAX)
-    fuzzy = designed(fuzzy_state_feedback, QuarterCar(), T.RANGES_5_5, **kw)
-    reliable = designed(fuzzy_state_feedback, QuarterCar(), T.RANGES_5_5, fault=FAULT, **kw)
-    reliable_08 = designed(
-        fuzzy_state_feedback,
-        QuarterCar(),
-        T.RANGES_5_5,
-        fault=FAULT,
-        fault_ratio=0.8,
-        margin=1e-5,
-        **kw,
+    res.gammas += _gammas(DESIGN)
+    res.notes.append(
+        "Section 5.5 states J_a = 0.2 for m_a in [0.1, 0.5], whose definition gives 0.667; the "
+        "printed 28.6991 is what J_a = 0.8 gives (docs/reproduction.md). The simulations use "
+        "the thesis's printed gains (5.29) and (5.32), as its figures and tables do, under "
+        "the delay 5 + 5 sin(20 t) ms and a constant effectiveness m_a = 0.1 for the faulty "
+        "runs (the value that reproduces the tables; not stated in the text)."
     )
-    printed = {
-        "5.29": designed(analyze_fuzzy_state_feedback, QuarterCar(), T.K_5_29, T.RANGES_5_5, **kw),
-        0.667: designed(
-            analyze_fuzzy_state_feedback, QuarterCar(), T.K_5_32, T.RANGES_5_5, fault=FAULT, **kw
-        ),
-        0.8: designed(
-            analyze_fuzzy_state_feedback,
-            QuarterCar(),
-            T.K_5_32,
-            T.RANGES_5_5,
-            fault=FAULT,
-            fault_ratio=0.8,
-            **kw,
-        ),
+    car = varying_car()
+    fault = MarkovFaults.fixed(FAULT[0])
+    controllers = {
+        "fuzzy K_si (5.29)": FuzzyStateFeedback(T.K_5_29, T.RANGES_5_5, clamp=True),
+        "reliable fuzzy K_ai (5.32)": FuzzyStateFeedback(T.K_5_32, T.RANGES_5_5, clamp=True),
     }
-    res.gammas += [
+    # the LQR baseline on the nominal masses (973 kg, 114 kg), |u| weighted against 1500 N
+    lqr = StateFeedback(lqr_baseline(QuarterCar().state_space(Z_MAX), 1500.0))
+    summary = _responses(res, car, controllers, lqr, fault)
+    res.tables.append(
+        response_summary(
+            "table_5_responses",
+            "Sine-road and bump responses (Figs 5.2-5.9): peaks, RMS and W_k",
+            summary,
+            1500.0,
+        )
+    )
+    res.tables += _rms_tables(car, controllers, lqr, fault, quick, seed)
+    res.seconds = time.perf_counter() - start
+    return res
+
+
+DESIGN = dict(delay_max=0.01, mu=0.1, stroke_limit=Z_MAX)
+"""Section 5.5's design settings: d(t) <= 10 ms, d'(t) <= 0.1, z_max."""
+
+
+def _gammas(kw: dict) -> list:
+    """The designs of Section 5.5 (Corollary 5.2, Theorem 5.2 at both readings of J_a) and
+    the analyses of the printed gains, each beside the thesis's gamma."""
+    car, ranges = QuarterCar(), T.RANGES_5_5
+    fuzzy = designed(fuzzy_state_feedback, car, ranges, **kw)
+    reliable = designed(fuzzy_state_feedback, car, ranges, fault=FAULT, **kw)
+    reliable_08 = designed(
+        fuzzy_state_feedback, car, ranges, fault=FAULT, fault_ratio=0.8, margin=1e-5, **kw
+    )
+    analyze = analyze_fuzzy_state_feedback
+    printed = {
+        "5.29": designed(analyze, car, T.K_5_29, ranges, **kw),
+        0.667: designed(analyze, car, T.K_5_32, ranges, fault=FAULT, **kw),
+        0.8: designed(analyze, car, T.K_5_32, ranges, fault=FAULT, fault_ratio=0.8, **kw),
+    }
+    return [
         gamma_of("Corollary 5.2 (5.29), fuzzy", T.GAMMA_5_29, fuzzy),
         gamma_of(
             "Theorem 5.2, m_a in [0.1, 0.5], J_a = 0.667 (its definition)",
@@ -121,22 +156,12 @@ def run(quick: bool = False, seed: int = 2026) -> ChapterResult:
         ),
         gamma_of("Theorem 5.1 on the printed (5.32), J_a = 0.8", T.GAMMA_5_32, printed[0.8]),
     ]
-    res.notes.append(
-        "Section 5.5 states J_a = 0.2 for m_a in [0.1, 0.5], whose definition gives 0.667; the "
-        "printed 28.6991 is what J_a = 0.8 gives (docs/reproduction.md). The simulations use "
-        "the thesis's printed gains (5.29) and (5.32), as its figures and tables do, under "
-        "the delay 5 + 5 sin(20 t) ms and a constant effectiveness m_a = 0.1 for the faulty "
-        "runs (the value that reproduces the tables; not stated in the text)."
-    )
-    car = varying_car()
-    fault = MarkovFaults.fixed(FAULT[0])
-    controllers = {
-        "fuzzy K_si (5.29)": FuzzyStateFeedback(T.K_5_29, T.RANGES_5_5, clamp=True),
-        "reliable fuzzy K_ai (5.32)": FuzzyStateFeedback(T.K_5_32, T.RANGES_5_5, clamp=True),
-    }
+
+
+def _responses(res: ChapterResult, car, controllers: dict, lqr, fault) -> dict:
+    """Figs 5.2-5.9 into ``res``: the sine road and the bump, without and with delay and
+    fault; returns {label: SimulationResult} of every run, for the summary table."""
     sine, bump = SineSum(), Bump(0.05, 6.0, SPEED_KMH)
-    # the LQR baseline on the nominal masses (973 kg, 114 kg), |u| weighted against 1500 N
-    lqr = StateFeedback(lqr_baseline(QuarterCar().state_space(Z_MAX), 1500.0))
     sim = dict(stroke_limit=Z_MAX, delay=DELAY)
     summary = {}
     for road, (fa, fb), duration in ((sine, (2, 3), 5.0), (bump, (4, 5), 3.0)):
@@ -173,17 +198,7 @@ def run(quick: bool = False, seed: int = 2026) -> ChapterResult:
             Figure(f"fig_5_{fb}", f"Fig. 5.{fb}: {name} with delay and fault, constraints", constr)
         )
         summary.update({f"Figs 5.{fa}/5.{fb}, {lab}": r for lab, r in runs.items()})
-    res.tables.append(
-        response_summary(
-            "table_5_responses",
-            "Sine-road and bump responses (Figs 5.2-5.9): peaks, RMS and W_k",
-            summary,
-            1500.0,
-        )
-    )
-    res.tables += _rms_tables(car, controllers, lqr, fault, quick, seed)
-    res.seconds = time.perf_counter() - start
-    return res
+    return summary
 
 
 def _rms_tables(car, controllers, lqr, fault, quick: bool, seed: int) -> list[Table]:

@@ -38,30 +38,67 @@ def _row(name, make, thesis_value):
 
 
 def main(argv=None) -> int:
+    """Times every thesis design and prints its gamma beside the thesis's.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        The arguments (``sys.argv[1:]`` when None); ``--quick`` times fewer designs.
+
+    Returns
+    -------
+    int
+        The exit status.
+    """
     quick = "--quick" in (sys.argv[1:] if argv is None else argv)
-    q = dict(u_max=1500, stroke_limit=0.08)
     print(f"{'design':<50}{'gamma':>10}{'thesis':>10}{'compile':>10}{'solve':>10}{'total':>10}")
     print(f"{'':<50}{'':>10}{'':>10}{'s':>10}{'s':>10}{'s':>10}")
     solvers = ("sdpa", "clarabel") if sdpa_installed() else ("clarabel",)
     for solver in solvers:
-        dp = dict(delay_min=1e-3, delay_max=5e-3, tyre_rows="printed", solver=solver)
-        for m in (1,) if quick else (1, 2, 3, 4):
-            _row(
-                f"Theorem 3.2, m = {m} ({solver})",
-                lambda m=m, dp=dp: delay_partitioned_state_feedback(HalfCar(), partitions=m, **dp),
-                T.GAMMA_3_2[f"m{m}"],
-            )
-        if not quick:
-            for (f, r), key in (((4, 4.5), "polytope_4"), ((8, 9), "polytope_8")):
-                _row(
-                    f"Theorem 3.2, polytope +-{f}/{r} kg ({solver})",
-                    lambda f=f, r=r, dp=dp: delay_partitioned_state_feedback(
-                        HalfCar(),
-                        mass_ranges={"m_uf": (40 - f, 40 + f), "m_ur": (45 - r, 45 + r)},
-                        **dp,
-                    ),
-                    T.GAMMA_3_2[key],
-                )
+        _chapter_3_2(solver, quick)
+    _chapter_3_3()
+    _chapter_4()
+    _row(
+        "Corollary 5.2",
+        lambda: fuzzy_state_feedback(
+            QuarterCar(), T.RANGES_5_5, delay_max=0.01, mu=0.1, stroke_limit=0.1
+        ),
+        T.GAMMA_5_29,
+    )
+    _row(
+        "Theorem 6.1 (printed tyre rows)",
+        lambda: sliding_mode_design(HalfCar(), T.RANGES_6_4, tyre_rows="printed"),
+        T.GAMMA_6_4,
+    )
+    _sampled_analysis(quick)
+    return 0
+
+
+def _chapter_3_2(solver: str, quick: bool) -> None:
+    """Theorem 3.2 for m = 1..4 (quick: m = 1) and on both polytopes (not quick)."""
+    dp = dict(delay_min=1e-3, delay_max=5e-3, tyre_rows="printed", solver=solver)
+    for m in (1,) if quick else (1, 2, 3, 4):
+        _row(
+            f"Theorem 3.2, m = {m} ({solver})",
+            lambda m=m: delay_partitioned_state_feedback(HalfCar(), partitions=m, **dp),
+            T.GAMMA_3_2[f"m{m}"],
+        )
+    if quick:
+        return
+    for (f, r), key in (((4, 4.5), "polytope_4"), ((8, 9), "polytope_8")):
+        _row(
+            f"Theorem 3.2, polytope +-{f}/{r} kg ({solver})",
+            lambda f=f, r=r: delay_partitioned_state_feedback(
+                HalfCar(),
+                mass_ranges={"m_uf": (40 - f, 40 + f), "m_ur": (45 - r, 45 + r)},
+                **dp,
+            ),
+            T.GAMMA_3_2[key],
+        )
+
+
+def _chapter_3_3() -> None:
+    """Corollary 3.2 and the Table 3.1 sweep of Theorem 3.4."""
     of = dict(u_max=2000, stroke_limit=0.035)
     _row("Corollary 3.2", lambda: output_feedback(QuarterCar(), **of), T.GAMMA_3_77)
     sweep = 0.0
@@ -72,21 +109,23 @@ def main(argv=None) -> int:
             ref,
         )
     print(f"{'Table 3.1 sweep':<50}{'':>50}{sweep:>0.2f}")
+
+
+def _chapter_4() -> None:
+    """Corollary 4.2, Theorem 4.2 for both mode sets, and the Tables 4.1 and 4.2 sweeps."""
+    q = dict(u_max=1500, stroke_limit=0.08)
     _row("Corollary 4.2", lambda: state_feedback(QuarterCar(), **q), T.GAMMA_4_33)
-    _row(
-        "Theorem 4.2, modes I-III",
-        lambda: fault_tolerant_state_feedback(
-            QuarterCar(), generator=T.GENERATOR_4_4, modes=T.MODES_4_35, **q
-        ),
-        T.GAMMA_4_35,
-    )
-    _row(
-        "Theorem 4.2, normal/partial/outage",
-        lambda: fault_tolerant_state_feedback(
-            QuarterCar(), generator=T.GENERATOR_4_4, modes=T.MODES_4_38, **q
-        ),
-        T.GAMMA_4_38,
-    )
+    for name, modes, ref in (
+        ("Theorem 4.2, modes I-III", T.MODES_4_35, T.GAMMA_4_35),
+        ("Theorem 4.2, normal/partial/outage", T.MODES_4_38, T.GAMMA_4_38),
+    ):
+        _row(
+            name,
+            lambda modes=modes: fault_tolerant_state_feedback(
+                QuarterCar(), generator=T.GENERATOR_4_4, modes=modes, **q
+            ),
+            ref,
+        )
     sweep = 0.0
     for k, ref in T.TABLE_4_1.items():
         sweep += _row(
@@ -107,20 +146,6 @@ def main(argv=None) -> int:
             ref,
         )
     print(f"{'Table 4.2 sweep':<50}{'':>50}{sweep:>0.2f}")
-    _row(
-        "Corollary 5.2",
-        lambda: fuzzy_state_feedback(
-            QuarterCar(), T.RANGES_5_5, delay_max=0.01, mu=0.1, stroke_limit=0.1
-        ),
-        T.GAMMA_5_29,
-    )
-    _row(
-        "Theorem 6.1 (printed tyre rows)",
-        lambda: sliding_mode_design(HalfCar(), T.RANGES_6_4, tyre_rows="printed"),
-        T.GAMMA_6_4,
-    )
-    _sampled_analysis(quick)
-    return 0
 
 
 def _sampled_analysis(quick: bool) -> None:

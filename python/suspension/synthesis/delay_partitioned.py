@@ -53,10 +53,9 @@ thesis uses up to 4; 32 on a quarter car is already a matrix of order about 300 
 
 
 def _solver_options(solver: str, vertices) -> dict:
-    """Clarabel's chordal decomposition with parent-child merging is about 1.5 x faster than
-    its default clique-graph merging on the one-vertex inequalities (same gamma to 1e-4, m = 1,
-    2, 4), but stopped with a numerical error on the four-vertex polytope: used for one vertex
-    only. SDPA runs with its defaults."""
+    """The solver's options: Clarabel's chordal decomposition with parent-child merging on
+    one-vertex inequalities (faster there, docs/performance.md; it stopped with a numerical
+    error on the four-vertex polytope, so not there). SDPA runs with its defaults."""
     if solver == "clarabel" and len(vertices) == 1:
         return {"chordal_decomposition_merge_method": "parent_child"}
     return {}
@@ -515,7 +514,7 @@ _PARAMETERS = """
     partitions : int
         m, the number of pieces the constant part delay_min is split into (3.10)-(3.13).
     rho : float
-        The level of the ellipsoid on which |z2_q| <= 1 is certified.
+        The level of the ellipsoid on which ``|z2_q| <= 1`` is certified.
     mass_ranges : dict, optional
         With a car as plant, the mass ranges whose polytope of vertex plants is certified
         (Section 3.2.3: ``{"m_uf": (36, 44), "m_ur": (40.5, 49.5)}``).
@@ -539,7 +538,7 @@ _PARAMETERS = """
 
 delay_partitioned_state_feedback.__doc__ = (
     """Theorem 3.2: the state feedback u = K x(t - d(t)) minimising gamma for every input delay
-    delay_min <= d(t) <= delay_max, with |z2_q| <= 1, over the vertices of the plant.
+    delay_min <= d(t) <= delay_max, with ``|z2_q| <= 1``, over the vertices of the plant.
 
     Parameters
     ----------

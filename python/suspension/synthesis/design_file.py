@@ -3,7 +3,7 @@ verified again on load.
 
 The file is one JSON object::
 
-    {"format": "suspension-design", "format_version": 1, "library_version": "0.3.0",
+    {"format": "suspension-design", "format_version": 1, "library_version": "0.4.0",
      "design": {"theorem": ..., "K": ..., "gamma": ..., "plant": ..., "settings": {...},
                 "certificate": {...}, "status": ..., "compile_time": ..., "solve_time": ...,
                 "verification": {...}, "hinf_norm": ..., "delayed_hinf_norm": ...}}

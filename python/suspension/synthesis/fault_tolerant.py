@@ -2,7 +2,7 @@
 
 The actuator delivers u_f = m_a u with m_a in [lo_i, hi_i] in fault mode i, the modes following a
 Markov chain of generator Xi. With M_i = (lo_i + hi_i)/2 and W_i = (hi_i - lo_i)/2 (the thesis's
-M-hat_a0i and M-check_a0i), per mode i, with Pb_i = P_i^-1 and Kb_i = K_i Pb_i:
+M-hat_a0i and M-check_a0i), per mode i, with Pb_i = P_i^-1 and Kb_i = K_i Pb_i::
 
   (4.27) [Th_i, B1, Ups_i, Kb_i^T, e1 B W_i, Om1_i;
           -g I ...; -I, e1 D1 W_i; -e1 I; -e1 I; -Om2_i] < 0
@@ -10,8 +10,8 @@ M-hat_a0i and M-check_a0i), per mode i, with Pb_i = P_i^-1 and Kb_i = K_i Pb_i:
           -I, 0, e2 W_i; -e2 I; -e2 I] < 0
   (4.29) [-Pb_i, sqrt(rho) Pb_i {C2}_q^T; -1] < 0
 
-Th_i = sym(A Pb_i + B M_i Kb_i) + pi_ii Pb_i, Ups_i = Pb_i C1^T + Kb_i^T M_i D1^T,
-Om1_i = [sqrt(pi_ij) Pb_i]_{j != i}, Om2_i = diag(Pb_j)_{j != i}.
+  Th_i = sym(A Pb_i + B M_i Kb_i) + pi_ii Pb_i, Ups_i = Pb_i C1^T + Kb_i^T M_i D1^T,
+  Om1_i = [sqrt(pi_ij) Pb_i]_{j != i}, Om2_i = diag(Pb_j)_{j != i}.
 
 A zero-width mode (W_i = 0: the normal mode m_a = 1 or an outage m_a = 0) has no uncertainty to
 bound: its epsilon rows and columns drop out (with them kept, e-bar would run off to infinity).
@@ -123,28 +123,37 @@ def _mode_lmis(plant, i, Pb, Kb, e1, e2, g, rates, mid, half, u_max, rho, xp, st
                 rows[r][c] = Z((size_r, size_c))
     blocks = {f"(4.27) mode {i + 1}": bmat(rows)}
     if u_max is not None:
-        sr = math.sqrt(rho)
-        if uncertain:
-            force = bmat(
-                [
-                    [-(u_max**2) * Pb[i], sr * mid[i] * Kb[i].T, sr * Kb[i].T, Z((n, m))],
-                    [sr * mid[i] * Kb[i], -np.eye(m), Z((m, m)), e2[i] * half[i] * np.eye(m)],
-                    [sr * Kb[i], Z((m, m)), -e2[i] * np.eye(m), Z((m, m))],
-                    [Z((m, n)), e2[i] * half[i] * np.eye(m), Z((m, m)), -e2[i] * np.eye(m)],
-                ]
-            )
-        else:
-            force = bmat(
-                [
-                    [-(u_max**2) * Pb[i], sr * mid[i] * Kb[i].T],
-                    [sr * mid[i] * Kb[i], -np.eye(m)],
-                ]
-            )
-        blocks[f"(4.28) mode {i + 1}"] = force
+        scale = (mid[i], half[i], e2[i] if uncertain else None)
+        blocks[f"(4.28) mode {i + 1}"] = _force_lmi(Pb[i], Kb[i], scale, u_max, rho, bmat)
     for q in range(C2.shape[0]):
         cq = C2[q : q + 1, :]
         blocks[f"(4.29) mode {i + 1} constraint {q + 1}"] = output_constraint(bmat, Pb[i], cq, rho)
     return blocks
+
+
+def _force_lmi(Pb, Kb, scale, u_max: float, rho: float, bmat):
+    """(4.28) of one mode: the force bound ``|u| <= u_max`` on the ellipsoid of level rho, for
+    the effectiveness mid +- half (with the multiplier e2 when it is uncertain, None when
+    the mode's effectiveness is known)."""
+    mid, half, e2 = scale
+    m, n = Kb.shape
+    Z = np.zeros
+    sr = math.sqrt(rho)
+    if e2 is None:
+        return bmat(
+            [
+                [-(u_max**2) * Pb, sr * mid * Kb.T],
+                [sr * mid * Kb, -np.eye(m)],
+            ]
+        )
+    return bmat(
+        [
+            [-(u_max**2) * Pb, sr * mid * Kb.T, sr * Kb.T, Z((n, m))],
+            [sr * mid * Kb, -np.eye(m), Z((m, m)), e2 * half * np.eye(m)],
+            [sr * Kb, Z((m, m)), -e2 * np.eye(m), Z((m, m))],
+            [Z((m, n)), e2 * half * np.eye(m), Z((m, m)), -e2 * np.eye(m)],
+        ]
+    )
 
 
 def _numeric_rates(gen):
@@ -231,13 +240,7 @@ def _solve_modes(ss, generator, modes, u_max, rho, fixed_gains, margin, what, th
     problem, params, var = _problem(
         plant_s, structure, None if u is None else 1.0, rho, margin, gains_s
     )
-    diag_rate, sqrt_rate = _numeric_rates(gen)
-    for i in range(s):
-        params["diag_rate"][i].value = diag_rate[i]
-        params["mid"][i].value = mid[i]
-        params["half"][i].value = half[i]
-        for j in range(s):
-            params["sqrt_rate"][i][j].value = sqrt_rate[i][j]
+    _set_parameters(params, gen, mid, half)
     solved = solve(problem, what)
     Pb, Kb, e1, e2, g = (var[k] for k in ("Pb", "Kb", "e1", "e2", "g"))
     T = scaling.T
@@ -276,6 +279,18 @@ def _solve_modes(ss, generator, modes, u_max, rho, fixed_gains, margin, what, th
         },
         hinf_norm=norms,
     )
+
+
+def _set_parameters(params: dict, gen, mid: list, half: list) -> None:
+    """The compiled problem's parameters: the generator's rates pi_ii and sqrt(pi_ij), each
+    mode's mean effectiveness and half-width."""
+    diag_rate, sqrt_rate = _numeric_rates(gen)
+    for i in range(gen.shape[0]):
+        params["diag_rate"][i].value = diag_rate[i]
+        params["mid"][i].value = mid[i]
+        params["half"][i].value = half[i]
+        for j in range(gen.shape[0]):
+            params["sqrt_rate"][i][j].value = sqrt_rate[i][j]
 
 
 @verifier("Theorem 4.1", "Theorem 4.2")
@@ -327,7 +342,7 @@ def fault_tolerant_state_feedback(
     margin: float = MARGIN,
 ) -> Design:
     """Theorem 4.2: mode-dependent gains u = K_{r_t} x minimising gamma for Markov-switching
-    actuator faults, with |z2_q| <= 1 and |m_a u| <= u_max.
+    actuator faults, with ``|z2_q| <= 1`` and ``|m_a u| <= u_max``.
 
     Parameters
     ----------

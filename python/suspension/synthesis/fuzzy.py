@@ -1,7 +1,7 @@
 """Fuzzy PDC state feedback with an actuator delay: Corollary 5.2 (synthesis).
 
 Closed loop (5.22): x' = sum_i sum_j h_i h_j^d [A_i x + B_i K_j x(t - d) + B1_i w], with
-0 <= d(t) <= d_bar, d'(t) <= mu. With xi = [x; x(t - d); x(t - d_bar); w] and, per (i, j),
+0 <= d(t) <= d_bar, d'(t) <= mu. With xi = [x; x(t - d); x(t - d_bar); w] and, per (i, j)::
 
   Phi11 = [Th11, Th12; *, -gamma^2 I] + sym([Mb, Nb - Mb, -Nb, 0]),
   Th11  = [sym(A_i Pb) + Qb + Sb, B_i Y_j, 0; *, -(1 - mu) Sb, 0; *, *, -Qb], Th12 = [B1_i; 0; 0],
@@ -20,6 +20,7 @@ h_j(xi(t - d)) multiplies h_i(xi(t)), all (i, j) pairs must hold, not only i <= 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import cvxpy as cp
 import numpy as np
@@ -32,7 +33,9 @@ from .design import Design, verified_design, verifier
 from .lmi import (
     MARGIN,
     RHO,
+    Scaling,
     Verification,
+    as_matrix,
     output_constraint,
     solve,
     strictly_negative,
@@ -167,123 +170,164 @@ def fuzzy_state_feedback(
     force_scale: float = 1e4,
     margin: float = MARGIN,
 ) -> Design:
-    plants, scaling, scaled = rule_plants(
-        model, mass_ranges, rules, stroke_limit, tyre_rows, force_scale
+    problem = _FuzzyProblem.build(
+        model,
+        mass_ranges,
+        delay_max,
+        mu,
+        rho,
+        stroke_limit,
+        tyre_rows,
+        rules,
+        fault,
+        fault_ratio,
+        force_scale,
     )
-    d_bar, mu = delay_rate(delay_max, mu)
-    rho = positive(rho, "rho")
     margin = positive(margin, "margin")
-    m_a0, j_a = _fault(fault, fault_ratio)
-    problem = dict(
-        model=model,
-        mass_ranges=mass_ranges,
-        plants=plants,
-        scaling=scaling,
-        scaled=scaled,
-        d_bar=d_bar,
-        mu=mu,
-        rho=rho,
-        m_a0=m_a0,
-        j_a=j_a,
-        stroke_limit=stroke_limit,
-        tyre_rows=tyre_rows,
-        rules=rules,
-        fault=fault,
-        force_scale=force_scale,
-    )
-    return with_margin_retry(lambda m: _solve(margin=m, **problem), margin)
+    return with_margin_retry(lambda m: _solve(problem, m), margin)
 
 
-def _solve(
-    *,
-    model,
-    mass_ranges,
-    plants,
-    scaling,
-    scaled,
-    d_bar,
-    mu,
-    rho,
-    m_a0,
-    j_a,
-    stroke_limit,
-    tyre_rows,
-    rules,
-    fault,
-    force_scale,
-    margin,
-) -> Design:
-    """Corollary 5.2 or Theorem 5.2 at one strictness margin, solved and verified."""
-    n, m = plants[0].B.shape
-    nw = plants[0].B1.shape[1]
-    v = {
-        "Pb": cp.Variable((n, n), symmetric=True),
-        "Qb": cp.Variable((n, n), symmetric=True),
-        "Sb": cp.Variable((n, n), symmetric=True),
-        "Rb": cp.Variable((n, n), symmetric=True),
-        "Mb": cp.Variable((3 * n + nw, n)),
-        "Nb": cp.Variable((3 * n + nw, n)),
-        "Y": [cp.Variable((m, n)) for _ in plants],
-        "g": cp.Variable(nonneg=True),
-    }
-    r = len(plants)
-    if j_a is not None:
-        v["e1"] = [[cp.Variable(pos=True) for _ in range(r)] for _ in range(r)]
-        v["e2"] = [[cp.Variable(pos=True) for _ in range(r)] for _ in range(r)]
-    what = "Corollary 5.2 fuzzy" if fault is None else "Theorem 5.2 reliable fuzzy"
-    eye = margin * np.eye(n)
-    constraints = [v[k] >> eye for k in ("Pb", "Qb", "Sb", "Rb")]
-    if j_a is not None:
-        constraints += [e >= margin for k in ("e1", "e2") for row in v[k] for e in row]
-    constraints += strictly_negative(_blocks(scaled, v, d_bar, mu, rho, cp, j_a).values(), margin)
-    solved = solve(cp.Problem(cp.Minimize(v["g"]), constraints), what)
-    # back to original units: Pb, Qb, Sb, Rb = T X_s T; Mb = diag(T, T, T, I) Mb_s T;
-    # Y_j = u_scale Y_s T (so K_j = Y_j Pb^-1 = u_scale K_s T^-1)
-    T = scaling.T
-    D = xi_congruence(T, 3, nw)
-    orig = {k: T @ v[k].value @ T for k in ("Pb", "Qb", "Sb", "Rb")}
-    orig["Mb"] = D @ v["Mb"].value @ T
-    orig["Nb"] = D @ v["Nb"].value @ T
-    orig["Y"] = [scaling.force * y.value @ T for y in v["Y"]]
-    orig["g"] = v["g"].value
-    if j_a is not None:
-        # the congruence undoing the scaling multiplies the fault columns by u_scale
-        for k in ("e1", "e2"):
-            orig[k] = [[scaling.force**2 * e.value for e in row] for row in v[k]]
-    gains = [y @ np.linalg.inv(orig["Pb"]) / m_a0 for y in orig["Y"]]
-    orig["g"] = float(orig["g"])
-    return verified_design(
-        "Corollary 5.2" if fault is None else "Theorem 5.2",
-        solved,
-        what,
-        K=gains,
-        gamma=math.sqrt(orig["g"]),
-        plant=model,
-        settings=_settings(
+@dataclass
+class _FuzzyProblem:
+    """What Corollaries 5.1-5.2 and Theorems 5.1-5.2 are posed on: the T-S vertex plants (and
+    their scaled form), the delay and fault settings, and how the plant was normalised."""
+
+    model: object
+    mass_ranges: dict
+    plants: list
+    scaling: Scaling
+    scaled: list
+    d_bar: float
+    mu: float
+    rho: float
+    m_a0: float
+    j_a: float | None
+    stroke_limit: object
+    tyre_rows: str | None
+    rules: object
+    fault: object
+    force_scale: float
+
+    @classmethod
+    def build(
+        cls,
+        model,
+        mass_ranges,
+        delay_max,
+        mu,
+        rho,
+        stroke_limit,
+        tyre_rows,
+        rules,
+        fault,
+        fault_ratio,
+        force_scale,
+    ) -> _FuzzyProblem:
+        """The problem of the arguments of :func:`fuzzy_state_feedback`, each checked."""
+        plants, scaling, scaled = rule_plants(
+            model, mass_ranges, rules, stroke_limit, tyre_rows, force_scale
+        )
+        d_bar, mu = delay_rate(delay_max, mu)
+        rho = positive(rho, "rho")
+        m_a0, j_a = _fault(fault, fault_ratio)
+        return cls(
             model,
             mass_ranges,
+            plants,
+            scaling,
+            scaled,
             d_bar,
             mu,
             rho,
+            m_a0,
+            j_a,
             stroke_limit,
             tyre_rows,
             rules,
             fault,
-            j_a,
             force_scale,
-            margin,
-        ),
-        certificate={"P": np.linalg.inv(orig["Pb"]), "M_a0": m_a0, **orig},
-        hinf_norm=[state_feedback_hinf_norm(p, m_a0 * k) for p, k in zip(plants, gains)],
+        )
+
+    def settings(self, margin: float) -> dict:
+        """The design's record of its settings."""
+        return {
+            "mass_ranges": dict(self.mass_ranges),
+            "rules": None if self.rules is None else [list(r) for r in self.rules],
+            "delay_max": self.d_bar,
+            "mu": self.mu,
+            "fault": None if self.fault is None else tuple(float(v) for v in self.fault),
+            "fault_ratio": self.j_a,
+            "u_max": None,
+            **solve_settings(
+                self.model,
+                self.stroke_limit,
+                self.tyre_rows,
+                self.rho,
+                margin,
+                force_scale=self.force_scale,
+            ),
+        }
+
+    def fault_multipliers(self, v: dict, margin: float) -> list:
+        """The multipliers e1, e2 of the fault terms into ``v`` (with a fault), and their
+        constraints e >= margin."""
+        if self.j_a is None:
+            return []
+        r = len(self.plants)
+        for k in ("e1", "e2"):
+            v[k] = [[cp.Variable(pos=True) for _ in range(r)] for _ in range(r)]
+        return [e >= margin for k in ("e1", "e2") for row in v[k] for e in row]
+
+
+def _solve(p: _FuzzyProblem, margin: float) -> Design:
+    """Corollary 5.2 or Theorem 5.2 at one strictness margin, solved and verified."""
+    n, m = p.plants[0].B.shape
+    nw = p.plants[0].B1.shape[1]
+    v = {k: cp.Variable((n, n), symmetric=True) for k in ("Pb", "Qb", "Sb", "Rb")}
+    v["Mb"] = cp.Variable((3 * n + nw, n))
+    v["Nb"] = cp.Variable((3 * n + nw, n))
+    v["Y"] = [cp.Variable((m, n)) for _ in p.plants]
+    v["g"] = cp.Variable(nonneg=True)
+    what = "Corollary 5.2 fuzzy" if p.fault is None else "Theorem 5.2 reliable fuzzy"
+    constraints = [v[k] >> margin * np.eye(n) for k in ("Pb", "Qb", "Sb", "Rb")]
+    constraints += p.fault_multipliers(v, margin)
+    blocks = _blocks(p.scaled, v, p.d_bar, p.mu, p.rho, cp, p.j_a)
+    constraints += strictly_negative(blocks.values(), margin)
+    solved = solve(cp.Problem(cp.Minimize(v["g"]), constraints), what)
+    # back to original units: Pb, Qb, Sb, Rb = T X_s T; Mb = diag(T, T, T, I) Mb_s T;
+    # Y_j = u_scale Y_s T (so K_j = Y_j Pb^-1 = u_scale K_s T^-1)
+    T, force = p.scaling.T, p.scaling.force
+    D = xi_congruence(T, 3, nw)
+    orig = {k: T @ v[k].value @ T for k in ("Pb", "Qb", "Sb", "Rb")}
+    orig["Mb"] = D @ v["Mb"].value @ T
+    orig["Nb"] = D @ v["Nb"].value @ T
+    orig["Y"] = [force * y.value @ T for y in v["Y"]]
+    orig["g"] = v["g"].value
+    if p.j_a is not None:
+        # the congruence undoing the scaling multiplies the fault columns by u_scale
+        for k in ("e1", "e2"):
+            orig[k] = [[force**2 * e.value for e in row] for row in v[k]]
+    gains = [y @ np.linalg.inv(orig["Pb"]) / p.m_a0 for y in orig["Y"]]
+    orig["g"] = float(orig["g"])
+    return verified_design(
+        "Corollary 5.2" if p.fault is None else "Theorem 5.2",
+        solved,
+        what,
+        K=gains,
+        gamma=math.sqrt(orig["g"]),
+        plant=p.model,
+        settings=p.settings(margin),
+        certificate={"P": np.linalg.inv(orig["Pb"]), "M_a0": p.m_a0, **orig},
+        hinf_norm=[state_feedback_hinf_norm(q, p.m_a0 * k) for q, k in zip(p.plants, gains)],
         delayed_hinf_norm=delayed_hinf_norms(
-            plants, [StateFeedback(m_a0 * k) for k in gains], (d_bar,)
+            p.plants, [StateFeedback(p.m_a0 * k) for k in gains], (p.d_bar,)
         ),
     )
 
 
 fuzzy_state_feedback.__doc__ = (
     """Corollary 5.2: PDC gains K_j minimising gamma under an actuator delay 0 <= d(t) <=
-    delay_max with d'(t) <= mu, with |z2_q| <= 1, over the T-S vertices of the mass ranges;
+    delay_max with d'(t) <= mu, with ``|z2_q| <= 1``, over the T-S vertices of the mass ranges;
     with ``fault``, Theorem 5.2's reliable gains for an actuator delivering m_a u, m_a in
     [lo, hi] (M_a0 = (lo + hi)/2, K_j = M_a0^-1 Y_j Pb^-1).
 
@@ -310,33 +354,6 @@ fuzzy_state_feedback.__doc__ = (
     28.6991 is what J_a = 0.8 gives (docs/reproduction.md).
     """
 )
-
-
-def _settings(
-    model,
-    mass_ranges,
-    d_bar,
-    mu,
-    rho,
-    stroke_limit,
-    tyre_rows,
-    rules,
-    fault,
-    j_a,
-    force_scale,
-    margin,
-) -> dict:
-    """The design's record of its settings."""
-    return {
-        "mass_ranges": dict(mass_ranges),
-        "rules": None if rules is None else [list(r) for r in rules],
-        "delay_max": d_bar,
-        "mu": mu,
-        "fault": None if fault is None else tuple(float(v) for v in fault),
-        "fault_ratio": j_a,
-        "u_max": None,
-        **solve_settings(model, stroke_limit, tyre_rows, rho, margin, force_scale=force_scale),
-    }
 
 
 def _analysis_blocks(vertices, gains, v, d_bar, mu, rho, xp, fault=None):
@@ -395,15 +412,22 @@ def _analysis_blocks(vertices, gains, v, d_bar, mu, rho, xp, fault=None):
                         [phi16.T, Z((m, n)), Z((m, nz)), Z((m, n)), Z((m, m)), -e * ja_inv],
                     ]
                 )
-        for q in range(C2.shape[0]):
-            cq = C2[q : q + 1, :]
-            label = "(5.25)" if fault is None else "(5.10)"
-            out[f"{label} vertex {i + 1} constraint {q + 1}"] = bmat(
-                [
-                    [-P, math.sqrt(rho) * cq.T],
-                    [math.sqrt(rho) * cq, -np.eye(1)],
-                ]
-            )
+        label = "(5.25)" if fault is None else "(5.10)"
+        out.update(_constraint_blocks(f"{label} vertex {i + 1}", P, C2, rho, bmat))
+    return out
+
+
+def _constraint_blocks(label: str, P, C2, rho: float, bmat) -> dict:
+    """(5.25)/(5.10) of one vertex: [-P, sqrt(rho) c_q^T; *, -1] < 0 for each row c_q of C2."""
+    out = {}
+    for q in range(C2.shape[0]):
+        cq = C2[q : q + 1, :]
+        out[f"{label} constraint {q + 1}"] = bmat(
+            [
+                [-P, math.sqrt(rho) * cq.T],
+                [math.sqrt(rho) * cq, -np.eye(1)],
+            ]
+        )
     return out
 
 
@@ -423,50 +447,38 @@ def analyze_fuzzy_state_feedback(
     force_scale: float = 1e4,
     margin: float = MARGIN,
 ) -> Design:
-    from .lmi import as_matrix
-
-    plants, scaling, scaled = rule_plants(
-        model, mass_ranges, rules, stroke_limit, tyre_rows, force_scale
+    p = _FuzzyProblem.build(
+        model,
+        mass_ranges,
+        delay_max,
+        mu,
+        rho,
+        stroke_limit,
+        tyre_rows,
+        rules,
+        fault,
+        fault_ratio,
+        force_scale,
     )
-    d_bar, mu = delay_rate(delay_max, mu)
-    rho = positive(rho, "rho")
     margin = positive(margin, "margin")
-    n, m = plants[0].B.shape
-    nw = plants[0].B1.shape[1]
-    if not isinstance(gains, list | tuple) or len(gains) != len(plants):
-        raise SettingsError(f"gains: expected {len(plants)} gain matrices, one per rule")
+    n, m = p.plants[0].B.shape
+    if not isinstance(gains, list | tuple) or len(gains) != len(p.plants):
+        raise SettingsError(f"gains: expected {len(p.plants)} gain matrices, one per rule")
     gains = [as_matrix(k, f"gains[{i}]", (m, n)) for i, k in enumerate(gains)]
-    m_a0, j_a = _fault(fault, fault_ratio)
-    applied = [m_a0 * k for k in gains]  # the nominal force M_a0 K_aj of (5.8)
+    applied = [p.m_a0 * k for k in gains]  # the nominal force M_a0 K_aj of (5.8)
+    nw = p.plants[0].B1.shape[1]
     v = {k: cp.Variable((n, n), symmetric=True) for k in ("P", "Q", "S", "R")}
     v["M"] = cp.Variable((3 * n + nw, n))
     v["N"] = cp.Variable((3 * n + nw, n))
     v["g"] = cp.Variable(nonneg=True)
-    r = len(plants)
-    if j_a is not None:
-        v["e1"] = [[cp.Variable(pos=True) for _ in range(r)] for _ in range(r)]
-        v["e2"] = [[cp.Variable(pos=True) for _ in range(r)] for _ in range(r)]
     constraints = [v[k] >> margin * np.eye(n) for k in ("P", "Q", "S", "R")]
-    if j_a is not None:
-        constraints += [e >= margin for k in ("e1", "e2") for row in v[k] for e in row]
-    blocks = _analysis_blocks(
-        scaled, [scaling.gain_in(k) for k in applied], v, d_bar, mu, rho, cp, j_a
-    )
+    constraints += p.fault_multipliers(v, margin)
+    scaled_gains = [p.scaling.gain_in(k) for k in applied]
+    blocks = _analysis_blocks(p.scaled, scaled_gains, v, p.d_bar, p.mu, p.rho, cp, p.j_a)
     constraints += strictly_negative(blocks.values(), margin)
     what = "Corollary 5.1 analysis" if fault is None else "Theorem 5.1 analysis"
     solved = solve(cp.Problem(cp.Minimize(v["g"]), constraints), what)
-    # back to original units: X = T^-1 X_s T^-1 (P, Q, S, R); M = diag(T, T, T, I)^-1 M_s T^-1
-    Ti = np.diag(1.0 / scaling.states)
-    Di = xi_congruence(Ti, 3, nw)
-    orig = {k: Ti @ v[k].value @ Ti for k in ("P", "Q", "S", "R")}
-    orig["M"] = Di @ v["M"].value @ Ti
-    orig["N"] = Di @ v["N"].value @ Ti
-    orig["g"] = v["g"].value
-    if j_a is not None:
-        # the congruence undoing the force scaling divides the fault columns by u_scale
-        for k in ("e1", "e2"):
-            orig[k] = [[e.value / scaling.force**2 for e in row] for row in v[k]]
-    orig["g"] = float(orig["g"])
+    orig = _analysis_certificate(p, v, nw)
     return verified_design(
         "Corollary 5.1" if fault is None else "Theorem 5.1",
         solved,
@@ -474,23 +486,26 @@ def analyze_fuzzy_state_feedback(
         K=gains,
         gamma=math.sqrt(orig["g"]),
         plant=model,
-        settings=_settings(
-            model,
-            mass_ranges,
-            d_bar,
-            mu,
-            rho,
-            stroke_limit,
-            tyre_rows,
-            rules,
-            fault,
-            j_a,
-            force_scale,
-            margin,
-        ),
-        certificate={"M_a0": m_a0, **orig},
-        hinf_norm=[state_feedback_hinf_norm(p, k) for p, k in zip(plants, applied)],
+        settings=p.settings(margin),
+        certificate={"M_a0": p.m_a0, **orig},
+        hinf_norm=[state_feedback_hinf_norm(q, k) for q, k in zip(p.plants, applied)],
     )
+
+
+def _analysis_certificate(p: _FuzzyProblem, v: dict, nw: int) -> dict:
+    """The solved analysis variables ``v`` back in original units: X = T^-1 X_s T^-1 (P, Q,
+    S, R), M = diag(T, T, T, I)^-1 M_s T^-1 (and N); with a fault, the multipliers."""
+    Ti = np.diag(1.0 / p.scaling.states)
+    Di = xi_congruence(Ti, 3, nw)
+    orig = {k: Ti @ v[k].value @ Ti for k in ("P", "Q", "S", "R")}
+    orig["M"] = Di @ v["M"].value @ Ti
+    orig["N"] = Di @ v["N"].value @ Ti
+    orig["g"] = float(v["g"].value)
+    if p.j_a is not None:
+        # the congruence undoing the force scaling divides the fault columns by u_scale
+        for k in ("e1", "e2"):
+            orig[k] = [[e.value / p.scaling.force**2 for e in row] for row in v[k]]
+    return orig
 
 
 analyze_fuzzy_state_feedback.__doc__ = (

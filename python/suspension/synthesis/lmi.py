@@ -62,7 +62,7 @@ def symmetric(m):
 
 
 def output_constraint(bmat, Pb, cq, rho: float):
-    """[-Pb, sqrt(rho) Pb c_q^T; *, -1] < 0: |z2_q| <= 1 on the ellipsoid x^T Pb^-1 x < rho
+    """``[-Pb, sqrt(rho) Pb c_q^T; *, -1] < 0``: ``|z2_q| <= 1`` on the ellipsoid x^T Pb^-1 x < rho
     ((4.32), (4.29), (5.18)/(5.28), (6.10)).
 
     Parameters
@@ -114,7 +114,7 @@ class Scaling:
 
     @classmethod
     def for_constraints(cls, c2: np.ndarray, force: float) -> Scaling:
-        """States scaled by their constraint range (1 / largest |C2| entry of the column, for
+        """States scaled by their constraint range (1 / largest ``|C2|`` entry of the column, for
         example z_max for a stroke), the others by 1; the force by ``force`` (u_max)."""
         c2 = np.asarray(c2, float)
         col = np.max(np.abs(c2), axis=0)
@@ -195,7 +195,7 @@ class Verification:
     margins: dict[str, float] = field(default_factory=dict)
 
     def add(self, name: str, matrix: np.ndarray, sense: str = "neg") -> None:
-        """Records lambda_max of D M D (D = |diag M|^-1/2), or of -D M D.
+        """Records lambda_max of D M D (``D = |diag M|^-1/2``), or of -D M D.
 
         Parameters
         ----------

@@ -2,12 +2,12 @@
 Corollary 3.1 (analysis).
 
 Plant (3.57) with the measurement y = C x (C = [1 1 1 0] on the quarter car) and the
-controller (3.58): x_c' = Ac x_c + Bc y, u = Cc x_c. With P = [S, N; N^T, *],
-P^-1 = [R, M; M^T, *] and the change of variables of Scherer et al. (1997)
+controller (3.58): x_c' = Ac x_c + Bc y, u = Cc x_c. With ``P = [S, N; N^T, *]``,
+``P^-1 = [R, M; M^T, *]`` and the change of variables of Scherer et al. (1997)::
 
   script-A = N Ac M^T + N Bc C R + S B Cc M^T + S A R,  script-B = N Bc,  script-C = Cc M^T,
 
-the conditions of Corollary 3.2 are linear in R, S, script-A, script-B, script-C and gamma^2:
+the conditions of Corollary 3.2 are linear in R, S, script-A, script-B, script-C and gamma^2::
 
   [Lambda1, Lambda2, Lambda3; *, -gamma^2 I, 0; *, *, -I] < 0,
   Lambda1 = [A R + R A^T + B sC + sC^T B^T, A + sA^T; *, S A + A^T S + sB C + C^T sB^T],
@@ -26,6 +26,7 @@ I in the solver's scaled units) makes the problem well posed (docs/reproduction.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import cvxpy as cp
 import numpy as np
@@ -144,7 +145,7 @@ def output_feedback(
     margin: float = MARGIN,
 ) -> Design:
     """Corollary 3.2: the full-order dynamic output feedback (3.58) from y = C x minimising
-    gamma with |z2_q| <= 1 and |u| <= u_max; with ``delay_max``, Theorem 3.4's controller
+    gamma with ``|z2_q| <= 1`` and ``|u| <= u_max``; with ``delay_max``, Theorem 3.4's controller
     (3.46) with the delayed term A_cd x_c(t - d) for an actuator delay 0 < d(t) <= delay_max.
 
     Parameters
@@ -402,6 +403,34 @@ def analyze_output_feedback(
         The controller cannot be certified (for example an unstable loop).
     """
     ss = plant_of(plant, stroke_limit, tyre_rows)
+    C = _checked_controller(ss, controller)
+    rho = positive(rho, "rho")
+    margin = positive(margin, "margin")
+    u = None if u_max is None else positive(u_max, "u_max")
+    settings = {"u_max": u, **solve_settings(plant, stroke_limit, tyre_rows, rho, margin)}
+    d_bar = None
+    if delay_max is not None:
+        d_bar, mu, _ = _delay_settings(delay_max, mu, 1.0)
+        settings.update(delay_max=d_bar, mu=mu)
+    what = "Corollary 3.1 analysis" if d_bar is None else "Theorem 3.3 analysis"
+    problem = _OutputAnalysis(
+        plant,
+        ss,
+        controller,
+        C,
+        d_bar,
+        mu,
+        u,
+        rho,
+        what,
+        settings,
+        *_balanced(ss, C, controller, u, what),
+    )
+    return with_margin_retry(problem.attempt, margin)
+
+
+def _checked_controller(ss, controller) -> np.ndarray:
+    """The measurement matrix C of ``controller``, an OutputFeedback whose sizes fit ``ss``."""
     if not isinstance(controller, OutputFeedback):
         raise SettingsError(f"controller: expected an OutputFeedback, got {controller!r}")
     n, nu = ss.B.shape
@@ -410,15 +439,16 @@ def analyze_output_feedback(
         raise SettingsError(
             f"controller: Cc must have {nu} rows and Bc {C.shape[0]} columns for this plant"
         )
-    rho = positive(rho, "rho")
-    margin = positive(margin, "margin")
-    u = None if u_max is None else positive(u_max, "u_max")
-    delayed = delay_max is not None
-    settings = {"u_max": u, **solve_settings(plant, stroke_limit, tyre_rows, rho, margin)}
-    if delayed:
-        d_bar, mu, _ = _delay_settings(delay_max, mu, 1.0)
-        settings.update(delay_max=d_bar, mu=mu)
-    what = "Theorem 3.3 analysis" if delayed else "Corollary 3.1 analysis"
+    return C
+
+
+def _balanced(ss, C, controller, u, what: str) -> tuple:
+    """The closed loop (3.47) in coordinates where its delay-free Lyapunov solution is the
+    identity and w is in units of its H-infinity norm g0: (loop, E^-1, g0), with
+    x-bar = E x-bar_w. The controller state's realisation may span many decades (poles near
+    -1e5 rad/s and entries to 1e6 on the thesis's controllers), which these coordinates tame.
+    """
+    n = ss.A.shape[0]
     scaling = Scaling.for_constraints(ss.C2, u or 1.0)
     A, B, B1, C1, D1, C2 = scaling.plant(ss.A, ss.B, ss.B1, ss.C1, ss.D1, ss.C2)
     # the controller state keeps its units; y = C x = (C T) x_s, u = u_scale u_s
@@ -426,9 +456,7 @@ def analyze_output_feedback(
     loop = _closed_loop_3_47(
         A, B, B1, C1, D1, C2, C @ scaling.T, controller.Ac, controller.Acd, controller.Bc, Cc
     )
-    # the controller state's realisation may span many decades (poles near -1e5 rad/s and
-    # entries to 1e6 on the thesis's controllers): solve in the coordinates x~ = W^-1 x~_w
-    # where the Lyapunov solution X of A~^T X + X A~ + I = 0 is the identity (X = W^T W)
+    # x~ = W^-1 x~_w where X of A~^T X + X A~ + I = 0 is the identity (X = W^T W)
     delay_free = loop[0] + loop[1]
     k = delay_free.shape[0]
     if np.max(np.linalg.eigvals(delay_free).real) >= 0:
@@ -440,75 +468,88 @@ def analyze_output_feedback(
     W = np.linalg.cholesky(0.5 * (X + X.T)).T
     Wi = np.linalg.inv(W)
     Ab, Bb, B1b, C1b, D1b, C2b, Ccb = loop
-    # and with w in units of the delay-free H-infinity norm g0, so that gamma / g0 is O(1)
     g0 = max(hinf_norm(delay_free, B1b, C1b + D1b), 1e-12)
     w_loop = (W @ Ab @ Wi, W @ Bb @ Wi, W @ B1b / g0, C1b @ Wi, D1b @ Wi, C2b @ Wi, Ccb @ Wi)
     # back to original units: x-bar = E x-bar_w, E = diag(T, I) W^-1
     Ei = W @ np.diag(1.0 / np.concatenate([scaling.states, np.ones(k - n)]))
-    original = _closed_loop_3_47(
-        ss.A,
-        ss.B,
-        ss.B1,
-        ss.C1,
-        ss.D1,
-        ss.C2,
-        C,
-        controller.Ac,
-        controller.Acd,
-        controller.Bc,
-        controller.Cc,
-    )
-    u_scaled = None if u is None else 1.0
-    nw = B1.shape[1]
+    return w_loop, Ei, g0
 
-    def attempt(m: float) -> Design:
-        if delayed:
+
+@dataclass
+class _OutputAnalysis:
+    """Corollary 3.1 (``d_bar`` None) or Theorem 3.3 for a fixed output feedback, posed in
+    the balanced coordinates of :func:`_balanced` and verified in the original ones."""
+
+    plant: object
+    ss: object
+    controller: OutputFeedback
+    C: np.ndarray
+    d_bar: float | None
+    mu: float
+    u: float | None
+    rho: float
+    what: str
+    settings: dict
+    w_loop: tuple
+    Ei: np.ndarray
+    g0: float
+
+    def variables(self) -> tuple[dict, dict, tuple]:
+        """(variables, LMI blocks, names of the positive definite variables)."""
+        k, nw = self.w_loop[0].shape[0], self.w_loop[2].shape[1]
+        u_scaled = None if self.u is None else 1.0
+        if self.d_bar is not None:
             v = {key: cp.Variable((k, k), symmetric=True) for key in ("P", "Q", "S", "R")}
             v["M"] = cp.Variable((3 * k + nw, k))
             v["N"] = cp.Variable((3 * k + nw, k))
             v["g"] = cp.Variable(nonneg=True)
-            blocks = _theorem_3_3_blocks(w_loop, v, d_bar, mu, u_scaled, rho, cp)
-            positive = ("P", "Q", "S", "R")
-        else:
-            v = {"P": cp.Variable((k, k), symmetric=True), "g": cp.Variable(nonneg=True)}
-            blocks = _analysis_blocks(
-                w_loop[0] + w_loop[1],
-                w_loop[2],
-                w_loop[3] + w_loop[4],
-                w_loop[5],
-                w_loop[6],
-                v["P"],
-                v["g"],
-                u_scaled,
-                rho,
-                cp,
+            blocks = _theorem_3_3_blocks(
+                self.w_loop, v, self.d_bar, self.mu, u_scaled, self.rho, cp
             )
-            positive = ("P",)
+            return v, blocks, ("P", "Q", "S", "R")
+        v = {"P": cp.Variable((k, k), symmetric=True), "g": cp.Variable(nonneg=True)}
+        w = self.w_loop
+        blocks = _analysis_blocks(
+            w[0] + w[1], w[2], w[3] + w[4], w[5], w[6], v["P"], v["g"], u_scaled, self.rho, cp
+        )
+        return v, blocks, ("P",)
+
+    def attempt(self, m: float) -> Design:
+        """Solves at the strictness margin ``m``, transforms back and verifies."""
+        v, blocks, positive = self.variables()
+        k, nw = self.w_loop[0].shape[0], self.w_loop[2].shape[1]
         constraints = [v[key] >> m * np.eye(k) for key in positive]
         constraints += strictly_negative(blocks.values(), m)
-        solved = solve(cp.Problem(cp.Minimize(v["g"]), constraints), what)
+        solved = solve(cp.Problem(cp.Minimize(v["g"]), constraints), self.what)
+        Ei = self.Ei
         orig = {key: Ei.T @ v[key].value @ Ei for key in positive}
-        orig["g"] = v["g"].value * g0**2
-        if delayed:
-            Exi = xi_congruence(Ei, 3, nw, w_scale=g0)  # the w block carries w_w = g0 w
+        orig["g"] = v["g"].value * self.g0**2
+        if self.d_bar is not None:
+            Exi = xi_congruence(Ei, 3, nw, w_scale=self.g0)  # the w block carries w_w = g0 w
             for key in ("M", "N"):
                 orig[key] = Exi.T @ v[key].value @ Ei
-        d = d_bar if delayed else None
-        verification = _rebuilt_3_1(original, orig, positive, d, mu, u, rho)
-        check_verified(verification, what, solved.status)
+        verification = _rebuilt_3_1(
+            self.original(), orig, positive, self.d_bar, self.mu, self.u, self.rho
+        )
+        check_verified(verification, self.what, solved.status)
         return solved_design(
-            "Theorem 3.3" if delayed else "Corollary 3.1",
+            "Corollary 3.1" if self.d_bar is None else "Theorem 3.3",
             solved,
-            K=controller,
+            K=self.controller,
             gamma=math.sqrt(orig["g"]),
-            plant=plant,
-            settings=dict(settings),
+            plant=self.plant,
+            settings=dict(self.settings),
             certificate=orig,
             verification=verification,
-            hinf_norm=output_feedback_hinf_norm(ss, controller),
+            hinf_norm=output_feedback_hinf_norm(self.ss, self.controller),
         )
 
-    return with_margin_retry(attempt, margin)
+    def original(self) -> tuple:
+        """The closed loop (3.47) in the plant's own units."""
+        ss, c = self.ss, self.controller
+        return _closed_loop_3_47(
+            ss.A, ss.B, ss.B1, ss.C1, ss.D1, ss.C2, self.C, c.Ac, c.Acd, c.Bc, c.Cc
+        )
 
 
 # ------------------------------------------------------------------ with an actuator delay

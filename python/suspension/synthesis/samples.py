@@ -4,10 +4,10 @@ problem whose data are parameters (DPP), and every sample verified in numpy.
 
 Both backends solve the same problem, in the scaled units of ``analyze_state_feedback``
 (states by their constraint ranges, the force by u_max, the same margin) and reduced exactly:
-given Pb > 0, the force LMI (4.31) [-u^2 Pb, sqrt(rho) Pb K^T; *, -I] < 0 is its Schur
+given Pb > 0, the force LMI (4.31) ``[-u^2 Pb, sqrt(rho) Pb K^T; *, -I] < 0`` is its Schur
 complement rho K Pb K^T < u^2 I (nu x nu), and each output LMI (4.32) is the scalar inequality
-rho c_q Pb c_q^T < 1. That halves Clarabel's time on the quarter car and cuts it five-fold on
-the half car (its six (n + 1)-row output cones become linear rows). The verification rebuilds
+rho c_q Pb c_q^T < 1 (the cones become linear rows; the gain in time is in
+docs/performance.md). The verification rebuilds
 the thesis's own (4.30)-(4.32) in numpy, so the reduction is checked, not trusted.
 """
 
@@ -181,6 +181,29 @@ def _cvxpy(scaled, K, u_max, rho, margin):
     return out
 
 
+def _verified(scaled, solved, K, u, rho) -> tuple:
+    """(gamma, verified, certificates) of each sample: its solved Pb back in original units
+    and (4.30)-(4.32) rebuilt in numpy; NaN and None where the solve found no certificate."""
+    gamma = np.full(len(scaled), np.nan)
+    verified = np.zeros(len(scaled), dtype=bool)
+    certificates = []
+    for i, ((ss, scaling, _), (g, pb_s, _, _)) in enumerate(zip(scaled, solved, strict=True)):
+        if g is None:
+            certificates.append(None)
+            continue
+        pb = scaling.T @ np.asarray(pb_s) @ scaling.T
+        check = Verification()
+        check.add("Pb > 0", pb, sense="pos")
+        for name, M in corollary_4_1_blocks(
+            ss.A, ss.B, ss.B1, ss.C1, ss.D1, ss.C2, pb, K @ pb, g, u, rho, np
+        ).items():
+            check.add(name, M)
+        gamma[i] = math.sqrt(g)
+        verified[i] = check.ok
+        certificates.append({"Pbar": pb, "verification": check})
+    return gamma, verified, certificates
+
+
 def certified_bound_samples(
     plants,
     K,
@@ -248,23 +271,7 @@ def certified_bound_samples(
     solve_time = time.perf_counter() - start
 
     start = time.perf_counter()
-    gamma = np.full(len(plants), np.nan)
-    verified = np.zeros(len(plants), dtype=bool)
-    certificates = []
-    for i, ((ss, scaling, _), (g, pb_s, _, _)) in enumerate(zip(scaled, solved, strict=True)):
-        if g is None:
-            certificates.append(None)
-            continue
-        pb = scaling.T @ np.asarray(pb_s) @ scaling.T
-        check = Verification()
-        check.add("Pb > 0", pb, sense="pos")
-        for name, M in corollary_4_1_blocks(
-            ss.A, ss.B, ss.B1, ss.C1, ss.D1, ss.C2, pb, K @ pb, g, u, rho, np
-        ).items():
-            check.add(name, M)
-        gamma[i] = math.sqrt(g)
-        verified[i] = check.ok
-        certificates.append({"Pbar": pb, "verification": check})
+    gamma, verified, certificates = _verified(scaled, solved, K, u, rho)
     verify_time = time.perf_counter() - start
     return BoundSamples(
         gamma=gamma,

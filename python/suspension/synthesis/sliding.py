@@ -1,10 +1,12 @@
 """The sliding-surface gains of Theorem 6.1 over the T-S rule vertices, and the surface G.
 
 For the sliding motion (6.6), x' = sum_i sum_j h_i h_j (A_i + B_i K_j) x + B_1i w, with
-Pb = P^-1 and Kb_j = K_j Pb:
+Pb = P^-1 and Kb_j = K_j Pb::
+
   (6.8)  Psi_ii < 0,   (6.9)  Psi_ij + Psi_ji < 0 (i < j),
   (6.10) [-Pb, sqrt(rho) Pb {C2i}_q^T; *, -1] < 0   (every vertex i and constraint q),
   Psi_ij = [sym(A_i Pb + B_i Kb_j), B1_i, Pb C1_i^T + Kb_j^T D1_i^T; *, -gamma^2 I, 0; *, *, -I].
+
 G must make G B_i nonsingular and G B1_i = 0 at every vertex (6.18).
 
 The problem has no force constraint and its infimum is approached with unbounded gains; the
@@ -76,7 +78,7 @@ def check_surface(G, vertex_plants, tol=1e-9) -> None:
     vertex_plants : sequence of StateSpace
         The rule vertices.
     tol : float
-        |G B1_i| <= tol max(1, |G|) counts as zero.
+        ``|G B1_i| <= tol`` max(1, ``|G|``) counts as zero.
     """
     for i, ss in enumerate(vertex_plants):
         gb, gb1 = G @ ss.B, G @ ss.B1
@@ -120,7 +122,7 @@ _PARAMETERS = """
         reaching condition, so that the designed law (``controller()``) reaches the surface
         (docs/reproduction.md; the LMIs, and so the gains and gamma, do not depend on G).
     rho : float
-        The level of the ellipsoid on which |z2_q| <= 1 is certified.
+        The level of the ellipsoid on which ``|z2_q| <= 1`` is certified.
     stroke_limit, tyre_rows
         Normalise the car's z2, as in ``HalfCar.state_space`` (default 0.08 m and 'physical';
         Section 6.4 uses 0.1 m).
@@ -151,7 +153,7 @@ def sliding_mode_design(
 
 sliding_mode_design.__doc__ = (
     """Theorem 6.1: the rule gains K_j of the sliding motion (6.6) minimising gamma with
-    |z2_q| <= 1 over the T-S vertices of the mass ranges, and the surface G checked against
+    ``|z2_q| <= 1`` over the T-S vertices of the mass ranges, and the surface G checked against
     (6.18).
 
     Parameters

@@ -1,10 +1,12 @@
 """Constrained H-infinity state feedback: Corollary 4.2 (synthesis) and Corollary 4.1 (analysis).
 
 For x' = (A + B K) x + B1 w, z1 = (C1 + D1 K) x, z2 = C2 x, with x^T P x < rho under
-||w||_2^2 <= (rho - V(0)) / gamma^2:
+||w||_2^2 <= (rho - V(0)) / gamma^2::
+
   (4.30)  [sym(A Pb + B Kb), B1, Pb C1^T + Kb^T D1^T; *, -gamma^2 I, 0; *, *, -I] < 0
   (4.31)  [-u_max^2 Pb, sqrt(rho) Kb^T; *, -I] < 0        (force |u| <= u_max)
   (4.32)  [-Pb, sqrt(rho) Pb {C2}_q^T; *, -1] < 0           (each |z2_q| <= 1)
+
 with Pb = P^-1, Kb = K Pb; the analysis LMIs (4.24)-(4.26) are the same in P for a given K.
 """
 
@@ -153,8 +155,8 @@ def state_feedback(
 
 
 state_feedback.__doc__ = (
-    """Corollary 4.2: the state feedback u = K x minimising gamma with |z2_q| <= 1 and
-    |u| <= u_max for disturbances of energy up to rho / gamma^2.
+    """Corollary 4.2: the state feedback u = K x minimising gamma with ``|z2_q| <= 1`` and
+    ``|u| <= u_max`` for disturbances of energy up to rho / gamma^2.
 
     Parameters
     ----------

@@ -37,6 +37,7 @@ car_parameters! {
 }
 
 impl FullCar {
+    /// The sizes of the model's signals.
     pub const DIMS: Dims = Dims {
         states: 14,
         inputs: 4,
@@ -44,6 +45,7 @@ impl FullCar {
         performance: 3,
         constraints: 8,
     };
+    /// The states' names, in the thesis's order.
     pub const STATES: &'static [&'static str] = &[
         "heave",
         "pitch",

@@ -26,6 +26,7 @@ car_parameters! {
 }
 
 impl HalfCar {
+    /// The sizes of the model's signals.
     pub const DIMS: Dims = Dims {
         states: 8,
         inputs: 2,
@@ -33,6 +34,7 @@ impl HalfCar {
         performance: 2,
         constraints: 4,
     };
+    /// The states' names, in the thesis's order.
     pub const STATES: &'static [&'static str] = &[
         "front_stroke",
         "rear_stroke",

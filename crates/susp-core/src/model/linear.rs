@@ -13,16 +13,22 @@ use crate::error::{all_finite, non_negative, Error, Kind, Result};
 /// The names of a plant's signals, one per state, input, performance and constraint output.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct SignalNames {
+    /// The states' names.
     pub states: Vec<String>,
+    /// The inputs' names.
     pub inputs: Vec<String>,
+    /// The names of the performance outputs z1.
     pub performance: Vec<String>,
+    /// The names of the constraint outputs z2.
     pub constraints: Vec<String>,
 }
 
 /// A linear plant given by its matrices.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LinearPlant {
+    /// The matrices.
     pub ss: StateSpace,
+    /// The signals' names.
     pub names: SignalNames,
     /// What a road's value under each wheel is, as w takes it.
     pub disturbance: Disturbance,

@@ -28,11 +28,17 @@ pub const GRAVITY: f64 = 9.8;
 /// State-space matrices of one vehicle model.
 #[derive(Debug, Clone, PartialEq)]
 pub struct StateSpace {
+    /// A, (states, states).
     pub a: DMatrix<f64>,
+    /// B, (states, inputs).
     pub b: DMatrix<f64>,
+    /// B1, (states, disturbances).
     pub b1: DMatrix<f64>,
+    /// C1, (performance, states).
     pub c1: DMatrix<f64>,
+    /// D1, (performance, inputs).
     pub d1: DMatrix<f64>,
+    /// C2, (constraints, states).
     pub c2: DMatrix<f64>,
     /// Feedthrough of w into z2: zero where w is a road velocity (quarter and half car),
     /// the tyre-load rows where w is a road displacement (full car).
@@ -40,6 +46,7 @@ pub struct StateSpace {
 }
 
 impl StateSpace {
+    /// Zero matrices of the sizes `d`.
     pub fn zeros(d: Dims) -> Self {
         StateSpace {
             a: DMatrix::zeros(d.states, d.states),
@@ -86,10 +93,15 @@ impl StateSpace {
 /// Sizes of a model's signals.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Dims {
+    /// Of x.
     pub states: usize,
+    /// Of u.
     pub inputs: usize,
+    /// Of w.
     pub disturbances: usize,
+    /// Of z1.
     pub performance: usize,
+    /// Of z2.
     pub constraints: usize,
 }
 
@@ -105,16 +117,20 @@ pub enum Disturbance {
 /// Which wheel track a wheel runs on.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Track {
+    /// The left track (the only one of a quarter or half car).
     Left,
+    /// The right track.
     Right,
 }
 
 /// A wheel: where it meets the road, relative to the front axle.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Wheel {
+    /// Its name ('front left').
     pub name: String,
     /// Distance behind the front axle, m (the wheelbase for rear wheels).
     pub offset: f64,
+    /// The track it runs on.
     pub track: Track,
 }
 
@@ -134,10 +150,12 @@ pub enum TyreRows {
 pub struct ConstraintLimits {
     /// Maximum suspension stroke, m: [front, rear] (the quarter car uses the first).
     pub stroke: [f64; 2],
+    /// How the tyre-load rows are built.
     pub tyre_rows: TyreRows,
 }
 
 impl ConstraintLimits {
+    /// The limits of the stroke limits `front`, `rear` (m, positive).
     pub fn new(front: f64, rear: f64, tyre_rows: TyreRows) -> Result<Self> {
         positive(Kind::Model, "stroke_limit (front)", front)?;
         positive(Kind::Model, "stroke_limit (rear)", rear)?;
@@ -160,8 +178,11 @@ impl Default for ConstraintLimits {
 /// One of the thesis's vehicle models.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Vehicle {
+    /// The quarter car of Table 2.1.
     Quarter(QuarterCar),
+    /// The half car of Table 2.2.
     Half(HalfCar),
+    /// The full car of Table 2.3.
     Full(FullCar),
 }
 
@@ -193,6 +214,7 @@ impl Vehicle {
         }
     }
 
+    /// The sizes of the model's signals.
     pub fn dims(&self) -> Dims {
         match self {
             Vehicle::Quarter(_) => QuarterCar::DIMS,
@@ -221,6 +243,7 @@ impl Vehicle {
         Ok(ss)
     }
 
+    /// What the model's w is.
     pub fn disturbance(&self) -> Disturbance {
         match self {
             Vehicle::Full(_) => Disturbance::RoadDisplacement,
@@ -228,6 +251,7 @@ impl Vehicle {
         }
     }
 
+    /// The wheels, in the order of w's channels.
     pub fn wheels(&self) -> Vec<Wheel> {
         match self {
             Vehicle::Quarter(_) => vec![Wheel {
@@ -365,6 +389,7 @@ impl Vehicle {
         car
     }
 
+    /// The states' names.
     pub fn state_names(&self) -> &'static [&'static str] {
         match self {
             Vehicle::Quarter(_) => QuarterCar::STATES,
@@ -373,6 +398,7 @@ impl Vehicle {
         }
     }
 
+    /// The names of z1's channels.
     pub fn performance_names(&self) -> &'static [&'static str] {
         match self {
             Vehicle::Quarter(_) => &["body_acceleration"],
@@ -385,6 +411,7 @@ impl Vehicle {
         }
     }
 
+    /// The names of z2's channels.
     pub fn constraint_names(&self) -> &'static [&'static str] {
         match self {
             Vehicle::Quarter(_) => &["stroke_ratio", "tyre_load_ratio"],
@@ -407,6 +434,7 @@ impl Vehicle {
         }
     }
 
+    /// The names of u's channels.
     pub fn input_names(&self) -> &'static [&'static str] {
         match self {
             Vehicle::Quarter(_) => &["force"],
@@ -425,6 +453,7 @@ impl Vehicle {
 /// masses that may follow a schedule) or a linear plant given by its matrices.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Model {
+    /// A built-in car.
     Vehicle(Vehicle),
     /// Shared, so that the runs of a batch do not each copy the matrices.
     Linear(Arc<LinearPlant>),
@@ -443,6 +472,7 @@ impl From<LinearPlant> for Model {
 }
 
 impl Model {
+    /// Checks the model's parameters or matrices.
     pub fn validate(&self) -> Result<()> {
         match self {
             Model::Vehicle(v) => v.validate(),
@@ -450,6 +480,7 @@ impl Model {
         }
     }
 
+    /// The sizes of the model's signals.
     pub fn dims(&self) -> Dims {
         match self {
             Model::Vehicle(v) => v.dims(),
@@ -469,6 +500,7 @@ impl Model {
         }
     }
 
+    /// What the model's w is.
     pub fn disturbance(&self) -> Disturbance {
         match self {
             Model::Vehicle(v) => v.disturbance(),
@@ -476,6 +508,7 @@ impl Model {
         }
     }
 
+    /// The wheels, in the order of w's channels.
     pub fn wheels(&self) -> Vec<Wheel> {
         match self {
             Model::Vehicle(v) => v.wheels(),
@@ -499,6 +532,7 @@ impl Model {
         }
     }
 
+    /// The states' names.
     pub fn state_names(&self) -> Vec<&str> {
         match self {
             Model::Vehicle(v) => v.state_names().to_vec(),
@@ -506,6 +540,7 @@ impl Model {
         }
     }
 
+    /// The names of u's channels.
     pub fn input_names(&self) -> Vec<&str> {
         match self {
             Model::Vehicle(v) => v.input_names().to_vec(),
@@ -513,6 +548,7 @@ impl Model {
         }
     }
 
+    /// The names of z1's channels.
     pub fn performance_names(&self) -> Vec<&str> {
         match self {
             Model::Vehicle(v) => v.performance_names().to_vec(),
@@ -520,6 +556,7 @@ impl Model {
         }
     }
 
+    /// The names of z2's channels.
     pub fn constraint_names(&self) -> Vec<&str> {
         match self {
             Model::Vehicle(v) => v.constraint_names().to_vec(),

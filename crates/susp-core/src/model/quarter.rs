@@ -17,6 +17,7 @@ car_parameters! {
 }
 
 impl QuarterCar {
+    /// The sizes of the model's signals.
     pub const DIMS: Dims = Dims {
         states: 4,
         inputs: 1,
@@ -24,6 +25,7 @@ impl QuarterCar {
         performance: 1,
         constraints: 2,
     };
+    /// The states' names, in the thesis's order.
     pub const STATES: &'static [&'static str] = &[
         "suspension_stroke",
         "tyre_deflection",

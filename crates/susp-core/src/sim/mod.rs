@@ -27,13 +27,16 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 /// (no masses; its z2 normalised already, so the limits are not read).
 #[derive(Debug, Clone, PartialEq)]
 pub struct PlantSpec {
+    /// The car or the linear plant.
     pub model: Model,
     /// One schedule per `model.mass_names()`, or empty for constant masses.
     pub masses: Vec<Schedule>,
+    /// The limits that normalise a car's z2.
     pub limits: ConstraintLimits,
 }
 
 impl PlantSpec {
+    /// `model` with constant masses and `limits`.
     pub fn new(model: impl Into<Model>, limits: ConstraintLimits) -> Self {
         PlantSpec {
             model: model.into(),
@@ -85,6 +88,7 @@ pub struct Settings {
     pub x0: Option<Vec<f64>>,
     /// A state whose magnitude exceeds this ends the run with `Error::Diverged`.
     pub divergence_limit: f64,
+    /// How a step advances the state.
     pub method: Method,
     /// The bytes the run's buffers (traces, delay history, road) may take (`budget.rs`).
     pub memory_budget: u64,
@@ -108,9 +112,13 @@ impl Default for Settings {
 /// Everything one run needs, as plain data.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RunSpec {
+    /// The plant.
     pub plant: PlantSpec,
+    /// The law and its force limit.
     pub controller: Controller,
+    /// The road.
     pub road: RoadProfile,
+    /// The actuator delay d(t).
     pub delay: DelayProfile,
     /// Bound of the delay buffer, s (the delay's own maximum when None).
     pub delay_bound: Option<f64>,
@@ -119,15 +127,20 @@ pub struct RunSpec {
     /// A linear actuator nonlinearity g(x) = Gamma x added to the applied force (Chapter 6's
     /// g(x) = [0.5 x1, 0.5 x2]), shape (inputs, states).
     pub actuator_nonlinearity: Option<DMatrix<f64>>,
+    /// Integration and recording.
     pub settings: Settings,
 }
 
 /// Recorded samples, row-major (one row per stored time).
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Trace {
+    /// The stored times, s.
     pub t: Vec<f64>,
+    /// The plant's state.
     pub x: Vec<f64>,
+    /// The performance outputs.
     pub z1: Vec<f64>,
+    /// The constraint outputs.
     pub z2: Vec<f64>,
     /// Commanded force.
     pub u: Vec<f64>,
@@ -139,6 +152,7 @@ pub struct Trace {
     pub xc: Vec<f64>,
     /// Fault mode index and actuator effectiveness m_a (mode 0, m_a = 1 without faults).
     pub mode: Vec<u32>,
+    /// m_a at each stored time.
     pub effectiveness: Vec<f64>,
 }
 
@@ -177,25 +191,32 @@ pub struct ChannelStats {
     pub integral: f64,
     /// Largest magnitude and the time it occurred.
     pub peak: f64,
+    /// The time of the peak, s.
     pub peak_time: f64,
 }
 
 /// Statistics of every output channel, in the order x, z1, z2, u, u_applied, w.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Stats {
+    /// One per channel.
     pub channels: Vec<ChannelStats>,
+    /// The run's length, s.
     pub duration: f64,
 }
 
 impl Stats {
+    /// The RMS of `channel` over the run.
     pub fn rms(&self, channel: usize) -> f64 {
         (self.channels[channel].integral_sq / self.duration).sqrt()
     }
 }
 
 #[derive(Debug, Clone, PartialEq)]
+/// What a finished run gives: its trace, statistics and signal sizes.
 pub struct SimOutput {
+    /// The recorded samples (empty with `record_every` 0).
     pub trace: Trace,
+    /// The streaming statistics of every channel.
     pub stats: Stats,
     /// Sizes of x, z1, z2, u, w, xc (to split the flat rows and the channels).
     pub sizes: [usize; 6],
@@ -212,6 +233,7 @@ enum Stepper {
 }
 
 impl Run {
+    /// A run of `spec`, checked and ready to step.
     pub fn new(spec: &RunSpec) -> Result<Self> {
         let sim = Simulation::new(spec)?;
         Ok(Run(if stepper::eligible(spec) {
@@ -229,6 +251,7 @@ impl Run {
         }
     }
 
+    /// Output steps taken so far.
     pub fn steps_done(&self) -> u64 {
         match &self.0 {
             Stepper::General(sim) => sim.steps_done(),
@@ -236,6 +259,7 @@ impl Run {
         }
     }
 
+    /// Whether every output step has been taken.
     pub fn is_finished(&self) -> bool {
         self.steps_done() == self.total_steps()
     }

@@ -416,10 +416,12 @@ impl Simulation {
         self.settings.substeps
     }
 
+    /// Output steps taken so far.
     pub fn steps_done(&self) -> u64 {
         self.done
     }
 
+    /// Whether every output step has been taken.
     pub fn is_finished(&self) -> bool {
         self.done == self.total
     }
