@@ -1,9 +1,18 @@
-"""Analysis helpers beside the LMI bounds: the ISO 2631-1 W_k weighting."""
+"""Analysis helpers beside the LMI bounds: the ISO 2631-1 W_k weighting and the exact delayed
+frequency responses."""
 
 import numpy as np
 import pytest
 
-from suspension.analysis import iso2631_wk, weighted_rms
+import suspension as s
+from suspension import roads
+from suspension import thesis as T
+from suspension.analysis import (
+    frequency_response_peak,
+    iso2631_wk,
+    state_feedback_hinf_norm,
+    weighted_rms,
+)
 from suspension.controllers import StateFeedback
 from suspension.models import QuarterCar
 from suspension.synthesis import state_feedback
@@ -59,3 +68,43 @@ def test_delayed_loop_stability_of_a_state_feedback_under_growing_delay():
         assert abscissa(a0, ad, d, nodes=30) == pytest.approx(
             abscissa(a0, ad, d, nodes=60), abs=1e-6
         )
+
+
+# ------------------------------------------------------- delayed frequency responses
+
+
+def test_frequency_response_without_delay_matches_python_control():
+    from suspension.analysis import frequency_response
+
+    ss = s.QuarterCar().state_space(0.08)
+    ctrl = s.StateFeedback(T.K_4_33)
+    omega = np.logspace(0, 2, 7)
+    import control
+
+    a, b, c, d = (ss.A + ss.B @ T.K_4_33, ss.B1, ss.C1 + ss.D1 @ T.K_4_33, np.zeros((1, 1)))
+    ref = control.ss(a, b, c, d)(1j * omega)
+    np.testing.assert_allclose(
+        frequency_response(ss, ctrl, omega)[:, 0, 0], ref.ravel(), rtol=1e-10
+    )
+    peak, _ = frequency_response_peak(ss, ctrl)
+    assert peak == pytest.approx(state_feedback_hinf_norm(ss, T.K_4_33), rel=1e-6)
+
+
+def test_delayed_frequency_response_matches_the_native_delay_line():
+    """Steady-state sine response of the native loop with a 20 ms delay: the amplitude of the
+    body acceleration over the ground-velocity amplitude is |T(jw)| with e^{-jwd}."""
+    from suspension.analysis import frequency_response
+
+    car = s.QuarterCar()
+    ss = car.state_space(0.08)
+    ctrl = s.StateFeedback(T.K_4_33)
+    omega, amp = 2 * np.pi * 1.5, 0.01  # road z_r = amp sin(w t): velocity amplitude amp w
+    res = s.simulate(
+        car, ctrl, roads.SineSum(((amp, omega),)), 20.0, dt=1e-4, delay=s.delays.Constant(0.02)
+    )
+    tail = res.t > 14.0
+    measured = np.max(np.abs(res.z1[tail, 0])) / (amp * omega)
+    expected = abs(frequency_response(ss, ctrl, [omega], delay=0.02)[0, 0, 0])
+    assert measured == pytest.approx(expected, rel=2e-3)
+    undelayed = abs(frequency_response(ss, ctrl, [omega])[0, 0, 0])
+    assert abs(expected / undelayed - 1) > 0.01  # the delay matters at this frequency

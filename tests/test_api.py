@@ -1,8 +1,10 @@
 """The public API as a whole, signature by signature (as python-control's kwargs_test.py walks
 its own): SI units in every name, one name per quantity, every argument documented."""
 
+import ast
 import inspect
 import re
+import textwrap
 
 import pytest
 
@@ -158,3 +160,33 @@ def test_no_two_public_classes_share_a_name():
         if inspect.isclass(obj):
             classes.setdefault(obj.__name__, set()).add(qual)
     assert not {n: q for n, q in classes.items() if len(q) > 1}
+
+
+def returns_a_value(obj) -> bool:
+    """Whether the function's own body returns something other than None."""
+    try:
+        tree = ast.parse(textwrap.dedent(inspect.getsource(obj)))
+    except (OSError, TypeError):
+        return False
+    function = tree.body[0]
+    nested = {
+        id(n)
+        for f in ast.walk(function)
+        if f is not function and isinstance(f, ast.FunctionDef | ast.Lambda)
+        for n in ast.walk(f)
+    }
+    return any(
+        isinstance(n, ast.Return)
+        and n.value is not None
+        and not (isinstance(n.value, ast.Constant) and n.value.value is None)
+        and id(n) not in nested
+        for n in ast.walk(function)
+    )
+
+
+@pytest.mark.parametrize("qual, obj", CALLABLES, ids=[q for q, _ in CALLABLES])
+def test_every_public_function_says_what_it_returns(qual, obj):
+    doc = inspect.getdoc(obj) or ""
+    assert doc, f"{qual}: no docstring"
+    if not inspect.isclass(obj) and returns_a_value(obj):
+        assert re.search(r"\n(Returns|Yields)\n-+\n", doc), f"{qual}: no Returns section"

@@ -5,100 +5,13 @@ import math
 
 import numpy as np
 import pytest
+from reference_loop import close, reference
 from scipy.signal import place_poles
 
 import suspension as s
 from suspension import delays, roads
 from suspension import thesis as T
 from suspension.controllers import TABLE_5_1, TABLE_6_1
-
-
-def bump_velocity(bump, t):
-    v = bump.speed_kmh / 3.6
-    om = 2 * math.pi * v / bump.length
-    return 0.5 * bump.height * om * math.sin(om * t) if 0 <= t <= bump.length / v else 0.0
-
-
-def reference(
-    model,
-    law,
-    law_states,
-    duration,
-    dt,
-    *,
-    bump,
-    delay=lambda t: 0.0,
-    effectiveness=lambda t: 1.0,
-    gamma=None,
-    x0=None,
-    stroke_limit=0.08,
-    u_max=None,
-):
-    """Fixed-step RK4 of plant + controller state, written independently of the core.
-
-    law(t, x, xc, xc_delayed) -> (u, dxc). The applied force is m_a(t) times the command at
-    t - d(t) (linear interpolation on the step grid, toward the stage command within the
-    step, zero before t = 0); the law's delayed controller states come from the same line.
-    """
-    n = len(model.state_names)
-    n_u = len(model.input_names)
-    lag = [offset / (bump.speed_kmh / 3.6) for _, offset in model.wheels]
-    gamma = np.zeros((n_u, n)) if gamma is None else gamma
-    grid_t, grid_line = [], []
-    x = np.zeros(n) if x0 is None else np.array(x0, float)
-    xc = law_states.copy()
-    steps = round(duration / dt)
-    out_x, out_xc, out_z1, out_u = [], [], [], []
-
-    def line_at(tau, t_stage, line_stage):
-        if tau < 0:
-            return np.zeros_like(line_stage)
-        if not grid_t or tau >= grid_t[-1]:
-            if not grid_t:
-                return line_stage
-            span = t_stage - grid_t[-1]
-            frac = 0.0 if span <= 0 else min(max((tau - grid_t[-1]) / span, 0.0), 1.0)
-            return grid_line[-1] + frac * (line_stage - grid_line[-1])
-        arr = np.array(grid_line)
-        return np.array([np.interp(tau, grid_t, arr[:, i]) for i in range(arr.shape[1])])
-
-    def f(t, x, xc):
-        ss = model.state_space(stroke_limit=stroke_limit, t=t)
-        u, _ = law(t, x, xc, None)
-        if u_max is not None:
-            u = np.clip(u, -u_max, u_max)
-        line = np.concatenate([u, xc])
-        delayed = line_at(t - delay(t), t, line)
-        _, dxc = law(t, x, xc, delayed[n_u:])
-        applied = effectiveness(t) * delayed[:n_u]
-        plant_in = applied + gamma @ x
-        w = np.array([bump_velocity(bump, t - lg) for lg in lag])
-        dx = ss.A @ x + ss.B @ plant_in + ss.B1 @ w
-        z1 = ss.C1 @ x + ss.D1 @ plant_in
-        return dx, dxc, line, z1, u
-
-    for k in range(steps):
-        t = k * dt
-        d1, c1, line, z1, u = f(t, x, xc)
-        out_x.append(x.copy())
-        out_xc.append(xc.copy())
-        out_z1.append(z1)
-        out_u.append(u)
-        grid_t.append(t)
-        grid_line.append(line)
-        d2, c2, *_ = f(t + dt / 2, x + dt / 2 * d1, xc + dt / 2 * c1)
-        d3, c3, *_ = f(t + dt / 2, x + dt / 2 * d2, xc + dt / 2 * c2)
-        d4, c4, *_ = f(t + dt, x + dt * d3, xc + dt * c3)
-        x = x + dt / 6 * (d1 + 2 * d2 + 2 * d3 + d4)
-        xc = xc + dt / 6 * (c1 + 2 * c2 + 2 * c3 + c4)
-    return np.array(out_x), np.array(out_xc), np.array(out_z1), np.array(out_u)
-
-
-def close(native, ref, rel=1e-9):
-    scale = np.max(np.abs(ref))
-    assert np.max(np.abs(native[: len(ref)] - ref)) <= rel * scale, (
-        np.max(np.abs(native[: len(ref)] - ref)) / scale
-    )
 
 
 def memberships(m, lo, hi):
@@ -166,145 +79,6 @@ def test_delayed_output_feedback_matches_numpy():
 # ------------------------------------------------------------ Markov faults, Chapter 4
 
 
-def test_mode_feedback_with_markov_faults_matches_numpy():
-    car = s.QuarterCar()
-    faults = s.MarkovFaults(
-        T.GENERATOR_4_4, T.MODES_4_35, initial_mode=0, seed=5, effectiveness=0.25
-    )
-    ctrl = s.ModeFeedback(T.K_4_35, u_max=1500)
-    bump = roads.Bump(0.06, 5, 30)
-    res = s.simulate(car, ctrl, bump, 2.0, faults=faults)
-    times, modes = faults.sample_path(2.0)
-
-    def mode_at(t):
-        return int(modes[np.searchsorted(times, t, side="right") - 1])
-
-    def m_a(t):
-        lo, hi = T.MODES_4_35[mode_at(t)]
-        return lo + 0.25 * (hi - lo)
-
-    def law(t, x, xc, _):
-        return T.K_4_35[mode_at(t)] @ x, np.zeros(0)
-
-    x, _, z1, u = reference(
-        car, law, np.zeros(0), 2.0, 1e-3, bump=bump, effectiveness=m_a, u_max=1500
-    )
-    close(res.x, x)
-    close(res.z1, z1)
-    assert len(times) > 3  # the path switched modes during the run
-    np.testing.assert_array_equal(res.mode[:-1], [mode_at(t) for t in res.t[:-1]])
-    np.testing.assert_allclose(res.effectiveness[:-1], [m_a(t) for t in res.t[:-1]])
-    np.testing.assert_allclose(res.u_applied[:, 0], res.effectiveness * res.u[:, 0])
-
-
-def test_markov_chain_statistics_follow_the_generator():
-    gen = T.GENERATOR_4_4
-    faults = s.MarkovFaults(gen, T.MODES_4_35, initial_mode=0, seed=123)
-    times, modes = faults.sample_path(50000.0)
-    durations = np.diff(times)
-    sojourn_modes = modes[:-1]
-    for i in range(3):
-        d = durations[sojourn_modes == i]
-        rate = -gen[i, i]
-        se = (1 / rate) / math.sqrt(len(d))
-        assert abs(d.mean() - 1 / rate) < 3 * se
-        nxt = modes[1:][sojourn_modes == i]
-        for j in range(3):
-            if j == i:
-                assert not np.any(nxt == j)
-                continue
-            p = gen[i, j] / rate
-            freq = np.mean(nxt == j)
-            assert abs(freq - p) < 3 * math.sqrt(p * (1 - p) / len(nxt))
-    # occupation fractions against the stationary distribution
-    occupation = np.array([durations[sojourn_modes == i].sum() for i in range(3)]) / times[-1]
-    np.testing.assert_allclose(occupation, faults.stationary_distribution(), atol=0.01)
-
-
-@pytest.mark.parametrize(
-    "generator, message",
-    [
-        ([[-1.0, 1.0], [-0.5, 0.5]], "negative"),
-        ([[-1.0, 2.0], [1.0, -1.0]], "sums to"),
-        ([[-1.0, 1.0, 0.0], [1.0, -1.0, 0.0]], "square"),
-    ],
-)
-def test_non_generators_are_rejected(generator, message):
-    with pytest.raises(s.ControllerError, match=f"^generator: .*{message}"):
-        s.MarkovFaults(np.array(generator), ((0.1, 0.9),) * len(generator))
-
-
-def test_bad_fault_specs():
-    bump = roads.Bump()
-    with pytest.raises(s.ControllerError, match="^modes: mode 0"):
-        s.simulate(
-            s.QuarterCar(),
-            s.Passive(),
-            bump,
-            1.0,
-            faults=s.MarkovFaults(np.zeros((1, 1)), ((0.6, 0.4),)),
-        )
-    with pytest.raises(s.ControllerError, match="^modes: mode 0"):
-        s.simulate(
-            s.QuarterCar(),
-            s.Passive(),
-            bump,
-            1.0,
-            faults=s.MarkovFaults(np.zeros((1, 1)), ((-0.1, 0.4),)),
-        )
-    with pytest.raises(s.ControllerError, match="^modes: expected one"):
-        s.simulate(
-            s.QuarterCar(),
-            s.Passive(),
-            bump,
-            1.0,
-            faults=s.MarkovFaults(T.GENERATOR_4_4, ((0.1, 0.4),)),
-        )
-    with pytest.raises(s.ControllerError, match="^faults"):
-        s.simulate(s.QuarterCar(), s.ModeFeedback(T.K_4_35), bump, 1.0)
-    with pytest.raises(s.ControllerError, match="^gains: expected one gain per fault mode"):
-        s.simulate(
-            s.QuarterCar(),
-            s.ModeFeedback(T.K_4_35[:2]),
-            bump,
-            1.0,
-            faults=s.MarkovFaults(T.GENERATOR_4_4, T.MODES_4_35),
-        )
-    with pytest.raises(s.ControllerError, match="^initial_mode"):
-        s.simulate(
-            s.QuarterCar(),
-            s.Passive(),
-            bump,
-            1.0,
-            faults=s.MarkovFaults(T.GENERATOR_4_4, T.MODES_4_35, initial_mode=3),
-        )
-    with pytest.raises(s.ControllerError, match="^effectiveness"):
-        s.MarkovFaults(T.GENERATOR_4_4, T.MODES_4_35, effectiveness="often")._spec()
-
-
-def test_uniform_effectiveness_stays_in_each_mode_and_is_seeded():
-    faults = s.MarkovFaults(T.GENERATOR_4_4, T.MODES_4_35, seed=2, effectiveness="uniform")
-    a = s.simulate(s.QuarterCar(), s.ModeFeedback(T.K_4_35), roads.Bump(), 20.0, faults=faults)
-    b = s.simulate(s.QuarterCar(), s.ModeFeedback(T.K_4_35), roads.Bump(), 20.0, faults=faults)
-    assert np.array_equal(a.effectiveness, b.effectiveness)
-    lo = np.array([T.MODES_4_35[m][0] for m in a.mode])
-    hi = np.array([T.MODES_4_35[m][1] for m in a.mode])
-    assert np.all((lo <= a.effectiveness) & (a.effectiveness <= hi))
-    assert len(np.unique(a.effectiveness)) > 5
-
-
-def test_fixed_partial_fault_of_chapter_5():
-    res = s.simulate(
-        s.QuarterCar(),
-        s.StateFeedback(T.K_4_33),
-        roads.Bump(),
-        2.0,
-        faults=s.MarkovFaults.fixed(0.1, 0.5),
-    )
-    assert np.all(res.mode == 0) and np.all(res.effectiveness == 0.1)
-    np.testing.assert_allclose(res.u_applied, 0.1 * res.u)
-
-
 # ----------------------------------------------------------------- fuzzy PDC, Chapter 5
 
 
@@ -358,8 +132,21 @@ def test_premise_outside_its_range():
     ctrl = s.FuzzyStateFeedback(T.K_5_29, T.RANGES_5_5)
     with pytest.raises(s.ControllerError, match="^premise range: .* outside its range"):
         s.simulate(car, ctrl, roads.Bump(), 1.0)
-    clamped = s.FuzzyStateFeedback(T.K_5_29, T.RANGES_5_5, clamp=True)
-    assert s.simulate(car, clamped, roads.Bump(), 1.0).peak()["force"] > 0
+    # clamped, the memberships are those of the mass held at its range's end (m_s(t) passes
+    # 1073 kg at t = 0.73 s): against the numpy loop, with distinct rule gains
+    gains = [T.K_5_32[0] * 0.2, T.K_5_32[1] * 0.2, T.K_5_32[2] * 0.3, T.K_5_32[3] * 0.2]
+    clamped = s.FuzzyStateFeedback(gains, T.RANGES_5_5, clamp=True)
+    bump = roads.Bump()
+    res = s.simulate(car, clamped, bump, 1.0)
+    ranges = [T.RANGES_5_5["m_s"], T.RANGES_5_5["m_u"]]
+
+    def law(t, x, xc, _):
+        m = [min(max(973 + 150 * math.sin(t), 873.0), 1073.0), 114.0]
+        return sum(h * k for h, k in zip(weights(m, ranges, TABLE_5_1), gains)) @ x, np.zeros(0)
+
+    x, _, _, u = reference(car, law, np.zeros(0), 1.0, 1e-3, bump=bump)
+    close(res.x, x)
+    close(res.u, u)
     with pytest.raises(s.ControllerError, match=r"^mass_ranges\['m_s'\]: expected min < max"):
         s.simulate(
             s.QuarterCar(),

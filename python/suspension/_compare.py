@@ -14,6 +14,11 @@ def same(a, b) -> bool:
     ----------
     a, b : object
         The values.
+
+    Returns
+    -------
+    bool
+        Whether the two hold the same values.
     """
     if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
         return np.shape(a) == np.shape(b) and np.array_equal(a, b, equal_nan=True)

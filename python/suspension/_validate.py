@@ -59,6 +59,11 @@ def number(
         Require value > 0, or value >= 0.
     finite : bool
         Require a finite value.
+
+    Returns
+    -------
+    float
+        The value.
     """
     kind = "a positive" if positive else "a non-negative" if non_negative else "a"
     if not _is_real_scalar(value):
@@ -78,6 +83,11 @@ def optional_number(value, name: str, error, **checks) -> float | None:
     ----------
     value, name, error, **checks
         As in :func:`number`.
+
+    Returns
+    -------
+    float or None
+        The value.
     """
     return None if value is None else number(value, name, error, **checks)
 
@@ -95,6 +105,11 @@ def integer(value, name: str, error, *, low: int = 0, high: int = INDEX_MAX) -> 
         The exception class to raise.
     low, high : int
         The range, both ends included (by default what the native core takes as a size).
+
+    Returns
+    -------
+    int
+        The value.
     """
     if isinstance(value, bool | np.bool_) or not isinstance(value, numbers.Integral):
         raise error(f"{name}: expected an integer in [{low}, {high}], got {_describe(value)}")
@@ -111,6 +126,11 @@ def seed(value, name: str, error) -> int:
     ----------
     value, name, error
         As in :func:`integer`.
+
+    Returns
+    -------
+    int
+        The seed.
     """
     return integer(value, name, error, low=0, high=U64_MAX)
 
@@ -122,6 +142,11 @@ def boolean(value, name: str, error) -> bool:
     ----------
     value, name, error
         As in :func:`number`.
+
+    Returns
+    -------
+    bool
+        The value.
     """
     if not isinstance(value, bool | np.bool_):
         raise error(f"{name}: expected True or False, got {_describe(value)}")
@@ -137,6 +162,11 @@ def choice(value, name: str, error, options) -> str:
         As in :func:`number`.
     options : sequence of str
         The accepted values.
+
+    Returns
+    -------
+    str
+        The value.
     """
     if not isinstance(value, str) or value not in options:
         raise error(f"{name}: expected one of {tuple(options)}, got {_describe(value)}")
@@ -156,6 +186,11 @@ def real_array(value, name: str, error, *, ndim: int = 1, finite: bool = True) -
         The number of dimensions it must have.
     finite : bool
         Require finite entries.
+
+    Returns
+    -------
+    numpy.ndarray
+        The array (a copy when the input was not already of this form).
     """
     if isinstance(value, str | bytes) or value is None:
         raise error(f"{name}: expected an array of numbers, got {_describe(value)}")
@@ -189,6 +224,11 @@ def matrix(value, name: str, error, shape=None, *, row: bool = True) -> np.ndarr
         The shape it must have.
     row : bool
         Take a 1-D array as a single row.
+
+    Returns
+    -------
+    numpy.ndarray
+        A read-only copy.
     """
     if row and np.ndim(value) == 1:
         value = np.asarray(value)[np.newaxis, :]

@@ -22,6 +22,11 @@ def closed_loop(plant, K):
         The plant (a car with its default normalisation).
     K : array_like
         The gain, shape (inputs, states).
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        The closed loop's (A, B, C, D).
     """
     ss = as_state_space(plant)
     K = np.asarray(K, float)
@@ -62,6 +67,11 @@ def state_feedback_hinf_norm(plant, K) -> float:
         The plant (a car with its default normalisation).
     K : array_like
         The gain, shape (inputs, states).
+
+    Returns
+    -------
+    float
+        The norm (inf for an unstable loop).
     """
     ss = as_state_space(plant)
     return hinf_norm(*closed_loop(ss, K))
@@ -77,6 +87,11 @@ def output_feedback_hinf_norm(plant, controller) -> float:
         The plant.
     controller : OutputFeedback
         The controller.
+
+    Returns
+    -------
+    float
+        The norm (inf for an unstable loop).
     """
     a0, ad, b1, c0, cd = delayed_closed_loop(plant, controller)
     return hinf_norm(a0 + ad, b1, c0 + cd)
@@ -92,6 +107,11 @@ def delayed_closed_loop(plant, controller):
         The plant.
     controller : Passive, StateFeedback or OutputFeedback
         The law (None is passive); the force limit is not part of a linear loop.
+
+    Returns
+    -------
+    tuple of numpy.ndarray
+        (A0, Ad, B1, C0, Cd) on the stacked state of plant and controller.
     """
     ss = as_state_space(plant)
     n = ss.A.shape[0]
@@ -127,6 +147,11 @@ def fastest_pole(plant, controller) -> float:
         The plant (a car's masses at t = 0).
     controller : a law of :mod:`suspension.controllers`, or None (passive)
         The law.
+
+    Returns
+    -------
+    float
+        The largest pole magnitude, rad/s.
     """
     ss = as_state_space(plant)
     if isinstance(controller, Passive | StateFeedback | OutputFeedback) or controller is None:
@@ -151,6 +176,11 @@ def stable_substeps(plant, controller, dt: float) -> int:
         As in :func:`fastest_pole`.
     dt : float
         The output step, s.
+
+    Returns
+    -------
+    int
+        The number of RK4 substeps, at least 1.
     """
     return max(1, int(np.floor(fastest_pole(plant, controller) * dt)) + 1)
 
@@ -181,6 +211,11 @@ def delayed_spectral_abscissa(a0, ad, delay: float, nodes: int = 40) -> float:
         The constant delay, s.
     nodes : int
         The Chebyshev nodes of the discretisation.
+
+    Returns
+    -------
+    float
+        The largest real part, 1/s (negative for a stable loop).
     """
     a0, ad = np.asarray(a0, float), np.asarray(ad, float)
     if delay <= 0.0:
@@ -205,6 +240,11 @@ def delayed_loop_is_stable(plant, controller, delay: float) -> bool:
         As in :func:`delayed_closed_loop`.
     delay : float
         The constant delay, s.
+
+    Returns
+    -------
+    bool
+        Whether every characteristic root lies in the left half plane.
     """
     a0, ad, *_ = delayed_closed_loop(plant, controller)
     return delayed_spectral_abscissa(a0, ad, delay) < 0.0
@@ -259,6 +299,11 @@ def frequency_response_peak(plant, controller, delay: float = 0.0, omega=None) -
         The constant delay, s.
     omega : array_like, optional
         The grid, rad/s (default 0.01-1000 rad/s, log-spaced).
+
+    Returns
+    -------
+    peak, omega : float
+        The largest gain and the angular frequency where it occurs, rad/s.
     """
     from scipy.optimize import minimize_scalar
 
@@ -291,6 +336,11 @@ def delayed_hinf_norms(plants, controllers, delays) -> dict:
         Each vertex's law (as in :func:`delayed_closed_loop`).
     delays : sequence of float
         The constant delays, s.
+
+    Returns
+    -------
+    dict
+        Delay (s) -> list of the peak gain on each vertex.
     """
     return {
         float(d): [
@@ -314,6 +364,11 @@ def iso2631_wk(frequency_hz) -> np.ndarray:
     ----------
     frequency_hz : array_like
         Frequencies, Hz (the unit ISO 2631-1 tabulates W_k in).
+
+    Returns
+    -------
+    numpy.ndarray
+        The weighting's magnitude at each frequency.
     """
     from scipy import signal
 
@@ -323,7 +378,13 @@ def iso2631_wk(frequency_hz) -> np.ndarray:
 
 
 def iso2631_wk_filter() -> tuple[np.ndarray, np.ndarray]:
-    """The analog W_k as polynomial coefficients (b, a) in s."""
+    """The analog W_k as polynomial coefficients (b, a) in s.
+
+    Returns
+    -------
+    b, a : numpy.ndarray
+        The numerator and denominator, highest power first.
+    """
     w = {k: 2 * np.pi * v for k, v in _WK.items() if k.startswith("f")}
     q4, q5, q6 = _WK["q4"], _WK["q5"], _WK["q6"]
     # high-pass: s^2 / (s^2 + sqrt2 w1 s + w1^2); low-pass: w2^2 / (s^2 + sqrt2 w2 s + w2^2)
@@ -349,6 +410,11 @@ def weighted_rms(t, acceleration) -> float:
         Uniformly spaced times, s.
     acceleration : array_like
         The vertical acceleration at those times, m/s^2.
+
+    Returns
+    -------
+    float
+        The weighted RMS, m/s^2.
     """
     from scipy import signal
 
@@ -373,6 +439,11 @@ def lqr_baseline(plant, u_max: float) -> np.ndarray:
         The plant.
     u_max : float
         The force that weighs as much as a unit of z1 or z2, N.
+
+    Returns
+    -------
+    numpy.ndarray
+        The gain K, of shape (inputs, states), for u = K x.
     """
     ss = as_state_space(plant)
     import control

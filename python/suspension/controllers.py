@@ -139,6 +139,11 @@ def premise_ranges(mass_ranges) -> dict[str, tuple[float, float]]:
     mass_ranges : dict
         Each premise mass and its (min, max), kg.
 
+    Returns
+    -------
+    dict of str to (float, float)
+        The ranges as floats.
+
     Raises
     ------
     ControllerError
@@ -176,6 +181,11 @@ def rule_table(rules, premises: int) -> list[list[int]]:
         The table.
     premises : int
         The number of premises.
+
+    Returns
+    -------
+    list of list of int
+        The table, one row per rule.
 
     Raises
     ------
@@ -219,6 +229,11 @@ def rule_base(mass_ranges, rules, clamp, model) -> dict:
         Clamp a mass outside its range to the range.
     model : QuarterCar, HalfCar or FullCar
         The car whose masses the premises are.
+
+    Returns
+    -------
+    dict
+        The native rule base: its premises, rules and ``clamp``.
 
     Raises
     ------
@@ -408,6 +423,11 @@ class SlidingMode(ControlLaw):
         ----------
         model : QuarterCar, HalfCar or FullCar
             The car whose rule vertices give B_i.
+
+        Returns
+        -------
+        float
+            Positive when the law (6.17) drives s toward zero at every vertex.
         """
         spec = rule_base(self.mass_ranges, self.rules, self.clamp, model)
         names = model.mass_names

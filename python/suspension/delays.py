@@ -149,6 +149,11 @@ def as_delay(delay):
     ----------
     delay : None, float or delay profile
         None is no delay, a number a constant delay in s, a profile itself.
+
+    Returns
+    -------
+    Delay
+        ``delay`` itself, or a ``Constant`` of a number, or ``NoDelay`` of None.
     """
     if delay is None:
         return NoDelay()

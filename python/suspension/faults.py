@@ -89,6 +89,11 @@ class MarkovFaults:
             The highest (``lo`` when omitted: m_a = lo).
         effectiveness : str, float or ('sinusoid', float)
             As in :class:`MarkovFaults`; 'low' (m_a = lo) by default.
+
+        Returns
+        -------
+        MarkovFaults
+            A one-mode chain that never jumps.
         """
         return cls(np.zeros((1, 1)), ((lo, lo if hi is None else hi),), 0, 0, effectiveness)
 
@@ -99,6 +104,11 @@ class MarkovFaults:
         ----------
         seed : int
             The new seed.
+
+        Returns
+        -------
+        MarkovFaults
+            A copy with ``seed``.
         """
         return replace(self, seed=seed)
 
@@ -142,12 +152,23 @@ class MarkovFaults:
         duration : float
             The length of the path, s: finite, and short enough that the path holds at most
             about 1e6 jumps at the fastest leaving rate.
+
+        Returns
+        -------
+        times, modes : numpy.ndarray
+            The jump times (s, the first 0) and the mode entered at each (0-based).
         """
         duration = number(duration, "duration", SettingsError, non_negative=True)
         return _native.sample_markov_path(self._spec(), duration)
 
     def stationary_distribution(self) -> np.ndarray:
-        """pi with pi Xi = 0, sum pi = 1."""
+        """pi with pi Xi = 0, sum pi = 1.
+
+        Returns
+        -------
+        numpy.ndarray
+            The long-run share of time in each mode.
+        """
         gen = np.asarray(self.generator, float)
         a = np.vstack([gen.T, np.ones(len(gen))])
         b = np.zeros(len(gen) + 1)

@@ -230,7 +230,13 @@ sequence of str, optional
         }
 
     def to_control(self):
-        """A :class:`control.StateSpace` with inputs [u, w] and outputs [z1, z2]."""
+        """A :class:`control.StateSpace` with inputs [u, w] and outputs [z1, z2].
+
+        Returns
+        -------
+        control.StateSpace
+            The plant as python-control's system.
+        """
         import control
 
         n_u, n_w = self.B.shape[1], self.B1.shape[1]

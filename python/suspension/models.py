@@ -81,6 +81,11 @@ class SinusoidalMass:
             kg.
         omega : float
             Angular frequency, rad/s.
+
+        Returns
+        -------
+        SinusoidalMass
+            The schedule, a sine with phase pi/2.
         """
         return SinusoidalMass(offset, amplitude, omega, math.pi / 2)
 
@@ -153,6 +158,11 @@ class CarParameter:
         ----------
         table : str
             The thesis table whose value is the default ('2.1').
+
+        Returns
+        -------
+        str
+            Two lines: ``name : type`` and its indented description.
         """
         kind = "float or mass schedule" if self.schedulable else "float"
         return (
@@ -314,6 +324,11 @@ class Car:
         t : float
             Time (s) at which mass schedules are evaluated.
 
+        Returns
+        -------
+        StateSpace
+            The matrices at time ``t``, z2 normalised as asked.
+
         Raises
         ------
         ModelError
@@ -381,7 +396,13 @@ class QuarterCar(Car, kind="quarter", table="2.1"):
     """
 
     def static_tyre_load(self) -> float:
-        """(m_s + m_u) g of (2.4), N."""
+        """(m_s + m_u) g of (2.4), N.
+
+        Returns
+        -------
+        float
+            The load, N.
+        """
         return self._static_loads()[0]
 
 
@@ -403,7 +424,13 @@ class HalfCar(Car, kind="half", table="2.2"):
     """
 
     def static_tyre_loads(self) -> tuple[float, float]:
-        """(F_f, F_r) of (2.14)-(2.15), N: 4014.5 N and 3580.5 N for Table 2.2."""
+        """(F_f, F_r) of (2.14)-(2.15), N: 4014.5 N and 3580.5 N for Table 2.2.
+
+        Returns
+        -------
+        tuple of float
+            (F_f, F_r), N.
+        """
         front, rear = self._static_loads()
         return front, rear
 
@@ -428,7 +455,13 @@ class FullCar(Car, kind="full", table="2.3"):
     """
 
     def static_tyre_loads(self) -> tuple[float, float, float, float]:
-        """Static load of each tyre (fl, fr, rl, rr), N."""
+        """Static load of each tyre (fl, fr, rl, rr), N.
+
+        Returns
+        -------
+        tuple of float
+            The four loads, N.
+        """
         return tuple(self._static_loads())
 
 
@@ -443,6 +476,11 @@ def limits_of(plant, stroke_limit=None, tyre_rows: str | None = None) -> dict | 
         The plant.
     stroke_limit, tyre_rows
         As in ``QuarterCar.state_space``.
+
+    Returns
+    -------
+    dict or None
+        The limits, or None for a StateSpace.
 
     Raises
     ------
@@ -477,6 +515,11 @@ def as_state_space(plant, stroke_limit=None, tyre_rows: str | None = None) -> St
     stroke_limit, tyre_rows
         Normalise a car's z2, as in ``QuarterCar.state_space``; a StateSpace's z2 is
         normalised already (then neither may be given).
+
+    Returns
+    -------
+    StateSpace
+        The plant's matrices.
 
     Raises
     ------

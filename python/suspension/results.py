@@ -148,6 +148,11 @@ class SimulationResult:
         ----------
         groups : str or sequence of str
             Among 'x', 'z1', 'z2', 'u', 'u_applied', 'w'.
+
+        Returns
+        -------
+        dict of str to float
+            The RMS of each channel, in its unit.
         """
         return self._by_name(np.sqrt(self._stats["integral_sq"] / self.duration), groups)
 
@@ -158,6 +163,11 @@ class SimulationResult:
         ----------
         groups : str or sequence of str
             As in :meth:`rms`.
+
+        Returns
+        -------
+        dict of str to float
+            The mean of each channel, in its unit.
         """
         return self._by_name(self._stats["integral"] / self.duration, groups)
 
@@ -169,6 +179,11 @@ class SimulationResult:
         ----------
         groups : str or sequence of str
             As in :meth:`rms`.
+
+        Returns
+        -------
+        dict of str to float
+            The largest magnitude of each channel, in its unit.
         """
         return self._by_name(self._stats["peak"], groups)
 
@@ -179,6 +194,11 @@ class SimulationResult:
         ----------
         groups : str or sequence of str
             As in :meth:`rms`.
+
+        Returns
+        -------
+        dict of str to float
+            When each channel peaked, s.
         """
         return self._by_name(self._stats["peak_time"], groups)
 
@@ -211,6 +231,11 @@ class SimulationResult:
         ----------
         u_max : float, optional
             The force limit, N.
+
+        Returns
+        -------
+        bool
+            Whether the run kept its limits.
         """
         ok = all(v <= 1.0 for v in self.peak("z2").values())
         if u_max is not None:

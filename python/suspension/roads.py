@@ -42,6 +42,11 @@ def iso8608(grade: str) -> float:
     ----------
     grade : str
         The class letter, 'A' to 'H'.
+
+    Returns
+    -------
+    float
+        G_q(n0), m^3.
     """
     if not isinstance(grade, str) or grade.upper() not in GRADES or len(grade) != 1:
         raise RoadError(f"grade: expected one of {', '.join(GRADES)}, got {grade!r}")
@@ -60,6 +65,11 @@ def thesis_grade(grade: str) -> float:
     ----------
     grade : str
         The thesis's grade letter, 'B' to 'E'.
+
+    Returns
+    -------
+    float
+        G_q(n0), m^3.
     """
     try:
         return THESIS_GRADES[grade.upper()]
@@ -230,6 +240,11 @@ class RandomRoad(Road):
             The class, 'A' to 'H' (:func:`iso8608`).
         speed_kmh, seed, **kw
             As in :class:`RandomRoad`.
+
+        Returns
+        -------
+        RandomRoad
+            The road.
         """
         return cls(iso8608(grade), speed_kmh, seed, **kw)
 
@@ -240,6 +255,11 @@ class RandomRoad(Road):
         ----------
         seed : int
             The new seed.
+
+        Returns
+        -------
+        RandomRoad
+            A copy with ``seed``.
         """
         return replace(self, seed=seed)
 
@@ -256,7 +276,13 @@ class RandomRoad(Road):
         }
 
     def velocity_psd(self) -> float:
-        """One-sided PSD of the ground velocity G_q'(f) = 4 pi^2 G_q(n0) n0^2 V, m^2/s^2/Hz."""
+        """One-sided PSD of the ground velocity G_q'(f) = 4 pi^2 G_q(n0) n0^2 V, m^2/s^2/Hz.
+
+        Returns
+        -------
+        float
+            The PSD, m^2/s^2/Hz.
+        """
         return 4 * math.pi**2 * self.g_q * N0**2 * self.speed_kmh * KMH
 
 
@@ -301,6 +327,11 @@ class SpatialRandomRoad(Road):
             The class, 'A' to 'H' (:func:`iso8608`).
         speed_kmh, seed, **kw
             As in :class:`SpatialRandomRoad`.
+
+        Returns
+        -------
+        SpatialRandomRoad
+            The road.
         """
         return cls(iso8608(grade), speed_kmh, seed, **kw)
 
@@ -311,6 +342,11 @@ class SpatialRandomRoad(Road):
         ----------
         seed : int
             The new seed.
+
+        Returns
+        -------
+        SpatialRandomRoad
+            A copy with ``seed``.
         """
         return replace(self, seed=seed)
 

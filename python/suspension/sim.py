@@ -280,6 +280,11 @@ def batch_seed(seed: int, index: int) -> int:
         The road's (or fault process's) own seed.
     index : int
         The run's index in the batch.
+
+    Returns
+    -------
+    int
+        The run's seed, in [0, 2**64).
     """
     return _native.derive_seed(
         checked_seed(seed, "seed", SettingsError), checked_seed(index, "index", SettingsError)

@@ -60,6 +60,11 @@ def polytope_vertices(model: Car, mass_ranges: dict) -> list[Car]:
         The nominal car; the masses not in ``mass_ranges`` keep its values.
     mass_ranges : dict
         Each uncertain mass and its (min, max), kg.
+
+    Returns
+    -------
+    list of Car
+        The vertex cars, in the order of the ranges' product.
     """
     ranges = _mass_ranges(model, mass_ranges)
     return [
@@ -79,6 +84,11 @@ def polytope(
         As in :func:`polytope_vertices`.
     stroke_limit, tyre_rows
         Normalise each vertex's z2, as in ``QuarterCar.state_space``.
+
+    Returns
+    -------
+    list of StateSpace
+        The vertex plants.
     """
     return [
         v.state_space(stroke_limit, tyre_rows=tyre_rows)
@@ -98,6 +108,11 @@ def fuzzy_vertices(model: Car, mass_ranges: dict, rules=None) -> list[Car]:
     rules : sequence of sequence of int, optional
         The rule table (Table 5.1 for two premises, Table 6.1 for three by default), as in
         :class:`suspension.FuzzyStateFeedback`.
+
+    Returns
+    -------
+    list of Car
+        One car per rule.
     """
     spec = rule_base(mass_ranges, rules, False, model)
     names = model.mass_names
@@ -128,6 +143,11 @@ def fuzzy_model(
         As in :func:`fuzzy_vertices`.
     stroke_limit, tyre_rows
         Normalise each local model's z2, as in ``QuarterCar.state_space``.
+
+    Returns
+    -------
+    list of StateSpace
+        One plant per rule.
     """
     return [
         v.state_space(stroke_limit, tyre_rows=tyre_rows)
@@ -156,6 +176,11 @@ def sampled_plants(
         The seed of numpy's default generator: the same seed gives the same plants.
     stroke_limit, tyre_rows
         Normalise each plant's z2, as in ``QuarterCar.state_space``.
+
+    Returns
+    -------
+    list of StateSpace
+        The sampled plants.
     """
     ranges = _mass_ranges(model, mass_ranges)
     if not isinstance(count, int) or count < 1:

@@ -71,7 +71,13 @@ class Vehicle:
 
     def settings(self) -> dict:
         """The settings the file gives (``stroke_limit``, ``tyre_rows``, ``mass_ranges``),
-        those it leaves out omitted, as keyword arguments."""
+        those it leaves out omitted, as keyword arguments.
+
+        Returns
+        -------
+        dict
+            The keyword arguments.
+        """
         given = {
             "stroke_limit": self.stroke_limit,
             "tyre_rows": self.tyre_rows,

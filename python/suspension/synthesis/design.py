@@ -48,6 +48,11 @@ def load_design(path) -> Design:
     ----------
     path : str or Path
         A file written by :meth:`Design.save`.
+
+    Returns
+    -------
+    Design
+        The design, verified.
     """
     return Design.load(path)
 
@@ -171,7 +176,13 @@ class Design:
 
     def certified_delay(self):
         """A constant delay inside the certified range: ``delay_max`` for the delay designs
-        (Theorems 3.1-3.4, Chapter 5), None for the delay-free ones."""
+        (Theorems 3.1-3.4, Chapter 5), None for the delay-free ones.
+
+        Returns
+        -------
+        Constant or None
+            The delay to simulate the certified loop with.
+        """
         delay_max = self.settings.get("delay_max")
         return None if delay_max is None else Constant(delay_max)
 
@@ -179,7 +190,13 @@ class Design:
         """The fault process the design was solved for: the Markov chain of its generator and
         mode bounds (Theorems 4.1/4.2, ``MarkovFaults``' own effectiveness), the permanent
         fault of a reliable fuzzy design at the low end of its interval (Theorems 5.1/5.2,
-        ``MarkovFaults.fixed``), or None."""
+        ``MarkovFaults.fixed``), or None.
+
+        Returns
+        -------
+        MarkovFaults or None
+            The faults to simulate the certified loop with.
+        """
         if self.theorem in MODE_THEOREMS:
             return MarkovFaults(self.settings["generator"], tuple(self.settings["modes"]))
         fault = self.settings.get("fault")
@@ -396,6 +413,11 @@ def verifier(*theorems: str):
     ----------
     *theorems : str
         The theorems the function rebuilds ('Corollary 4.1', 'Corollary 4.2').
+
+    Returns
+    -------
+    callable
+        The decorator; it returns the function unchanged.
     """
 
     def register(function):
@@ -421,6 +443,11 @@ def verified_design(theorem: str, solved, what: str, **fields) -> Design:
         The Design's other fields (its certificate holds every solved matrix, gamma^2 as
         ``g``).
 
+    Returns
+    -------
+    Design
+        The design, its verification attached.
+
     Raises
     ------
     SynthesisError
@@ -443,6 +470,11 @@ def solved_design(theorem: str, solved, **fields) -> Design:
         The solve (:func:`suspension.synthesis.lmi.solve`).
     **fields
         The Design's other fields.
+
+    Returns
+    -------
+    Design
+        The design.
     """
     return Design(
         theorem=theorem,

@@ -45,6 +45,11 @@ def sym(m):
     ----------
     m : numpy.ndarray or cvxpy expression
         A square matrix.
+
+    Returns
+    -------
+    numpy.ndarray or cvxpy.Expression
+        M + M^T.
     """
     return m + m.T
 
@@ -57,6 +62,11 @@ def symmetric(m):
     ----------
     m : numpy.ndarray or cvxpy expression
         A square matrix.
+
+    Returns
+    -------
+    numpy.ndarray or cvxpy.Expression
+        (M + M^T)/2.
     """
     return 0.5 * (m + m.T)
 
@@ -75,6 +85,11 @@ def output_constraint(bmat, Pb, cq, rho: float):
         Row q of C2, 1 x n.
     rho : float
         The ellipsoid's level.
+
+    Returns
+    -------
+    numpy.ndarray or cvxpy.Expression
+        The block matrix, negative definite when the limit holds.
     """
     return bmat(
         [
@@ -93,6 +108,11 @@ def strictly_negative(blocks, margin: float) -> list:
         Square block matrices.
     margin : float
         The strictness margin.
+
+    Returns
+    -------
+    list
+        The cvxpy constraints.
     """
     return [symmetric(M) << -margin * np.eye(M.shape[0]) for M in blocks]
 
@@ -132,6 +152,11 @@ class Scaling:
         ----------
         A, B, B1, C1, D1, C2 : numpy.ndarray
             The plant in original units.
+
+        Returns
+        -------
+        tuple of numpy.ndarray
+            The six scaled matrices.
         """
         t, ti = self.T, np.diag(1.0 / self.states)
         return (ti @ A @ t, ti @ B * self.force, ti @ B1, C1 @ t, D1 * self.force, C2 @ t)
@@ -143,6 +168,11 @@ class Scaling:
         ----------
         K_s : numpy.ndarray
             The gain in scaled units.
+
+        Returns
+        -------
+        numpy.ndarray
+            K in original units.
         """
         return self.force * K_s @ np.diag(1.0 / self.states)
 
@@ -153,6 +183,11 @@ class Scaling:
         ----------
         K : numpy.ndarray
             The gain in original units.
+
+        Returns
+        -------
+        numpy.ndarray
+            K_s in scaled units.
         """
         return K @ self.T / self.force
 
@@ -172,6 +207,11 @@ def xi_congruence(E: np.ndarray, blocks: int, nw: int, w_scale: float = 1.0) -> 
         The disturbances.
     w_scale : float
         The scale of the w block.
+
+    Returns
+    -------
+    numpy.ndarray
+        The block-diagonal congruence.
     """
     k = E.shape[0] * blocks
     return np.block(
@@ -249,6 +289,13 @@ extra ``suspension[sdpa]``, GPL-2 licensed), or 'auto': SDPA when installed, els
 
 
 def sdpa_installed() -> bool:
+    """Whether SDPA is installed.
+
+    Returns
+    -------
+    bool
+        Whether the optional SDPA solver (the ``sdpa`` extra) can be imported.
+    """
     try:
         import sdpap  # noqa: F401
     except ImportError:
@@ -263,6 +310,11 @@ def solver_choice(solver: str) -> str:
     ----------
     solver : {'auto', 'clarabel', 'sdpa'}
         As in :data:`SOLVERS`.
+
+    Returns
+    -------
+    str
+        'clarabel' or 'sdpa'.
     """
     if solver not in SOLVERS:
         raise SettingsError(f"solver: expected one of {SOLVERS}, got {solver!r}")
@@ -286,6 +338,11 @@ def with_solver_fallback(design, solver: str):
         ``design(solver_name) -> Design``.
     solver : {'auto', 'clarabel', 'sdpa'}
         As in :func:`solver_choice`.
+
+    Returns
+    -------
+    Design
+        What ``design`` returned.
     """
     chosen = solver_choice(solver)
     try:
@@ -364,6 +421,11 @@ def interruptible(run, variables):
         variables set) and returns a picklable result.
     variables : list of cvxpy.Variable
         The variables ``run`` sets.
+
+    Returns
+    -------
+    object
+        What ``run()`` returned, the variables' values set in this process.
     """
     if not _can_fork_solver():
         return run()
@@ -432,6 +494,11 @@ def solve(
         What the message of a failed solve suggests (options the caller takes).
     **solver_options
         Passed to the solver through cvxpy.
+
+    Returns
+    -------
+    Solved
+        The status and the compile and solve times, s.
     """
     start = time.perf_counter()
     name = cp.SDPA if solver == "sdpa" else cp.CLARABEL
@@ -497,6 +564,11 @@ def as_matrix(value, name: str, shape=None) -> np.ndarray:
         The argument, for messages.
     shape : tuple of int, optional
         The shape it must have.
+
+    Returns
+    -------
+    numpy.ndarray
+        A read-only copy.
     """
     return matrix(value, name, SettingsError, shape)
 
@@ -516,6 +588,11 @@ def with_margin_retry(design, margin: float, attempts: int = 3):
         The first margin.
     attempts : int
         How many margins to try.
+
+    Returns
+    -------
+    Design
+        The first design that verified, its margin in its settings.
     """
     error = None
     for k in range(attempts):
