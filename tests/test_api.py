@@ -14,6 +14,7 @@ from suspension import (
     c_export,
     controllers,
     delays,
+    distributed,
     errors,
     faults,
     linear,
@@ -45,6 +46,7 @@ MODULES = [
     uncertainty,
     vehicle_file,
     c_export,
+    distributed,
 ]
 """The library users call. Left out: ``experiments``, ``report``, ``cli`` and the benchmarks,
 the reproduction's own machinery behind ``suspension reproduce``, and ``thesis`` (data)."""

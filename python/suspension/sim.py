@@ -323,6 +323,7 @@ def simulate_batch(
     method: str = "rk4",
     lanes: bool = True,
     memory_budget: int | None = None,
+    first_run: int = 0,
 ) -> BatchResult:
     # the docstring, with the parameters shared with simulate, is set below
     per_run = dict(plant=plant, controller=controller, road=road, delay=delay, faults=faults)
@@ -330,6 +331,7 @@ def simulate_batch(
     threads = 0 if threads is None else integer(threads, "threads", SettingsError, high=MAX_THREADS)
     lanes = boolean(lanes, "lanes", SettingsError)
     seed_runs = boolean(seed_runs, "seed_runs", SettingsError)
+    first_run = integer(first_run, "first_run", SettingsError, high=U64_MAX)
     choice(errors, "errors", SettingsError, ("raise", "return"))
     _check_batch_memory(plant, n_runs, duration, dt, record_every, memory_budget)
     runs = {name: _per_run(value, n_runs, name) for name, value in per_run.items()}
@@ -344,14 +346,7 @@ def simulate_batch(
         actuator_nonlinearity=actuator_nonlinearity,
         memory_budget=memory_budget,
     )
-    specs, seeds, fault_seeds = [], [], []
-    for i in range(n_runs):
-        r, f = _seeded(runs["road"][i], runs["faults"][i], i, seed_runs)
-        seeds.append(getattr(r, "seed", None))
-        fault_seeds.append(None if f is None else f.seed)
-        plant_i, controller_i, delay_i = (runs[k][i] for k in ("plant", "controller", "delay"))
-        run_options = {**options, "faults": f}
-        specs.append(_run_spec(plant_i, controller_i, r, duration, dt, delay_i, run_options))
+    specs, seeds, fault_seeds = _batch_specs(runs, first_run, seed_runs, duration, dt, options)
     callback, close = _progress_callback(progress, "simulate_batch", "run", n_runs)
     try:
         outs = _native.simulate_batch(specs, threads, callback, lanes)
@@ -359,6 +354,30 @@ def simulate_batch(
         close()
     results = [_batch_result(i, out, runs, errors) for i, out in enumerate(outs)]
     return BatchResult(results, seeds, fault_seeds)
+
+
+def _batch_specs(runs: dict, first_run: int, seed_runs: bool, duration, dt, options) -> tuple:
+    """(native specs, road seeds, fault seeds) of the batch's runs: run i reseeded as run
+    ``first_run + i`` when ``seed_runs``."""
+    n_runs = len(runs["plant"])
+    seeded = [
+        _seeded(runs["road"][i], runs["faults"][i], first_run + i, seed_runs) for i in range(n_runs)
+    ]
+    specs = [
+        _run_spec(
+            runs["plant"][i],
+            runs["controller"][i],
+            r,
+            duration,
+            dt,
+            runs["delay"][i],
+            {**options, "faults": f},
+        )
+        for i, (r, f) in enumerate(seeded)
+    ]
+    seeds = [getattr(r, "seed", None) for r, _ in seeded]
+    fault_seeds = [None if f is None else f.seed for _, f in seeded]
+    return specs, seeds, fault_seeds
 
 
 def _run_count(per_run: dict, n_runs) -> int:
@@ -416,7 +435,7 @@ simulate_batch.__doc__ = (
     threads : int, optional
         Worker threads (all cores when None).
     seed_runs : bool
-        Seed run i's random road and fault path with ``batch_seed(seed, i)``.
+        Seed run i's random road and fault path with ``batch_seed(seed, first_run + i)``.
     errors : {'raise', 'return'}
         'raise' raises the first failed run's error; 'return' puts each failed run's
         exception in its place.
@@ -426,6 +445,10 @@ simulate_batch.__doc__ = (
         As in :func:`simulate`; 0 (statistics only) by default.
     lanes : bool
         Advance compatible runs together in SIMD lanes.
+    first_run : int
+        The index of the first of these runs in a larger batch split into parts (as
+        :func:`suspension.distributed.simulate_batch` splits one into tasks): run i here is
+        seeded as run ``first_run + i`` of the whole, so the parts give the whole's results.
 
     Returns
     -------

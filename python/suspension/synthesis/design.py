@@ -363,9 +363,46 @@ class Design:
         Returns
         -------
         Path
+            The file written.
         """
-        values = {f.name: getattr(self, f.name) for f in fields(self)}
-        return design_file.write(design_file.to_json(values), path)
+        return design_file.write(self.to_json(), path)
+
+    def to_json(self) -> str:
+        """The design as the text of a design file (:meth:`save` writes it).
+
+        Returns
+        -------
+        str
+            The JSON document.
+        """
+        return design_file.to_json({f.name: getattr(self, f.name) for f in fields(self)})
+
+    @classmethod
+    def from_json(cls, text: str, source: str = "<text>") -> Design:
+        """The design in ``text`` (a design file's content), verified again as by :meth:`load`.
+
+        Parameters
+        ----------
+        text : str
+            The JSON document.
+        source : str
+            Where it came from, for messages.
+
+        Returns
+        -------
+        Design
+            The design, its verification rebuilt.
+
+        Raises
+        ------
+        SettingsError, SynthesisError
+            As in :meth:`load`.
+        """
+        names = [f.name for f in fields(cls)]
+        design = cls(**design_file.from_json(text, names, source))
+        design.verification = design.verify()
+        check_verified(design.verification, f"{source}: {design.theorem}", design.status)
+        return design
 
     @classmethod
     def load(cls, path) -> Design:
@@ -377,6 +414,11 @@ class Design:
         path : str or Path
             A file written by :meth:`save`.
 
+        Returns
+        -------
+        Design
+            The design, its verification rebuilt.
+
         Raises
         ------
         SettingsError
@@ -384,12 +426,7 @@ class Design:
         SynthesisError
             The design's inequalities do not hold (status 'unverified').
         """
-        names = [f.name for f in fields(cls)]
-        values = design_file.from_json(design_file.read(path), names, str(path))
-        design = cls(**values)
-        design.verification = design.verify()
-        check_verified(design.verification, f"{path}: {design.theorem}", design.status)
-        return design
+        return cls.from_json(design_file.read(path), str(path))
 
     def __repr__(self) -> str:
         norm = self.hinf_norm

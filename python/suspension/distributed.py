@@ -1,0 +1,318 @@
+"""Monte Carlo batches and design sweeps on a Dask cluster (the optional extra
+``suspension[distributed]``).
+
+The same code runs on a laptop's ``LocalCluster`` and on any cluster Dask reaches (SSH,
+Kubernetes, a job queue through ``dask-jobqueue``): the runs of a batch are split into tasks
+of ``task_size`` runs, each task runs the native batch on a worker (lanes, all its threads) and
+sends back statistics only, and the client gathers the tasks as they complete. Run i is seeded
+``batch_seed(seed, i)`` whichever task and worker run it, so the result is bitwise that of
+:func:`suspension.simulate_batch` with the same arguments, for any task size and worker count.
+A worker lost in the middle of a task (killed, out of memory) has its task run again elsewhere
+by Dask's scheduler; a run that fails by itself (a diverging loop) is reported in its place
+with ``errors="return"`` and does not stop the others. :func:`sweep` solves every point of a
+grid of design settings on the workers, each design verified there, into a table.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+from ._validate import choice, integer
+from .errors import SettingsError, SynthesisError
+from .results import BatchResult
+from .sim import DT, DURATION
+from .sim import simulate_batch as local_batch
+
+PER_RUN = ("plant", "controller", "road", "delay", "faults")
+"""The arguments that may be one object shared by every run or a list with one per run."""
+
+TASK_SIZE = 64
+"""Runs per task by default: enough that the per-task overhead stays small (docs/scaling.md)."""
+
+
+def task_bounds(n_runs: int, task_size: int) -> list[tuple[int, int]]:
+    """The half-open run ranges [start, stop) of the tasks of a batch, in order.
+
+    Parameters
+    ----------
+    n_runs : int
+        The runs of the batch.
+    task_size : int
+        Runs per task (the last task takes what is left).
+
+    Returns
+    -------
+    list of (int, int)
+        One (start, stop) per task.
+    """
+    return [(start, min(start + task_size, n_runs)) for start in range(0, n_runs, task_size)]
+
+
+def task_inputs(per_run: dict, start: int, stop: int) -> dict:
+    """The per-run arguments of runs [start, stop): each list sliced, shared objects as they are.
+
+    Parameters
+    ----------
+    per_run : dict
+        ``plant``, ``controller``, ``road``, ``delay``, ``faults`` of the whole batch.
+    start, stop : int
+        The task's runs.
+
+    Returns
+    -------
+    dict
+        The task's arguments.
+    """
+    return {k: v[start:stop] if isinstance(v, list | tuple) else v for k, v in per_run.items()}
+
+
+def run_task(start: int, stop: int, per_run: dict, options: dict) -> BatchResult:
+    """Runs ``start`` to ``stop`` of a batch, on whichever worker Dask picked.
+
+    Parameters
+    ----------
+    start, stop : int
+        The task's runs, [start, stop) of the whole batch.
+    per_run : dict
+        The task's per-run arguments (:func:`task_inputs`).
+    options : dict
+        The other arguments of :func:`suspension.simulate_batch`.
+
+    Returns
+    -------
+    BatchResult
+        The task's runs, seeded as runs ``start`` to ``stop`` of the whole batch.
+    """
+    return local_batch(**per_run, **options, n_runs=stop - start, first_run=start)
+
+
+def simulate_batch(
+    client,
+    plant,
+    controller=None,
+    road=None,
+    duration: float = DURATION,
+    dt: float = DT,
+    delay=None,
+    *,
+    n_runs: int | None = None,
+    task_size: int = TASK_SIZE,
+    errors: str = "raise",
+    progress=False,
+    retries: int = 2,
+    **options,
+) -> BatchResult:
+    """:func:`suspension.simulate_batch` split into tasks on a Dask cluster.
+
+    Parameters
+    ----------
+    client : distributed.Client
+        The cluster's client (``Client(LocalCluster(...))``, or one connected to a scheduler).
+    plant, controller, road, duration, dt, delay
+        As in :func:`suspension.simulate_batch`; a list gives one entry per run.
+    n_runs : int, optional
+        The runs: the common length of the per-run lists, or 1.
+    task_size : int
+        Runs per task.
+    errors : {'raise', 'return'}
+        As in :func:`suspension.simulate_batch`: 'raise' raises the first failed run's error
+        once every task has ended, 'return' puts each failed run's exception in its place.
+    progress : bool or callable
+        True shows a tqdm bar over the completed tasks (and prints the dashboard's address); a
+        callable is called as ``progress(done, total)`` in tasks as they complete.
+    retries : int
+        How often Dask runs a task again after an exception raised by the task itself; a task
+        whose worker died is run again by the scheduler whatever this says.
+    **options
+        The other keyword arguments of :func:`suspension.simulate_batch` (``seed_runs``,
+        ``record_every``, ``method``, ``threads`` of each worker, ...).
+
+    Returns
+    -------
+    BatchResult
+        Bitwise the result of :func:`suspension.simulate_batch` with the same arguments.
+
+    Raises
+    ------
+    SettingsError
+        A bad ``task_size``, ``errors`` or ``retries``, or per-run lists of different lengths,
+        before any task is sent.
+    SuspensionError
+        With ``errors="raise"``, the first failed run's error.
+    """
+    from distributed import as_completed
+
+    faults = options.pop("faults", None)
+    per_run = dict(plant=plant, controller=controller, road=road, delay=delay, faults=faults)
+    n_runs = _run_count(per_run, n_runs)
+    task_size = integer(task_size, "task_size", SettingsError, low=1)
+    retries = integer(retries, "retries", SettingsError)
+    choice(errors, "errors", SettingsError, ("raise", "return"))
+    options = dict(options, duration=duration, dt=dt, errors="return")
+    futures = {
+        client.submit(
+            run_task, a, b, task_inputs(per_run, a, b), options, retries=retries, pure=False
+        ): k
+        for k, (a, b) in enumerate(task_bounds(n_runs, task_size))
+    }
+    parts = [None] * len(futures)
+    report, close = _reporter(client, progress, len(futures))
+    try:
+        for done, future in enumerate(as_completed(futures), start=1):
+            parts[futures[future]] = future.result()
+            report(done)
+    finally:
+        close()
+    return _joined(parts, errors)
+
+
+def _run_count(per_run: dict, n_runs) -> int:
+    """The runs of the batch: ``n_runs``, or the common length of the per-run lists."""
+    lengths = {len(v) for v in per_run.values() if isinstance(v, list | tuple)}
+    if n_runs is None:
+        if len(lengths) > 1:
+            raise SettingsError(f"per-run lists have different lengths: {sorted(lengths)}")
+        return lengths.pop() if lengths else 1
+    return integer(n_runs, "n_runs", SettingsError)
+
+
+def _joined(parts: list, errors: str) -> BatchResult:
+    """The tasks' results as one batch; with ``errors="raise"``, the first failed run's
+    error, numbered as in the whole batch."""
+    runs = [r for part in parts for r in part]
+    if errors == "raise":
+        for i, run in enumerate(runs):
+            if isinstance(run, Exception):
+                raise type(run)(f"run {i}: {run}") from run
+    seeds = [s for part in parts for s in part.seeds]
+    fault_seeds = [s for part in parts for s in part.fault_seeds]
+    return BatchResult(runs, seeds, fault_seeds)
+
+
+def _reporter(client, progress, total: int):
+    """(report(done), close()) for ``progress``: a tqdm bar over ``total`` tasks (after
+    printing the dashboard's address), the caller's callable, or nothing."""
+    if callable(progress):
+        return (lambda done: progress(done, total)), (lambda: None)
+    if not progress:
+        return (lambda done: None), (lambda: None)
+    from tqdm.auto import tqdm
+
+    print(f"dashboard: {client.dashboard_link}")
+    bar = tqdm(total=total, desc="simulate_batch", unit="task")
+    return (lambda done: bar.update(done - bar.n)), bar.close
+
+
+def grid_points(grid: dict) -> list[dict]:
+    """Every point of ``grid``, the product of its argument lists, the last varying fastest.
+
+    Parameters
+    ----------
+    grid : dict
+        Argument name -> list of values.
+
+    Returns
+    -------
+    list of dict
+        One dict of arguments per point.
+
+    Raises
+    ------
+    SettingsError
+        ``grid`` is not a dict of non-empty lists.
+    """
+    if not isinstance(grid, dict) or not grid:
+        raise SettingsError(f"grid: expected a dict of argument name -> values, got {grid!r}")
+    for name, values in grid.items():
+        if not isinstance(values, list | tuple) or not values:
+            raise SettingsError(f"grid[{name!r}]: expected a non-empty list, got {values!r}")
+    names = list(grid)
+    return [dict(zip(names, combo)) for combo in itertools.product(*grid.values())]
+
+
+def design_point(design_function, point: dict, fixed: dict) -> dict:
+    """One row of a sweep: ``design_function(**fixed, **point)`` solved and verified here.
+
+    Parameters
+    ----------
+    design_function : callable
+        A synthesis function of :mod:`suspension.synthesis`.
+    point : dict
+        The point's arguments.
+    fixed : dict
+        The arguments every point shares.
+
+    Returns
+    -------
+    dict
+        The point's arguments, gamma, verified, hinf_norm, solve_time, error (None, or the
+        SynthesisError's message of an infeasible point) and the design as JSON.
+    """
+    try:
+        d = design_function(**fixed, **point)
+    except SynthesisError as e:
+        failed = dict(gamma=math.nan, verified=False, hinf_norm=math.nan, solve_time=math.nan)
+        return {**point, **failed, "error": str(e), "design": None}
+    return {
+        **point,
+        "gamma": d.gamma,
+        "verified": d.verified,
+        "hinf_norm": d.hinf_norm,
+        "solve_time": d.solve_time,
+        "error": None,
+        "design": d.to_json(),
+    }
+
+
+def sweep(client, design_function, grid: dict, *, retries: int = 0, **fixed):
+    """Every point of a grid of settings designed, on a Dask cluster or in this process.
+
+    Parameters
+    ----------
+    client : distributed.Client or None
+        The cluster; None solves the points here, one after the other.
+    design_function : callable
+        A synthesis function (``synthesis.state_feedback``, ``fuzzy_state_feedback``, ...).
+    grid : dict
+        Argument name -> list of values: the points are their product.
+    retries : int
+        How often Dask runs a point again after an exception of its own (a lost worker's
+        points are run again whatever this says).
+    **fixed
+        The arguments every point shares (the plant among them, by name: ``plant=car``).
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per point, in the grid's order (:func:`grid_points`), with the columns of
+        :func:`design_point`. An infeasible point has gamma NaN and its error, the others go on.
+    """
+    import pandas as pd
+
+    points = grid_points(grid)
+    retries = integer(retries, "retries", SettingsError)
+    if client is None:
+        return pd.DataFrame([design_point(design_function, p, fixed) for p in points])
+    from distributed import as_completed
+
+    futures = {
+        client.submit(design_point, design_function, p, fixed, retries=retries, pure=False): k
+        for k, p in enumerate(points)
+    }
+    rows = [None] * len(points)
+    for future in as_completed(futures):
+        rows[futures[future]] = future.result()
+    return pd.DataFrame(rows)
+
+
+__all__ = [
+    "TASK_SIZE",
+    "design_point",
+    "grid_points",
+    "run_task",
+    "simulate_batch",
+    "sweep",
+    "task_bounds",
+    "task_inputs",
+]
