@@ -21,14 +21,12 @@ import math
 from ._validate import choice, integer
 from .errors import SettingsError, SynthesisError
 from .results import BatchResult
-from .sim import DT, DURATION
+from .sim import DT, DURATION, run_count
 from .sim import simulate_batch as local_batch
 
-PER_RUN = ("plant", "controller", "road", "delay", "faults")
-"""The arguments that may be one object shared by every run or a list with one per run."""
-
 TASK_SIZE = 64
-"""Runs per task by default: enough that the per-task overhead stays small (docs/scaling.md)."""
+"""Runs per task by default (the overhead per task is not measured yet: choose larger tasks
+for short runs)."""
 
 
 def task_bounds(n_runs: int, task_size: int) -> list[tuple[int, int]]:
@@ -145,7 +143,7 @@ def simulate_batch(
 
     faults = options.pop("faults", None)
     per_run = dict(plant=plant, controller=controller, road=road, delay=delay, faults=faults)
-    n_runs = _run_count(per_run, n_runs)
+    n_runs = run_count(per_run, n_runs)
     task_size = integer(task_size, "task_size", SettingsError, low=1)
     retries = integer(retries, "retries", SettingsError)
     choice(errors, "errors", SettingsError, ("raise", "return"))
@@ -165,16 +163,6 @@ def simulate_batch(
     finally:
         close()
     return _joined(parts, errors)
-
-
-def _run_count(per_run: dict, n_runs) -> int:
-    """The runs of the batch: ``n_runs``, or the common length of the per-run lists."""
-    lengths = {len(v) for v in per_run.values() if isinstance(v, list | tuple)}
-    if n_runs is None:
-        if len(lengths) > 1:
-            raise SettingsError(f"per-run lists have different lengths: {sorted(lengths)}")
-        return lengths.pop() if lengths else 1
-    return integer(n_runs, "n_runs", SettingsError)
 
 
 def _joined(parts: list, errors: str) -> BatchResult:

@@ -172,8 +172,15 @@ class CarParameter:
 
 
 def _parameters_section(table: tuple[CarParameter, ...], number: str) -> str:
+    """The Parameters and Raises sections of a car's docstring, from its parameter table."""
     entries = "\n".join(p.numpydoc(number) for p in table)
-    return "Parameters\n----------\n".replace("\n", "\n    ") + entries.replace("\n", "\n    ")
+    zero_ok = ", ".join(p.name for p in table if p.range == "non-negative")
+    raises = (
+        "Raises\n------\nModelError\n    A parameter that is not a positive finite number"
+        f" ({zero_ok} may be zero).\nTypeError\n    A parameter the car does not have."
+    )
+    text = f"Parameters\n----------\n{entries}\n\n{raises}"
+    return text.replace("\n", "\n    ").replace("\n    \n", "\n\n")
 
 
 class Car:
@@ -386,13 +393,6 @@ class QuarterCar(Car, kind="quarter", table="2.1"):
     tyre load over the static one.
 
     {parameters}
-
-    Raises
-    ------
-    ModelError
-        A parameter that is not a positive finite number (dampings may be zero).
-    TypeError
-        A parameter the car does not have.
     """
 
     def static_tyre_load(self) -> float:
@@ -414,13 +414,6 @@ class HalfCar(Car, kind="half", table="2.2"):
     (l1 + l2)/V later), u = [u_f, u_r].
 
     {parameters}
-
-    Raises
-    ------
-    ModelError
-        A parameter that is not a positive finite number (dampings may be zero).
-    TypeError
-        A parameter the car does not have.
     """
 
     def static_tyre_loads(self) -> tuple[float, float]:
@@ -445,13 +438,6 @@ class FullCar(Car, kind="full", table="2.3"):
     dynamic tyre loads / static wheel loads.
 
     {parameters}
-
-    Raises
-    ------
-    ModelError
-        A parameter that is not a positive finite number (dampings may be zero).
-    TypeError
-        A parameter the car does not have.
     """
 
     def static_tyre_loads(self) -> tuple[float, float, float, float]:

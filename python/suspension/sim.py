@@ -327,7 +327,7 @@ def simulate_batch(
 ) -> BatchResult:
     # the docstring, with the parameters shared with simulate, is set below
     per_run = dict(plant=plant, controller=controller, road=road, delay=delay, faults=faults)
-    n_runs = _run_count(per_run, n_runs)
+    n_runs = run_count(per_run, n_runs)
     threads = 0 if threads is None else integer(threads, "threads", SettingsError, high=MAX_THREADS)
     lanes = boolean(lanes, "lanes", SettingsError)
     seed_runs = boolean(seed_runs, "seed_runs", SettingsError)
@@ -380,8 +380,27 @@ def _batch_specs(runs: dict, first_run: int, seed_runs: bool, duration, dt, opti
     return specs, seeds, fault_seeds
 
 
-def _run_count(per_run: dict, n_runs) -> int:
-    """The number of runs: ``n_runs``, or the common length of the arguments given as lists."""
+def run_count(per_run: dict, n_runs) -> int:
+    """The number of runs of a batch: ``n_runs``, or the common length of the per-run
+    arguments given as lists (1 when none is).
+
+    Parameters
+    ----------
+    per_run : dict
+        ``plant``, ``controller``, ``road``, ``delay``, ``faults``: each one object or a list.
+    n_runs : int or None
+        The number asked for, if any.
+
+    Returns
+    -------
+    int
+        The number of runs.
+
+    Raises
+    ------
+    SettingsError
+        Lists of different lengths, or a bad ``n_runs``.
+    """
     lists = {k: v for k, v in per_run.items() if isinstance(v, list | tuple)}
     lengths = {len(v) for v in lists.values()}
     if n_runs is None:
@@ -460,4 +479,11 @@ simulate_batch.__doc__ = (
 )
 
 
-__all__ = ["BatchResult", "SimulationResult", "simulate", "simulate_batch", "batch_seed"]
+__all__ = [
+    "BatchResult",
+    "SimulationResult",
+    "batch_seed",
+    "run_count",
+    "simulate",
+    "simulate_batch",
+]

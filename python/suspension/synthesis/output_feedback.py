@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import cvxpy as cp
 import numpy as np
@@ -529,7 +530,7 @@ class _OutputAnalysis:
             for key in ("M", "N"):
                 orig[key] = Exi.T @ v[key].value @ Ei
         verification = _rebuilt_3_1(
-            self.original(), orig, positive, self.d_bar, self.mu, self.u, self.rho
+            self.original, orig, positive, self.d_bar, self.mu, self.u, self.rho
         )
         check_verified(verification, self.what, solved.status)
         return solved_design(
@@ -544,6 +545,7 @@ class _OutputAnalysis:
             hinf_norm=output_feedback_hinf_norm(self.ss, self.controller),
         )
 
+    @cached_property
     def original(self) -> tuple:
         """The closed loop (3.47) in the plant's own units."""
         ss, c = self.ss, self.controller
