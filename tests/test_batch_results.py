@@ -75,3 +75,52 @@ def test_a_runs_traces_as_a_table():
     with pytest.raises(s.SettingsError, match="^groups"):
         run.to_frame("bogus")
     assert isinstance(frame, pd.DataFrame)
+
+
+def test_statistics_only_runs_are_kept_as_columns_equal_to_the_recorded_runs(batch):
+    recorded = s.simulate_batch(
+        s.QuarterCar(), s.StateFeedback(T.K_4_33), ROAD, 2.0, n_runs=40, record_every=500
+    )
+    assert recorded[0].t.size > 0 and batch[0].t.size == 0
+    assert recorded._runs is not None and batch._columns is not None  # objects, columns
+    pd.testing.assert_frame_equal(batch.to_frame("x"), recorded.to_frame("x"))
+    pd.testing.assert_frame_equal(batch.summary(), recorded.summary())
+    for i in (0, 39, -1):
+        assert batch[i].peak_time() == recorded[i].peak_time()
+        assert batch[i].mean("w") == recorded[i].mean("w")
+    with pytest.raises(IndexError):
+        batch[40]
+
+
+def test_a_statistics_only_batch_takes_well_under_a_kilobyte_per_run(batch):
+    import pickle
+
+    per_run = len(pickle.dumps(batch)) / len(batch)
+    width = 10  # quarter car: 4 states, 1 + 2 outputs, force, applied force, road
+    assert per_run < 32 * width + 200, per_run  # four sums of every channel, seeds, a share
+    assert len(pickle.dumps(batch[0])) > 3 * per_run  # one run as an object
+
+
+def test_parts_of_a_batch_concatenate_to_the_whole():
+    unstable = s.StateFeedback([[0.0, 0.0, 5.0e4, 0.0]])
+    laws = [s.Passive(), unstable, s.StateFeedback(T.K_4_33), unstable, unstable, s.Passive()]
+    car, kw = s.QuarterCar(), dict(duration=3.0, errors="return")
+    whole = s.simulate_batch(car, laws, ROAD, n_runs=6, **kw)
+    parts = [
+        s.simulate_batch(car, laws[a:b], ROAD, n_runs=b - a, first_run=a, **kw)
+        for a, b in ((0, 2), (2, 3), (3, 5), (5, 6))  # (3, 5): every run of the part fails
+    ]
+    joined = s.BatchResult.concatenate(parts)
+    assert joined._columns is not None and list(joined.failed) == [1, 3, 4]
+    pd.testing.assert_frame_equal(joined.to_frame(), whole.to_frame())
+    assert joined[5].rms() == whole[5].rms() and joined.seeds == whole.seeds
+
+
+def test_runs_of_different_plants_stay_objects_in_one_batch():
+    plants = [s.QuarterCar(), s.HalfCar()]
+    batch = s.simulate_batch(plants, s.Passive(), roads.Bump(), 1.0)
+    assert batch._runs is not None
+    assert "front_force" in batch[1].rms() and "force" in batch[0].rms()
+    frame = batch.to_frame()  # the first run's channels; NaN where the second has none
+    assert frame.loc[0, "rms_force"] == batch[0].rms()["force"]
+    assert np.isnan(frame.loc[1, "rms_force"])

@@ -76,6 +76,53 @@ def test_bad_settings_are_refused_before_any_task(client):
     with pytest.raises(s.SettingsError, match="^errors"):
         distributed.simulate_batch(client, s.QuarterCar(), LAW, ROAD, 1.0, errors="ignore")
 
+    with pytest.raises(s.SettingsError, match="^record_every: 5 stores traces"):
+        distributed.simulate_batch(client, s.QuarterCar(), LAW, ROAD, 1.0, record_every=5)
+    with pytest.raises(s.SettingsError, match="^traces: record_every is 0"):
+        distributed.simulate_batch(client, s.QuarterCar(), LAW, ROAD, 1.0, traces="somewhere")
+    with pytest.raises(s.SettingsError, match="^traces: expected a directory path"):
+        distributed.simulate_batch(client, s.QuarterCar(), LAW, ROAD, 1.0, traces=3, record_every=1)
+
+
+def test_workers_write_the_traces_and_send_statistics(client, tmp_path):
+    local = s.simulate_batch(s.QuarterCar(), LAW, ROAD, 2.0, n_runs=12, record_every=10)
+    remote = distributed.simulate_batch(
+        client,
+        s.QuarterCar(),
+        LAW,
+        ROAD,
+        2.0,
+        n_runs=12,
+        record_every=10,
+        task_size=5,
+        traces=tmp_path / "traces",
+    )
+    assert remote._columns is not None and remote[0].t.size == 0  # statistics only
+    assert same(local, remote)
+    files = sorted((tmp_path / "traces").iterdir())
+    assert [f.name for f in files] == [f"run_{i:02d}.npz" for i in range(12)]
+    for i in (0, 11):
+        run = s.SimulationResult.load(distributed.trace_path(tmp_path / "traces", i, 12))
+        assert np.array_equal(run.t, local[i].t) and np.array_equal(run.z1, local[i].z1)
+        assert run.rms() == local[i].rms() and run.names == local[i].names
+
+
+def test_a_hundred_thousand_runs_keep_the_client_under_a_kilobyte_per_run(client):
+    import tracemalloc
+
+    n_runs = 100_000
+    tracemalloc.start()
+    try:
+        batch = distributed.simulate_batch(
+            client, s.QuarterCar(), LAW, ROAD, 0.005, n_runs=n_runs, task_size=10_000
+        )
+        held, peak = tracemalloc.get_traced_memory()
+    finally:
+        tracemalloc.stop()
+    assert len(batch) == n_runs and not batch.failed
+    assert peak < 1000 * n_runs, peak  # the bound the docstring states: twice 0.4 kB a run
+    assert held < 500 * n_runs, held
+
 
 def test_a_worker_killed_mid_batch_changes_nothing(client):
     local = s.simulate_batch(s.QuarterCar(), LAW, ROAD, 20.0, n_runs=48)

@@ -29,6 +29,33 @@ def test_every_chapter_4_figure_and_table_is_written(report):
         assert len(rows) == (6 if name == "table_4_mc" else 4)
 
 
+def test_on_a_dask_cluster_the_chapter_is_the_same(report, tmp_path):
+    """`--scheduler`: the chapter and its Monte Carlo chunks as tasks on a real LocalCluster
+    (two worker processes); every table and gamma byte for byte the local run's."""
+    dask_distributed = pytest.importorskip("distributed")
+    cluster = dask_distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+    )
+    with cluster:
+        argv = ["reproduce", "--chapter", "4", "--quick", "--out", str(tmp_path)]
+        assert cli.main([*argv, "--scheduler", cluster.scheduler_address]) == 0
+    names = ["gammas.csv", *(f"tables/{t.name}" for t in (report / "tables").iterdir())]
+    assert len(names) > 3
+    for name in names:
+        assert (tmp_path / name).read_bytes() == (report / name).read_bytes(), name
+    assert sorted(p.name for p in (tmp_path / "designs").iterdir()) == sorted(
+        p.name for p in (report / "designs").iterdir()
+    )
+
+
+def test_an_unreachable_scheduler_is_an_error_before_any_work(tmp_path, capsys):
+    pytest.importorskip("distributed")
+    argv = ["reproduce", "--chapter", "4", "--quick", "--out", str(tmp_path / "out")]
+    assert cli.main([*argv, "--scheduler", "nonsense://nowhere"]) == 2
+    assert "--scheduler nonsense://nowhere" in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()
+
+
 def test_gammas_csv_puts_ours_beside_the_thesis(report):
     with (report / "gammas.csv").open() as fh:
         reader = csv.DictReader(fh)

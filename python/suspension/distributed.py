@@ -17,10 +17,12 @@ from __future__ import annotations
 
 import itertools
 import math
+import os
+from pathlib import Path
 
-from ._validate import choice, integer
+from ._validate import choice, instance, integer
 from .errors import SettingsError, SynthesisError
-from .results import BatchResult
+from .results import BatchResult, SimulationResult
 from .sim import DT, DURATION, run_count
 from .sim import simulate_batch as local_batch
 
@@ -65,7 +67,28 @@ def task_inputs(per_run: dict, start: int, stop: int) -> dict:
     return {k: v[start:stop] if isinstance(v, list | tuple) else v for k, v in per_run.items()}
 
 
-def run_task(start: int, stop: int, per_run: dict, options: dict) -> BatchResult:
+def trace_path(traces, index: int, n_runs: int) -> Path:
+    """The file in which the worker that ran run ``index`` of a batch of ``n_runs`` wrote
+    its traces (:meth:`SimulationResult.load` reads it back).
+
+    Parameters
+    ----------
+    traces : str or os.PathLike
+        The directory given as ``traces``.
+    index : int
+        The run, 0 to ``n_runs - 1``.
+    n_runs : int
+        The batch's runs (the file names are zero-padded to sort in run order).
+
+    Returns
+    -------
+    pathlib.Path
+        ``traces/run_<index>.npz``.
+    """
+    return Path(traces) / f"run_{index:0{len(str(max(n_runs - 1, 0)))}d}.npz"
+
+
+def run_task(start: int, stop: int, per_run: dict, options: dict, traces=None, n_runs=None):
     """Runs ``start`` to ``stop`` of a batch, on whichever worker Dask picked.
 
     Parameters
@@ -76,13 +99,50 @@ def run_task(start: int, stop: int, per_run: dict, options: dict) -> BatchResult
         The task's per-run arguments (:func:`task_inputs`).
     options : dict
         The other arguments of :func:`suspension.simulate_batch`.
+    traces : str or os.PathLike, optional
+        A directory the worker reaches: each completed run's traces are written there
+        (:func:`trace_path`) and only its statistics are returned.
+    n_runs : int, optional
+        The whole batch's runs (names the trace files); ``stop`` when None.
 
     Returns
     -------
     BatchResult
         The task's runs, seeded as runs ``start`` to ``stop`` of the whole batch.
     """
-    return local_batch(**per_run, **options, n_runs=stop - start, first_run=start)
+    batch = local_batch(**per_run, **options, n_runs=stop - start, first_run=start)
+    if traces is None:
+        return batch
+    Path(traces).mkdir(parents=True, exist_ok=True)
+    total = stop if n_runs is None else n_runs
+    runs = [
+        r if isinstance(r, Exception) else _written(r, trace_path(traces, start + i, total))
+        for i, r in enumerate(batch)
+    ]
+    return BatchResult(runs, batch.seeds, batch.fault_seeds)
+
+
+def _written(run: SimulationResult, path: Path) -> SimulationResult:
+    """``run`` saved to ``path``, returned without its traces."""
+    run.save(path)
+    return run.without_traces()
+
+
+def _checked_traces(traces, options: dict):
+    """``traces`` as a path (or None), refused when it and ``record_every`` disagree: the
+    cluster returns statistics only, so stored rows need a directory to go to."""
+    every = integer(options.get("record_every", 0), "record_every", SettingsError)
+    if traces is None and every:
+        raise SettingsError(
+            f"record_every: {every} stores traces, which the cluster does not send back; give "
+            "traces=DIRECTORY (a path every worker reaches) for the workers to write them"
+        )
+    if traces is None:
+        return None
+    instance(traces, "traces", SettingsError, str | os.PathLike, "a directory path")
+    if not every:
+        raise SettingsError("traces: record_every is 0, so no trace is stored; give record_every")
+    return os.fspath(traces)
 
 
 def simulate_batch(
@@ -99,6 +159,7 @@ def simulate_batch(
     errors: str = "raise",
     progress=False,
     retries: int = 2,
+    traces=None,
     **options,
 ) -> BatchResult:
     """:func:`suspension.simulate_batch` split into tasks on a Dask cluster.
@@ -122,20 +183,27 @@ def simulate_batch(
     retries : int
         How often Dask runs a task again after an exception raised by the task itself; a task
         whose worker died is run again by the scheduler whatever this says.
+    traces : str or os.PathLike, optional
+        A directory every worker reaches (a shared file system; any local one for a
+        ``LocalCluster``): with ``record_every`` >= 1, the worker that ran run i writes its
+        traces to :func:`trace_path` (traces, i, n_runs) (atomically: a rerun task
+        overwrites a file with the same run) and the client receives statistics only.
     **options
         The other keyword arguments of :func:`suspension.simulate_batch` (``seed_runs``,
-        ``record_every``, ``method``, ``threads`` of each worker, ...).
+        ``record_every`` (with ``traces``), ``method``, ``threads`` of each worker, ...).
 
     Returns
     -------
     BatchResult
-        Bitwise the result of :func:`suspension.simulate_batch` with the same arguments.
+        Bitwise the statistics of :func:`suspension.simulate_batch` with the same arguments,
+        kept as columns: the client holds about ``32 * channels`` bytes per run (0.4 kB for
+        a quarter car), and twice that while the tasks' parts are joined.
 
     Raises
     ------
     SettingsError
-        A bad ``task_size``, ``errors`` or ``retries``, or per-run lists of different lengths,
-        before any task is sent.
+        A bad ``task_size``, ``errors``, ``retries`` or ``traces``, ``record_every`` without
+        ``traces``, or per-run lists of different lengths, before any task is sent.
     SuspensionError
         With ``errors="raise"``, the first failed run's error.
     """
@@ -147,10 +215,14 @@ def simulate_batch(
     task_size = integer(task_size, "task_size", SettingsError, low=1)
     retries = integer(retries, "retries", SettingsError)
     choice(errors, "errors", SettingsError, ("raise", "return"))
+    traces = _checked_traces(traces, options)
     options = dict(options, duration=duration, dt=dt, errors="return")
     futures = {
         client.submit(
-            run_task, a, b, task_inputs(per_run, a, b), options, retries=retries, pure=False
+            run_task,
+            *(a, b, task_inputs(per_run, a, b), options, traces, n_runs),
+            retries=retries,
+            pure=False,
         ): k
         for k, (a, b) in enumerate(task_bounds(n_runs, task_size))
     }
@@ -168,14 +240,11 @@ def simulate_batch(
 def _joined(parts: list, errors: str) -> BatchResult:
     """The tasks' results as one batch; with ``errors="raise"``, the first failed run's
     error, numbered as in the whole batch."""
-    runs = [r for part in parts for r in part]
+    whole = BatchResult.concatenate(parts)
     if errors == "raise":
-        for i, run in enumerate(runs):
-            if isinstance(run, Exception):
-                raise type(run)(f"run {i}: {run}") from run
-    seeds = [s for part in parts for s in part.seeds]
-    fault_seeds = [s for part in parts for s in part.fault_seeds]
-    return BatchResult(runs, seeds, fault_seeds)
+        for i, run in whole.failed.items():
+            raise type(run)(f"run {i}: {run}") from run
+    return whole
 
 
 def _reporter(client, progress, total: int):
@@ -303,4 +372,5 @@ __all__ = [
     "sweep",
     "task_bounds",
     "task_inputs",
+    "trace_path",
 ]

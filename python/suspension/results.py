@@ -8,8 +8,11 @@ RMS sqrt((1/T) int y^2 dt), the mean, the peak max ``|y|`` and its time.
 
 from __future__ import annotations
 
+import json
+import os
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from pathlib import Path
 
 import numpy as np
 
@@ -20,6 +23,12 @@ GROUPS = ("x", "z1", "z2", "u", "u_applied", "w")
 """The signal groups of a result: states, performance and constraint outputs, commanded and
 applied forces, the disturbance."""
 
+TRACE_FIELDS = ("t", "x", "z1", "z2", "u", "u_applied", "w", "xc", "mode", "effectiveness")
+"""The traces of a :class:`SimulationResult`, one row per stored time."""
+
+SLIDING_FIELDS = ("s", "delta_hat")
+"""The traces a sliding-mode law adds (None under other laws)."""
+
 STATISTICS = ("rms", "mean", "peak", "peak_time")
 """The per-channel statistics of a run, by the name of their method."""
 
@@ -28,6 +37,17 @@ SUMMARY_STATISTICS = ("rms", "peak")
 
 QUANTILES = (0.05, 0.5, 0.95)
 """The quantiles of a batch's summary (numpy's default linear interpolation)."""
+
+
+STATISTIC_OF = {
+    "rms": lambda stats, duration: np.sqrt(stats["integral_sq"] / duration),
+    "mean": lambda stats, duration: stats["integral"] / duration,
+    "peak": lambda stats, duration: stats["peak"],
+    "peak_time": lambda stats, duration: stats["peak_time"],
+}
+"""Each statistic of :data:`STATISTICS` from the core's streamed sums (the integrals of y and
+y^2, the peak and its time) and the simulated time, for one run (vectors) or a batch's
+columns (one row per run, the durations as a column)."""
 
 
 def _checked_groups(groups) -> tuple[str, ...]:
@@ -130,15 +150,32 @@ class SimulationResult:
             **_sliding_traces(out, controller),
         )
 
-    def _by_name(self, values: np.ndarray, groups) -> dict[str, float]:
+    def _positions(self, groups) -> dict[str, int]:
+        """Where each channel of ``groups`` sits in the statistics' vectors (the groups of
+        :data:`GROUPS` one after the other).
+
+        Parameters
+        ----------
+        groups : str or sequence of str
+            Among 'x', 'z1', 'z2', 'u', 'u_applied', 'w'.
+
+        Returns
+        -------
+        dict of str to int
+            Channel name -> index.
+        """
         groups = _checked_groups(groups)
         out, i = {}, 0
         for g in GROUPS:
             n = len(self.names[g])
             if g in groups:
-                out.update(zip(self.names[g], (float(v) for v in values[i : i + n]), strict=True))
+                out.update(zip(self.names[g], range(i, i + n), strict=True))
             i += n
         return out
+
+    def _statistic(self, statistic: str, groups) -> dict[str, float]:
+        values = STATISTIC_OF[statistic](self._stats, self.duration)
+        return {name: float(values[k]) for name, k in self._positions(groups).items()}
 
     def rms(self, groups=("z1", "z2", "u")) -> dict[str, float]:
         """sqrt((1/T) int_0^T y^2 dt) of every channel of ``groups`` (the trapezoidal rule
@@ -154,7 +191,7 @@ class SimulationResult:
         dict of str to float
             The RMS of each channel, in its unit.
         """
-        return self._by_name(np.sqrt(self._stats["integral_sq"] / self.duration), groups)
+        return self._statistic("rms", groups)
 
     def mean(self, groups=("z1", "z2", "u")) -> dict[str, float]:
         """(1/T) int_0^T y dt of every channel of ``groups``, keyed by channel name.
@@ -169,7 +206,7 @@ class SimulationResult:
         dict of str to float
             The mean of each channel, in its unit.
         """
-        return self._by_name(self._stats["integral"] / self.duration, groups)
+        return self._statistic("mean", groups)
 
     def peak(self, groups=("z1", "z2", "u")) -> dict[str, float]:
         """max ``|y(t)|`` over every output step of every channel of ``groups``, keyed by channel
@@ -185,7 +222,7 @@ class SimulationResult:
         dict of str to float
             The largest magnitude of each channel, in its unit.
         """
-        return self._by_name(self._stats["peak"], groups)
+        return self._statistic("peak", groups)
 
     def peak_time(self, groups=("z1", "z2", "u")) -> dict[str, float]:
         """The time (s) of each channel's peak, for the channels of ``groups``.
@@ -200,7 +237,7 @@ class SimulationResult:
         dict of str to float
             When each channel peaked, s.
         """
-        return self._by_name(self._stats["peak_time"], groups)
+        return self._statistic("peak_time", groups)
 
     def to_frame(self, groups=GROUPS):
         """The stored traces as a table: one row per stored time (index ``t``, s), one column
@@ -242,6 +279,74 @@ class SimulationResult:
             ok = ok and all(v <= u_max for v in self.peak("u").values())
         return ok
 
+    def without_traces(self) -> SimulationResult:
+        """This run's statistics with no stored rows (as ``record_every=0`` returns it).
+
+        Returns
+        -------
+        SimulationResult
+            A copy whose traces are empty and whose statistics are these.
+        """
+        empty = {f: getattr(self, f)[:0] for f in TRACE_FIELDS}
+        sliding = {} if self.s is None else {"s": self.s[:0], "delta_hat": self.delta_hat[:0]}
+        return replace(self, **empty, **sliding)
+
+    def save(self, path) -> Path:
+        """Writes this run (traces, statistics, channel names) to ``path``, a NumPy ``.npz``
+        archive, atomically: a file at ``path`` is always a whole run.
+
+        Parameters
+        ----------
+        path : str or os.PathLike
+            The file; ``.npz`` is appended when it has no suffix.
+
+        Returns
+        -------
+        pathlib.Path
+            The file written.
+        """
+        path = Path(path)
+        path = path if path.suffix else path.with_suffix(".npz")
+        arrays = {f: getattr(self, f) for f in (*TRACE_FIELDS, *SLIDING_FIELDS)}
+        arrays = {f: v for f, v in arrays.items() if v is not None}
+        arrays.update({f"stats_{k}": v for k, v in self._stats.items()})
+        header = json.dumps({"duration": self.duration, "names": self.names})
+        partial = path.with_name(f".{path.name}.partial")
+        with open(partial, "wb") as f:
+            np.savez(f, header=np.array(header), **arrays)
+        os.replace(partial, path)
+        return path
+
+    @classmethod
+    def load(cls, path) -> SimulationResult:
+        """A run written by :meth:`save`.
+
+        Parameters
+        ----------
+        path : str or os.PathLike
+            The ``.npz`` file.
+
+        Returns
+        -------
+        SimulationResult
+            The run as it was saved.
+
+        Raises
+        ------
+        SettingsError
+            ``path`` is not a run written by :meth:`save`.
+        """
+        try:
+            with np.load(path, allow_pickle=False) as archive:
+                header = json.loads(str(archive["header"]))
+                arrays = {k: archive[k] for k in archive.files if k != "header"}
+        except (OSError, ValueError, KeyError) as e:
+            raise SettingsError(f"path: expected a run saved by SimulationResult.save: {e}") from e
+        stats = {k.removeprefix("stats_"): v for k, v in arrays.items() if k.startswith("stats_")}
+        names = {g: tuple(v) for g, v in header["names"].items()}
+        fields = {f: arrays.get(f) for f in (*TRACE_FIELDS, *SLIDING_FIELDS)}
+        return cls(**fields, duration=header["duration"], names=names, _stats=stats)
+
 
 def _sliding_traces(out: dict, controller) -> dict:
     if not isinstance(controller, SlidingMode):
@@ -251,11 +356,90 @@ def _sliding_traces(out: dict, controller) -> dict:
     return {"s": out["x"] @ controller.G.T - xc[:, :n_u], "delta_hat": xc[:, n_u].copy()}
 
 
+def _layout(run: SimulationResult) -> tuple:
+    """What statistics-only runs must share to be stored as columns: the channel names (which
+    size the statistics), the traces' shapes and whether a sliding surface is traced."""
+    return (run.names, tuple(getattr(run, f).shape for f in TRACE_FIELDS), run.s is None)
+
+
+@dataclass(frozen=True)
+class _Columns:
+    """A batch of statistics-only runs stored compactly: the streamed sums of every run as
+    one row of a column per sum, the channel names and empty traces once (``template``).
+    About 8 bytes per channel and sum per run, where a SimulationResult object takes
+    several kB."""
+
+    template: SimulationResult | None  # None when no run completed
+    durations: np.ndarray  # (runs,), NaN for a failed run
+    stats: dict  # sum -> (runs, channels), NaN rows for failed runs
+    errors: dict  # run index -> its exception
+
+    @classmethod
+    def of(cls, runs: tuple) -> _Columns | None:
+        """The runs as columns, or None when some completed run stored traces or the
+        completed runs differ in layout (they stay objects then)."""
+        completed = [r for r in runs if not isinstance(r, SuspensionError)]
+        template = completed[0] if completed else None
+        layout = None if template is None else _layout(template)
+        if template is not None and (
+            template.t.size or any(_layout(r) != layout for r in completed[1:])
+        ):
+            return None
+        errors = {i: r for i, r in enumerate(runs) if isinstance(r, SuspensionError)}
+        durations = np.array([np.nan if i in errors else r.duration for i, r in enumerate(runs)])
+        done = [i for i in range(len(runs)) if i not in errors]
+        stats = {}
+        for key, row in ({} if template is None else template._stats).items():
+            stats[key] = np.full((len(runs), len(row)), np.nan)
+            stats[key][done] = [runs[i]._stats[key] for i in done]
+        return cls(template, durations, stats, errors)
+
+    @classmethod
+    def join(cls, parts: list) -> _Columns | None:
+        """Parts of one batch, in order, as one (None when their layouts differ)."""
+        templates = [p.template for p in parts if p.template is not None]
+        if any(_layout(t) != _layout(templates[0]) for t in templates):
+            return None
+        template = templates[0] if templates else None
+        widths = {} if template is None else {k: len(v) for k, v in template._stats.items()}
+        stats = {
+            k: np.concatenate([p.stats.get(k, np.full((len(p), w), np.nan)) for p in parts])
+            for k, w in widths.items()
+        }
+        offsets = np.cumsum([0, *(len(p) for p in parts)])
+        errors = {
+            int(o) + i: e for p, o in zip(parts, offsets, strict=False) for i, e in p.errors.items()
+        }
+        return cls(template, np.concatenate([p.durations for p in parts]), stats, errors)
+
+    def __len__(self) -> int:
+        return len(self.durations)
+
+    def run(self, i: int):
+        """Run ``i`` as a SimulationResult (empty traces), or its exception."""
+        if i in self.errors:
+            return self.errors[i]
+        row = {k: v[i] for k, v in self.stats.items()}
+        return replace(self.template, duration=float(self.durations[i]), _stats=row)
+
+    def statistic(self, statistic: str, groups) -> dict[str, np.ndarray]:
+        """Every run's ``statistic`` of each channel of ``groups`` (NaN for a failed run)."""
+        if self.template is None:
+            return {}
+        values = STATISTIC_OF[statistic](self.stats, self.durations[:, None])
+        return {c: values[:, k] for c, k in self.template._positions(groups).items()}
+
+
 class BatchResult(Sequence):
     """The runs of :func:`~suspension.simulate_batch`, in order: a sequence of
     :class:`SimulationResult` (a failed run's exception in its place with
     ``errors="return"``), with the seeds each run drew, a table of every run's statistics
     (:meth:`to_frame`) and the spread of the batch (:meth:`summary`).
+
+    Runs that stored no traces (``record_every=0``) and share one plant layout are kept as
+    columns of statistics, about ``32 * channels`` bytes per run plus its seeds (a quarter
+    car's run: some 0.4 kB, where a SimulationResult object takes about 4 kB); indexing
+    builds the run's SimulationResult when asked for.
 
     Parameters
     ----------
@@ -273,17 +457,54 @@ class BatchResult(Sequence):
     """
 
     def __init__(self, results, seeds, fault_seeds):
-        self._runs = tuple(results)
+        runs = tuple(results)
+        self._columns = _Columns.of(runs)
+        self._runs = None if self._columns is not None else runs
+        self._set_seeds(len(runs), seeds, fault_seeds)
+
+    def _set_seeds(self, n_runs: int, seeds, fault_seeds) -> None:
         self.seeds = tuple(seeds)
         self.fault_seeds = tuple(fault_seeds)
-        if not len(self._runs) == len(self.seeds) == len(self.fault_seeds):
+        if not n_runs == len(self.seeds) == len(self.fault_seeds):
             raise SettingsError("seeds, fault_seeds: expected one per run")
 
+    @classmethod
+    def concatenate(cls, parts) -> BatchResult:
+        """The parts of one batch (as a batch split into tasks returns them), in order, as
+        one batch: run k of part j is run ``len(parts[0]) + ... + k`` of the whole.
+
+        Parameters
+        ----------
+        parts : sequence of BatchResult
+            The parts, in run order.
+
+        Returns
+        -------
+        BatchResult
+            The whole batch, kept as columns when every part is.
+        """
+        parts = list(parts)
+        seeds = [s for p in parts for s in p.seeds]
+        fault_seeds = [s for p in parts for s in p.fault_seeds]
+        columns = [p._columns for p in parts]
+        joined = _Columns.join(columns) if parts and None not in columns else None
+        if joined is None:
+            return cls([r for p in parts for r in p], seeds, fault_seeds)
+        whole = cls.__new__(cls)
+        whole._columns, whole._runs = joined, None
+        whole._set_seeds(len(joined), seeds, fault_seeds)
+        return whole
+
+    def _run(self, i: int):
+        return self._runs[i] if self._runs is not None else self._columns.run(i)
+
     def __getitem__(self, index):
-        return self._runs[index]
+        if isinstance(index, slice):
+            return tuple(self._run(i) for i in range(len(self))[index])
+        return self._run(range(len(self))[index])
 
     def __len__(self) -> int:
-        return len(self._runs)
+        return len(self.seeds)
 
     def __repr__(self) -> str:
         return f"BatchResult({len(self)} runs, {len(self.failed)} failed)"
@@ -291,14 +512,22 @@ class BatchResult(Sequence):
     @property
     def failed(self) -> dict[int, SuspensionError]:
         """The failed runs' errors, by run index (empty unless ``errors="return"``)."""
+        if self._columns is not None:
+            return dict(sorted(self._columns.errors.items()))
         return {i: r for i, r in enumerate(self._runs) if isinstance(r, SuspensionError)}
 
-    def _completed(self) -> list[SimulationResult]:
-        return [r for r in self._runs if not isinstance(r, SuspensionError)]
-
-    def _channels(self, groups) -> list[str]:
-        runs = self._completed()
-        return list(runs[0].rms(groups)) if runs else []
+    def _statistic(self, statistic: str, groups) -> dict[str, np.ndarray]:
+        """Every run's ``statistic`` of each channel of ``groups``, NaN for a failed run (and
+        for a channel a run's plant does not have)."""
+        if self._columns is not None:
+            return self._columns.statistic(statistic, groups)
+        done = [r for r in self._runs if not isinstance(r, SuspensionError)]
+        channels = list(done[0].rms(groups)) if done else []
+        values = [
+            {} if isinstance(r, SuspensionError) else getattr(r, statistic)(groups)
+            for r in self._runs
+        ]
+        return {c: np.array([v.get(c, np.nan) for v in values]) for c in channels}
 
     def to_frame(self, groups=("z1", "z2", "u")):
         """One row per run: its index (``run``), its seeds, its error (empty when it
@@ -318,16 +547,12 @@ class BatchResult(Sequence):
         import pandas as pd  # imported when asked for: pandas costs the import of suspension
 
         groups = _checked_groups(groups)
-        channels = self._channels(groups)
-        rows = []
-        for run in self._runs:
-            failed = isinstance(run, SuspensionError)
-            row = {"error": str(run) if failed else ""}
-            for statistic in STATISTICS:
-                values = {} if failed else getattr(run, statistic)(groups)
-                row.update({f"{statistic}_{c}": values.get(c, np.nan) for c in channels})
-            rows.append(row)
-        frame = pd.DataFrame(rows, index=pd.RangeIndex(len(self), name="run"))
+        failed = self.failed
+        columns = {"error": [str(failed[i]) if i in failed else "" for i in range(len(self))]}
+        for statistic in STATISTICS:
+            for c, values in self._statistic(statistic, groups).items():
+                columns[f"{statistic}_{c}"] = values
+        frame = pd.DataFrame(columns, index=pd.RangeIndex(len(self), name="run"))
         frame.insert(0, "seed", pd.array(self.seeds, dtype="UInt64"))
         frame.insert(1, "fault_seed", pd.array(self.fault_seeds, dtype="UInt64"))
         return frame
@@ -351,12 +576,12 @@ class BatchResult(Sequence):
         import pandas as pd  # imported when asked for: pandas costs the import of suspension
 
         groups = _checked_groups(groups)
-        runs = self._completed()
+        completed = np.ones(len(self), dtype=bool)
+        completed[list(self.failed)] = False
         rows, index = [], []
         for statistic in SUMMARY_STATISTICS:
-            for channel in self._channels(groups):
-                values = np.array([getattr(r, statistic)(groups)[channel] for r in runs])
-                rows.append(_spread(values))
+            for channel, values in self._statistic(statistic, groups).items():
+                rows.append(_spread(values[completed]))
                 index.append((statistic, channel))
         columns = ["runs", "mean", "std", *(f"{q:.0%}" for q in QUANTILES)]
         return pd.DataFrame(

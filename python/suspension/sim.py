@@ -77,13 +77,27 @@ def _plant_spec(plant, stroke_limit, tyre_rows) -> tuple[dict, dict | None]:
     return plant._spec(), limits
 
 
-def _run_spec(plant, controller, road, duration, dt, delay, options) -> dict:
-    plant_spec, limits = _plant_spec(plant, options["stroke_limit"], options["tyre_rows"])
+def _run_spec(plant, controller, road, duration, dt, delay, options, memo=None) -> dict:
+    """The native spec of one run, every input checked. ``memo`` (a dict the caller keeps
+    for the runs of one batch, whose options, duration and dt they share) converts each object
+    the runs share once: its entries hold the objects they were made of, so that no id is
+    reused while it lives."""
+    memo = {} if memo is None else memo
+
+    def once(make, *objects):
+        key = tuple(id(o) for o in objects)
+        if key not in memo:
+            memo[key] = (objects, make())
+        return memo[key][1]
+
+    plant_spec, limits = once(
+        lambda: _plant_spec(plant, options["stroke_limit"], options["tyre_rows"]), plant
+    )
     controller = Passive() if controller is None else controller
     road = Flat() if road is None else road
     instance(controller, "controller", SettingsError, ControlLaw, "a law of suspension.controllers")
     instance(road, "road", SettingsError, Road, "a road of suspension.roads")
-    settings = _settings(options, duration, dt)
+    settings = once(lambda: _settings(options, duration, dt), _settings)
     faults = options.get("faults")
     if faults is not None:
         instance(faults, "faults", SettingsError, MarkovFaults, "a MarkovFaults")
@@ -91,13 +105,17 @@ def _run_spec(plant, controller, road, duration, dt, delay, options) -> dict:
     return {
         "model": plant_spec,
         "limits": limits,
-        "controller": controller._spec(plant),
+        "controller": once(lambda: controller._spec(plant), controller, plant),
         "road": road._spec(),
-        "delay": as_delay(delay)._spec(settings["duration"], settings["dt"]),
+        "delay": once(
+            lambda: as_delay(delay)._spec(settings["duration"], settings["dt"]), as_delay, delay
+        ),
         "faults": None if faults is None else faults._spec(),
         "actuator_nonlinearity": None
         if gamma is None
-        else real_array(gamma, "actuator_nonlinearity", ControllerError, ndim=2),
+        else once(
+            lambda: real_array(gamma, "actuator_nonlinearity", ControllerError, ndim=2), gamma
+        ),
         "settings": settings,
     }
 
@@ -363,6 +381,7 @@ def _batch_specs(runs: dict, first_run: int, seed_runs: bool, duration, dt, opti
     seeded = [
         _seeded(runs["road"][i], runs["faults"][i], first_run + i, seed_runs) for i in range(n_runs)
     ]
+    memo = {}
     specs = [
         _run_spec(
             runs["plant"][i],
@@ -372,6 +391,7 @@ def _batch_specs(runs: dict, first_run: int, seed_runs: bool, duration, dt, opti
             dt,
             runs["delay"][i],
             {**options, "faults": f},
+            memo,
         )
         for i, (r, f) in enumerate(seeded)
     ]

@@ -21,6 +21,12 @@ def add(sub) -> None:
         "--screenshot", action="store_true", help="render the report in headless chromium"
     )
     rep.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="run the chapters and their Monte Carlo on this Dask scheduler (tcp://host:8786; "
+        "needs suspension[distributed], and an --out the workers reach)",
+    )
+    rep.add_argument(
         "--update-docs",
         metavar="MARKDOWN",
         help="replace the generated numbers section of this file (docs/reproduction.md)",
@@ -31,7 +37,7 @@ def add(sub) -> None:
 def run(args) -> int:
     """Runs ``suspension reproduce``."""
     from .. import report
-    from ..experiments import base, run_chapter, selected, store
+    from ..experiments import base, selected, store
 
     base.VERBOSE = True
     if args.update_docs:
@@ -41,19 +47,20 @@ def run(args) -> int:
             print(f"suspension: error: --update-docs: {e}", file=sys.stderr)
             return 2
     chapters = selected(args.chapter)
+    client = _client(args.scheduler)
+    if client is False:
+        return 2
     partial = report.begin(args.out)
     store.FOLDER = partial / report.DESIGNS
     start = time.perf_counter()
-    results = []
-    for ch in chapters:
-        print(f"chapter {ch}: designing and simulating ...", flush=True)
-        res = run_chapter(ch, quick=args.quick, seed=args.seed)
-        print(
-            f"chapter {ch}: {len(res.gammas)} gammas, {len(res.tables)} tables, "
-            f"{len(res.figures)} figures in {res.seconds:.1f} s",
-            flush=True,
-        )
-        results.append(res)
+    if client is None:
+        results = [_chapter_here(ch, args.quick, args.seed) for ch in chapters]
+    else:
+        from ..experiments.cluster import run_chapters
+
+        print(f"chapters {', '.join(chapters)}: on {args.scheduler} ...", flush=True)
+        with client:
+            results = run_chapters(client, chapters, args.quick, args.seed)
     wall = time.perf_counter() - start
     report.write(results, partial, wall, args.quick)
     out = report.finish(partial, args.out)
@@ -76,3 +83,34 @@ def run(args) -> int:
         png = report.screenshot(index, out / "screenshot.png")
         print(f"screenshot: {png}")
     return 0
+
+
+def _chapter_here(chapter: str, quick: bool, seed: int):
+    """One chapter run in this process, with a line before and after."""
+    from ..experiments import run_chapter
+
+    print(f"chapter {chapter}: designing and simulating ...", flush=True)
+    res = run_chapter(chapter, quick=quick, seed=seed)
+    print(
+        f"chapter {chapter}: {len(res.gammas)} gammas, {len(res.tables)} tables, "
+        f"{len(res.figures)} figures in {res.seconds:.1f} s",
+        flush=True,
+    )
+    return res
+
+
+def _client(address: str | None):
+    """A Dask client of the scheduler at ``address``; None without one; False (after saying
+    why) when it cannot be reached or the extra is missing."""
+    if address is None:
+        return None
+    try:
+        from distributed import Client
+    except ImportError:
+        print("suspension: error: --scheduler needs suspension[distributed]", file=sys.stderr)
+        return False
+    try:
+        return Client(address, timeout=30)
+    except (OSError, TimeoutError, ValueError) as e:
+        print(f"suspension: error: --scheduler {address}: {e}", file=sys.stderr)
+        return False

@@ -118,47 +118,64 @@ def response_panels(runs: dict, u_max: float | None = None) -> list[Panel]:
     return panels
 
 
+ON_CLUSTER = False
+"""Set in a chapter that runs as a task on a Dask cluster (``suspension reproduce
+--scheduler``): its Monte Carlo chunks then run as tasks of their own on the cluster's
+workers."""
+
+
 def monte_carlo(
     model, controller, road, duration, n, seed, faults=None, chunk=16, record_every=1, **kw
 ) -> list:
     """Per-run statistics of ``n`` runs on ``road`` re-seeded as run i: batch_seed(seed, i)
     (and ``faults`` likewise), in chunks so that traces stay small: a list of dicts with the
     plain RMS of every output and ``wk_body_acceleration``, the ISO 2631-1 W_k weighted RMS
-    of the (first) body acceleration (from the trace stored every ``record_every`` steps)."""
-    from dataclasses import replace
+    of the (first) body acceleration (from the trace stored every ``record_every`` steps).
+    On a cluster (:data:`ON_CLUSTER`) the chunks are tasks; the statistics are the same."""
+    run = (model, controller, road, duration, seed, faults, record_every, kw)
+    chunks = [(run, start, min(n, start + chunk)) for start in range(0, n, chunk)]
+    if ON_CLUSTER:
+        from distributed import worker_client
 
-    from tqdm import tqdm
+        with worker_client() as client:
+            parts = client.gather(client.map(_chunk_statistics, chunks, pure=False))
+    else:
+        from tqdm import tqdm
+
+        label = f"  Monte Carlo, {type(controller).__name__}"
+        bar = tqdm(chunks, desc=label, unit="chunk", disable=not VERBOSE, leave=False)
+        parts = [_chunk_statistics(c) for c in bar]
+    return [stats for part in parts for stats in part]
+
+
+def _chunk_statistics(chunk: tuple) -> list:
+    """The statistics of :func:`monte_carlo` for runs [start, stop) of ``chunk`` =
+    (run, start, stop)."""
+    from dataclasses import replace
 
     from ..analysis import weighted_rms
     from ..sim import batch_seed, simulate_batch
 
+    (model, controller, road, duration, seed, faults, record_every, kw), start, stop = chunk
+    idx = range(start, stop)
+    roads = [replace(road, seed=batch_seed(seed, i)) for i in idx]
+    fl = None if faults is None else [faults.with_seed(batch_seed(seed, i)) for i in idx]
+    runs = simulate_batch(
+        model,
+        controller,
+        roads,
+        duration,
+        n_runs=len(roads),
+        faults=fl,
+        seed_runs=False,
+        record_every=record_every,
+        **kw,
+    )
     out = []
-    label = type(controller).__name__
-    for start in tqdm(
-        range(0, n, chunk),
-        desc=f"  Monte Carlo, {label}",
-        unit="chunk",
-        disable=not VERBOSE,
-        leave=False,
-    ):
-        idx = range(start, min(n, start + chunk))
-        roads = [replace(road, seed=batch_seed(seed, i)) for i in idx]
-        fl = None if faults is None else [faults.with_seed(batch_seed(seed, i)) for i in idx]
-        runs = simulate_batch(
-            model,
-            controller,
-            roads,
-            duration,
-            n_runs=len(roads),
-            faults=fl,
-            seed_runs=False,
-            record_every=record_every,
-            **kw,
-        )
-        for r in runs:
-            stats = {**r.rms(), "peak_force": max(r.peak(("u",)).values(), default=0.0)}
-            stats["wk_body_acceleration"] = weighted_rms(r.t, r.z1[:, 0])
-            out.append(stats)
+    for r in runs:
+        stats = {**r.rms(), "peak_force": max(r.peak(("u",)).values(), default=0.0)}
+        stats["wk_body_acceleration"] = weighted_rms(r.t, r.z1[:, 0])
+        out.append(stats)
     return out
 
 
