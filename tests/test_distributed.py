@@ -76,6 +76,8 @@ def test_bad_settings_are_refused_before_any_task(client):
     with pytest.raises(s.SettingsError, match="^errors"):
         distributed.simulate_batch(client, s.QuarterCar(), LAW, ROAD, 1.0, errors="ignore")
 
+    empty = distributed.simulate_batch(client, s.QuarterCar(), LAW, ROAD, 1.0, n_runs=0)
+    assert len(empty) == 0 and empty.to_frame().empty
     with pytest.raises(s.SettingsError, match="^record_every: 5 stores traces"):
         distributed.simulate_batch(client, s.QuarterCar(), LAW, ROAD, 1.0, record_every=5)
     with pytest.raises(s.SettingsError, match="^traces: record_every is 0"):
@@ -100,11 +102,23 @@ def test_workers_write_the_traces_and_send_statistics(client, tmp_path):
     assert remote._columns is not None and remote[0].t.size == 0  # statistics only
     assert same(local, remote)
     files = sorted((tmp_path / "traces").iterdir())
-    assert [f.name for f in files] == [f"run_{i:02d}.npz" for i in range(12)]
+    assert [f.name for f in files] == [f"run_{i:09d}.npz" for i in range(12)]
     for i in (0, 11):
-        run = s.SimulationResult.load(distributed.trace_path(tmp_path / "traces", i, 12))
+        run = s.SimulationResult.load(distributed.trace_path(tmp_path / "traces", i))
         assert np.array_equal(run.t, local[i].t) and np.array_equal(run.z1, local[i].z1)
         assert run.rms() == local[i].rms() and run.names == local[i].names
+
+
+def test_a_study_run_in_parts_is_the_whole(client, tmp_path):
+    whole = s.simulate_batch(s.QuarterCar(), LAW, ROAD, 2.0, n_runs=10, record_every=100)
+    kw = dict(n_runs=5, task_size=2, record_every=100, traces=tmp_path)
+    parts = [
+        distributed.simulate_batch(client, s.QuarterCar(), LAW, ROAD, 2.0, first_run=k, **kw)
+        for k in (0, 5)
+    ]
+    assert same(whole, s.BatchResult.concatenate(parts))
+    run = s.SimulationResult.load(distributed.trace_path(tmp_path, 7))
+    assert np.array_equal(run.x, whole[7].x)
 
 
 def test_a_hundred_thousand_runs_keep_the_client_under_a_kilobyte_per_run(client):

@@ -11,6 +11,7 @@ import numpy as np
 from .controllers import OutputFeedback, Passive, StateFeedback
 from .errors import ControllerError
 from .models import as_state_space
+from .norms import hinf_norm  # the loops' norm, here beside the analyses that use it
 
 
 def closed_loop(plant, K):
@@ -31,31 +32,6 @@ def closed_loop(plant, K):
     ss = as_state_space(plant)
     K = np.asarray(K, float)
     return ss.A + ss.B @ K, ss.B1, ss.C1 + ss.D1 @ K, np.zeros((ss.C1.shape[0], ss.B1.shape[1]))
-
-
-def hinf_norm(A, B, C, D=None) -> float:
-    """The H-infinity norm of (A, B, C, D) (python-control's linfnorm, SLICOT AB13DD).
-
-    Parameters
-    ----------
-    A, B, C : array_like
-        The system's matrices.
-    D : array_like, optional
-        Its feedthrough (zero when omitted).
-
-    Returns
-    -------
-    float
-        The norm; inf when A is not Hurwitz.
-    """
-    import control
-
-    A = np.asarray(A, float)
-    if np.max(np.linalg.eigvals(A).real) >= 0:
-        return float("inf")
-    D = np.zeros((np.shape(C)[0], np.shape(B)[1])) if D is None else D
-    gpeak, _ = control.linfnorm(control.ss(A, B, C, D))
-    return float(gpeak)
 
 
 def state_feedback_hinf_norm(plant, K) -> float:
@@ -431,7 +407,7 @@ def lqr_baseline(plant, u_max: float) -> np.ndarray:
     """A linear-quadratic regulator to compare the LMI designs with: u = K x minimising
     the integral of ``|z1|^2 + |z2|^2 + |u / u_max|^2`` (body acceleration, the normalised
     stroke and tyre load, and the force relative to its limit), with the cross term z1 carries
-    through D1 (python-control's lqr with N = C1^T D1).
+    through D1 (N = C1^T D1; scipy's Riccati solver: K = -R^-1 (B^T X + N^T)).
 
     Parameters
     ----------
@@ -445,13 +421,13 @@ def lqr_baseline(plant, u_max: float) -> np.ndarray:
     numpy.ndarray
         The gain K, of shape (inputs, states), for u = K x.
     """
-    ss = as_state_space(plant)
-    import control
+    import scipy.linalg
 
+    ss = as_state_space(plant)
     C1, D1, C2 = ss.C1, ss.D1, ss.C2
     nu = ss.B.shape[1]
     Q = C1.T @ C1 + C2.T @ C2
     R = D1.T @ D1 + np.eye(nu) / float(u_max) ** 2
     N = C1.T @ D1
-    K, _, _ = control.lqr(ss.A, ss.B, Q, R, N)
-    return -np.asarray(K)
+    X = scipy.linalg.solve_continuous_are(ss.A, ss.B, Q, R, s=N)
+    return -np.linalg.solve(R, ss.B.T @ X + N.T)

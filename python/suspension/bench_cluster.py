@@ -10,7 +10,8 @@ time-varying delay 1 + 4|sin t| ms, a thesis grade C random road at 25 km/h, RK4
 statistics only; run i seeded ``batch_seed(seed, i)``. The local batch runs on all the
 machine's threads; the cluster is a ``LocalCluster`` of one single-threaded worker process
 per core, and its client runs on the same machine. Wall times; the cluster's results are
-checked bitwise against the local ones.
+checked bitwise against the local ones. Every figure is the best of a few rounds that alternate
+the contenders (the machine's speed drifts by some 10 % over minutes).
 """
 
 from __future__ import annotations
@@ -139,7 +140,7 @@ def task_bytes(runs: int, duration: float, task_size: int) -> tuple[int, float]:
     args = batch_arguments(duration)
     per_run = {k: args.pop(k) for k in ("plant", "controller", "road", "delay")}
     options = dict(args, errors="return", threads=1)
-    sent = len(pickle.dumps((0, task_size, per_run, options, None, runs)))
+    sent = len(pickle.dumps((0, task_size, per_run, options, None)))
     part = distributed.run_task(0, task_size, per_run, options)
     return sent, len(pickle.dumps(part)) / task_size
 
@@ -162,7 +163,9 @@ def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog="python -m suspension.bench_cluster", description=__doc__)
     p.add_argument("--runs", type=int, default=10_000)
     p.add_argument("--duration", type=float, default=100.0, help="simulated time, s")
-    p.add_argument("--task-sizes", type=int, nargs="+", default=[1, 8, 64, 512])
+    p.add_argument("--task-sizes", type=int, nargs="+", default=[8, 64, 256, 1024])
+    p.add_argument("--rounds", type=int, default=3, help="alternating rounds, best kept")
+    p.add_argument("--tiny-tasks", type=int, default=2000, help="one-step tasks for the overhead")
     p.add_argument("--workers", type=int, default=os.cpu_count())
     args = p.parse_args(argv)
     print(
@@ -178,31 +181,52 @@ def main(argv=None) -> int:
 
 
 def _measure(client, args) -> int:
-    """Every measurement of :func:`main` on ``client``'s cluster, printed."""
+    """Every measurement of :func:`main` on ``client``'s cluster, printed: each the best of
+    ``args.rounds`` rounds that alternate the local batch and every task size, so that the
+    machine's drift hits all alike."""
     cluster_seconds(client, 2 * args.workers, 1.0, 1)  # warm-up: imports on the workers
-    local, reference = local_seconds(args.runs, args.duration)
-    per_run = local * os.cpu_count() / args.runs
-    print(f"\nlocal batch: {local:.2f} s, {per_run * 1e3:.3f} ms of a core per run")
-    print(f"\n{'task size':>10}{'tasks':>8}{'wall s':>9}{'local/cluster':>15}{'overhead':>10}")
-    same = True
-    for size in args.task_sizes:
-        wall, result = cluster_seconds(client, args.runs, args.duration, size)
-        same &= result.to_frame().equals(reference.to_frame())
-        tasks = -(-args.runs // size)
-        print(f"{size:>10}{tasks:>8}{wall:>9.2f}{local / wall:>15.3f}{wall / local - 1:>10.1%}")
-    tiny_local, _ = local_seconds(args.runs, DT)
-    tiny_wall, _ = cluster_seconds(client, args.runs, DT, 1)
-    cost = (tiny_wall * args.workers - tiny_local * os.cpu_count()) / args.runs
-    print(
-        f"\none-step runs, one per task: {tiny_wall:.2f} s on the cluster against "
-        f"{tiny_local:.2f} s locally: {cost * 1e3:.2f} ms of a worker per task beyond the run"
-    )
-    print(f"task size for 5 % overhead at {args.duration:g} s a run: {cost / (0.05 * per_run):.1f}")
-    print(f"empty tasks: {empty_task_rate(client, 10_000):.0f} tasks/s")
+    best, same, reference = {}, True, None
+    for _ in range(args.rounds):
+        wall, local = local_seconds(args.runs, args.duration)
+        best["local"] = min(best.get("local", wall), wall)
+        reference = reference or local
+        for size in args.task_sizes:
+            wall, result = cluster_seconds(client, args.runs, args.duration, size)
+            best[size] = min(best.get(size, wall), wall)
+            same &= result.to_frame().equals(reference.to_frame())
+        tiny = _tiny_task_cost(client, args)
+        best["tiny"] = min(best.get("tiny", tiny), tiny)
+    _report(best, args)
     sent, back = task_bytes(args.runs, args.duration, 64)
+    print(f"empty tasks: {empty_task_rate(client, 10_000):.0f} tasks/s")
     print(f"bytes: {sent} sent per task, {back:.0f} returned per run (pickled)")
     print(f"\ncluster results bitwise the local ones: {same}")
     return 0 if same else 1
+
+
+def _tiny_task_cost(client, args) -> float:
+    """Core-seconds per task beyond its run: ``args.tiny_tasks`` one-step runs, one per task,
+    on the cluster against the same runs in one local batch."""
+    local, _ = local_seconds(args.tiny_tasks, DT)
+    wall, _ = cluster_seconds(client, args.tiny_tasks, DT, 1)
+    return (wall * args.workers - local * os.cpu_count()) / args.tiny_tasks
+
+
+def _report(best: dict, args) -> None:
+    """The best times as throughput ratios, the overhead per task and the task size at 5 %."""
+    local = best["local"]
+    per_run = local * os.cpu_count() / args.runs
+    print(f"\nlocal batch: {local:.2f} s, {per_run * 1e3:.3f} core-ms per run")
+    print(f"\n{'task size':>10}{'tasks':>8}{'wall s':>9}{'local/cluster':>15}{'overhead':>10}")
+    for size in args.task_sizes:
+        wall, tasks = best[size], -(-args.runs // size)
+        print(f"{size:>10}{tasks:>8}{wall:>9.2f}{local / wall:>15.3f}{wall / local - 1:>10.1%}")
+    cost = best["tiny"]
+    print(
+        f"\none-step runs, one per task: {cost * 1e3:.2f} core-ms per task beyond its run; "
+        f"5 % of a task's runs at {args.duration:g} s a run from {cost / (0.05 * per_run):.1f} "
+        "runs a task"
+    )
 
 
 if __name__ == "__main__":

@@ -20,15 +20,18 @@ import math
 import os
 from pathlib import Path
 
-from ._validate import choice, instance, integer
+from ._validate import U64_MAX, choice, instance, integer
 from .errors import SettingsError, SynthesisError
 from .results import BatchResult, SimulationResult
 from .sim import DT, DURATION, run_count
 from .sim import simulate_batch as local_batch
 
-TASK_SIZE = 64
-"""Runs per task by default (the overhead per task is not measured yet: choose larger tasks
-for short runs)."""
+TASK_SIZE = 256
+"""Runs per task by default: about 2 s of a core for quarter-car runs of 100 s, where the
+cluster's overhead measured within noise of nothing (``python -m suspension.bench_cluster``,
+docs/performance.md; about 11 ms of a core per task). Shorter runs want larger tasks (a task
+should hold some 25 x 100 s of simulated time for 5 %), and a batch wants several tasks per
+worker."""
 
 
 def task_bounds(n_runs: int, task_size: int) -> list[tuple[int, int]]:
@@ -67,28 +70,31 @@ def task_inputs(per_run: dict, start: int, stop: int) -> dict:
     return {k: v[start:stop] if isinstance(v, list | tuple) else v for k, v in per_run.items()}
 
 
-def trace_path(traces, index: int, n_runs: int) -> Path:
-    """The file in which the worker that ran run ``index`` of a batch of ``n_runs`` wrote
-    its traces (:meth:`SimulationResult.load` reads it back).
+TRACE_DIGITS = 9
+"""The zero-padded width of a trace file's run index (files sort in run order up to 10^9
+runs)."""
+
+
+def trace_path(traces, index: int) -> Path:
+    """The file in which the worker that ran run ``index`` of a batch wrote its traces
+    (:meth:`SimulationResult.load` reads it back).
 
     Parameters
     ----------
     traces : str or os.PathLike
         The directory given as ``traces``.
     index : int
-        The run, 0 to ``n_runs - 1``.
-    n_runs : int
-        The batch's runs (the file names are zero-padded to sort in run order).
+        The run's index in the whole batch (``first_run`` included).
 
     Returns
     -------
     pathlib.Path
-        ``traces/run_<index>.npz``.
+        ``traces/run_<index>.npz``, the index zero-padded to :data:`TRACE_DIGITS` digits.
     """
-    return Path(traces) / f"run_{index:0{len(str(max(n_runs - 1, 0)))}d}.npz"
+    return Path(traces) / f"run_{index:0{TRACE_DIGITS}d}.npz"
 
 
-def run_task(start: int, stop: int, per_run: dict, options: dict, traces=None, n_runs=None):
+def run_task(start: int, stop: int, per_run: dict, options: dict, traces=None):
     """Runs ``start`` to ``stop`` of a batch, on whichever worker Dask picked.
 
     Parameters
@@ -102,8 +108,6 @@ def run_task(start: int, stop: int, per_run: dict, options: dict, traces=None, n
     traces : str or os.PathLike, optional
         A directory the worker reaches: each completed run's traces are written there
         (:func:`trace_path`) and only its statistics are returned.
-    n_runs : int, optional
-        The whole batch's runs (names the trace files); ``stop`` when None.
 
     Returns
     -------
@@ -114,9 +118,8 @@ def run_task(start: int, stop: int, per_run: dict, options: dict, traces=None, n
     if traces is None:
         return batch
     Path(traces).mkdir(parents=True, exist_ok=True)
-    total = stop if n_runs is None else n_runs
     runs = [
-        r if isinstance(r, Exception) else _written(r, trace_path(traces, start + i, total))
+        r if isinstance(r, Exception) else _written(r, trace_path(traces, start + i))
         for i, r in enumerate(batch)
     ]
     return BatchResult(runs, batch.seeds, batch.fault_seeds)
@@ -160,6 +163,7 @@ def simulate_batch(
     progress=False,
     retries: int = 2,
     traces=None,
+    first_run: int = 0,
     **options,
 ) -> BatchResult:
     """:func:`suspension.simulate_batch` split into tasks on a Dask cluster.
@@ -186,8 +190,12 @@ def simulate_batch(
     traces : str or os.PathLike, optional
         A directory every worker reaches (a shared file system; any local one for a
         ``LocalCluster``): with ``record_every`` >= 1, the worker that ran run i writes its
-        traces to :func:`trace_path` (traces, i, n_runs) (atomically: a rerun task
-        overwrites a file with the same run) and the client receives statistics only.
+        traces to :func:`trace_path` (traces, i) (atomically: a rerun task overwrites a
+        file with the same run) and the client receives statistics only.
+    first_run : int
+        As in :func:`suspension.simulate_batch`: these runs are runs ``first_run`` on of a
+        larger study, seeded (and their trace files named) as such, so that a study too
+        large for the client's memory runs as parts whose results are the whole's.
     **options
         The other keyword arguments of :func:`suspension.simulate_batch` (``seed_runs``,
         ``record_every`` (with ``traces``), ``method``, ``threads`` of each worker, ...).
@@ -216,21 +224,27 @@ def simulate_batch(
     retries = integer(retries, "retries", SettingsError)
     choice(errors, "errors", SettingsError, ("raise", "return"))
     traces = _checked_traces(traces, options)
+    first_run = integer(first_run, "first_run", SettingsError, high=U64_MAX)
     options = dict(options, duration=duration, dt=dt, errors="return")
-    futures = {
-        client.submit(
-            run_task,
-            *(a, b, task_inputs(per_run, a, b), options, traces, n_runs),
-            retries=retries,
-            pure=False,
-        ): k
-        for k, (a, b) in enumerate(task_bounds(n_runs, task_size))
-    }
+    bounds = task_bounds(n_runs, task_size)
+    if not bounds:
+        return BatchResult([], [], [])
+    submitted = client.map(
+        run_task,
+        *zip(*((first_run + a, first_run + b) for a, b in bounds), strict=True),
+        [task_inputs(per_run, a, b) for a, b in bounds],
+        options=options,
+        traces=traces,
+        retries=retries,
+        pure=False,
+    )
+    futures = {future: k for k, future in enumerate(submitted)}
     parts = [None] * len(futures)
     report, close = _reporter(client, progress, len(futures))
     try:
-        for done, future in enumerate(as_completed(futures), start=1):
-            parts[futures[future]] = future.result()
+        completed = as_completed(futures, with_results=True)
+        for done, (future, part) in enumerate(completed, start=1):
+            parts[futures[future]] = part
             report(done)
     finally:
         close()
@@ -358,8 +372,8 @@ def sweep(client, design_function, grid: dict, *, retries: int = 0, **fixed):
         for k, p in enumerate(points)
     }
     rows = [None] * len(points)
-    for future in as_completed(futures):
-        rows[futures[future]] = future.result()
+    for future, row in as_completed(futures, with_results=True):
+        rows[futures[future]] = row
     return pd.DataFrame(rows)
 
 
@@ -373,4 +387,5 @@ __all__ = [
     "task_bounds",
     "task_inputs",
     "trace_path",
+    "TRACE_DIGITS",
 ]

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import threading
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -118,10 +119,10 @@ def response_panels(runs: dict, u_max: float | None = None) -> list[Panel]:
     return panels
 
 
-ON_CLUSTER = False
-"""Set in a chapter that runs as a task on a Dask cluster (``suspension reproduce
---scheduler``): its Monte Carlo chunks then run as tasks of their own on the cluster's
-workers."""
+ON_CLUSTER = threading.local()
+"""``ON_CLUSTER.value`` is set in the thread of a chapter that runs as a task on a Dask
+cluster (``suspension reproduce --scheduler``): its Monte Carlo chunks then run as tasks of
+their own on the cluster's workers. Per thread, as a worker may run two chapters at once."""
 
 
 def monte_carlo(
@@ -134,7 +135,7 @@ def monte_carlo(
     On a cluster (:data:`ON_CLUSTER`) the chunks are tasks; the statistics are the same."""
     run = (model, controller, road, duration, seed, faults, record_every, kw)
     chunks = [(run, start, min(n, start + chunk)) for start in range(0, n, chunk)]
-    if ON_CLUSTER:
+    if getattr(ON_CLUSTER, "value", False):
         from distributed import worker_client
 
         with worker_client() as client:

@@ -34,12 +34,14 @@ def chapter_task(chapter: str, quick: bool, seed: int, designs: str | None) -> t
         The chapter's results and the worker's design counts for it.
     """
     before = dict(store.COUNTS)
+    # the process's design folder: a worker running two chapters at once (two threads) keeps
+    # the one folder both were given
     store.FOLDER = None if designs is None else Path(designs)
-    base.ON_CLUSTER = True
+    base.ON_CLUSTER.value = True
     try:
         result = run_chapter(chapter, quick=quick, seed=seed)
     finally:
-        base.ON_CLUSTER = False
+        base.ON_CLUSTER.value = False
     return result, {k: store.COUNTS[k] - before[k] for k in store.COUNTS}
 
 
