@@ -17,7 +17,9 @@ next gamma_lb (quadratic convergence).
 
 Against SLICOT's AB13DD (python-control's ``linfnorm`` with slycot, the library's norm up to
 0.4.0): equal to 1e-8 on every closed loop of the thesis's printed gains and on random
-strictly proper systems, as every loop of the report is (tests/test_norms.py). With a
+strictly proper systems (tests/test_norms.py). On the stiff loops of the Theorem 6.1 designs
+(poles from 3 to 2e7 rad/s) both fall short of a dense frequency sweep by up to 2e-4 (the
+Hamiltonian's eigenvalues lose the crossings there): not mended yet. With a
 feedthrough D, python-control 0.10.2's ``linfnorm`` returned, for 13 of 2000 random stable
 systems, values up to 5 % below the singular value sampled at a frequency this iteration
 found (a dense sweep confirms this one); the tests hold this one to a dense sweep there.
