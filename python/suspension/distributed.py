@@ -215,8 +215,6 @@ def simulate_batch(
     SuspensionError
         With ``errors="raise"``, the first failed run's error.
     """
-    from distributed import as_completed
-
     faults = options.pop("faults", None)
     per_run = dict(plant=plant, controller=controller, road=road, delay=delay, faults=faults)
     n_runs = run_count(per_run, n_runs)
@@ -238,17 +236,40 @@ def simulate_batch(
         retries=retries,
         pure=False,
     )
-    futures = {future: k for k, future in enumerate(submitted)}
-    parts = [None] * len(futures)
-    report, close = _reporter(client, progress, len(futures))
+    report, close = _reporter(client, progress, len(submitted))
     try:
-        completed = as_completed(futures, with_results=True)
-        for done, (future, part) in enumerate(completed, start=1):
-            parts[futures[future]] = part
-            report(done)
+        parts = gathered_in_order(submitted, lambda done, _: report(done))
     finally:
         close()
     return _joined(parts, errors)
+
+
+def gathered_in_order(futures: list, on_result=None) -> list:
+    """The results of Dask ``futures``, in the futures' order, fetched as they complete
+    (several at a time, with ``as_completed(..., with_results=True)``).
+
+    Parameters
+    ----------
+    futures : list of distributed.Future
+        The submitted tasks.
+    on_result : callable, optional
+        Called as ``on_result(done, result)`` as each completes, ``done`` counting them.
+
+    Returns
+    -------
+    list
+        One result per future, in order.
+    """
+    from distributed import as_completed
+
+    index = {future: k for k, future in enumerate(futures)}
+    results = [None] * len(futures)
+    completed = as_completed(futures, with_results=True)
+    for done, (future, result) in enumerate(completed, start=1):
+        results[index[future]] = result
+        if on_result is not None:
+            on_result(done, result)
+    return results
 
 
 def _joined(parts: list, errors: str) -> BatchResult:
@@ -365,21 +386,17 @@ def sweep(client, design_function, grid: dict, *, retries: int = 0, **fixed):
     retries = integer(retries, "retries", SettingsError)
     if client is None:
         return pd.DataFrame([design_point(design_function, p, fixed) for p in points])
-    from distributed import as_completed
-
-    futures = {
-        client.submit(design_point, design_function, p, fixed, retries=retries, pure=False): k
-        for k, p in enumerate(points)
-    }
-    rows = [None] * len(points)
-    for future, row in as_completed(futures, with_results=True):
-        rows[futures[future]] = row
-    return pd.DataFrame(rows)
+    futures = [
+        client.submit(design_point, design_function, p, fixed, retries=retries, pure=False)
+        for p in points
+    ]
+    return pd.DataFrame(gathered_in_order(futures))
 
 
 __all__ = [
     "TASK_SIZE",
     "design_point",
+    "gathered_in_order",
     "grid_points",
     "run_task",
     "simulate_batch",

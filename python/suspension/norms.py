@@ -87,7 +87,7 @@ def hamiltonian(A, B, C, D, gamma: float) -> np.ndarray:
 
 def imaginary_frequencies(H: np.ndarray, scale: float) -> np.ndarray:
     """The sorted positive w of the eigenvalues j w of ``H`` on the imaginary axis (real part
-    within 1e-8 of ``scale``, the size of the system's poles).
+    below 1e-8 times ``scale``, the size of the system's poles).
 
     Parameters
     ----------
@@ -111,12 +111,12 @@ START_FREQUENCIES = 32
 fastest's, where the start's lower bound is also sought."""
 
 
-def _initial_lower_bound(A, B, C, D) -> tuple[float, float]:
+def _initial_lower_bound(A, B, C, D, poles) -> tuple[float, float]:
     """(gamma_lb, omega): the largest singular value at w = 0, at w = inf, at each pole's
     magnitude (Bruinsma and Steinbuch take the least damped one) and on a log grid across
     the poles, so that a finite-frequency peak is not mistaken for sigma_max(D), where the
     Hamiltonian is too ill-conditioned to show it."""
-    magnitudes = np.abs(np.linalg.eigvals(A))
+    magnitudes = np.abs(poles)
     low, high = max(magnitudes.min(), 1e-12) / 10, max(magnitudes.max(), 1e-12) * 10
     grid = np.geomspace(low, high, START_FREQUENCIES)
     candidates = [0.0, np.inf, *magnitudes, *grid]
@@ -148,13 +148,25 @@ def hinf_norm_and_peak(A, B, C, D=None, tol: float = TOLERANCE) -> tuple[float, 
     ValueError
         A is not Hurwitz, or the iteration did not converge.
     """
-    A, B, C = (np.atleast_2d(np.asarray(m, float)) for m in (A, B, C))
-    D = np.zeros((C.shape[0], B.shape[1])) if D is None else np.atleast_2d(np.asarray(D, float))
+    A, B, C, D = _as_system(A, B, C, D)
     poles = np.linalg.eigvals(A)
     if np.max(poles.real) >= 0:
         raise ValueError("A is not Hurwitz: the H-infinity norm is infinite")
+    return _level_sets(A, B, C, D, poles, tol)
+
+
+def _as_system(A, B, C, D) -> tuple:
+    """(A, B, C, D) as 2-D float arrays, D zero when None."""
+    A, B, C = (np.atleast_2d(np.asarray(m, float)) for m in (A, B, C))
+    D = np.zeros((C.shape[0], B.shape[1])) if D is None else np.atleast_2d(np.asarray(D, float))
+    return A, B, C, D
+
+
+def _level_sets(A, B, C, D, poles, tol: float) -> tuple[float, float]:
+    """(norm, peak frequency) of a stable system with poles ``poles`` by the iteration of
+    the module's docstring."""
     scale = float(np.max(np.abs(poles)))
-    lower, peak = _initial_lower_bound(A, B, C, D)
+    lower, peak = _initial_lower_bound(A, B, C, D, poles)
     if lower == 0.0:
         return 0.0, 0.0
     for _ in range(MAX_ITERATIONS):
@@ -188,10 +200,11 @@ def hinf_norm(A, B, C, D=None, tol: float = TOLERANCE) -> float:
     float
         The norm; inf when A is not Hurwitz.
     """
-    A = np.atleast_2d(np.asarray(A, float))
-    if np.max(np.linalg.eigvals(A).real) >= 0:
+    A, B, C, D = _as_system(A, B, C, D)
+    poles = np.linalg.eigvals(A)
+    if np.max(poles.real) >= 0:
         return float("inf")
-    return hinf_norm_and_peak(A, B, C, D, tol)[0]
+    return _level_sets(A, B, C, D, poles, tol)[0]
 
 
 __all__ = [

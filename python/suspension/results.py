@@ -362,6 +362,12 @@ def _layout(run: SimulationResult) -> tuple:
     return (run.names, tuple(getattr(run, f).shape for f in TRACE_FIELDS), run.s is None)
 
 
+def _one_layout(runs: list) -> bool:
+    """Whether all ``runs`` share the first one's :func:`_layout` (True when none)."""
+    first = _layout(runs[0]) if runs else None
+    return all(_layout(r) == first for r in runs[1:])
+
+
 @dataclass(frozen=True)
 class _Columns:
     """A batch of statistics-only runs stored compactly: the streamed sums of every run as
@@ -380,10 +386,7 @@ class _Columns:
         completed runs differ in layout (they stay objects then)."""
         completed = [r for r in runs if not isinstance(r, SuspensionError)]
         template = completed[0] if completed else None
-        layout = None if template is None else _layout(template)
-        if template is not None and (
-            template.t.size or any(_layout(r) != layout for r in completed[1:])
-        ):
+        if completed and (template.t.size or not _one_layout(completed)):
             return None
         errors = {i: r for i, r in enumerate(runs) if isinstance(r, SuspensionError)}
         durations = np.array([np.nan if i in errors else r.duration for i, r in enumerate(runs)])
@@ -398,7 +401,7 @@ class _Columns:
     def join(cls, parts: list) -> _Columns | None:
         """Parts of one batch, in order, as one (None when their layouts differ)."""
         templates = [p.template for p in parts if p.template is not None]
-        if any(_layout(t) != _layout(templates[0]) for t in templates):
+        if not _one_layout(templates):
             return None
         template = templates[0] if templates else None
         widths = {} if template is None else {k: len(v) for k, v in template._stats.items()}

@@ -93,9 +93,9 @@ def _run_spec(plant, controller, road, duration, dt, delay, options, memo=None) 
     plant_spec, limits = once(
         lambda: _plant_spec(plant, options["stroke_limit"], options["tyre_rows"]), plant
     )
-    controller = Passive() if controller is None else controller
+    law = Passive() if controller is None else controller
     road = Flat() if road is None else road
-    instance(controller, "controller", SettingsError, ControlLaw, "a law of suspension.controllers")
+    instance(law, "controller", SettingsError, ControlLaw, "a law of suspension.controllers")
     instance(road, "road", SettingsError, Road, "a road of suspension.roads")
     settings = once(lambda: _settings(options, duration, dt), _settings)
     faults = options.get("faults")
@@ -105,7 +105,7 @@ def _run_spec(plant, controller, road, duration, dt, delay, options, memo=None) 
     return {
         "model": plant_spec,
         "limits": limits,
-        "controller": once(lambda: controller._spec(plant), controller, plant),
+        "controller": once(lambda: law._spec(plant), controller, plant),  # None: one Passive
         "road": road._spec(),
         "delay": once(
             lambda: as_delay(delay)._spec(settings["duration"], settings["dt"]), as_delay, delay

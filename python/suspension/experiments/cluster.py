@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from ..distributed import gathered_in_order
 from . import base, run_chapter, store
 
 
@@ -64,18 +65,13 @@ def run_chapters(client, chapters: list, quick: bool, seed: int, report=print) -
     list of ChapterResult
         In the order of ``chapters``; the design counts are added to ``store.COUNTS``.
     """
-    from distributed import as_completed
-
     designs = None if store.FOLDER is None else str(store.FOLDER.resolve())
-    futures = {
-        client.submit(chapter_task, ch, quick, seed, designs, pure=False): k
-        for k, ch in enumerate(chapters)
-    }
-    results = [None] * len(chapters)
-    for future in as_completed(futures):
-        result, counts = future.result()
-        results[futures[future]] = result
+    futures = [client.submit(chapter_task, ch, quick, seed, designs, pure=False) for ch in chapters]
+
+    def done(_, outcome):
+        result, counts = outcome
         for k, v in counts.items():
             store.COUNTS[k] += v
         report(f"chapter {result.chapter}: done on the cluster in {result.seconds:.1f} s")
-    return results
+
+    return [result for result, _ in gathered_in_order(futures, done)]
