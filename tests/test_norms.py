@@ -74,12 +74,54 @@ def test_with_feedthrough_the_norm_is_attained_and_above_a_dense_sweep():
         assert gamma >= sweep(A, B, C, D) * (1 - 1e-12)
 
 
-def sweep(A, B, C, D, points=3000):
-    """The largest singular value on a grid from 0 to ten times the fastest pole's size."""
-    omega = np.linspace(0, 10 * np.max(np.abs(np.linalg.eigvals(A))), points)
+def sweep(A, B, C, D, points=3000, omega=None):
+    """The largest singular value on ``omega`` (rad/s; by default a grid from 0 to ten times
+    the fastest pole's size)."""
+    if omega is None:
+        omega = np.linspace(0, 10 * np.max(np.abs(np.linalg.eigvals(A))), points)
+    points = len(omega)
     resolvent = 1j * omega[:, None, None] * np.eye(len(A)) - A
     G = C @ np.linalg.solve(resolvent, np.broadcast_to(B, (points, *B.shape))) + D
     return float(np.max(np.linalg.svd(G, compute_uv=False)))
+
+
+@pytest.fixture(scope="module")
+def stiff_loops():
+    """The vertex loops of Theorem 6.1 designed with the physical tyre rows: poles from 3 to
+    2e7 rad/s, A's condition number about 2e9."""
+    from suspension import synthesis as syn
+    from suspension.uncertainty import fuzzy_model
+
+    design = syn.sliding_mode_design(s.HalfCar(), T.RANGES_6_4, stroke_limit=0.1)
+    vertices = fuzzy_model(s.HalfCar(), T.RANGES_6_4, stroke_limit=0.1)
+    return [analysis.closed_loop(v, K) for v, K in zip(vertices, design.K)]
+
+
+def test_on_stiff_loops_the_norm_is_attained_and_above_a_dense_log_sweep(stiff_loops):
+    """Where the Hamiltonian of the plain coordinates lost the crossings (the norm fell 2e-4
+    short of this sweep), the balanced realization finds the peak."""
+    omega = np.geomspace(1e-2, 1e5, 20000)
+    fastest = []
+    for A, B, C, D in stiff_loops:
+        fastest.append(np.max(np.abs(np.linalg.eigvals(A))))
+        gamma, peak = norms.hinf_norm_and_peak(A, B, C, D)
+        assert norms.largest_singular_value(A, B, C, D, peak) == pytest.approx(gamma, rel=1e-9)
+        assert gamma >= sweep(A, B, C, D, omega=omega) * (1 - 1e-10)
+    assert min(fastest) > 1e7  # the loops are as stiff as the docstring says
+
+
+def test_states_that_do_not_reach_the_output_leave_the_norm_alone():
+    """An uncontrollable and an unobservable state (singular Gramians) are dropped."""
+    rng = np.random.default_rng(3)
+    A, B, C, D = random_stable(rng, feedthrough=True)
+    n = len(A)
+    A2 = np.zeros((n + 2, n + 2))
+    A2[:n, :n], A2[n, n], A2[n + 1, n + 1] = A, -2.0, -5.0
+    A2[n, :n] = rng.normal(size=n)  # driven by x, reaches no output
+    B2 = np.vstack([B, rng.normal(size=(1, B.shape[1])), np.zeros((1, B.shape[1]))])
+    C2 = np.hstack([C, np.zeros((C.shape[0], 1)), rng.normal(size=(C.shape[0], 1))])
+    assert norms.hinf_norm(A2, B2, C2, D) == pytest.approx(norms.hinf_norm(A, B, C, D), rel=1e-10)
+    assert len(norms.balanced_realization(A2, B2, C2, D)[0]) == n
 
 
 def test_a_lightly_damped_peak_is_found():

@@ -15,14 +15,22 @@ the level gamma = (1 + 2 tol) gamma_lb: when H has no imaginary eigenvalue, the 
 intervals where sigma_max > gamma, and the largest singular value at their midpoints is the
 next gamma_lb (quadratic convergence).
 
+The iteration runs on a balanced realization of the system's minimal part (the square-root
+method of Tombs and Postlethwaite, Int. J. Control 46, 1987, from the Gramians that scipy's
+Lyapunov solver gives): G(jw) is the same, but there the Hamiltonian's eigenvalues stay well
+conditioned. Without it, on the stiff loops of the Theorem 6.1 designs (poles from 3 to 2e7
+rad/s, A's condition number 2e9) the crossings were lost and the norm fell short of a dense
+frequency sweep by up to 2e-4 (SLICOT's AB13DD too). States whose Hankel singular values are
+below n eps sigma_1 are dropped: they change the norm by at most twice their sum (Glover, Int.
+J. Control 39, 1984), a relative 2 n^2 eps.
+
 Against SLICOT's AB13DD (python-control's ``linfnorm`` with slycot, the library's norm up to
 0.4.0): equal to 1e-8 on every closed loop of the thesis's printed gains and on random
-strictly proper systems (tests/test_norms.py). On the stiff loops of the Theorem 6.1 designs
-(poles from 3 to 2e7 rad/s) both fall short of a dense frequency sweep by up to 2e-4 (the
-Hamiltonian's eigenvalues lose the crossings there): not mended yet. With a
-feedthrough D, python-control 0.10.2's ``linfnorm`` returned, for 13 of 2000 random stable
-systems, values up to 5 % below the singular value sampled at a frequency this iteration
-found (a dense sweep confirms this one); the tests hold this one to a dense sweep there.
+strictly proper systems; on the stiff loops above, never below the dense sweep
+(tests/test_norms.py). With a feedthrough D, python-control 0.10.2's ``linfnorm`` returned,
+for 13 of 2000 random stable systems, values up to 5 % below the singular value sampled at a
+frequency this iteration found (a dense sweep confirms this one); the tests hold this one to a
+dense sweep there.
 """
 
 from __future__ import annotations
@@ -152,7 +160,43 @@ def hinf_norm_and_peak(A, B, C, D=None, tol: float = TOLERANCE) -> tuple[float, 
     poles = np.linalg.eigvals(A)
     if np.max(poles.real) >= 0:
         raise ValueError("A is not Hurwitz: the H-infinity norm is infinite")
-    return _level_sets(A, B, C, D, poles, tol)
+    return _level_sets(*balanced_realization(A, B, C, D), tol)
+
+
+def balanced_realization(A, B, C, D) -> tuple:
+    """A balanced realization of the minimal part of a stable (A, B, C, D), by the
+    square-root method: Gramians W_c = L_c L_c^T and W_o = L_o L_o^T, the SVD
+    L_o^T L_c = U S V^T, T = L_c V S^-1/2 and T^-1 = S^-1/2 U^T L_o^T, keeping the Hankel
+    singular values S above n eps S_1.
+
+    Parameters
+    ----------
+    A, B, C, D : numpy.ndarray
+        The system's matrices; A Hurwitz.
+
+    Returns
+    -------
+    tuple
+        (A_b, B_b, C_b, D, poles of A_b): the same transfer function up to twice the sum of
+        the dropped Hankel singular values.
+    """
+    controllable = _gramian_factor(A, B @ B.T)
+    observable = _gramian_factor(A.T, C.T @ C)
+    U, hankel, Vt = np.linalg.svd(observable.T @ controllable)
+    kept = hankel > A.shape[0] * np.finfo(float).eps * max(hankel[0] if hankel.size else 0, 1e-300)
+    root = 1 / np.sqrt(hankel[kept])
+    T = controllable @ Vt[kept].T * root
+    T_inv = root[:, None] * (U[:, kept].T @ observable.T)
+    A_b = T_inv @ A @ T
+    return A_b, T_inv @ B, C @ T, D, np.linalg.eigvals(A_b)
+
+
+def _gramian_factor(A, Q) -> np.ndarray:
+    """L with L L^T the solution W of A W + W A^T + Q = 0 (A Hurwitz, Q >= 0), from W's
+    eigendecomposition, its rounding-level negative eigenvalues set to zero."""
+    W = scipy.linalg.solve_continuous_lyapunov(A, -Q)
+    values, vectors = np.linalg.eigh((W + W.T) / 2)
+    return vectors * np.sqrt(np.clip(values, 0, None))
 
 
 def _as_system(A, B, C, D) -> tuple:
@@ -165,6 +209,8 @@ def _as_system(A, B, C, D) -> tuple:
 def _level_sets(A, B, C, D, poles, tol: float) -> tuple[float, float]:
     """(norm, peak frequency) of a stable system with poles ``poles`` by the iteration of
     the module's docstring."""
+    if A.shape[0] == 0:
+        return largest_singular_value(A, B, C, D, np.inf), np.inf
     scale = float(np.max(np.abs(poles)))
     lower, peak = _initial_lower_bound(A, B, C, D, poles)
     if lower == 0.0:
@@ -204,13 +250,14 @@ def hinf_norm(A, B, C, D=None, tol: float = TOLERANCE) -> float:
     poles = np.linalg.eigvals(A)
     if np.max(poles.real) >= 0:
         return float("inf")
-    return _level_sets(A, B, C, D, poles, tol)[0]
+    return _level_sets(*balanced_realization(A, B, C, D), tol)[0]
 
 
 __all__ = [
     "MAX_ITERATIONS",
     "START_FREQUENCIES",
     "TOLERANCE",
+    "balanced_realization",
     "hamiltonian",
     "hinf_norm",
     "hinf_norm_and_peak",
