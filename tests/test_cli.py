@@ -89,14 +89,18 @@ def test_console_script_and_benchmark_run():
         ["suspension", "simulate", "--road", "sine"], capture_output=True, text=True, check=True
     ).stdout
     assert "tyre_load_ratio" in out
+    # numba's contenders (compiled for every model, tens of seconds) are tested on their own
+    # (test_bench_numba.py): here numba's import is blocked and their columns are nan
+    no_numba = "import sys, runpy; sys.modules['numba'] = None; sys.argv[0] = 'bench'; "
+    no_numba += "runpy.run_module('suspension.bench', run_name='__main__')"
     bench = subprocess.run(
-        [sys.executable, "-m", "suspension.bench", "--duration", "0.2", "--batch-runs", "2"],
+        [sys.executable, "-c", no_numba, "--duration", "0.2", "--batch-runs", "2"],
         capture_output=True,
         text=True,
         check=True,
         timeout=300,
     ).stdout
     names = ("quarter", "half", "full", "rk4/numba", "rk4/numpy", "exact/rk4", "runs/s")
-    names += ("as samples",)
+    names += ("as samples", "numba is not installed", "recording on", "lanes/zoh")
     for name in names:
         assert name in bench

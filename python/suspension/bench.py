@@ -1,23 +1,29 @@
 """Benchmark: steps per second of the native simulator (RK4 and exact discretisation) beside
-numba (when installed: ``pip install suspension[bench]``), a numpy fixed-step loop and
-``scipy.integrate.solve_ivp``, on the same random-road run, as ratios measured in one run.
+lean numba loops (when installed: ``pip install suspension[bench]``), a numpy fixed-step loop
+and ``scipy.integrate.solve_ivp``, on the same random-road run, as ratios measured in one run.
 
     python -m suspension.bench                 # 100 s at 1 kHz, quarter, half and full car
     python -m suspension.bench --duration 20 --models quarter
 
 The run: white-noise ground velocity (thesis grade C at 25 km/h), state feedback u = K x with a
-zero gain (the law is evaluated, the loop stays passive), and for the native simulator and the
-numpy loop the time-varying actuator delay 1 + 4|sin t| ms read by linear interpolation.
+zero gain (the law is evaluated, the loop stays passive), and for the native simulator, numba
+and the numpy loop the time-varying actuator delay 1 + 4|sin t| ms read by linear
+interpolation. The numba contenders (:mod:`suspension._bench_numba`) compute what
+``simulate(..., record_every=0)`` returns, the statistics of every channel, and nothing more
+(a test holds their statistics to the native run's); they run the native RK4, the native
+exact step (first-order hold of the force) and a cheaper zero-order hold, each compiled with
+IEEE arithmetic and with fastmath ("fm"). Then the same with every step's sample stored.
 ``solve_ivp`` (RK45, rtol 1e-6, max_step = dt) cannot express the delay and runs without it;
 the native simulator also runs without it ("no delay" columns). Then: each controller law's
 cost, the exact step's cost as its inputs get cheaper (the delay as a table, constant, a flat
 road), and batches run by run and in lanes on 1 and 2 threads. Single runs are timed in CPU
-time; batches in wall time.
+time, best of 3 alternating rounds (the numpy loop and solve_ivp once); batches in wall time.
 """
 
 from __future__ import annotations
 
 import argparse
+import functools
 import math
 import os
 import platform
@@ -42,7 +48,7 @@ def _delay_s(t):
     return 1e-3 + 4e-3 * abs(math.sin(t))
 
 
-def native(model, duration, method="rk4", delay=True):
+def native(model, duration, method="rk4", delay=True, record_every=0):
     n_u, n_x = len(model.input_names), len(model.state_names)
     start = time.process_time()
     simulate(
@@ -52,22 +58,10 @@ def native(model, duration, method="rk4", delay=True):
         duration,
         DT,
         delays.Sinusoidal(1e-3, 4e-3, 1, absolute=True) if delay else None,
-        record_every=0,
+        record_every=record_every,
         method=method,
     )
     return time.process_time() - start
-
-
-def native_exact(model, duration):
-    return native(model, duration, "exact")
-
-
-def native_rk4_undelayed(model, duration):
-    return native(model, duration, "rk4", delay=False)
-
-
-def native_exact_undelayed(model, duration):
-    return native(model, duration, "exact", delay=False)
 
 
 def _hold_matrices(ss, h):
@@ -84,42 +78,48 @@ def _hold_matrices(ss, h):
     return e[:n, :n], g0, g1, e[:n, n + 2 * nu :]
 
 
-def _numba_kernels():
-    """The numba contenders (rk4, exact) of :mod:`suspension._bench_numba`, None when numba
-    is not installed."""
+def _numba():
+    """:mod:`suspension._bench_numba`, None when numba is not installed."""
     try:
         from . import _bench_numba
     except ImportError:
         return None
-    return _bench_numba.rk4, _bench_numba.exact
+    return _bench_numba
 
 
-def _numba_run(model, duration, which):
-    kernels = _numba_kernels()
-    if kernels is None:
-        return math.nan
+def numba_arguments(model, method: str, gain=None, sigma=None, x0=None) -> tuple:
+    """The leading arguments of a numba contender for ``model``'s run (a zero gain, the
+    bench's road, a zero initial state unless given): method 'rk4', 'exact' or 'zoh'."""
     ss = model.state_space()
-    K = np.zeros((ss.B.shape[1], ss.A.shape[0]))
-    sigma = math.sqrt(_road(model).velocity_psd() / (2 * DT))
+    n, nu = ss.A.shape[0], ss.B.shape[1]
+    K = np.zeros((nu, n)) if gain is None else np.asarray(gain, float)
+    sigma = math.sqrt(_road(model).velocity_psd() / (2 * DT)) if sigma is None else sigma
+    x0 = np.zeros(n) if x0 is None else np.asarray(x0, float)
+    out = tuple(np.ascontiguousarray(m) for m in (ss.C1, ss.D1, ss.C2, ss.D2))
+    if method == "rk4":
+        return (ss.A, ss.B, ss.B1, K, out, sigma, x0)
+    phi, g0, g1, psi0 = (np.ascontiguousarray(m) for m in _hold_matrices(ss, DT))
+    return (phi, g0, g1 if method == "exact" else None, psi0, K, out, sigma, x0)
+
+
+def numba_run(model, duration, method: str, flags: str = "ieee", record: bool = False):
+    """CPU seconds of the numba contender (compiled outside the timing); nan without numba."""
+    module = _numba()
+    if module is None:
+        return math.nan
+    kernel = (module.rk4 if method == "rk4" else module.exact)[flags]
+    args = numba_arguments(model, method)
     n_steps = round(duration / DT)
-    if which == "rk4":
-        args = (ss.A, ss.B, ss.B1, K, sigma)
-        kernel = kernels[0]
-    else:
-        args = (*(np.ascontiguousarray(m) for m in _hold_matrices(ss, DT)), K, sigma)
-        kernel = kernels[1]
-    kernel(*args, 10, DT, 1)  # compile outside the timing
+    kernel(*args, 10, DT, 1, np.empty((11, _channels(model))) if record else None)
     start = time.process_time()
-    kernel(*args, n_steps, DT, 1)
+    kernel(*args, n_steps, DT, 1, np.empty((n_steps + 1, _channels(model))) if record else None)
     return time.process_time() - start
 
 
-def numba_rk4(model, duration):
-    return _numba_run(model, duration, "rk4")
-
-
-def numba_exact(model, duration):
-    return _numba_run(model, duration, "exact")
+def _channels(model) -> int:
+    """The sample's width: x, z1, z2, u, u_applied, w."""
+    ss = model.state_space()
+    return ss.A.shape[0] + ss.C1.shape[0] + ss.C2.shape[0] + 2 * ss.B.shape[1] + ss.B1.shape[1]
 
 
 def _road_samples(model, n_steps, rng):
@@ -364,9 +364,9 @@ def main(argv=None) -> int:
         f"run: {args.duration:g} s at {1 / DT:g} Hz ({steps} steps), random road, "
         "state feedback, delay 1 + 4|sin t| ms (solve_ivp without delay)\n"
     )
-    if _numba_kernels() is None:
+    if _numba() is None:
         print("numba is not installed: its columns are nan (pip install numba)\n")
-    _print_contenders(args.models, args.duration, steps)
+    single = _print_contenders(args.models, args.duration, steps)
     print(f"\n{'controller law (native, same run)':<45}{'steps/s':>12}{'cost vs K x':>14}")
     for name, rate, cost in law_costs(args.duration):
         print(f"{name:<45}{rate:>12.3g}{cost:>14.2f}")
@@ -376,48 +376,94 @@ def main(argv=None) -> int:
     )
     for name, rate, change in input_costs(args.duration):
         print(f"{name:<45}{rate:>12.3g}{change:>12.1e}")
-    _print_batches(args.models, args.batch_runs, min(args.duration, 20.0))
+    _print_batches(args.models, args.batch_runs, min(args.duration, 20.0), single)
     return 0
 
 
 CONTENDERS = {
     "native rk4": native,
-    "native exact": native_exact,
-    "rk4, no delay": native_rk4_undelayed,
-    "exact, no delay": native_exact_undelayed,
-    "numba rk4": numba_rk4,
-    "numba exact": numba_exact,
+    "native exact": functools.partial(native, method="exact"),
+    "rk4, no delay": functools.partial(native, delay=False),
+    "exact, no delay": functools.partial(native, method="exact", delay=False),
+    "numba rk4": functools.partial(numba_run, method="rk4"),
+    "numba exact": functools.partial(numba_run, method="exact"),
+    "numba zoh": functools.partial(numba_run, method="zoh"),
+    "numba rk4 fm": functools.partial(numba_run, method="rk4", flags="fastmath"),
+    "numba zoh fm": functools.partial(numba_run, method="zoh", flags="fastmath"),
     "numpy rk4": numpy_loop,
     "solve_ivp": scipy_ivp,
 }
-"""The single-run contenders: column name -> function(model, duration) -> seconds."""
+"""The single-run contenders, recording off: column name -> function(model, duration) ->
+CPU seconds. "fm": numba's fastmath."""
+
+RECORDING = {
+    "native rk4": functools.partial(native, record_every=1),
+    "native exact": functools.partial(native, method="exact", record_every=1),
+    "numba rk4": functools.partial(numba_run, method="rk4", record=True),
+    "numba exact": functools.partial(numba_run, method="exact", record=True),
+    "numba zoh": functools.partial(numba_run, method="zoh", record=True),
+    "numba rk4 fm": functools.partial(numba_run, method="rk4", flags="fastmath", record=True),
+    "numba zoh fm": functools.partial(numba_run, method="zoh", flags="fastmath", record=True),
+}
+"""The single-run contenders with every step's sample stored."""
+
+RATIOS = {
+    "rk4/numba": ("native rk4", "numba rk4"),
+    "rk4/fm": ("native rk4", "numba rk4 fm"),
+    "exact/numba": ("native exact", "numba exact"),
+    "exact/zoh": ("native exact", "numba zoh"),
+    "exact/zoh fm": ("native exact", "numba zoh fm"),
+}
+"""The native-against-numba ratios printed with recording off and on."""
 
 
-def _print_contenders(models, duration: float, steps: int) -> None:
-    """Steps per second of every contender on each model, then the native ratios."""
-    print(f"{'model':<9}" + "".join(f"{c:>16}" for c in CONTENDERS) + "   (steps/s)")
-    ratios = []
-    for name in models:
-        model = MODELS[name]()
-        native(model, 1.0)  # warm-up: first-call costs stay out of the timing
-        rates = {c: steps / f(model, duration) for c, f in CONTENDERS.items()}
-        print(f"{name:<9}" + "".join(f"{r:>16.3g}" for r in rates.values()))
-        ratios.append((name, rates))
-    print(
-        f"\n{'model':<9}{'rk4/numba':>12}{'exact/numba':>13}{'rk4/numpy':>12}"
-        f"{'rk4/ivp':>10}{'exact/rk4':>11}"
-    )
-    for name, r in ratios:
+ONCE = ("numpy rk4", "solve_ivp")
+"""Contenders timed in the first round only (seconds, not milliseconds, a run)."""
+
+
+def _rates(contenders, model, steps: int, duration: float, rounds: int = 3) -> dict:
+    """Steps/s of each contender: the best of ``rounds`` rounds that alternate them (so the
+    machine's drift hits all alike)."""
+    best = {c: f(model, duration) for c, f in contenders.items()}
+    for _ in range(rounds - 1):
+        for c, f in contenders.items():
+            if c not in ONCE:
+                best[c] = min(best[c], f(model, duration))  # nan (no numba) stays nan
+    return {c: steps / seconds for c, seconds in best.items()}
+
+
+def _print_contenders(models, duration: float, steps: int) -> dict[str, dict[str, float]]:
+    """Steps per second of every contender on each model, recording off and on, then the
+    native ratios; returns the rates (recording off) by model."""
+    tables = {"recording off": CONTENDERS, "recording on (every step)": RECORDING}
+    rates = {title: {} for title in tables}
+    for title, contenders in tables.items():
+        print(f"{title + ', steps/s':<26}" + "".join(f"{c:>16}" for c in contenders))
+        for name in models:
+            model = MODELS[name]()
+            native(model, 1.0)  # warm-up: first-call costs stay out of the timing
+            rates[title][name] = _rates(contenders, model, steps, duration)
+            print(f"{name:<26}" + "".join(f"{r:>16.3g}" for r in rates[title][name].values()))
+        print()
+    print(f"{'native / numba':<26}" + "".join(f"{c:>14}" for c in RATIOS))
+    for title, by_model in rates.items():
+        for name, r in by_model.items():
+            cells = "".join(f"{r[a] / r[b]:>14.2f}" for a, b in RATIOS.values())
+            print(f"{name + ', ' + title.split(' (')[0]:<26}{cells}")
+    off = rates["recording off"]
+    print(f"\n{'native, recording off':<26}{'rk4/numpy':>14}{'rk4/ivp':>14}{'exact/rk4':>14}")
+    for name, r in off.items():
         print(
-            f"{name:<9}{r['native rk4'] / r['numba rk4']:>12.2f}"
-            f"{r['native exact'] / r['numba exact']:>13.2f}"
-            f"{r['native rk4'] / r['numpy rk4']:>12.1f}{r['native rk4'] / r['solve_ivp']:>10.0f}"
-            f"{r['native exact'] / r['native rk4']:>11.2f}"
+            f"{name:<26}{r['native rk4'] / r['numpy rk4']:>14.1f}"
+            f"{r['native rk4'] / r['solve_ivp']:>14.0f}{r['native exact'] / r['native rk4']:>14.2f}"
         )
+    return off
 
 
-def _print_batches(models, runs: int, dur: float) -> None:
-    """Batch throughput: on one and two threads, and run by run against lanes."""
+def _print_batches(models, runs: int, dur: float, single: dict) -> None:
+    """Batch throughput: on one and two threads, run by run against lanes, and a lane step
+    on one core against the lean numba zero-order hold's single run (``single``: the
+    recording-off rates by model)."""
     one = batch_rate(1, runs, dur, lanes=False)
     two = batch_rate(2, runs, dur, lanes=False)
     print(
@@ -426,23 +472,22 @@ def _print_batches(models, runs: int, dur: float) -> None:
     )
     print(
         f"\nbatches of {runs} runs of {dur:g} s (road seeds differ), runs/s, best of 3 "
-        "alternating rounds; runs: each on its own; lanes: eight runs per SIMD group"
+        "alternating rounds; runs: each on its own; lanes: eight runs per SIMD group; "
+        "lanes/zoh: the lanes' steps/s on one thread against numba's ZOH single run"
     )
     header = None
+    steps = round(dur / DT)
     for name in models:
         for method in ("exact", "rk4"):
             rates = lane_rates(MODELS[name](), runs, dur, method)
             if header is None:
-                header = list(rates)
-                print(
-                    f"{'model':<15}" + "".join(f"{c:>19}" for c in header) + f"{'lanes/runs':>12}"
-                )
+                header = [*rates, "lanes/runs", "lanes/zoh", "lanes/zoh fm"]
+                print(f"{'model':<15}" + "".join(f"{c:>19}" for c in header))
             r = list(rates.values())
-            print(
-                f"{name + ' ' + method:<15}"
-                + "".join(f"{v:>19.3g}" for v in r)
-                + f"{r[1] / r[0]:>12.2f}"
-            )
+            per_core = r[1] * steps
+            cells = [*r, r[1] / r[0], per_core / single[name]["numba zoh"]]
+            cells.append(per_core / single[name]["numba zoh fm"])
+            print(f"{name + ' ' + method:<15}" + "".join(f"{v:>19.3g}" for v in cells))
 
 
 if __name__ == "__main__":
