@@ -194,10 +194,10 @@ def scipy_ivp(model, duration):
     return time.process_time() - start
 
 
-def law_costs(duration: float) -> list[tuple[str, float, float]]:
-    """Native steps/s of each controller law on the same random-road run, and its cost
-    relative to plain state feedback on the same model (quarter car with the delay
-    1 + 4|sin t| ms; half car without, as Chapter 6 has none)."""
+def _law_cases() -> list[tuple]:
+    """(model name, law, model, controller, extra settings) of each controller law timed:
+    the quarter car under the thesis's laws, the half car under state feedback and the
+    adaptive sliding mode."""
     from . import thesis as T
     from .controllers import (
         FuzzyStateFeedback,
@@ -224,6 +224,7 @@ def law_costs(duration: float) -> list[tuple[str, float, float]]:
             ModeFeedback(T.K_4_35),
             {"faults": MarkovFaults(T.GENERATOR_4_4, T.MODES_4_35, effectiveness="uniform")},
         ),
+        ("quarter", "state feedback, varying masses", varying, StateFeedback(T.K_4_33), {}),
         (
             "quarter",
             "fuzzy PDC, varying masses",
@@ -241,6 +242,14 @@ def law_costs(duration: float) -> list[tuple[str, float, float]]:
             {"actuator_nonlinearity": T.NONLINEARITY_6_4},
         ),
     ]
+    return cases
+
+
+def law_costs(duration: float) -> list[tuple[str, float, float]]:
+    """Native steps/s of each controller law on the same random-road run, and its cost
+    relative to plain state feedback on the same model (quarter car with the delay
+    1 + 4|sin t| ms; half car without, as Chapter 6 has none)."""
+    cases = _law_cases()
     steps = round(duration / DT)
     rows, base = [], {}
     for model_name, law, model, ctrl, extra in cases:
@@ -252,6 +261,24 @@ def law_costs(duration: float) -> list[tuple[str, float, float]]:
         rate = steps / (time.process_time() - start)
         base.setdefault(model_name, rate)
         rows.append((f"{model_name}: {law}", rate, base[model_name] / rate))
+    return rows
+
+
+def lane_law_costs(duration: float, runs: int = 16) -> list[tuple[str, float, float]]:
+    """Nanoseconds per run and step of each controller law in a lane batch (``runs`` runs
+    differing by road seed, one thread, wall time), and the cost relative to the same
+    model's constant-mass state feedback."""
+    steps = round(duration / DT)
+    rows, base = [], {}
+    for model_name, law, model, ctrl, extra in _law_cases():
+        delay = delays.Sinusoidal(1e-3, 4e-3, 1, absolute=True) if model_name == "quarter" else None
+        run = dict(dt=DT, delay=delay, stroke_limit=0.1, n_runs=runs, threads=1, **extra)
+        simulate_batch(model, ctrl, _road(model), 0.1, **run)  # warm-up
+        start = time.perf_counter()
+        simulate_batch(model, ctrl, _road(model), duration, **run)
+        ns = (time.perf_counter() - start) / (runs * steps) * 1e9
+        base.setdefault(model_name, ns)
+        rows.append((f"{model_name}: {law}", ns, ns / base[model_name]))
     return rows
 
 
@@ -370,6 +397,13 @@ def main(argv=None) -> int:
     print(f"\n{'controller law (native, same run)':<45}{'steps/s':>12}{'cost vs K x':>14}")
     for name, rate, cost in law_costs(args.duration):
         print(f"{name:<45}{rate:>12.3g}{cost:>14.2f}")
+    runs = 16
+    print(
+        f"\n{f'controller law, lanes ({runs} runs, 1 thread)':<45}"
+        f"{'ns/run-step':>12}{'cost vs K x':>14}"
+    )
+    for name, ns, cost in lane_law_costs(min(args.duration, 20.0), runs):
+        print(f"{name:<45}{ns:>12.1f}{cost:>14.2f}")
     print(
         f"\n{'quarter car, exact, inputs (best of 5 rounds)':<45}{'steps/s':>12}"
         f"{'rms change':>12}   (tabulated against the sine)"

@@ -367,6 +367,25 @@ impl Controller {
         }
     }
 
+    /// The gain of a law linear in the plant state at these masses: K for state feedback,
+    /// the fuzzy PDC blend sum_j h_j K_j of (5.5) (kept in `scratch`, as `command` blends it),
+    /// None for the other laws (mode feedback reads the fault mode, output feedback its own
+    /// state, sliding mode is nonlinear).
+    pub fn state_gain<'a>(
+        &'a self,
+        masses: &[f64],
+        scratch: &'a mut Scratch,
+    ) -> Option<&'a DMatrix<f64>> {
+        match &self.law {
+            Law::StateFeedback { gain } => Some(gain),
+            Law::FuzzyStateFeedback { gains, rules } => {
+                scratch.blend(rules, gains, masses);
+                Some(&scratch.gain)
+            }
+            _ => None,
+        }
+    }
+
     /// The commanded force for plant state `x` and controller state `xc`, written to `u`.
     pub fn command(
         &self,

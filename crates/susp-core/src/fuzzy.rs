@@ -114,10 +114,22 @@ impl RuleBase {
 
     /// Rule weights h_r at the vehicle masses `masses`, written to `h`.
     pub fn weights(&self, masses: &[f64], h: &mut [f64]) {
+        // each premise's memberships once, not once per rule (up to 8 premises on the stack)
+        let mut at = [(0.0, 0.0); 8];
+        let cached = self.premises.len() <= at.len();
+        if cached {
+            for (p, m) in at.iter_mut().enumerate().take(self.premises.len()) {
+                *m = self.memberships(p, masses[self.premises[p].mass]);
+            }
+        }
         for (hr, rule) in h.iter_mut().zip(&self.rules) {
             let mut w = 1.0;
             for (p, &which) in rule.iter().enumerate() {
-                let (m1, m2) = self.memberships(p, masses[self.premises[p].mass]);
+                let (m1, m2) = if cached {
+                    at[p]
+                } else {
+                    self.memberships(p, masses[self.premises[p].mass])
+                };
                 w *= if which == 0 { m1 } else { m2 };
             }
             *hr = w;

@@ -4,10 +4,12 @@
 
 use nalgebra::DMatrix;
 use std::sync::atomic::{AtomicBool, AtomicUsize};
-use susp_core::control::Controller;
+use susp_core::control::{Controller, Law};
 use susp_core::delay::DelayProfile;
+use susp_core::fuzzy::{Premise, RuleBase};
 use susp_core::model::{ConstraintLimits, FullCar, HalfCar, QuarterCar, Vehicle};
 use susp_core::road::{NoiseScaling, RoadProfile};
+use susp_core::schedule::Schedule;
 use susp_core::sim::{run, run_batch, Method, PlantSpec, RunSpec, Settings, SimOutput, Simulation};
 use susp_core::Error;
 
@@ -386,4 +388,84 @@ fn output_feedback_lanes_equal_the_general_stepper() {
         "{:?}",
         alone[1]
     );
+}
+
+/// Each mass of `vehicle` swinging by 10 % about its value (phases apart), and a fuzzy PDC
+/// law over those ranges: two rules per mass, each rule's gain a different multiple of
+/// `gain`.
+fn scheduled(vehicle: Vehicle, gain: &DMatrix<f64>) -> (Vec<Schedule>, Controller) {
+    let masses = susp_core::model::Model::from(vehicle).masses();
+    let schedules: Vec<Schedule> = masses
+        .iter()
+        .enumerate()
+        .map(|(i, &m)| Schedule::Sinusoid {
+            offset: m,
+            amplitude: 0.1 * m,
+            omega: 2.0 + i as f64,
+            phase: i as f64,
+        })
+        .collect();
+    let premises: Vec<Premise> = masses
+        .iter()
+        .enumerate()
+        .map(|(mass, &m)| Premise {
+            mass,
+            min: 0.85 * m,
+            max: 1.15 * m,
+        })
+        .collect();
+    let rules: Vec<Vec<u8>> = (0..1usize << premises.len())
+        .map(|r| (0..premises.len()).map(|p| ((r >> p) & 1) as u8).collect())
+        .collect();
+    let gains = (0..rules.len())
+        .map(|r| gain * (0.6 + 0.1 * r as f64))
+        .collect();
+    let law = Law::FuzzyStateFeedback {
+        gains,
+        rules: RuleBase {
+            premises,
+            rules,
+            clamp: false,
+        },
+    };
+    (schedules, Controller { law, u_max: None })
+}
+
+#[test]
+fn mass_schedules_and_fuzzy_gains_in_lanes_equal_the_general_stepper() {
+    let models = [
+        (Vehicle::Quarter(QuarterCar::default()), k_s()),
+        (Vehicle::Half(HalfCar::default()), small_gain(2, 8)),
+        (Vehicle::Full(FullCar::default()), small_gain(4, 14)),
+    ];
+    for (vehicle, gain) in models {
+        let (schedules, fuzzy) = scheduled(vehicle, &gain);
+        let laws = [
+            (
+                "state feedback",
+                Controller::state_feedback(gain.clone(), None),
+            ),
+            ("fuzzy PDC", fuzzy.clone()),
+        ];
+        for (law, controller) in laws {
+            for varying in [true, false] {
+                let specs: Vec<RunSpec> = (0..9)
+                    .map(|i| {
+                        let mut s = spec(vehicle, controller.clone(), noise(i));
+                        s.settings.method = Method::Rk4;
+                        s.settings.record_every = 3;
+                        if varying {
+                            s.plant.masses = schedules.clone();
+                        }
+                        s
+                    })
+                    .collect();
+                let case = format!("{vehicle:?}, {law}, masses varying {varying}");
+                let alone = check_batch(&case, &specs);
+                assert!(alone.iter().all(Result::is_ok), "{case}: {alone:?}");
+                let one = susp_core::sim::Run::new(&specs[0]).unwrap();
+                assert!(one.takes_kernel(), "{case}: the run takes the kernel");
+            }
+        }
+    }
 }

@@ -136,3 +136,38 @@ fn every_parameter_is_declared_once_with_its_default_and_range() {
     }
     assert!(Vehicle::from_named("boat", |_| Ok::<f64, ()>(1.0)).is_none());
 }
+
+#[test]
+fn refilling_a_cars_matrices_at_other_masses_equals_filling_them_afresh() {
+    // the simulator re-evaluates a car with `refill` (no clearing) while its masses vary
+    for tyre_rows in [TyreRows::Physical, TyreRows::Printed] {
+        let limits = ConstraintLimits::new(0.08, 0.1, tyre_rows).unwrap();
+        for car in [
+            Vehicle::Quarter(QuarterCar::default()),
+            Vehicle::Half(HalfCar::default()),
+            Vehicle::Full(FullCar::default()),
+        ] {
+            let mut ss = car.state_space(&limits).unwrap();
+            let heavier: Vec<f64> = car.masses().iter().map(|m| 1.3 * m).collect();
+            let other = car.with_masses(&heavier);
+            other.refill(&limits, &mut ss);
+            let fresh = other.state_space(&limits).unwrap();
+            for (name, a, b) in [
+                ("A", &ss.a, &fresh.a),
+                ("B", &ss.b, &fresh.b),
+                ("B1", &ss.b1, &fresh.b1),
+                ("C1", &ss.c1, &fresh.c1),
+                ("D1", &ss.d1, &fresh.d1),
+                ("C2", &ss.c2, &fresh.c2),
+                ("D2", &ss.d2, &fresh.d2),
+            ] {
+                assert_eq!(a, b, "{car:?}, {tyre_rows:?}: {name}");
+            }
+            assert_ne!(
+                ss.a,
+                car.state_space(&limits).unwrap().a,
+                "the masses moved"
+            );
+        }
+    }
+}

@@ -227,6 +227,14 @@ impl Vehicle {
     /// Allocates nothing, so the simulator can re-evaluate it as masses vary.
     pub fn fill(&self, limits: &ConstraintLimits, ss: &mut StateSpace) {
         ss.clear();
+        self.refill(limits, ss);
+    }
+
+    /// Writes the model's entries into `ss`, which holds this car's matrices already (from
+    /// `fill` or `state_space`, at other masses): every entry a car's matrices can hold is
+    /// written whatever the masses, the others stay zero, so nothing needs clearing (the
+    /// simulator re-evaluates a car this way at every stage while its masses vary).
+    pub fn refill(&self, limits: &ConstraintLimits, ss: &mut StateSpace) {
         match self {
             Vehicle::Quarter(m) => m.fill(limits, ss),
             Vehicle::Half(m) => m.fill(limits, ss),
@@ -382,7 +390,8 @@ impl Vehicle {
     /// A copy with the schedulable masses replaced (same order as `mass_names`).
     pub fn with_masses(&self, masses: &[f64]) -> Vehicle {
         let mut car = *self;
-        for (name, m) in self.mass_names().into_iter().zip(masses) {
+        let names = self.parameters().iter().filter(|p| p.schedulable);
+        for (name, m) in names.map(|p| p.name).zip(masses) {
             // every name comes from the car's own table
             let _ = car.set(name, *m);
         }

@@ -243,6 +243,12 @@ impl Run {
         }))
     }
 
+    /// Whether the run takes a fixed-size kernel (`stepper/lanes.rs`), not the general
+    /// stepper: the same bits, in less time.
+    pub fn takes_kernel(&self) -> bool {
+        matches!(self.0, Stepper::Kernel(_))
+    }
+
     /// Output steps of the whole run.
     pub fn total_steps(&self) -> u64 {
         match &self.0 {

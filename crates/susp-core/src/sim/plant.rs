@@ -76,7 +76,7 @@ impl Plant {
         }
         if let Model::Vehicle(v) = &mut self.model {
             *v = v.with_masses(&self.masses[..self.mass_count]);
-            v.fill(&self.limits, &mut self.ss);
+            v.refill(&self.limits, &mut self.ss);
         }
     }
 

@@ -10,9 +10,12 @@
 //! draws its road from its own generator, as its run alone would; white-noise roads of equal
 //! parameters are read side by side (`road::NoiseLanes`).
 //!
-//! A run qualifies (`eligible`) under the exact method, or RK4 of a time-invariant plant, with
-//! a passive or state-feedback law, no faults and no actuator nonlinearity; runs share a group
-//! (`compatible`) when everything but their road and initial state is equal.
+//! A run qualifies (`eligible`) under the exact method with a passive or state-feedback law, or
+//! under RK4 with those, a fuzzy PDC law or a full-order output feedback, its masses constant
+//! or following schedules; no faults and no actuator nonlinearity. Runs share a group
+//! (`compatible`) when everything but their road and initial state is equal, so the lanes
+//! share their plant's matrices and their law's gain at every stage: a mass schedule or a
+//! fuzzy blend is evaluated once per stage for the whole group (`Kernel::at`).
 
 mod kernel;
 
@@ -20,7 +23,6 @@ use super::Simulation;
 use crate::control::Law;
 use crate::error::{Error, Result};
 use crate::model::{Dims, FullCar, HalfCar, QuarterCar};
-use crate::schedule::Schedule;
 use crate::sim::{Method, RunSpec, Settings, SimOutput};
 use kernel::Kernel;
 
@@ -47,11 +49,11 @@ fn shape(dims: Dims) -> Option<Shape> {
 }
 
 /// Whether a run can be advanced in a lane: a plant of a kernel's shape, the exact method under
-/// a passive or state-feedback law, or RK4 of a time-invariant plant under those or a
-/// full-order dynamic output feedback; no faults, no actuator nonlinearity.
+/// a passive or state-feedback law, or RK4 (of constant masses or masses that follow
+/// schedules) under those, a fuzzy PDC law or a full-order dynamic output feedback; no faults,
+/// no actuator nonlinearity.
 pub fn eligible(spec: &RunSpec) -> bool {
-    let dims = spec.plant.model.dims();
-    let states = dims.states;
+    let states = spec.plant.model.dims().states;
     let linear = matches!(
         spec.controller.law,
         Law::Passive | Law::StateFeedback { .. }
@@ -63,10 +65,13 @@ pub fn eligible(spec: &RunSpec) -> bool {
                 &spec.controller.law,
                 Law::OutputFeedback { ac, .. } if ac.nrows() == states
             );
-            spec.plant.masses.iter().all(Schedule::is_constant) && (linear || full_order)
+            let fuzzy = matches!(spec.controller.law, Law::FuzzyStateFeedback { .. });
+            linear || fuzzy || full_order
         }
     };
-    law && shape(dims).is_some() && spec.faults.is_none() && spec.actuator_nonlinearity.is_none()
+    law && shape(spec.plant.model.dims()).is_some()
+        && spec.faults.is_none()
+        && spec.actuator_nonlinearity.is_none()
 }
 
 /// Whether two eligible runs can share a group: equal but for the road and x0.

@@ -1,6 +1,7 @@
 //! The kernel: one model's exact step or RK4 step for L runs side by side, over fixed-size
 //! arrays (`[[f64; L]; N]` is state i of every lane), in the general stepper's order of
-//! operations (see the parent module).
+//! operations (see the parent module); the plant's matrices and the law's gain are the
+//! group's, re-evaluated per stage when masses follow schedules or the law blends gains.
 
 // The kernels index fixed-size arrays by state and lane on purpose: the loops over lanes are
 // what the compiler turns into vector operations.
@@ -269,6 +270,11 @@ pub(super) struct Kernel<
     noise: Option<NoiseLanes<L>>,
     scheme: Scheme<L, N, NU, NW>,
     gain: Option<(DMatrix<f64>, Mat<NU, N>)>,
+    /// What `at` re-evaluates at each stage: the plant's matrices (a mass follows a schedule)
+    /// and the law's gain (fuzzy PDC), and the stage time they were last evaluated at.
+    varying_plant: bool,
+    blended_gain: bool,
+    evaluated_at: f64,
     output: Option<Box<OutputPart<N, NU, NC>>>,
     c1: Mat<NZ1, N>,
     d1: Mat<NZ1, NU>,
@@ -316,8 +322,11 @@ impl<
         let scheme = Self::scheme(first);
         let gain = match &first.controller.law {
             Law::StateFeedback { gain } => Some((gain.clone(), from_dmatrix(gain))),
+            // blended at each stage by `at`
+            Law::FuzzyStateFeedback { .. } => Some((DMatrix::zeros(NU, N), [[0.0; N]; NU])),
             _ => None,
         };
+        let blended_gain = matches!(first.controller.law, Law::FuzzyStateFeedback { .. });
         let output = Self::output_part(&first.controller.law);
         let (x, xc) = Self::lane_states(sims);
         let index = first.history.index().clone();
@@ -329,6 +338,9 @@ impl<
             noise: NoiseLanes::new(sims.iter().map(|s| &s.road)),
             scheme,
             gain,
+            varying_plant: !first.plant.is_time_invariant(),
+            blended_gain,
+            evaluated_at: f64::NAN,
             output,
             c1: from_dmatrix(&ss.c1),
             d1: from_dmatrix(&ss.d1),
@@ -446,6 +458,49 @@ impl<
             }
         }
         self.w0 = w[0];
+    }
+
+    /// The plant's matrices and the law's gain at stage time `ts`, shared by every lane (a
+    /// group's runs have one plant and one law): re-evaluated, as the general stepper's
+    /// `Plant::at` and `Controller::command` do, when a mass follows a schedule or the law
+    /// blends fuzzy gains (once for constant masses).
+    #[inline(always)]
+    fn at(&mut self, sims: &mut [Simulation], ts: f64) {
+        let stale = if self.varying_plant {
+            ts != self.evaluated_at
+        } else {
+            self.blended_gain && self.evaluated_at.is_nan()
+        };
+        if stale {
+            self.evaluate(&mut sims[0], ts);
+        }
+    }
+
+    #[inline(never)]
+    fn evaluate(&mut self, sim: &mut Simulation, ts: f64) {
+        self.evaluated_at = ts;
+        sim.plant.at(ts);
+        if self.varying_plant {
+            let ss = &sim.plant.ss;
+            if let Scheme::Rk4(rk) = &mut self.scheme {
+                (rk.a, rk.b, rk.b1) = (
+                    from_dmatrix(&ss.a),
+                    from_dmatrix(&ss.b),
+                    from_dmatrix(&ss.b1),
+                );
+            }
+            (self.c1, self.d1) = (from_dmatrix(&ss.c1), from_dmatrix(&ss.d1));
+            (self.c2, self.d2) = (from_dmatrix(&ss.c2), from_dmatrix(&ss.d2));
+        }
+        if self.blended_gain {
+            let gain = sim
+                .controller
+                .state_gain(sim.plant.masses(), &mut sim.scratch)
+                .expect("a fuzzy PDC law has a gain");
+            if let Some((_, mat)) = &mut self.gain {
+                *mat = from_dmatrix(gain);
+            }
+        }
     }
 
     /// u = K x or u = C_c x_c, clipped, as `Controller::command`.
@@ -593,6 +648,7 @@ impl<
         let t = i as f64 * h;
         self.road_stages(sims, t, &mut w);
         let (mut k, mut kc) = ([[[0.0; L]; N]; 4], [[[0.0; L]; NC]; 4]);
+        self.at(sims, t);
         let tau = t - sims[0].delay_at(t);
         self.u = self.command(&self.x, &self.xc);
         let line = Self::line(&self.u, &self.xc);
@@ -610,6 +666,7 @@ impl<
             stage_state(&self.x, &k[slot - 1], c * h, &mut stage_x);
             stage_state(&self.xc, &kc[slot - 1], c * h, &mut stage_xc);
             let ts = t + c * h;
+            self.at(sims, ts);
             let tau = ts - sims[0].delay_at(ts);
             let u = self.command(&stage_x, &stage_xc);
             let (u_applied, xc_delayed) =
