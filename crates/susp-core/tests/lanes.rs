@@ -469,3 +469,66 @@ fn mass_schedules_and_fuzzy_gains_in_lanes_equal_the_general_stepper() {
         }
     }
 }
+
+/// Markov faults of (4.2) on three modes, fast enough that a short run jumps, drawn from
+/// `seed`: each lane follows its own path.
+fn faults(seed: u64) -> susp_core::fault::FaultSpec {
+    susp_core::fault::FaultSpec {
+        generator: DMatrix::from_row_slice(3, 3, &[-8.0, 5.0, 3.0, 4.0, -6.0, 2.0, 3.0, 3.0, -6.0]),
+        bounds: vec![(1.0, 1.0), (0.6, 0.9), (0.2, 0.5)],
+        initial_mode: 0,
+        seed,
+        realisation: susp_core::fault::Realisation::UniformPerSojourn,
+    }
+}
+
+#[test]
+fn markov_faults_and_mode_feedback_in_lanes_equal_the_general_stepper() {
+    let modes = |gain: &DMatrix<f64>| (0..3).map(|i| gain * (1.0 - 0.2 * i as f64)).collect();
+    let models = [
+        (Vehicle::Quarter(QuarterCar::default()), k_s()),
+        (Vehicle::Half(HalfCar::default()), small_gain(2, 8)),
+        (Vehicle::Full(FullCar::default()), small_gain(4, 14)),
+    ];
+    for (vehicle, gain) in models {
+        let (schedules, fuzzy) = scheduled(vehicle, &gain);
+        let mode_feedback = Controller {
+            law: Law::ModeFeedback {
+                gains: modes(&gain),
+            },
+            u_max: None,
+        };
+        let laws = [
+            ("mode feedback", mode_feedback),
+            (
+                "state feedback",
+                Controller::state_feedback(gain.clone(), None),
+            ),
+            ("fuzzy PDC on varying masses", fuzzy),
+        ];
+        for (law, controller) in laws {
+            let specs: Vec<RunSpec> = (0..9)
+                .map(|i| {
+                    let mut s = spec(vehicle, controller.clone(), noise(i));
+                    s.settings.method = Method::Rk4;
+                    s.settings.record_every = 2;
+                    // a lane without faults among faulty ones (mode feedback needs them)
+                    let spared = i == 4 && law != "mode feedback";
+                    s.faults = (!spared).then(|| faults(100 + i));
+                    if law.starts_with("fuzzy") {
+                        s.plant.masses = schedules.clone();
+                    }
+                    s
+                })
+                .collect();
+            let case = format!("{vehicle:?}, {law}");
+            let alone = check_batch(&case, &specs);
+            let errors: Vec<_> = alone.iter().filter_map(|r| r.as_ref().err()).collect();
+            assert!(errors.is_empty(), "{case}: {errors:?}");
+            let one = susp_core::sim::Run::new(&specs[0]).unwrap();
+            assert!(one.takes_kernel(), "{case}: the run takes the kernel");
+            let trace = &alone[0].as_ref().unwrap().trace;
+            assert!(trace.mode.iter().any(|&m| m != 0), "{case}: the path jumps");
+        }
+    }
+}

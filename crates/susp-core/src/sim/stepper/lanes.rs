@@ -10,12 +10,14 @@
 //! draws its road from its own generator, as its run alone would; white-noise roads of equal
 //! parameters are read side by side (`road::NoiseLanes`).
 //!
-//! A run qualifies (`eligible`) under the exact method with a passive or state-feedback law, or
-//! under RK4 with those, a fuzzy PDC law or a full-order output feedback, its masses constant
-//! or following schedules; no faults and no actuator nonlinearity. Runs share a group
-//! (`compatible`) when everything but their road and initial state is equal, so the lanes
-//! share their plant's matrices and their law's gain at every stage: a mass schedule or a
-//! fuzzy blend is evaluated once per stage for the whole group (`Kernel::at`).
+//! A run qualifies (`eligible`) under the exact method with a passive or state-feedback law
+//! and no faults, or under RK4 with those, a fuzzy PDC law or mode feedback (with or without
+//! Markov faults) or a full-order output feedback, its masses constant or following
+//! schedules; no actuator nonlinearity. Runs share a group (`compatible`) when everything but
+//! their road, initial state and fault path is equal, so the lanes share their plant's
+//! matrices and their law's gain at every stage: a mass schedule or a fuzzy blend is
+//! evaluated once per stage for the whole group, each lane's fault mode and effectiveness
+//! from its own run's fault process (`Kernel::at`).
 
 mod kernel;
 
@@ -48,33 +50,30 @@ fn shape(dims: Dims) -> Option<Shape> {
     .find_map(|(d, s)| (d == dims).then_some(s))
 }
 
-/// Whether a run can be advanced in a lane: a plant of a kernel's shape, the exact method under
-/// a passive or state-feedback law, or RK4 (of constant masses or masses that follow
-/// schedules) under those, a fuzzy PDC law or a full-order dynamic output feedback; no faults,
-/// no actuator nonlinearity.
+/// Whether a run can be advanced in a lane: a plant of a kernel's shape and no actuator
+/// nonlinearity; the exact method under a passive or state-feedback law without faults, or
+/// RK4 (of constant masses or masses that follow schedules) under those, a fuzzy PDC law or
+/// mode feedback, with or without Markov faults, or a full-order dynamic output feedback
+/// without faults.
 pub fn eligible(spec: &RunSpec) -> bool {
     let states = spec.plant.model.dims().states;
-    let linear = matches!(
-        spec.controller.law,
-        Law::Passive | Law::StateFeedback { .. }
-    );
-    let law = match spec.settings.method {
-        Method::Exact => linear,
+    let law = &spec.controller.law;
+    let linear = matches!(law, Law::Passive | Law::StateFeedback { .. });
+    let eligible_law = match spec.settings.method {
+        Method::Exact => linear && spec.faults.is_none(),
         Method::Rk4 => {
-            let full_order = matches!(
-                &spec.controller.law,
-                Law::OutputFeedback { ac, .. } if ac.nrows() == states
+            let full_order = matches!(law, Law::OutputFeedback { ac, .. } if ac.nrows() == states);
+            let scheduled = matches!(
+                law,
+                Law::FuzzyStateFeedback { .. } | Law::ModeFeedback { .. }
             );
-            let fuzzy = matches!(spec.controller.law, Law::FuzzyStateFeedback { .. });
-            linear || fuzzy || full_order
+            linear || scheduled || (full_order && spec.faults.is_none())
         }
     };
-    law && shape(spec.plant.model.dims()).is_some()
-        && spec.faults.is_none()
-        && spec.actuator_nonlinearity.is_none()
+    eligible_law && shape(spec.plant.model.dims()).is_some() && spec.actuator_nonlinearity.is_none()
 }
 
-/// Whether two eligible runs can share a group: equal but for the road and x0.
+/// Whether two eligible runs can share a group: equal but for the road, x0 and the fault path.
 pub fn compatible(a: &RunSpec, b: &RunSpec) -> bool {
     let without_x0 = |s: &Settings| Settings {
         x0: None,

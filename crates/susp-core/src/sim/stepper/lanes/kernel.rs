@@ -275,6 +275,14 @@ pub(super) struct Kernel<
     varying_plant: bool,
     blended_gain: bool,
     evaluated_at: f64,
+    /// Markov faults in some lane: each lane's mode and actuator effectiveness, read from its
+    /// run's fault process at every stage, as `Simulation::inputs` reads them.
+    faulty: bool,
+    effectiveness: [f64; L],
+    /// Mode feedback: the gain of every mode, and each lane's current gain and mode.
+    mode_gains: Vec<Mat<NU, N>>,
+    lane_gain: [[[f64; L]; N]; NU],
+    lane_mode: [usize; L],
     output: Option<Box<OutputPart<N, NU, NC>>>,
     c1: Mat<NZ1, N>,
     d1: Mat<NZ1, NU>,
@@ -327,6 +335,10 @@ impl<
             _ => None,
         };
         let blended_gain = matches!(first.controller.law, Law::FuzzyStateFeedback { .. });
+        let mode_gains = match &first.controller.law {
+            Law::ModeFeedback { gains } => gains.iter().map(from_dmatrix).collect(),
+            _ => Vec::new(),
+        };
         let output = Self::output_part(&first.controller.law);
         let (x, xc) = Self::lane_states(sims);
         let index = first.history.index().clone();
@@ -341,6 +353,11 @@ impl<
             varying_plant: !first.plant.is_time_invariant(),
             blended_gain,
             evaluated_at: f64::NAN,
+            faulty: sims.iter().any(|s| s.faults.is_some()),
+            effectiveness: [1.0; L],
+            mode_gains,
+            lane_gain: [[[0.0; L]; N]; NU],
+            lane_mode: [usize::MAX; L],
             output,
             c1: from_dmatrix(&ss.c1),
             d1: from_dmatrix(&ss.d1),
@@ -474,6 +491,30 @@ impl<
         if stale {
             self.evaluate(&mut sims[0], ts);
         }
+        if self.faulty || !self.mode_gains.is_empty() {
+            self.lanes_at(sims, ts);
+        }
+    }
+
+    /// Each lane's fault mode and effectiveness at `ts` (its run's own process, advanced as
+    /// the general stepper advances it), and its mode's gain under mode feedback.
+    #[inline(always)]
+    fn lanes_at(&mut self, sims: &mut [Simulation], ts: f64) {
+        for (l, sim) in sims.iter_mut().enumerate() {
+            if let Some(f) = &mut sim.faults {
+                (sim.mode, sim.effectiveness) = f.at(ts);
+            }
+            self.effectiveness[l] = sim.effectiveness;
+            if !self.mode_gains.is_empty() && sim.mode != self.lane_mode[l] {
+                self.lane_mode[l] = sim.mode;
+                let gain = &self.mode_gains[sim.mode];
+                for r in 0..NU {
+                    for c in 0..N {
+                        self.lane_gain[r][c][l] = gain[r][c];
+                    }
+                }
+            }
+        }
     }
 
     #[inline(never)]
@@ -513,9 +554,33 @@ impl<
         if let Some(of) = &self.output {
             col_mul_add(&of.cc, xc, &mut u);
         }
+        if !self.mode_gains.is_empty() {
+            // u = K_{r_t} x lane by lane, each row's products in column order from 0.0
+            for (ur, gr) in u.iter_mut().zip(&self.lane_gain) {
+                for (g, xc) in gr.iter().zip(x) {
+                    for l in 0..L {
+                        ur[l] += g[l] * xc[l];
+                    }
+                }
+            }
+        }
         if let Some(limit) = self.u_max {
             for v in u.as_flattened_mut() {
                 *v = v.clamp(-limit, limit);
+            }
+        }
+        u
+    }
+
+    /// The applied force m_a u(t - d(t)) of each lane under faults, as `Simulation::inputs`
+    /// scales it (without faults m_a = 1, and 1 u = u).
+    #[inline(always)]
+    fn effective(&self, mut u: [[f64; L]; NU]) -> [[f64; L]; NU] {
+        if self.faulty {
+            for row in &mut u {
+                for l in 0..L {
+                    row[l] *= self.effectiveness[l];
+                }
             }
         }
         u
@@ -653,7 +718,7 @@ impl<
         self.u = self.command(&self.x, &self.xc);
         let line = Self::line(&self.u, &self.xc);
         let (u_applied, xc_delayed) = Self::delayed(&self.history, tau, t, &line);
-        self.u_applied = u_applied;
+        self.u_applied = self.effective(u_applied);
         self.derivative(&self.x, &self.u_applied, &w[0], &mut k[0]);
         kc[0] = self.controller_derivative(&self.x, &self.xc, &xc_delayed);
         if let Some(j) = record_at {
@@ -671,6 +736,7 @@ impl<
             let u = self.command(&stage_x, &stage_xc);
             let (u_applied, xc_delayed) =
                 Self::delayed(&self.history, tau, ts, &Self::line(&u, &stage_xc));
+            let u_applied = self.effective(u_applied);
             let mut out = [[0.0; L]; N];
             self.derivative(&stage_x, &u_applied, &w[stage], &mut out);
             k[slot] = out;
