@@ -431,14 +431,18 @@ fn scheduled(vehicle: Vehicle, gain: &DMatrix<f64>) -> (Vec<Schedule>, Controlle
     (schedules, Controller { law, u_max: None })
 }
 
-#[test]
-fn mass_schedules_and_fuzzy_gains_in_lanes_equal_the_general_stepper() {
-    let models = [
+/// The three cars, each with a gain that reads every state.
+fn cars_and_gains() -> [(Vehicle, DMatrix<f64>); 3] {
+    [
         (Vehicle::Quarter(QuarterCar::default()), k_s()),
         (Vehicle::Half(HalfCar::default()), small_gain(2, 8)),
         (Vehicle::Full(FullCar::default()), small_gain(4, 14)),
-    ];
-    for (vehicle, gain) in models {
+    ]
+}
+
+#[test]
+fn mass_schedules_and_fuzzy_gains_in_lanes_equal_the_general_stepper() {
+    for (vehicle, gain) in cars_and_gains() {
         let (schedules, fuzzy) = scheduled(vehicle, &gain);
         let laws = [
             (
@@ -485,12 +489,7 @@ fn faults(seed: u64) -> susp_core::fault::FaultSpec {
 #[test]
 fn markov_faults_and_mode_feedback_in_lanes_equal_the_general_stepper() {
     let modes = |gain: &DMatrix<f64>| (0..3).map(|i| gain * (1.0 - 0.2 * i as f64)).collect();
-    let models = [
-        (Vehicle::Quarter(QuarterCar::default()), k_s()),
-        (Vehicle::Half(HalfCar::default()), small_gain(2, 8)),
-        (Vehicle::Full(FullCar::default()), small_gain(4, 14)),
-    ];
-    for (vehicle, gain) in models {
+    for (vehicle, gain) in cars_and_gains() {
         let (schedules, fuzzy) = scheduled(vehicle, &gain);
         let mode_feedback = Controller {
             law: Law::ModeFeedback {
