@@ -445,7 +445,7 @@ def _checked_controller(ss, controller) -> np.ndarray:
 
 def _balanced(ss, C, controller, u, what: str) -> tuple:
     """The closed loop (3.47) in coordinates where its delay-free Lyapunov solution is the
-    identity and w is in units of its H-infinity norm g0: (loop, E^-1, g0), with
+    identity and w is in units of its H-infinity norm g0 (to 4 digits): (loop, E^-1, g0), with
     x-bar = E x-bar_w. The controller state's realisation may span many decades (poles near
     -1e5 rad/s and entries to 1e6 on the thesis's controllers), which these coordinates tame.
     """
@@ -469,7 +469,10 @@ def _balanced(ss, C, controller, u, what: str) -> tuple:
     W = np.linalg.cholesky(0.5 * (X + X.T)).T
     Wi = np.linalg.inv(W)
     Ab, Bb, B1b, C1b, D1b, C2b, Ccb = loop
-    g0 = max(hinf_norm(delay_free, B1b, C1b + D1b), 1e-12)
+    # w's unit to 4 digits: the solve ends inaccurate on these loops and moves with the last
+    # bits of its data (a 1-ulp change of this norm moved Theorem 3.3's gamma from 11.1 to
+    # 20.2), so the posed problem must not depend on how the norm rounds
+    g0 = float(f"{max(hinf_norm(delay_free, B1b, C1b + D1b), 1e-12):.4g}")
     w_loop = (W @ Ab @ Wi, W @ Bb @ Wi, W @ B1b / g0, C1b @ Wi, D1b @ Wi, C2b @ Wi, Ccb @ Wi)
     # back to original units: x-bar = E x-bar_w, E = diag(T, I) W^-1
     Ei = W @ np.diag(1.0 / np.concatenate([scaling.states, np.ones(k - n)]))
