@@ -114,6 +114,14 @@ def trapezoid(first, last, stats, dt):
 
 
 @numba.njit(inline="always")
+def sample_buffers(n, nu, nw, out):
+    """(y, first, stats): the current and the first sample (x, z1, z2, u, f, w) and the
+    statistics (4 x channels), zeroed; ``out`` holds (C1, D1, C2, D2)."""
+    width = n + out[0].shape[0] + out[2].shape[0] + 2 * nu + nw
+    return np.zeros(width), np.zeros(width), np.zeros((4, width))
+
+
+@numba.njit(inline="always")
 def draw(w, sigma):
     """The road's white-noise samples of one step."""
     for i in range(w.shape[0]):
@@ -128,8 +136,7 @@ def _rk4(a, b, b1, K, out, sigma, x0, n_steps, dt, seed, trace):
     x, xs, acc, kk = x0.copy(), np.zeros(n), np.zeros(n), np.zeros(n)
     u, f, w = np.zeros(nu), np.zeros(nu), np.zeros(nw)
     u_hist = np.zeros((n_steps + 2, nu))
-    width = n + out[0].shape[0] + out[2].shape[0] + 2 * nu + nw
-    y, first, stats = np.zeros(width), np.zeros(width), np.zeros((4, width))
+    y, first, stats = sample_buffers(n, nu, nw, out)
     for k in range(n_steps + 1):
         t = k * dt
         draw(w, sigma)
@@ -180,8 +187,7 @@ def _exact(phi, g0, g1, psi0, K, out, sigma, x0, n_steps, dt, seed, trace):
     x, nxt = x0.copy(), np.zeros(n)
     u, f0, f1, w = np.zeros(nu), np.zeros(nu), np.zeros(nu), np.zeros(nw)
     u_hist = np.zeros((n_steps + 2, nu))
-    width = n + out[0].shape[0] + out[2].shape[0] + 2 * nu + nw
-    y, first, stats = np.zeros(width), np.zeros(width), np.zeros((4, width))
+    y, first, stats = sample_buffers(n, nu, nw, out)
     for k in range(n_steps + 1):
         t = k * dt
         draw(w, sigma)

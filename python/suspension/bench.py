@@ -109,10 +109,10 @@ def numba_run(model, duration, method: str, flags: str = "ieee", record: bool = 
         return math.nan
     kernel = (module.rk4 if method == "rk4" else module.exact)[flags]
     args = numba_arguments(model, method)
-    n_steps = round(duration / DT)
-    kernel(*args, 10, DT, 1, np.empty((11, _channels(model))) if record else None)
+    n_steps, width = round(duration / DT), _channels(model)
+    kernel(*args, 10, DT, 1, np.empty((11, width)) if record else None)
     start = time.process_time()
-    kernel(*args, n_steps, DT, 1, np.empty((n_steps + 1, _channels(model))) if record else None)
+    kernel(*args, n_steps, DT, 1, np.empty((n_steps + 1, width)) if record else None)
     return time.process_time() - start
 
 
