@@ -458,12 +458,14 @@ simulate_batch.__doc__ = (
     path) uses the seed :func:`batch_seed` (seed, i), so the runs differ and the results do
     not depend on ``threads``.
 
-    Runs under a passive or state-feedback law, or under RK4 a full-order output feedback,
-    without faults or actuator nonlinearity (RK4 also needs constant masses), on a plant of a
-    built-in car's dimensions, that differ only in their road (and ``x0``), advance eight at a
-    time in structure of arrays (SIMD across runs): each result is bitwise what the run gives
-    alone, so ``lanes=False`` changes the speed only (docs/performance.md). Other runs (a
-    plant of other dimensions among them) run one by one on the threads.
+    Runs on a plant of a built-in car's dimensions that differ only in their road, ``x0``
+    and fault path advance eight at a time in structure of arrays (SIMD across runs): under
+    the exact method with a passive or state-feedback law (no faults, no actuator
+    nonlinearity), or under RK4 with any law but a reduced-order output feedback (a
+    full-order one without faults), on constant masses or masses that follow schedules.
+    Each result is bitwise what the run gives alone, so ``lanes=False`` changes the speed
+    only (docs/performance.md). Other runs (a plant of other dimensions among them) run one
+    by one on the threads.
 
     Parameters
     ----------"""

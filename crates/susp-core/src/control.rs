@@ -77,6 +77,17 @@ pub struct SlidingMode {
     pub vertices: Vec<(DMatrix<f64>, DMatrix<f64>)>,
 }
 
+impl SlidingMode {
+    /// sgn(s_i) of (6.17), or sat(s_i / phi) within a boundary layer phi.
+    #[inline(always)]
+    pub(crate) fn switching(&self, s: f64) -> f64 {
+        match self.boundary_layer {
+            None => signum(s),
+            Some(phi) => (s / phi).clamp(-1.0, 1.0),
+        }
+    }
+}
+
 /// A law and the force limit it is clipped to.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Controller {
@@ -93,6 +104,17 @@ pub struct Context<'a> {
     pub masses: &'a [f64],
     /// The fault mode r_t now (0 without faults).
     pub mode: usize,
+}
+
+/// The sliding-mode law's matrices blended at the current masses (`Controller::sliding_blend`).
+#[derive(Debug, Clone, Copy)]
+pub struct SurfaceBlend<'a> {
+    /// K(h) = sum_j h_j K_j.
+    pub gain: &'a DMatrix<f64>,
+    /// G A(h) = sum_i h_i G A_i.
+    pub ga: &'a DMatrix<f64>,
+    /// G B(h) = sum_i h_i G B_i.
+    pub gb: &'a DMatrix<f64>,
 }
 
 /// Preallocated work space of a law (the step loop allocates nothing).
@@ -386,6 +408,24 @@ impl Controller {
         }
     }
 
+    /// The sliding-mode law's blends at these masses (kept in `scratch`): the PDC gain
+    /// K(h) = sum_j h_j K_j, G A(h) and G B(h) of sigma' in (6.4); None for another law.
+    pub fn sliding_blend<'a>(
+        &self,
+        masses: &[f64],
+        scratch: &'a mut Scratch,
+    ) -> Option<SurfaceBlend<'a>> {
+        let Law::SlidingMode(sm) = &self.law else {
+            return None;
+        };
+        scratch.blend_surface(sm, masses);
+        Some(SurfaceBlend {
+            gain: &scratch.gain,
+            ga: &scratch.ga,
+            gb: &scratch.gb,
+        })
+    }
+
     /// The commanded force for plant state `x` and controller state `xc`, written to `u`.
     pub fn command(
         &self,
@@ -412,11 +452,7 @@ impl Controller {
                 sliding_variable(&sm.surface, x, &xc[..n_u], &mut scratch.s);
                 let rho = sm.lambda + xc[n_u] * norm(x); // rho_hat of (6.17)
                 for (ui, si) in u.iter_mut().zip(&scratch.s) {
-                    let switching = match sm.boundary_layer {
-                        None => signum(*si),
-                        Some(phi) => (si / phi).clamp(-1.0, 1.0),
-                    };
-                    *ui -= rho * switching;
+                    *ui -= rho * sm.switching(*si);
                 }
                 if let Some(gamma) = &sm.compensation {
                     // u_eq of (6.5) subtracts g(x)
@@ -461,14 +497,7 @@ impl Controller {
             }
             Law::SlidingMode(sm) => {
                 let n_u = sm.surface.nrows();
-                // the blended gain is left in scratch by `command` at the same stage
-                scratch.blend(&sm.rules, &sm.gains, ctx.masses);
-                scratch.ga.fill(0.0);
-                scratch.gb.fill(0.0);
-                for (h, (ga, gb)) in scratch.h.iter().zip(&sm.vertices) {
-                    axpy(*h, ga, &mut scratch.ga);
-                    axpy(*h, gb, &mut scratch.gb);
-                }
+                scratch.blend_surface(sm, ctx.masses);
                 // sigma' = (G A(h) + G B(h) K(h)) x
                 let sigma_dot = &mut dxc[..n_u];
                 sigma_dot.fill(0.0);
@@ -524,6 +553,19 @@ impl Scratch {
             key[..n].copy_from_slice(masses);
             (key, n)
         });
+    }
+}
+
+impl Scratch {
+    /// The PDC gain (as `blend`) and G A(h), G B(h) from the vertices' (G A_i, G B_i).
+    fn blend_surface(&mut self, sm: &SlidingMode, masses: &[f64]) {
+        self.blend(&sm.rules, &sm.gains, masses);
+        self.ga.fill(0.0);
+        self.gb.fill(0.0);
+        for (h, (ga, gb)) in self.h.iter().zip(&sm.vertices) {
+            axpy(*h, ga, &mut self.ga);
+            axpy(*h, gb, &mut self.gb);
+        }
     }
 }
 

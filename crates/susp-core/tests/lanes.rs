@@ -474,6 +474,16 @@ fn mass_schedules_and_fuzzy_gains_in_lanes_equal_the_general_stepper() {
     }
 }
 
+/// `check_batch`, and that every run ends without error and takes the kernel; run 0's trace.
+fn check_in_kernel(case: &str, specs: &[RunSpec]) -> susp_core::sim::Trace {
+    let alone = check_batch(case, specs);
+    let errors: Vec<_> = alone.iter().filter_map(|r| r.as_ref().err()).collect();
+    assert!(errors.is_empty(), "{case}: {errors:?}");
+    let one = susp_core::sim::Run::new(&specs[0]).unwrap();
+    assert!(one.takes_kernel(), "{case}: the run takes the kernel");
+    alone.into_iter().next().unwrap().unwrap().trace
+}
+
 /// Markov faults of (4.2) on three modes, fast enough that a short run jumps, drawn from
 /// `seed`: each lane follows its own path.
 fn faults(seed: u64) -> susp_core::fault::FaultSpec {
@@ -521,13 +531,91 @@ fn markov_faults_and_mode_feedback_in_lanes_equal_the_general_stepper() {
                 })
                 .collect();
             let case = format!("{vehicle:?}, {law}");
-            let alone = check_batch(&case, &specs);
-            let errors: Vec<_> = alone.iter().filter_map(|r| r.as_ref().err()).collect();
-            assert!(errors.is_empty(), "{case}: {errors:?}");
-            let one = susp_core::sim::Run::new(&specs[0]).unwrap();
-            assert!(one.takes_kernel(), "{case}: the run takes the kernel");
-            let trace = &alone[0].as_ref().unwrap().trace;
+            let trace = check_in_kernel(&case, &specs);
             assert!(trace.mode.iter().any(|&m| m != 0), "{case}: the path jumps");
+        }
+    }
+}
+
+/// The adaptive sliding-mode law (6.4), (6.17) on the fuzzy rules of `scheduled`: surface
+/// G = B^T (so G B_i is nonsingular), the rules' gains, and the given switching options.
+fn sliding_mode(
+    vehicle: Vehicle,
+    gain: &DMatrix<f64>,
+    boundary_layer: Option<f64>,
+    eta: Option<f64>,
+    compensation: Option<DMatrix<f64>>,
+) -> Controller {
+    let Law::FuzzyStateFeedback { gains, rules } = scheduled(vehicle, gain).1.law else {
+        unreachable!("scheduled gives a fuzzy PDC law")
+    };
+    let b = vehicle.state_space(&ConstraintLimits::default()).unwrap().b;
+    let law = Law::SlidingMode(Box::new(susp_core::control::SlidingMode {
+        gains,
+        rules,
+        surface: b.transpose(),
+        lambda: 40.0,
+        eta,
+        delta0: 200.0,
+        boundary_layer,
+        compensation,
+        vertices: Vec::new(),
+    }));
+    Controller { law, u_max: None }
+}
+
+#[test]
+fn sliding_mode_and_actuator_nonlinearities_in_lanes_equal_the_general_stepper() {
+    for (vehicle, gain) in cars_and_gains() {
+        let (schedules, _) = scheduled(vehicle, &gain);
+        let gamma = &gain * 0.05;
+        let mut clipped = sliding_mode(vehicle, &gain, None, None, None);
+        clipped.u_max = Some(60.0);
+        let cases = [
+            (
+                "sgn, adaptive, compensated nonlinearity",
+                sliding_mode(vehicle, &gain, None, Some(1e3), Some(gamma.clone())),
+                Some(gamma.clone()),
+                false,
+            ),
+            (
+                "boundary layer, masses varying, faults, nonlinearity",
+                sliding_mode(vehicle, &gain, Some(2e-5), Some(1e3), None),
+                Some(gamma.clone()),
+                true,
+            ),
+            ("fixed bound, clipped", clipped, None, false),
+            (
+                "state feedback, nonlinearity",
+                Controller::state_feedback(gain.clone(), None),
+                Some(gamma.clone()),
+                false,
+            ),
+        ];
+        for (law, controller, nonlinearity, varying) in cases {
+            let specs: Vec<RunSpec> = (0..9)
+                .map(|i| {
+                    let mut s = spec(vehicle, controller.clone(), noise(i));
+                    s.settings.method = Method::Rk4;
+                    s.settings.record_every = 3;
+                    s.actuator_nonlinearity = nonlinearity.clone();
+                    if varying {
+                        s.plant.masses = schedules.clone();
+                        s.faults = (i != 4).then(|| faults(200 + i));
+                    }
+                    s
+                })
+                .collect();
+            let case = format!("{vehicle:?}, {law}");
+            let trace = check_in_kernel(&case, &specs);
+            if law.starts_with("sgn") {
+                let n_u = trace.u.len() / trace.t.len();
+                let delta_hat = trace.xc.chunks(n_u + 1).map(|c| c[n_u]);
+                assert!(
+                    delta_hat.last().unwrap() > 200.0,
+                    "{case}: delta_hat adapts"
+                );
+            }
         }
     }
 }

@@ -10,14 +10,16 @@
 //! draws its road from its own generator, as its run alone would; white-noise roads of equal
 //! parameters are read side by side (`road::NoiseLanes`).
 //!
-//! A run qualifies (`eligible`) under the exact method with a passive or state-feedback law
-//! and no faults, or under RK4 with those, a fuzzy PDC law or mode feedback (with or without
-//! Markov faults) or a full-order output feedback, its masses constant or following
-//! schedules; no actuator nonlinearity. Runs share a group (`compatible`) when everything but
-//! their road, initial state and fault path is equal, so the lanes share their plant's
-//! matrices and their law's gain at every stage: a mass schedule or a fuzzy blend is
-//! evaluated once per stage for the whole group, each lane's fault mode and effectiveness
-//! from its own run's fault process (`Kernel::at`).
+//! A run qualifies (`eligible`) under the exact method with a passive or state-feedback law,
+//! no faults and no actuator nonlinearity, or under RK4 with those, a fuzzy PDC law, mode
+//! feedback or the adaptive sliding-mode law (with or without Markov faults and an actuator
+//! nonlinearity) or a full-order output feedback (without faults), its masses constant or
+//! following schedules. Runs share a group (`compatible`) when everything but their road,
+//! initial state and fault path is equal, so the lanes share their plant's matrices and their
+//! law's gains at every stage: a mass schedule or a fuzzy blend is evaluated once per stage
+//! for the whole group, each lane's fault mode and effectiveness from its own run's fault
+//! process (`Kernel::at`), and each lane's sliding variable and adaptive gain from its own
+//! controller state.
 
 mod kernel;
 
@@ -50,27 +52,27 @@ fn shape(dims: Dims) -> Option<Shape> {
     .find_map(|(d, s)| (d == dims).then_some(s))
 }
 
-/// Whether a run can be advanced in a lane: a plant of a kernel's shape and no actuator
-/// nonlinearity; the exact method under a passive or state-feedback law without faults, or
-/// RK4 (of constant masses or masses that follow schedules) under those, a fuzzy PDC law or
-/// mode feedback, with or without Markov faults, or a full-order dynamic output feedback
-/// without faults.
+/// Whether a run can be advanced in a lane: a plant of a kernel's shape; the exact method
+/// under a passive or state-feedback law without faults or actuator nonlinearity, or RK4 (of
+/// constant masses or masses that follow schedules) under those, a fuzzy PDC law, mode
+/// feedback or sliding mode, with or without Markov faults and an actuator nonlinearity, or
+/// a full-order dynamic output feedback without faults.
 pub fn eligible(spec: &RunSpec) -> bool {
     let states = spec.plant.model.dims().states;
     let law = &spec.controller.law;
     let linear = matches!(law, Law::Passive | Law::StateFeedback { .. });
     let eligible_law = match spec.settings.method {
-        Method::Exact => linear && spec.faults.is_none(),
+        Method::Exact => linear && spec.faults.is_none() && spec.actuator_nonlinearity.is_none(),
         Method::Rk4 => {
             let full_order = matches!(law, Law::OutputFeedback { ac, .. } if ac.nrows() == states);
             let scheduled = matches!(
                 law,
-                Law::FuzzyStateFeedback { .. } | Law::ModeFeedback { .. }
+                Law::FuzzyStateFeedback { .. } | Law::ModeFeedback { .. } | Law::SlidingMode(_)
             );
             linear || scheduled || (full_order && spec.faults.is_none())
         }
     };
-    eligible_law && shape(spec.plant.model.dims()).is_some() && spec.actuator_nonlinearity.is_none()
+    eligible_law && shape(spec.plant.model.dims()).is_some()
 }
 
 /// Whether two eligible runs can share a group: equal but for the road, x0 and the fault path.
@@ -83,6 +85,7 @@ pub fn compatible(a: &RunSpec, b: &RunSpec) -> bool {
         && a.controller == b.controller
         && a.delay == b.delay
         && a.delay_bound == b.delay_bound
+        && a.actuator_nonlinearity == b.actuator_nonlinearity
         && without_x0(&a.settings) == without_x0(&b.settings)
 }
 
@@ -95,6 +98,27 @@ enum Kernels<const L: usize> {
     QuarterOutput(Box<Kernel<L, 4, 1, 1, 1, 2, 10, 4, 5>>),
     HalfOutput(Box<Kernel<L, 8, 2, 2, 2, 4, 20, 8, 10>>),
     FullOutput(Box<Kernel<L, 14, 4, 4, 3, 8, 37, 14, 18>>),
+    /// Sliding mode (controller state [sigma, delta_hat], none of it delayed).
+    QuarterSliding(Box<Kernel<L, 4, 1, 1, 1, 2, 10, 2, 1>>),
+    HalfSliding(Box<Kernel<L, 8, 2, 2, 2, 4, 20, 3, 2>>),
+    FullSliding(Box<Kernel<L, 14, 4, 4, 3, 8, 37, 5, 4>>),
+}
+
+/// The laws whose controller states size a kernel differently.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Family {
+    /// No controller state.
+    Static,
+    Output,
+    Sliding,
+}
+
+fn family(law: &Law) -> Family {
+    match law {
+        Law::OutputFeedback { .. } => Family::Output,
+        Law::SlidingMode(_) => Family::Sliding,
+        _ => Family::Static,
+    }
 }
 
 /// `$body` with `$k` bound to the group's kernel, whatever the model.
@@ -107,6 +131,9 @@ macro_rules! with_kernel {
             Kernels::QuarterOutput($k) => $body,
             Kernels::HalfOutput($k) => $body,
             Kernels::FullOutput($k) => $body,
+            Kernels::QuarterSliding($k) => $body,
+            Kernels::HalfSliding($k) => $body,
+            Kernels::FullSliding($k) => $body,
         }
     };
 }
@@ -125,15 +152,18 @@ impl<const L: usize> LaneGroup<L> {
     /// Groups the runs; all must be `eligible` and pairwise `compatible`, at most `LANES`.
     pub fn new(sims: Vec<Simulation>) -> Self {
         assert!(!sims.is_empty() && sims.len() <= L);
-        let output = sims[0].controller.states() > 0;
+        let family = family(&sims[0].controller.law);
         let shape = shape(sims[0].plant.model.dims()).expect("eligible runs have a kernel shape");
-        let kernels = match (shape, output) {
-            (Shape::Quarter, false) => Kernels::Quarter(Kernel::new(&sims)),
-            (Shape::Half, false) => Kernels::Half(Kernel::new(&sims)),
-            (Shape::Full, false) => Kernels::Full(Kernel::new(&sims)),
-            (Shape::Quarter, true) => Kernels::QuarterOutput(Kernel::new(&sims)),
-            (Shape::Half, true) => Kernels::HalfOutput(Kernel::new(&sims)),
-            (Shape::Full, true) => Kernels::FullOutput(Kernel::new(&sims)),
+        let kernels = match (shape, family) {
+            (Shape::Quarter, Family::Static) => Kernels::Quarter(Kernel::new(&sims)),
+            (Shape::Half, Family::Static) => Kernels::Half(Kernel::new(&sims)),
+            (Shape::Full, Family::Static) => Kernels::Full(Kernel::new(&sims)),
+            (Shape::Quarter, Family::Output) => Kernels::QuarterOutput(Kernel::new(&sims)),
+            (Shape::Half, Family::Output) => Kernels::HalfOutput(Kernel::new(&sims)),
+            (Shape::Full, Family::Output) => Kernels::FullOutput(Kernel::new(&sims)),
+            (Shape::Quarter, Family::Sliding) => Kernels::QuarterSliding(Kernel::new(&sims)),
+            (Shape::Half, Family::Sliding) => Kernels::HalfSliding(Kernel::new(&sims)),
+            (Shape::Full, Family::Sliding) => Kernels::FullSliding(Kernel::new(&sims)),
         };
         LaneGroup {
             failed: (0..sims.len()).map(|_| None).collect(),

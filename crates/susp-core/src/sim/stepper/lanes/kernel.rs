@@ -8,7 +8,7 @@
 #![allow(clippy::needless_range_loop)]
 
 use super::super::{short_delay_needs_unclipped_law, singular_implicit_end, Simulation};
-use crate::control::Law;
+use crate::control::{Law, SlidingMode};
 use crate::delay::{HistoryIndex, Reading};
 use crate::error::{Error, Result};
 use crate::road::NoiseLanes;
@@ -241,6 +241,99 @@ struct OutputPart<const N: usize, const NU: usize, const NC: usize> {
     c_rows: Vec<[f64; N]>,
 }
 
+/// The adaptive sliding-mode law (6.4), (6.17): controller state [sigma, delta_hat]
+/// (NC = NU + 1), the surface G and the compensation Gamma of (6.5), and G A(h), G B(h) of
+/// sigma' blended for the group's masses (`Kernel::evaluate`, with the law's gain K(h)).
+struct SlidingPart<const N: usize, const NU: usize> {
+    /// lambda, eta and the boundary layer.
+    law: SlidingMode,
+    surface: Mat<NU, N>,
+    compensation: Option<Mat<NU, N>>,
+    ga: Mat<NU, N>,
+    gb: Mat<NU, NU>,
+}
+
+impl<const N: usize, const NU: usize> SlidingPart<N, NU> {
+    /// s = G x - sigma of every lane, as `control::sliding_variable`.
+    #[inline(always)]
+    fn sliding_variable<const L: usize, const NC: usize>(
+        &self,
+        x: &[[f64; L]; N],
+        xc: &[[f64; L]; NC],
+    ) -> [[f64; L]; NU] {
+        let mut s = [[0.0; L]; NU];
+        for r in 0..NU {
+            for l in 0..L {
+                s[r][l] = -xc[r][l];
+            }
+        }
+        col_mul_add(&self.surface, x, &mut s);
+        s
+    }
+
+    /// u -= rho sgn(s) (rho = lambda + delta_hat ||x||) and u -= Gamma x, as
+    /// `Controller::command` adds them to the PDC part.
+    #[inline(always)]
+    fn switch<const L: usize, const NC: usize>(
+        &self,
+        x: &[[f64; L]; N],
+        xc: &[[f64; L]; NC],
+        u: &mut [[f64; L]; NU],
+    ) {
+        let s = self.sliding_variable(x, xc);
+        let norm_x = lane_norms(x);
+        for r in 0..NU {
+            for l in 0..L {
+                let rho = self.law.lambda + xc[NU][l] * norm_x[l];
+                u[r][l] -= rho * self.law.switching(s[r][l]);
+            }
+        }
+        if let Some(gamma) = &self.compensation {
+            let mut g = [[0.0; L]; NU];
+            col_mul_add(gamma, x, &mut g);
+            for r in 0..NU {
+                for l in 0..L {
+                    u[r][l] -= g[r][l];
+                }
+            }
+        }
+    }
+
+    /// [sigma', delta_hat'] = [(G A(h) + G B(h) K(h)) x, eta ||s|| ||x||], as
+    /// `Controller::state_derivative`.
+    #[inline(always)]
+    fn derivative<const L: usize, const NC: usize>(
+        &self,
+        gain: &Mat<NU, N>,
+        x: &[[f64; L]; N],
+        xc: &[[f64; L]; NC],
+        dxc: &mut [[f64; L]; NC],
+    ) {
+        let mut sigma_dot = [[0.0; L]; NU];
+        col_mul_add(&self.ga, x, &mut sigma_dot);
+        let mut kx = [[0.0; L]; NU];
+        col_mul_add(gain, x, &mut kx);
+        col_mul_add(&self.gb, &kx, &mut sigma_dot);
+        dxc[..NU].copy_from_slice(&sigma_dot);
+        let (norm_s, norm_x) = (lane_norms(&self.sliding_variable(x, xc)), lane_norms(x));
+        for l in 0..L {
+            dxc[NU][l] = self.law.eta.map_or(0.0, |eta| eta * norm_s[l] * norm_x[l]);
+        }
+    }
+}
+
+/// ||v|| of every lane, the squares summed in order as `control::norm`.
+#[inline(always)]
+fn lane_norms<const L: usize, const R: usize>(v: &[[f64; L]; R]) -> [f64; L] {
+    let mut sq = [-0.0; L];
+    for row in v {
+        for l in 0..L {
+            sq[l] += row[l] * row[l];
+        }
+    }
+    sq.map(f64::sqrt)
+}
+
 enum Scheme<const L: usize, const N: usize, const NU: usize, const NW: usize> {
     Exact(Box<ExactPart<N, NU, NW>>),
     Rk4(Box<Rk4Part<N, NU, NW>>),
@@ -248,8 +341,9 @@ enum Scheme<const L: usize, const N: usize, const NU: usize, const NW: usize> {
 
 /// The exact step (or RK4) of one model for `LANES` runs: N states, NU forces, NW road inputs,
 /// NZ1 performance and NZ2 constraint outputs, W = N + NZ1 + NZ2 + 2 NU + NW sample channels,
-/// NC controller states (output feedback; 0 otherwise) and LINE = NU + NC values in the delay
-/// line (the command and the controller state, both read delayed).
+/// NC controller states (output feedback: as many as the plant's; sliding mode: NU + 1; 0
+/// otherwise) and LINE values in the delay line (the command, and output feedback's
+/// controller state: NU + NC there, NU otherwise).
 pub(super) struct Kernel<
     const L: usize,
     const N: usize,
@@ -284,6 +378,9 @@ pub(super) struct Kernel<
     lane_gain: [[[f64; L]; N]; NU],
     lane_mode: [usize; L],
     output: Option<Box<OutputPart<N, NU, NC>>>,
+    sliding: Option<Box<SlidingPart<N, NU>>>,
+    /// The actuator nonlinearity g(x) = Gamma x added to the applied force.
+    nonlinearity: Option<Mat<NU, N>>,
     c1: Mat<NZ1, N>,
     d1: Mat<NZ1, NU>,
     c2: Mat<NZ2, N>,
@@ -294,6 +391,8 @@ pub(super) struct Kernel<
     /// Commanded u, and the applied u(t - d(t)) that the plant takes.
     u: [[f64; L]; NU],
     u_applied: [[f64; L]; NU],
+    /// What the plant takes at the step start: u_applied + g(x).
+    plant_input: [[f64; L]; NU],
     u_end: [[f64; L]; NU],
     df: [[f64; L]; NU],
     w0: [[f64; L]; NW],
@@ -323,7 +422,7 @@ impl<
         assert_eq!(first.xc.len(), NC, "kernel dimensions");
         assert_eq!(
             (first.line_now.len(), LINE),
-            (NU + NC, NU + NC),
+            (NU + first.delayed_states, NU + first.delayed_states),
             "kernel dimensions"
         );
         let ss = &first.plant.ss;
@@ -331,15 +430,21 @@ impl<
         let gain = match &first.controller.law {
             Law::StateFeedback { gain } => Some((gain.clone(), from_dmatrix(gain))),
             // blended at each stage by `at`
-            Law::FuzzyStateFeedback { .. } => Some((DMatrix::zeros(NU, N), [[0.0; N]; NU])),
+            Law::FuzzyStateFeedback { .. } | Law::SlidingMode(_) => {
+                Some((DMatrix::zeros(NU, N), [[0.0; N]; NU]))
+            }
             _ => None,
         };
-        let blended_gain = matches!(first.controller.law, Law::FuzzyStateFeedback { .. });
+        let blended_gain = matches!(
+            first.controller.law,
+            Law::FuzzyStateFeedback { .. } | Law::SlidingMode(_)
+        );
         let mode_gains = match &first.controller.law {
             Law::ModeFeedback { gains } => gains.iter().map(from_dmatrix).collect(),
             _ => Vec::new(),
         };
         let output = Self::output_part(&first.controller.law);
+        let sliding = Self::sliding_part(&first.controller.law);
         let (x, xc) = Self::lane_states(sims);
         let index = first.history.index().clone();
         Box::new(Kernel {
@@ -359,6 +464,8 @@ impl<
             lane_gain: [[[0.0; L]; N]; NU],
             lane_mode: [usize::MAX; L],
             output,
+            sliding,
+            nonlinearity: first.nonlinearity.as_ref().map(from_dmatrix),
             c1: from_dmatrix(&ss.c1),
             d1: from_dmatrix(&ss.d1),
             c2: from_dmatrix(&ss.c2),
@@ -371,6 +478,7 @@ impl<
             xc,
             u: [[0.0; L]; NU],
             u_applied: [[0.0; L]; NU],
+            plant_input: [[0.0; L]; NU],
             u_end: [[0.0; L]; NU],
             df: [[0.0; L]; NU],
             w0: [[0.0; L]; NW],
@@ -423,6 +531,22 @@ impl<
             c_rows: (0..c.nrows())
                 .map(|j| std::array::from_fn(|k| c[(j, k)]))
                 .collect(),
+        }))
+    }
+
+    /// The sliding-mode law's fixed-size part, None for another law (G A(h) and G B(h) are
+    /// blended by `evaluate`).
+    fn sliding_part(law: &Law) -> Option<Box<SlidingPart<N, NU>>> {
+        let Law::SlidingMode(sm) = law else {
+            return None;
+        };
+        assert_eq!(NC, NU + 1, "kernel dimensions");
+        Some(Box::new(SlidingPart {
+            law: (**sm).clone(),
+            surface: from_dmatrix(&sm.surface),
+            compensation: sm.compensation.as_ref().map(from_dmatrix),
+            ga: [[0.0; N]; NU],
+            gb: [[0.0; NU]; NU],
         }))
     }
 
@@ -533,7 +657,16 @@ impl<
             (self.c1, self.d1) = (from_dmatrix(&ss.c1), from_dmatrix(&ss.d1));
             (self.c2, self.d2) = (from_dmatrix(&ss.c2), from_dmatrix(&ss.d2));
         }
-        if self.blended_gain {
+        if let Some(sm) = &mut self.sliding {
+            let blend = sim
+                .controller
+                .sliding_blend(sim.plant.masses(), &mut sim.scratch)
+                .expect("a sliding-mode law has its blends");
+            (sm.ga, sm.gb) = (from_dmatrix(blend.ga), from_dmatrix(blend.gb));
+            if let Some((_, mat)) = &mut self.gain {
+                *mat = from_dmatrix(blend.gain);
+            }
+        } else if self.blended_gain {
             let gain = sim
                 .controller
                 .state_gain(sim.plant.masses(), &mut sim.scratch)
@@ -544,7 +677,7 @@ impl<
         }
     }
 
-    /// u = K x or u = C_c x_c, clipped, as `Controller::command`.
+    /// u = K x, u = C_c x_c or the sliding-mode law, clipped, as `Controller::command`.
     #[inline(always)]
     fn command(&self, x: &[[f64; L]; N], xc: &[[f64; L]; NC]) -> [[f64; L]; NU] {
         let mut u = [[0.0; L]; NU];
@@ -563,6 +696,9 @@ impl<
                     }
                 }
             }
+        }
+        if let Some(sm) = &self.sliding {
+            sm.switch(x, xc, &mut u);
         }
         if let Some(limit) = self.u_max {
             for v in u.as_flattened_mut() {
@@ -586,12 +722,24 @@ impl<
         u
     }
 
-    /// [u, x_c]: what the delay line holds, as `Simulation::inputs` builds it.
+    /// What the plant takes: u_applied + g(x) under an actuator nonlinearity, as
+    /// `Simulation::inputs` adds it.
+    #[inline(always)]
+    fn plant_input(&self, x: &[[f64; L]; N], u_applied: &[[f64; L]; NU]) -> [[f64; L]; NU] {
+        let mut input = *u_applied;
+        if let Some(gamma) = &self.nonlinearity {
+            col_mul_add(gamma, x, &mut input);
+        }
+        input
+    }
+
+    /// [u, x_c]: what the delay line holds, as `Simulation::inputs` builds it (x_c for
+    /// output feedback only).
     #[inline(always)]
     fn line(u: &[[f64; L]; NU], xc: &[[f64; L]; NC]) -> [[f64; L]; LINE] {
         let mut line = [[0.0; L]; LINE];
         line[..NU].copy_from_slice(u);
-        line[NU..].copy_from_slice(xc);
+        line[NU..].copy_from_slice(&xc[..LINE - NU]);
         line
     }
 
@@ -607,12 +755,12 @@ impl<
         history.read(tau, t_stage, line, &mut read);
         let (mut u, mut xc) = ([[0.0; L]; NU], [[0.0; L]; NC]);
         u.copy_from_slice(&read[..NU]);
-        xc.copy_from_slice(&read[NU..]);
+        xc[..LINE - NU].copy_from_slice(&read[NU..]);
         (u, xc)
     }
 
     /// The controller state's derivative, as `Controller::state_derivative` (zero but for
-    /// output feedback).
+    /// output feedback and sliding mode).
     #[inline(always)]
     fn controller_derivative(
         &self,
@@ -639,6 +787,9 @@ impl<
                 }
             }
         }
+        if let (Some(sm), Some((_, gain))) = (&self.sliding, &self.gain) {
+            sm.derivative(gain, x, xc, &mut dxc);
+        }
         dxc
     }
 
@@ -647,7 +798,7 @@ impl<
     fn take_sample(&mut self) {
         let mut z1 = [[0.0; L]; NZ1];
         col_mul_add(&self.c1, &self.x, &mut z1);
-        col_mul_add(&self.d1, &self.u_applied, &mut z1);
+        col_mul_add(&self.d1, &self.plant_input, &mut z1);
         let mut z2 = [[0.0; L]; NZ2];
         col_mul_add(&self.c2, &self.x, &mut z2);
         col_mul_add(&self.d2, &self.w0, &mut z2);
@@ -698,8 +849,8 @@ impl<
         }
     }
 
-    /// One RK4 step of every lane, as `Simulation::rk4_step` without faults, nonlinearity or
-    /// controller state: the delayed command read at every stage, k = A x + B u_d + B1 w.
+    /// One RK4 step of every lane, as `Simulation::rk4_step`: the delayed line read at every
+    /// stage, k = A x + B (m_a u_d + g(x)) + B1 w, with the controller state beside x.
     #[inline(always)]
     fn step_rk4(
         &mut self,
@@ -719,7 +870,8 @@ impl<
         let line = Self::line(&self.u, &self.xc);
         let (u_applied, xc_delayed) = Self::delayed(&self.history, tau, t, &line);
         self.u_applied = self.effective(u_applied);
-        self.derivative(&self.x, &self.u_applied, &w[0], &mut k[0]);
+        self.plant_input = self.plant_input(&self.x, &self.u_applied);
+        self.derivative(&self.x, &self.plant_input, &w[0], &mut k[0]);
         kc[0] = self.controller_derivative(&self.x, &self.xc, &xc_delayed);
         if let Some(j) = record_at {
             self.take_sample();
@@ -736,9 +888,9 @@ impl<
             let u = self.command(&stage_x, &stage_xc);
             let (u_applied, xc_delayed) =
                 Self::delayed(&self.history, tau, ts, &Self::line(&u, &stage_xc));
-            let u_applied = self.effective(u_applied);
+            let input = self.plant_input(&stage_x, &self.effective(u_applied));
             let mut out = [[0.0; L]; N];
-            self.derivative(&stage_x, &u_applied, &w[stage], &mut out);
+            self.derivative(&stage_x, &input, &w[stage], &mut out);
             k[slot] = out;
             kc[slot] = self.controller_derivative(&stage_x, &stage_xc, &xc_delayed);
         }
@@ -781,6 +933,7 @@ impl<
         self.u = self.command(&self.x, &self.xc);
         let line = Self::line(&self.u, &self.xc);
         (self.u_applied, _) = Self::delayed(&self.history, tau, t, &line);
+        self.plant_input = self.u_applied;
         if let Some(j) = record_at {
             self.take_sample();
             self.record(sims, failed, j);
