@@ -460,9 +460,9 @@ simulate_batch.__doc__ = (
 
     Runs on a plant of a built-in car's dimensions that differ only in their road, ``x0``
     and fault path advance eight at a time in structure of arrays (SIMD across runs): under
-    the exact method with a passive or state-feedback law (no faults, no actuator
-    nonlinearity), or under RK4 with any law but a reduced-order output feedback (a
-    full-order one without faults), on constant masses or masses that follow schedules.
+    the exact method with a passive, state- or mode-feedback law (with or without faults;
+    no actuator nonlinearity), or under RK4 with any law but a reduced-order output feedback
+    (a full-order one without faults), on constant masses or masses that follow schedules.
     Each result is bitwise what the run gives alone, so ``lanes=False`` changes the speed
     only (docs/performance.md). Other runs (a plant of other dimensions among them) run one
     by one on the threads.

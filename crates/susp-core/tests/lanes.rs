@@ -619,3 +619,47 @@ fn sliding_mode_and_actuator_nonlinearities_in_lanes_equal_the_general_stepper()
         }
     }
 }
+
+#[test]
+fn the_exact_step_with_markov_faults_in_lanes_equals_the_general_stepper() {
+    let modes = |gain: &DMatrix<f64>| (0..3).map(|i| gain * (1.0 - 0.2 * i as f64)).collect();
+    for (vehicle, gain) in cars_and_gains() {
+        let mode_feedback = Controller {
+            law: Law::ModeFeedback {
+                gains: modes(&gain),
+            },
+            u_max: None,
+        };
+        let laws = [
+            ("mode feedback", mode_feedback),
+            (
+                "state feedback",
+                Controller::state_feedback(gain.clone(), None),
+            ),
+        ];
+        // the thesis's delay, one shorter than the step and none: the latter two end each
+        // step implicitly, lane by lane with its own mode and effectiveness
+        let delays = [
+            thesis_delay(),
+            DelayProfile::Constant(0.4e-3),
+            DelayProfile::None,
+        ];
+        for ((law, controller), delay) in
+            laws.iter().flat_map(|l| delays.iter().map(move |d| (l, d)))
+        {
+            let specs: Vec<RunSpec> = (0..9)
+                .map(|i| {
+                    let mut s = spec(vehicle, controller.clone(), noise(i));
+                    s.delay = delay.clone();
+                    s.settings.record_every = 2;
+                    let spared = i == 4 && *law != "mode feedback";
+                    s.faults = (!spared).then(|| faults(300 + i));
+                    s
+                })
+                .collect();
+            let case = format!("{vehicle:?}, exact, {law}, {delay:?}");
+            let trace = check_in_kernel(&case, &specs);
+            assert!(trace.mode.iter().any(|&m| m != 0), "{case}: the path jumps");
+        }
+    }
+}

@@ -10,11 +10,11 @@
 //! draws its road from its own generator, as its run alone would; white-noise roads of equal
 //! parameters are read side by side (`road::NoiseLanes`).
 //!
-//! A run qualifies (`eligible`) under the exact method with a passive or state-feedback law,
-//! no faults and no actuator nonlinearity, or under RK4 with those, a fuzzy PDC law, mode
-//! feedback or the adaptive sliding-mode law (with or without Markov faults and an actuator
-//! nonlinearity) or a full-order output feedback (without faults), its masses constant or
-//! following schedules. Runs share a group (`compatible`) when everything but their road,
+//! A run qualifies (`eligible`) under the exact method with a passive, state-feedback or
+//! mode-feedback law (with or without Markov faults; no actuator nonlinearity), or under RK4
+//! with those, a fuzzy PDC law or the adaptive sliding-mode law (with or without faults and
+//! an actuator nonlinearity) or a full-order output feedback (without faults), its masses
+//! constant or following schedules. Runs share a group (`compatible`) when everything but their road,
 //! initial state and fault path is equal, so the lanes share their plant's matrices and their
 //! law's gains at every stage: a mass schedule or a fuzzy blend is evaluated once per stage
 //! for the whole group, each lane's fault mode and effectiveness from its own run's fault
@@ -53,16 +53,19 @@ fn shape(dims: Dims) -> Option<Shape> {
 }
 
 /// Whether a run can be advanced in a lane: a plant of a kernel's shape; the exact method
-/// under a passive or state-feedback law without faults or actuator nonlinearity, or RK4 (of
-/// constant masses or masses that follow schedules) under those, a fuzzy PDC law, mode
-/// feedback or sliding mode, with or without Markov faults and an actuator nonlinearity, or
-/// a full-order dynamic output feedback without faults.
+/// under a passive, state-feedback or mode-feedback law, with or without Markov faults, and
+/// no actuator nonlinearity, or RK4 (of constant masses or masses that follow schedules)
+/// under those, a fuzzy PDC law or sliding mode, with or without faults and an actuator
+/// nonlinearity, or a full-order dynamic output feedback without faults.
 pub fn eligible(spec: &RunSpec) -> bool {
     let states = spec.plant.model.dims().states;
     let law = &spec.controller.law;
     let linear = matches!(law, Law::Passive | Law::StateFeedback { .. });
     let eligible_law = match spec.settings.method {
-        Method::Exact => linear && spec.faults.is_none() && spec.actuator_nonlinearity.is_none(),
+        Method::Exact => {
+            let switched = matches!(law, Law::ModeFeedback { .. });
+            (linear || switched) && spec.actuator_nonlinearity.is_none()
+        }
         Method::Rk4 => {
             let full_order = matches!(law, Law::OutputFeedback { ac, .. } if ac.nrows() == states);
             let scheduled = matches!(

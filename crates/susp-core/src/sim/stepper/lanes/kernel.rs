@@ -198,27 +198,30 @@ struct ExactPart<const N: usize, const NU: usize, const NW: usize> {
     gamma1: Mat<N, NU>,
     psi0: Mat<N, NW>,
     psi1: Mat<N, NW>,
-    /// The implicit end's inverse, computed by the scalar step's own code for the last s.
+    /// The implicit end's inverse, computed by the scalar step's own code for the last
+    /// (gain, m_a s).
     discretised: Discretised,
     implicit: ImplicitEnd,
-    inverse: Option<(u64, Mat<N, N>)>,
+    inverse: Option<((usize, u64), Mat<N, N>)>,
 }
 
 impl<const N: usize, const NU: usize, const NW: usize> ExactPart<N, NU, NW> {
-    /// (I - s Gamma1 K)^-1 from the scalar step's `ImplicitEnd`, kept for the last s.
+    /// (I - c Gamma1 K)^-1 (c = m_a s) from the scalar step's `ImplicitEnd`, kept for the
+    /// last gain (its mode) and c.
     #[inline(never)]
-    fn inverse_for(&mut self, gain: &DMatrix<f64>, s: f64) -> Result<Mat<N, N>> {
-        if let Some((key, inverse)) = &self.inverse {
-            if *key == s.to_bits() {
+    fn inverse_for(&mut self, gain: &DMatrix<f64>, mode: usize, c: f64) -> Result<Mat<N, N>> {
+        let key = (mode, c.to_bits());
+        if let Some((last, inverse)) = &self.inverse {
+            if *last == key {
                 return Ok(*inverse);
             }
         }
         let inverse = self
             .implicit
-            .inverse_for(&self.discretised, gain, 0, s)
+            .inverse_for(&self.discretised, gain, mode, c)
             .map(from_row_major)
             .ok_or_else(singular_implicit_end)?;
-        self.inverse = Some((s.to_bits(), inverse));
+        self.inverse = Some((key, inverse));
         Ok(inverse)
     }
 }
@@ -916,8 +919,9 @@ impl<
         col_mul_add(&rk.b1, w, out);
     }
 
-    /// One exact step of every lane from internal step index `i`, as `Simulation::exact_step`
-    /// without faults (m_a = 1, so the applied force is the delayed command).
+    /// One exact step of every lane from internal step index `i`, as `Simulation::exact_step`:
+    /// each lane's fault mode and effectiveness read at both ends of the step (m_a = 1
+    /// without faults).
     #[inline(always)]
     fn step_exact(
         &mut self,
@@ -929,10 +933,15 @@ impl<
         let h = self.h;
         let t = i as f64 * h;
         self.roads(sims, t);
+        let per_lane = self.faulty || !self.mode_gains.is_empty();
+        if per_lane {
+            self.lanes_at(sims, t);
+        }
         let tau = t - sims[0].delay_at(t);
         self.u = self.command(&self.x, &self.xc);
         let line = Self::line(&self.u, &self.xc);
-        (self.u_applied, _) = Self::delayed(&self.history, tau, t, &line);
+        let (u_delayed, _) = Self::delayed(&self.history, tau, t, &line);
+        self.u_applied = self.effective(u_delayed);
         self.plant_input = self.u_applied;
         if let Some(j) = record_at {
             self.take_sample();
@@ -940,7 +949,12 @@ impl<
         }
         self.history.push(&line);
         let t1 = t + h;
+        if per_lane {
+            // m_a and the mode at the step's end (the next step's start reads them again)
+            self.lanes_at(sims, t1);
+        }
         let tau1 = t1 - sims[0].delay_at(t1);
+        let m_a1 = self.effectiveness;
         let Scheme::Exact(e) = &mut self.scheme else {
             unreachable!("step_exact runs the exact scheme")
         };
@@ -961,7 +975,7 @@ impl<
             (self.u_end, _) = Self::delayed(&self.history, tau1, t1, &line);
             for k in 0..NU {
                 for l in 0..L {
-                    self.df[k][l] = self.u_end[k][l] - self.u_applied[k][l];
+                    self.df[k][l] = m_a1[l] * self.u_end[k][l] - self.u_applied[k][l];
                 }
             }
             row_mul_add(&e.gamma1, &self.df, &mut next);
@@ -972,12 +986,15 @@ impl<
             }
             for k in 0..NU {
                 for l in 0..L {
-                    self.df[k][l] = (1.0 - s) * self.u[k][l] - self.u_applied[k][l];
+                    self.df[k][l] = m_a1[l] * (1.0 - s) * self.u[k][l] - self.u_applied[k][l];
                 }
             }
             row_mul_add(&e.gamma1, &self.df, &mut next);
-            if let Some((gain, _)) = &self.gain {
-                let inverse = e.inverse_for(gain, s)?;
+            if per_lane {
+                next = Self::implicit_end_per_lane(e, sims, &m_a1, s, &next)?;
+            } else if let Some((gain, _)) = &self.gain {
+                // m_a = 1 (and 1 s = s): one inverse for every lane
+                let inverse = e.inverse_for(gain, 0, s)?;
                 let rhs = next;
                 next = [[0.0; L]; N];
                 row_mul_add(&inverse, &rhs, &mut next);
@@ -986,6 +1003,35 @@ impl<
         self.x = next;
         self.check_divergence(sims, failed, t1);
         Ok(())
+    }
+
+    /// x(t + h) = (I - m_a s Gamma1 K_{r(t + h)})^-1 rhs lane by lane, each with its own
+    /// mode's gain and effectiveness, as `ImplicitEnd::solve` (lanes beyond the runs keep 0).
+    #[inline(never)]
+    fn implicit_end_per_lane(
+        e: &mut ExactPart<N, NU, NW>,
+        sims: &[Simulation],
+        m_a1: &[f64; L],
+        s: f64,
+        rhs: &[[f64; L]; N],
+    ) -> Result<[[f64; L]; N]> {
+        let mut next = [[0.0; L]; N];
+        for (l, sim) in sims.iter().enumerate() {
+            let (mode, gain) = match &sim.controller.law {
+                Law::StateFeedback { gain } => (0, gain),
+                Law::ModeFeedback { gains } => (sim.mode, &gains[sim.mode]),
+                _ => return Ok(*rhs),
+            };
+            let inverse = e.inverse_for(gain, mode, m_a1[l] * s)?;
+            for (out, row) in next.iter_mut().zip(&inverse) {
+                let mut acc = -0.0;
+                for (a, v) in row.iter().zip(rhs) {
+                    acc += a * v[l];
+                }
+                out[l] += acc;
+            }
+        }
+        Ok(next)
     }
 
     /// Ends a lane whose state is NaN or beyond the limit, as `Simulation::check_divergence`.
