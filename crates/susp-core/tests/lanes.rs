@@ -609,12 +609,9 @@ fn sliding_mode_and_actuator_nonlinearities_in_lanes_equal_the_general_stepper()
             let case = format!("{vehicle:?}, {law}");
             let trace = check_in_kernel(&case, &specs);
             if law.starts_with("sgn") {
-                let n_u = trace.u.len() / trace.t.len();
-                let delta_hat = trace.xc.chunks(n_u + 1).map(|c| c[n_u]);
-                assert!(
-                    delta_hat.last().unwrap() > 200.0,
-                    "{case}: delta_hat adapts"
-                );
+                // the last entry of the trace's xc: [sigma, delta_hat] at the end
+                let delta_hat = *trace.xc.last().unwrap();
+                assert!(delta_hat > 200.0, "{case}: delta_hat adapts");
             }
         }
     }
