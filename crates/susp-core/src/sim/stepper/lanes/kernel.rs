@@ -919,21 +919,19 @@ impl<
         col_mul_add(&rk.b1, w, out);
     }
 
-    /// One exact step of every lane from internal step index `i`, as `Simulation::exact_step`:
-    /// each lane's fault mode and effectiveness read at both ends of the step (m_a = 1
-    /// without faults).
+    /// The exact step's start at t: the roads at both ends, each lane's mode and m_a (when
+    /// `per_lane`), the command, the applied force and the sample; the line pushed and
+    /// returned.
     #[inline(always)]
-    fn step_exact(
+    fn exact_start(
         &mut self,
         sims: &mut [Simulation],
-        failed: &mut [Option<Error>],
-        i: u64,
+        failed: &[Option<Error>],
+        t: f64,
+        per_lane: bool,
         record_at: Option<u64>,
-    ) -> Result<()> {
-        let h = self.h;
-        let t = i as f64 * h;
+    ) -> [[f64; L]; LINE] {
         self.roads(sims, t);
-        let per_lane = self.faulty || !self.mode_gains.is_empty();
         if per_lane {
             self.lanes_at(sims, t);
         }
@@ -948,6 +946,24 @@ impl<
             self.record(sims, failed, j);
         }
         self.history.push(&line);
+        line
+    }
+
+    /// One exact step of every lane from internal step index `i`, as `Simulation::exact_step`:
+    /// each lane's fault mode and effectiveness read at both ends of the step (m_a = 1
+    /// without faults).
+    #[inline(always)]
+    fn step_exact(
+        &mut self,
+        sims: &mut [Simulation],
+        failed: &mut [Option<Error>],
+        i: u64,
+        record_at: Option<u64>,
+    ) -> Result<()> {
+        let h = self.h;
+        let t = i as f64 * h;
+        let per_lane = self.faulty || !self.mode_gains.is_empty();
+        let line = self.exact_start(sims, failed, t, per_lane, record_at);
         let t1 = t + h;
         if per_lane {
             // m_a and the mode at the step's end (the next step's start reads them again)
