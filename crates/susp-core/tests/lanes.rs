@@ -598,6 +598,7 @@ fn sliding_mode_and_actuator_nonlinearities_in_lanes_equal_the_general_stepper()
                     let mut s = spec(vehicle, controller.clone(), noise(i));
                     s.settings.method = Method::Rk4;
                     s.settings.record_every = 3;
+                    s.settings.duration = 0.6;
                     s.actuator_nonlinearity = nonlinearity.clone();
                     if varying {
                         s.plant.masses = schedules.clone();
@@ -649,6 +650,7 @@ fn the_exact_step_with_markov_faults_in_lanes_equals_the_general_stepper() {
                     let mut s = spec(vehicle, controller.clone(), noise(i));
                     s.delay = delay.clone();
                     s.settings.record_every = 2;
+                    s.settings.duration = 0.6;
                     let spared = i == 4 && *law != "mode feedback";
                     s.faults = (!spared).then(|| faults(300 + i));
                     s

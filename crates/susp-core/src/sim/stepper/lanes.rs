@@ -233,22 +233,8 @@ impl<const L: usize> LaneGroup<L> {
         let total = self.sims[0].total;
         let sub = self.sims[0].settings.substeps as u64;
         let end = self.done.saturating_add(max_steps).min(total);
-        let (sims, failed) = (&mut self.sims, &mut self.failed);
-        with_kernel!(&mut self.kernels, k => {
-            for j in self.done..end {
-                for s in 0..sub {
-                    let record = if s == 0 { Some(j) } else { None };
-                    if let Err(e) = k.step(sims, failed, j * sub + s, record) {
-                        fail_all(failed, e);
-                        return;
-                    }
-                }
-                self.done = j + 1;
-                if failed.iter().all(Option::is_some) {
-                    return;
-                }
-            }
-        })
+        let (sims, failed, done) = (&mut self.sims, &mut self.failed, &mut self.done);
+        with_kernel!(&mut self.kernels, k => k.advance(sims, failed, done, end, sub))
     }
 
     /// Ends every lane still running with `error`.

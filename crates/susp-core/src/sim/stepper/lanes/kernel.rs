@@ -835,6 +835,36 @@ impl<
         }
     }
 
+    /// Output steps `done..end` of every lane, `sub` integration steps each; `done` counts
+    /// them. An error of the whole group ends every lane. Its own frame in debug builds,
+    /// whose frames give every match arm's inlined locals their own slots (nine kernels'
+    /// steps inlined into `LaneGroup::advance_steps` overflowed a test thread's stack);
+    /// inlined into each instruction set's copy otherwise.
+    #[cfg_attr(debug_assertions, inline(never))]
+    #[cfg_attr(not(debug_assertions), inline(always))]
+    pub(super) fn advance(
+        &mut self,
+        sims: &mut [Simulation],
+        failed: &mut [Option<Error>],
+        done: &mut u64,
+        end: u64,
+        sub: u64,
+    ) {
+        for j in *done..end {
+            for s in 0..sub {
+                let record = (s == 0).then_some(j);
+                if let Err(e) = self.step(sims, failed, j * sub + s, record) {
+                    super::fail_all(failed, e);
+                    return;
+                }
+            }
+            *done = j + 1;
+            if failed.iter().all(Option::is_some) {
+                return;
+            }
+        }
+    }
+
     /// One step of every lane from internal step index `i`.
     #[inline(always)]
     pub(super) fn step(
