@@ -69,6 +69,19 @@ def test_theorem_3_1_certifies_the_design_and_a_quarter_car(theorem_3_2):
     assert longer.gamma > d.gamma  # a longer delay costs performance
 
 
+def test_the_reciprocally_convex_form_reaches_the_free_weighting_optimum():
+    """One set of free matrices is solved in the reciprocally convex form (exact on one plant,
+    docs/reproduction.md); the thesis's form with its free matrices Y_j, M_j (what
+    vertex_free_matrices=True poses on one plant) reaches the same gamma."""
+    args = dict(delay_min=2e-3, delay_max=6e-3, partitions=2, stroke_limit=0.08)
+    rcc = syn.delay_partitioned_state_feedback(s.QuarterCar(), solver="clarabel", **args)
+    fwm = syn.delay_partitioned_state_feedback(
+        s.QuarterCar(), solver="clarabel", vertex_free_matrices=True, **args
+    )
+    assert rcc.verified and fwm.verified
+    assert rcc.gamma == pytest.approx(fwm.gamma, rel=2e-4)
+
+
 def test_theorem_3_2_infeasible_request_raises():
     ss = s.QuarterCar().state_space(0.08)
     unstable = dataclasses.replace(ss, A=ss.A + 5.0 * np.eye(4), B=np.zeros((4, 1)))

@@ -105,6 +105,19 @@ def test_a_longer_delay_bound_costs_performance(theorem_3_4):
     assert longer.gamma == pytest.approx(T.TABLE_3_1[0.010], rel=0.03)
 
 
+def test_theorem_3_4_steep_end_of_table_3_1_within_3_percent():
+    """25 ms, where gamma turns steeply upward, with the reproduction's s_bound: within 3 %
+    of the thesis and verified on the thesis's (3.63)/(3.64), whose M and N come from the
+    reciprocally convex form that was solved (docs/reproduction.md)."""
+    from suspension.experiments.chapter3 import OF_DELAYED
+
+    d = syn.output_feedback(s.QuarterCar(), delay_max=25e-3, **OF_DELAYED)
+    assert d.verified
+    assert d.gamma == pytest.approx(T.TABLE_3_1[0.025], rel=0.03)
+    assert {"(3.63) performance", "(3.64) performance"} <= set(d.verification.margins)
+    assert d.certificate["Mb"].shape == d.certificate["Nb"].shape == (25, 8)
+
+
 def test_theorem_3_4_on_another_car():
     car = s.QuarterCar(m_s=320, m_u=40, k_s=18000, k_t=200000, c_s=1000, c_t=10)
     d = syn.output_feedback(car, u_max=1000, stroke_limit=0.1, delay_max=10e-3)

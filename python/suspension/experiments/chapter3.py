@@ -51,6 +51,13 @@ DELAY_3_2 = Sinusoidal(1e-3, 4e-3, 1, absolute=True)
 """Section 3.2.3: d(t) = 1 + 4 ``|sin t|`` ms, in [eta_m, eta_M] = [1, 5] ms."""
 BUMP_3_2 = Bump(0.1, 2.0, 10.0)
 OF = dict(u_max=2000.0, stroke_limit=0.035)
+"""Section 3.3.3's limits: |u| <= 2000 N, |z_s - z_u| <= 35 mm."""
+TABLE_3_1_S_BOUND = 1e5
+"""S <= 1e5 I (scaled units) for Theorem 3.4's designs (Table 3.1, controller II): at the
+default 1e4 the bound binds at the steep 25 ms end (+5.3 % on the thesis); 1e5 is the first
+decade at which every point of the table lies within 3 % (docs/reproduction.md)."""
+OF_DELAYED = {**OF, "s_bound": TABLE_3_1_S_BOUND}
+"""Theorem 3.4's settings: Section 3.3.3's limits and :data:`TABLE_3_1_S_BOUND`."""
 BUMP_3_3 = Bump(0.06, 5.0, 25.0)
 SPEED_3_3 = 25.0
 N0 = 0.1
@@ -319,7 +326,7 @@ def _section_3_3(res: ChapterResult, quick: bool, seed: int) -> None:
     steps = {label: _fine_step(ss, c) for label, c in controllers.items()}
     lqr = StateFeedback(lqr_baseline(ss, OF["u_max"]))
     if not quick:
-        two[1] = designed(output_feedback, car, delay_max=1e-3, **OF)
+        two[1] = designed(output_feedback, car, delay_max=1e-3, **OF_DELAYED)
     _frequency_figures(res, ss, controllers, two)
     _delayed_bump_figures(res, car, controllers, steps, lqr)
     _psd_figure(res, ss, controllers["controller II (20 ms)"])
@@ -354,9 +361,9 @@ def _output_feedback_designs(res: ChapterResult, car) -> tuple:
     rows, two = [], {}
     for d_bar, ref in T.TABLE_3_1.items():
         ms = round(d_bar * 1e3)
-        d = designed(output_feedback, car, delay_max=d_bar, **OF)
+        d = designed(output_feedback, car, delay_max=d_bar, **OF_DELAYED)
         two[ms] = d
-        note = "theta_R = 1, mu = 0 (not stated)"
+        note = f"theta_R = 1, mu = 0 (not stated), s_bound = {TABLE_3_1_S_BOUND:g}"
         if d.settings.get("margin", 0) > 1e-4:
             note += f"; the steep end: strictness margin {d.settings['margin']:g} needed"
         res.gammas.append(gamma_of(f"Table 3.1, Theorem 3.4, d_bar = {ms} ms", ref, d, note))
@@ -376,8 +383,8 @@ def _output_feedback_designs(res: ChapterResult, car) -> tuple:
             "Table 3.1: gamma_min of Theorem 3.4 against the delay bound",
             ["d_bar_ms", "thesis", "ours", "rel_diff", "verified", "margin"],
             rows,
-            note="theta_R = 1, mu = 0, s_bound = 1e4; the 25 ms point lies where gamma turns "
-            "steeply upward and needs the strictness margin 1e-3 (docs/reproduction.md)",
+            note=f"theta_R = 1, mu = 0, s_bound = {TABLE_3_1_S_BOUND:g}; the 25 ms point lies "
+            "where gamma turns steeply upward (docs/reproduction.md)",
         )
     )
     return one, two

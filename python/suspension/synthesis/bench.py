@@ -99,13 +99,14 @@ def _chapter_3_2(solver: str, quick: bool) -> None:
 
 def _chapter_3_3() -> None:
     """Corollary 3.2 and the Table 3.1 sweep of Theorem 3.4."""
-    of = dict(u_max=2000, stroke_limit=0.035)
-    _row("Corollary 3.2", lambda: output_feedback(QuarterCar(), **of), T.GAMMA_3_77)
+    from ..experiments.chapter3 import OF, OF_DELAYED  # the reproduction's settings
+
+    _row("Corollary 3.2", lambda: output_feedback(QuarterCar(), **OF), T.GAMMA_3_77)
     sweep = 0.0
     for d_bar, ref in T.TABLE_3_1.items():
         sweep += _row(
             f"Table 3.1, d_bar = {d_bar * 1e3:g} ms",
-            lambda d_bar=d_bar: output_feedback(QuarterCar(), delay_max=d_bar, **of),
+            lambda d_bar=d_bar: output_feedback(QuarterCar(), delay_max=d_bar, **OF_DELAYED),
             ref,
         )
     print(f"{'Table 3.1 sweep':<50}{'':>50}{sweep:>0.2f}")

@@ -42,10 +42,12 @@ from .lmi import (
     output_constraint,
     solve,
     strictly_negative,
+    symmetric,
     with_margin_retry,
     with_solver_fallback,
     xi_congruence,
 )
+from .reciprocal import free_matrices, interval_selectors, interval_substitution
 
 MAX_PARTITIONS = 32
 """The most delay partitions taken: the inequalities grow as the square of the partitions (the
@@ -54,11 +56,14 @@ thesis uses up to 4; 32 on a quarter car is already a matrix of order about 300 
 
 def _solver_options(solver: str, vertices) -> dict:
     """The solver's options: Clarabel's chordal decomposition with parent-child merging on
-    one-vertex inequalities (faster there, docs/performance.md; it stopped with a numerical
-    error on the four-vertex polytope, so not there). SDPA runs with its defaults."""
-    if solver == "clarabel" and len(vertices) == 1:
+    one vertex (faster there, docs/performance.md), its equilibration off on a polytope (with
+    it, Clarabel stops both thesis polytopes with a numerical error one iteration from the
+    end). SDPA runs with its defaults."""
+    if solver != "clarabel":
+        return {}
+    if len(vertices) == 1:
         return {"chordal_decomposition_merge_method": "parent_child"}
-    return {}
+    return {"equilibrate_enable": False}
 
 
 class _Grid:
@@ -85,32 +90,40 @@ class _Grid:
         ]
         return cp.bmat(rows) if self.xp is cp else np.block(rows)
 
+    def substituted(self, rules: dict) -> _Grid:
+        """The congruence T^T M T of the substitution ``rules``: {block r: [(block, a), ...]}
+        expresses block r of the old vector as sum a * (that block of the new one); blocks
+        without a rule stay."""
+        out = _Grid(self.sizes, self.xp)
+        for (r, c), e in self.blocks.items():
+            for rr, a in rules.get(r, [(r, 1.0)]):
+                for cc, b in rules.get(c, [(c, 1.0)]):
+                    out.add(rr, cc, (a * b) * e if a * b != 1.0 else e)
+        return out
+
     def difference_coordinates(self, h: float) -> _Grid:
         """The congruence T^T M T with x_1 = x_0 - sqrt(h) delta (block 1 of xi becomes the
         scaled difference delta = (x(t) - x(t - h)) / sqrt(h)). Exact; it removes the
         cancellation of the large -(1/h) (x_0 - x_1)^T R (x_0 - x_1) term, on which
         Clarabel otherwise stops with a numerical error."""
-        s = math.sqrt(h)
-        out = _Grid(self.sizes, self.xp)
-        for (r, c), e in self.blocks.items():
-            # row map: 0 -> 0; 1 -> 0 (coefficient 1) and 1 (coefficient -s)
-            rows = [(r, 1.0)] if r != 1 else [(0, 1.0), (1, -s)]
-            cols = [(c, 1.0)] if c != 1 else [(0, 1.0), (1, -s)]
-            for rr, a in rows:
-                for cc, b in cols:
-                    out.add(rr, cc, (a * b) * e if a * b != 1.0 else e)
-        return out
+        return self.substituted({1: [(0, 1.0), (1, -math.sqrt(h))]})
+
+    def interval_coordinates(self, L: dict, h: float) -> _Grid:
+        """The congruence of :func:`.reciprocal.interval_substitution` on the blocks of
+        x(t - eta_m), x(t - d), x(t - eta_M) (exact): the reciprocally convex term
+        -(1/h) [e1; e2]^T Psi [e1; e2] becomes -[alpha; beta]^T Psi [alpha; beta]."""
+        return self.substituted(interval_substitution(L["x_eta_m"], L["x_d"], L["x_eta_M"], h))
 
     def merge(self, other: _Grid, scale: float = 1.0) -> None:
         for (r, c), e in other.blocks.items():
             self.add(r, c, scale * e if scale != 1.0 else e)
 
 
-def _layout(n: int, nw: int, nz: int, m: int, with_x: bool = True) -> dict:
+def _layout(n: int, nw: int, nz: int, m: int, with_x: bool = True, with_ym: bool = True) -> dict:
     """Block indices of xi (3.15) and of the extra columns of (3.29)/(3.30) (without the X_j
-    column when it is eliminated)."""
+    column when it is eliminated, without the Y_j/M_j column in the reciprocally convex form)."""
     up = m + 3  # index of the w block
-    extra = ["X", "YM", "S1", "S2", "z1"] if with_x else ["YM", "S1", "S2", "z1"]
+    extra = [c for c, kept in (("X", with_x), ("YM", with_ym)) if kept] + ["S1", "S2", "z1"]
     layout = {
         "n": n,
         "x_eta_m": m,
@@ -169,15 +182,8 @@ def _jensen_x_value(R, L: dict, h: float) -> list:
     return blocks
 
 
-def _synthesis_parts(vertices, v, eta_m, eta_M, m, rho, xp, eliminate_x=False):
-    """(3.29)-(3.31) as parts: ({'F': [F_i], 'G1': [G_j], 'G2': [G_j], 'H': H}, constraints)
-    with Sigma_s,ij = F_i + G_s,j + H; numpy or cvxpy. With ``eliminate_x`` the X_j column is
-    replaced by its exact minimum (_jensen_x)."""
-    A0, B0, B10, C10 = vertices[0][:4]
-    n, nw, nz = A0.shape[0], B10.shape[1], C10.shape[0]
-    L = _layout(n, nw, nz, m, with_x=not eliminate_x)
-    a, b = math.sqrt(eta_m / m), math.sqrt(eta_M - eta_m)
-    Pb, Kb, g = v["Pb"], v["Kb"], v["g"]
+def _vertex_grids(vertices, L: dict, Pb, Kb, a: float, b: float, xp) -> list:
+    """F_i of (3.29)/(3.30): each vertex's data, W-bar_Ai and W-bar_z1i, in its columns."""
     F = []
     for A, B, B1, C1, D1, _ in vertices:
         grid = _Grid(L["sizes"], xp)
@@ -190,6 +196,49 @@ def _synthesis_parts(vertices, v, eta_m, eta_M, m, rho, xp, eliminate_x=False):
         grid.add_sym(0, L["z1"], Pb @ C1.T)  # W-bar_z1i^T
         grid.add_sym(L["x_d"], L["z1"], (D1 @ Kb).T)
         F.append(grid)
+    return F
+
+
+def _shared_grid(L: dict, v: dict, m: int, nw: int, nz: int, a: float, eliminate_x, xp) -> _Grid:
+    """H of (3.29)/(3.30): the Lyapunov-Krasovskii terms every vertex and family shares (the
+    Y_j/M_j column's diagonal block only when the layout has that column)."""
+    Pb = v["Pb"]
+    H = _Grid(L["sizes"], xp)
+    _lyapunov_q_part(H, L, m, v["Q1"], v["Q2"])
+    H.add(L["w"], L["w"], -v["g"] * np.eye(nw))
+    if eliminate_x:
+        _jensen_x(H, L, 2 * Pb - v["S1"], a * a)
+    else:
+        H.add(L["X"], L["X"], v["S1"] - 2 * Pb)
+    if "YM" in L:
+        H.add(L["YM"], L["YM"], v["S2"] - 2 * Pb)
+    H.add(L["S1"], L["S1"], -v["S1"])
+    H.add(L["S2"], L["S2"], -v["S2"])
+    H.add(L["z1"], L["z1"], -np.eye(nz))
+    return H
+
+
+def _output_parts(vertices, Pb, rho, xp) -> dict:
+    """(3.31) for every vertex and every row of C2."""
+    bmat = cp.bmat if xp is cp else np.block
+    out = {}
+    for i, (*_, C2) in enumerate(vertices):
+        for q in range(C2.shape[0]):
+            out[f"(3.31) vertex {i + 1} constraint {q + 1}"] = output_constraint(
+                bmat, Pb, C2[q : q + 1, :], rho
+            )
+    return out
+
+
+def _synthesis_parts(vertices, v, eta_m, eta_M, m, rho, xp, eliminate_x=False):
+    """(3.29)-(3.31) as parts: ({'F': [F_i], 'G1': [G_j], 'G2': [G_j], 'H': H}, constraints)
+    with Sigma_s,ij = F_i + G_s,j + H; numpy or cvxpy. With ``eliminate_x`` the X_j column is
+    replaced by its exact minimum (_jensen_x)."""
+    A0, B0, B10, C10 = vertices[0][:4]
+    n, nw, nz = A0.shape[0], B10.shape[1], C10.shape[0]
+    L = _layout(n, nw, nz, m, with_x=not eliminate_x)
+    a, b = math.sqrt(eta_m / m), math.sqrt(eta_M - eta_m)
+    F = _vertex_grids(vertices, L, v["Pb"], v["Kb"], a, b, xp)
     G = {1: [], 2: []}
     for j in range(len(v["Y"])):
         X = None if eliminate_x else v["X"][j]
@@ -202,25 +251,65 @@ def _synthesis_parts(vertices, v, eta_m, eta_M, m, rho, xp, eliminate_x=False):
                 if X is not None:
                     grid.add_sym(r, L["X"], a * X[r])
             G[s].append(grid)
-    H = _Grid(L["sizes"], xp)
-    _lyapunov_q_part(H, L, m, v["Q1"], v["Q2"])
-    H.add(L["w"], L["w"], -g * np.eye(nw))
-    if eliminate_x:
-        _jensen_x(H, L, 2 * Pb - v["S1"], a * a)
-    else:
-        H.add(L["X"], L["X"], v["S1"] - 2 * Pb)
-    H.add(L["YM"], L["YM"], v["S2"] - 2 * Pb)
-    H.add(L["S1"], L["S1"], -v["S1"])
-    H.add(L["S2"], L["S2"], -v["S2"])
-    H.add(L["z1"], L["z1"], -np.eye(nz))
-    bmat = cp.bmat if xp is cp else np.block
+    H = _shared_grid(L, v, m, nw, nz, a, eliminate_x, xp)
     h = a * a if eliminate_x else None
     out = _pairs(F, G, H, L["sizes"], xp, ("(3.29)", "(3.30)"), difference_h=h)
-    for i, (*_, C2) in enumerate(vertices):
-        for q in range(C2.shape[0]):
-            out[f"(3.31) vertex {i + 1} constraint {q + 1}"] = output_constraint(
-                bmat, Pb, C2[q : q + 1, :], rho
-            )
+    out.update(_output_parts(vertices, v["Pb"], rho, xp))
+    return out
+
+
+def _reciprocal_part(grid: _Grid, L: dict, R, S, h: float) -> None:
+    """-(1/h) [e1; e2]^T [[R, S], [S^T, R]] [e1; e2] with e1 = E_eta_m - E_d and
+    e2 = E_d - E_eta_M: the reciprocally convex bound (Park, Ko and Jeong 2011) of the
+    interval part, which replaces the free matrices Y_j, M_j exactly (docs/reproduction.md)."""
+    c = -1.0 / h
+    lo, d, hi = L["x_eta_m"], L["x_d"], L["x_eta_M"]
+    grid.add(lo, lo, c * R)
+    grid.add(d, d, (2 * c) * R)
+    grid.add(hi, hi, c * R)
+    grid.add_sym(lo, d, -c * R)
+    grid.add_sym(d, hi, -c * R)
+    grid.add_sym(lo, d, c * S)
+    grid.add_sym(lo, hi, -c * S)
+    grid.add_sym(d, d, -c * S)
+    grid.add_sym(d, hi, c * S)
+
+
+def _free_from_reciprocal(R, S, L: dict, h: float) -> tuple[list, list]:
+    """The free matrices Y, M of :func:`.reciprocal.free_matrices` as blocks over xi: with
+    them (3.29) and (3.30) hold wherever the reciprocally convex inequality does, so the
+    certificate keeps the thesis's form."""
+    xi = L["xi_sizes"]
+    e1, e2 = interval_selectors(xi, L["x_eta_m"], L["x_d"], L["x_eta_M"])
+    Y, M = free_matrices(R, S, e1, e2, h)
+    return _split(Y, xi), _split(M, xi)
+
+
+def _reciprocal_synthesis_parts(vertices, v, eta_m, eta_M, m, rho) -> dict:
+    """(3.29)-(3.31) in cvxpy with one reciprocally convex inequality per vertex in place of
+    the pair (3.29), (3.30) and their free matrices (X_j eliminated, one S for all vertices),
+    and [[R, S], [S^T, R]] (R = 2 Pb - S2b) as the part named 'reciprocal'."""
+    A0, B0, B10, C10 = vertices[0][:4]
+    n, nw, nz = A0.shape[0], B10.shape[1], C10.shape[0]
+    L = _layout(n, nw, nz, m, with_x=False, with_ym=False)
+    a, b = math.sqrt(eta_m / m), math.sqrt(eta_M - eta_m)
+    F = _vertex_grids(vertices, L, v["Pb"], v["Kb"], a, b, cp)
+    H = _shared_grid(L, v, m, nw, nz, a, True, cp)
+    R = 2 * v["Pb"] - v["S2"]
+    _reciprocal_part(H, L, R, v["S"], b * b)
+
+    def coordinates(grid):
+        return grid.interval_coordinates(L, b * b).difference_coordinates(a * a)
+
+    H = coordinates(H)
+    out = {}
+    for i, f in enumerate(F):
+        grid = _Grid(L["sizes"], cp)
+        grid.merge(H)
+        grid.merge(coordinates(f))
+        out[f"(3.29)-(3.30) reciprocally convex, vertex {i + 1}"] = grid.build()
+    out.update(_output_parts(vertices, v["Pb"], rho, cp))
+    out["reciprocal"] = cp.bmat([[R, v["S"]], [v["S"].T, R]])
     return out
 
 
@@ -364,7 +453,7 @@ def _original_units(v, free, E, lyapunov, m, nw, xi, copies) -> tuple[dict, dict
     orig = {k: E @ v[k].value @ E for k in (lyapunov, "Q2", "S1", "S2")}
     orig["Q1"] = Em @ v["Q1"].value @ Em
     orig["g"] = v["g"].value
-    full = {k: [Exi @ z.value @ E for z in free[k]] * copies for k in ("Y", "M")}
+    full = {k: [Exi @ z @ E for z in free[k]] * copies for k in ("Y", "M")}
     for k in ("Y", "M"):
         orig[k] = [_split(z, xi) for z in full[k]]
     return orig, full
@@ -575,21 +664,27 @@ delay_partitioned_state_feedback.__doc__ = (
 
 
 def _theorem_3_2(p: _Problem, margin: float, solver: str) -> Design:
-    """The solve of Theorem 3.2 at one strictness margin."""
+    """The solve of Theorem 3.2 at one strictness margin: with one set of free matrices in
+    the reciprocally convex form (exact, docs/reproduction.md), with vertex-dependent ones as
+    the thesis prints (3.26)-(3.30)."""
     vertices, eta_m, eta_M, m = p.vertices, p.eta_m, p.eta_M, p.m
-    rho, force_scale, vertex_free_matrices = p.rho, p.force_scale, p.vertex_free_matrices
-    scaling = Scaling.for_constraints(vertices[0].C2, force_scale)
+    scaling = Scaling.for_constraints(vertices[0].C2, p.force_scale)
     scaled = [scaling.plant(p.A, p.B, p.B1, p.C1, p.D1, p.C2) for p in vertices]
     n, nu = vertices[0].B.shape
     nw = vertices[0].B1.shape[1]
     layout = _layout(n, nw, 1, m)
     xi = layout["xi_sizes"]
-    sets = len(vertices) if vertex_free_matrices else 1
+    sets = len(vertices) if p.vertex_free_matrices else 0
     v, free = _variables("Pb", n, m, xi, sets)
     v["Kb"] = cp.Variable((nu, n))
-    positive = SYNTHESIS_POSITIVE
-    constraints = [v[k] >> margin * np.eye(v[k].shape[0]) for k in positive]
-    blocks = _synthesis_parts(scaled, v, eta_m, eta_M, m, rho, cp, eliminate_x=True)
+    constraints = [v[k] >> margin * np.eye(v[k].shape[0]) for k in SYNTHESIS_POSITIVE]
+    if p.vertex_free_matrices:
+        blocks = _synthesis_parts(scaled, v, eta_m, eta_M, m, p.rho, cp, eliminate_x=True)
+    else:
+        v["S"] = cp.Variable((n, n))
+        blocks = _reciprocal_synthesis_parts(scaled, v, eta_m, eta_M, m, p.rho)
+        reciprocal = blocks.pop("reciprocal")
+        constraints.append(symmetric(reciprocal) >> margin * np.eye(2 * n))
     # 2 Pb - S1b > 0, the X_j column's diagonal block of (3.29)/(3.30), kept apart
     constraints += strictly_negative([*blocks.values(), v["S1"] - 2 * v["Pb"]], margin)
     what = "Theorem 3.2 delay-partitioned state feedback"
@@ -599,13 +694,31 @@ def _theorem_3_2(p: _Problem, margin: float, solver: str) -> Design:
         solver,
         **_solver_options(solver, vertices),
     )
+    if not p.vertex_free_matrices:
+        R = 2 * v["Pb"].value - v["S2"].value
+        Y, M = _free_from_reciprocal(R, v["S"].value, layout, eta_M - eta_m)
+        free = {"Y": [np.vstack(Y)], "M": [np.vstack(M)]}
+    else:
+        free = {k: [z.value for z in zs] for k, zs in free.items()}
+    return _synthesis_design(p, scaling, solved, what, solver, v, free)
+
+
+def _synthesis_design(p: _Problem, scaling, solved, what, solver, v, free) -> Design:
+    """Theorem 3.2's design from a solve: the certificate in original units, its free matrices
+    (``free``: Y and M in the solver's units, one set or one per vertex) repeated per vertex and
+    X_j at its minimum, K = Kb Pb^-1, verified."""
+    vertices, m = p.vertices, p.m
+    n, nw = vertices[0].A.shape[0], vertices[0].B1.shape[1]
+    layout = _layout(n, nw, 1, m)
+    xi = layout["xi_sizes"]
     # back to original units: x = T x_s, so every matrix by the congruence T; Kb = u_scale Kb_s T
     T = scaling.T
-    orig, full = _original_units(v, free, T, "Pb", m, nw, xi, len(vertices) // sets)
+    copies = len(vertices) // len(free["Y"])
+    orig, full = _original_units(v, free, T, "Pb", m, nw, xi, copies)
     orig["Kb"] = scaling.force * v["Kb"].value @ T
-    _add_jensen_x(orig, full, 2 * orig["Pb"] - orig["S1"], layout, eta_m / m, vertices)
+    _add_jensen_x(orig, full, 2 * orig["Pb"] - orig["S1"], layout, p.eta_m / m, vertices)
     K = orig["Kb"] @ np.linalg.inv(orig["Pb"])
-    certificate = {k: orig[k] for k in (*positive, "Kb")}
+    certificate = {k: orig[k] for k in (*SYNTHESIS_POSITIVE, "Kb")}
     certificate.update({k: full[k] for k in ("X", "Y", "M")})
     certificate["P"] = np.linalg.inv(orig["Pb"])
     certificate["g"] = float(orig["g"])
@@ -618,9 +731,9 @@ def _theorem_3_2(p: _Problem, margin: float, solver: str) -> Design:
         plant=p.plant,
         settings={**p.settings, "solver": solver},
         certificate=certificate,
-        hinf_norm=[state_feedback_hinf_norm(p, K) for p in vertices],
+        hinf_norm=[state_feedback_hinf_norm(q, K) for q in vertices],
         delayed_hinf_norm=delayed_hinf_norms(
-            vertices, [StateFeedback(K)] * len(vertices), (eta_m, eta_M)
+            vertices, [StateFeedback(K)] * len(vertices), (p.eta_m, p.eta_M)
         ),
     )
 
@@ -721,7 +834,8 @@ def _theorem_3_1(p: _Problem, K, margin: float, solver: str) -> Design:
     )
     # back to original units: P-form matrices by the congruence T^-1
     Ti = np.diag(1.0 / scaling.states)
-    orig, full = _original_units(v, free, Ti, "P", m, nw, xi, len(vertices) // sets)
+    values = {k: [z.value for z in zs] for k, zs in free.items()}
+    orig, full = _original_units(v, values, Ti, "P", m, nw, xi, len(vertices) // sets)
     _add_jensen_x(orig, full, orig["S1"], layout, eta_m / m, vertices)
     certificate = {k: orig[k] for k in positive}
     certificate.update(full)

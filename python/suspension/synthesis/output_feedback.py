@@ -50,6 +50,7 @@ from .lmi import (
     with_margin_retry,
     xi_congruence,
 )
+from .reciprocal import free_matrices, interval_congruence, interval_selectors
 
 S_BOUND_ADVICE = (
     "another bound on S (s_bound=..., None for none: the default suits the thesis's quarter "
@@ -560,6 +561,23 @@ class _OutputAnalysis:
 # ------------------------------------------------------------------ with an actuator delay
 
 
+def _delay_theta(xp, F11, F12, F14, Q, S, g, mu):
+    """Theta11 of (3.50)/(3.63) without its free-weighting part, over xi = [x(t), x(t - d),
+    x(t - d_bar), w]: [sym(F11) + Q + S, F12, 0, F14; *, -(1 - mu) S, 0, 0; *, *, -Q, 0;
+    *, *, *, -gamma^2 I]."""
+    bmat = cp.bmat if xp is cp else np.block
+    k, nw = F11.shape[0], F14.shape[1]
+    Z = np.zeros
+    return bmat(
+        [
+            [F11 + F11.T + Q + S, F12, Z((k, k)), F14],
+            [F12.T, -(1 - mu) * S, Z((k, k)), Z((k, nw))],
+            [Z((k, k)), Z((k, k)), -Q, Z((k, nw))],
+            [F14.T, Z((nw, k)), Z((nw, k)), -g * np.eye(nw)],
+        ]
+    )
+
+
 def _delay_lmi(xp, F11, F12, F14, Q, S, M, N, g, z_col, r_col, r_diag, R_m, d_bar, mu):
     """The common form of (3.50)/(3.51) and (3.63)/(3.64) over xi = [x(t), x(t - d),
     x(t - d_bar), w]:
@@ -574,14 +592,7 @@ def _delay_lmi(xp, F11, F12, F14, Q, S, M, N, g, z_col, r_col, r_diag, R_m, d_ba
     nr = r_col[0].shape[1]
     Z = np.zeros
     sd = math.sqrt(d_bar)
-    theta = bmat(
-        [
-            [F11 + F11.T + Q + S, F12, Z((k, k)), F14],
-            [F12.T, -(1 - mu) * S, Z((k, k)), Z((k, nw))],
-            [Z((k, k)), Z((k, k)), -Q, Z((k, nw))],
-            [F14.T, Z((nw, k)), Z((nw, k)), -g * np.eye(nw)],
-        ]
-    )
+    theta = _delay_theta(xp, F11, F12, F14, Q, S, g, mu)
     cols = bmat([[M, N - M, -N, Z((3 * k + nw, nw))]])
     theta = theta + cols + cols.T
     zc = bmat([[z] for z in z_col])
@@ -599,6 +610,37 @@ def _delay_lmi(xp, F11, F12, F14, Q, S, M, N, g, z_col, r_col, r_diag, R_m, d_ba
             )
         )
     return out
+
+
+def _reciprocal_delay_lmi(xp, F11, F12, F14, Q, S, Sr, g, z_col, r_col, r_diag, R_m, d_bar, mu):
+    """(3.63)/(3.64) in the reciprocally convex form (:mod:`.reciprocal`, exact): M, N and
+    their column replaced by Psi = [[R_m, Sr], [Sr^T, R_m]], one inequality in the
+    coordinates of :func:`.reciprocal.interval_congruence` (x(t - d) = x(t) - sqrt(d_bar)
+    alpha, x(t - d_bar) = x(t - d) - sqrt(d_bar) beta). Returns (the inequality, Psi)."""
+    bmat = cp.bmat if xp is cp else np.block
+    k, nw = F11.shape[0], F14.shape[1]
+    nz, nr = z_col[0].shape[1], r_col[0].shape[1]
+    Z = np.zeros
+    theta = _delay_theta(xp, F11, F12, F14, Q, S, g, mu)
+    T = interval_congruence([k, k, k, nw], 0, 1, 2, d_bar)
+    psi = bmat([[R_m, Sr], [Sr.T, R_m]])
+    placed = bmat(
+        [
+            [Z((k, k)), Z((k, 2 * k)), Z((k, nw))],
+            [Z((2 * k, k)), psi, Z((2 * k, nw))],
+            [Z((nw, k)), Z((nw, 2 * k)), Z((nw, nw))],
+        ]
+    )
+    zc = T.T @ bmat([[z] for z in z_col])
+    rc = T.T @ bmat([[r] for r in r_col])
+    lmi = bmat(
+        [
+            [T.T @ theta @ T - placed, zc, rc],
+            [zc.T, -np.eye(nz), Z((nz, nr))],
+            [rc.T, Z((nr, nz)), r_diag],
+        ]
+    )
+    return lmi, psi
 
 
 def _closed_loop_3_47(A, B, B1, C1, D1, C2, C, Ac, Acd, Bc, Cc):
@@ -634,8 +676,12 @@ def _theorem_3_3_blocks(loop, v, d_bar, mu, u_max, rho, xp) -> dict:
     return out
 
 
-def _theorem_3_4_blocks(A, B, B1, C1, D1, C2, C, v, d_bar, mu, theta_r, u_max, rho, xp):
-    """(3.63)-(3.67) in the variables of Theorem 3.4 (typos read as in the module notes)."""
+def _theorem_3_4_blocks(
+    A, B, B1, C1, D1, C2, C, v, d_bar, mu, theta_r, u_max, rho, xp, reciprocal=False
+):
+    """(3.63)-(3.67) in the variables of Theorem 3.4 (typos read as in the module notes); with
+    ``reciprocal``, (3.63)/(3.64) in the reciprocally convex form (v['Sr'] in place of Mb,
+    Nb)."""
     bmat = cp.bmat if xp is cp else np.block
     R, S, sA, sAd, sB, sC, g = (v[k] for k in ("R", "S", "sA", "sAd", "sB", "sC", "g"))
     n, nu = B.shape
@@ -655,24 +701,14 @@ def _theorem_3_4_blocks(A, B, B1, C1, D1, C2, C, v, d_bar, mu, theta_r, u_max, r
     ]
     r_col = [sd * FA.T, sd * FB.T, Z((2 * n, 2 * n)), sd * FB1.T]
     r_diag = theta_r**2 * v["Rb"] - 2 * theta_r * Pi  # Theta-bar_44
-    perf = _delay_lmi(
-        xp,
-        FA,
-        FB,
-        FB1,
-        v["Qb"],
-        v["Sb"],
-        v["Mb"],
-        v["Nb"],
-        g,
-        z_col,
-        r_col,
-        r_diag,
-        v["Rb"],
-        d_bar,
-        mu,
-    )
-    out = {"(3.63) performance": perf[0], "(3.64) performance": perf[1]}
+    common = dict(F11=FA, F12=FB, F14=FB1, Q=v["Qb"], S=v["Sb"], g=g, z_col=z_col)
+    common.update(r_col=r_col, r_diag=r_diag, R_m=v["Rb"], d_bar=d_bar, mu=mu)
+    if reciprocal:
+        lmi, psi = _reciprocal_delay_lmi(xp, Sr=v["Sr"], **common)
+        out = {"(3.63)-(3.64) reciprocally convex": lmi, "Psi > 0": -psi}
+    else:
+        perf = _delay_lmi(xp, M=v["Mb"], N=v["Nb"], **common)
+        out = {"(3.63) performance": perf[0], "(3.64) performance": perf[1]}
     out.update(_limits(R, S, sC, C2, u_max, rho, bmat, ("(3.65)", "(3.66)", "(3.67)")))
     for k in ("Qb", "Sb", "Rb"):
         out[f"{k} > 0"] = -v[k]
@@ -686,6 +722,8 @@ def _delay_settings(delay_max, mu, theta_r):
 
 
 def _theorem_3_4(ss, C, u_max, d_bar, mu, theta_r, rho, s_bound, margin, plant, settings):
+    """The solve of Theorem 3.4 at one strictness margin, (3.63)/(3.64) in the reciprocally
+    convex form; the certificate in the thesis's form, M and N included, verified."""
     n, nu = ss.B.shape
     scaling = Scaling.for_constraints(ss.C2, u_max)
     A, B, B1, C1, D1, C2 = scaling.plant(ss.A, ss.B, ss.B1, ss.C1, ss.D1, ss.C2)
@@ -702,33 +740,18 @@ def _theorem_3_4(ss, C, u_max, d_bar, mu, theta_r, rho, s_bound, margin, plant, 
         "Qb": cp.Variable((k, k), symmetric=True),
         "Sb": cp.Variable((k, k), symmetric=True),
         "Rb": cp.Variable((k, k), symmetric=True),
-        "Mb": cp.Variable((3 * k + nw, k)),
-        "Nb": cp.Variable((3 * k + nw, k)),
+        "Sr": cp.Variable((k, k)),
         "g": cp.Variable(nonneg=True),
     }
-    blocks = _theorem_3_4_blocks(A, B, B1, C1, D1, C2, Cs, v, d_bar, mu, theta_r, 1.0, rho, cp)
+    blocks = _theorem_3_4_blocks(
+        A, B, B1, C1, D1, C2, Cs, v, d_bar, mu, theta_r, 1.0, rho, cp, reciprocal=True
+    )
     constraints = strictly_negative(blocks.values(), margin)
     if s_bound is not None:
         constraints.append(v["S"] << s_bound * np.eye(n))
     what = "Theorem 3.4 delayed output feedback"
     solved = solve(cp.Problem(cp.Minimize(v["g"]), constraints), what, advice=S_BOUND_ADVICE)
-    # back to original units: the Phi1 coordinates scale as D = diag(T, T^-1) per x-bar block
-    T, Ti = scaling.T, np.diag(1.0 / scaling.states)
-    D = np.block([[T, np.zeros((n, n))], [np.zeros((n, n)), Ti]])
-    Dxi = xi_congruence(D, 3, nw)
-    orig = {
-        "R": T @ v["R"].value @ T,
-        "S": Ti @ v["S"].value @ Ti,
-        "sA": Ti @ v["sA"].value @ T,
-        "sAd": Ti @ v["sAd"].value @ T,
-        "sB": Ti @ v["sB"].value,
-        "sC": u_max * v["sC"].value @ T,
-        "g": v["g"].value,
-    }
-    for key in ("Qb", "Sb", "Rb"):
-        orig[key] = D @ v[key].value @ D
-    for key in ("Mb", "Nb"):
-        orig[key] = Dxi @ v[key].value @ D
+    orig = _original_units_3_4(v, scaling, u_max, d_bar, nw)
     verification = _rebuilt_3_4(ss, C, orig, d_bar, mu, theta_r, u_max, rho)
     check_verified(verification, what, solved.status)
     Ac, Acd, Bc, Cc = _reconstruct_delayed(ss.A, ss.B, C, orig)
@@ -745,6 +768,33 @@ def _theorem_3_4(ss, C, u_max, d_bar, mu, theta_r, rho, s_bound, margin, plant, 
         hinf_norm=output_feedback_hinf_norm(ss, controller),
         delayed_hinf_norm=delayed_hinf_norms([ss], [controller], (d_bar,)),
     )
+
+
+def _original_units_3_4(v, scaling, u_max: float, d_bar: float, nw: int) -> dict:
+    """Theorem 3.4's solved variables in original units (the Phi1 coordinates scale as
+    D = diag(T, T^-1) per x-bar block), with M and N of (3.63)/(3.64) computed from the
+    reciprocal form's Sr (:func:`.reciprocal.free_matrices`)."""
+    T, Ti = scaling.T, np.diag(1.0 / scaling.states)
+    n = T.shape[0]
+    k = 2 * n
+    D = np.block([[T, np.zeros((n, n))], [np.zeros((n, n)), Ti]])
+    Dxi = xi_congruence(D, 3, nw)
+    orig = {
+        "R": T @ v["R"].value @ T,
+        "S": Ti @ v["S"].value @ Ti,
+        "sA": Ti @ v["sA"].value @ T,
+        "sAd": Ti @ v["sAd"].value @ T,
+        "sB": Ti @ v["sB"].value,
+        "sC": u_max * v["sC"].value @ T,
+        "g": v["g"].value,
+    }
+    for key in ("Qb", "Sb", "Rb"):
+        orig[key] = D @ v[key].value @ D
+    e1, e2 = interval_selectors([k, k, k, nw], 0, 1, 2)
+    free = free_matrices(v["Rb"].value, v["Sr"].value, e1, e2, d_bar)
+    for key, value in zip(("Mb", "Nb"), free):
+        orig[key] = Dxi @ value @ D
+    return orig
 
 
 def _rebuilt_3_4(ss, C, orig, d_bar, mu, theta_r, u_max, rho) -> Verification:
