@@ -9,6 +9,7 @@ from suspension import roads
 from suspension import synthesis as syn
 from suspension import thesis as T
 from suspension.analysis import frequency_response_peak
+from suspension.synthesis import lmi
 
 # ------------------------------------------------------------- Corollary 5.2, Chapter 5
 
@@ -53,6 +54,24 @@ def test_fuzzy_bad_input():
         syn.fuzzy_state_feedback(s.QuarterCar(), T.RANGES_5_5, delay_max=0.01, mu=1.5)
 
 
+@pytest.mark.skipif(not lmi.sdpa_installed(), reason="the sdpa extra is not installed")
+def test_fuzzy_design_and_analysis_agree_with_either_solver():
+    """SDPA (what 'auto' takes when installed) and Clarabel reach the same gamma, each point
+    verified and its solver recorded; a named solver is kept."""
+    args = dict(delay_max=0.01, mu=0.1, stroke_limit=0.1)
+    masses = {"m_s": (873.0, 1073.0)}
+    by = {}
+    for name in ("sdpa", "clarabel"):
+        d = syn.fuzzy_state_feedback(s.QuarterCar(), masses, solver=name, **args)
+        a = syn.analyze_fuzzy_state_feedback(s.QuarterCar(), d.K, masses, solver=name, **args)
+        assert d.verified and a.verified
+        assert d.settings["solver"] == a.settings["solver"] == name
+        by[name] = (d.gamma, a.gamma)
+    assert by["sdpa"] == pytest.approx(by["clarabel"], rel=1e-4)
+    with pytest.raises(s.SettingsError, match="^solver"):
+        syn.fuzzy_state_feedback(s.QuarterCar(), masses, solver="mosek", **args)
+
+
 def test_theorem_5_2_printed_gamma_is_the_value_at_j_a_0_8():
     d = syn.fuzzy_state_feedback(
         s.QuarterCar(),
@@ -62,7 +81,6 @@ def test_theorem_5_2_printed_gamma_is_the_value_at_j_a_0_8():
         stroke_limit=0.1,
         fault=(0.1, 0.5),
         fault_ratio=0.8,
-        margin=1e-5,
     )
     assert d.verified
     assert d.gamma == pytest.approx(T.GAMMA_5_32, rel=0.03)

@@ -6,6 +6,8 @@ Every function taking a plant takes a built-in car (with its default z2 normalis
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from .controllers import OutputFeedback, Passive, StateFeedback
@@ -376,6 +378,18 @@ def iso2631_wk_filter() -> tuple[np.ndarray, np.ndarray]:
     return b, a
 
 
+@functools.lru_cache(maxsize=64)
+def _discrete_wk(dt: float) -> np.ndarray:
+    """W_k discretised by the bilinear transform at the step ``dt`` (s), as second-order
+    sections; computed once per step (a Monte Carlo weighs thousands of traces of one rate)."""
+    from scipy import signal
+
+    b, a = iso2631_wk_filter()
+    sos = signal.tf2sos(*signal.bilinear(b, a, fs=1.0 / dt))
+    sos.setflags(write=False)
+    return sos
+
+
 def weighted_rms(t, acceleration) -> float:
     """The ISO 2631-1 W_k frequency-weighted RMS of an acceleration trace (the analog W_k
     discretised by the bilinear transform at the trace's rate).
@@ -396,10 +410,8 @@ def weighted_rms(t, acceleration) -> float:
 
     t = np.asarray(t, float)
     acc = np.asarray(acceleration, float)
-    dt = float(t[1] - t[0])
-    b, a = iso2631_wk_filter()
-    sos = signal.tf2sos(*signal.bilinear(b, a, fs=1.0 / dt))
-    weighted = signal.sosfilt(sos, acc)
+    # a copy: sosfilt needs a writable array, the cached sections stay read-only
+    weighted = signal.sosfilt(_discrete_wk(float(t[1] - t[0])).copy(), acc)
     return float(np.sqrt(np.trapezoid(weighted**2, t) / (t[-1] - t[0])))
 
 

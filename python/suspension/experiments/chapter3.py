@@ -58,6 +58,7 @@ default 1e4 the bound binds at the steep 25 ms end (+5.3 % on the thesis); 1e5 i
 decade at which every point of the table lies within 3 % (docs/reproduction.md)."""
 OF_DELAYED = {**OF, "s_bound": TABLE_3_1_S_BOUND}
 """Theorem 3.4's settings: Section 3.3.3's limits and :data:`TABLE_3_1_S_BOUND`."""
+_S_BOUND = f"{TABLE_3_1_S_BOUND:.0e}".replace("e+0", "e")  # '1e5', as the docs write it
 BUMP_3_3 = Bump(0.06, 5.0, 25.0)
 SPEED_3_3 = 25.0
 N0 = 0.1
@@ -162,7 +163,7 @@ def _polytope_gains(res: ChapterResult, quick: bool) -> dict:
                 f"Theorem 3.2, polytope +-{f} / +-{r} kg",
                 T.GAMMA_3_2[key],
                 d,
-                "one set of Y_j, M_j for all vertices (a restriction, about 0.03 %)",
+                "one S (so one set of Y_j, M_j) for all vertices: a restriction, about 0.02 %",
             )
         )
         polytope_gains[f] = d.K
@@ -363,7 +364,7 @@ def _output_feedback_designs(res: ChapterResult, car) -> tuple:
         ms = round(d_bar * 1e3)
         d = designed(output_feedback, car, delay_max=d_bar, **OF_DELAYED)
         two[ms] = d
-        note = f"theta_R = 1, mu = 0 (not stated), s_bound = {TABLE_3_1_S_BOUND:g}"
+        note = f"theta_R = 1, mu = 0 (not stated), s_bound = {_S_BOUND}"
         if d.settings.get("margin", 0) > 1e-4:
             note += f"; the steep end: strictness margin {d.settings['margin']:g} needed"
         res.gammas.append(gamma_of(f"Table 3.1, Theorem 3.4, d_bar = {ms} ms", ref, d, note))
@@ -383,7 +384,7 @@ def _output_feedback_designs(res: ChapterResult, car) -> tuple:
             "Table 3.1: gamma_min of Theorem 3.4 against the delay bound",
             ["d_bar_ms", "thesis", "ours", "rel_diff", "verified", "margin"],
             rows,
-            note=f"theta_R = 1, mu = 0, s_bound = {TABLE_3_1_S_BOUND:g}; the 25 ms point lies "
+            note=f"theta_R = 1, mu = 0, s_bound = {_S_BOUND}; the 25 ms point lies "
             "where gamma turns steeply upward (docs/reproduction.md)",
         )
     )

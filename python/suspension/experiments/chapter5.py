@@ -113,15 +113,22 @@ DESIGN = dict(delay_max=0.01, mu=0.1, stroke_limit=Z_MAX)
 """Section 5.5's design settings: d(t) <= 10 ms, d'(t) <= 0.1, z_max."""
 
 
+def _margin_note(design) -> str:
+    """What the J_a = 0.8 design's margin says: Clarabel's point at the default 1e-6 fails the
+    rebuilt check (the optimum lies on the boundary), SDPA's does not (docs/reproduction.md)."""
+    margin, solver = design.settings["margin"], design.settings["solver"]
+    if margin > 1e-6:
+        return f"{solver}, strictness margin {margin:g}: the optimum lies on the boundary"
+    return f"{solver}, strictness margin {margin:g}"
+
+
 def _gammas(kw: dict) -> list:
     """The designs of Section 5.5 (Corollary 5.2, Theorem 5.2 at both readings of J_a) and
     the analyses of the printed gains, each beside the thesis's gamma."""
     car, ranges = QuarterCar(), T.RANGES_5_5
     fuzzy = designed(fuzzy_state_feedback, car, ranges, **kw)
     reliable = designed(fuzzy_state_feedback, car, ranges, fault=FAULT, **kw)
-    reliable_08 = designed(
-        fuzzy_state_feedback, car, ranges, fault=FAULT, fault_ratio=0.8, margin=1e-5, **kw
-    )
+    reliable_08 = designed(fuzzy_state_feedback, car, ranges, fault=FAULT, fault_ratio=0.8, **kw)
     analyze = analyze_fuzzy_state_feedback
     printed = {
         "5.29": designed(analyze, car, T.K_5_29, ranges, **kw),
@@ -140,7 +147,7 @@ def _gammas(kw: dict) -> list:
             "Theorem 5.2, J_a = 0.8 (the reading the printed value matches)",
             T.GAMMA_5_32,
             reliable_08,
-            "strictness margin 1e-5: the optimum lies on the boundary",
+            _margin_note(reliable_08),
         ),
         gamma_of(
             "Corollary 5.1 on the printed (5.29)",

@@ -15,6 +15,7 @@ import time
 from .. import thesis as T
 from ..models import HalfCar, QuarterCar
 from . import (
+    analyze_fuzzy_state_feedback,
     analyze_state_feedback,
     delay_partitioned_state_feedback,
     fault_tolerant_state_feedback,
@@ -58,13 +59,8 @@ def main(argv=None) -> int:
         _chapter_3_2(solver, quick)
     _chapter_3_3()
     _chapter_4()
-    _row(
-        "Corollary 5.2",
-        lambda: fuzzy_state_feedback(
-            QuarterCar(), T.RANGES_5_5, delay_max=0.01, mu=0.1, stroke_limit=0.1
-        ),
-        T.GAMMA_5_29,
-    )
+    for solver in solvers:
+        _chapter_5(solver)
     _row(
         "Theorem 6.1 (printed tyre rows)",
         lambda: sliding_mode_design(HalfCar(), T.RANGES_6_4, tyre_rows="printed"),
@@ -95,6 +91,28 @@ def _chapter_3_2(solver: str, quick: bool) -> None:
             ),
             T.GAMMA_3_2[key],
         )
+
+
+def _chapter_5(solver: str) -> None:
+    """Corollary 5.2, Theorem 5.2 (J_a = 0.8) and Theorem 5.1 on the printed reliable gains."""
+    kw = dict(delay_max=0.01, mu=0.1, stroke_limit=0.1, solver=solver)
+    fault = dict(fault=(0.1, 0.5), fault_ratio=0.8)
+    car, ranges = QuarterCar(), T.RANGES_5_5
+    _row(
+        f"Corollary 5.2 ({solver})",
+        lambda: fuzzy_state_feedback(car, ranges, **kw),
+        T.GAMMA_5_29,
+    )
+    _row(
+        f"Theorem 5.2, J_a = 0.8 ({solver})",
+        lambda: fuzzy_state_feedback(car, ranges, **fault, **kw),
+        T.GAMMA_5_32,
+    )
+    _row(
+        f"Theorem 5.1, printed (5.32), J_a = 0.8 ({solver})",
+        lambda: analyze_fuzzy_state_feedback(car, T.K_5_32, ranges, **fault, **kw),
+        T.GAMMA_5_32,
+    )
 
 
 def _chapter_3_3() -> None:

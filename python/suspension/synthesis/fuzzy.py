@@ -40,6 +40,7 @@ from .lmi import (
     solve,
     strictly_negative,
     with_margin_retry,
+    with_solver_fallback,
     xi_congruence,
 )
 
@@ -152,7 +153,11 @@ _PARAMETERS = """
     force_scale : float
         Rescales the force for the solver only, N.
     margin : float
-        The strictness margin of every LMI in scaled units."""
+        The strictness margin of every LMI in scaled units.
+    solver : {'auto', 'clarabel', 'sdpa'}
+        'sdpa' needs the optional extra ``suspension[sdpa]``; 'auto' takes SDPA when installed
+        and Clarabel if SDPA fails in any way (these problems have few variables and many
+        inequalities, which SDPA's Schur complement solves 4-8 x faster: docs/performance.md)."""
 
 
 def fuzzy_state_feedback(
@@ -169,6 +174,7 @@ def fuzzy_state_feedback(
     fault_ratio: float | None = None,
     force_scale: float = 1e4,
     margin: float = MARGIN,
+    solver: str = "auto",
 ) -> Design:
     problem = _FuzzyProblem.build(
         model,
@@ -184,7 +190,9 @@ def fuzzy_state_feedback(
         force_scale,
     )
     margin = positive(margin, "margin")
-    return with_margin_retry(lambda m: _solve(problem, m), margin)
+    return with_solver_fallback(
+        lambda name: with_margin_retry(lambda m: _solve(problem, m, name), margin), solver
+    )
 
 
 @dataclass
@@ -279,8 +287,9 @@ class _FuzzyProblem:
         return [e >= margin for k in ("e1", "e2") for row in v[k] for e in row]
 
 
-def _solve(p: _FuzzyProblem, margin: float) -> Design:
-    """Corollary 5.2 or Theorem 5.2 at one strictness margin, solved and verified."""
+def _solve(p: _FuzzyProblem, margin: float, solver: str) -> Design:
+    """Corollary 5.2 or Theorem 5.2 at one strictness margin, solved with ``solver`` and
+    verified."""
     n, m = p.plants[0].B.shape
     nw = p.plants[0].B1.shape[1]
     v = {k: cp.Variable((n, n), symmetric=True) for k in ("Pb", "Qb", "Sb", "Rb")}
@@ -293,7 +302,7 @@ def _solve(p: _FuzzyProblem, margin: float) -> Design:
     constraints += p.fault_multipliers(v, margin)
     blocks = _blocks(p.scaled, v, p.d_bar, p.mu, p.rho, cp, p.j_a)
     constraints += strictly_negative(blocks.values(), margin)
-    solved = solve(cp.Problem(cp.Minimize(v["g"]), constraints), what)
+    solved = solve(cp.Problem(cp.Minimize(v["g"]), constraints), what, solver)
     # back to original units: Pb, Qb, Sb, Rb = T X_s T; Mb = diag(T, T, T, I) Mb_s T;
     # Y_j = u_scale Y_s T (so K_j = Y_j Pb^-1 = u_scale K_s T^-1)
     T, force = p.scaling.T, p.scaling.force
@@ -316,7 +325,7 @@ def _solve(p: _FuzzyProblem, margin: float) -> Design:
         K=gains,
         gamma=math.sqrt(orig["g"]),
         plant=p.model,
-        settings=p.settings(margin),
+        settings={**p.settings(margin), "solver": solver},
         certificate={"P": np.linalg.inv(orig["Pb"]), "M_a0": p.m_a0, **orig},
         hinf_norm=[state_feedback_hinf_norm(q, p.m_a0 * k) for q, k in zip(p.plants, gains)],
         delayed_hinf_norm=delayed_hinf_norms(
@@ -446,6 +455,7 @@ def analyze_fuzzy_state_feedback(
     fault_ratio: float | None = None,
     force_scale: float = 1e4,
     margin: float = MARGIN,
+    solver: str = "auto",
 ) -> Design:
     p = _FuzzyProblem.build(
         model,
@@ -465,6 +475,15 @@ def analyze_fuzzy_state_feedback(
     if not isinstance(gains, list | tuple) or len(gains) != len(p.plants):
         raise SettingsError(f"gains: expected {len(p.plants)} gain matrices, one per rule")
     gains = [as_matrix(k, f"gains[{i}]", (m, n)) for i, k in enumerate(gains)]
+    return with_solver_fallback(
+        lambda name: with_margin_retry(lambda mg: _analyze(p, gains, mg, name), margin), solver
+    )
+
+
+def _analyze(p: _FuzzyProblem, gains: list, margin: float, solver: str) -> Design:
+    """Corollary 5.1 or Theorem 5.1 for the rule gains at one strictness margin, solved with
+    ``solver`` and verified."""
+    n = p.plants[0].B.shape[0]
     applied = [p.m_a0 * k for k in gains]  # the nominal force M_a0 K_aj of (5.8)
     nw = p.plants[0].B1.shape[1]
     v = {k: cp.Variable((n, n), symmetric=True) for k in ("P", "Q", "S", "R")}
@@ -476,17 +495,17 @@ def analyze_fuzzy_state_feedback(
     scaled_gains = [p.scaling.gain_in(k) for k in applied]
     blocks = _analysis_blocks(p.scaled, scaled_gains, v, p.d_bar, p.mu, p.rho, cp, p.j_a)
     constraints += strictly_negative(blocks.values(), margin)
-    what = "Corollary 5.1 analysis" if fault is None else "Theorem 5.1 analysis"
-    solved = solve(cp.Problem(cp.Minimize(v["g"]), constraints), what)
+    what = "Corollary 5.1 analysis" if p.fault is None else "Theorem 5.1 analysis"
+    solved = solve(cp.Problem(cp.Minimize(v["g"]), constraints), what, solver)
     orig = _analysis_certificate(p, v, nw)
     return verified_design(
-        "Corollary 5.1" if fault is None else "Theorem 5.1",
+        "Corollary 5.1" if p.fault is None else "Theorem 5.1",
         solved,
         what,
         K=gains,
         gamma=math.sqrt(orig["g"]),
-        plant=model,
-        settings=p.settings(margin),
+        plant=p.model,
+        settings={**p.settings(margin), "solver": solver},
         certificate={"M_a0": p.m_a0, **orig},
         hinf_norm=[state_feedback_hinf_norm(q, k) for q, k in zip(p.plants, applied)],
     )
