@@ -231,9 +231,10 @@ def _output_parts(vertices, Pb, rho, xp) -> dict:
 
 
 def _synthesis_parts(vertices, v, eta_m, eta_M, m, rho, xp, eliminate_x=False):
-    """(3.29)-(3.31) as parts: ({'F': [F_i], 'G1': [G_j], 'G2': [G_j], 'H': H}, constraints)
-    with Sigma_s,ij = F_i + G_s,j + H; numpy or cvxpy. With ``eliminate_x`` the X_j column is
-    replaced by its exact minimum (_jensen_x)."""
+    """(3.29)-(3.31) with the free matrices Y_j, M_j as printed, {name: matrix} (each < 0),
+    every Sigma_s,ij assembled as F_i + G_s,j + H; numpy or cvxpy (the solve with
+    vertex-dependent free matrices, and every verification). With ``eliminate_x`` the X_j
+    column is replaced by its exact minimum (_jensen_x)."""
     A0, B0, B10, C10 = vertices[0][:4]
     n, nw, nz = A0.shape[0], B10.shape[1], C10.shape[0]
     L = _layout(n, nw, nz, m, with_x=not eliminate_x)
@@ -434,7 +435,8 @@ def _split(var, sizes):
 
 def _variables(lyapunov: str, n: int, m: int, xi: list, sets: int) -> tuple[dict, dict]:
     """The Lyapunov-Krasovskii matrices (``lyapunov``, Q1, Q2, S1, S2), gamma^2 and ``sets``
-    free matrices Y_j, M_j over xi (v[k] as row blocks, free[k] whole)."""
+    free matrices Y_j, M_j over xi (v[k] as row blocks, free[k] whole; none when ``sets`` is 0,
+    the reciprocally convex form)."""
     v = {k: cp.Variable((n, n), symmetric=True) for k in (lyapunov, "Q2", "S1", "S2")}
     v["Q1"] = cp.Variable((m * n, m * n), symmetric=True)
     v["g"] = cp.Variable(nonneg=True)
@@ -446,8 +448,8 @@ def _variables(lyapunov: str, n: int, m: int, xi: list, sets: int) -> tuple[dict
 
 def _original_units(v, free, E, lyapunov, m, nw, xi, copies) -> tuple[dict, dict]:
     """The solved matrices by the congruence E back to original units: E V E for the n x n
-    ones, (I_m kron E) Q1 (I_m kron E), diag(E, ..., E, I) Y E and likewise M, each free set
-    repeated ``copies`` times (one per vertex)."""
+    ones, (I_m kron E) Q1 (I_m kron E), diag(E, ..., E, I) Y E and likewise M (``free``: their
+    values in the solver's units), each free set repeated ``copies`` times (one per vertex)."""
     Em = np.kron(np.eye(m), E)
     Exi = xi_congruence(E, m + 3, nw)
     orig = {k: E @ v[k].value @ E for k in (lyapunov, "Q2", "S1", "S2")}
