@@ -82,6 +82,28 @@ def test_the_reciprocally_convex_form_reaches_the_free_weighting_optimum():
     assert rcc.gamma == pytest.approx(fwm.gamma, rel=2e-4)
 
 
+def test_a_numerical_error_under_the_chosen_options_is_retried_with_the_defaults(monkeypatch):
+    """Clarabel's options for Theorem 3.2 were chosen on the thesis's cars: when a solve stops
+    with a numerical error under them, the same problem is solved with the defaults."""
+    from suspension.synthesis import delay_partitioned as dp
+
+    calls = []
+    real = dp.solve
+
+    def solve(problem, what, solver, **options):
+        calls.append(options)
+        if options:
+            raise s.synthesis.SynthesisError("numerical trouble", status="solver_error")
+        return real(problem, what, solver, **options)
+
+    monkeypatch.setattr(dp, "solve", solve)
+    d = syn.delay_partitioned_state_feedback(
+        s.QuarterCar(), delay_min=2e-3, delay_max=6e-3, stroke_limit=0.08, solver="clarabel"
+    )
+    assert d.verified
+    assert calls == [{"chordal_decomposition_merge_method": "parent_child"}, {}]
+
+
 def test_theorem_3_2_infeasible_request_raises():
     ss = s.QuarterCar().state_space(0.08)
     unstable = dataclasses.replace(ss, A=ss.A + 5.0 * np.eye(4), B=np.zeros((4, 1)))

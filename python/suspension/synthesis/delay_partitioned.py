@@ -29,7 +29,7 @@ import numpy as np
 from .._validate import integer
 from ..analysis import delayed_hinf_norms, state_feedback_hinf_norm
 from ..controllers import StateFeedback
-from ..errors import SettingsError
+from ..errors import SettingsError, SynthesisError
 from ..linear import StateSpace
 from ..uncertainty import polytope
 from ._common import delay_interval, plant_of, positive, solve_settings
@@ -64,6 +64,19 @@ def _solver_options(solver: str, vertices) -> dict:
     if len(vertices) == 1:
         return {"chordal_decomposition_merge_method": "parent_child"}
     return {"equilibrate_enable": False}
+
+
+def _solved(problem: cp.Problem, what: str, solver: str, vertices):
+    """:func:`.lmi.solve` with the options of :func:`_solver_options`, and once more with the
+    solver's defaults when it stops with a numerical error under them (the options were chosen
+    on the thesis's cars; another plant may solve only with the defaults)."""
+    options = _solver_options(solver, vertices)
+    try:
+        return solve(problem, what, solver, **options)
+    except SynthesisError as e:
+        if not options or e.status != "solver_error":
+            raise
+    return solve(problem, what, solver)
 
 
 class _Grid:
@@ -690,12 +703,7 @@ def _theorem_3_2(p: _Problem, margin: float, solver: str) -> Design:
     # 2 Pb - S1b > 0, the X_j column's diagonal block of (3.29)/(3.30), kept apart
     constraints += strictly_negative([*blocks.values(), v["S1"] - 2 * v["Pb"]], margin)
     what = "Theorem 3.2 delay-partitioned state feedback"
-    solved = solve(
-        cp.Problem(cp.Minimize(v["g"]), constraints),
-        what,
-        solver,
-        **_solver_options(solver, vertices),
-    )
+    solved = _solved(cp.Problem(cp.Minimize(v["g"]), constraints), what, solver, vertices)
     if not p.vertex_free_matrices:
         R = 2 * v["Pb"].value - v["S2"].value
         Y, M = _free_from_reciprocal(R, v["S"].value, layout, eta_M - eta_m)
@@ -828,12 +836,7 @@ def _theorem_3_1(p: _Problem, K, margin: float, solver: str) -> Design:
     )
     constraints += strictly_negative(blocks.values(), margin)
     what = "Theorem 3.1 analysis"
-    solved = solve(
-        cp.Problem(cp.Minimize(v["g"]), constraints),
-        what,
-        solver,
-        **_solver_options(solver, vertices),
-    )
+    solved = _solved(cp.Problem(cp.Minimize(v["g"]), constraints), what, solver, vertices)
     # back to original units: P-form matrices by the congruence T^-1
     Ti = np.diag(1.0 / scaling.states)
     values = {k: [z.value for z in zs] for k, zs in free.items()}
