@@ -19,9 +19,13 @@ import numpy as np
 from .controllers import SlidingMode
 from .errors import SettingsError, SuspensionError
 
-GROUPS = ("x", "z1", "z2", "u", "u_applied", "w")
+GROUPS = ("x", "z1", "z2", "u", "u_applied", "w", "wk")
 """The signal groups of a result: states, performance and constraint outputs, commanded and
-applied forces, the disturbance."""
+applied forces, the disturbance, and the ISO 2631-1 W_k weighted output when the run streamed
+one (``wk_output``; the group is empty otherwise and has no trace)."""
+
+TRACED_GROUPS = GROUPS[:-1]
+"""The groups with traces (the W_k weighted output is streamed as statistics only)."""
 
 TRACE_FIELDS = ("t", "x", "z1", "z2", "u", "u_applied", "w", "xc", "mode", "effectiveness")
 """The traces of a :class:`SimulationResult`, one row per stored time."""
@@ -113,7 +117,7 @@ class SimulationResult:
     delta_hat: np.ndarray | None = None
 
     @classmethod
-    def from_native(cls, out: dict, model, controller=None) -> SimulationResult:
+    def from_native(cls, out: dict, model, controller=None, wk_output=None) -> SimulationResult:
         """The result of the native core's output (the simulator's constructor).
 
         Parameters
@@ -124,14 +128,18 @@ class SimulationResult:
             The plant simulated (its channel names label the result).
         controller : law, optional
             The law (a sliding-mode law adds its surface and adaptive gain).
+        wk_output : int, optional
+            The z1 output the run weighted by W_k (its statistic is named 'wk_<output>').
         """
+        z1 = model.performance_names
         names = {
             "x": model.state_names,
-            "z1": model.performance_names,
+            "z1": z1,
             "z2": model.constraint_names,
             "u": model.input_names,
             "u_applied": tuple(f"applied_{n}" for n in model.input_names),
             "w": model.disturbance_names,
+            "wk": () if wk_output is None else (f"wk_{z1[wk_output]}",),
         }
         return cls(
             t=out["t"],
@@ -167,7 +175,7 @@ class SimulationResult:
         groups = _checked_groups(groups)
         out, i = {}, 0
         for g in GROUPS:
-            n = len(self.names[g])
+            n = len(self.names.get(g, ()))  # a result saved before 0.4.0 has no 'wk' group
             if g in groups:
                 out.update(zip(self.names[g], range(i, i + n), strict=True))
             i += n
@@ -239,14 +247,14 @@ class SimulationResult:
         """
         return self._statistic("peak_time", groups)
 
-    def to_frame(self, groups=GROUPS):
+    def to_frame(self, groups=TRACED_GROUPS):
         """The stored traces as a table: one row per stored time (index ``t``, s), one column
         per channel of ``groups``, named as the plant names it.
 
         Parameters
         ----------
         groups : str or sequence of str
-            As in :meth:`rms`; all by default.
+            As in :meth:`rms` ('wk' has no trace); all traced groups by default.
 
         Returns
         -------
@@ -255,6 +263,8 @@ class SimulationResult:
         import pandas as pd  # imported when asked for: pandas costs the import of suspension
 
         groups = _checked_groups(groups)
+        if "wk" in groups:
+            raise SettingsError("groups: 'wk' is streamed as statistics only, it has no trace")
         columns = {
             name: getattr(self, g)[:, k] for g in groups for k, name in enumerate(self.names[g])
         }

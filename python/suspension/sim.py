@@ -14,6 +14,7 @@ from collections.abc import Callable
 from . import _native
 from ._validate import U64_MAX, boolean, choice, instance, integer, number, real_array
 from ._validate import seed as checked_seed
+from .comfort import discrete_wk
 from .controllers import ControlLaw, Passive
 from .delays import as_delay
 from .errors import ControllerError, SettingsError, SuspensionError
@@ -50,9 +51,10 @@ METHODS = ("rk4", "exact")
 def _settings(options: dict, duration, dt) -> dict:
     """The native settings of a run, every value checked."""
     x0 = options["x0"]
+    dt = number(dt, "dt", SettingsError, positive=True)
     return {
         "duration": number(duration, "duration", SettingsError, positive=True),
-        "dt": number(dt, "dt", SettingsError, positive=True),
+        "dt": dt,
         "substeps": integer(options["substeps"], "substeps", SettingsError, low=1),
         "record_every": integer(options["record_every"], "record_every", SettingsError),
         "x0": None if x0 is None else real_array(x0, "x0", SettingsError),
@@ -61,7 +63,17 @@ def _settings(options: dict, duration, dt) -> dict:
         ),
         "method": choice(options.get("method", "rk4"), "method", SettingsError, METHODS),
         "memory_budget": _memory_budget(options.get("memory_budget")),
+        "weighting": _weighting(options.get("wk_output"), dt),
     }
+
+
+def _weighting(wk_output, dt: float) -> dict | None:
+    """The native weighting of the z1 output ``wk_output`` by ISO 2631-1 W_k discretised at
+    ``dt`` (the sections :func:`comfort.weighted_rms` filters with), or None."""
+    if wk_output is None:
+        return None
+    # the core checks the index against the plant's performance outputs
+    return {"output": integer(wk_output, "wk_output", SettingsError), "sections": discrete_wk(dt)}
 
 
 def _memory_budget(value) -> int:
@@ -186,7 +198,12 @@ _SHARED_PARAMETERS = """
         for the force of a continuous law.
     memory_budget : int, optional
         The bytes the call may allocate (:data:`MEMORY_BUDGET` when None); a run or batch that
-        would need more is refused before any work, naming the setting that needs the most."""
+        would need more is refused before any work, naming the setting that needs the most.
+    wk_output : int, optional
+        The z1 output (an index; 0 is a car's body or heave acceleration) whose ISO 2631-1 W_k
+        weighted RMS the run streams: the filter of :func:`suspension.comfort.weighted_rms`
+        (W_k discretised at dt) applied to every output sample, without storing a trace. The
+        result's group 'wk' holds it (``result.rms('wk')``); none when None."""
 
 
 def simulate(
@@ -208,9 +225,11 @@ def simulate(
     progress: bool | Callable[[int, int], None] = False,
     method: str = "rk4",
     memory_budget: int | None = None,
+    wk_output: int | None = None,
 ) -> SimulationResult:
     # the docstring, with the parameters shared with simulate_batch, is set below
     options = dict(
+        wk_output=wk_output,
         method=method,
         substeps=substeps,
         record_every=record_every,
@@ -230,7 +249,7 @@ def simulate(
         out = _native.simulate(spec, callback)
     finally:
         close()
-    return SimulationResult.from_native(out, plant, controller)
+    return SimulationResult.from_native(out, plant, controller, wk_output)
 
 
 simulate.__doc__ = (
@@ -342,6 +361,7 @@ def simulate_batch(
     lanes: bool = True,
     memory_budget: int | None = None,
     first_run: int = 0,
+    wk_output: int | None = None,
 ) -> BatchResult:
     # the docstring, with the parameters shared with simulate, is set below
     per_run = dict(plant=plant, controller=controller, road=road, delay=delay, faults=faults)
@@ -354,6 +374,7 @@ def simulate_batch(
     _check_batch_memory(plant, n_runs, duration, dt, record_every, memory_budget)
     runs = {name: _per_run(value, n_runs, name) for name, value in per_run.items()}
     options = dict(
+        wk_output=wk_output,
         method=method,
         substeps=substeps,
         record_every=record_every,
@@ -370,7 +391,7 @@ def simulate_batch(
         outs = _native.simulate_batch(specs, threads, callback, lanes)
     finally:
         close()
-    results = [_batch_result(i, out, runs, errors) for i, out in enumerate(outs)]
+    results = [_batch_result(i, out, runs, errors, wk_output) for i, out in enumerate(outs)]
     return BatchResult(results, seeds, fault_seeds)
 
 
@@ -441,10 +462,11 @@ def _seeded(road, faults, i: int, seed_runs: bool) -> tuple:
     return road, faults
 
 
-def _batch_result(i: int, out, runs: dict, errors: str):
+def _batch_result(i: int, out, runs: dict, errors: str, wk_output=None):
     """Run ``i``'s SimulationResult, or its exception (raised when ``errors`` is 'raise')."""
     if not isinstance(out, SuspensionError):
-        return SimulationResult.from_native(out, runs["plant"][i], runs["controller"][i])
+        plant, controller = runs["plant"][i], runs["controller"][i]
+        return SimulationResult.from_native(out, plant, controller, wk_output)
     if errors == "raise":
         raise type(out)(f"run {i}: {out}") from out
     return out

@@ -10,7 +10,9 @@ use susp_core::fuzzy::{Premise, RuleBase};
 use susp_core::model::{ConstraintLimits, FullCar, HalfCar, QuarterCar, Vehicle};
 use susp_core::road::{NoiseScaling, RoadProfile};
 use susp_core::schedule::Schedule;
-use susp_core::sim::{run, run_batch, Method, PlantSpec, RunSpec, Settings, SimOutput, Simulation};
+use susp_core::sim::{
+    run, run_batch, Method, PlantSpec, RunSpec, Settings, SimOutput, Simulation, Weighting,
+};
 use susp_core::Error;
 
 /// The Chapter 4 state-feedback gain K_s of (4.33).
@@ -97,6 +99,7 @@ fn assert_bitwise(case: &str, alone: &Result<SimOutput, Error>, lane: &Result<Si
             }
             assert_eq!(ta.mode, tb.mode, "{case}");
             assert_eq!(a.stats.duration.to_bits(), b.stats.duration.to_bits());
+            assert_eq!(a.stats.channels.len(), b.stats.channels.len(), "{case}");
             for (c, (x, y)) in a.stats.channels.iter().zip(&b.stats.channels).enumerate() {
                 let fields = |s: &susp_core::sim::ChannelStats| {
                     bits(&[s.integral_sq, s.integral, s.peak, s.peak_time])
@@ -661,4 +664,52 @@ fn the_exact_step_with_markov_faults_in_lanes_equals_the_general_stepper() {
             assert!(trace.mode.iter().any(|&m| m != 0), "{case}: the path jumps");
         }
     }
+}
+
+/// Two stable second-order sections (a low-pass and a resonance), as scipy's `tf2sos` rows.
+fn weighting(output: usize) -> Weighting {
+    Weighting {
+        output,
+        sections: vec![
+            [0.2, 0.4, 0.2, 1.0, -0.5, 0.3],
+            [1.0, -1.2, 0.5, 1.0, -1.1, 0.45],
+        ],
+    }
+}
+
+#[test]
+fn a_streamed_weighting_in_lanes_equals_the_general_stepper() {
+    for method in [Method::Rk4, Method::Exact] {
+        let specs: Vec<RunSpec> = (0..10)
+            .map(|seed| {
+                let mut s = quarter(seed);
+                s.settings.method = method;
+                // one run of the group without the weighting
+                s.settings.weighting = (seed != 3).then(|| weighting(0));
+                s
+            })
+            .collect();
+        let alone = check_batch(&format!("weighted, {method:?}"), &specs);
+        let out = alone[0].as_ref().unwrap();
+        let plain = alone[3].as_ref().unwrap();
+        assert_eq!(out.stats.channels.len(), plain.stats.channels.len() + 1);
+        let weighted = out.stats.channels.last().unwrap();
+        assert!(weighted.integral_sq > 0.0 && weighted.peak > 0.0);
+        let z1 = out.stats.channels[4];
+        assert_ne!(
+            weighted.integral_sq, z1.integral_sq,
+            "the weighting changes the RMS"
+        );
+    }
+    let mut bad = quarter(0);
+    bad.settings.weighting = Some(weighting(1));
+    match Simulation::new(&bad) {
+        Err(Error::Invalid { argument, .. }) => assert_eq!(argument, "wk_output"),
+        other => panic!("expected an invalid wk_output, got {:?}", other.map(|_| ())),
+    }
+    bad.settings.weighting = Some(Weighting {
+        output: 0,
+        sections: vec![[1.0, 0.0, 0.0, 2.0, 0.0, 0.0]],
+    });
+    assert!(Simulation::new(&bad).is_err(), "a0 must be 1");
 }

@@ -19,7 +19,7 @@ use susp_core::model::{
 };
 use susp_core::road::{NoiseScaling, RoadProfile};
 use susp_core::schedule::Schedule;
-use susp_core::sim::{Method, PlantSpec, RunSpec, Settings};
+use susp_core::sim::{Method, PlantSpec, RunSpec, Settings, Weighting};
 use susp_core::tabulated::Tabulated;
 use susp_core::Kind;
 
@@ -375,6 +375,23 @@ pub(crate) fn delay(d: &Bound<'_, PyDict>) -> PyResult<DelayProfile> {
     })
 }
 
+/// A streamed output weighting: {"output": z1 channel, "sections": (k, 6) array}.
+fn weighting(d: &Bound<'_, PyDict>) -> PyResult<Weighting> {
+    let m = matrix(d, "sections")?;
+    if m.ncols() != 6 {
+        return Err(PyTypeError::new_err(format!(
+            "spec key 'sections': expected 6 columns, got {}",
+            m.ncols()
+        )));
+    }
+    Ok(Weighting {
+        output: get(d, "output")?,
+        sections: (0..m.nrows())
+            .map(|i| std::array::from_fn(|j| m[(i, j)]))
+            .collect(),
+    })
+}
+
 fn settings(d: &Bound<'_, PyDict>) -> PyResult<Settings> {
     Ok(Settings {
         duration: get(d, "duration")?,
@@ -387,6 +404,9 @@ fn settings(d: &Bound<'_, PyDict>) -> PyResult<Settings> {
         },
         divergence_limit: get(d, "divergence_limit")?,
         memory_budget: opt(d, "memory_budget")?.unwrap_or(susp_core::budget::DEFAULT_BUDGET),
+        weighting: optional_dict(d, "weighting")?
+            .map(|w| weighting(&w))
+            .transpose()?,
         method: match opt::<String>(d, "method")?.as_deref() {
             None | Some("rk4") => Method::Rk4,
             Some("exact") => Method::Exact,

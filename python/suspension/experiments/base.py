@@ -129,10 +129,12 @@ def monte_carlo(
     model, controller, road, duration, n, seed, faults=None, chunk=16, record_every=1, **kw
 ) -> list:
     """Per-run statistics of ``n`` runs on ``road`` re-seeded as run i: batch_seed(seed, i)
-    (and ``faults`` likewise), in chunks so that traces stay small: a list of dicts with the
-    plain RMS of every output and ``wk_body_acceleration``, the ISO 2631-1 W_k weighted RMS
-    of the (first) body acceleration (from the trace stored every ``record_every`` steps).
-    On a cluster (:data:`ON_CLUSTER`) the chunks are tasks; the statistics are the same."""
+    (and ``faults`` likewise), in chunks: a list of dicts with the plain RMS of every output
+    and ``wk_body_acceleration``, the ISO 2631-1 W_k weighted RMS of the first performance
+    output (a body or heave acceleration) at the rate of every ``record_every``-th output
+    step: streamed by the core without a trace when that is every step, else weighed from
+    the trace stored at that rate. On a cluster (:data:`ON_CLUSTER`) the chunks are tasks;
+    the statistics are the same."""
     run = (model, controller, road, duration, seed, faults, record_every, kw)
     chunks = [(run, start, min(n, start + chunk)) for start in range(0, n, chunk)]
     if getattr(ON_CLUSTER, "value", False):
@@ -161,6 +163,9 @@ def _chunk_statistics(chunk: tuple) -> list:
     idx = range(start, stop)
     roads = [replace(road, seed=batch_seed(seed, i)) for i in idx]
     fl = None if faults is None else [faults.with_seed(batch_seed(seed, i)) for i in idx]
+    # W_k at the output step is streamed by the core (no trace); a trace decimated from a
+    # finer step is weighed at its own rate, as stored
+    streamed = record_every == 1
     runs = simulate_batch(
         model,
         controller,
@@ -169,13 +174,17 @@ def _chunk_statistics(chunk: tuple) -> list:
         n_runs=len(roads),
         faults=fl,
         seed_runs=False,
-        record_every=record_every,
+        record_every=0 if streamed else record_every,
+        wk_output=0 if streamed else None,
         **kw,
     )
     out = []
     for r in runs:
         stats = {**r.rms(), "peak_force": max(r.peak(("u",)).values(), default=0.0)}
-        stats["wk_body_acceleration"] = weighted_rms(r.t, r.z1[:, 0])
+        if streamed:
+            (stats["wk_body_acceleration"],) = r.rms("wk").values()
+        else:
+            stats["wk_body_acceleration"] = weighted_rms(r.t, r.z1[:, 0])
         out.append(stats)
     return out
 

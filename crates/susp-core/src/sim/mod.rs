@@ -9,8 +9,10 @@
 mod exact;
 mod plant;
 mod stepper;
+mod weighting;
 
 pub use stepper::Simulation;
+pub use weighting::{Weighting, MAX_SECTIONS};
 
 use crate::control::Controller;
 use crate::delay::DelayProfile;
@@ -92,6 +94,9 @@ pub struct Settings {
     pub method: Method,
     /// The bytes the run's buffers (traces, delay history, road) may take (`budget.rs`).
     pub memory_budget: u64,
+    /// A weighting streamed over one performance output (ISO 2631-1 W_k), its statistics
+    /// appended after the other channels'; none when None.
+    pub weighting: Option<Weighting>,
 }
 
 impl Default for Settings {
@@ -105,6 +110,7 @@ impl Default for Settings {
             divergence_limit: 1e6,
             method: Method::Rk4,
             memory_budget: crate::budget::DEFAULT_BUDGET,
+            weighting: None,
         }
     }
 }
@@ -195,7 +201,8 @@ pub struct ChannelStats {
     pub peak_time: f64,
 }
 
-/// Statistics of every output channel, in the order x, z1, z2, u, u_applied, w.
+/// Statistics of every output channel, in the order x, z1, z2, u, u_applied, w, then the
+/// weighted output when the run has a [`Weighting`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct Stats {
     /// One per channel.

@@ -8,6 +8,7 @@
 
 use super::exact::{Discretised, ImplicitEnd};
 use super::plant::Plant;
+use super::weighting::WeightedChannel;
 use super::{ChannelStats, Method, RunSpec, Settings, SimOutput, Stats, Trace};
 use crate::budget::MAX_SUBSTEPS;
 use crate::control::{mul_add, Context, Controller, Law, Scratch};
@@ -60,6 +61,8 @@ pub struct Simulation {
     sample: Vec<f64>,
     first_sample: Vec<f64>,
     stats: Vec<ChannelStats>,
+    /// The weighted output's filter and statistics (`weighting.rs`), when weighted.
+    pub(super) weighted: Option<WeightedChannel>,
     trace: Trace,
     exact: Option<ExactStep>,
 }
@@ -298,6 +301,9 @@ impl Parts {
         let plant = Plant::new(&spec.plant, s)?;
         let model = &spec.plant.model;
         let dims = model.dims();
+        if let Some(w) = &s.weighting {
+            w.check(dims.performance)?;
+        }
         let mut controller = spec.controller.clone();
         controller.validate(dims, model.mass_names().len())?;
         check_premise_ranges(&controller, &Plant::mass_ranges(&spec.plant))?;
@@ -401,6 +407,11 @@ impl Simulation {
             sample: vec![0.0; width],
             first_sample: vec![0.0; width],
             stats: vec![ChannelStats::default(); width],
+            weighted: spec
+                .settings
+                .weighting
+                .as_ref()
+                .map(|w| WeightedChannel::new(w, n)),
             trace: parts.trace,
             exact: parts.exact,
         }
@@ -537,6 +548,9 @@ impl Simulation {
                 c.peak = v.abs();
                 c.peak_time = t;
             }
+        }
+        if let Some(w) = &mut self.weighted {
+            w.record(self.sample[w.index], j, dt);
         }
         if self.records_trace_at(j) {
             self.push_trace(j);
@@ -750,10 +764,14 @@ impl Simulation {
             c.integral_sq -= 0.5 * dt * (first * first + last * last);
             c.integral -= 0.5 * dt * (first + last);
         }
+        let mut channels = self.stats;
+        if let Some(w) = &self.weighted {
+            channels.push(w.finish(dt));
+        }
         SimOutput {
             trace: self.trace,
             stats: Stats {
-                channels: self.stats,
+                channels,
                 duration: self.settings.duration,
             },
             sizes: self.sizes,

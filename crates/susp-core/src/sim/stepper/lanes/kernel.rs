@@ -820,6 +820,11 @@ impl<
             self.first_sample = self.sample;
         }
         self.stats.record(&self.sample, j as f64 * self.dt, self.dt);
+        for (l, sim) in sims.iter_mut().enumerate() {
+            if let Some(w) = &mut sim.weighted {
+                w.record(self.sample[w.index][l], j, self.dt);
+            }
+        }
         if sims[0].records_trace_at(j) {
             for (l, sim) in sims.iter_mut().enumerate() {
                 if failed[l].is_none() {
