@@ -201,6 +201,26 @@ pub struct ChannelStats {
     pub peak_time: f64,
 }
 
+impl ChannelStats {
+    /// Accumulates the sample `v` taken at `t` over an output step `dt` (the trapezoid's ends
+    /// are halved by [`ChannelStats::halve_ends`] once the run is over).
+    #[inline(always)]
+    pub(crate) fn accumulate(&mut self, v: f64, t: f64, dt: f64) {
+        self.integral_sq += v * v * dt;
+        self.integral += v * dt;
+        if v.abs() > self.peak {
+            self.peak = v.abs();
+            self.peak_time = t;
+        }
+    }
+
+    /// The trapezoid rule's half weight at both ends: the first and the last sample.
+    pub(crate) fn halve_ends(&mut self, first: f64, last: f64, dt: f64) {
+        self.integral_sq -= 0.5 * dt * (first * first + last * last);
+        self.integral -= 0.5 * dt * (first + last);
+    }
+}
+
 /// Statistics of every output channel, in the order x, z1, z2, u, u_applied, w, then the
 /// weighted output when the run has a [`Weighting`].
 #[derive(Debug, Clone, PartialEq)]

@@ -542,12 +542,7 @@ impl Simulation {
             self.first_sample.copy_from_slice(&self.sample);
         }
         for (c, v) in self.stats.iter_mut().zip(&self.sample) {
-            c.integral_sq += v * v * dt;
-            c.integral += v * dt;
-            if v.abs() > c.peak {
-                c.peak = v.abs();
-                c.peak_time = t;
-            }
+            c.accumulate(*v, t, dt);
         }
         if let Some(w) = &mut self.weighted {
             w.record(self.sample[w.index], j, dt);
@@ -761,8 +756,7 @@ impl Simulation {
             .zip(&self.first_sample)
             .zip(&self.sample)
         {
-            c.integral_sq -= 0.5 * dt * (first * first + last * last);
-            c.integral -= 0.5 * dt * (first + last);
+            c.halve_ends(*first, *last, dt);
         }
         let mut channels = self.stats;
         if let Some(w) = &self.weighted {

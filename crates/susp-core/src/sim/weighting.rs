@@ -98,20 +98,13 @@ impl WeightedChannel {
             self.first = x;
         }
         self.last = x;
-        let c = &mut self.stats;
-        c.integral_sq += x * x * dt;
-        c.integral += x * dt;
-        if x.abs() > c.peak {
-            c.peak = x.abs();
-            c.peak_time = j as f64 * dt;
-        }
+        self.stats.accumulate(x, j as f64 * dt, dt);
     }
 
     /// The statistics with the trapezoid's half weight at both ends (after the final sample).
     pub(crate) fn finish(&self, dt: f64) -> ChannelStats {
         let mut c = self.stats;
-        c.integral_sq -= 0.5 * dt * (self.first * self.first + self.last * self.last);
-        c.integral -= 0.5 * dt * (self.first + self.last);
+        c.halve_ends(self.first, self.last, dt);
         c
     }
 }
