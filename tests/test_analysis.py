@@ -90,6 +90,25 @@ def test_frequency_response_without_delay_matches_python_control():
     assert peak == pytest.approx(state_feedback_hinf_norm(ss, T.K_4_33), rel=1e-6)
 
 
+def test_the_batched_frequency_response_is_each_frequency_solved_alone():
+    """All frequencies in one batched solve: each is the solve of its own (jw I - A0 - Ad
+    e^{-jwd}) x = B1, to rounding, with the closed loop's outputs or given rows."""
+    from suspension.analysis import frequency_response
+
+    ss = s.QuarterCar().state_space(0.08)
+    ctrl = s.StateFeedback(T.K_4_33)
+    omega, delay = np.logspace(-1, 2, 9), 0.015
+    rows = np.array([[1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 1.0, -1.0]])
+    for output in (None, rows):
+        batched = frequency_response(ss, ctrl, omega, delay=delay, output=output)
+        assert batched.shape == (len(omega), 1 if output is None else 2, 1)
+        for w, response in zip(omega, batched, strict=True):
+            e = np.exp(-1j * w * delay)  # the command u(t - d) = K x(t - d)
+            x = np.linalg.solve(1j * w * np.eye(4) - ss.A - ss.B @ T.K_4_33 * e, ss.B1)
+            c = ss.C1 + ss.D1 @ T.K_4_33 * e if output is None else rows
+            np.testing.assert_allclose(response, c @ x, rtol=1e-12)
+
+
 def test_delayed_frequency_response_matches_the_native_delay_line():
     """Steady-state sine response of the native loop with a 20 ms delay: the amplitude of the
     body acceleration over the ground-velocity amplitude is |T(jw)| with e^{-jwd}."""

@@ -252,18 +252,21 @@ def frequency_response(plant, controller, omega, delay: float = 0.0, output=None
     numpy.ndarray
         Complex, shape (len(omega), outputs, disturbances).
     """
-    a0, ad, b1, c0, cd = delayed_closed_loop(plant, controller)
+    return _loop_response(delayed_closed_loop(plant, controller), omega, delay, output)
+
+
+def _loop_response(loop: tuple, omega, delay: float, output=None) -> np.ndarray:
+    """:func:`frequency_response` of a closed loop (A0, Ad, B1, C0, Cd) already formed: one
+    batched solve over the frequencies."""
+    a0, ad, b1, c0, cd = loop
     n = a0.shape[0]
-    eye = np.eye(n)
-    if output is not None:
-        rows = np.asarray(output, float)
-        c_out = np.hstack([rows, np.zeros((rows.shape[0], n - rows.shape[1]))])
-    out = []
-    for w in np.atleast_1d(np.asarray(omega, float)):
-        e = np.exp(-1j * w * delay)
-        c = c0 + cd * e if output is None else c_out
-        out.append(c @ np.linalg.solve(1j * w * eye - a0 - ad * e, b1))
-    return np.array(out)
+    w = np.atleast_1d(np.asarray(omega, float))[:, None, None]
+    e = np.exp(-1j * w * delay)
+    x = np.linalg.solve(1j * w * np.eye(n) - a0 - ad * e, np.broadcast_to(b1, (len(w), *b1.shape)))
+    if output is None:
+        return (c0 + cd * e) @ x
+    rows = np.asarray(output, float)
+    return np.hstack([rows, np.zeros((rows.shape[0], n - rows.shape[1]))]) @ x
 
 
 def frequency_response_peak(plant, controller, delay: float = 0.0, omega=None) -> tuple:
@@ -289,10 +292,12 @@ def frequency_response_peak(plant, controller, delay: float = 0.0, omega=None) -
 
     grid = np.logspace(-2, 3, 2000) if omega is None else np.asarray(omega, float)
 
-    def gain(w):
-        return float(np.linalg.norm(frequency_response(plant, controller, [w], delay)[0], 2))
+    loop = delayed_closed_loop(plant, controller)
 
-    values = np.array([gain(w) for w in grid])
+    def gain(w):
+        return float(np.linalg.norm(_loop_response(loop, [w], delay)[0], 2))
+
+    values = np.linalg.norm(_loop_response(loop, grid, delay), 2, axis=(1, 2))
     k = int(np.argmax(values))
     lo, hi = grid[max(k - 1, 0)], grid[min(k + 1, len(grid) - 1)]
     best = minimize_scalar(
