@@ -53,14 +53,10 @@ def run(args) -> int:
     partial = report.begin(args.out)
     store.FOLDER = partial / report.DESIGNS
     start = time.perf_counter()
-    if client is None:
-        results = [_chapter_here(ch, args.quick, args.seed) for ch in chapters]
-    else:
-        from ..experiments.cluster import run_chapters
-
-        print(f"chapters {', '.join(chapters)}: on {args.scheduler} ...", flush=True)
-        with client:
-            results = run_chapters(client, chapters, args.quick, args.seed)
+    try:
+        results = _chapters(chapters, client, args)
+    finally:
+        store.FOLDER = None  # this run's folder only: a later call in this process keeps none
     wall = time.perf_counter() - start
     report.write(results, partial, wall, args.quick)
     out = report.finish(partial, args.out)
@@ -83,6 +79,17 @@ def run(args) -> int:
         png = report.screenshot(index, out / "screenshot.png")
         print(f"screenshot: {png}")
     return 0
+
+
+def _chapters(chapters: list, client, args) -> list:
+    """Each chapter's result, run here or, given a Dask client, on its cluster."""
+    if client is None:
+        return [_chapter_here(ch, args.quick, args.seed) for ch in chapters]
+    from ..experiments.cluster import run_chapters
+
+    print(f"chapters {', '.join(chapters)}: on {args.scheduler} ...", flush=True)
+    with client:
+        return run_chapters(client, chapters, args.quick, args.seed)
 
 
 def _chapter_here(chapter: str, quick: bool, seed: int):

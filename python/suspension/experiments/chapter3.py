@@ -45,7 +45,7 @@ from .base import (
     monte_carlo,
     response_summary,
 )
-from .store import designed
+from .store import designed_all
 
 DELAY_3_2 = Sinusoidal(1e-3, 4e-3, 1, absolute=True)
 """Section 3.2.3: d(t) = 1 + 4 ``|sin t|`` ms, in [eta_m, eta_M] = [1, 5] ms."""
@@ -117,9 +117,15 @@ def _section_3_2(res: ChapterResult, quick: bool) -> None:
 def _partition_gains(res: ChapterResult, quick: bool) -> dict:
     """Theorem 3.2 for m = 1..4 partitions (quick: m = 1) and Theorem 3.1 on the printed
     (3.37), their gammas into ``res``; returns our gains by label."""
-    gains = {}
-    for m in (1,) if quick else (1, 2, 3, 4):
-        d = designed(delay_partitioned_state_feedback, HalfCar(), partitions=m, **DP)
+    gains, partitions = {}, (1,) if quick else (1, 2, 3, 4)
+    *designs, printed = designed_all(
+        [
+            (delay_partitioned_state_feedback, (HalfCar(),), dict(partitions=m, **DP))
+            for m in partitions
+        ]
+        + [(analyze_delay_partitioned_state_feedback, (HalfCar(), T.K_3_37), DP)]
+    )
+    for m, d in zip(partitions, designs):
         res.gammas.append(
             gamma_of(
                 f"Theorem 3.2, m = {m} (3.{36 + m})",
@@ -129,7 +135,6 @@ def _partition_gains(res: ChapterResult, quick: bool) -> dict:
             )
         )
         gains[f"K_m{m} (ours)"] = d.K
-    printed = designed(analyze_delay_partitioned_state_feedback, HalfCar(), T.K_3_37, **DP)
     res.gammas.append(
         gamma_of(
             "Theorem 3.1 on the printed K_m1 (3.37)",
@@ -150,14 +155,15 @@ def _polytope_gains(res: ChapterResult, quick: bool) -> dict:
             "thesis's printed gains (3.42)/(3.43); the full run solves m = 1..4 and both polytopes."
         )
         return {4: T.K_3_42, 8: T.K_3_43}
-    polytope_gains = {}
-    for (f, r), key in (((4, 4.5), "polytope_4"), ((8, 9), "polytope_8")):
-        d = designed(
-            delay_partitioned_state_feedback,
-            HalfCar(),
-            mass_ranges={"m_uf": (40 - f, 40 + f), "m_ur": (45 - r, 45 + r)},
-            **DP,
-        )
+    polytope_gains, polytopes = {}, (((4, 4.5), "polytope_4"), ((8, 9), "polytope_8"))
+    ranges = [{"m_uf": (40 - f, 40 + f), "m_ur": (45 - r, 45 + r)} for (f, r), _ in polytopes]
+    designs = designed_all(
+        [
+            (delay_partitioned_state_feedback, (HalfCar(),), dict(mass_ranges=m, **DP))
+            for m in ranges
+        ]
+    )
+    for ((f, r), key), d in zip(polytopes, designs):
         res.gammas.append(
             gamma_of(
                 f"Theorem 3.2, polytope +-{f} / +-{r} kg",
@@ -318,7 +324,7 @@ def _section_3_3(res: ChapterResult, quick: bool, seed: int) -> None:
     bump responses under constant delays, and the random-road PSD, tables and responses."""
     car = QuarterCar()
     ss = car.state_space(OF["stroke_limit"])
-    one, two = _output_feedback_designs(res, car)
+    one, two = _output_feedback_designs(res, car, quick)
     # unclipped, as the thesis simulates them (its figures show the force within u_max)
     controllers = {
         "controller I": one.controller(u_max=None),
@@ -326,8 +332,6 @@ def _section_3_3(res: ChapterResult, quick: bool, seed: int) -> None:
     }
     steps = {label: _fine_step(ss, c) for label, c in controllers.items()}
     lqr = StateFeedback(lqr_baseline(ss, OF["u_max"]))
-    if not quick:
-        two[1] = designed(output_feedback, car, delay_max=1e-3, **OF_DELAYED)
     _frequency_figures(res, ss, controllers, two)
     _delayed_bump_figures(res, car, controllers, steps, lqr)
     _psd_figure(res, ss, controllers["controller II (20 ms)"])
@@ -346,10 +350,15 @@ def _section_3_3(res: ChapterResult, quick: bool, seed: int) -> None:
     _random_figures(res, car, controllers, steps, quick, seed)
 
 
-def _output_feedback_designs(res: ChapterResult, car) -> tuple:
-    """Corollary 3.2 (controller I) and Theorem 3.4 at each delay bound of Table 3.1, their
-    gammas and the table into ``res``: (controller I's design, {d_bar in ms: design})."""
-    one = designed(output_feedback, car, **OF)
+def _output_feedback_designs(res: ChapterResult, car, quick: bool) -> tuple:
+    """Corollary 3.2 (controller I) and Theorem 3.4 at each delay bound of Table 3.1 (and,
+    unless quick, at 1 ms for the frequency figures), their gammas and the table into
+    ``res``: (controller I's design, {d_bar in ms: design})."""
+    bounds = list(T.TABLE_3_1) + ([] if quick else [1e-3])
+    one, *delayed = designed_all(
+        [(output_feedback, (car,), OF)]
+        + [(output_feedback, (car,), dict(delay_max=d, **OF_DELAYED)) for d in bounds]
+    )
     res.gammas.append(
         gamma_of(
             "Corollary 3.2 (3.77), controller I",
@@ -359,11 +368,17 @@ def _output_feedback_designs(res: ChapterResult, car) -> tuple:
             "(scaled units) bounds it",
         )
     )
-    rows, two = [], {}
+    two = {round(d_bar * 1e3): d for d_bar, d in zip(bounds, delayed)}
+    res.tables.append(_table_3_1(res, two))
+    return one, two
+
+
+def _table_3_1(res: ChapterResult, two: dict) -> Table:
+    """Table 3.1 of the designs ``two`` ({d_bar in ms: design}), their gammas into ``res``."""
+    rows = []
     for d_bar, ref in T.TABLE_3_1.items():
         ms = round(d_bar * 1e3)
-        d = designed(output_feedback, car, delay_max=d_bar, **OF_DELAYED)
-        two[ms] = d
+        d = two[ms]
         note = f"theta_R = 1, mu = 0 (not stated), s_bound = {_S_BOUND}"
         if d.settings.get("margin", 0) > 1e-4:
             note += f"; the steep end: strictness margin {d.settings['margin']:g} needed"
@@ -378,17 +393,14 @@ def _output_feedback_designs(res: ChapterResult, car) -> tuple:
                 "margin": d.settings.get("margin"),
             }
         )
-    res.tables.append(
-        Table(
-            "table_3_1",
-            "Table 3.1: gamma_min of Theorem 3.4 against the delay bound",
-            ["d_bar_ms", "thesis", "ours", "rel_diff", "verified", "margin"],
-            rows,
-            note=f"theta_R = 1, mu = 0, s_bound = {_S_BOUND}; the 25 ms point lies "
-            "where gamma turns steeply upward (docs/reproduction.md)",
-        )
+    return Table(
+        "table_3_1",
+        "Table 3.1: gamma_min of Theorem 3.4 against the delay bound",
+        ["d_bar_ms", "thesis", "ours", "rel_diff", "verified", "margin"],
+        rows,
+        note=f"theta_R = 1, mu = 0, s_bound = {_S_BOUND}; the 25 ms point lies "
+        "where gamma turns steeply upward (docs/reproduction.md)",
     )
-    return one, two
 
 
 OMEGA_3_3 = np.logspace(-1, np.log10(2 * np.pi * 50), 600)

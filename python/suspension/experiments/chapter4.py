@@ -36,7 +36,7 @@ from .base import (
     response_panels,
     response_summary,
 )
-from .store import designed
+from .store import designed, designed_all
 
 LIMITS = dict(u_max=1500.0, stroke_limit=0.08)
 JUMP = dict(with_norm=False)  # no single delay-free norm for a Markov jump design
@@ -109,20 +109,18 @@ def run(quick: bool = False, seed: int = 2026) -> ChapterResult:
 def _designs(res: ChapterResult, car) -> tuple:
     """The standard (Corollary 4.2) and the two fault-tolerant (Theorem 4.2) designs, and
     the analyses of the printed gains, their gammas into ``res``: (standard, faulty, outage)."""
-    standard = designed(state_feedback, car, **LIMITS)
-    faulty = designed(
-        fault_tolerant_state_feedback, car, generator=T.GENERATOR_4_4, modes=T.MODES_4_35, **LIMITS
-    )
-    outage = designed(
-        fault_tolerant_state_feedback, car, generator=T.GENERATOR_4_4, modes=T.MODES_4_38, **LIMITS
-    )
     markov = dict(generator=T.GENERATOR_4_4, **LIMITS)
-    analyze = analyze_fault_tolerant_state_feedback
-    printed = [
-        designed(analyze_state_feedback, car, T.K_4_33, **LIMITS),
-        designed(analyze, car, T.K_4_35, modes=T.MODES_4_35, **markov),
-        designed(analyze, car, T.K_4_38, modes=T.MODES_4_38, **markov),
-    ]
+    ftsf, analyze = fault_tolerant_state_feedback, analyze_fault_tolerant_state_feedback
+    standard, faulty, outage, *printed = designed_all(
+        [
+            (state_feedback, (car,), LIMITS),
+            (ftsf, (car,), dict(modes=T.MODES_4_35, **markov)),
+            (ftsf, (car,), dict(modes=T.MODES_4_38, **markov)),
+            (analyze_state_feedback, (car, T.K_4_33), LIMITS),
+            (analyze, (car, T.K_4_35), dict(modes=T.MODES_4_35, **markov)),
+            (analyze, (car, T.K_4_38), dict(modes=T.MODES_4_38, **markov)),
+        ]
+    )
     res.gammas += [
         gamma_of("Corollary 4.2 (4.33), standard K_s", T.GAMMA_4_33, standard),
         gamma_of("Theorem 4.2 (4.35)-(4.37), faulty modes I-III", T.GAMMA_4_35, faulty, **JUMP),
@@ -137,29 +135,24 @@ def _designs(res: ChapterResult, car) -> tuple:
 def _tables_4_1_and_4_2(res: ChapterResult, car) -> None:
     """Tables 4.1 and 4.2 into ``res``: gamma_min against the generator's scale and against
     faulty model II's lower bound, each point's gamma beside the thesis's."""
-    rows = []
-    for k, ref in T.TABLE_4_1.items():
-        d = designed(
-            fault_tolerant_state_feedback,
-            car,
-            generator=k * T.GENERATOR_4_4,
-            modes=T.MODES_4_38,
-            **LIMITS,
-        )
+    rows, ftsf = [], fault_tolerant_state_feedback
+    designs = designed_all(
+        [
+            (ftsf, (car,), dict(generator=k * T.GENERATOR_4_4, modes=T.MODES_4_38, **LIMITS))
+            for k in T.TABLE_4_1
+        ]
+    )
+    for (k, ref), d in zip(T.TABLE_4_1.items(), designs):
         res.gammas.append(gamma_of(f"Table 4.1, {k} Xi", ref, d, **JUMP))
         rows.append(_gamma_row({"generator": f"{k} Xi"}, ref, d))
     res.tables.append(
         Table("table_4_1", "Table 4.1: gamma_min for scaled transition rates", _COLUMNS_T, rows)
     )
-    rows = []
-    for lo, ref in T.TABLE_4_2.items():
-        d = designed(
-            fault_tolerant_state_feedback,
-            car,
-            generator=T.GENERATOR_4_4,
-            modes=((1, 1), (lo, 1), (0, 0)),
-            **LIMITS,
-        )
+    rows, markov = [], dict(generator=T.GENERATOR_4_4, **LIMITS)
+    designs = designed_all(
+        [(ftsf, (car,), dict(modes=((1, 1), (lo, 1), (0, 0)), **markov)) for lo in T.TABLE_4_2]
+    )
+    for (lo, ref), d in zip(T.TABLE_4_2.items(), designs):
         res.gammas.append(gamma_of(f"Table 4.2, lower bound {lo}", ref, d, **JUMP))
         rows.append(_gamma_row({"faulty model II lower bound": lo}, ref, d))
     res.tables.append(

@@ -30,7 +30,7 @@ from .base import (
     monte_carlo,
     response_summary,
 )
-from .store import designed
+from .store import designed_all
 
 Z_MAX = 0.1
 DELAY = Sinusoidal(5e-3, 5e-3, 20)
@@ -125,16 +125,19 @@ def _margin_note(design) -> str:
 def _gammas(kw: dict) -> list:
     """The designs of Section 5.5 (Corollary 5.2, Theorem 5.2 at both readings of J_a) and
     the analyses of the printed gains, each beside the thesis's gamma."""
-    car, ranges = QuarterCar(), T.RANGES_5_5
-    fuzzy = designed(fuzzy_state_feedback, car, ranges, **kw)
-    reliable = designed(fuzzy_state_feedback, car, ranges, fault=FAULT, **kw)
-    reliable_08 = designed(fuzzy_state_feedback, car, ranges, fault=FAULT, fault_ratio=0.8, **kw)
-    analyze = analyze_fuzzy_state_feedback
-    printed = {
-        "5.29": designed(analyze, car, T.K_5_29, ranges, **kw),
-        0.667: designed(analyze, car, T.K_5_32, ranges, fault=FAULT, **kw),
-        0.8: designed(analyze, car, T.K_5_32, ranges, fault=FAULT, fault_ratio=0.8, **kw),
-    }
+    car, ranges, analyze = QuarterCar(), T.RANGES_5_5, analyze_fuzzy_state_feedback
+    fault = dict(fault=FAULT, **kw)
+    fuzzy, reliable, reliable_08, *printed = designed_all(
+        [
+            (fuzzy_state_feedback, (car, ranges), kw),
+            (fuzzy_state_feedback, (car, ranges), fault),
+            (fuzzy_state_feedback, (car, ranges), dict(fault_ratio=0.8, **fault)),
+            (analyze, (car, T.K_5_29, ranges), kw),
+            (analyze, (car, T.K_5_32, ranges), fault),
+            (analyze, (car, T.K_5_32, ranges), dict(fault_ratio=0.8, **fault)),
+        ]
+    )
+    printed = dict(zip(("5.29", 0.667, 0.8), printed))
     return [
         gamma_of("Corollary 5.2 (5.29), fuzzy", T.GAMMA_5_29, fuzzy),
         gamma_of(

@@ -25,7 +25,7 @@ from .base import (
     gamma_of,
     response_summary,
 )
-from .store import designed
+from .store import designed_all
 
 Z_MAX = 0.1
 BUMP = Bump(0.1, 2.5, 20.0)
@@ -99,11 +99,13 @@ def _gammas() -> list:
     """Theorem 6.1 with the printed and the physical tyre rows, and its analysis of the
     printed gains, each beside the thesis's gamma."""
     printed_rows = dict(stroke_limit=Z_MAX, tyre_rows="printed")
-    design = designed(sliding_mode_design, HalfCar(), T.RANGES_6_4, **printed_rows)
-    printed = designed(
-        analyze_sliding_mode_design, HalfCar(), T.K_6_4, T.RANGES_6_4, **printed_rows
+    design, printed, physical = designed_all(
+        [
+            (sliding_mode_design, (HalfCar(), T.RANGES_6_4), printed_rows),
+            (analyze_sliding_mode_design, (HalfCar(), T.K_6_4, T.RANGES_6_4), printed_rows),
+            (sliding_mode_design, (HalfCar(), T.RANGES_6_4), dict(stroke_limit=Z_MAX)),
+        ]
     )
-    physical = designed(sliding_mode_design, HalfCar(), T.RANGES_6_4, stroke_limit=Z_MAX)
     return [
         gamma_of(
             "Theorem 6.1 (printed tyre rows k_s/F)",

@@ -10,12 +10,15 @@ from __future__ import annotations
 
 import hashlib
 import json
+import multiprocessing
+import os
 from pathlib import Path
 
 from .._version import __version__
 from ..errors import SuspensionError
 from ..synthesis import Design
 from ..synthesis.design_file import encode
+from ..synthesis.lmi import can_fork
 
 FOLDER: Path | None = None
 """Where solved designs are kept; None keeps none (every design is solved)."""
@@ -71,3 +74,51 @@ def designed(function, *args, **kwargs) -> Design:
     _WRITTEN.add(path)
     COUNTS["solved"] += 1
     return design
+
+
+def designed_all(calls: list) -> list:
+    """``[designed(function, *args, **kwargs) for function, args, kwargs in calls]``, solved
+    side by side in forked worker processes, one per core (at most one per call), when this
+    process may fork children (:func:`suspension.synthesis.lmi.can_fork`), one by one
+    otherwise. Each design is the one :func:`designed` gives alone: the solves are
+    independent of each other and deterministic. A worker's solve runs in the worker itself
+    (a pool's workers are daemonic), and Ctrl-C here ends the workers with the call.
+
+    Parameters
+    ----------
+    calls : list of (callable, tuple, dict)
+        Each design's synthesis or analysis function, positional and keyword arguments.
+
+    Returns
+    -------
+    list of Design
+        In the order of ``calls``; the first call that fails (in that order) raises its error.
+    """
+    workers = min(len(calls), _cores())
+    if workers < 2 or not can_fork():
+        return [designed(function, *args, **kwargs) for function, args, kwargs in calls]
+    designs = []
+    with multiprocessing.get_context("fork").Pool(workers) as pool:
+        for design, counts, written in pool.imap(_designed_in_worker, calls):
+            for k, v in counts.items():
+                COUNTS[k] += v
+            _WRITTEN.update(written)
+            designs.append(design)
+    return designs
+
+
+def _cores() -> int:
+    """The cores this process may run on (all of the machine's where the platform cannot
+    say)."""
+    if hasattr(os, "sched_getaffinity"):
+        return len(os.sched_getaffinity(0))
+    return os.cpu_count() or 1
+
+
+def _designed_in_worker(call: tuple) -> tuple:
+    """(the design of ``call``, the counts it adds to :data:`COUNTS`, the files it wrote), in
+    a worker of :func:`designed_all`."""
+    before, written_before = dict(COUNTS), set(_WRITTEN)
+    function, args, kwargs = call
+    design = designed(function, *args, **kwargs)
+    return design, {k: COUNTS[k] - before[k] for k in COUNTS}, _WRITTEN - written_before

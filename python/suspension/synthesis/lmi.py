@@ -397,7 +397,15 @@ POLL = 0.02
 """s between looks at Ctrl-C while a solve runs in its own process."""
 
 
-def _can_fork_solver() -> bool:
+def can_fork() -> bool:
+    """Whether this process may fork children that it waits for.
+
+    Returns
+    -------
+    bool
+        True on the main thread (where Ctrl-C arrives) of a process that is not daemonic (a
+        Dask or multiprocessing worker may not have children), where the platform can fork.
+    """
     return (
         threading.current_thread() is threading.main_thread()
         and not multiprocessing.current_process().daemon
@@ -427,7 +435,7 @@ def interruptible(run, variables):
     object
         What ``run()`` returned, the variables' values set in this process.
     """
-    if not _can_fork_solver():
+    if not can_fork():
         return run()
     context = multiprocessing.get_context("fork")
     receive, send = context.Pipe(duplex=False)
