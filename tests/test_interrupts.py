@@ -24,8 +24,8 @@ CALLS = {
     "substeps=10000, record_every=0)",
     "a batch in lanes": "s.simulate_batch(s.QuarterCar(), s.StateFeedback(T.K_4_33), "
     "roads.RandomRoad(64e-6, 20), 1e4, n_runs=64, method='exact')",
-    "a batch of the general stepper": "s.simulate_batch(s.HalfCar(m_s=700, m_uf=40.4, m_ur=45),"
-    " s.SlidingMode(T.K_6_4, T.RANGES_6_4, -T.SURFACE_6_18), roads.Bump(), 1e3, n_runs=8)",
+    "a batch of the general stepper": "s.simulate_batch(FIVE_STATES, s.StateFeedback(np.zeros("
+    "(1, 5))), roads.RandomRoad(64e-6, 20), 1e4, n_runs=8, record_every=0)",
     "an LMI solve (Clarabel)": "synthesis.delay_partitioned_state_feedback(s.HalfCar(), "
     "delay_min=1e-3, delay_max=5e-3, partitions=3, solver='clarabel')",
     "a Monte Carlo of certified bounds": "synthesis.certified_bound_samples(PLANTS, T.K_4_33, "
@@ -33,6 +33,12 @@ CALLS = {
 }
 
 SETUP = {
+    # a plant of no car's shape (the quarter car and a decoupled fifth state) takes the general
+    # stepper: no fixed-size kernel has its dimensions
+    "a batch of the general stepper": "q = s.QuarterCar().state_space(); "
+    "pad = lambda m: np.hstack([m, np.zeros((m.shape[0], 1))]); "
+    "FIVE_STATES = s.StateSpace(np.vstack([pad(q.A), -np.eye(5)[4:]]), "
+    "np.vstack([q.B, [[0]]]), np.vstack([q.B1, [[0]]]), pad(q.C1), q.D1, pad(q.C2), q.D2)",
     "a Monte Carlo of certified bounds": "PLANTS = s.uncertainty.sampled_plants(s.QuarterCar(), "
     "{'m_s': (900, 1050)}, 20000)",
 }
