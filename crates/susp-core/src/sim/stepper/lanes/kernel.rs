@@ -29,6 +29,49 @@ fn from_dmatrix<const R: usize, const C: usize>(m: &DMatrix<f64>) -> Mat<R, C> {
     std::array::from_fn(|r| std::array::from_fn(|c| m[(r, c)]))
 }
 
+/// A matrix of R rows and C columns, column by column (`m[c][r]`).
+type Cols<const R: usize, const C: usize> = [[f64; R]; C];
+
+fn columns_from_row_major<const R: usize, const C: usize>(m: &RowMajor) -> Cols<R, C> {
+    assert_eq!((m.rows, m.cols), (R, C), "kernel dimensions");
+    std::array::from_fn(|c| std::array::from_fn(|r| m.data[r * C + c]))
+}
+
+fn columns_from_dmatrix<const R: usize, const C: usize>(m: &DMatrix<f64>) -> Cols<R, C> {
+    assert_eq!(m.shape(), (R, C), "kernel dimensions");
+    std::array::from_fn(|c| std::array::from_fn(|r| m[(r, c)]))
+}
+
+/// out += m v for `m` by columns, with `col_mul_add`'s bits: each out[r] adds its products
+/// in column order, starting from its own value. One lane: the columns outer, so that the
+/// rows' additions run side by side in vectors; several lanes: the rows outer, so that the
+/// lanes do.
+#[inline(always)]
+fn cols_mul_add<const L: usize, const R: usize, const C: usize>(
+    m: &Cols<R, C>,
+    v: &[[f64; L]; C],
+    out: &mut [[f64; L]; R],
+) {
+    if L == 1 {
+        for (column, vc) in m.iter().zip(v) {
+            for (o, &a) in out.iter_mut().zip(column) {
+                o[0] += a * vc[0];
+            }
+        }
+        return;
+    }
+    for (r, o) in out.iter_mut().enumerate() {
+        let mut acc = *o;
+        for (column, vc) in m.iter().zip(v) {
+            let a = column[r];
+            for l in 0..L {
+                acc[l] += a * vc[l];
+            }
+        }
+        *o = acc;
+    }
+}
+
 /// out += m v as `control::mul_add` does for a column-major matrix: each out[r] adds its
 /// products in column order, starting from its own value (here row by row, which adds the
 /// same terms in the same order; columns outer let the compiler vectorise across rows, with
@@ -67,6 +110,24 @@ fn row_mul_add<const L: usize, const R: usize, const C: usize>(
         }
         for l in 0..L {
             out[r][l] += acc[l];
+        }
+    }
+}
+
+/// out += m v for `m` by columns, with `row_mul_add`'s bits: each row's products summed in
+/// column order from -0.0, then added to out. One lane: the columns outer (the rows run side
+/// by side in vectors); several lanes: the rows outer (the lanes do).
+#[inline(always)]
+fn cols_row_mul_add<const L: usize, const R: usize, const C: usize>(
+    m: &Cols<R, C>,
+    v: &[[f64; L]; C],
+    out: &mut [[f64; L]; R],
+) {
+    let mut acc = [[-0.0; L]; R];
+    cols_mul_add(m, v, &mut acc);
+    for (o, a) in out.iter_mut().zip(&acc) {
+        for l in 0..L {
+            o[l] += a[l];
         }
     }
 }
@@ -167,11 +228,15 @@ impl<const L: usize, const W: usize> LaneStats<L, W> {
         let int = self.integral.as_flattened_mut();
         let peak = self.peak.as_flattened_mut();
         let peak_time = self.peak_time.as_flattened_mut();
-        for ((((v, sq), int), peak), peak_time) in
-            values.iter().zip(sq).zip(int).zip(peak).zip(peak_time)
-        {
+        // one loop per statistic: each vectorises on its own (a loop of all four fed the
+        // peak's selects and the sums through one scalar chain per channel)
+        for (sq, v) in sq.iter_mut().zip(values) {
             *sq += v * v * dt;
+        }
+        for (int, v) in int.iter_mut().zip(values) {
             *int += v * dt;
+        }
+        for ((peak, peak_time), v) in peak.iter_mut().zip(peak_time).zip(values) {
             // the scalar `if |v| > peak`, as selects
             let higher = v.abs() > *peak;
             *peak = if higher { v.abs() } else { *peak };
@@ -193,11 +258,11 @@ impl<const L: usize, const W: usize> LaneStats<L, W> {
 
 /// The exact step's matrices (`exact.rs`).
 struct ExactPart<const N: usize, const NU: usize, const NW: usize> {
-    phi: Mat<N, N>,
-    gamma0: Mat<N, NU>,
-    gamma1: Mat<N, NU>,
-    psi0: Mat<N, NW>,
-    psi1: Mat<N, NW>,
+    phi: Cols<N, N>,
+    gamma0: Cols<N, NU>,
+    gamma1: Cols<N, NU>,
+    psi0: Cols<N, NW>,
+    psi1: Cols<N, NW>,
     /// The implicit end's inverse, computed by the scalar step's own code for the last
     /// (gain, m_a s).
     discretised: Discretised,
@@ -228,9 +293,9 @@ impl<const N: usize, const NU: usize, const NW: usize> ExactPart<N, NU, NW> {
 
 /// RK4's plant matrices.
 struct Rk4Part<const N: usize, const NU: usize, const NW: usize> {
-    a: Mat<N, N>,
-    b: Mat<N, NU>,
-    b1: Mat<N, NW>,
+    a: Cols<N, N>,
+    b: Cols<N, NU>,
+    b1: Cols<N, NW>,
 }
 
 /// The dynamic output-feedback law (3.46): x_c' = A_c x_c + A_cd x_c(t - d) + B_c C x,
@@ -502,19 +567,19 @@ impl<
         let ss = &first.plant.ss;
         match &first.exact {
             Some(ex) => Scheme::Exact(Box::new(ExactPart {
-                phi: from_row_major(&ex.d.phi),
-                gamma0: from_row_major(&ex.d.gamma0),
-                gamma1: from_row_major(&ex.d.gamma1),
-                psi0: from_row_major(&ex.d.psi0),
-                psi1: from_row_major(&ex.d.psi1),
+                phi: columns_from_row_major(&ex.d.phi),
+                gamma0: columns_from_row_major(&ex.d.gamma0),
+                gamma1: columns_from_row_major(&ex.d.gamma1),
+                psi0: columns_from_row_major(&ex.d.psi0),
+                psi1: columns_from_row_major(&ex.d.psi1),
                 discretised: ex.d.clone(),
                 implicit: ImplicitEnd::default(),
                 inverse: None,
             })),
             None => Scheme::Rk4(Box::new(Rk4Part {
-                a: from_dmatrix(&ss.a),
-                b: from_dmatrix(&ss.b),
-                b1: from_dmatrix(&ss.b1),
+                a: columns_from_dmatrix(&ss.a),
+                b: columns_from_dmatrix(&ss.b),
+                b1: columns_from_dmatrix(&ss.b1),
             })),
         }
     }
@@ -652,9 +717,9 @@ impl<
             let ss = &sim.plant.ss;
             if let Scheme::Rk4(rk) = &mut self.scheme {
                 (rk.a, rk.b, rk.b1) = (
-                    from_dmatrix(&ss.a),
-                    from_dmatrix(&ss.b),
-                    from_dmatrix(&ss.b1),
+                    columns_from_dmatrix(&ss.a),
+                    columns_from_dmatrix(&ss.b),
+                    columns_from_dmatrix(&ss.b1),
                 );
             }
             (self.c1, self.d1) = (from_dmatrix(&ss.c1), from_dmatrix(&ss.d1));
@@ -949,9 +1014,9 @@ impl<
         let Scheme::Rk4(rk) = &self.scheme else {
             unreachable!("derivative runs the RK4 scheme")
         };
-        col_mul_add(&rk.a, x, out);
-        col_mul_add(&rk.b, u, out);
-        col_mul_add(&rk.b1, w, out);
+        cols_mul_add(&rk.a, x, out);
+        cols_mul_add(&rk.b, u, out);
+        cols_mul_add(&rk.b1, w, out);
     }
 
     /// The exact step's start at t: the roads at both ends, each lane's mode and m_a (when
@@ -1012,16 +1077,16 @@ impl<
         // a local, so that its sums stay in registers (in the struct, each product's
         // accumulation went through a store and a reload on the step's dependent chain)
         let mut next = [[0.0; L]; N];
-        row_mul_add(&e.phi, &self.x, &mut next);
-        row_mul_add(&e.gamma0, &self.u_applied, &mut next);
-        row_mul_add(&e.psi0, &self.w0, &mut next);
+        cols_row_mul_add(&e.phi, &self.x, &mut next);
+        cols_row_mul_add(&e.gamma0, &self.u_applied, &mut next);
+        cols_row_mul_add(&e.psi0, &self.w0, &mut next);
         let mut dw = [[0.0; L]; NW];
         for k in 0..NW {
             for l in 0..L {
                 dw[k][l] = self.w1[k][l] - self.w0[k][l];
             }
         }
-        row_mul_add(&e.psi1, &dw, &mut next);
+        cols_row_mul_add(&e.psi1, &dw, &mut next);
         if tau1 <= t {
             (self.u_end, _) = Self::delayed(&self.history, tau1, t1, &line);
             for k in 0..NU {
@@ -1029,7 +1094,7 @@ impl<
                     self.df[k][l] = m_a1[l] * self.u_end[k][l] - self.u_applied[k][l];
                 }
             }
-            row_mul_add(&e.gamma1, &self.df, &mut next);
+            cols_row_mul_add(&e.gamma1, &self.df, &mut next);
         } else {
             let s = ((tau1 - t) / h).clamp(0.0, 1.0);
             if self.u_max.is_some() {
@@ -1040,7 +1105,7 @@ impl<
                     self.df[k][l] = m_a1[l] * (1.0 - s) * self.u[k][l] - self.u_applied[k][l];
                 }
             }
-            row_mul_add(&e.gamma1, &self.df, &mut next);
+            cols_row_mul_add(&e.gamma1, &self.df, &mut next);
             if per_lane {
                 next = Self::implicit_end_per_lane(e, sims, &m_a1, s, &next)?;
             } else if let Some((gain, _)) = &self.gain {
