@@ -109,7 +109,8 @@ def test_index_html_links_every_figure_and_reports_the_wall_time(report):
     assert sorted(parser.images) == sorted(f"figures/fig_4_{n}.png" for n in range(1, 8))
     for src in parser.images:
         assert (report / src).exists()
-    assert "Wall time of the whole reproduction" in text
+    summary = text.split("<section id='summary'>", 1)[1].split("</section>", 1)[0]
+    assert "Wall time <b>" in summary and " s</b>" in summary
     assert "8.1706" in text  # the thesis value beside ours
 
 

@@ -8,6 +8,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+TOLERANCE = 0.03
+"""The reproduction's tolerance: a value within 3 % of the thesis's (relative) is reproduced."""
+
+RMS_UNITS = {"acc": "m/s^2", "wk": "m/s^2", "stroke": "m", "tyre": "1"}
+"""The units of the random-road RMS statistics: body acceleration (and its W_k weighting),
+suspension stroke, relative dynamic tyre load (a ratio)."""
+
 
 @dataclass
 class Gamma:
@@ -19,12 +26,24 @@ class Gamma:
     verified: bool
     hinf_norm: float | None = None
     note: str = ""  # the interpretation behind a difference, if any
+    solver: str = ""  # the conic solver that solved it
+    doc: str = ""  # the heading of docs/reproduction.md that explains a difference
 
     @property
     def rel_diff(self) -> float | None:
         if self.thesis is None or not math.isfinite(self.ours):
             return None
         return (self.ours - self.thesis) / self.thesis
+
+    @property
+    def status(self) -> str:
+        """'unverified', 'no thesis value', 'outside' (beyond :data:`TOLERANCE`) or
+        'reproduced'."""
+        if not self.verified:
+            return "unverified"
+        if self.rel_diff is None:
+            return "no thesis value"
+        return "outside" if abs(self.rel_diff) > TOLERANCE else "reproduced"
 
 
 @dataclass
@@ -36,6 +55,9 @@ class Table:
     columns: list[str]
     rows: list[dict]
     note: str = ""
+    units: dict = field(default_factory=dict)  # column -> unit, for the headers
+    tolerance: float | None = None  # on the relative differences (columns '*rel_diff')
+    outside: str = ""  # why a value beyond the tolerance differs from the thesis's
 
 
 @dataclass
@@ -75,6 +97,7 @@ class ChapterResult:
     figures: list[Figure] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
     seconds: float = 0.0
+    doc: str = ""  # the heading of docs/reproduction.md with this chapter's notes
 
 
 VERBOSE = False
@@ -90,17 +113,24 @@ def say(text: str) -> None:
 
 
 def gamma_of(
-    case: str, thesis: float | None, design, note: str = "", with_norm: bool = True
+    case: str,
+    thesis: float | None,
+    design,
+    note: str = "",
+    with_norm: bool = True,
+    doc: str = "",
 ) -> Gamma:
     """A Gamma row from a Design (the delay-free norm: the largest over vertices or modes;
     ``with_norm=False`` for a Markov jump design, whose loop frozen in a mode, an outage mode
-    being the passive car, is not bounded by the jump system's gamma)."""
+    being the passive car, is not bounded by the jump system's gamma; ``doc``: the heading of
+    docs/reproduction.md that explains a difference, when not the chapter's)."""
     norm = design.hinf_norm if with_norm else None
     if isinstance(norm, list | tuple):
         norm = max(norm) if norm else None
     ref = "" if thesis is None else f" (thesis {thesis:.4f})"
     say(f"  {case}: gamma {design.gamma:.4f}{ref}, solved in {design.solve_time:.1f} s")
-    return Gamma(case, thesis, float(design.gamma), bool(design.verified), norm, note)
+    solver = str(design.settings.get("solver", ""))
+    return Gamma(case, thesis, float(design.gamma), bool(design.verified), norm, note, solver, doc)
 
 
 def response_panels(runs: dict, u_max: float | None = None) -> list[Panel]:
@@ -213,7 +243,16 @@ def response_summary(
         row["constraints_met"] = r.constraints_ok(u_max)
         rows.append(row)
     text = "peak and RMS over the run; wk_rms: ISO 2631-1 W_k weighted (vertical)"
-    return Table(table_id, title, columns, rows, note=f"{text}; {note}" if note else text)
+    units = {c: acceleration_unit(c) for c in columns if c.endswith("acceleration")}
+    units.update(max_constraint_ratio="1", peak_force_N="N")
+    note = f"{text}; {note}" if note else text
+    return Table(table_id, title, columns, rows, note=note, units=units)
+
+
+def acceleration_unit(name: str) -> str:
+    """The unit of an acceleration output by its name: rad/s^2 for a pitch or roll, else
+    m/s^2."""
+    return "rad/s^2" if "pitch" in name or "roll" in name else "m/s^2"
 
 
 def add_run(runs: dict, label: str, make, notes: list | None = None) -> None:

@@ -35,6 +35,8 @@ from ..synthesis import (
 )
 from .base import (
     LQR_LABEL,
+    RMS_UNITS,
+    TOLERANCE,
     ChapterResult,
     Figure,
     Panel,
@@ -67,7 +69,9 @@ N0 = 0.1
 def run(quick: bool = False, seed: int = 2026) -> ChapterResult:
     start = time.perf_counter()
     res = ChapterResult(
-        "3", "Robust H-infinity control with actuator delay: state and output feedback"
+        "3",
+        "Robust H-infinity control with actuator delay: state and output feedback",
+        doc="Chapter 3: sensitivities beyond the report (`tests/test_synthesis.py`)",
     )
     _section_3_2(res, quick)
     _section_3_3(res, quick, seed)
@@ -316,6 +320,7 @@ def _monte_carlo_table(car, ss, columns, stable, exact, quick, seed) -> Table:
         rows,
         note="acc (m/s^2), stroke (m), tyre (ratio): mean and 5-95 % band of the RMS over T, "
         "beside the exact expectation of Tables 3.2-3.4; roads seeded batch_seed(seed, i)",
+        units={"T_s": "s", **{s: RMS_UNITS[s.split("_")[0]] for s in [*stats, "wk_mean"]}},
     )
 
 
@@ -400,6 +405,10 @@ def _table_3_1(res: ChapterResult, two: dict) -> Table:
         rows,
         note=f"theta_R = 1, mu = 0, s_bound = {_S_BOUND}; the 25 ms point lies "
         "where gamma turns steeply upward (docs/reproduction.md)",
+        units={"d_bar_ms": "ms"},
+        tolerance=TOLERANCE,
+        outside="the steep end: gamma turns sharply upward at 25 ms and moves with the bound "
+        "on S and the strictness margin (docs/reproduction.md)",
     )
 
 
@@ -560,7 +569,28 @@ def _rms_table(tid, key, ref, title, exact, controllers, unstable) -> Table:
         note += "; unstable under the 20 ms delay (no steady state): " + ", ".join(unstable)
     columns = ["grade", "G_q", "I_thesis", "I_ours", "I_rel_diff", "II_thesis", "II_ours"]
     columns += ["II_rel_diff", "passive_ours", "LQR_ours", *wk]
-    return Table(tid, title, columns, rows, note=note)
+    units = {
+        "G_q": "m^3",
+        **{c: RMS_UNITS["acc" if c.endswith("_wk") else key] for c in columns[2:]},
+    }
+    return Table(
+        tid,
+        title,
+        columns,
+        rows,
+        note=note,
+        units=units,
+        tolerance=TOLERANCE,
+        outside=RMS_OUTSIDE,
+    )
+
+
+RMS_OUTSIDE = (
+    "controller I is ours, another point of Corollary 3.2's unattained infimum, which "
+    "tolerates the 20 ms delay far better than the printed (3.77); controller II's body "
+    "acceleration lies about 10-15 % below the thesis's (docs/reproduction.md, The report)"
+)
+"""Why values of Tables 3.2-3.4 lie beyond the tolerance."""
 
 
 RANDOM_CHANNELS = (

@@ -26,6 +26,8 @@ from ..synthesis import (
 )
 from ..uncertainty import sampled_plants
 from .base import (
+    RMS_UNITS,
+    TOLERANCE,
     ChapterResult,
     Figure,
     Panel,
@@ -81,7 +83,11 @@ def run(quick: bool = False, seed: int = 2026) -> ChapterResult:
     ChapterResult
     """
     start = time.perf_counter()
-    res = ChapterResult("4", "Fault-tolerant H-infinity control under Markov actuator faults")
+    res = ChapterResult(
+        "4",
+        "Fault-tolerant H-infinity control under Markov actuator faults",
+        doc="Chapter 4: notes (values in the generated section)",
+    )
     car = QuarterCar()
     standard, faulty, outage = _designs(res, car)
     _tables_4_1_and_4_2(res, car)
@@ -146,7 +152,13 @@ def _tables_4_1_and_4_2(res: ChapterResult, car) -> None:
         res.gammas.append(gamma_of(f"Table 4.1, {k} Xi", ref, d, **JUMP))
         rows.append(_gamma_row({"generator": f"{k} Xi"}, ref, d))
     res.tables.append(
-        Table("table_4_1", "Table 4.1: gamma_min for scaled transition rates", _COLUMNS_T, rows)
+        Table(
+            "table_4_1",
+            "Table 4.1: gamma_min for scaled transition rates",
+            _COLUMNS_T,
+            rows,
+            tolerance=TOLERANCE,
+        )
     )
     rows, markov = [], dict(generator=T.GENERATOR_4_4, **LIMITS)
     designs = designed_all(
@@ -161,6 +173,7 @@ def _tables_4_1_and_4_2(res: ChapterResult, car) -> None:
             "Table 4.2: gamma_min for faulty model II's lower bound",
             ["faulty model II lower bound", *_COLUMNS_T[1:]],
             rows,
+            tolerance=TOLERANCE,
         )
     )
 
@@ -310,6 +323,21 @@ def _mass_uncertainty(standard, lqr, quick: bool, seed: int) -> Table:
     )
 
 
+MC_COLUMNS = [
+    "case",
+    *(f"{w}rms_acc_{k}" for w in ("", "wk_") for k in ("mean", "p5", "p95")),
+    "max_force_N",
+    "runs",
+    "duration_s",
+]
+"""The columns of the Monte Carlo table (table_4_mc)."""
+MC_UNITS = {
+    **dict.fromkeys(MC_COLUMNS[1:7], RMS_UNITS["acc"]),
+    "max_force_N": "N",
+    "duration_s": "s",
+}
+
+
 def _monte_carlo(standard, faulty, lqr, quick: bool, seed: int) -> Table:
     """RMS body acceleration over random roads (thesis grade C, 20 m/s) and Markov fault paths
     (faulty models I-III, effectiveness uniform per sojourn): mean and 5-95 % band."""
@@ -352,20 +380,10 @@ def _monte_carlo(standard, faulty, lqr, quick: bool, seed: int) -> Table:
     return Table(
         "table_4_mc",
         "Beyond the thesis: RMS body acceleration (m/s^2) over random roads and Markov fault paths",
-        [
-            "case",
-            "rms_acc_mean",
-            "rms_acc_p5",
-            "rms_acc_p95",
-            "wk_rms_acc_mean",
-            "wk_rms_acc_p5",
-            "wk_rms_acc_p95",
-            "max_force_N",
-            "runs",
-            "duration_s",
-        ],
+        MC_COLUMNS,
         rows,
         note="thesis grade C (G_q = 64e-6 m^3, thesis sample convention), 72 km/h; faulty "
         "models I-III with effectiveness uniform per sojourn; run i seeded by batch_seed(seed, i); "
         "wk_: ISO 2631-1 W_k frequency-weighted RMS",
+        units=MC_UNITS,
     )

@@ -20,6 +20,8 @@ from ..sim import simulate
 from ..synthesis import analyze_fuzzy_state_feedback, fuzzy_state_feedback
 from .base import (
     LQR_LABEL,
+    RMS_UNITS,
+    TOLERANCE,
     ChapterResult,
     Figure,
     Panel,
@@ -78,7 +80,11 @@ def run(quick: bool = False, seed: int = 2026) -> ChapterResult:
     ChapterResult
     """
     start = time.perf_counter()
-    res = ChapterResult("5", "Reliable fuzzy H-infinity control with delay and actuator fault")
+    res = ChapterResult(
+        "5",
+        "Reliable fuzzy H-infinity control with delay and actuator fault",
+        doc="Chapter 5: the J_a readings (the report computes 0.667 and 0.8)",
+    )
     res.gammas += _gammas(DESIGN)
     res.notes.append(
         "Section 5.5 states J_a = 0.2 for m_a in [0.1, 0.5], whose definition gives 0.667; the "
@@ -164,7 +170,12 @@ def _gammas(kw: dict) -> list:
             printed[0.667],
             "the printed gains do not certify the printed gamma at this reading",
         ),
-        gamma_of("Theorem 5.1 on the printed (5.32), J_a = 0.8", T.GAMMA_5_32, printed[0.8]),
+        gamma_of(
+            "Theorem 5.1 on the printed (5.32), J_a = 0.8",
+            T.GAMMA_5_32,
+            printed[0.8],
+            "the printed gains do not certify the printed gamma at this reading either",
+        ),
     ]
 
 
@@ -232,41 +243,58 @@ def _rms_tables(car, controllers, lqr, fault, quick: bool, seed: int) -> list[Ta
                 "stroke": [Z_MAX * r["stroke_ratio"] for r in runs],
                 "tyre": [r["tyre_load_ratio"] for r in runs],
             }
-    tables = []
-    labels = list(cases)
-    short = ["passive", "fuzzy", "reliable"]
-    for tid, key, ref, title in (
-        ("table_5_2", "acc", T.TABLE_5_2, "Table 5.2: RMS body acceleration (m/s^2)"),
-        ("table_5_3", "stroke", T.TABLE_5_3, "Table 5.3: RMS suspension stroke (m)"),
-        ("table_5_4", "tyre", T.TABLE_5_4, "Table 5.4: RMS relative dynamic tyre load"),
-    ):
-        rows = []
-        for grade, thesis_values in ref.items():
-            row = {"grade": grade}
-            for s, label, tv in zip(short, labels, thesis_values):
-                v = np.asarray(stats[grade, label][key])
-                row[f"{s}_thesis"] = tv
-                row[f"{s}_ours"] = float(np.mean(v))
-                row[f"{s}_p5"] = float(np.percentile(v, 5))
-                row[f"{s}_p95"] = float(np.percentile(v, 95))
-                row[f"{s}_rel_diff"] = float((np.mean(v) - tv) / tv)
-                if key == "acc":
-                    row[f"{s}_wk"] = float(np.mean(stats[grade, label]["wk"]))
-            row["lqr_ours"] = float(np.mean(stats[grade, LQR_LABEL][key]))
-            rows.append(row)
-        fields = ("thesis", "ours", "p5", "p95", "rel_diff") + (("wk",) if key == "acc" else ())
-        columns = ["grade"] + [f"{s}_{c}" for s in short for c in fields] + ["lqr_ours"]
-        tables.append(
-            Table(
-                tid,
-                title,
-                columns,
-                rows,
-                note=f"mean and 5-95 % band over {n} road seeds of {duration:g} s (run i seeded "
-                f"by batch_seed({seed}, i)); thesis sample convention of the road; "
-                "varying masses; controllers under the delay and the fault m_a = 0.1"
-                + ("; _wk: mean ISO 2631-1 W_k weighted RMS" if key == "acc" else "")
-                + "; lqr_ours: the LQR baseline under the same delay and fault",
-            )
-        )
-    return tables
+    runs = f"{n} road seeds of {duration:g} s (run i seeded by batch_seed({seed}, i))"
+    return [
+        _rms_table(tid, key, ref, title, stats, list(cases), runs)
+        for tid, key, ref, title in RMS_TABLES
+    ]
+
+
+RMS_TABLES = (
+    ("table_5_2", "acc", T.TABLE_5_2, "Table 5.2: RMS body acceleration (m/s^2)"),
+    ("table_5_3", "stroke", T.TABLE_5_3, "Table 5.3: RMS suspension stroke (m)"),
+    ("table_5_4", "tyre", T.TABLE_5_4, "Table 5.4: RMS relative dynamic tyre load"),
+)
+"""Tables 5.2-5.4: (id, statistic, the thesis's values by grade, title)."""
+
+
+def _rms_table(tid, key, ref, title, stats: dict, labels: list, runs: str) -> Table:
+    """One of Tables 5.2-5.4 from ``stats[grade, label][key]`` (the runs' RMS values): mean,
+    5-95 % band and difference to the thesis of the passive, fuzzy and reliable columns."""
+    rows, short = [], ["passive", "fuzzy", "reliable"]
+    for grade, thesis_values in ref.items():
+        row = {"grade": grade}
+        for s, label, tv in zip(short, labels, thesis_values):
+            v = np.asarray(stats[grade, label][key])
+            row[f"{s}_thesis"] = tv
+            row[f"{s}_ours"] = float(np.mean(v))
+            row[f"{s}_p5"] = float(np.percentile(v, 5))
+            row[f"{s}_p95"] = float(np.percentile(v, 95))
+            row[f"{s}_rel_diff"] = float((np.mean(v) - tv) / tv)
+            if key == "acc":
+                row[f"{s}_wk"] = float(np.mean(stats[grade, label]["wk"]))
+        row["lqr_ours"] = float(np.mean(stats[grade, LQR_LABEL][key]))
+        rows.append(row)
+    fields = ("thesis", "ours", "p5", "p95", "rel_diff") + (("wk",) if key == "acc" else ())
+    columns = ["grade"] + [f"{s}_{c}" for s in short for c in fields] + ["lqr_ours"]
+    return Table(
+        tid,
+        title,
+        columns,
+        rows,
+        note=f"mean and 5-95 % band over {runs}; thesis sample convention of the road; "
+        "varying masses; controllers under the delay and the fault m_a = 0.1"
+        + ("; _wk: mean ISO 2631-1 W_k weighted RMS" if key == "acc" else "")
+        + "; lqr_ours: the LQR baseline under the same delay and fault",
+        units={c: RMS_UNITS["acc" if c.endswith("_wk") else key] for c in columns[1:]},
+        tolerance=TOLERANCE,
+        outside=RMS_OUTSIDE,
+    )
+
+
+RMS_OUTSIDE = (
+    "the thesis simulates one random road per grade, we average many (128 in the full run): "
+    "one road's RMS spreads by about 8 % (its grade E is 2.1-2.3 times its grade D, ours "
+    "exactly 2: the loop is linear in the road; docs/reproduction.md, The report)"
+)
+"""Why values of Tables 5.2-5.4 lie beyond the tolerance."""

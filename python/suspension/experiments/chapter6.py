@@ -69,7 +69,11 @@ def run(quick: bool = False, seed: int = 2026) -> ChapterResult:
     ChapterResult
     """
     start = time.perf_counter()
-    res = ChapterResult("6", "Adaptive sliding-mode control over a T-S model of the masses")
+    res = ChapterResult(
+        "6",
+        "Adaptive sliding-mode control over a T-S model of the masses",
+        doc="Chapter 6: notes (values in the generated section)",
+    )
     res.gammas += _gammas()
     res.notes.append(
         "The simulations use the thesis's printed gains K_1..K_8 (our synthesis reaches its "
@@ -119,6 +123,7 @@ def _gammas() -> list:
             T.GAMMA_6_4,
             physical,
             "a different problem: the thesis computed with the printed rows k_s/F of (2.17)",
+            doc="Models (Chapter 2)",
         ),
     ]
 

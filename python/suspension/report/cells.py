@@ -1,0 +1,71 @@
+"""How the report prints a value for a reader: 5 significant digits, differences in percent
+with two decimals, units in the headers, and which values lie beyond the tolerance (the CSV
+files keep every digit)."""
+
+from __future__ import annotations
+
+import math
+
+
+def value(v) -> str:
+    """A cell: a float to 5 significant digits, a bool as 'yes' / 'NO', None empty."""
+    if v is None:
+        return ""
+    if isinstance(v, bool):
+        return "yes" if v else "NO"
+    if isinstance(v, float):
+        return f"{v:.5g}" if math.isfinite(v) else str(v)
+    return str(v)
+
+
+def gamma(v: float | None) -> str:
+    """A gamma or a norm to 4 decimals, as the thesis prints them."""
+    return "" if v is None else f"{v:.4f}"
+
+
+def percent(v: float | None) -> str:
+    """A relative difference in percent with two decimals and its sign ('+2.08 %')."""
+    return "" if v is None else f"{100 * v:+.2f} %"
+
+
+def is_difference(column: str) -> bool:
+    """Whether ``column`` holds relative differences to the thesis ('rel_diff', '*_rel_diff')."""
+    return column == "rel_diff" or column.endswith("_rel_diff")
+
+
+def cell(column: str, v) -> str:
+    """The printed cell of ``column``: a difference in percent, anything else by :func:`value`."""
+    if is_difference(column) and isinstance(v, float):
+        return percent(v)
+    return value(v)
+
+
+def header(column: str, units: dict) -> str:
+    """A column's header: its name in words and its unit, 'peak_force_N' with unit N as
+    'peak force (N)', a relative difference as 'rel diff (%)'."""
+    unit = "%" if is_difference(column) else units.get(column, "")
+    words = column
+    if unit and unit != "%" and words.endswith(f"_{unit}"):
+        words = words[: -len(unit) - 1]
+    words = words.replace("_", " ")
+    return f"{words} ({unit})" if unit and unit != "1" else words
+
+
+def beyond(table, row: dict) -> list[str]:
+    """The columns of ``row`` whose relative difference lies beyond the table's tolerance, or
+    whose verification failed."""
+    out = []
+    for column in table.columns:
+        v = row.get(column)
+        if table.tolerance is not None and is_difference(column) and isinstance(v, float):
+            if abs(v) > table.tolerance:
+                out.append(column)
+        elif column == "verified" and v is False:
+            out.append(column)
+    return out
+
+
+def slug(heading: str) -> str:
+    """The anchor MyST (``myst_heading_anchors``) and GitHub give a Markdown heading."""
+    kept = "".join(c for c in heading.strip().lower() if c.isalnum() or c in " -_")
+    return kept.replace(" ", "-")
