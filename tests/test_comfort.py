@@ -65,3 +65,26 @@ def test_the_discretised_weighting_is_computed_once_per_step_and_read_only():
     assert discrete_wk(1e-3).shape == (4, 6)
     with pytest.raises(ValueError):
         discrete_wk(1e-3)[0, 0] = 2.0
+
+
+@pytest.mark.parametrize("dt", [1e-3, 1e-4, 2e-5])
+def test_the_discretised_weighting_is_the_bilinear_map_of_the_analog_poles_and_zeros(dt):
+    """The sections vanish at (2 fs + s)/(2 fs - s) of each analog zero and pole of W_k, found
+    in closed form from ISO 2631-1's parameters, to 1e-12 of their terms' size: the
+    discretisation is well conditioned (through the degree-8 transfer function's coefficients
+    its poles were off by 2e-5 relative at 1 kHz and by 1e-2 at 10 kHz)."""
+    w = {k: 2 * np.pi * f for k, f in dict(f1=0.4, f2=100.0, f4=12.5, f5=2.37, f6=3.35).items()}
+
+    def quadratic(w0, q):  # the roots of s^2 + (w0 / q) s + w0^2
+        return list(np.roots([1.0, w0 / q, w0**2]))
+
+    poles = quadratic(w["f1"], 1 / np.sqrt(2)) + quadratic(w["f2"], 1 / np.sqrt(2))
+    poles += quadratic(w["f4"], 0.63) + quadratic(w["f6"], 0.91)
+    zeros = [0.0, 0.0, -2 * np.pi * 12.5] + quadratic(w["f5"], 0.91)
+    sections = discrete_wk(dt)
+    for analog, part in ((poles, sections[:, 3:]), (zeros, sections[:, :3])):
+        for s_root in analog:
+            z = (2 / dt + s_root) / (2 / dt - s_root)
+            terms = part * np.array([z**2, z, 1.0])
+            residual = np.abs(terms.sum(axis=1)) / np.abs(terms).sum(axis=1)
+            assert residual.min() <= 1e-12, (s_root, residual.min())

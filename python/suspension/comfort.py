@@ -46,6 +46,15 @@ def iso2631_wk_filter() -> tuple[np.ndarray, np.ndarray]:
     b, a : numpy.ndarray
         The numerator and denominator, highest power first.
     """
+    b, a = np.array([1.0]), np.array([1.0])
+    for num, den in _wk_sections():
+        b, a = np.polymul(b, num), np.polymul(a, den)
+    return b, a
+
+
+def _wk_sections() -> list[tuple[list, list]]:
+    """The four analog sections of W_k (ISO 2631-1 Annex A), each (numerator, denominator)
+    in s, highest power first."""
     w = {k: 2 * np.pi * v for k, v in _WK.items() if k.startswith("f")}
     q4, q5, q6 = _WK["q4"], _WK["q5"], _WK["q6"]
     # high-pass: s^2 / (s^2 + sqrt2 w1 s + w1^2); low-pass: w2^2 / (s^2 + sqrt2 w2 s + w2^2)
@@ -55,17 +64,46 @@ def iso2631_wk_filter() -> tuple[np.ndarray, np.ndarray]:
     tr = ([w["f4"] ** 2 / w["f3"], w["f4"] ** 2], [1.0, w["f4"] / q4, w["f4"] ** 2])
     # upward step: (s^2 + w5 s/Q5 + w5^2) / (s^2 + w6 s/Q6 + w6^2), (f5/f6)^2 at 0 Hz, 1 at high f
     st = ([1.0, w["f5"] / q5, w["f5"] ** 2], [1.0, w["f6"] / q6, w["f6"] ** 2])
-    b, a = np.array([1.0]), np.array([1.0])
-    for num, den in (hp, lp, tr, st):
-        b, a = np.polymul(b, num), np.polymul(a, den)
-    return b, a
+    return [hp, lp, tr, st]
+
+
+def _roots(poly) -> list[complex]:
+    """The roots of a polynomial of degree at most 2 in closed form (IEEE arithmetic only, the
+    same bits on every machine; no eigenvalue solver)."""
+    poly = [float(c) for c in poly]
+    if len(poly) == 1:
+        return []
+    if len(poly) == 2:
+        return [complex(-poly[1] / poly[0])]
+    a, b, c = poly
+    disc = b * b - 4 * a * c
+    if disc >= 0:
+        # the root of larger magnitude first, the other from the product c / a (no cancellation)
+        big = -(b + np.copysign(np.sqrt(disc), b)) / 2
+        return [complex(big / a), complex(c / big)] if big != 0 else [0j, 0j]
+    re, im = -b / (2 * a), np.sqrt(-disc) / (2 * a)
+    return [complex(re, im), complex(re, -im)]
+
+
+def _wk_zpk() -> tuple[np.ndarray, np.ndarray, float]:
+    """The analog W_k's zeros, poles and gain, section by section in closed form."""
+    zeros, poles, gain = [], [], 1.0
+    for num, den in _wk_sections():
+        zeros += _roots(num)
+        poles += _roots(den)
+        gain *= num[0] / den[0]
+    return np.array(zeros, complex), np.array(poles, complex), gain
 
 
 @functools.lru_cache(maxsize=64)
 def discrete_wk(dt: float) -> np.ndarray:
     """W_k discretised by the bilinear transform at the step ``dt``, as second-order sections
-    (scipy's ``tf2sos`` rows [b0, b1, b2, 1, a1, a2]); computed once per step and read-only (a
-    Monte Carlo weighs thousands of runs of one rate).
+    (rows [b0, b1, b2, 1, a1, a2], as scipy's ``zpk2sos``); computed once per step and
+    read-only (a Monte Carlo weighs thousands of runs of one rate). The transform maps the
+    analog zeros and poles, found section by section in closed form, so the sections are
+    well conditioned and the same on every machine (the route through the transfer
+    function's degree-8 polynomials lost about 7 digits at 1 kHz, and its eigenvalue solver
+    followed the CPU).
 
     Parameters
     ----------
@@ -79,8 +117,8 @@ def discrete_wk(dt: float) -> np.ndarray:
     """
     from scipy import signal
 
-    b, a = iso2631_wk_filter()
-    sos = signal.tf2sos(*signal.bilinear(b, a, fs=1.0 / dt))
+    z, p, k = _wk_zpk()
+    sos = signal.zpk2sos(*signal.bilinear_zpk(z, p, k, fs=1.0 / dt))
     sos.setflags(write=False)
     return sos
 
