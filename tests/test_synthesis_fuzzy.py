@@ -57,7 +57,10 @@ def test_fuzzy_bad_input():
 @pytest.mark.skipif(not lmi.sdpa_installed(), reason="the sdpa extra is not installed")
 def test_fuzzy_design_and_analysis_agree_with_either_solver():
     """SDPA (what 'auto' takes when installed) and Clarabel reach the same gamma, each point
-    verified and its solver recorded; a named solver is kept."""
+    verified and its solver recorded; a named solver is kept. Both end 'optimal_inaccurate'
+    (the optimum lies on the boundary) and each analyses its own solver's gain, so the
+    analyses agree to the designs' accuracy, not the solvers' tolerance: 6e-5 apart for the
+    designs and 1.2e-4 for the analyses on an AVX-512 Xeon, within 1e-4 on another machine."""
     args = dict(delay_max=0.01, mu=0.1, stroke_limit=0.1)
     masses = {"m_s": (873.0, 1073.0)}
     by = {}
@@ -67,7 +70,8 @@ def test_fuzzy_design_and_analysis_agree_with_either_solver():
         assert d.verified and a.verified
         assert d.settings["solver"] == a.settings["solver"] == name
         by[name] = (d.gamma, a.gamma)
-    assert by["sdpa"] == pytest.approx(by["clarabel"], rel=1e-4)
+    assert by["sdpa"][0] == pytest.approx(by["clarabel"][0], rel=1e-4)
+    assert by["sdpa"][1] == pytest.approx(by["clarabel"][1], rel=3e-4)
     with pytest.raises(s.SettingsError, match="^solver"):
         syn.fuzzy_state_feedback(s.QuarterCar(), masses, solver="mosek", **args)
 
