@@ -88,3 +88,17 @@ def test_the_discretised_weighting_is_the_bilinear_map_of_the_analog_poles_and_z
             terms = part * np.array([z**2, z, 1.0])
             residual = np.abs(terms.sum(axis=1)) / np.abs(terms).sum(axis=1)
             assert residual.min() <= 1e-12, (s_root, residual.min())
+
+
+@pytest.mark.parametrize("dt", [1e-3, 1e-4, 2e-5])
+def test_the_discretised_weighting_has_the_analog_gain_up_to_the_bilinear_warping(dt):
+    """From 0.1 to 20 Hz the discrete W_k's gain is the analog's within the bilinear
+    transform's frequency warping, about (pi f dt)^2 / 3 (the former route through the
+    polynomial coefficients was 0.9 % off at 1 kHz and useless at 10 kHz)."""
+    from scipy import signal
+
+    from suspension.comfort import iso2631_wk
+
+    f = np.geomspace(0.1, 20.0, 60)
+    _, h = signal.sosfreqz(discrete_wk(dt), worN=f, fs=1 / dt)
+    assert np.max(np.abs(np.abs(h) / iso2631_wk(f) - 1)) < (np.pi * 20.0 * dt) ** 2

@@ -102,8 +102,8 @@ def discrete_wk(dt: float) -> np.ndarray:
     read-only (a Monte Carlo weighs thousands of runs of one rate). The transform maps the
     analog zeros and poles, found section by section in closed form, so the sections are
     well conditioned and the same on every machine (the route through the transfer
-    function's degree-8 polynomials lost about 7 digits at 1 kHz, and its eigenvalue solver
-    followed the CPU).
+    function's degree-8 polynomial put the gain 0.9 % off at 1 kHz and was useless at 10 kHz,
+    and its eigenvalue solver followed the CPU).
 
     Parameters
     ----------
