@@ -71,7 +71,8 @@ def write(results, out: Path, wall_seconds: float, quick: bool) -> Path:
             write_table(table, out / "tables" / f"{table.id}.csv")
         for fig in res.figures:
             draw_figure(fig, out / "figures" / f"{fig.id}.png")
+    summary = summarise(results, wall_seconds, quick)
     index = out / "index.html"
-    index.write_text(page(results, summarise(results, wall_seconds, quick), out))
-    (out / "numbers.md").write_text(numbers_markdown(results, wall_seconds, quick))
+    index.write_text(page(results, summary, out))
+    (out / "numbers.md").write_text(numbers_markdown(results, wall_seconds, quick, summary))
     return index

@@ -65,6 +65,17 @@ def beyond(table, row: dict) -> list[str]:
     return out
 
 
+def reason_header(table) -> str:
+    """The header of the column a table gains for the reasons of its rows beyond tolerance."""
+    return f"beyond {100 * (table.tolerance or 0):g} %"
+
+
+def reason(table, row: dict, bad: list[str]) -> str:
+    """Why ``row`` lies beyond the tolerance (its own note, else the table's), empty when its
+    columns ``bad`` (from :func:`beyond`) are none."""
+    return (row.get("note") or table.outside) if bad else ""
+
+
 def slug(heading: str) -> str:
     """The anchor MyST (``myst_heading_anchors``) and GitHub give a Markdown heading."""
     kept = "".join(c for c in heading.strip().lower() if c.isalnum() or c in " -_")

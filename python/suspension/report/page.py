@@ -8,7 +8,7 @@ import os
 from html import escape
 from pathlib import Path
 
-from .cells import beyond, cell, gamma, header, percent, slug
+from .cells import beyond, cell, gamma, header, percent, reason, reason_header, slug
 from .markdown import chapter_heading
 from .summary import Summary, gamma_anchor
 
@@ -136,11 +136,11 @@ def table_html(table) -> str:
             for c in table.columns
         ]
         css = ("unverified" if "verified" in bad else "outside") if bad else ""
-        note = ((r.get("note") or table.outside) if bad else "") if extra else None
+        note = reason(table, r, bad) if extra else None
         rows.append(_row(cells, css, note=note))
     headers = [header(c, table.units) for c in table.columns]
     if extra:
-        headers.append(f"beyond {100 * (table.tolerance or 0):g} %")
+        headers.append(reason_header(table))
     parts = [f"<h3 id='{table.id}'>{escape(table.title)}</h3>", _boxed(headers, rows)]
     if table.note:
         parts.append(f"<p><small>{escape(table.note)}</small></p>")

@@ -12,6 +12,7 @@ from importlib import metadata
 
 from .._version import __version__
 from ..experiments.base import TOLERANCE
+from .cells import beyond
 
 SOLVER_PACKAGES = {"clarabel": "clarabel", "sdpa": "sdpa-python", "scs": "scs"}
 """The Python package behind each conic solver name a design records."""
@@ -65,13 +66,10 @@ def summarise(results, wall_seconds: float, quick: bool) -> Summary:
     Summary
         Counts, the gammas not reproduced in report order, the run's facts.
     """
-    from .cells import beyond
-
-    misses, total, index = [], 0, 0
+    misses, index = [], 0
     for res in results:
         for g in res.gammas:
             index += 1
-            total += 1
             if g.status != "reproduced":
                 doc = g.doc or res.doc
                 misses.append(
@@ -82,8 +80,8 @@ def summarise(results, wall_seconds: float, quick: bool) -> Summary:
     rows = sum(bool(beyond(t, r)) for res in results for t in res.tables for r in t.rows)
     solvers = Counter(g.solver for res in results for g in res.gammas if g.solver)
     return Summary(
-        gammas=total,
-        reproduced=total - len(misses),
+        gammas=index,
+        reproduced=index - len(misses),
         misses=misses,
         table_rows_beyond=rows,
         wall_seconds=wall_seconds,
