@@ -228,13 +228,14 @@ def test_substeps_refine_on_the_same_output_grid():
 
 
 def test_a_long_streaming_run_uses_constant_memory():
-    """10^8 steps with statistics only stay under 100 MB resident."""
+    """2 10^7 steps with statistics only stay under 100 MB resident (their trace would take
+    1.6 GB: ten channels of 8 bytes a step)."""
     # VmHWM is the peak resident set of this process image (getrusage's ru_maxrss would carry
     # the forking parent's peak across exec)
     code = (
         "import suspension as s\n"
         "r = s.simulate(s.QuarterCar(), s.Passive(), s.roads.RandomRoad(64e-6, 25, 1),"
-        " 1e5, 1e-3, record_every=0)\n"
+        " 2e4, 1e-3, record_every=0, method='exact')\n"
         "assert r.rms()['body_acceleration'] > 0\n"
         "print(next(l for l in open('/proc/self/status') if l.startswith('VmHWM')).split()[1])\n"
     )

@@ -2,7 +2,8 @@
 numba user would write the run of ``simulate(..., record_every=0)``: one jitted loop per
 method over preallocated arrays, scalar loops (no temporary arrays: numpy-style expressions
 allocate and run 5-20 x slower under numba), the road's normal samples and the delay
-1 + 4|sin t| ms evaluated inside the loop (at each stage), the delayed command
+1 + 4|sin t| ms evaluated inside the loop (at each stage; a step's end at (k + 1) dt, the
+next step's start, as the native run takes it), the delayed command
 read from a per-step history by linear interpolation, and the statistics the native run
 returns accumulated in the loop: for every channel of the sample (x, z1 = C1 x + D1 f,
 z2 = C2 x + D2 w, the command u, the applied force f, the road input w) the trapezoidal
@@ -144,7 +145,7 @@ def _rk4(a, b, b1, K, out, sigma, x0, n_steps, dt, seed, trace):
             h = 0.0 if s == 0 else (dt if s == 3 else 0.5 * dt)
             for i in range(n):
                 xs[i] = x[i] + h * kk[i]
-            ts = t + h
+            ts = (k + 1) * dt if s == 3 else t + h  # the step's end: the next step's start
             for r in range(nu):
                 v = 0.0
                 for c in range(n):
@@ -202,7 +203,7 @@ def _exact(phi, g0, g1, psi0, K, out, sigma, x0, n_steps, dt, seed, trace):
             break
         if g1 is not None:
             for i in range(nu):  # d >= dt: the step's end reads the history
-                f1[i] = applied(t + dt, u[i], k + 1, u_hist, dt, i) - f0[i]
+                f1[i] = applied((k + 1) * dt, u[i], k + 1, u_hist, dt, i) - f0[i]
         for r in range(n):
             acc = 0.0
             for c in range(n):

@@ -179,6 +179,12 @@ impl HistoryIndex {
         }
     }
 
+    /// The grid's step h (t_j = j h).
+    #[inline]
+    pub fn step(&self) -> f64 {
+        self.step
+    }
+
     /// Advances to the next grid point; returns its slot.
     #[inline]
     pub fn push(&mut self) -> usize {

@@ -1,6 +1,8 @@
-//! The exact step's kernels (one run, or lane-grouped batches): every run's result is bitwise
-//! its result from the general stepper, whatever the grouping, the thread count and the
-//! neighbours in its group.
+//! The kernels (one run, or lane-grouped batches): every run's result is bitwise its result
+//! alone, whatever the grouping, the thread count and the neighbours in its group; and
+//! bitwise the general stepper's, but for the lean exact step (a constant plant under a
+//! passive or state-feedback law without faults), which sums in its own order and agrees with
+//! the general stepper to 1e-12.
 
 use nalgebra::DMatrix;
 use std::sync::atomic::{AtomicBool, AtomicUsize};
@@ -11,7 +13,8 @@ use susp_core::model::{ConstraintLimits, FullCar, HalfCar, QuarterCar, Vehicle};
 use susp_core::road::{NoiseScaling, RoadProfile};
 use susp_core::schedule::Schedule;
 use susp_core::sim::{
-    run, run_batch, Method, PlantSpec, RunSpec, Settings, SimOutput, Simulation, Weighting,
+    run, run_batch, ChannelStats, Method, PlantSpec, RunSpec, Settings, SimOutput, Simulation,
+    Weighting,
 };
 use susp_core::Error;
 
@@ -75,11 +78,77 @@ fn small_gain(inputs: usize, states: usize) -> DMatrix<f64> {
     })
 }
 
-fn bits(v: &[f64]) -> Vec<u64> {
-    v.iter().map(|x| x.to_bits()).collect()
+/// How two results must agree: bit for bit, or within a relative tolerance.
+#[derive(Clone, Copy)]
+enum Agreement {
+    Bitwise,
+    Within(f64),
+}
+
+impl Agreement {
+    /// Whether `a` and `b` agree, `scale` the size of the values they are compared among.
+    fn holds(self, a: f64, b: f64, scale: f64) -> bool {
+        match self {
+            Agreement::Bitwise => a.to_bits() == b.to_bits(),
+            Agreement::Within(tol) => a == b || (a - b).abs() <= tol * scale,
+        }
+    }
+
+    fn slices(self, case: &str, name: &str, a: &[f64], b: &[f64]) {
+        assert_eq!(a.len(), b.len(), "{case}: trace {name}");
+        let scale = a.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+        if let Some(k) = (0..a.len()).find(|&k| !self.holds(a[k], b[k], scale)) {
+            panic!("{case}: trace {name}[{k}]: {} and {}", a[k], b[k]);
+        }
+    }
+
+    /// The statistics of one channel: sums and peak within the tolerance of their value (or
+    /// of `floor`, the run's largest value of that statistic, for a channel that is rounding
+    /// noise, such as the roll of a car on a symmetric road), the peak's
+    /// time the same unless two samples tie for the peak within it.
+    fn channel(self, case: &str, a: &ChannelStats, b: &ChannelStats, floor: [f64; 3]) {
+        for ((name, x, y), floor) in [
+            ("integral_sq", a.integral_sq, b.integral_sq),
+            ("integral", a.integral, b.integral),
+            ("peak", a.peak, b.peak),
+        ]
+        .into_iter()
+        .zip(floor)
+        {
+            let scale = x.abs().max(floor);
+            assert!(self.holds(x, y, scale), "{case}: {name} {x} and {y}");
+        }
+        let tie = matches!(self, Agreement::Within(_)) && a.peak_time != b.peak_time;
+        assert!(
+            tie || self.holds(a.peak_time, b.peak_time, 0.0),
+            "{case}: peak_time {} and {}",
+            a.peak_time,
+            b.peak_time
+        );
+    }
+}
+
+/// The largest |integral_sq|, |integral| and peak among a run's channels.
+fn largest(channels: &[ChannelStats]) -> [f64; 3] {
+    channels.iter().fold([0.0; 3], |m, c| {
+        [
+            m[0].max(c.integral_sq.abs()),
+            m[1].max(c.integral.abs()),
+            m[2].max(c.peak),
+        ]
+    })
 }
 
 fn assert_bitwise(case: &str, alone: &Result<SimOutput, Error>, lane: &Result<SimOutput, Error>) {
+    assert_agree(case, alone, lane, Agreement::Bitwise);
+}
+
+fn assert_agree(
+    case: &str,
+    alone: &Result<SimOutput, Error>,
+    lane: &Result<SimOutput, Error>,
+    agreement: Agreement,
+) {
     match (alone, lane) {
         (Ok(a), Ok(b)) => {
             assert_eq!(a.sizes, b.sizes, "{case}");
@@ -95,20 +164,33 @@ fn assert_bitwise(case: &str, alone: &Result<SimOutput, Error>, lane: &Result<Si
                 ("xc", &ta.xc, &tb.xc),
                 ("effectiveness", &ta.effectiveness, &tb.effectiveness),
             ] {
-                assert_eq!(bits(x), bits(y), "{case}: trace {name}");
+                agreement.slices(case, name, x, y);
             }
             assert_eq!(ta.mode, tb.mode, "{case}");
             assert_eq!(a.stats.duration.to_bits(), b.stats.duration.to_bits());
             assert_eq!(a.stats.channels.len(), b.stats.channels.len(), "{case}");
+            let floor = largest(&a.stats.channels);
             for (c, (x, y)) in a.stats.channels.iter().zip(&b.stats.channels).enumerate() {
-                let fields = |s: &susp_core::sim::ChannelStats| {
-                    bits(&[s.integral_sq, s.integral, s.peak, s.peak_time])
-                };
-                assert_eq!(fields(x), fields(y), "{case}: channel {c}");
+                agreement.channel(&format!("{case}: channel {c}"), x, y, floor);
             }
         }
         (Err(a), Err(b)) => assert_eq!(format!("{a:?}"), format!("{b:?}"), "{case}"),
         _ => panic!("{case}: alone {alone:?}, in a lane {lane:?}"),
+    }
+}
+
+/// How a run's kernel agrees with the general stepper: within 1e-12 for the lean exact step
+/// (`kernel/lean.rs`: the exact method, a passive or state-feedback law, no faults), bitwise
+/// otherwise.
+fn with_the_general_stepper(spec: &RunSpec) -> Agreement {
+    let linear = matches!(
+        spec.controller.law,
+        Law::Passive | Law::StateFeedback { .. }
+    );
+    if spec.settings.method == Method::Exact && linear && spec.faults.is_none() {
+        Agreement::Within(1e-12)
+    } else {
+        Agreement::Bitwise
     }
 }
 
@@ -120,12 +202,14 @@ fn general(spec: &RunSpec) -> Result<SimOutput, Error> {
 }
 
 /// Runs `specs` with the general stepper, each alone with `run` (the one-lane kernel), and as
-/// a batch in lanes (1 and 2 threads) and without.
+/// a batch in lanes (1 and 2 threads) and without: each batch bitwise the runs alone, and
+/// these as `with_the_general_stepper` says. Returns the runs alone.
 fn check_batch(case: &str, specs: &[RunSpec]) -> Vec<Result<SimOutput, Error>> {
     let (done, cancel) = (AtomicUsize::new(0), AtomicBool::new(false));
-    let alone: Vec<_> = specs.iter().map(general).collect();
+    let alone: Vec<_> = specs.iter().map(run).collect();
     for (i, (spec, a)) in specs.iter().zip(&alone).enumerate() {
-        assert_bitwise(&format!("{case}, run {i} alone"), a, &run(spec));
+        let agreement = with_the_general_stepper(spec);
+        assert_agree(&format!("{case}, run {i}"), &general(spec), a, agreement);
     }
     for (threads, lanes) in [(1, true), (2, true), (2, false)] {
         let batch = run_batch(specs, threads, lanes, &done, &cancel);

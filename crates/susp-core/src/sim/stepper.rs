@@ -592,7 +592,7 @@ impl Simulation {
         }
     }
 
-    /// One RK4 step from internal step index `i`.
+    /// One RK4 step from internal step index `i`; its last stage at the step's end.
     fn rk4_step(&mut self, i: u64, record_at: Option<u64>) -> Result<()> {
         let h = self.h;
         let t = i as f64 * h;
@@ -615,7 +615,8 @@ impl Simulation {
             {
                 *sx = x + c * h * k;
             }
-            self.derivative(t + c * h, stage, true, slot);
+            let ts = if slot == 3 { step_end(i, h) } else { t + c * h };
+            self.derivative(ts, stage, true, slot);
         }
         for (states, k) in [(&mut self.x, &self.k), (&mut self.xc, &self.kc)] {
             let [k1, k2, k3, k4] = k;
@@ -623,7 +624,7 @@ impl Simulation {
                 *x += h / 6.0 * (k1[i_state] + 2.0 * k2[i_state] + 2.0 * k3[i_state] + k4[i_state]);
             }
         }
-        self.check_divergence(t + h)
+        self.check_divergence(step_end(i, h))
     }
 
     /// One exact step from internal step index `i`: the force and the road held linearly
@@ -640,7 +641,7 @@ impl Simulation {
             self.record(j);
         }
         self.history.push(&self.line_now);
-        let t1 = t + h;
+        let t1 = step_end(i, h);
         let (mode1, m_a1) = match &mut self.faults {
             Some(f) => f.at(t1),
             None => (self.mode, self.effectiveness),
@@ -771,6 +772,15 @@ impl Simulation {
             sizes: self.sizes,
         }
     }
+}
+
+/// The end of internal step `i` of length `h`: the next step's start (i + 1) h, not t + h,
+/// which can differ from it in the last bit; so a step's end reads the delay, the schedules
+/// and the faults at the very time the next step starts, and the delay's memo gives the
+/// next step its value without evaluating the profile again.
+#[inline(always)]
+fn step_end(i: u64, h: f64) -> f64 {
+    (i + 1) as f64 * h
 }
 
 /// The exact step's end force depends on the end state through u = K x when the delay is

@@ -78,8 +78,18 @@ pub fn eligible(spec: &RunSpec) -> bool {
     eligible_law && shape(spec.plant.model.dims()).is_some()
 }
 
-/// Whether two eligible runs can share a group: equal but for the road, x0 and the fault path.
+/// Whether a run takes the lean exact step (`kernel/lean.rs`): the exact method under a
+/// passive or state-feedback law without faults (the exact method's plant is constant).
+fn takes_lean_step(method: Method, law: &Law, faulty: bool) -> bool {
+    let linear = matches!(law, Law::Passive | Law::StateFeedback { .. });
+    method == Method::Exact && linear && !faulty
+}
+
+/// Whether two eligible runs can share a group: equal but for the road, x0 and the fault path,
+/// and both taking the lean step or neither (a run's bits do not depend on its group).
 pub fn compatible(a: &RunSpec, b: &RunSpec) -> bool {
+    let lean =
+        |s: &RunSpec| takes_lean_step(s.settings.method, &s.controller.law, s.faults.is_some());
     let without_x0 = |s: &Settings| Settings {
         x0: None,
         ..s.clone()
@@ -90,6 +100,7 @@ pub fn compatible(a: &RunSpec, b: &RunSpec) -> bool {
         && a.delay_bound == b.delay_bound
         && a.actuator_nonlinearity == b.actuator_nonlinearity
         && without_x0(&a.settings) == without_x0(&b.settings)
+        && lean(a) == lean(b)
 }
 
 /// One kernel per plant shape.

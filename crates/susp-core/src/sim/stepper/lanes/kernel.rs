@@ -7,7 +7,7 @@
 // what the compiler turns into vector operations.
 #![allow(clippy::needless_range_loop)]
 
-use super::super::{short_delay_needs_unclipped_law, singular_implicit_end, Simulation};
+use super::super::{short_delay_needs_unclipped_law, singular_implicit_end, step_end, Simulation};
 use crate::control::{Law, SlidingMode};
 use crate::delay::{HistoryIndex, Reading};
 use crate::error::{Error, Result};
@@ -15,6 +15,9 @@ use crate::road::NoiseLanes;
 use crate::sim::exact::{Discretised, ImplicitEnd, RowMajor};
 use crate::sim::ChannelStats;
 use nalgebra::DMatrix;
+
+mod lean;
+use lean::LeanExact;
 
 /// A matrix of R rows and C columns, row by row.
 type Mat<const R: usize, const C: usize> = [[f64; C]; R];
@@ -175,8 +178,43 @@ impl<const L: usize, const NU: usize> LaneHistory<L, NU> {
         self.data[slot] = *u;
     }
 
+    /// u(tau) as `ControlHistory::read`: when tau lies between two grid points of the ring
+    /// (a delay of at least a step, the common case) without `HistoryIndex::locate`'s
+    /// dispatch, with its j, s and blend (so its bits); otherwise through it.
     #[inline(always)]
     fn read(&self, tau: f64, t_stage: f64, u_stage: &[[f64; L]; NU], out: &mut [[f64; L]; NU]) {
+        let index = &self.index;
+        let t_newest = index.newest as f64 * index.step();
+        if tau >= 0.0 && tau < t_newest {
+            let x = tau / index.step();
+            let j = (x as i64).min(index.newest - 1); // x >= 0: truncation is the floor
+            if j > index.newest - index.capacity as i64 {
+                let s = (x - j as f64).min(1.0);
+                let (a, b) = (&self.data[index.slot(j)], &self.data[index.slot(j + 1)]);
+                Self::blend(a, b, s, out);
+                return;
+            }
+        }
+        self.read_located(tau, t_stage, u_stage, out);
+    }
+
+    #[inline(always)]
+    fn blend(a: &[[f64; L]; NU], b: &[[f64; L]; NU], s: f64, out: &mut [[f64; L]; NU]) {
+        for k in 0..NU {
+            for l in 0..L {
+                out[k][l] = a[k][l] + s * (b[k][l] - a[k][l]);
+            }
+        }
+    }
+
+    #[inline(never)]
+    fn read_located(
+        &self,
+        tau: f64,
+        t_stage: f64,
+        u_stage: &[[f64; L]; NU],
+        out: &mut [[f64; L]; NU],
+    ) {
         let (a, b, s) = match self.index.locate(tau, t_stage) {
             Reading::Zero => {
                 *out = [[0.0; L]; NU];
@@ -195,11 +233,7 @@ impl<const L: usize, const NU: usize> LaneHistory<L, NU> {
                 s,
             ),
         };
-        for k in 0..NU {
-            for l in 0..L {
-                out[k][l] = a[k][l] + s * (b[k][l] - a[k][l]);
-            }
-        }
+        Self::blend(a, b, s, out);
     }
 
     /// Lane l's ring, laid out as `ControlHistory` keeps it.
@@ -469,6 +503,8 @@ pub(super) struct Kernel<
     sample: [[f64; L]; W],
     first_sample: [[f64; L]; W],
     stats: LaneStats<L, W>,
+    /// The lean exact step's matrices, when the group qualifies (`lean.rs`).
+    lean: Option<LeanExact<N, NU, NW>>,
 }
 
 impl<
@@ -514,8 +550,7 @@ impl<
         let output = Self::output_part(&first.controller.law);
         let sliding = Self::sliding_part(&first.controller.law);
         let (x, xc) = Self::lane_states(sims);
-        let index = first.history.index().clone();
-        Box::new(Kernel {
+        let mut kernel = Box::new(Kernel {
             h: first.h,
             dt: first.settings.dt,
             divergence_limit: first.settings.divergence_limit,
@@ -539,8 +574,8 @@ impl<
             c2: from_dmatrix(&ss.c2),
             d2: from_dmatrix(&ss.d2),
             history: LaneHistory {
-                data: vec![[[0.0; L]; LINE]; index.capacity],
-                index,
+                data: vec![[[0.0; L]; LINE]; first.history.index().capacity],
+                index: first.history.index().clone(),
             },
             x,
             xc,
@@ -559,7 +594,10 @@ impl<
                 peak: [[0.0; L]; W],
                 peak_time: [[0.0; L]; W],
             },
-        })
+            lean: None,
+        });
+        kernel.lean = kernel.lean_part(first);
+        kernel
     }
 
     /// The step of the first run's method: its exact discretisation or its RK4 matrices.
@@ -920,6 +958,10 @@ impl<
         end: u64,
         sub: u64,
     ) {
+        if let Some(lean) = self.lean {
+            self.advance_lean(&lean, sims, failed, done, end, sub);
+            return;
+        }
         for j in *done..end {
             for s in 0..sub {
                 let record = (s == 0).then_some(j);
@@ -985,7 +1027,7 @@ impl<
         for (slot, stage, c) in [(1usize, 1usize, 0.5), (2, 1, 0.5), (3, 2, 1.0)] {
             stage_state(&self.x, &k[slot - 1], c * h, &mut stage_x);
             stage_state(&self.xc, &kc[slot - 1], c * h, &mut stage_xc);
-            let ts = t + c * h;
+            let ts = if slot == 3 { step_end(i, h) } else { t + c * h };
             self.at(sims, ts);
             let tau = ts - sims[0].delay_at(ts);
             let u = self.command(&stage_x, &stage_xc);
@@ -999,7 +1041,7 @@ impl<
         }
         rk4_combine(&mut self.x, &k, h);
         rk4_combine(&mut self.xc, &kc, h);
-        self.check_divergence(sims, failed, t + h);
+        self.check_divergence(sims, failed, step_end(i, h));
     }
 
     /// out = A x + B u + B1 w, as `Simulation::derivative` (out starts at zero).
@@ -1064,7 +1106,7 @@ impl<
         let t = i as f64 * h;
         let per_lane = self.faulty || !self.mode_gains.is_empty();
         let line = self.exact_start(sims, failed, t, per_lane, record_at);
-        let t1 = t + h;
+        let t1 = step_end(i, h);
         if per_lane {
             // m_a and the mode at the step's end (the next step's start reads them again)
             self.lanes_at(sims, t1);

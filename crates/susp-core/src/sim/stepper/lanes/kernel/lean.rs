@@ -1,0 +1,206 @@
+//! The lean exact step: a constant plant under a passive or state-feedback law, without
+//! faults (the case of most studies, and of the benchmark), run with the state in locals and
+//! none of the general kernel's per-step options.
+//!
+//! It sums each next state in one accumulator, in its own order,
+//!
+//!   x(t + h) = Phi x + Gamma0 f(t) + Psi0 w(t) + Psi1 (w(t + h) - w(t)) + Gamma1 (f(t + h) - f(t)),
+//!
+//! (the general kernel and the scalar step sum each product on its own first), so its states
+//! agree with theirs to rounding (`tests/lanes.rs` holds every statistic within 1e-12), and a
+//! run gives the same bits alone (one lane) and in any group of lanes: every lane performs
+//! the same operations in the same order.
+
+// The kernels index fixed-size arrays by state and lane on purpose (see the parent module).
+#![allow(clippy::needless_range_loop)]
+
+use super::super::takes_lean_step;
+use super::{cols_mul_add, step_end, Cols, Kernel, Scheme, Simulation};
+use crate::error::{Error, Result};
+
+/// The exact step's matrices by columns, for the lean loop.
+#[derive(Clone, Copy)]
+pub(super) struct LeanExact<const N: usize, const NU: usize, const NW: usize> {
+    phi: Cols<N, N>,
+    gamma0: Cols<N, NU>,
+    gamma1: Cols<N, NU>,
+    psi0: Cols<N, NW>,
+    psi1: Cols<N, NW>,
+}
+
+impl<
+        const L: usize,
+        const N: usize,
+        const NU: usize,
+        const NW: usize,
+        const NZ1: usize,
+        const NZ2: usize,
+        const W: usize,
+        const NC: usize,
+        const LINE: usize,
+    > Kernel<L, N, NU, NW, NZ1, NZ2, W, NC, LINE>
+{
+    /// The lean loop's matrices when the group's runs take it (`takes_lean_step`; a group's
+    /// runs all do or none, `compatible`).
+    pub(super) fn lean_part(&self, first: &Simulation) -> Option<LeanExact<N, NU, NW>> {
+        let Scheme::Exact(e) = &self.scheme else {
+            return None;
+        };
+        let method = first.settings.method;
+        let lean = takes_lean_step(method, &first.controller.law, first.faults.is_some());
+        (lean && NC == 0 && LINE == NU).then_some(LeanExact {
+            phi: e.phi,
+            gamma0: e.gamma0,
+            gamma1: e.gamma1,
+            psi0: e.psi0,
+            psi1: e.psi1,
+        })
+    }
+
+    /// u = K x, clipped (u = 0 for a passive law), as `Controller::command`.
+    #[inline(always)]
+    fn lean_command(&self, x: &[[f64; L]; N]) -> [[f64; L]; NU] {
+        let mut u = [[0.0; L]; NU];
+        if let Some((_, gain)) = &self.gain {
+            super::col_mul_add(gain, x, &mut u);
+        }
+        if let Some(limit) = self.u_max {
+            for v in u.as_flattened_mut() {
+                *v = v.clamp(-limit, limit);
+            }
+        }
+        u
+    }
+
+    /// Output steps `done..end` of every lane, `sub` exact steps each, as `advance` with the
+    /// lean step.
+    #[inline(always)]
+    pub(super) fn advance_lean(
+        &mut self,
+        m: &LeanExact<N, NU, NW>,
+        sims: &mut [Simulation],
+        failed: &mut [Option<Error>],
+        done: &mut u64,
+        end: u64,
+        sub: u64,
+    ) {
+        let h = self.h;
+        let first = *done * sub;
+        let mut tau = {
+            let t = first as f64 * h;
+            t - sims[0].delay.profile.at(t)
+        };
+        for j in *done..end {
+            for s in 0..sub {
+                let i = j * sub + s;
+                let record = (s == 0).then_some(j);
+                match self.lean_step(m, sims, failed, i, tau, record) {
+                    Ok(next_tau) => tau = next_tau,
+                    Err(e) => {
+                        super::super::fail_all(failed, e);
+                        return;
+                    }
+                }
+            }
+            *done = j + 1;
+            if failed.iter().all(Option::is_some) {
+                return;
+            }
+        }
+    }
+
+    /// One lean exact step of every lane from internal step `i`, `tau` = t - d(t) at its
+    /// start; returns t + h - d(t + h), the next step's.
+    #[inline(always)]
+    fn lean_step(
+        &mut self,
+        m: &LeanExact<N, NU, NW>,
+        sims: &mut [Simulation],
+        failed: &mut [Option<Error>],
+        i: u64,
+        tau: f64,
+        record_at: Option<u64>,
+    ) -> Result<f64> {
+        let h = self.h;
+        let t = i as f64 * h;
+        self.roads(sims, t);
+        let x = self.x;
+        let u = self.lean_command(&x);
+        let line = Self::line(&u, &self.xc);
+        let (applied, _) = Self::delayed(&self.history, tau, t, &line);
+        self.u = u;
+        self.u_applied = applied;
+        self.plant_input = applied;
+        if let Some(j) = record_at {
+            self.take_sample();
+            self.record(sims, failed, j);
+        }
+        self.history.push(&line);
+        let t1 = step_end(i, h);
+        let tau1 = t1 - sims[0].delay.profile.at(t1);
+        let mut next = [[-0.0; L]; N];
+        cols_mul_add(&m.phi, &x, &mut next);
+        cols_mul_add(&m.gamma0, &applied, &mut next);
+        cols_mul_add(&m.psi0, &self.w0, &mut next);
+        let mut dw = [[0.0; L]; NW];
+        for k in 0..NW {
+            for l in 0..L {
+                dw[k][l] = self.w1[k][l] - self.w0[k][l];
+            }
+        }
+        cols_mul_add(&m.psi1, &dw, &mut next);
+        if tau1 <= t {
+            let (end_force, _) = Self::delayed(&self.history, tau1, t1, &line);
+            let mut df = [[0.0; L]; NU];
+            for k in 0..NU {
+                for l in 0..L {
+                    df[k][l] = end_force[k][l] - applied[k][l];
+                }
+            }
+            cols_mul_add(&m.gamma1, &df, &mut next);
+        } else {
+            next = self.lean_implicit_end(m, sims, t, tau1, next)?;
+        }
+        self.x = next;
+        self.check_divergence(sims, failed, t1);
+        Ok(tau1)
+    }
+
+    /// The end of a step shorter than the delay: u(t + h - d) = (1 - s) u(t) + s K x(t + h),
+    /// so x(t + h) = (I - s Gamma1 K)^-1 (r + Gamma1 ((1 - s) u(t) - f(t))), as the general
+    /// kernel solves it.
+    #[inline(never)]
+    fn lean_implicit_end(
+        &mut self,
+        m: &LeanExact<N, NU, NW>,
+        sims: &[Simulation],
+        t: f64,
+        tau1: f64,
+        mut next: [[f64; L]; N],
+    ) -> Result<[[f64; L]; N]> {
+        let h = self.h;
+        let s = ((tau1 - t) / h).clamp(0.0, 1.0);
+        if self.u_max.is_some() {
+            return Err(super::short_delay_needs_unclipped_law(
+                sims[0].delay.is_zero(),
+            ));
+        }
+        let mut df = [[0.0; L]; NU];
+        for k in 0..NU {
+            for l in 0..L {
+                df[k][l] = (1.0 - s) * self.u[k][l] - self.u_applied[k][l];
+            }
+        }
+        cols_mul_add(&m.gamma1, &df, &mut next);
+        let Some((gain, _)) = &self.gain else {
+            return Ok(next);
+        };
+        let Scheme::Exact(e) = &mut self.scheme else {
+            unreachable!("the lean step runs the exact scheme")
+        };
+        let inverse = e.inverse_for(gain, 0, s)?;
+        let mut solved = [[0.0; L]; N];
+        super::row_mul_add(&inverse, &next, &mut solved);
+        Ok(solved)
+    }
+}
