@@ -323,6 +323,20 @@ impl<const N: usize, const NU: usize, const NW: usize> ExactPart<N, NU, NW> {
         self.inverse = Some((key, inverse));
         Ok(inverse)
     }
+
+    /// x(t + h) = (I - c Gamma1 K)^-1 rhs of every lane, one inverse for all (m_a = 1).
+    #[inline(always)]
+    fn solve_end<const L: usize>(
+        &mut self,
+        gain: &DMatrix<f64>,
+        c: f64,
+        rhs: &[[f64; L]; N],
+    ) -> Result<[[f64; L]; N]> {
+        let inverse = self.inverse_for(gain, 0, c)?;
+        let mut next = [[0.0; L]; N];
+        row_mul_add(&inverse, rhs, &mut next);
+        Ok(next)
+    }
 }
 
 /// RK4's plant matrices.
@@ -1061,6 +1075,18 @@ impl<
         cols_mul_add(&rk.b1, w, out);
     }
 
+    /// w(t + h) - w(t) of every lane.
+    #[inline(always)]
+    fn road_increment(w0: &[[f64; L]; NW], w1: &[[f64; L]; NW]) -> [[f64; L]; NW] {
+        let mut dw = [[0.0; L]; NW];
+        for k in 0..NW {
+            for l in 0..L {
+                dw[k][l] = w1[k][l] - w0[k][l];
+            }
+        }
+        dw
+    }
+
     /// The exact step's start at t: the roads at both ends, each lane's mode and m_a (when
     /// `per_lane`), the command, the applied force and the sample; the line pushed and
     /// returned.
@@ -1122,13 +1148,11 @@ impl<
         cols_row_mul_add(&e.phi, &self.x, &mut next);
         cols_row_mul_add(&e.gamma0, &self.u_applied, &mut next);
         cols_row_mul_add(&e.psi0, &self.w0, &mut next);
-        let mut dw = [[0.0; L]; NW];
-        for k in 0..NW {
-            for l in 0..L {
-                dw[k][l] = self.w1[k][l] - self.w0[k][l];
-            }
-        }
-        cols_row_mul_add(&e.psi1, &dw, &mut next);
+        cols_row_mul_add(
+            &e.psi1,
+            &Self::road_increment(&self.w0, &self.w1),
+            &mut next,
+        );
         if tau1 <= t {
             (self.u_end, _) = Self::delayed(&self.history, tau1, t1, &line);
             for k in 0..NU {
@@ -1152,10 +1176,7 @@ impl<
                 next = Self::implicit_end_per_lane(e, sims, &m_a1, s, &next)?;
             } else if let Some((gain, _)) = &self.gain {
                 // m_a = 1 (and 1 s = s): one inverse for every lane
-                let inverse = e.inverse_for(gain, 0, s)?;
-                let rhs = next;
-                next = [[0.0; L]; N];
-                row_mul_add(&inverse, &rhs, &mut next);
+                next = e.solve_end(gain, s, &next)?;
             }
         }
         self.x = next;

@@ -57,21 +57,6 @@ impl<
         })
     }
 
-    /// u = K x, clipped (u = 0 for a passive law), as `Controller::command`.
-    #[inline(always)]
-    fn lean_command(&self, x: &[[f64; L]; N]) -> [[f64; L]; NU] {
-        let mut u = [[0.0; L]; NU];
-        if let Some((_, gain)) = &self.gain {
-            super::col_mul_add(gain, x, &mut u);
-        }
-        if let Some(limit) = self.u_max {
-            for v in u.as_flattened_mut() {
-                *v = v.clamp(-limit, limit);
-            }
-        }
-        u
-    }
-
     /// Output steps `done..end` of every lane, `sub` exact steps each, as `advance` with the
     /// lean step.
     #[inline(always)]
@@ -125,7 +110,7 @@ impl<
         let t = i as f64 * h;
         self.roads(sims, t);
         let x = self.x;
-        let u = self.lean_command(&x);
+        let u = self.command(&x, &self.xc);
         let line = Self::line(&u, &self.xc);
         let (applied, _) = Self::delayed(&self.history, tau, t, &line);
         self.u = u;
@@ -142,13 +127,11 @@ impl<
         cols_mul_add(&m.phi, &x, &mut next);
         cols_mul_add(&m.gamma0, &applied, &mut next);
         cols_mul_add(&m.psi0, &self.w0, &mut next);
-        let mut dw = [[0.0; L]; NW];
-        for k in 0..NW {
-            for l in 0..L {
-                dw[k][l] = self.w1[k][l] - self.w0[k][l];
-            }
-        }
-        cols_mul_add(&m.psi1, &dw, &mut next);
+        cols_mul_add(
+            &m.psi1,
+            &Self::road_increment(&self.w0, &self.w1),
+            &mut next,
+        );
         if tau1 <= t {
             let (end_force, _) = Self::delayed(&self.history, tau1, t1, &line);
             let mut df = [[0.0; L]; NU];
@@ -198,9 +181,6 @@ impl<
         let Scheme::Exact(e) = &mut self.scheme else {
             unreachable!("the lean step runs the exact scheme")
         };
-        let inverse = e.inverse_for(gain, 0, s)?;
-        let mut solved = [[0.0; L]; N];
-        super::row_mul_add(&inverse, &next, &mut solved);
-        Ok(solved)
+        e.solve_end(gain, s, &next)
     }
 }
