@@ -84,6 +84,7 @@ def test_the_counts_and_written_files_come_back_from_the_workers(tmp_path, monke
     assert [d.gamma for d in again] == [d.gamma for d in first]
 
 
+@pytest.mark.timed
 def test_ctrl_c_ends_the_call_and_its_workers():
     script = textwrap.dedent(
         """

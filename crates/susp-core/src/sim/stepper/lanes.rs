@@ -103,21 +103,6 @@ pub fn compatible(a: &RunSpec, b: &RunSpec) -> bool {
         && lean(a) == lean(b)
 }
 
-/// One kernel per plant shape.
-enum Kernels<const L: usize> {
-    Quarter(Box<Kernel<L, 4, 1, 1, 1, 2, 10, 0, 1>>),
-    Half(Box<Kernel<L, 8, 2, 2, 2, 4, 20, 0, 2>>),
-    Full(Box<Kernel<L, 14, 4, 4, 3, 8, 37, 0, 4>>),
-    /// Full-order dynamic output feedback (as many controller states as the plant's).
-    QuarterOutput(Box<Kernel<L, 4, 1, 1, 1, 2, 10, 4, 5>>),
-    HalfOutput(Box<Kernel<L, 8, 2, 2, 2, 4, 20, 8, 10>>),
-    FullOutput(Box<Kernel<L, 14, 4, 4, 3, 8, 37, 14, 18>>),
-    /// Sliding mode (controller state [sigma, delta_hat], none of it delayed).
-    QuarterSliding(Box<Kernel<L, 4, 1, 1, 1, 2, 10, 2, 1>>),
-    HalfSliding(Box<Kernel<L, 8, 2, 2, 2, 4, 20, 3, 2>>),
-    FullSliding(Box<Kernel<L, 14, 4, 4, 3, 8, 37, 5, 4>>),
-}
-
 /// The laws whose controller states size a kernel differently.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Family {
@@ -135,21 +120,142 @@ fn family(law: &Law) -> Family {
     }
 }
 
-/// `$body` with `$k` bound to the group's kernel, whatever the model.
-macro_rules! with_kernel {
-    ($kernels:expr, $k:ident => $body:expr) => {
-        match $kernels {
-            Kernels::Quarter($k) => $body,
-            Kernels::Half($k) => $body,
-            Kernels::Full($k) => $body,
-            Kernels::QuarterOutput($k) => $body,
-            Kernels::HalfOutput($k) => $body,
-            Kernels::FullOutput($k) => $body,
-            Kernels::QuarterSliding($k) => $body,
-            Kernels::HalfSliding($k) => $body,
-            Kernels::FullSliding($k) => $body,
+/// The instruction sets the kernels are compiled for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Isa {
+    Portable,
+    Avx2,
+    Avx512,
+}
+
+impl Isa {
+    /// The widest set the processor has (found at run time).
+    fn widest() -> Self {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx512f") {
+                return Isa::Avx512;
+            }
+            if std::arch::is_x86_feature_detected!("avx2") {
+                return Isa::Avx2;
+            }
         }
+        Isa::Portable
+    }
+}
+
+/// The kernels, one per plant shape and law family (`Kernels`), each with its entry
+/// `advance_on` in a module of its own: the build's codegen units follow modules (every copy
+/// of a generic function defined in one module lands in one unit), so the kernels' copies,
+/// each inlining its whole step, compile in parallel (one unit holding them all took most
+/// of the release build).
+macro_rules! kernels {
+    ($($(#[$doc:meta])* $variant:ident in $module:ident for $shape:ident, $family:ident:
+        $($dim:literal),+;)+) => {
+        /// One kernel per plant shape and law family.
+        enum Kernels<const L: usize> {
+            $($(#[$doc])* $variant(Box<Kernel<L, $($dim),+>>),)+
+        }
+
+        impl<const L: usize> Kernels<L> {
+            /// The kernel of the runs' plant shape and law family.
+            fn new(shape: Shape, family: Family, sims: &[Simulation]) -> Self {
+                match (shape, family) {
+                    $((Shape::$shape, Family::$family) => Kernels::$variant(Kernel::new(sims)),)+
+                }
+            }
+
+            fn advance_on(
+                &mut self,
+                isa: Isa,
+                sims: &mut [Simulation],
+                failed: &mut [Option<Error>],
+                done: &mut u64,
+                steps: (u64, u64),
+            ) {
+                match self {
+                    $(Kernels::$variant(k) => $module::advance_on(k, isa, sims, failed, done, steps),)+
+                }
+            }
+
+            fn hand_back(&self, l: usize, sim: &mut Simulation) {
+                match self {
+                    $(Kernels::$variant(k) => k.hand_back(l, sim),)+
+                }
+            }
+        }
+
+        $(mod $module {
+            use super::{Error, Isa, Kernel, Simulation};
+
+            /// `Kernel::advance` compiled for instruction set `isa` (the portable copy when
+            /// the processor lacks it). The lanes' operations are the same IEEE additions
+            /// and multiplications at any width (Rust never fuses them), so the results do
+            /// not depend on the set.
+            pub(super) fn advance_on<const L: usize>(
+                k: &mut Kernel<L, $($dim),+>,
+                isa: Isa,
+                sims: &mut [Simulation],
+                failed: &mut [Option<Error>],
+                done: &mut u64,
+                (end, sub): (u64, u64),
+            ) {
+                #[cfg(target_arch = "x86_64")]
+                match isa {
+                    Isa::Avx512 if std::arch::is_x86_feature_detected!("avx512f") => {
+                        // SAFETY: the processor has AVX-512F (checked just above)
+                        return unsafe { avx512(k, sims, failed, done, (end, sub)) };
+                    }
+                    Isa::Avx2 if std::arch::is_x86_feature_detected!("avx2") => {
+                        // SAFETY: the processor has AVX2 (checked just above)
+                        return unsafe { avx2(k, sims, failed, done, (end, sub)) };
+                    }
+                    _ => {}
+                }
+                k.advance(sims, failed, done, end, sub);
+            }
+
+            #[cfg(target_arch = "x86_64")]
+            #[target_feature(enable = "avx512f")]
+            fn avx512<const L: usize>(
+                k: &mut Kernel<L, $($dim),+>,
+                sims: &mut [Simulation],
+                failed: &mut [Option<Error>],
+                done: &mut u64,
+                (end, sub): (u64, u64),
+            ) {
+                k.advance(sims, failed, done, end, sub);
+            }
+
+            #[cfg(target_arch = "x86_64")]
+            #[target_feature(enable = "avx2")]
+            fn avx2<const L: usize>(
+                k: &mut Kernel<L, $($dim),+>,
+                sims: &mut [Simulation],
+                failed: &mut [Option<Error>],
+                done: &mut u64,
+                (end, sub): (u64, u64),
+            ) {
+                k.advance(sims, failed, done, end, sub);
+            }
+        })+
     };
+}
+
+// Each kernel's dimensions as `Kernel`'s parameters after L: states, inputs, disturbances,
+// z1 and z2 outputs, sample channels, controller states, delayed line.
+kernels! {
+    Quarter in quarter for Quarter, Static: 4, 1, 1, 1, 2, 10, 0, 1;
+    Half in half for Half, Static: 8, 2, 2, 2, 4, 20, 0, 2;
+    Full in full for Full, Static: 14, 4, 4, 3, 8, 37, 0, 4;
+    /// Full-order dynamic output feedback (as many controller states as the plant's).
+    QuarterOutput in quarter_output for Quarter, Output: 4, 1, 1, 1, 2, 10, 4, 5;
+    HalfOutput in half_output for Half, Output: 8, 2, 2, 2, 4, 20, 8, 10;
+    FullOutput in full_output for Full, Output: 14, 4, 4, 3, 8, 37, 14, 18;
+    /// Sliding mode (controller state [sigma, delta_hat], none of it delayed).
+    QuarterSliding in quarter_sliding for Quarter, Sliding: 4, 1, 1, 1, 2, 10, 2, 1;
+    HalfSliding in half_sliding for Half, Sliding: 8, 2, 2, 2, 4, 20, 3, 2;
+    FullSliding in full_sliding for Full, Sliding: 14, 4, 4, 3, 8, 37, 5, 4;
 }
 
 /// Up to `LANES` compatible runs (each built and validated as a `Simulation`), advanced
@@ -168,17 +274,7 @@ impl<const L: usize> LaneGroup<L> {
         assert!(!sims.is_empty() && sims.len() <= L);
         let family = family(&sims[0].controller.law);
         let shape = shape(sims[0].plant.model.dims()).expect("eligible runs have a kernel shape");
-        let kernels = match (shape, family) {
-            (Shape::Quarter, Family::Static) => Kernels::Quarter(Kernel::new(&sims)),
-            (Shape::Half, Family::Static) => Kernels::Half(Kernel::new(&sims)),
-            (Shape::Full, Family::Static) => Kernels::Full(Kernel::new(&sims)),
-            (Shape::Quarter, Family::Output) => Kernels::QuarterOutput(Kernel::new(&sims)),
-            (Shape::Half, Family::Output) => Kernels::HalfOutput(Kernel::new(&sims)),
-            (Shape::Full, Family::Output) => Kernels::FullOutput(Kernel::new(&sims)),
-            (Shape::Quarter, Family::Sliding) => Kernels::QuarterSliding(Kernel::new(&sims)),
-            (Shape::Half, Family::Sliding) => Kernels::HalfSliding(Kernel::new(&sims)),
-            (Shape::Full, Family::Sliding) => Kernels::FullSliding(Kernel::new(&sims)),
-        };
+        let kernels = Kernels::new(shape, family, &sims);
         LaneGroup {
             failed: (0..sims.len()).map(|_| None).collect(),
             sims,
@@ -206,46 +302,17 @@ impl<const L: usize> LaneGroup<L> {
 
     /// Advances at most `max_steps` output steps, as `Simulation::advance`. An error of the
     /// whole group (one every run alone would meet at the same step) ends every lane.
-    ///
-    /// The step is compiled for the widest vectors the processor has (found at run time):
-    /// the lanes' operations are the same IEEE additions and multiplications at any width
-    /// (Rust never fuses them), so the results do not depend on the machine.
     pub fn advance(&mut self, max_steps: u64) {
-        #[cfg(target_arch = "x86_64")]
-        {
-            if std::arch::is_x86_feature_detected!("avx512f") {
-                // SAFETY: the processor has AVX-512F (checked just above)
-                unsafe { self.advance_avx512(max_steps) };
-                return;
-            }
-            if std::arch::is_x86_feature_detected!("avx2") {
-                // SAFETY: the processor has AVX2 (checked just above)
-                unsafe { self.advance_avx2(max_steps) };
-                return;
-            }
-        }
-        self.advance_steps(max_steps);
+        self.advance_on(Isa::widest(), max_steps);
     }
 
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx512f")]
-    fn advance_avx512(&mut self, max_steps: u64) {
-        self.advance_steps(max_steps);
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    fn advance_avx2(&mut self, max_steps: u64) {
-        self.advance_steps(max_steps);
-    }
-
-    #[inline(always)]
-    fn advance_steps(&mut self, max_steps: u64) {
+    /// `advance` in instruction set `isa` (the portable one when the processor lacks it).
+    fn advance_on(&mut self, isa: Isa, max_steps: u64) {
         let total = self.sims[0].total;
         let sub = self.sims[0].settings.substeps as u64;
         let end = self.done.saturating_add(max_steps).min(total);
         let (sims, failed, done) = (&mut self.sims, &mut self.failed, &mut self.done);
-        with_kernel!(&mut self.kernels, k => k.advance(sims, failed, done, end, sub))
+        self.kernels.advance_on(isa, sims, failed, done, (end, sub));
     }
 
     /// Ends every lane still running with `error`.
@@ -268,7 +335,7 @@ impl<const L: usize> LaneGroup<L> {
                 if let Some(e) = failed {
                     return Err(e);
                 }
-                with_kernel!(&kernels, k => k.hand_back(l, &mut sim));
+                kernels.hand_back(l, &mut sim);
                 sim.done = done;
                 Ok(sim.finish())
             })
@@ -331,7 +398,7 @@ mod tests {
     #[test]
     fn every_instruction_set_gives_the_same_bits() {
         let mut portable = group(0..5);
-        portable.advance_steps(u64::MAX);
+        portable.advance_on(Isa::Portable, u64::MAX);
         let portable = portable.finish();
         let mut widest = group(0..5);
         widest.advance(u64::MAX);
@@ -339,8 +406,7 @@ mod tests {
         #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("avx2") {
             let mut avx2 = group(0..5);
-            // SAFETY: the processor has AVX2 (checked just above)
-            unsafe { avx2.advance_avx2(u64::MAX) };
+            avx2.advance_on(Isa::Avx2, u64::MAX);
             let avx2 = avx2.finish();
             for (a, b) in portable.iter().zip(&avx2) {
                 let (a, b) = (a.as_ref().unwrap(), b.as_ref().unwrap());

@@ -958,10 +958,9 @@ impl<
     }
 
     /// Output steps `done..end` of every lane, `sub` integration steps each; `done` counts
-    /// them. An error of the whole group ends every lane. Its own frame in debug builds,
-    /// whose frames give every match arm's inlined locals their own slots (nine kernels'
-    /// steps inlined into `LaneGroup::advance_steps` overflowed a test thread's stack);
-    /// inlined into each instruction set's copy otherwise.
+    /// them. An error of the whole group ends every lane. Its own frame in debug builds
+    /// (whose frames give every inlined local its own slot); inlined into each instruction
+    /// set's copy otherwise (`lanes`'s entries).
     #[cfg_attr(debug_assertions, inline(never))]
     #[cfg_attr(not(debug_assertions), inline(always))]
     pub(super) fn advance(
