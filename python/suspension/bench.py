@@ -17,7 +17,10 @@ IEEE arithmetic and with fastmath ("fm"). Then the same with every step's sample
 the native simulator also runs without it ("no delay" columns). Then: each controller law's
 cost, the exact step's cost as its inputs get cheaper (the delay as a table, constant, a flat
 road), and batches run by run and in lanes on 1 and 2 threads. Single runs are timed in CPU
-time, best of 3 alternating rounds (the numpy loop and solve_ivp once); batches in wall time.
+time, batches in wall time, each the best of ``--rounds`` (:data:`ROUNDS`) rounds that
+alternate the contenders (the numpy loop and solve_ivp once): a shared machine's speed drifts
+by up to 2 x within seconds, and many short alternating rounds time every contender in its
+fast phases.
 """
 
 from __future__ import annotations
@@ -38,6 +41,8 @@ from .sim import simulate, simulate_batch
 
 MODELS = {"quarter": QuarterCar, "half": HalfCar, "full": FullCar}
 DT = 1e-3
+ROUNDS = 7
+"""Alternating rounds per timing by default (each rate is the best of them)."""
 
 
 def _road(model):
@@ -347,7 +352,7 @@ def batch_rate(
 
 
 def lane_rates(
-    model, runs: int, duration: float, method: str = "exact", repeats: int = 3
+    model, runs: int, duration: float, method: str = "exact", repeats: int = ROUNDS
 ) -> dict[str, float]:
     """Batch rates, run by run and in lanes, 1 and 2 threads: the best of `repeats` rounds
     that alternate the four, so that the machine's drift hits all alike."""
@@ -381,7 +386,12 @@ def main(argv=None) -> int:
     p.add_argument("--duration", type=float, default=100.0, help="simulated time, s")
     p.add_argument("--models", nargs="+", choices=list(MODELS), default=list(MODELS))
     p.add_argument("--batch-runs", type=int, default=32)
+    p.add_argument(
+        "--rounds", type=int, default=ROUNDS, help="alternating rounds; each rate is the best"
+    )
     args = p.parse_args(argv)
+    if args.rounds < 1:
+        p.error(f"--rounds: expected a positive integer, got {args.rounds}")
     steps = round(args.duration / DT)
     print(
         f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
@@ -393,7 +403,7 @@ def main(argv=None) -> int:
     )
     if _numba() is None:
         print("numba is not installed: its columns are nan (pip install numba)\n")
-    single = _print_contenders(args.models, args.duration, steps)
+    single = _print_contenders(args.models, args.duration, steps, args.rounds)
     print(f"\n{'controller law (native, same run)':<45}{'steps/s':>12}{'cost vs K x':>14}")
     for name, rate, cost in law_costs(args.duration):
         print(f"{name:<45}{rate:>12.3g}{cost:>14.2f}")
@@ -410,7 +420,7 @@ def main(argv=None) -> int:
     )
     for name, rate, change in input_costs(args.duration):
         print(f"{name:<45}{rate:>12.3g}{change:>12.1e}")
-    _print_batches(args.models, args.batch_runs, min(args.duration, 20.0), single)
+    _print_batches(args.models, args.batch_runs, min(args.duration, 20.0), single, args.rounds)
     return 0
 
 
@@ -455,7 +465,7 @@ ONCE = ("numpy rk4", "solve_ivp")
 """Contenders timed in the first round only (seconds, not milliseconds, a run)."""
 
 
-def _rates(contenders, model, steps: int, duration: float, rounds: int = 3) -> dict:
+def _rates(contenders, model, steps: int, duration: float, rounds: int = ROUNDS) -> dict:
     """Steps/s of each contender: the best of ``rounds`` rounds that alternate them (so the
     machine's drift hits all alike)."""
     best = {c: f(model, duration) for c, f in contenders.items()}
@@ -466,7 +476,9 @@ def _rates(contenders, model, steps: int, duration: float, rounds: int = 3) -> d
     return {c: steps / seconds for c, seconds in best.items()}
 
 
-def _print_contenders(models, duration: float, steps: int) -> dict[str, dict[str, float]]:
+def _print_contenders(
+    models, duration: float, steps: int, rounds: int = ROUNDS
+) -> dict[str, dict[str, float]]:
     """Steps per second of every contender on each model, recording off and on, then the
     native ratios; returns the rates (recording off) by model."""
     tables = {"recording off": CONTENDERS, "recording on (every step)": RECORDING}
@@ -476,7 +488,7 @@ def _print_contenders(models, duration: float, steps: int) -> dict[str, dict[str
         for name in models:
             model = MODELS[name]()
             native(model, 1.0)  # warm-up: first-call costs stay out of the timing
-            rates[title][name] = _rates(contenders, model, steps, duration)
+            rates[title][name] = _rates(contenders, model, steps, duration, rounds)
             print(f"{name:<26}" + "".join(f"{r:>16.3g}" for r in rates[title][name].values()))
         print()
     print(f"{'native / numba':<26}" + "".join(f"{c:>14}" for c in RATIOS))
@@ -494,10 +506,10 @@ def _print_contenders(models, duration: float, steps: int) -> dict[str, dict[str
     return off
 
 
-def _print_batches(models, runs: int, dur: float, single: dict) -> None:
+def _print_batches(models, runs: int, dur: float, single: dict, rounds: int = ROUNDS) -> None:
     """Batch throughput: on one and two threads, run by run against lanes, and a lane step
     on one core against the lean numba zero-order hold's single run (``single``: the
-    recording-off rates by model)."""
+    recording-off rates by model); every rate the best of ``rounds`` alternating rounds."""
     one = batch_rate(1, runs, dur, lanes=False)
     two = batch_rate(2, runs, dur, lanes=False)
     print(
@@ -505,7 +517,7 @@ def _print_batches(models, runs: int, dur: float, single: dict) -> None:
         f"on 1 thread, {two:.3g} runs/s on 2 threads ({two / one:.2f} x)"
     )
     print(
-        f"\nbatches of {runs} runs of {dur:g} s (road seeds differ), runs/s, best of 3 "
+        f"\nbatches of {runs} runs of {dur:g} s (road seeds differ), runs/s, best of {rounds} "
         "alternating rounds; runs: each on its own; lanes: eight runs per SIMD group; "
         "lanes/zoh: the lanes' steps/s on one thread against numba's ZOH single run"
     )
@@ -513,7 +525,7 @@ def _print_batches(models, runs: int, dur: float, single: dict) -> None:
     steps = round(dur / DT)
     for name in models:
         for method in ("exact", "rk4"):
-            rates = lane_rates(MODELS[name](), runs, dur, method)
+            rates = lane_rates(MODELS[name](), runs, dur, method, rounds)
             if header is None:
                 header = [*rates, "lanes/runs", "lanes/zoh", "lanes/zoh fm"]
                 print(f"{'model':<15}" + "".join(f"{c:>19}" for c in header))
