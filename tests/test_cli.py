@@ -3,6 +3,8 @@
 import subprocess
 import sys
 
+import pytest
+
 from suspension import cli
 
 
@@ -84,6 +86,16 @@ def test_model_prints_matrices(capsys):
     assert "C2 =" in out and "4014.5" in out
 
 
+@pytest.mark.parametrize("rounds", ["0", "-3"])
+def test_the_benchmark_refuses_rounds_below_one(rounds, capsys):
+    from suspension import bench
+
+    with pytest.raises(SystemExit) as stop:
+        bench.main(["--rounds", rounds])
+    assert stop.value.code == 2
+    assert f"--rounds: expected a positive integer, got {rounds}" in capsys.readouterr().err
+
+
 def test_console_script_and_benchmark_run():
     out = subprocess.run(
         ["suspension", "simulate", "--road", "sine"], capture_output=True, text=True, check=True
@@ -94,13 +106,13 @@ def test_console_script_and_benchmark_run():
     no_numba = "import sys, runpy; sys.modules['numba'] = None; sys.argv[0] = 'bench'; "
     no_numba += "runpy.run_module('suspension.bench', run_name='__main__')"
     bench = subprocess.run(
-        [sys.executable, "-c", no_numba, "--duration", "0.2", "--batch-runs", "2"],
+        [sys.executable, "-c", no_numba, "--duration", "0.2", "--batch-runs", "2", "--rounds", "2"],
         capture_output=True,
         text=True,
         check=True,
         timeout=300,
     ).stdout
     names = ("quarter", "half", "full", "rk4/numba", "rk4/numpy", "exact/rk4", "runs/s")
-    names += ("as samples", "numba is not installed", "recording on", "lanes/zoh")
+    names += ("as samples", "numba is not installed", "recording on", "lanes/zoh", "best of 2")
     for name in names:
         assert name in bench
