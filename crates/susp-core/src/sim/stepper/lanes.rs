@@ -144,6 +144,24 @@ impl Isa {
     }
 }
 
+/// `Kernel::advance` compiled for one x86 instruction set: `$name`, with `$feature` enabled,
+/// for the kernel of dimensions `$dim` (one definition for every set's copy).
+macro_rules! isa_copy {
+    ($name:ident, $feature:literal, $($dim:literal),+) => {
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = $feature)]
+        fn $name<const L: usize>(
+            k: &mut Kernel<L, $($dim),+>,
+            sims: &mut [Simulation],
+            failed: &mut [Option<Error>],
+            done: &mut u64,
+            (end, sub): (u64, u64),
+        ) {
+            k.advance(sims, failed, done, end, sub);
+        }
+    };
+}
+
 /// The kernels, one per plant shape and law family (`Kernels`), each with its entry
 /// `advance_on` in a module of its own: the build's codegen units follow modules (every copy
 /// of a generic function defined in one module lands in one unit), so the kernels' copies,
@@ -215,29 +233,8 @@ macro_rules! kernels {
                 k.advance(sims, failed, done, end, sub);
             }
 
-            #[cfg(target_arch = "x86_64")]
-            #[target_feature(enable = "avx512f")]
-            fn avx512<const L: usize>(
-                k: &mut Kernel<L, $($dim),+>,
-                sims: &mut [Simulation],
-                failed: &mut [Option<Error>],
-                done: &mut u64,
-                (end, sub): (u64, u64),
-            ) {
-                k.advance(sims, failed, done, end, sub);
-            }
-
-            #[cfg(target_arch = "x86_64")]
-            #[target_feature(enable = "avx2")]
-            fn avx2<const L: usize>(
-                k: &mut Kernel<L, $($dim),+>,
-                sims: &mut [Simulation],
-                failed: &mut [Option<Error>],
-                done: &mut u64,
-                (end, sub): (u64, u64),
-            ) {
-                k.advance(sims, failed, done, end, sub);
-            }
+            isa_copy!(avx512, "avx512f", $($dim),+);
+            isa_copy!(avx2, "avx2", $($dim),+);
         })+
     };
 }
