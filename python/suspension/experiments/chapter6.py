@@ -35,6 +35,8 @@ SETTINGS = {
     "second": (dict(m_s=650.0, m_uf=40.0, m_ur=45.2), 10),
 }
 """The two mass settings of Section 6.4 and the number of their first figure."""
+PRINTED_ROWS = dict(stroke_limit=Z_MAX, tyre_rows="printed")
+"""Theorem 6.1's settings as the thesis computed it: |z2| <= 1 at z_max, the printed tyre rows."""
 X0 = np.array([0.0, 0.0, 0.0, 0.0, 1e-3, -5e-4, 0.0, 0.0])
 """A small initial body velocity, so that s(0) != 0 and the reaching phase shows."""
 
@@ -102,11 +104,10 @@ def run(quick: bool = False, seed: int = 2026) -> ChapterResult:
 def _gammas() -> list:
     """Theorem 6.1 with the printed and the physical tyre rows, and its analysis of the
     printed gains, each beside the thesis's gamma."""
-    printed_rows = dict(stroke_limit=Z_MAX, tyre_rows="printed")
     design, printed, physical = designed_all(
         [
-            (sliding_mode_design, (HalfCar(), T.RANGES_6_4), printed_rows),
-            (analyze_sliding_mode_design, (HalfCar(), T.K_6_4, T.RANGES_6_4), printed_rows),
+            (sliding_mode_design, (HalfCar(), T.RANGES_6_4), PRINTED_ROWS),
+            (analyze_sliding_mode_design, (HalfCar(), T.K_6_4, T.RANGES_6_4), PRINTED_ROWS),
             (sliding_mode_design, (HalfCar(), T.RANGES_6_4), dict(stroke_limit=Z_MAX)),
         ]
     )

@@ -1,10 +1,12 @@
 """Time of each thesis design, compile (cvxpy) and solve (Clarabel, or SDPA) apart, and of
 the sweeps.
 
-    python -m suspension.synthesis.bench [--quick]
+    python -m suspension.bench_synthesis [--quick]
 
-``--quick`` leaves out the largest problems (Theorem 3.2 with m = 2..4 and its polytopes).
-Theorem 3.2 is timed with each installed solver (SDPA is the optional extra).
+Every design takes the settings ``suspension reproduce`` takes (read from the chapters of
+:mod:`suspension.experiments`), so its gamma is the report's. ``--quick`` leaves out the
+largest problems (Theorem 3.2 with m = 2..4 and its polytopes). Theorem 3.2 and the fuzzy
+designs are timed with each installed solver (SDPA is the optional extra).
 """
 
 from __future__ import annotations
@@ -12,9 +14,10 @@ from __future__ import annotations
 import sys
 import time
 
-from .. import thesis as T
-from ..models import HalfCar, QuarterCar
-from . import (
+from . import thesis as T
+from .experiments import chapter3, chapter4, chapter5, chapter6
+from .models import HalfCar, QuarterCar
+from .synthesis import (
     analyze_fuzzy_state_feedback,
     analyze_state_feedback,
     delay_partitioned_state_feedback,
@@ -24,7 +27,8 @@ from . import (
     sliding_mode_design,
     state_feedback,
 )
-from .lmi import sdpa_installed
+from .synthesis.lmi import sdpa_installed
+from .uncertainty import sampled_plants
 
 
 def _row(name, make, thesis_value):
@@ -63,7 +67,7 @@ def main(argv=None) -> int:
         _chapter_5(solver)
     _row(
         "Theorem 6.1 (printed tyre rows)",
-        lambda: sliding_mode_design(HalfCar(), T.RANGES_6_4, tyre_rows="printed"),
+        lambda: sliding_mode_design(HalfCar(), T.RANGES_6_4, **chapter6.PRINTED_ROWS),
         T.GAMMA_6_4,
     )
     _sampled_analysis(quick)
@@ -72,7 +76,7 @@ def main(argv=None) -> int:
 
 def _chapter_3_2(solver: str, quick: bool) -> None:
     """Theorem 3.2 for m = 1..4 (quick: m = 1) and on both polytopes (not quick)."""
-    dp = dict(delay_min=1e-3, delay_max=5e-3, tyre_rows="printed", solver=solver)
+    dp = dict(chapter3.DP, solver=solver)
     for m in (1,) if quick else (1, 2, 3, 4):
         _row(
             f"Theorem 3.2, m = {m} ({solver})",
@@ -95,8 +99,8 @@ def _chapter_3_2(solver: str, quick: bool) -> None:
 
 def _chapter_5(solver: str) -> None:
     """Corollary 5.2, Theorem 5.2 (J_a = 0.8) and Theorem 5.1 on the printed reliable gains."""
-    kw = dict(delay_max=0.01, mu=0.1, stroke_limit=0.1, solver=solver)
-    fault = dict(fault=(0.1, 0.5), fault_ratio=0.8)
+    kw = dict(chapter5.DESIGN, solver=solver)
+    fault = dict(fault=chapter5.FAULT, fault_ratio=0.8)
     car, ranges = QuarterCar(), T.RANGES_5_5
     _row(
         f"Corollary 5.2 ({solver})",
@@ -117,8 +121,7 @@ def _chapter_5(solver: str) -> None:
 
 def _chapter_3_3() -> None:
     """Corollary 3.2 and the Table 3.1 sweep of Theorem 3.4."""
-    from ..experiments.chapter3 import OF, OF_DELAYED  # the reproduction's settings
-
+    OF, OF_DELAYED = chapter3.OF, chapter3.OF_DELAYED
     _row("Corollary 3.2", lambda: output_feedback(QuarterCar(), **OF), T.GAMMA_3_77)
     sweep = 0.0
     for d_bar, ref in T.TABLE_3_1.items():
@@ -132,7 +135,7 @@ def _chapter_3_3() -> None:
 
 def _chapter_4() -> None:
     """Corollary 4.2, Theorem 4.2 for both mode sets, and the Tables 4.1 and 4.2 sweeps."""
-    q = dict(u_max=1500, stroke_limit=0.08)
+    q = chapter4.LIMITS
     _row("Corollary 4.2", lambda: state_feedback(QuarterCar(), **q), T.GAMMA_4_33)
     for name, modes, ref in (
         ("Theorem 4.2, modes I-III", T.MODES_4_35, T.GAMMA_4_35),
@@ -171,8 +174,7 @@ def _sampled_analysis(quick: bool) -> None:
     """Corollary 4.1 of a fixed gain over sampled masses: ms per sample of each backend, the
     ratio against the cvxpy loop that reuses one compiled DPP problem, and the per-sample
     analyze_state_feedback call (the thesis form, compiled every time)."""
-    from ..uncertainty import sampled_plants
-    from .samples import certified_bound_samples, native_available
+    from .synthesis.samples import certified_bound_samples, native_available
 
     cases = (
         (
