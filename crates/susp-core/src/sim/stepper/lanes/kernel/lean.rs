@@ -18,6 +18,13 @@ use super::super::takes_lean_step;
 use super::{cols_mul_add, step_end, Cols, Kernel, Scheme, Simulation};
 use crate::error::{Error, Result};
 
+/// The delayed time t - d(t) at a step's boundary, and the force read there when it is known.
+#[derive(Clone, Copy)]
+pub(super) struct Delayed<const L: usize, const NU: usize> {
+    tau: f64,
+    force: Option<[[f64; L]; NU]>,
+}
+
 /// The exact step's matrices by columns, for the lean loop.
 #[derive(Clone, Copy)]
 pub(super) struct LeanExact<const N: usize, const NU: usize, const NW: usize> {
@@ -71,16 +78,17 @@ impl<
     ) {
         let h = self.h;
         let first = *done * sub;
-        let mut tau = {
-            let t = first as f64 * h;
-            t - sims[0].delay.profile.at(t)
+        let t = first as f64 * h;
+        let mut start = Delayed {
+            tau: t - sims[0].delay.profile.at(t),
+            force: None,
         };
         for j in *done..end {
             for s in 0..sub {
                 let i = j * sub + s;
                 let record = (s == 0).then_some(j);
-                match self.lean_step(m, sims, failed, i, tau, record) {
-                    Ok(next_tau) => tau = next_tau,
+                match self.lean_step(m, sims, failed, i, start, record) {
+                    Ok(next) => start = next,
                     Err(e) => {
                         super::super::fail_all(failed, e);
                         return;
@@ -94,8 +102,9 @@ impl<
         }
     }
 
-    /// One lean exact step of every lane from internal step `i`, `tau` = t - d(t) at its
-    /// start; returns t + h - d(t + h), the next step's.
+    /// One lean exact step of every lane from internal step `i`, `start` the delayed time
+    /// t - d(t) at its start (and the force there, when the previous step read it); returns
+    /// the next step's.
     #[inline(always)]
     fn lean_step(
         &mut self,
@@ -103,16 +112,19 @@ impl<
         sims: &mut [Simulation],
         failed: &mut [Option<Error>],
         i: u64,
-        tau: f64,
+        start: Delayed<L, NU>,
         record_at: Option<u64>,
-    ) -> Result<f64> {
+    ) -> Result<Delayed<L, NU>> {
         let h = self.h;
         let t = i as f64 * h;
         self.roads(sims, t);
         let x = self.x;
         let u = self.command(&x, &self.xc);
         let line = Self::line(&u, &self.xc);
-        let (applied, _) = Self::delayed(&self.history, tau, t, &line);
+        let applied = match start.force {
+            Some(force) => force,
+            None => Self::delayed(&self.history, start.tau, t, &line).0,
+        };
         self.u = u;
         self.u_applied = applied;
         self.plant_input = applied;
@@ -132,8 +144,15 @@ impl<
             &Self::road_increment(&self.w0, &self.w1),
             &mut next,
         );
+        let mut end = Delayed {
+            tau: tau1,
+            force: None,
+        };
         if tau1 <= t {
             let (end_force, _) = Self::delayed(&self.history, tau1, t1, &line);
+            // before t the read takes the history alone, which stands until the next
+            // step's start reads the same tau: that read would give these bits
+            end.force = (tau1 < t).then_some(end_force);
             let mut df = [[0.0; L]; NU];
             for k in 0..NU {
                 for l in 0..L {
@@ -146,7 +165,7 @@ impl<
         }
         self.x = next;
         self.check_divergence(sims, failed, t1);
-        Ok(tau1)
+        Ok(end)
     }
 
     /// The end of a step shorter than the delay: u(t + h - d) = (1 - s) u(t) + s K x(t + h),
