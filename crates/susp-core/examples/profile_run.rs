@@ -9,8 +9,8 @@
 //!
 //! MODEL is `quarter` (default), `half` or `full`; METHOD (for `lanes` and `ratio`) `exact`
 //! (default) or `rk4`. Options: `--delay sine|samples|constant|none` (samples: the sine's
-//! values at the step times, as a table), `--flat` (a flat road), `--seconds S` (each run's
-//! duration).
+//! values at the step times, as a table; `constant:S` a constant delay of S seconds, 3 ms
+//! when not given), `--flat` (a flat road), `--seconds S` (each run's duration).
 
 use nalgebra::DMatrix;
 use std::sync::atomic::{AtomicBool, AtomicUsize};
@@ -77,6 +77,9 @@ fn delay_of(name: &str, seconds: f64) -> DelayProfile {
             DelayProfile::Samples(Tabulated::new(Kind::Delay, "delay", t, d).expect("samples"))
         }
         "constant" => DelayProfile::Constant(3e-3),
+        c if c.starts_with("constant:") => {
+            DelayProfile::Constant(c["constant:".len()..].parse().expect("constant:SECONDS"))
+        }
         "none" => DelayProfile::None,
         _ => sine,
     }

@@ -18,6 +18,9 @@ use super::super::takes_lean_step;
 use super::{cols_mul_add, step_end, Cols, Kernel, Scheme, Simulation};
 use crate::error::{Error, Result};
 
+/// Steps whose delay the lean loop evaluates ahead of them.
+const DELAY_BLOCK: usize = 32;
+
 /// The delayed time t - d(t) at a step's boundary, and the force read there when it is known.
 #[derive(Clone, Copy)]
 pub(super) struct Delayed<const L: usize, const NU: usize> {
@@ -65,7 +68,10 @@ impl<
     }
 
     /// Output steps `done..end` of every lane, `sub` exact steps each, as `advance` with the
-    /// lean step.
+    /// lean step. The delay profile is evaluated for a block of steps ahead (the same values
+    /// at the same times): its evaluations, independent of one another, then overlap, where
+    /// inside each step the next state waited for its own (the road's evaluation ahead
+    /// gained nothing measurable: its reads are short).
     #[inline(always)]
     pub(super) fn advance_lean(
         &mut self,
@@ -77,34 +83,42 @@ impl<
         sub: u64,
     ) {
         let h = self.h;
-        let first = *done * sub;
+        let (first, last) = (*done * sub, end * sub);
         let t = first as f64 * h;
         let mut start = Delayed {
             tau: t - sims[0].delay.profile.at(t),
             force: None,
         };
-        for j in *done..end {
-            for s in 0..sub {
-                let i = j * sub + s;
+        let mut ends = [0.0; DELAY_BLOCK];
+        for block in (first..last).step_by(DELAY_BLOCK) {
+            let steps = block..last.min(block + DELAY_BLOCK as u64);
+            for (tau1, i) in ends.iter_mut().zip(steps.clone()) {
+                let t1 = step_end(i, h);
+                *tau1 = t1 - sims[0].delay.profile.at(t1);
+            }
+            for (&tau1, i) in ends.iter().zip(steps) {
+                let (j, s) = (i / sub, i % sub);
                 let record = (s == 0).then_some(j);
-                match self.lean_step(m, sims, failed, i, start, record) {
+                match self.lean_step(m, sims, failed, i, (start, tau1), record) {
                     Ok(next) => start = next,
                     Err(e) => {
                         super::super::fail_all(failed, e);
                         return;
                     }
                 }
-            }
-            *done = j + 1;
-            if failed.iter().all(Option::is_some) {
-                return;
+                if s + 1 == sub {
+                    *done = j + 1;
+                    if failed.iter().all(Option::is_some) {
+                        return;
+                    }
+                }
             }
         }
     }
 
     /// One lean exact step of every lane from internal step `i`, `start` the delayed time
-    /// t - d(t) at its start (and the force there, when the previous step read it); returns
-    /// the next step's.
+    /// t - d(t) at its start (and the force there, when the previous step read it), `tau1`
+    /// the delayed time at its end; returns the next step's start.
     #[inline(always)]
     fn lean_step(
         &mut self,
@@ -112,7 +126,7 @@ impl<
         sims: &mut [Simulation],
         failed: &mut [Option<Error>],
         i: u64,
-        start: Delayed<L, NU>,
+        (start, tau1): (Delayed<L, NU>, f64),
         record_at: Option<u64>,
     ) -> Result<Delayed<L, NU>> {
         let h = self.h;
@@ -134,7 +148,6 @@ impl<
         }
         self.history.push(&line);
         let t1 = step_end(i, h);
-        let tau1 = t1 - sims[0].delay.profile.at(t1);
         let mut next = [[-0.0; L]; N];
         cols_mul_add(&m.phi, &x, &mut next);
         cols_mul_add(&m.gamma0, &applied, &mut next);
