@@ -646,7 +646,8 @@ impl Simulation {
             Some(f) => f.at(t1),
             None => (self.mode, self.effectiveness),
         };
-        let tau1 = t1 - self.delay_at(t1);
+        let d1 = self.delay_at(t1);
+        let tau1 = t1 - d1;
         let n_u = self.u_applied.len();
         let (w0, w1) = (self.road.w(0), self.road.w(2));
         let ex = self
@@ -672,7 +673,7 @@ impl Simulation {
             d.gamma1.mul_add(&ex.df, &mut ex.next);
         } else {
             // u(tau1) = (1 - s) u(t) + s K x(t + h), s in (0, 1]
-            let s = ((tau1 - t) / h).clamp(0.0, 1.0);
+            let s = end_share(h, d1);
             if self.controller.u_max.is_some() {
                 return Err(short_delay_needs_unclipped_law(self.delay.is_zero()));
             }
@@ -783,6 +784,16 @@ fn step_end(i: u64, h: f64) -> f64 {
     (i + 1) as f64 * h
 }
 
+/// s in u(t + h - d) = (1 - s) u(t) + s u(t + h), the end command's share in the force at
+/// the end of a step longer than the delay d = d(t + h): (h - d) / h, exactly 1 without a
+/// delay and the same every step for a constant one (as (t + h - d - t) / h it followed the
+/// rounding of t + h - t, and the implicit end's inverse, kept for the last s, was computed
+/// again on most steps).
+#[inline(always)]
+fn end_share(h: f64, d: f64) -> f64 {
+    ((h - d) / h).clamp(0.0, 1.0)
+}
+
 /// The exact step's end force depends on the end state through u = K x when the delay is
 /// shorter than the step (or absent); a clipped law is not linear in it.
 fn short_delay_needs_unclipped_law(no_delay: bool) -> Error {
@@ -823,4 +834,25 @@ fn check_premise_ranges(controller: &Controller, ranges: &[(f64, f64)]) -> Resul
         rules.check_range(p, lo, hi)?;
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{end_share, step_end};
+
+    #[test]
+    fn the_end_share_is_one_without_a_delay() {
+        // the share as (t + h - d - t) / h: not 1 on about half of the steps at h = 1 ms, and
+        // the implicit end inverted its matrix again at each change
+        let h = 1e-3;
+        let off = (0..20_000)
+            .filter(|&i| (step_end(i, h) - i as f64 * h) / h != 1.0)
+            .count();
+        assert!(off > 5_000, "{off}");
+        for h in [1e-3, 2e-4, 1.0 / 3.0, 0.01] {
+            assert_eq!(end_share(h, 0.0), 1.0);
+            assert!((end_share(h, 0.4 * h) - 0.6).abs() < 1e-15);
+            assert_eq!(end_share(h, 2.0 * h), 0.0);
+        }
+    }
 }

@@ -7,7 +7,9 @@
 // what the compiler turns into vector operations.
 #![allow(clippy::needless_range_loop)]
 
-use super::super::{short_delay_needs_unclipped_law, singular_implicit_end, step_end, Simulation};
+use super::super::{
+    end_share, short_delay_needs_unclipped_law, singular_implicit_end, step_end, Simulation,
+};
 use crate::control::{Law, SlidingMode};
 use crate::delay::{HistoryIndex, Reading};
 use crate::error::{Error, Result};
@@ -1136,7 +1138,8 @@ impl<
             // m_a and the mode at the step's end (the next step's start reads them again)
             self.lanes_at(sims, t1);
         }
-        let tau1 = t1 - sims[0].delay_at(t1);
+        let d1 = sims[0].delay_at(t1);
+        let tau1 = t1 - d1;
         let m_a1 = self.effectiveness;
         let Scheme::Exact(e) = &mut self.scheme else {
             unreachable!("step_exact runs the exact scheme")
@@ -1161,7 +1164,7 @@ impl<
             }
             cols_row_mul_add(&e.gamma1, &self.df, &mut next);
         } else {
-            let s = ((tau1 - t) / h).clamp(0.0, 1.0);
+            let s = end_share(h, d1);
             if self.u_max.is_some() {
                 return Err(short_delay_needs_unclipped_law(sims[0].delay.is_zero()));
             }

@@ -15,7 +15,7 @@
 #![allow(clippy::needless_range_loop)]
 
 use super::super::takes_lean_step;
-use super::{cols_mul_add, step_end, Cols, Kernel, Scheme, Simulation};
+use super::{cols_mul_add, end_share, step_end, Cols, Kernel, Scheme, Simulation};
 use crate::error::{Error, Result};
 
 /// Steps whose delay the lean loop evaluates ahead of them.
@@ -92,14 +92,13 @@ impl<
         let mut ends = [0.0; DELAY_BLOCK];
         for block in (first..last).step_by(DELAY_BLOCK) {
             let steps = block..last.min(block + DELAY_BLOCK as u64);
-            for (tau1, i) in ends.iter_mut().zip(steps.clone()) {
-                let t1 = step_end(i, h);
-                *tau1 = t1 - sims[0].delay.profile.at(t1);
+            for (d1, i) in ends.iter_mut().zip(steps.clone()) {
+                *d1 = sims[0].delay.profile.at(step_end(i, h));
             }
-            for (&tau1, i) in ends.iter().zip(steps) {
+            for (&d1, i) in ends.iter().zip(steps) {
                 let (j, s) = (i / sub, i % sub);
                 let record = (s == 0).then_some(j);
-                match self.lean_step(m, sims, failed, i, (start, tau1), record) {
+                match self.lean_step(m, sims, failed, i, (start, d1), record) {
                     Ok(next) => start = next,
                     Err(e) => {
                         super::super::fail_all(failed, e);
@@ -117,8 +116,8 @@ impl<
     }
 
     /// One lean exact step of every lane from internal step `i`, `start` the delayed time
-    /// t - d(t) at its start (and the force there, when the previous step read it), `tau1`
-    /// the delayed time at its end; returns the next step's start.
+    /// t - d(t) at its start (and the force there, when the previous step read it), `d1` the
+    /// delay at its end; returns the next step's start.
     #[inline(always)]
     fn lean_step(
         &mut self,
@@ -126,7 +125,7 @@ impl<
         sims: &mut [Simulation],
         failed: &mut [Option<Error>],
         i: u64,
-        (start, tau1): (Delayed<L, NU>, f64),
+        (start, d1): (Delayed<L, NU>, f64),
         record_at: Option<u64>,
     ) -> Result<Delayed<L, NU>> {
         let h = self.h;
@@ -148,6 +147,7 @@ impl<
         }
         self.history.push(&line);
         let t1 = step_end(i, h);
+        let tau1 = t1 - d1;
         let mut next = [[-0.0; L]; N];
         cols_mul_add(&m.phi, &x, &mut next);
         cols_mul_add(&m.gamma0, &applied, &mut next);
@@ -174,7 +174,7 @@ impl<
             }
             cols_mul_add(&m.gamma1, &df, &mut next);
         } else {
-            next = self.lean_implicit_end(m, sims, t, tau1, next)?;
+            next = self.lean_implicit_end(m, sims, d1, next)?;
         }
         self.x = next;
         self.check_divergence(sims, failed, t1);
@@ -189,12 +189,10 @@ impl<
         &mut self,
         m: &LeanExact<N, NU, NW>,
         sims: &[Simulation],
-        t: f64,
-        tau1: f64,
+        d1: f64,
         mut next: [[f64; L]; N],
     ) -> Result<[[f64; L]; N]> {
-        let h = self.h;
-        let s = ((tau1 - t) / h).clamp(0.0, 1.0);
+        let s = end_share(self.h, d1);
         if self.u_max.is_some() {
             return Err(super::short_delay_needs_unclipped_law(
                 sims[0].delay.is_zero(),
