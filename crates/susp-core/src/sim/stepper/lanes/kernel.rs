@@ -11,7 +11,7 @@ use super::super::{
     end_share, short_delay_needs_unclipped_law, singular_implicit_end, step_end, Simulation,
 };
 use crate::control::{Law, SlidingMode};
-use crate::delay::{HistoryIndex, Reading};
+use crate::delay::{DelayProfile, HistoryIndex, Reading};
 use crate::error::{Error, Result};
 use crate::road::NoiseLanes;
 use crate::sim::exact::{Discretised, ImplicitEnd, RowMajor};
@@ -338,6 +338,31 @@ impl<const N: usize, const NU: usize, const NW: usize> ExactPart<N, NU, NW> {
         let mut next = [[0.0; L]; N];
         row_mul_add(&inverse, rhs, &mut next);
         Ok(next)
+    }
+}
+
+/// Steps whose delays the loop evaluates ahead of them.
+const DELAY_BLOCK: usize = 32;
+
+/// The delay at an RK4 step's start, middle and end, evaluated ahead of the step (the same
+/// values at the same times): the evaluations, independent of one another, then overlap,
+/// where inside each step the stages waited for their own.
+#[derive(Clone, Copy, Default)]
+struct StageDelays {
+    start: f64,
+    middle: f64,
+    end: f64,
+}
+
+impl StageDelays {
+    /// Internal step `i`'s, `start` the previous step's end (i h, the same time).
+    #[inline(always)]
+    fn of_step(profile: &DelayProfile, start: f64, i: u64, h: f64) -> Self {
+        StageDelays {
+            start,
+            middle: profile.at(i as f64 * h + 0.5 * h),
+            end: profile.at(step_end(i, h)),
+        }
     }
 }
 
@@ -977,40 +1002,61 @@ impl<
             self.advance_lean(&lean, sims, failed, done, end, sub);
             return;
         }
-        for j in *done..end {
-            for s in 0..sub {
-                let record = (s == 0).then_some(j);
-                if let Err(e) = self.step(sims, failed, j * sub + s, record) {
+        let (first, last) = (*done * sub, end * sub);
+        let rk4 = matches!(self.scheme, Scheme::Rk4(_));
+        let profile = &sims[0].delay.profile;
+        let mut start = if rk4 {
+            profile.at(first as f64 * self.h)
+        } else {
+            0.0
+        };
+        let mut ahead = [StageDelays::default(); DELAY_BLOCK];
+        for block in (first..last).step_by(DELAY_BLOCK) {
+            let steps = block..last.min(block + DELAY_BLOCK as u64);
+            if rk4 {
+                let profile = &sims[0].delay.profile;
+                for (d, i) in ahead.iter_mut().zip(steps.clone()) {
+                    *d = StageDelays::of_step(profile, start, i, self.h);
+                    start = d.end;
+                }
+            }
+            for (d, i) in ahead.iter().zip(steps) {
+                let (j, s) = (i / sub, i % sub);
+                if let Err(e) = self.step(sims, failed, i, (s == 0).then_some(j), d) {
                     super::fail_all(failed, e);
                     return;
                 }
-            }
-            *done = j + 1;
-            if failed.iter().all(Option::is_some) {
-                return;
+                if s + 1 == sub {
+                    *done = j + 1;
+                    if failed.iter().all(Option::is_some) {
+                        return;
+                    }
+                }
             }
         }
     }
 
     /// One step of every lane from internal step index `i`.
     #[inline(always)]
-    pub(super) fn step(
+    fn step(
         &mut self,
         sims: &mut [Simulation],
         failed: &mut [Option<Error>],
         i: u64,
         record_at: Option<u64>,
+        delays: &StageDelays,
     ) -> Result<()> {
         if matches!(self.scheme, Scheme::Exact(_)) {
             self.step_exact(sims, failed, i, record_at)
         } else {
-            self.step_rk4(sims, failed, i, record_at);
+            self.step_rk4(sims, failed, i, record_at, delays);
             Ok(())
         }
     }
 
     /// One RK4 step of every lane, as `Simulation::rk4_step`: the delayed line read at every
-    /// stage, k = A x + B (m_a u_d + g(x)) + B1 w, with the controller state beside x.
+    /// stage, k = A x + B (m_a u_d + g(x)) + B1 w, with the controller state beside x;
+    /// `delays` the delay at its later stages.
     #[inline(always)]
     fn step_rk4(
         &mut self,
@@ -1018,6 +1064,7 @@ impl<
         failed: &mut [Option<Error>],
         i: u64,
         record_at: Option<u64>,
+        delays: &StageDelays,
     ) {
         let mut w = [[[0.0; L]; NW]; 3];
         let h = self.h;
@@ -1025,7 +1072,7 @@ impl<
         self.road_stages(sims, t, &mut w);
         let (mut k, mut kc) = ([[[0.0; L]; N]; 4], [[[0.0; L]; NC]; 4]);
         self.at(sims, t);
-        let tau = t - sims[0].delay_at(t);
+        let tau = t - delays.start;
         self.u = self.command(&self.x, &self.xc);
         let line = Self::line(&self.u, &self.xc);
         let (u_applied, xc_delayed) = Self::delayed(&self.history, tau, t, &line);
@@ -1042,9 +1089,13 @@ impl<
         for (slot, stage, c) in [(1usize, 1usize, 0.5), (2, 1, 0.5), (3, 2, 1.0)] {
             stage_state(&self.x, &k[slot - 1], c * h, &mut stage_x);
             stage_state(&self.xc, &kc[slot - 1], c * h, &mut stage_xc);
-            let ts = if slot == 3 { step_end(i, h) } else { t + c * h };
+            let (ts, d) = if slot == 3 {
+                (step_end(i, h), delays.end)
+            } else {
+                (t + c * h, delays.middle)
+            };
             self.at(sims, ts);
-            let tau = ts - sims[0].delay_at(ts);
+            let tau = ts - d;
             let u = self.command(&stage_x, &stage_xc);
             let (u_applied, xc_delayed) =
                 Self::delayed(&self.history, tau, ts, &Self::line(&u, &stage_xc));
