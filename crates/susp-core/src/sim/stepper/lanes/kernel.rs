@@ -341,7 +341,7 @@ impl<const N: usize, const NU: usize, const NW: usize> ExactPart<N, NU, NW> {
     }
 }
 
-/// Steps whose delays the loop evaluates ahead of them.
+/// Steps whose delays the loops (RK4's and the lean exact step's) evaluate ahead of them.
 const DELAY_BLOCK: usize = 32;
 
 /// The delay at an RK4 step's start, middle and end, evaluated ahead of the step (the same
@@ -1004,9 +1004,8 @@ impl<
         }
         let (first, last) = (*done * sub, end * sub);
         let rk4 = matches!(self.scheme, Scheme::Rk4(_));
-        let profile = &sims[0].delay.profile;
         let mut start = if rk4 {
-            profile.at(first as f64 * self.h)
+            sims[0].delay.profile.at(first as f64 * self.h)
         } else {
             0.0
         };

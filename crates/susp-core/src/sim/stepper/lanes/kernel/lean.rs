@@ -15,11 +15,8 @@
 #![allow(clippy::needless_range_loop)]
 
 use super::super::takes_lean_step;
-use super::{cols_mul_add, end_share, step_end, Cols, Kernel, Scheme, Simulation};
+use super::{cols_mul_add, end_share, step_end, Cols, Kernel, Scheme, Simulation, DELAY_BLOCK};
 use crate::error::{Error, Result};
-
-/// Steps whose delay the lean loop evaluates ahead of them.
-const DELAY_BLOCK: usize = 32;
 
 /// The delayed time t - d(t) at a step's boundary, and the force read there when it is known.
 #[derive(Clone, Copy)]
