@@ -29,6 +29,8 @@ def _describe(value) -> str:
 
 
 def _is_real_scalar(value) -> bool:
+    if type(value) in (float, int):  # the common case, without the ABC checks below
+        return True
     if isinstance(value, bool | np.bool_):
         return False
     if isinstance(value, np.ndarray):

@@ -54,18 +54,13 @@ def _delay_s(t):
 
 
 def native(model, duration, method="rk4", delay=True, record_every=0):
+    """CPU seconds of ``simulate`` on the bench's run (its law, road and delay made outside
+    the timing, as the numba contenders' arguments are)."""
     n_u, n_x = len(model.input_names), len(model.state_names)
+    law, road = StateFeedback(np.zeros((n_u, n_x))), _road(model)
+    delay = delays.Sinusoidal(1e-3, 4e-3, 1, absolute=True) if delay else None
     start = time.process_time()
-    simulate(
-        model,
-        StateFeedback(np.zeros((n_u, n_x))),
-        _road(model),
-        duration,
-        DT,
-        delays.Sinusoidal(1e-3, 4e-3, 1, absolute=True) if delay else None,
-        record_every=record_every,
-        method=method,
-    )
+    simulate(model, law, road, duration, DT, delay, record_every=record_every, method=method)
     return time.process_time() - start
 
 

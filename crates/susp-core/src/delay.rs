@@ -38,11 +38,24 @@ impl DelayProfile {
                 amplitude,
                 omega,
                 absolute,
-            } => {
-                let s = (omega * t).sin();
-                offset + amplitude * if *absolute { s.abs() } else { s }
-            }
+            } => sinusoid(*offset, *amplitude, *omega, *absolute, t),
             DelayProfile::Samples(s) => s.value(t),
+        }
+    }
+
+    /// d(t) at each of `times`, into `out` (as many as both hold): `at`'s values, the profile
+    /// told apart once for them all instead of at each.
+    #[inline(always)]
+    pub fn fill(&self, times: impl Iterator<Item = f64>, out: &mut [f64]) {
+        let slots = out.iter_mut().zip(times);
+        match *self {
+            DelayProfile::Sinusoidal {
+                offset,
+                amplitude,
+                omega,
+                absolute,
+            } => slots.for_each(|(d, t)| *d = sinusoid(offset, amplitude, omega, absolute, t)),
+            _ => slots.for_each(|(d, t)| *d = self.at(t)),
         }
     }
 
@@ -71,6 +84,13 @@ impl DelayProfile {
                 }),
         }
     }
+}
+
+/// offset + amplitude sin(omega t), or with |sin(omega t)| when `absolute`.
+#[inline(always)]
+fn sinusoid(offset: f64, amplitude: f64, omega: f64, absolute: bool, t: f64) -> f64 {
+    let s = (omega * t).sin();
+    offset + amplitude * if absolute { s.abs() } else { s }
 }
 
 /// A validated delay: a profile and the bound the history buffer is sized for (eta_M).

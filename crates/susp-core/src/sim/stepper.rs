@@ -595,7 +595,7 @@ impl Simulation {
     /// One RK4 step from internal step index `i`; its last stage at the step's end.
     fn rk4_step(&mut self, i: u64, record_at: Option<u64>) -> Result<()> {
         let h = self.h;
-        let t = i as f64 * h;
+        let t = step_time(i, h);
         self.road.prepare_step(t, h);
         self.derivative(t, 0, false, 0);
         if let Some(j) = record_at {
@@ -633,7 +633,7 @@ impl Simulation {
     /// and the step solves (I - m_a s Gamma1 K) x(t + h) = r.
     fn exact_step(&mut self, i: u64, record_at: Option<u64>) -> Result<()> {
         let h = self.h;
-        let t = i as f64 * h;
+        let t = step_time(i, h);
         self.road.prepare_ends(t, h);
         self.inputs(t, false);
         if let Some(j) = record_at {
@@ -744,7 +744,7 @@ impl Simulation {
     pub fn finish(mut self) -> SimOutput {
         debug_assert!(self.is_finished());
         let i = self.done * self.settings.substeps as u64;
-        let t = i as f64 * self.h;
+        let t = step_time(i, self.h);
         self.road.prepare_step(t, self.h);
         self.derivative(t, 0, false, 0);
         self.take_sample();
@@ -781,7 +781,16 @@ impl Simulation {
 /// next step its value without evaluating the profile again.
 #[inline(always)]
 fn step_end(i: u64, h: f64) -> f64 {
-    (i + 1) as f64 * h
+    step_time(i + 1, h)
+}
+
+/// The time i h of step (or sample) i of length h, the count converted through i64: one
+/// instruction, where u64's takes five on x86 before AVX-512. Both round alike below 2^63,
+/// and a run counts at most 1e16 steps (`check_settings`: 1e12 output steps of at most
+/// `MAX_SUBSTEPS` internal ones).
+#[inline(always)]
+fn step_time(i: u64, h: f64) -> f64 {
+    i as i64 as f64 * h
 }
 
 /// s in u(t + h - d) = (1 - s) u(t) + s u(t + h), the end command's share in the force at

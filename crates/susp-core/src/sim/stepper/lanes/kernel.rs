@@ -8,7 +8,8 @@
 #![allow(clippy::needless_range_loop)]
 
 use super::super::{
-    end_share, short_delay_needs_unclipped_law, singular_implicit_end, step_end, Simulation,
+    end_share, short_delay_needs_unclipped_law, singular_implicit_end, step_end, step_time,
+    Simulation,
 };
 use crate::control::{Law, SlidingMode};
 use crate::delay::{DelayProfile, HistoryIndex, Reading};
@@ -255,6 +256,17 @@ struct LaneStats<const L: usize, const W: usize> {
 }
 
 impl<const L: usize, const W: usize> LaneStats<L, W> {
+    /// Statistics of no sample.
+    fn zero() -> Self {
+        let zero = [[0.0; L]; W];
+        LaneStats {
+            integral_sq: zero,
+            integral: zero,
+            peak: zero,
+            peak_time: zero,
+        }
+    }
+
     /// One pass over channels x lanes as flat arrays (a loop over channels around a loop over
     /// lanes was vectorised across channels, with gathers).
     #[inline(always)]
@@ -264,19 +276,22 @@ impl<const L: usize, const W: usize> LaneStats<L, W> {
         let int = self.integral.as_flattened_mut();
         let peak = self.peak.as_flattened_mut();
         let peak_time = self.peak_time.as_flattened_mut();
-        // one loop per statistic: each vectorises on its own (a loop of all four fed the
-        // peak's selects and the sums through one scalar chain per channel)
+        // one loop per statistic, the peak's time before the peak: each vectorises on its
+        // own (a loop of all four fed the peak's selects and the sums through one scalar
+        // chain per channel; the peak and its time in one loop stayed scalar, a branch per
+        // channel, in the single run)
         for (sq, v) in sq.iter_mut().zip(values) {
             *sq += v * v * dt;
         }
         for (int, v) in int.iter_mut().zip(values) {
             *int += v * dt;
         }
-        for ((peak, peak_time), v) in peak.iter_mut().zip(peak_time).zip(values) {
+        for (peak_time, (peak, v)) in peak_time.iter_mut().zip(peak.iter().zip(values)) {
             // the scalar `if |v| > peak`, as selects
-            let higher = v.abs() > *peak;
-            *peak = if higher { v.abs() } else { *peak };
-            *peak_time = if higher { t } else { *peak_time };
+            *peak_time = if v.abs() > *peak { t } else { *peak_time };
+        }
+        for (peak, v) in peak.iter_mut().zip(values) {
+            *peak = if v.abs() > *peak { v.abs() } else { *peak };
         }
     }
 
@@ -360,7 +375,7 @@ impl StageDelays {
     fn of_step(profile: &DelayProfile, start: f64, i: u64, h: f64) -> Self {
         StageDelays {
             start,
-            middle: profile.at(i as f64 * h + 0.5 * h),
+            middle: profile.at(step_time(i, h) + 0.5 * h),
             end: profile.at(step_end(i, h)),
         }
     }
@@ -544,6 +559,8 @@ pub(super) struct Kernel<
     sample: [[f64; L]; W],
     first_sample: [[f64; L]; W],
     stats: LaneStats<L, W>,
+    /// The time of `sample` while its statistics wait for the next sample (`settle_stats`).
+    unsettled: Option<f64>,
     /// The lean exact step's matrices, when the group qualifies (`lean.rs`).
     lean: Option<LeanExact<N, NU, NW>>,
 }
@@ -629,12 +646,8 @@ impl<
             w1: [[0.0; L]; NW],
             sample: [[0.0; L]; W],
             first_sample: [[0.0; L]; W],
-            stats: LaneStats {
-                integral_sq: [[0.0; L]; W],
-                integral: [[0.0; L]; W],
-                peak: [[0.0; L]; W],
-                peak_time: [[0.0; L]; W],
-            },
+            stats: LaneStats::zero(),
+            unsettled: None,
             lean: None,
         });
         kernel.lean = kernel.lean_part(first);
@@ -940,9 +953,11 @@ impl<
         dxc
     }
 
-    /// `sample` at the step start, as `Simulation::take_sample`.
+    /// `sample` at the step start, as `Simulation::take_sample` (the previous sample's
+    /// statistics taken first).
     #[inline(always)]
     fn take_sample(&mut self) {
+        self.settle_stats();
         let mut z1 = [[0.0; L]; NZ1];
         col_mul_add(&self.c1, &self.x, &mut z1);
         col_mul_add(&self.d1, &self.plant_input, &mut z1);
@@ -957,13 +972,26 @@ impl<
         }
     }
 
-    /// Statistics of every lane, and each running lane's trace, as `Simulation::record`.
+    /// The statistics of the last sample, when they wait: a sample's statistics are taken
+    /// when the next sample is (or when `advance` returns), so that their loads follow its
+    /// stores by a step. Taken at once, the sample's wide loads (channels side by side) read
+    /// stores of single channels still in flight, which the processor cannot forward: the
+    /// quarter car's exact step ran 1.27 x slower (docs/performance.md, session 18).
+    #[inline(always)]
+    fn settle_stats(&mut self) {
+        if let Some(t) = self.unsettled.take() {
+            self.stats.record(&self.sample, t, self.dt);
+        }
+    }
+
+    /// Statistics of every lane (`settle_stats`), and each running lane's trace, as
+    /// `Simulation::record`.
     #[inline(always)]
     fn record(&mut self, sims: &mut [Simulation], failed: &[Option<Error>], j: u64) {
         if j == 0 {
             self.first_sample = self.sample;
         }
-        self.stats.record(&self.sample, j as f64 * self.dt, self.dt);
+        self.unsettled = Some(step_time(j, self.dt));
         for (l, sim) in sims.iter_mut().enumerate() {
             if let Some(w) = &mut sim.weighted {
                 w.record(self.sample[w.index][l], j, self.dt);
@@ -998,6 +1026,20 @@ impl<
         end: u64,
         sub: u64,
     ) {
+        self.advance_steps(sims, failed, done, end, sub);
+        self.settle_stats();
+    }
+
+    /// `advance` but for the last sample's statistics.
+    #[inline(always)]
+    fn advance_steps(
+        &mut self,
+        sims: &mut [Simulation],
+        failed: &mut [Option<Error>],
+        done: &mut u64,
+        end: u64,
+        sub: u64,
+    ) {
         if let Some(lean) = self.lean {
             self.advance_lean(&lean, sims, failed, done, end, sub);
             return;
@@ -1005,7 +1047,7 @@ impl<
         let (first, last) = (*done * sub, end * sub);
         let rk4 = matches!(self.scheme, Scheme::Rk4(_));
         let mut start = if rk4 {
-            sims[0].delay.profile.at(first as f64 * self.h)
+            sims[0].delay.profile.at(step_time(first, self.h))
         } else {
             0.0
         };
@@ -1067,7 +1109,7 @@ impl<
     ) {
         let mut w = [[[0.0; L]; NW]; 3];
         let h = self.h;
-        let t = i as f64 * h;
+        let t = step_time(i, h);
         self.road_stages(sims, t, &mut w);
         let (mut k, mut kc) = ([[[0.0; L]; N]; 4], [[[0.0; L]; NC]; 4]);
         self.at(sims, t);
@@ -1180,7 +1222,7 @@ impl<
         record_at: Option<u64>,
     ) -> Result<()> {
         let h = self.h;
-        let t = i as f64 * h;
+        let t = step_time(i, h);
         let per_lane = self.faulty || !self.mode_gains.is_empty();
         let line = self.exact_start(sims, failed, t, per_lane, record_at);
         let t1 = step_end(i, h);

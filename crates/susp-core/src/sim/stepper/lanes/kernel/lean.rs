@@ -15,7 +15,9 @@
 #![allow(clippy::needless_range_loop)]
 
 use super::super::takes_lean_step;
-use super::{cols_mul_add, end_share, step_end, Cols, Kernel, Scheme, Simulation, DELAY_BLOCK};
+use super::{
+    cols_mul_add, end_share, step_end, step_time, Cols, Kernel, Scheme, Simulation, DELAY_BLOCK,
+};
 use crate::error::{Error, Result};
 
 /// The delayed time t - d(t) at a step's boundary, and the force read there when it is known.
@@ -81,19 +83,19 @@ impl<
     ) {
         let h = self.h;
         let (first, last) = (*done * sub, end * sub);
-        let t = first as f64 * h;
+        let t = step_time(first, h);
         let mut start = Delayed {
             tau: t - sims[0].delay.profile.at(t),
             force: None,
         };
         let mut ends = [0.0; DELAY_BLOCK];
+        // output step j, internal step s of it (counted: a division at each step waited)
+        let (mut j, mut s) = (*done, 0);
         for block in (first..last).step_by(DELAY_BLOCK) {
             let steps = block..last.min(block + DELAY_BLOCK as u64);
-            for (d1, i) in ends.iter_mut().zip(steps.clone()) {
-                *d1 = sims[0].delay.profile.at(step_end(i, h));
-            }
+            let times = steps.clone().map(|i| step_end(i, h));
+            sims[0].delay.profile.fill(times, &mut ends);
             for (&d1, i) in ends.iter().zip(steps) {
-                let (j, s) = (i / sub, i % sub);
                 let record = (s == 0).then_some(j);
                 match self.lean_step(m, sims, failed, i, (start, d1), record) {
                     Ok(next) => start = next,
@@ -102,8 +104,10 @@ impl<
                         return;
                     }
                 }
-                if s + 1 == sub {
-                    *done = j + 1;
+                s += 1;
+                if s == sub {
+                    (j, s) = (j + 1, 0);
+                    *done = j;
                     if failed.iter().all(Option::is_some) {
                         return;
                     }
@@ -126,7 +130,7 @@ impl<
         record_at: Option<u64>,
     ) -> Result<Delayed<L, NU>> {
         let h = self.h;
-        let t = i as f64 * h;
+        let t = step_time(i, h);
         self.roads(sims, t);
         let x = self.x;
         let u = self.command(&x, &self.xc);
