@@ -146,7 +146,8 @@ impl<const L: usize> NoiseLanes<L> {
     }
 
     /// w at the three stages t, t + h/2, t + h of the step, as `RoadState::prepare_step`
-    /// followed by `w(stage)`: `stages[stage][wheel]`.
+    /// followed by `w(stage)`: `stages[stage][wheel]`. The velocity, the same at every stage,
+    /// reads the ends only (the midpoint's sample lies between theirs: the same draws).
     #[inline(always)]
     pub fn stages<const W: usize>(&mut self, t: f64, h: f64, stages: &mut [[[f64; L]; W]; 3]) {
         let velocity = self.velocity;
@@ -155,7 +156,6 @@ impl<const L: usize> NoiseLanes<L> {
             let s0 = t - lag;
             let track = &mut self.tracks[track];
             let z0 = track.displacement(s0);
-            let z1 = track.displacement(s0 + 0.5 * h);
             let z2 = track.displacement(s0 + h);
             if velocity {
                 let v: [f64; L] = std::array::from_fn(|l| (z2[l] - z0[l]) * inv_h);
@@ -163,6 +163,7 @@ impl<const L: usize> NoiseLanes<L> {
                     stage[w] = v;
                 }
             } else {
+                let z1 = track.displacement(s0 + 0.5 * h);
                 (stages[0][w], stages[1][w], stages[2][w]) = (z0, z1, z2);
             }
         }

@@ -370,14 +370,30 @@ struct StageDelays {
 }
 
 impl StageDelays {
-    /// Internal step `i`'s, `start` the previous step's end (i h, the same time).
+    /// The delays of internal steps `steps` (at most `DELAY_BLOCK`) into `ahead`, `start` the
+    /// first one's start (the previous step's end: i h, the same time); returns the last
+    /// one's end.
     #[inline(always)]
-    fn of_step(profile: &DelayProfile, start: f64, i: u64, h: f64) -> Self {
-        StageDelays {
-            start,
-            middle: profile.at(step_time(i, h) + 0.5 * h),
-            end: profile.at(step_end(i, h)),
+    fn fill(
+        profile: &DelayProfile,
+        start: f64,
+        steps: std::ops::Range<u64>,
+        h: f64,
+        ahead: &mut [StageDelays; DELAY_BLOCK],
+    ) -> f64 {
+        let (mut middle, mut end) = ([0.0; DELAY_BLOCK], [0.0; DELAY_BLOCK]);
+        profile.fill(
+            steps.clone().map(|i| step_time(i, h) + 0.5 * h),
+            &mut middle,
+        );
+        profile.fill(steps.clone().map(|i| step_end(i, h)), &mut end);
+        let mut start = start;
+        let taken = ahead.iter_mut().zip(middle.into_iter().zip(end)).zip(steps);
+        for ((d, (middle, end)), _) in taken {
+            *d = StageDelays { start, middle, end };
+            start = end;
         }
+        start
     }
 }
 
@@ -1052,23 +1068,23 @@ impl<
             0.0
         };
         let mut ahead = [StageDelays::default(); DELAY_BLOCK];
+        // output step j, internal step s of it (counted, as in `advance_lean`)
+        let (mut j, mut s) = (*done, 0);
         for block in (first..last).step_by(DELAY_BLOCK) {
             let steps = block..last.min(block + DELAY_BLOCK as u64);
             if rk4 {
                 let profile = &sims[0].delay.profile;
-                for (d, i) in ahead.iter_mut().zip(steps.clone()) {
-                    *d = StageDelays::of_step(profile, start, i, self.h);
-                    start = d.end;
-                }
+                start = StageDelays::fill(profile, start, steps.clone(), self.h, &mut ahead);
             }
             for (d, i) in ahead.iter().zip(steps) {
-                let (j, s) = (i / sub, i % sub);
                 if let Err(e) = self.step(sims, failed, i, (s == 0).then_some(j), d) {
                     super::fail_all(failed, e);
                     return;
                 }
-                if s + 1 == sub {
-                    *done = j + 1;
+                s += 1;
+                if s == sub {
+                    (j, s) = (j + 1, 0);
+                    *done = j;
                     if failed.iter().all(Option::is_some) {
                         return;
                     }
