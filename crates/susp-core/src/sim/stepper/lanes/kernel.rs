@@ -356,6 +356,39 @@ impl<const N: usize, const NU: usize, const NW: usize> ExactPart<N, NU, NW> {
     }
 }
 
+/// Which output step an internal step belongs to, counted as the loops (`advance`'s and
+/// `advance_lean`'s) go: the output step j and internal step s of it, where i / sub and
+/// i % sub cost an integer division a step.
+struct OutputClock {
+    j: u64,
+    s: u64,
+    sub: u64,
+}
+
+impl OutputClock {
+    /// At the start of output step `done`, of `sub` internal steps.
+    fn new(done: u64, sub: u64) -> Self {
+        OutputClock { j: done, s: 0, sub }
+    }
+
+    /// The output step to record at the current internal step: its first one records.
+    #[inline(always)]
+    fn record_at(&self) -> Option<u64> {
+        (self.s == 0).then_some(self.j)
+    }
+
+    /// Counts the current internal step done; the output steps done when it ends one.
+    #[inline(always)]
+    fn tick(&mut self) -> Option<u64> {
+        self.s += 1;
+        if self.s < self.sub {
+            return None;
+        }
+        (self.j, self.s) = (self.j + 1, 0);
+        Some(self.j)
+    }
+}
+
 /// Steps whose delays the loops (RK4's and the lean exact step's) evaluate ahead of them.
 const DELAY_BLOCK: usize = 32;
 
@@ -388,8 +421,8 @@ impl StageDelays {
         );
         profile.fill(steps.clone().map(|i| step_end(i, h)), &mut end);
         let mut start = start;
-        let taken = ahead.iter_mut().zip(middle.into_iter().zip(end)).zip(steps);
-        for ((d, (middle, end)), _) in taken {
+        let taken = ahead.iter_mut().zip(middle.into_iter().zip(end));
+        for (d, (middle, end)) in taken.take((steps.end - steps.start) as usize) {
             *d = StageDelays { start, middle, end };
             start = end;
         }
@@ -1069,8 +1102,7 @@ impl<
             0.0
         };
         let mut ahead = [StageDelays::default(); DELAY_BLOCK];
-        // output step j, internal step s of it (counted, as in `advance_lean`)
-        let (mut j, mut s) = (*done, 0);
+        let mut clock = OutputClock::new(*done, sub);
         for block in (first..last).step_by(DELAY_BLOCK) {
             let steps = block..last.min(block + DELAY_BLOCK as u64);
             if rk4 {
@@ -1078,14 +1110,12 @@ impl<
                 start = StageDelays::fill(profile, start, steps.clone(), self.h, &mut ahead);
             }
             for (d, i) in ahead.iter().zip(steps) {
-                if let Err(e) = self.step(sims, failed, i, (s == 0).then_some(j), d) {
+                if let Err(e) = self.step(sims, failed, i, clock.record_at(), d) {
                     super::fail_all(failed, e);
                     return;
                 }
-                s += 1;
-                if s == sub {
-                    (j, s) = (j + 1, 0);
-                    *done = j;
+                if let Some(ended) = clock.tick() {
+                    *done = ended;
                     if failed.iter().all(Option::is_some) {
                         return;
                     }

@@ -16,7 +16,8 @@
 
 use super::super::takes_lean_step;
 use super::{
-    cols_mul_add, end_share, step_end, step_time, Cols, Kernel, Scheme, Simulation, DELAY_BLOCK,
+    cols_mul_add, end_share, step_end, step_time, Cols, Kernel, OutputClock, Scheme, Simulation,
+    DELAY_BLOCK,
 };
 use crate::error::{Error, Result};
 
@@ -89,25 +90,21 @@ impl<
             force: None,
         };
         let mut ends = [0.0; DELAY_BLOCK];
-        // output step j, internal step s of it (counted: a division at each step waited)
-        let (mut j, mut s) = (*done, 0);
+        let mut clock = OutputClock::new(*done, sub);
         for block in (first..last).step_by(DELAY_BLOCK) {
             let steps = block..last.min(block + DELAY_BLOCK as u64);
             let times = steps.clone().map(|i| step_end(i, h));
             sims[0].delay.profile.fill(times, &mut ends);
             for (&d1, i) in ends.iter().zip(steps) {
-                let record = (s == 0).then_some(j);
-                match self.lean_step(m, sims, failed, i, (start, d1), record) {
+                match self.lean_step(m, sims, failed, i, (start, d1), clock.record_at()) {
                     Ok(next) => start = next,
                     Err(e) => {
                         super::super::fail_all(failed, e);
                         return;
                     }
                 }
-                s += 1;
-                if s == sub {
-                    (j, s) = (j + 1, 0);
-                    *done = j;
+                if let Some(ended) = clock.tick() {
+                    *done = ended;
                     if failed.iter().all(Option::is_some) {
                         return;
                     }
