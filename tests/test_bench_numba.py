@@ -1,7 +1,9 @@
 """The benchmark's lean numba contenders compute what ``simulate(..., record_every=0)``
 returns: with the same inputs (a flat road, an initial state, a stabilising gain, the delay
-1 + 4|sin t| ms), their statistics are the native run's (RK4 to the bit, the exact step to
-rounding: scipy's expm against nalgebra's), and their traces its traces. The zero-order hold
+1 + 4|sin t| ms), their statistics are the native run's to rounding (RK4 to 1e-12: the native
+run turns the delay's sine from one evaluation every 64 points, ``delay_grid.rs``, where
+numba evaluates it at every stage; the exact step also by scipy's expm against nalgebra's),
+and their traces its traces. The zero-order hold
 is held to the recursion it claims, written in numpy."""
 
 import numpy as np
@@ -50,7 +52,7 @@ MODELS = {"quarter": s.QuarterCar(), "half": s.HalfCar(), "full": s.FullCar()}
 @pytest.mark.parametrize(
     "method, flags, rel",
     [
-        ("rk4", "ieee", 0.0),
+        ("rk4", "ieee", 1e-12),
         ("exact", "ieee", 1e-11),
         ("rk4", "fastmath", 1e-11),
         ("exact", "fastmath", 1e-11),
@@ -73,7 +75,10 @@ def test_the_recording_contender_stores_the_native_trace():
     trace = np.empty((STEPS + 1, bench._channels(model)))
     contender(model, "rk4", "ieee", gain, x0, trace)
     expected = np.hstack([ours.x, ours.z1, ours.z2, ours.u, ours.u_applied, ours.w])
-    np.testing.assert_array_equal(trace, expected)
+    # each channel to 1e-12 of its largest value (a decayed state's last digits follow the
+    # delay's rounding)
+    scale = np.abs(expected).max(axis=0)
+    assert (np.abs(trace - expected) <= 1e-12 * scale).all()
 
 
 def test_the_zero_order_hold_is_its_recursion():

@@ -43,22 +43,6 @@ impl DelayProfile {
         }
     }
 
-    /// d(t) at each of `times`, into `out` (as many as both hold): `at`'s values, the profile
-    /// told apart once for them all instead of at each.
-    #[inline(always)]
-    pub fn fill(&self, times: impl Iterator<Item = f64>, out: &mut [f64]) {
-        let slots = out.iter_mut().zip(times);
-        match *self {
-            DelayProfile::Sinusoidal {
-                offset,
-                amplitude,
-                omega,
-                absolute,
-            } => slots.for_each(|(d, t)| *d = sinusoid(offset, amplitude, omega, absolute, t)),
-            _ => slots.for_each(|(d, t)| *d = self.at(t)),
-        }
-    }
-
     /// The smallest and largest value the profile can take.
     fn range(&self) -> (f64, f64) {
         match self {

@@ -6,7 +6,9 @@
 //! commands (linear interpolation). Without delay the applied force is the stage command, so the
 //! scheme is RK4 of the continuous closed loop.
 
+mod delay_grid;
 mod exact;
+mod grid;
 mod plant;
 mod stepper;
 mod weighting;

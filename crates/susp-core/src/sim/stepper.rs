@@ -6,7 +6,9 @@
 //! u_f = m_a(t) u(t - d(t)) (+ g(x) when an actuator nonlinearity is given). The exact step
 //! holds u_f and w linearly between the step ends (`exact.rs`).
 
+use super::delay_grid::DelayGrid;
 use super::exact::{Discretised, ImplicitEnd};
+use super::grid::{step_end, step_time};
 use super::plant::Plant;
 use super::weighting::WeightedChannel;
 use super::{ChannelStats, Method, RunSpec, Settings, SimOutput, Stats, Trace};
@@ -29,8 +31,8 @@ pub struct Simulation {
     scratch: Scratch,
     road: RoadState,
     delay: Delay,
-    /// The last two (t, d(t)) evaluated.
-    delay_memo: [(f64, f64); 2],
+    /// d(t) at the stage times (`delay_grid.rs`).
+    delays: DelayGrid,
     history: ControlHistory,
     faults: Option<FaultProcess>,
     nonlinearity: Option<DMatrix<f64>>,
@@ -348,6 +350,15 @@ impl Parts {
 }
 
 /// Sizes of x, z1, z2, u, w and xc for a run whose law has `nc` states.
+/// The delay grid's points per internal step: RK4's stages read the delay at the step's
+/// start, middle and end, the exact step at its ends.
+fn points_per_step(spec: &RunSpec) -> u64 {
+    match spec.settings.method {
+        Method::Rk4 => 2,
+        Method::Exact => 1,
+    }
+}
+
 fn run_sizes(spec: &RunSpec, nc: usize) -> [usize; 6] {
     let d = spec.plant.model.dims();
     [
@@ -380,8 +391,8 @@ impl Simulation {
             plant: parts.plant,
             controller: parts.controller,
             road: parts.road,
+            delays: DelayGrid::new(&parts.delay.profile, parts.h, points_per_step(spec)),
             delay: parts.delay,
-            delay_memo: [(f64::NAN, 0.0); 2],
             history: parts.history,
             faults: parts.faults,
             nonlinearity: parts.nonlinearity,
@@ -437,22 +448,11 @@ impl Simulation {
         self.done == self.total
     }
 
-    /// d(t), remembering the last two times: the RK4 stages 1 and 2 share t + h/2, and a
-    /// step's end t + h is the next step's start (half the profile's sines saved).
-    fn delay_at(&mut self, t: f64) -> f64 {
-        if let Some(&(_, d)) = self.delay_memo.iter().find(|(s, _)| *s == t) {
-            return d;
-        }
-        let d = self.delay.profile.at(t);
-        self.delay_memo = [self.delay_memo[1], (t, d)];
-        d
-    }
-
-    /// The law's command and the applied force at time t, from the current state or the
-    /// stage state: line_now, line_delayed, u_applied, plant_input.
-    fn inputs(&mut self, t: f64, use_stage: bool) {
+    /// The law's command and the applied force at time t, the delay grid's `point`, from the
+    /// current state or the stage state: line_now, line_delayed, u_applied, plant_input.
+    fn inputs(&mut self, t: f64, point: u64, use_stage: bool) {
         self.plant.at(t);
-        let tau = t - self.delay_at(t);
+        let tau = t - self.delays.at(point);
         if let Some(f) = &mut self.faults {
             (self.mode, self.effectiveness) = f.at(t);
         }
@@ -481,9 +481,9 @@ impl Simulation {
     }
 
     /// Derivatives of the plant and controller states at stage time t (stage 0, 1, 2 = t_k,
-    /// t_k + h/2, t_k + h), from the current state or the stage state, into slot `slot`.
-    fn derivative(&mut self, t: f64, stage: usize, use_stage: bool, slot: usize) {
-        self.inputs(t, use_stage);
+    /// t_k + h/2, t_k + h; the delay grid's `point`), from the current state or the stage state, into slot `slot`.
+    fn derivative(&mut self, t: f64, point: u64, stage: usize, use_stage: bool, slot: usize) {
+        self.inputs(t, point, use_stage);
         let (x, xc) = if use_stage {
             (&self.stage_x, &self.stage_xc)
         } else {
@@ -597,7 +597,8 @@ impl Simulation {
         let h = self.h;
         let t = step_time(i, h);
         self.road.prepare_step(t, h);
-        self.derivative(t, 0, false, 0);
+        let start = self.delays.start(i);
+        self.derivative(t, start, 0, false, 0);
         if let Some(j) = record_at {
             self.take_sample();
             self.record(j);
@@ -616,7 +617,7 @@ impl Simulation {
                 *sx = x + c * h * k;
             }
             let ts = if slot == 3 { step_end(i, h) } else { t + c * h };
-            self.derivative(ts, stage, true, slot);
+            self.derivative(ts, start + stage as u64, stage, true, slot);
         }
         for (states, k) in [(&mut self.x, &self.k), (&mut self.xc, &self.kc)] {
             let [k1, k2, k3, k4] = k;
@@ -635,7 +636,7 @@ impl Simulation {
         let h = self.h;
         let t = step_time(i, h);
         self.road.prepare_ends(t, h);
-        self.inputs(t, false);
+        self.inputs(t, self.delays.start(i), false);
         if let Some(j) = record_at {
             self.take_sample();
             self.record(j);
@@ -646,7 +647,7 @@ impl Simulation {
             Some(f) => f.at(t1),
             None => (self.mode, self.effectiveness),
         };
-        let d1 = self.delay_at(t1);
+        let d1 = self.delays.at(self.delays.start(i + 1));
         let tau1 = t1 - d1;
         let n_u = self.u_applied.len();
         let (w0, w1) = (self.road.w(0), self.road.w(2));
@@ -746,7 +747,7 @@ impl Simulation {
         let i = self.done * self.settings.substeps as u64;
         let t = step_time(i, self.h);
         self.road.prepare_step(t, self.h);
-        self.derivative(t, 0, false, 0);
+        self.derivative(t, self.delays.start(i), 0, false, 0);
         self.take_sample();
         let j = self.done;
         self.record(j);
@@ -773,24 +774,6 @@ impl Simulation {
             sizes: self.sizes,
         }
     }
-}
-
-/// The end of internal step `i` of length `h`: the next step's start (i + 1) h, not t + h,
-/// which can differ from it in the last bit; so a step's end reads the delay, the schedules
-/// and the faults at the very time the next step starts, and the delay's memo gives the
-/// next step its value without evaluating the profile again.
-#[inline(always)]
-fn step_end(i: u64, h: f64) -> f64 {
-    step_time(i + 1, h)
-}
-
-/// The time i h of step (or sample) i of length h, the count converted through i64: one
-/// instruction, where u64's takes five on x86 before AVX-512. Both round alike below 2^63,
-/// and a run counts at most 1e16 steps (`check_settings`: 1e12 output steps of at most
-/// `MAX_SUBSTEPS` internal ones).
-#[inline(always)]
-fn step_time(i: u64, h: f64) -> f64 {
-    i as i64 as f64 * h
 }
 
 /// s in u(t + h - d) = (1 - s) u(t) + s u(t + h), the end command's share in the force at

@@ -12,9 +12,10 @@ use super::super::{
     Simulation,
 };
 use crate::control::{Law, SlidingMode};
-use crate::delay::{DelayProfile, HistoryIndex, Reading};
+use crate::delay::{HistoryIndex, Reading};
 use crate::error::{Error, Result};
 use crate::road::NoiseLanes;
+use crate::sim::delay_grid::DelayGrid;
 use crate::sim::exact::{Discretised, ImplicitEnd, RowMajor};
 use crate::sim::ChannelStats;
 use nalgebra::DMatrix;
@@ -404,27 +405,30 @@ struct StageDelays {
 
 impl StageDelays {
     /// The delays of internal steps `steps` (at most `DELAY_BLOCK`) into `ahead`, `start` the
-    /// first one's start (the previous step's end: i h, the same time); returns the last
-    /// one's end.
+    /// first one's start (the previous step's end: the same point); returns the last one's
+    /// end.
     #[inline(always)]
     fn fill(
-        profile: &DelayProfile,
+        grid: &mut DelayGrid,
         start: f64,
         steps: std::ops::Range<u64>,
-        h: f64,
         ahead: &mut [StageDelays; DELAY_BLOCK],
     ) -> f64 {
-        let (mut middle, mut end) = ([0.0; DELAY_BLOCK], [0.0; DELAY_BLOCK]);
-        profile.fill(
-            steps.clone().map(|i| step_time(i, h) + 0.5 * h),
-            &mut middle,
+        // each step's middle and end, the points after its start
+        let mut points = [0.0; 2 * DELAY_BLOCK];
+        grid.fill(
+            grid.start(steps.start) + 1..grid.start(steps.end) + 1,
+            &mut points,
         );
-        profile.fill(steps.clone().map(|i| step_end(i, h)), &mut end);
         let mut start = start;
-        let taken = ahead.iter_mut().zip(middle.into_iter().zip(end));
-        for (d, (middle, end)) in taken.take((steps.end - steps.start) as usize) {
-            *d = StageDelays { start, middle, end };
-            start = end;
+        let taken = ahead.iter_mut().zip(points.chunks_exact(2));
+        for (d, pair) in taken.take((steps.end - steps.start) as usize) {
+            *d = StageDelays {
+                start,
+                middle: pair[0],
+                end: pair[1],
+            };
+            start = pair[1];
         }
         start
     }
@@ -612,6 +616,11 @@ pub(super) struct Kernel<
     unsettled: Option<f64>,
     /// The lean exact step's matrices, when the group qualifies (`lean.rs`).
     lean: Option<LeanExact<N, NU, NW>>,
+    /// Whether the RK4 step goes without what a constant plant under a passive or
+    /// state-feedback law, without faults, a nonlinearity or a controller state, leaves as it
+    /// is (`at`, `effective`, `plant_input`, the controller's derivative, the command's other
+    /// parts): the same operations on the same values, none of the checks.
+    lean_rk4: bool,
 }
 
 impl<
@@ -698,8 +707,10 @@ impl<
             stats: LaneStats::zero(),
             unsettled: None,
             lean: None,
+            lean_rk4: false,
         });
         kernel.lean = kernel.lean_part(first);
+        kernel.lean_rk4 = kernel.rk4_is_lean();
         kernel
     }
 
@@ -723,6 +734,17 @@ impl<
                 b1: columns_from_dmatrix(&ss.b1),
             })),
         }
+    }
+
+    /// Whether the group's RK4 step can be `lean_rk4`'s.
+    fn rk4_is_lean(&self) -> bool {
+        matches!(self.scheme, Scheme::Rk4(_))
+            && NC == 0
+            && !(self.varying_plant || self.blended_gain || self.faulty)
+            && self.mode_gains.is_empty()
+            && self.output.is_none()
+            && self.sliding.is_none()
+            && self.nonlinearity.is_none()
     }
 
     /// The fixed-size matrices of a dynamic output feedback (3.46), None for another law.
@@ -815,7 +837,10 @@ impl<
     /// `Plant::at` and `Controller::command` do, when a mass follows a schedule or the law
     /// blends fuzzy gains (once for constant masses).
     #[inline(always)]
-    fn at(&mut self, sims: &mut [Simulation], ts: f64) {
+    fn at<const LEAN: bool>(&mut self, sims: &mut [Simulation], ts: f64) {
+        if LEAN {
+            return;
+        }
         let stale = if self.varying_plant {
             ts != self.evaluated_at
         } else {
@@ -886,12 +911,16 @@ impl<
         }
     }
 
-    /// u = K x, u = C_c x_c or the sliding-mode law, clipped, as `Controller::command`.
+    /// u = K x, u = C_c x_c or the sliding-mode law, clipped, as `Controller::command` (K x
+    /// alone, clipped, when `LEAN`: a passive or state-feedback law).
     #[inline(always)]
-    fn command(&self, x: &[[f64; L]; N], xc: &[[f64; L]; NC]) -> [[f64; L]; NU] {
+    fn command<const LEAN: bool>(&self, x: &[[f64; L]; N], xc: &[[f64; L]; NC]) -> [[f64; L]; NU] {
         let mut u = [[0.0; L]; NU];
         if let Some((_, gain)) = &self.gain {
             col_mul_add(gain, x, &mut u);
+        }
+        if LEAN {
+            return self.clipped(u);
         }
         if let Some(of) = &self.output {
             col_mul_add(&of.cc, xc, &mut u);
@@ -909,6 +938,12 @@ impl<
         if let Some(sm) = &self.sliding {
             sm.switch(x, xc, &mut u);
         }
+        self.clipped(u)
+    }
+
+    /// u clipped to the actuator's limit, when it has one.
+    #[inline(always)]
+    fn clipped(&self, mut u: [[f64; L]; NU]) -> [[f64; L]; NU] {
         if let Some(limit) = self.u_max {
             for v in u.as_flattened_mut() {
                 *v = v.clamp(-limit, limit);
@@ -920,8 +955,8 @@ impl<
     /// The applied force m_a u(t - d(t)) of each lane under faults, as `Simulation::inputs`
     /// scales it (without faults m_a = 1, and 1 u = u).
     #[inline(always)]
-    fn effective(&self, mut u: [[f64; L]; NU]) -> [[f64; L]; NU] {
-        if self.faulty {
+    fn effective<const LEAN: bool>(&self, mut u: [[f64; L]; NU]) -> [[f64; L]; NU] {
+        if !LEAN && self.faulty {
             for row in &mut u {
                 for l in 0..L {
                     row[l] *= self.effectiveness[l];
@@ -934,8 +969,15 @@ impl<
     /// What the plant takes: u_applied + g(x) under an actuator nonlinearity, as
     /// `Simulation::inputs` adds it.
     #[inline(always)]
-    fn plant_input(&self, x: &[[f64; L]; N], u_applied: &[[f64; L]; NU]) -> [[f64; L]; NU] {
+    fn plant_input<const LEAN: bool>(
+        &self,
+        x: &[[f64; L]; N],
+        u_applied: &[[f64; L]; NU],
+    ) -> [[f64; L]; NU] {
         let mut input = *u_applied;
+        if LEAN {
+            return input;
+        }
         if let Some(gamma) = &self.nonlinearity {
             col_mul_add(gamma, x, &mut input);
         }
@@ -971,13 +1013,16 @@ impl<
     /// The controller state's derivative, as `Controller::state_derivative` (zero but for
     /// output feedback and sliding mode).
     #[inline(always)]
-    fn controller_derivative(
+    fn controller_derivative<const LEAN: bool>(
         &self,
         x: &[[f64; L]; N],
         xc: &[[f64; L]; NC],
         xc_delayed: &[[f64; L]; NC],
     ) -> [[f64; L]; NC] {
         let mut dxc = [[0.0; L]; NC];
+        if LEAN {
+            return dxc;
+        }
         if let Some(of) = &self.output {
             col_mul_add(&of.ac, xc, &mut dxc);
             col_mul_add(&of.acd, xc_delayed, &mut dxc);
@@ -1092,12 +1137,28 @@ impl<
     ) {
         if let Some(lean) = self.lean {
             self.advance_lean(&lean, sims, failed, done, end, sub);
-            return;
+        } else if NC == 0 && self.lean_rk4 {
+            self.advance_blocks::<true>(sims, failed, done, end, sub);
+        } else {
+            self.advance_blocks::<false>(sims, failed, done, end, sub);
         }
+    }
+
+    /// `advance_steps` but for the lean exact step, the RK4 step `lean_rk4` when `LEAN`.
+    #[inline(always)]
+    fn advance_blocks<const LEAN: bool>(
+        &mut self,
+        sims: &mut [Simulation],
+        failed: &mut [Option<Error>],
+        done: &mut u64,
+        end: u64,
+        sub: u64,
+    ) {
         let (first, last) = (*done * sub, end * sub);
         let rk4 = matches!(self.scheme, Scheme::Rk4(_));
         let mut start = if rk4 {
-            sims[0].delay.profile.at(step_time(first, self.h))
+            let grid = &mut sims[0].delays;
+            grid.at(grid.start(first))
         } else {
             0.0
         };
@@ -1106,11 +1167,10 @@ impl<
         for block in (first..last).step_by(DELAY_BLOCK) {
             let steps = block..last.min(block + DELAY_BLOCK as u64);
             if rk4 {
-                let profile = &sims[0].delay.profile;
-                start = StageDelays::fill(profile, start, steps.clone(), self.h, &mut ahead);
+                start = StageDelays::fill(&mut sims[0].delays, start, steps.clone(), &mut ahead);
             }
             for (d, i) in ahead.iter().zip(steps) {
-                if let Err(e) = self.step(sims, failed, i, clock.record_at(), d) {
+                if let Err(e) = self.step::<LEAN>(sims, failed, i, clock.record_at(), d) {
                     super::fail_all(failed, e);
                     return;
                 }
@@ -1124,9 +1184,9 @@ impl<
         }
     }
 
-    /// One step of every lane from internal step index `i`.
+    /// One step of every lane from internal step index `i` (RK4 `lean_rk4`'s when `LEAN`).
     #[inline(always)]
-    fn step(
+    fn step<const LEAN: bool>(
         &mut self,
         sims: &mut [Simulation],
         failed: &mut [Option<Error>],
@@ -1137,7 +1197,7 @@ impl<
         if matches!(self.scheme, Scheme::Exact(_)) {
             self.step_exact(sims, failed, i, record_at)
         } else {
-            self.step_rk4(sims, failed, i, record_at, delays);
+            self.step_rk4::<LEAN>(sims, failed, i, record_at, delays);
             Ok(())
         }
     }
@@ -1146,7 +1206,7 @@ impl<
     /// stage, k = A x + B (m_a u_d + g(x)) + B1 w, with the controller state beside x;
     /// `delays` the delay at its later stages.
     #[inline(always)]
-    fn step_rk4(
+    fn step_rk4<const LEAN: bool>(
         &mut self,
         sims: &mut [Simulation],
         failed: &mut [Option<Error>],
@@ -1159,15 +1219,15 @@ impl<
         let t = step_time(i, h);
         self.road_stages(sims, t, &mut w);
         let (mut k, mut kc) = ([[[0.0; L]; N]; 4], [[[0.0; L]; NC]; 4]);
-        self.at(sims, t);
+        self.at::<LEAN>(sims, t);
         let tau = t - delays.start;
-        self.u = self.command(&self.x, &self.xc);
+        self.u = self.command::<LEAN>(&self.x, &self.xc);
         let line = Self::line(&self.u, &self.xc);
         let (u_applied, xc_delayed) = Self::delayed(&self.history, tau, t, &line);
-        self.u_applied = self.effective(u_applied);
-        self.plant_input = self.plant_input(&self.x, &self.u_applied);
+        self.u_applied = self.effective::<LEAN>(u_applied);
+        self.plant_input = self.plant_input::<LEAN>(&self.x, &self.u_applied);
         self.derivative(&self.x, &self.plant_input, &w[0], &mut k[0]);
-        kc[0] = self.controller_derivative(&self.x, &self.xc, &xc_delayed);
+        kc[0] = self.controller_derivative::<LEAN>(&self.x, &self.xc, &xc_delayed);
         if let Some(j) = record_at {
             self.take_sample();
             self.record(sims, failed, j);
@@ -1182,16 +1242,16 @@ impl<
             } else {
                 (t + c * h, delays.middle)
             };
-            self.at(sims, ts);
+            self.at::<LEAN>(sims, ts);
             let tau = ts - d;
-            let u = self.command(&stage_x, &stage_xc);
+            let u = self.command::<LEAN>(&stage_x, &stage_xc);
             let (u_applied, xc_delayed) =
                 Self::delayed(&self.history, tau, ts, &Self::line(&u, &stage_xc));
-            let input = self.plant_input(&stage_x, &self.effective(u_applied));
+            let input = self.plant_input::<LEAN>(&stage_x, &self.effective::<LEAN>(u_applied));
             let mut out = [[0.0; L]; N];
             self.derivative(&stage_x, &input, &w[stage], &mut out);
             k[slot] = out;
-            kc[slot] = self.controller_derivative(&stage_x, &stage_xc, &xc_delayed);
+            kc[slot] = self.controller_derivative::<LEAN>(&stage_x, &stage_xc, &xc_delayed);
         }
         rk4_combine(&mut self.x, &k, h);
         rk4_combine(&mut self.xc, &kc, h);
@@ -1227,7 +1287,7 @@ impl<
         dw
     }
 
-    /// The exact step's start at t: the roads at both ends, each lane's mode and m_a (when
+    /// The exact step's start at t = t_i: the roads at both ends, each lane's mode and m_a (when
     /// `per_lane`), the command, the applied force and the sample; the line pushed and
     /// returned.
     #[inline(always)]
@@ -1235,19 +1295,20 @@ impl<
         &mut self,
         sims: &mut [Simulation],
         failed: &[Option<Error>],
-        t: f64,
+        i: u64,
         per_lane: bool,
         record_at: Option<u64>,
     ) -> [[f64; L]; LINE] {
+        let t = step_time(i, self.h);
         self.roads(sims, t);
         if per_lane {
             self.lanes_at(sims, t);
         }
-        let tau = t - sims[0].delay_at(t);
-        self.u = self.command(&self.x, &self.xc);
+        let tau = t - sims[0].delays.at(sims[0].delays.start(i));
+        self.u = self.command::<false>(&self.x, &self.xc);
         let line = Self::line(&self.u, &self.xc);
         let (u_delayed, _) = Self::delayed(&self.history, tau, t, &line);
-        self.u_applied = self.effective(u_delayed);
+        self.u_applied = self.effective::<false>(u_delayed);
         self.plant_input = self.u_applied;
         if let Some(j) = record_at {
             self.take_sample();
@@ -1271,13 +1332,13 @@ impl<
         let h = self.h;
         let t = step_time(i, h);
         let per_lane = self.faulty || !self.mode_gains.is_empty();
-        let line = self.exact_start(sims, failed, t, per_lane, record_at);
+        let line = self.exact_start(sims, failed, i, per_lane, record_at);
         let t1 = step_end(i, h);
         if per_lane {
             // m_a and the mode at the step's end (the next step's start reads them again)
             self.lanes_at(sims, t1);
         }
-        let d1 = sims[0].delay_at(t1);
+        let d1 = sims[0].delays.at(sims[0].delays.start(i + 1));
         let tau1 = t1 - d1;
         let m_a1 = self.effectiveness;
         let Scheme::Exact(e) = &mut self.scheme else {

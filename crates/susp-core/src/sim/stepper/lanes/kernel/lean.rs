@@ -85,16 +85,20 @@ impl<
         let h = self.h;
         let (first, last) = (*done * sub, end * sub);
         let t = step_time(first, h);
+        let grid = &mut sims[0].delays;
         let mut start = Delayed {
-            tau: t - sims[0].delay.profile.at(t),
+            tau: t - grid.at(grid.start(first)),
             force: None,
         };
         let mut ends = [0.0; DELAY_BLOCK];
         let mut clock = OutputClock::new(*done, sub);
         for block in (first..last).step_by(DELAY_BLOCK) {
             let steps = block..last.min(block + DELAY_BLOCK as u64);
-            let times = steps.clone().map(|i| step_end(i, h));
-            sims[0].delay.profile.fill(times, &mut ends);
+            let grid = &mut sims[0].delays;
+            grid.fill(
+                grid.start(steps.start + 1)..grid.start(steps.end + 1),
+                &mut ends,
+            );
             for (&d1, i) in ends.iter().zip(steps) {
                 match self.lean_step(m, sims, failed, i, (start, d1), clock.record_at()) {
                     Ok(next) => start = next,
@@ -130,7 +134,7 @@ impl<
         let t = step_time(i, h);
         self.roads(sims, t);
         let x = self.x;
-        let u = self.command(&x, &self.xc);
+        let u = self.command::<true>(&x, &self.xc);
         let line = Self::line(&u, &self.xc);
         let applied = match start.force {
             Some(force) => force,
