@@ -378,7 +378,7 @@ impl NoiseTrack {
             (0.0, 0.0)
         };
         let mut rng = self.rng.clone();
-        for index in self.newest + 1..=last {
+        for index in self.newest + 1..last + 1 {
             let v: f64 = StandardNormal.sample(&mut rng);
             let sample = (z_prev + self.ts * v_prev, self.sigma * v);
             self.ring[index as usize & self.mask] = sample;

@@ -13,7 +13,7 @@ use susp_core::model::{ConstraintLimits, FullCar, HalfCar, QuarterCar, Vehicle};
 use susp_core::road::{NoiseScaling, RoadProfile};
 use susp_core::schedule::Schedule;
 use susp_core::sim::{
-    run, run_batch, ChannelStats, Method, PlantSpec, RunSpec, Settings, SimOutput, Simulation,
+    run, run_batch, ChannelStats, Method, PlantSpec, Run, RunSpec, Settings, SimOutput, Simulation,
     Weighting,
 };
 use susp_core::Error;
@@ -796,4 +796,35 @@ fn a_streamed_weighting_in_lanes_equals_the_general_stepper() {
         sections: vec![[1.0, 0.0, 0.0, 2.0, 0.0, 0.0]],
     });
     assert!(Simulation::new(&bad).is_err(), "a0 must be 1");
+}
+
+#[test]
+fn a_run_advanced_in_chunks_is_the_run_advanced_at_once() {
+    // the delay grid's sine turns from anchors that are points of the run, not of a chunk:
+    // chunks of 37 output steps (two substeps each) start between anchors and mid-block
+    for method in [Method::Exact, Method::Rk4] {
+        let mut spec = quarter(3);
+        spec.settings.method = method;
+        spec.settings.substeps = 2;
+        spec.settings.record_every = 1;
+        let at_once = run(&spec);
+        let mut chunked = Run::new(&spec).unwrap();
+        while !chunked.is_finished() {
+            chunked.advance(37).unwrap();
+        }
+        let chunked = Ok(chunked.finish());
+        assert_bitwise(&format!("{method:?} in chunks"), &at_once, &chunked);
+        let mut general = Simulation::new(&spec).unwrap();
+        while !general.is_finished() {
+            general.advance(37).unwrap();
+        }
+        let agreement = with_the_general_stepper(&spec);
+        let general = Ok(general.finish());
+        assert_agree(
+            &format!("{method:?}, general, in chunks"),
+            &general,
+            &at_once,
+            agreement,
+        );
+    }
 }

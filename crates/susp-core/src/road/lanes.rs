@@ -47,15 +47,17 @@ impl<const L: usize> TrackLanes<L> {
         } else {
             ([0.0; L], [0.0; L])
         };
+        // exclusive ranges: an inclusive one's loop checks its exhausted flag at every draw
+        let indices = first..last + 1;
         for (l, rng) in self.rngs.iter_mut().enumerate() {
             let mut generator = rng.clone();
-            for index in first..=last {
+            for index in indices.clone() {
                 let normal: f64 = StandardNormal.sample(&mut generator);
                 self.ring[index as usize & self.mask].1[l] = self.sigma * normal;
             }
             *rng = generator;
         }
-        for index in first..=last {
+        for index in indices {
             let slot = &mut self.ring[index as usize & self.mask];
             slot.0 = std::array::from_fn(|l| z_prev[l] + self.ts * v_prev[l]);
             (z_prev, v_prev) = *slot;
@@ -71,6 +73,9 @@ pub(crate) struct NoiseLanes<const L: usize> {
     /// Per wheel: time lag behind the front axle (s) and track index.
     lags: Vec<(f64, usize)>,
     tracks: Vec<TrackLanes<L>>,
+    /// Per wheel: the track time of the last step's end and the displacement read there,
+    /// which the next step's start reads again when its time is the same.
+    last_end: Vec<(f64, [f64; L])>,
 }
 
 impl<const L: usize> NoiseLanes<L> {
@@ -120,6 +125,7 @@ impl<const L: usize> NoiseLanes<L> {
             .collect();
         Some(NoiseLanes {
             velocity: roads[0].reads == Disturbance::RoadVelocity,
+            last_end: vec![(f64::NAN, [0.0; L]); roads[0].lags.len()],
             lags: roads[0].lags.clone(),
             tracks,
         })
@@ -133,9 +139,7 @@ impl<const L: usize> NoiseLanes<L> {
         let inv_h = 1.0 / h;
         for (w, &(lag, track)) in self.lags.iter().enumerate() {
             let s0 = t - lag;
-            let track = &mut self.tracks[track];
-            let z0 = track.displacement(s0);
-            let z2 = track.displacement(s0 + h);
+            let (z0, z2) = Self::end_reads(&mut self.tracks[track], &mut self.last_end[w], s0, h);
             if velocity {
                 let v: [f64; L] = std::array::from_fn(|l| (z2[l] - z0[l]) * inv_h);
                 (start[w], end[w]) = (v, v);
@@ -154,19 +158,37 @@ impl<const L: usize> NoiseLanes<L> {
         let inv_h = 1.0 / h;
         for (w, &(lag, track)) in self.lags.iter().enumerate() {
             let s0 = t - lag;
-            let track = &mut self.tracks[track];
-            let z0 = track.displacement(s0);
-            let z2 = track.displacement(s0 + h);
+            let (z0, z2) = Self::end_reads(&mut self.tracks[track], &mut self.last_end[w], s0, h);
             if velocity {
                 let v: [f64; L] = std::array::from_fn(|l| (z2[l] - z0[l]) * inv_h);
                 for stage in stages.iter_mut() {
                     stage[w] = v;
                 }
             } else {
-                let z1 = track.displacement(s0 + 0.5 * h);
+                let z1 = self.tracks[track].displacement(s0 + 0.5 * h);
                 (stages[0][w], stages[1][w], stages[2][w]) = (z0, z1, z2);
             }
         }
+    }
+
+    /// The displacements at track times s0 and s0 + h, the first taken from `last_end` when
+    /// the previous step ended at s0 (the same read: the same bits), the second kept there.
+    #[inline(always)]
+    fn end_reads(
+        track: &mut TrackLanes<L>,
+        last_end: &mut (f64, [f64; L]),
+        s0: f64,
+        h: f64,
+    ) -> ([f64; L], [f64; L]) {
+        let z0 = if last_end.0 == s0 {
+            last_end.1
+        } else {
+            track.displacement(s0)
+        };
+        let s2 = s0 + h;
+        let z2 = track.displacement(s2);
+        *last_end = (s2, z2);
+        (z0, z2)
     }
 
     /// Hands lane l's generator and samples back to its road, as if it had run alone.
