@@ -347,21 +347,35 @@ def batch_rate(
 
 
 def lane_rates(
-    model, runs: int, duration: float, method: str = "exact", repeats: int = ROUNDS
+    model,
+    runs: int,
+    duration: float,
+    method: str = "exact",
+    repeats: int = ROUNDS,
+    alongside: dict | None = None,
 ) -> dict[str, float]:
     """Batch rates, run by run and in lanes, 1 and 2 threads: the best of `repeats` rounds
-    that alternate the four, so that the machine's drift hits all alike."""
+    that alternate the four, so that the machine's drift hits all alike. ``alongside``:
+    single-run contenders (name -> function(model, duration) -> CPU seconds, as
+    `CONTENDERS`) timed in the same rounds, their best in steps/s under their names."""
+    alongside = alongside or {}
     keys = [(t, lanes) for t in (1, 2) for lanes in (False, True)]
     best = dict.fromkeys(keys, 0.0)
+    fastest = dict.fromkeys(alongside, math.inf)
     batch_rate(1, 2, 1.0, model, method)  # warm-up
     for _ in range(repeats):
         for threads, lanes in keys:
             rate = batch_rate(threads, runs, duration, model, method, lanes)
             best[threads, lanes] = max(best[threads, lanes], rate)
-    return {
+        for name, contender in alongside.items():
+            seconds = contender(model, duration)  # nan without numba: stays nan
+            fastest[name] = seconds if math.isnan(seconds) else min(fastest[name], seconds)
+    rates = {
         f"{t} thread{'s' * (t > 1)}, {'lanes' if in_lanes else 'runs'}": r
         for (t, in_lanes), r in best.items()
     }
+    steps = round(duration / DT)
+    return rates | {name: steps / seconds for name, seconds in fastest.items()}
 
 
 def main(argv=None) -> int:
@@ -398,7 +412,7 @@ def main(argv=None) -> int:
     )
     if _numba() is None:
         print("numba is not installed: its columns are nan (pip install numba)\n")
-    single = _print_contenders(args.models, args.duration, steps, args.rounds)
+    _print_contenders(args.models, args.duration, steps, args.rounds)
     print(f"\n{'controller law (native, same run)':<45}{'steps/s':>12}{'cost vs K x':>14}")
     for name, rate, cost in law_costs(args.duration):
         print(f"{name:<45}{rate:>12.3g}{cost:>14.2f}")
@@ -415,7 +429,7 @@ def main(argv=None) -> int:
     )
     for name, rate, change in input_costs(args.duration):
         print(f"{name:<45}{rate:>12.3g}{change:>12.1e}")
-    _print_batches(args.models, args.batch_runs, min(args.duration, 20.0), single, args.rounds)
+    _print_batches(args.models, args.batch_runs, min(args.duration, 20.0), args.rounds)
     return 0
 
 
@@ -501,10 +515,11 @@ def _print_contenders(
     return off
 
 
-def _print_batches(models, runs: int, dur: float, single: dict, rounds: int = ROUNDS) -> None:
+def _print_batches(models, runs: int, dur: float, rounds: int = ROUNDS) -> None:
     """Batch throughput: on one and two threads, run by run against lanes, and a lane step
-    on one core against the lean numba zero-order hold's single run (``single``: the
-    recording-off rates by model); every rate the best of ``rounds`` alternating rounds."""
+    on one core against the lean numba zero-order hold's single run, timed in the same
+    rounds as the batches (this VM's speed drifts by 2 x between a script's parts); every
+    rate the best of ``rounds`` alternating rounds."""
     one = batch_rate(1, runs, dur, lanes=False)
     two = batch_rate(2, runs, dur, lanes=False)
     print(
@@ -514,20 +529,23 @@ def _print_batches(models, runs: int, dur: float, single: dict, rounds: int = RO
     print(
         f"\nbatches of {runs} runs of {dur:g} s (road seeds differ), runs/s, best of {rounds} "
         "alternating rounds; runs: each on its own; lanes: eight runs per SIMD group; "
-        "lanes/zoh: the lanes' steps/s on one thread against numba's ZOH single run"
+        "lanes/zoh: the lanes' steps/s on one thread against numba's ZOH single run, timed "
+        "in the same rounds"
     )
+    zoh = {c: CONTENDERS[c] for c in ("numba zoh", "numba zoh fm")}
     header = None
     steps = round(dur / DT)
     for name in models:
         for method in ("exact", "rk4"):
-            rates = lane_rates(MODELS[name](), runs, dur, method, rounds)
+            rates = lane_rates(MODELS[name](), runs, dur, method, rounds, zoh)
+            single = {c: rates.pop(c) for c in zoh}
             if header is None:
                 header = [*rates, "lanes/runs", "lanes/zoh", "lanes/zoh fm"]
                 print(f"{'model':<15}" + "".join(f"{c:>19}" for c in header))
             r = list(rates.values())
             per_core = r[1] * steps
-            cells = [*r, r[1] / r[0], per_core / single[name]["numba zoh"]]
-            cells.append(per_core / single[name]["numba zoh fm"])
+            cells = [*r, r[1] / r[0], per_core / single["numba zoh"]]
+            cells.append(per_core / single["numba zoh fm"])
             print(f"{name + ' ' + method:<15}" + "".join(f"{v:>19.3g}" for v in cells))
 
 
