@@ -16,8 +16,10 @@ IEEE arithmetic and with fastmath ("fm"). Then the same with every step's sample
 ``solve_ivp`` (RK45, rtol 1e-6, max_step = dt) cannot express the delay and runs without it;
 the native simulator also runs without it ("no delay" columns). Then: each controller law's
 cost, the exact step's cost as its inputs get cheaper (the delay as a table, constant, a flat
-road), and batches run by run and in lanes on 1 and 2 threads. Single runs are timed in CPU
-time, batches in wall time, each the best of ``--rounds`` (:data:`ROUNDS`) rounds that
+road), and batches run by run and in lanes on 1 and 2 threads. Single runs are timed in the
+CPU time of the thread that runs them (the process's CPU time also counted BLAS worker threads
+spinning after the contender's setup, up to a second core: it had halved numba's rates at
+random), batches in wall time, each the best of ``--rounds`` (:data:`ROUNDS`) rounds that
 alternate the contenders (the numpy loop and solve_ivp once): a shared machine's speed drifts
 by up to 2 x within seconds, and many short alternating rounds time every contender in its
 fast phases.
@@ -59,9 +61,9 @@ def native(model, duration, method="rk4", delay=True, record_every=0):
     n_u, n_x = len(model.input_names), len(model.state_names)
     law, road = StateFeedback(np.zeros((n_u, n_x))), _road(model)
     delay = delays.Sinusoidal(1e-3, 4e-3, 1, absolute=True) if delay else None
-    start = time.process_time()
+    start = time.thread_time()
     simulate(model, law, road, duration, DT, delay, record_every=record_every, method=method)
-    return time.process_time() - start
+    return time.thread_time() - start
 
 
 def _hold_matrices(ss, h):
@@ -111,9 +113,9 @@ def numba_run(model, duration, method: str, flags: str = "ieee", record: bool = 
     args = numba_arguments(model, method)
     n_steps, width = round(duration / DT), _channels(model)
     kernel(*args, 10, DT, 1, np.empty((11, width)) if record else None)
-    start = time.process_time()
+    start = time.thread_time()
     kernel(*args, n_steps, DT, 1, np.empty((n_steps + 1, width)) if record else None)
-    return time.process_time() - start
+    return time.thread_time() - start
 
 
 def _channels(model) -> int:
@@ -141,7 +143,7 @@ def numpy_loop(model, duration):
     n_steps = round(duration / DT)
     K = np.zeros((b.shape[1], a.shape[0]))
     w = _road_samples(model, n_steps, np.random.default_rng(1))
-    start = time.process_time()
+    start = time.thread_time()
     x = np.zeros(a.shape[0])
     u_hist = np.zeros((n_steps + 1, b.shape[1]))
 
@@ -169,7 +171,7 @@ def numpy_loop(model, duration):
         k3, _ = f(t + DT / 2, x + DT / 2 * k2, w[k], k)
         k4, _ = f(t + DT, x + DT * k3, w[k], k)
         x = x + DT / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
-    return time.process_time() - start
+    return time.thread_time() - start
 
 
 def scipy_ivp(model, duration):
@@ -180,7 +182,7 @@ def scipy_ivp(model, duration):
     a, b1 = ss.A, ss.B1
     n_steps = round(duration / DT)
     w = _road_samples(model, n_steps, np.random.default_rng(1))
-    start = time.process_time()
+    start = time.thread_time()
     solve_ivp(
         lambda t, x: a @ x + b1 @ w[min(int(t / DT), n_steps)],
         (0.0, duration),
@@ -191,7 +193,7 @@ def scipy_ivp(model, duration):
         max_step=DT,
         t_eval=np.arange(n_steps + 1) * DT,
     )
-    return time.process_time() - start
+    return time.thread_time() - start
 
 
 def _law_cases() -> list[tuple]:
@@ -256,9 +258,9 @@ def law_costs(duration: float) -> list[tuple[str, float, float]]:
         delay = delays.Sinusoidal(1e-3, 4e-3, 1, absolute=True) if model_name == "quarter" else None
         run = dict(duration=duration, dt=DT, delay=delay, record_every=0, stroke_limit=0.1, **extra)
         simulate(model, ctrl, _road(model), **{**run, "duration": 1.0})  # warm-up
-        start = time.process_time()
+        start = time.thread_time()
         simulate(model, ctrl, _road(model), **run)
-        rate = steps / (time.process_time() - start)
+        rate = steps / (time.thread_time() - start)
         base.setdefault(model_name, rate)
         rows.append((f"{model_name}: {law}", rate, base[model_name] / rate))
     return rows
@@ -310,9 +312,9 @@ def input_costs(duration: float, repeats: int = 5) -> list[tuple[str, float, flo
     rms = [0.0] * len(cases)
     for _ in range(repeats):
         for i, (_, road, delay) in enumerate(cases):
-            start = time.process_time()
+            start = time.thread_time()
             out = simulate(model, gain, road, duration, DT, delay, record_every=0, method="exact")
-            best[i] = min(best[i], time.process_time() - start)
+            best[i] = min(best[i], time.thread_time() - start)
             rms[i] = out.rms()["body_acceleration"]
     steps = round(duration / DT)
     change = [math.nan, (rms[1] - rms[0]) / rms[0], math.nan, math.nan]
