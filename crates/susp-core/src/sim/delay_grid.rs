@@ -13,7 +13,7 @@
 //! bits whatever chunks it is advanced in, alone or in any group of lanes, on any stepper.
 
 use super::grid::step_time;
-use crate::delay::DelayProfile;
+use crate::delay::{Delay, DelayProfile};
 
 /// Points in a block of the sine's grid, turned from the block's first.
 const TURNS: u64 = 64;
@@ -21,7 +21,7 @@ const TURNS: u64 = 64;
 /// d(t) at the points of a run's grid (see the module).
 #[derive(Debug, Clone)]
 pub(super) struct DelayGrid {
-    profile: DelayProfile,
+    delay: Delay,
     h: f64,
     /// Points per internal step: 1 (the step ends) or 2 (and their midpoints).
     per_step: u64,
@@ -29,10 +29,10 @@ pub(super) struct DelayGrid {
 }
 
 impl DelayGrid {
-    /// The grid of `per_step` points (1 or 2) per internal step of length `h`.
-    pub fn new(profile: &DelayProfile, h: f64, per_step: u64) -> Self {
+    /// The grid of `per_step` points (1 or 2) per internal step of length `h`, for `delay`.
+    pub fn new(delay: Delay, h: f64, per_step: u64) -> Self {
         debug_assert!(per_step == 1 || per_step == 2, "points per step");
-        let sine = match *profile {
+        let sine = match delay.profile {
             DelayProfile::Sinusoidal {
                 offset,
                 amplitude,
@@ -48,11 +48,16 @@ impl DelayGrid {
             _ => None,
         };
         DelayGrid {
-            profile: profile.clone(),
+            delay,
             h,
             per_step,
             sine,
         }
+    }
+
+    /// Whether there is no delay at all.
+    pub fn is_zero(&self) -> bool {
+        self.delay.is_zero()
     }
 
     /// The point at the start of internal step `i` (and at the end of step i - 1).
@@ -78,20 +83,27 @@ impl DelayGrid {
     pub fn at(&mut self, m: u64) -> f64 {
         match &mut self.sine {
             Some(sine) => sine.at(m),
-            None => self.profile.at(self.time(m)),
+            None => self.delay.profile.at(self.time(m)),
         }
+    }
+
+    /// d at the points of internal steps `steps` after each one's start (its middle, with two
+    /// points a step, then its end) into `out`, as many as it holds.
+    #[inline(always)]
+    pub fn fill_steps(&mut self, steps: std::ops::Range<u64>, out: &mut [f64]) {
+        self.fill(self.start(steps.start) + 1..self.start(steps.end) + 1, out);
     }
 
     /// d at each of the `points` into `out` (as many as both hold), the profile told apart
     /// once for them all.
     #[inline(always)]
-    pub fn fill(&mut self, points: std::ops::Range<u64>, out: &mut [f64]) {
+    fn fill(&mut self, points: std::ops::Range<u64>, out: &mut [f64]) {
         match &mut self.sine {
             Some(sine) => sine.fill(points, out),
             None => {
                 let grid = &*self;
                 let slots = out.iter_mut().zip(points);
-                slots.for_each(|(d, m)| *d = grid.profile.at(grid.time(m)));
+                slots.for_each(|(d, m)| *d = grid.delay.profile.at(grid.time(m)));
             }
         }
     }
@@ -180,6 +192,10 @@ impl SineTurns {
 mod tests {
     use super::*;
 
+    fn delay(profile: &DelayProfile) -> Delay {
+        Delay::new(profile.clone(), None, 1e4, 1e-3).unwrap()
+    }
+
     fn thesis_delay() -> DelayProfile {
         DelayProfile::Sinusoidal {
             offset: 1e-3,
@@ -194,7 +210,7 @@ mod tests {
         let h = 1e-3;
         for per_step in [1, 2] {
             let profile = thesis_delay();
-            let mut grid = DelayGrid::new(&profile, h, per_step);
+            let mut grid = DelayGrid::new(delay(&profile), h, per_step);
             for m in (0..400_000).chain(1_000_000_000..1_000_000_300) {
                 let t = grid.time(m);
                 let (d, direct) = (grid.at(m), profile.at(t));
@@ -209,13 +225,13 @@ mod tests {
     #[test]
     fn a_point_has_one_value_whatever_came_before() {
         let profile = thesis_delay();
-        let mut ahead = DelayGrid::new(&profile, 1e-3, 2);
+        let mut ahead = DelayGrid::new(delay(&profile), 1e-3, 2);
         let mut values = [0.0; 300];
         ahead.fill(1000..1300, &mut values);
-        let mut back = DelayGrid::new(&profile, 1e-3, 2);
+        let mut back = DelayGrid::new(delay(&profile), 1e-3, 2);
         for k in (0..values.len()).rev() {
             let m = 1000 + k as u64;
-            let mut fresh = DelayGrid::new(&profile, 1e-3, 2);
+            let mut fresh = DelayGrid::new(delay(&profile), 1e-3, 2);
             assert_eq!(fresh.at(m).to_bits(), values[k].to_bits(), "point {m}");
             assert_eq!(back.at(m).to_bits(), values[k].to_bits(), "point {m}");
         }
@@ -224,7 +240,7 @@ mod tests {
     #[test]
     fn other_profiles_are_evaluated_at_the_stage_times() {
         let profile = DelayProfile::Constant(3e-3);
-        let mut grid = DelayGrid::new(&profile, 1e-3, 2);
+        let mut grid = DelayGrid::new(delay(&profile), 1e-3, 2);
         assert_eq!(grid.at(7), 3e-3);
         assert_eq!(grid.time(7), 3.0 * 1e-3 + 0.5 * 1e-3);
         assert_eq!(grid.time(6), 3.0 * 1e-3);

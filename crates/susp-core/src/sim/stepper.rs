@@ -30,8 +30,7 @@ pub struct Simulation {
     controller: Controller,
     scratch: Scratch,
     road: RoadState,
-    delay: Delay,
-    /// d(t) at the stage times (`delay_grid.rs`).
+    /// The delay, read at the stage times (`delay_grid.rs`).
     delays: DelayGrid,
     history: ControlHistory,
     faults: Option<FaultProcess>,
@@ -391,8 +390,7 @@ impl Simulation {
             plant: parts.plant,
             controller: parts.controller,
             road: parts.road,
-            delays: DelayGrid::new(&parts.delay.profile, parts.h, points_per_step(spec)),
-            delay: parts.delay,
+            delays: DelayGrid::new(parts.delay, parts.h, points_per_step(spec)),
             history: parts.history,
             faults: parts.faults,
             nonlinearity: parts.nonlinearity,
@@ -676,7 +674,7 @@ impl Simulation {
             // u(tau1) = (1 - s) u(t) + s K x(t + h), s in (0, 1]
             let s = end_share(h, d1);
             if self.controller.u_max.is_some() {
-                return Err(short_delay_needs_unclipped_law(self.delay.is_zero()));
+                return Err(short_delay_needs_unclipped_law(self.delays.is_zero()));
             }
             for ((df, u), f0) in ex
                 .df

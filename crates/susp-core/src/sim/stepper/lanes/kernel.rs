@@ -414,12 +414,9 @@ impl StageDelays {
         steps: std::ops::Range<u64>,
         ahead: &mut [StageDelays; DELAY_BLOCK],
     ) -> f64 {
-        // each step's middle and end, the points after its start
+        // each step's middle and end
         let mut points = [0.0; 2 * DELAY_BLOCK];
-        grid.fill(
-            grid.start(steps.start) + 1..grid.start(steps.end) + 1,
-            &mut points,
-        );
+        grid.fill_steps(steps.clone(), &mut points);
         let mut start = start;
         let taken = ahead.iter_mut().zip(points.chunks_exact(2));
         for (d, pair) in taken.take((steps.end - steps.start) as usize) {
@@ -616,11 +613,6 @@ pub(super) struct Kernel<
     unsettled: Option<f64>,
     /// The lean exact step's matrices, when the group qualifies (`lean.rs`).
     lean: Option<LeanExact<N, NU, NW>>,
-    /// Whether the RK4 step goes without what a constant plant under a passive or
-    /// state-feedback law, without faults, a nonlinearity or a controller state, leaves as it
-    /// is (`at`, `effective`, `plant_input`, the controller's derivative, the command's other
-    /// parts): the same operations on the same values, none of the checks.
-    lean_rk4: bool,
 }
 
 impl<
@@ -707,10 +699,8 @@ impl<
             stats: LaneStats::zero(),
             unsettled: None,
             lean: None,
-            lean_rk4: false,
         });
         kernel.lean = kernel.lean_part(first);
-        kernel.lean_rk4 = kernel.rk4_is_lean();
         kernel
     }
 
@@ -736,7 +726,12 @@ impl<
         }
     }
 
-    /// Whether the group's RK4 step can be `lean_rk4`'s.
+    /// Whether the group's RK4 step can go without what a constant plant under a passive or
+    /// state-feedback law, without faults, a nonlinearity or a controller state, leaves as it
+    /// is (`at`, `effective`, `plant_input`, the controller's derivative, the command's other
+    /// parts): the same operations on the same values, none of the checks. Constant in NC, so
+    /// that kernels with a controller state compile no lean copy.
+    #[inline(always)]
     fn rk4_is_lean(&self) -> bool {
         matches!(self.scheme, Scheme::Rk4(_))
             && NC == 0
@@ -1121,30 +1116,18 @@ impl<
         end: u64,
         sub: u64,
     ) {
-        self.advance_steps(sims, failed, done, end, sub);
-        self.settle_stats();
-    }
-
-    /// `advance` but for the last sample's statistics.
-    #[inline(always)]
-    fn advance_steps(
-        &mut self,
-        sims: &mut [Simulation],
-        failed: &mut [Option<Error>],
-        done: &mut u64,
-        end: u64,
-        sub: u64,
-    ) {
         if let Some(lean) = self.lean {
             self.advance_lean(&lean, sims, failed, done, end, sub);
-        } else if NC == 0 && self.lean_rk4 {
+        } else if self.rk4_is_lean() {
             self.advance_blocks::<true>(sims, failed, done, end, sub);
         } else {
             self.advance_blocks::<false>(sims, failed, done, end, sub);
         }
+        self.settle_stats();
     }
 
-    /// `advance_steps` but for the lean exact step, the RK4 step `lean_rk4` when `LEAN`.
+    /// `advance` but for the lean exact step and the last sample's statistics; the RK4 step
+    /// without the checks `rk4_is_lean` finds needless when `LEAN`.
     #[inline(always)]
     fn advance_blocks<const LEAN: bool>(
         &mut self,
@@ -1184,7 +1167,8 @@ impl<
         }
     }
 
-    /// One step of every lane from internal step index `i` (RK4 `lean_rk4`'s when `LEAN`).
+    /// One step of every lane from internal step index `i` (RK4 without the checks
+    /// `rk4_is_lean` finds needless when `LEAN`).
     #[inline(always)]
     fn step<const LEAN: bool>(
         &mut self,
@@ -1366,7 +1350,7 @@ impl<
         } else {
             let s = end_share(h, d1);
             if self.u_max.is_some() {
-                return Err(short_delay_needs_unclipped_law(sims[0].delay.is_zero()));
+                return Err(short_delay_needs_unclipped_law(sims[0].delays.is_zero()));
             }
             for k in 0..NU {
                 for l in 0..L {

@@ -94,11 +94,7 @@ impl<
         let mut clock = OutputClock::new(*done, sub);
         for block in (first..last).step_by(DELAY_BLOCK) {
             let steps = block..last.min(block + DELAY_BLOCK as u64);
-            let grid = &mut sims[0].delays;
-            grid.fill(
-                grid.start(steps.start + 1)..grid.start(steps.end + 1),
-                &mut ends,
-            );
+            sims[0].delays.fill_steps(steps.clone(), &mut ends);
             for (&d1, i) in ends.iter().zip(steps) {
                 match self.lean_step(m, sims, failed, i, (start, d1), clock.record_at()) {
                     Ok(next) => start = next,
@@ -197,7 +193,7 @@ impl<
         let s = end_share(self.h, d1);
         if self.u_max.is_some() {
             return Err(super::short_delay_needs_unclipped_law(
-                sims[0].delay.is_zero(),
+                sims[0].delays.is_zero(),
             ));
         }
         let mut df = [[0.0; L]; NU];
