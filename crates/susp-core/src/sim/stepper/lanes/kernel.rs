@@ -49,10 +49,10 @@ fn columns_from_dmatrix<const R: usize, const C: usize>(m: &DMatrix<f64>) -> Col
     std::array::from_fn(|c| std::array::from_fn(|r| m[(r, c)]))
 }
 
-/// out += m v for `m` by columns, with `col_mul_add`'s bits: each out[r] adds its products
-/// in column order, starting from its own value. One lane: the columns outer, so that the
-/// rows' additions run side by side in vectors; several lanes: the rows outer, so that the
-/// lanes do.
+/// out += m v for `m` by columns, as `control::mul_add` does for a column-major matrix: each
+/// out[r] adds its products in column order, starting from its own value. One lane: the
+/// columns outer, so that the rows' additions run side by side in vectors; several lanes:
+/// the rows outer, so that the lanes do.
 #[inline(always)]
 fn cols_mul_add<const L: usize, const R: usize, const C: usize>(
     m: &Cols<R, C>,
@@ -60,10 +60,17 @@ fn cols_mul_add<const L: usize, const R: usize, const C: usize>(
     out: &mut [[f64; L]; R],
 ) {
     if L == 1 {
+        // the sums in a plain array of their own: kept in `out`'s shape, the first row's
+        // sum went through an integer register at every column (seen in the full car's
+        // exact step)
+        let mut acc: [f64; R] = std::array::from_fn(|r| out[r][0]);
         for (column, vc) in m.iter().zip(v) {
-            for (o, &a) in out.iter_mut().zip(column) {
-                o[0] += a * vc[0];
+            for (o, &a) in acc.iter_mut().zip(column) {
+                *o += a * vc[0];
             }
+        }
+        for (o, a) in out.iter_mut().zip(acc) {
+            o[0] = a;
         }
         return;
     }
@@ -71,27 +78,6 @@ fn cols_mul_add<const L: usize, const R: usize, const C: usize>(
         let mut acc = *o;
         for (column, vc) in m.iter().zip(v) {
             let a = column[r];
-            for l in 0..L {
-                acc[l] += a * vc[l];
-            }
-        }
-        *o = acc;
-    }
-}
-
-/// out += m v as `control::mul_add` does for a column-major matrix: each out[r] adds its
-/// products in column order, starting from its own value (here row by row, which adds the
-/// same terms in the same order; columns outer let the compiler vectorise across rows, with
-/// gathers, instead of across lanes).
-#[inline(always)]
-fn col_mul_add<const L: usize, const R: usize, const C: usize>(
-    m: &Mat<R, C>,
-    v: &[[f64; L]; C],
-    out: &mut [[f64; L]; R],
-) {
-    for (o, row) in out.iter_mut().zip(m) {
-        let mut acc = *o;
-        for (&a, vc) in row.iter().zip(v) {
             for l in 0..L {
                 acc[l] += a * vc[l];
             }
@@ -441,9 +427,9 @@ struct Rk4Part<const N: usize, const NU: usize, const NW: usize> {
 /// The dynamic output-feedback law (3.46): x_c' = A_c x_c + A_cd x_c(t - d) + B_c C x,
 /// u = C_c x_c, with NC controller states.
 struct OutputPart<const N: usize, const NU: usize, const NC: usize> {
-    ac: Mat<NC, NC>,
-    acd: Mat<NC, NC>,
-    cc: Mat<NU, NC>,
+    ac: Cols<NC, NC>,
+    acd: Cols<NC, NC>,
+    cc: Cols<NU, NC>,
     /// Columns of B_c and rows of C, one per measured output.
     bc_columns: Vec<[f64; NC]>,
     c_rows: Vec<[f64; N]>,
@@ -455,10 +441,10 @@ struct OutputPart<const N: usize, const NU: usize, const NC: usize> {
 struct SlidingPart<const N: usize, const NU: usize> {
     /// lambda, eta and the boundary layer.
     law: SlidingMode,
-    surface: Mat<NU, N>,
-    compensation: Option<Mat<NU, N>>,
-    ga: Mat<NU, N>,
-    gb: Mat<NU, NU>,
+    surface: Cols<NU, N>,
+    compensation: Option<Cols<NU, N>>,
+    ga: Cols<NU, N>,
+    gb: Cols<NU, NU>,
 }
 
 impl<const N: usize, const NU: usize> SlidingPart<N, NU> {
@@ -475,7 +461,7 @@ impl<const N: usize, const NU: usize> SlidingPart<N, NU> {
                 s[r][l] = -xc[r][l];
             }
         }
-        col_mul_add(&self.surface, x, &mut s);
+        cols_mul_add(&self.surface, x, &mut s);
         s
     }
 
@@ -498,7 +484,7 @@ impl<const N: usize, const NU: usize> SlidingPart<N, NU> {
         }
         if let Some(gamma) = &self.compensation {
             let mut g = [[0.0; L]; NU];
-            col_mul_add(gamma, x, &mut g);
+            cols_mul_add(gamma, x, &mut g);
             for r in 0..NU {
                 for l in 0..L {
                     u[r][l] -= g[r][l];
@@ -512,16 +498,16 @@ impl<const N: usize, const NU: usize> SlidingPart<N, NU> {
     #[inline(always)]
     fn derivative<const L: usize, const NC: usize>(
         &self,
-        gain: &Mat<NU, N>,
+        gain: &Cols<NU, N>,
         x: &[[f64; L]; N],
         xc: &[[f64; L]; NC],
         dxc: &mut [[f64; L]; NC],
     ) {
         let mut sigma_dot = [[0.0; L]; NU];
-        col_mul_add(&self.ga, x, &mut sigma_dot);
+        cols_mul_add(&self.ga, x, &mut sigma_dot);
         let mut kx = [[0.0; L]; NU];
-        col_mul_add(gain, x, &mut kx);
-        col_mul_add(&self.gb, &kx, &mut sigma_dot);
+        cols_mul_add(gain, x, &mut kx);
+        cols_mul_add(&self.gb, &kx, &mut sigma_dot);
         dxc[..NU].copy_from_slice(&sigma_dot);
         let (norm_s, norm_x) = (lane_norms(&self.sliding_variable(x, xc)), lane_norms(x));
         for l in 0..L {
@@ -571,7 +557,7 @@ pub(super) struct Kernel<
     /// parameters; otherwise each lane's road is evaluated on its own.
     noise: Option<NoiseLanes<L>>,
     scheme: Scheme<L, N, NU, NW>,
-    gain: Option<(DMatrix<f64>, Mat<NU, N>)>,
+    gain: Option<(DMatrix<f64>, Cols<NU, N>)>,
     /// What `at` re-evaluates at each stage: the plant's matrices (a mass follows a schedule)
     /// and the law's gain (fuzzy PDC), and the stage time they were last evaluated at.
     varying_plant: bool,
@@ -588,11 +574,11 @@ pub(super) struct Kernel<
     output: Option<Box<OutputPart<N, NU, NC>>>,
     sliding: Option<Box<SlidingPart<N, NU>>>,
     /// The actuator nonlinearity g(x) = Gamma x added to the applied force.
-    nonlinearity: Option<Mat<NU, N>>,
-    c1: Mat<NZ1, N>,
-    d1: Mat<NZ1, NU>,
-    c2: Mat<NZ2, N>,
-    d2: Mat<NZ2, NW>,
+    nonlinearity: Option<Cols<NU, N>>,
+    c1: Cols<NZ1, N>,
+    d1: Cols<NZ1, NU>,
+    c2: Cols<NZ2, N>,
+    d2: Cols<NZ2, NW>,
     history: LaneHistory<L, LINE>,
     x: [[f64; L]; N],
     xc: [[f64; L]; NC],
@@ -640,10 +626,10 @@ impl<
         let ss = &first.plant.ss;
         let scheme = Self::scheme(first);
         let gain = match &first.controller.law {
-            Law::StateFeedback { gain } => Some((gain.clone(), from_dmatrix(gain))),
+            Law::StateFeedback { gain } => Some((gain.clone(), columns_from_dmatrix(gain))),
             // blended at each stage by `at`
             Law::FuzzyStateFeedback { .. } | Law::SlidingMode(_) => {
-                Some((DMatrix::zeros(NU, N), [[0.0; N]; NU]))
+                Some((DMatrix::zeros(NU, N), [[0.0; NU]; N]))
             }
             _ => None,
         };
@@ -676,11 +662,11 @@ impl<
             lane_mode: [usize::MAX; L],
             output,
             sliding,
-            nonlinearity: first.nonlinearity.as_ref().map(from_dmatrix),
-            c1: from_dmatrix(&ss.c1),
-            d1: from_dmatrix(&ss.d1),
-            c2: from_dmatrix(&ss.c2),
-            d2: from_dmatrix(&ss.d2),
+            nonlinearity: first.nonlinearity.as_ref().map(columns_from_dmatrix),
+            c1: columns_from_dmatrix(&ss.c1),
+            d1: columns_from_dmatrix(&ss.d1),
+            c2: columns_from_dmatrix(&ss.c2),
+            d2: columns_from_dmatrix(&ss.d2),
             history: LaneHistory {
                 data: vec![[[0.0; L]; LINE]; first.history.index().capacity],
                 index: first.history.index().clone(),
@@ -748,9 +734,9 @@ impl<
             return None;
         };
         Some(Box::new(OutputPart {
-            ac: from_dmatrix(ac),
-            acd: from_dmatrix(acd),
-            cc: from_dmatrix(cc),
+            ac: columns_from_dmatrix(ac),
+            acd: columns_from_dmatrix(acd),
+            cc: columns_from_dmatrix(cc),
             bc_columns: (0..bc.ncols())
                 .map(|j| std::array::from_fn(|r| bc[(r, j)]))
                 .collect(),
@@ -769,9 +755,9 @@ impl<
         assert_eq!(NC, NU + 1, "kernel dimensions");
         Some(Box::new(SlidingPart {
             law: (**sm).clone(),
-            surface: from_dmatrix(&sm.surface),
-            compensation: sm.compensation.as_ref().map(from_dmatrix),
-            ga: [[0.0; N]; NU],
+            surface: columns_from_dmatrix(&sm.surface),
+            compensation: sm.compensation.as_ref().map(columns_from_dmatrix),
+            ga: [[0.0; NU]; N],
             gb: [[0.0; NU]; NU],
         }))
     }
@@ -883,17 +869,20 @@ impl<
                     columns_from_dmatrix(&ss.b1),
                 );
             }
-            (self.c1, self.d1) = (from_dmatrix(&ss.c1), from_dmatrix(&ss.d1));
-            (self.c2, self.d2) = (from_dmatrix(&ss.c2), from_dmatrix(&ss.d2));
+            (self.c1, self.d1) = (columns_from_dmatrix(&ss.c1), columns_from_dmatrix(&ss.d1));
+            (self.c2, self.d2) = (columns_from_dmatrix(&ss.c2), columns_from_dmatrix(&ss.d2));
         }
         if let Some(sm) = &mut self.sliding {
             let blend = sim
                 .controller
                 .sliding_blend(sim.plant.masses(), &mut sim.scratch)
                 .expect("a sliding-mode law has its blends");
-            (sm.ga, sm.gb) = (from_dmatrix(blend.ga), from_dmatrix(blend.gb));
+            (sm.ga, sm.gb) = (
+                columns_from_dmatrix(blend.ga),
+                columns_from_dmatrix(blend.gb),
+            );
             if let Some((_, mat)) = &mut self.gain {
-                *mat = from_dmatrix(blend.gain);
+                *mat = columns_from_dmatrix(blend.gain);
             }
         } else if self.blended_gain {
             let gain = sim
@@ -901,7 +890,7 @@ impl<
                 .state_gain(sim.plant.masses(), &mut sim.scratch)
                 .expect("a fuzzy PDC law has a gain");
             if let Some((_, mat)) = &mut self.gain {
-                *mat = from_dmatrix(gain);
+                *mat = columns_from_dmatrix(gain);
             }
         }
     }
@@ -912,13 +901,13 @@ impl<
     fn command<const LEAN: bool>(&self, x: &[[f64; L]; N], xc: &[[f64; L]; NC]) -> [[f64; L]; NU] {
         let mut u = [[0.0; L]; NU];
         if let Some((_, gain)) = &self.gain {
-            col_mul_add(gain, x, &mut u);
+            cols_mul_add(gain, x, &mut u);
         }
         if LEAN {
             return self.clipped(u);
         }
         if let Some(of) = &self.output {
-            col_mul_add(&of.cc, xc, &mut u);
+            cols_mul_add(&of.cc, xc, &mut u);
         }
         if !self.mode_gains.is_empty() {
             // u = K_{r_t} x lane by lane, each row's products in column order from 0.0
@@ -974,7 +963,7 @@ impl<
             return input;
         }
         if let Some(gamma) = &self.nonlinearity {
-            col_mul_add(gamma, x, &mut input);
+            cols_mul_add(gamma, x, &mut input);
         }
         input
     }
@@ -1019,8 +1008,8 @@ impl<
             return dxc;
         }
         if let Some(of) = &self.output {
-            col_mul_add(&of.ac, xc, &mut dxc);
-            col_mul_add(&of.acd, xc_delayed, &mut dxc);
+            cols_mul_add(&of.ac, xc, &mut dxc);
+            cols_mul_add(&of.acd, xc_delayed, &mut dxc);
             // Bc (C x): column j of Bc times y_j, y_j summed from -0.0 as `sum` does
             for (bc, c) in of.bc_columns.iter().zip(&of.c_rows) {
                 let mut y = [-0.0; L];
@@ -1048,11 +1037,11 @@ impl<
     fn take_sample(&mut self) {
         self.settle_stats();
         let mut z1 = [[0.0; L]; NZ1];
-        col_mul_add(&self.c1, &self.x, &mut z1);
-        col_mul_add(&self.d1, &self.plant_input, &mut z1);
+        cols_mul_add(&self.c1, &self.x, &mut z1);
+        cols_mul_add(&self.d1, &self.plant_input, &mut z1);
         let mut z2 = [[0.0; L]; NZ2];
-        col_mul_add(&self.c2, &self.x, &mut z2);
-        col_mul_add(&self.d2, &self.w0, &mut z2);
+        cols_mul_add(&self.c2, &self.x, &mut z2);
+        cols_mul_add(&self.d2, &self.w0, &mut z2);
         let parts: [&[[f64; L]]; 6] = [&self.x, &z1, &z2, &self.u, &self.u_applied, &self.w0];
         let mut k = 0;
         for part in parts {
