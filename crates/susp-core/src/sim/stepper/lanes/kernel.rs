@@ -19,6 +19,7 @@ use crate::sim::delay_grid::DelayGrid;
 use crate::sim::exact::{Discretised, ImplicitEnd, RowMajor};
 use crate::sim::ChannelStats;
 use nalgebra::DMatrix;
+use std::sync::atomic::{compiler_fence, Ordering};
 
 mod lean;
 use lean::LeanExact;
@@ -83,6 +84,11 @@ fn cols_mul_add<const L: usize, const R: usize, const C: usize>(
             }
         }
         *o = acc;
+        // LLVM's loop vectoriser took this loop's rows side by side, with gathers and
+        // scatters across the lanes' arrays (the AVX-512 copies of the half and full car,
+        // where a matrix has few columns: their lanes ran 1.3-2.2 x slower); it leaves a
+        // loop with a fence alone. A compiler fence emits no instruction.
+        compiler_fence(Ordering::SeqCst);
     }
 }
 
@@ -133,10 +139,11 @@ fn stage_state<const L: usize, const R: usize>(
     a: f64,
     out: &mut [[f64; L]; R],
 ) {
-    for r in 0..R {
-        for l in 0..L {
-            out[r][l] = x[r][l] + a * k[r][l];
-        }
+    // flat: a loop over rows around one over lanes was vectorised across rows, with gathers
+    // (as in `cols_mul_add`)
+    let (x, k) = (x.as_flattened(), k.as_flattened());
+    for ((o, &x), &k) in out.as_flattened_mut().iter_mut().zip(x).zip(k) {
+        *o = x + a * k;
     }
 }
 
@@ -147,11 +154,9 @@ fn rk4_combine<const L: usize, const R: usize>(
     k: &[[[f64; L]; R]; 4],
     h: f64,
 ) {
-    let [k1, k2, k3, k4] = k;
-    for r in 0..R {
-        for l in 0..L {
-            x[r][l] += h / 6.0 * (k1[r][l] + 2.0 * k2[r][l] + 2.0 * k3[r][l] + k4[r][l]);
-        }
+    let [k1, k2, k3, k4] = k.each_ref().map(|k| k.as_flattened());
+    for (i, x) in x.as_flattened_mut().iter_mut().enumerate() {
+        *x += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
     }
 }
 
