@@ -3,9 +3,12 @@
 //! (Z_i, v_i) side by side, so the displacement reads are vector operations; each lane draws
 //! its normal samples from its own generator in the order its run alone would, and computes
 //! Z_{i+1} = Z_i + ts v_i and the reads as `NoiseTrack` does, so the values are bitwise its own.
+//! The rows of lanes start on cache-line boundaries (with L a multiple of 8), so that their
+//! wide loads and stores never span two lines.
 
 use super::{NoiseTrack, RoadState, Source, NOISE_BLOCK};
 use crate::model::Disturbance;
+use aligned_vec::{avec, AVec};
 use rand_distr::{Distribution, StandardNormal};
 use rand_xoshiro::Xoshiro256PlusPlus;
 
@@ -17,7 +20,7 @@ struct TrackLanes<const L: usize> {
     inv_ts: f64,
     mask: usize,
     /// (Z_i, v_i) of every lane for the last `mask + 1` indices.
-    ring: Vec<([f64; L], [f64; L])>,
+    ring: AVec<([f64; L], [f64; L])>,
     newest: i64,
 }
 
@@ -73,9 +76,17 @@ pub(crate) struct NoiseLanes<const L: usize> {
     /// Per wheel: time lag behind the front axle (s) and track index.
     lags: Vec<(f64, usize)>,
     tracks: Vec<TrackLanes<L>>,
-    /// Per wheel: the track time of the last step's end and the displacement read there,
-    /// which the next step's start reads again when its time is the same.
-    last_end: Vec<(f64, [f64; L])>,
+    /// Per wheel: the last step's end read, which the next step's start reads again when its
+    /// time is the same.
+    last_end: Vec<EndRead<L>>,
+}
+
+/// The displacement of every lane read at a track time.
+#[derive(Clone, Copy)]
+#[repr(C, align(64))]
+struct EndRead<const L: usize> {
+    z: [f64; L],
+    s: f64,
 }
 
 impl<const L: usize> NoiseLanes<L> {
@@ -118,14 +129,20 @@ impl<const L: usize> NoiseLanes<L> {
                     ts: t.ts,
                     inv_ts: t.inv_ts,
                     mask: t.mask,
-                    ring: vec![([0.0; L], [0.0; L]); t.mask + 1],
+                    ring: avec![([0.0; L], [0.0; L]); t.mask + 1],
                     newest: -1,
                 }
             })
             .collect();
         Some(NoiseLanes {
             velocity: roads[0].reads == Disturbance::RoadVelocity,
-            last_end: vec![(f64::NAN, [0.0; L]); roads[0].lags.len()],
+            last_end: vec![
+                EndRead {
+                    z: [0.0; L],
+                    s: f64::NAN,
+                };
+                roads[0].lags.len()
+            ],
             lags: roads[0].lags.clone(),
             tracks,
         })
@@ -176,18 +193,18 @@ impl<const L: usize> NoiseLanes<L> {
     #[inline(always)]
     fn end_reads(
         track: &mut TrackLanes<L>,
-        last_end: &mut (f64, [f64; L]),
+        last_end: &mut EndRead<L>,
         s0: f64,
         h: f64,
     ) -> ([f64; L], [f64; L]) {
-        let z0 = if last_end.0 == s0 {
-            last_end.1
+        let z0 = if last_end.s == s0 {
+            last_end.z
         } else {
             track.displacement(s0)
         };
         let s2 = s0 + h;
         let z2 = track.displacement(s2);
-        *last_end = (s2, z2);
+        *last_end = EndRead { z: z2, s: s2 };
         (z0, z2)
     }
 
@@ -199,7 +216,7 @@ impl<const L: usize> NoiseLanes<L> {
         for (scalar, lanes) in tracks.iter_mut().zip(&self.tracks) {
             scalar.rng = lanes.rngs[l].clone();
             scalar.newest = lanes.newest;
-            for (slot, (z, v)) in scalar.ring.iter_mut().zip(&lanes.ring) {
+            for (slot, (z, v)) in scalar.ring.iter_mut().zip(lanes.ring.iter()) {
                 *slot = (z[l], v[l]);
             }
         }

@@ -18,6 +18,7 @@ use crate::road::NoiseLanes;
 use crate::sim::delay_grid::DelayGrid;
 use crate::sim::exact::{Discretised, ImplicitEnd, RowMajor};
 use crate::sim::ChannelStats;
+use aligned_vec::{avec, AVec};
 use nalgebra::DMatrix;
 use std::sync::atomic::{compiler_fence, Ordering};
 
@@ -160,10 +161,11 @@ fn rk4_combine<const L: usize, const R: usize>(
     }
 }
 
-/// The lanes' ring of past commands, read as `ControlHistory::read`.
+/// The lanes' ring of past commands, read as `ControlHistory::read`: on a cache-line
+/// boundary, so that with L a multiple of 8 every entry starts on one.
 struct LaneHistory<const L: usize, const NU: usize> {
     index: HistoryIndex,
-    data: Vec<[[f64; L]; NU]>,
+    data: AVec<[[f64; L]; NU]>,
 }
 
 impl<const L: usize, const NU: usize> LaneHistory<L, NU> {
@@ -239,7 +241,9 @@ impl<const L: usize, const NU: usize> LaneHistory<L, NU> {
     }
 }
 
-/// The statistics of every channel and lane, accumulated as `Simulation::record` does.
+/// The statistics of every channel and lane, accumulated as `Simulation::record` does
+/// (rows of whole cache lines, in this order: see `Kernel`).
+#[repr(C)]
 struct LaneStats<const L: usize, const W: usize> {
     integral_sq: [[f64; L]; W],
     integral: [[f64; L]; W],
@@ -543,6 +547,7 @@ enum Scheme<const L: usize, const N: usize, const NU: usize, const NW: usize> {
 /// NC controller states (output feedback: as many as the plant's; sliding mode: NU + 1; 0
 /// otherwise) and LINE values in the delay line (the command, and output feedback's
 /// controller state: NU + NC there, NU otherwise).
+#[repr(C, align(64))]
 pub(super) struct Kernel<
     const L: usize,
     const N: usize,
@@ -554,6 +559,26 @@ pub(super) struct Kernel<
     const NC: usize,
     const LINE: usize,
 > {
+    // The lanes' rows first, in this order (`repr(C)`): with L a multiple of 8, each has a
+    // size of whole cache lines, so that on the struct's 64-byte boundary every row starts
+    // on one and a row's wide loads and stores never span two lines.
+    x: [[f64; L]; N],
+    xc: [[f64; L]; NC],
+    /// Commanded u, and the applied u(t - d(t)) that the plant takes.
+    u: [[f64; L]; NU],
+    u_applied: [[f64; L]; NU],
+    /// What the plant takes at the step start: u_applied + g(x).
+    plant_input: [[f64; L]; NU],
+    u_end: [[f64; L]; NU],
+    df: [[f64; L]; NU],
+    w0: [[f64; L]; NW],
+    w1: [[f64; L]; NW],
+    /// [x, z1, z2, u, u_applied, w] at the step start, and at t = 0.
+    sample: [[f64; L]; W],
+    first_sample: [[f64; L]; W],
+    stats: LaneStats<L, W>,
+    lane_gain: [[[f64; L]; N]; NU],
+    effectiveness: [f64; L],
     h: f64,
     dt: f64,
     divergence_limit: f64,
@@ -571,10 +596,8 @@ pub(super) struct Kernel<
     /// Markov faults in some lane: each lane's mode and actuator effectiveness, read from its
     /// run's fault process at every stage, as `Simulation::inputs` reads them.
     faulty: bool,
-    effectiveness: [f64; L],
     /// Mode feedback: the gain of every mode, and each lane's current gain and mode.
     mode_gains: Vec<Mat<NU, N>>,
-    lane_gain: [[[f64; L]; N]; NU],
     lane_mode: [usize; L],
     output: Option<Box<OutputPart<N, NU, NC>>>,
     sliding: Option<Box<SlidingPart<N, NU>>>,
@@ -585,23 +608,11 @@ pub(super) struct Kernel<
     c2: Cols<NZ2, N>,
     d2: Cols<NZ2, NW>,
     history: LaneHistory<L, LINE>,
-    x: [[f64; L]; N],
-    xc: [[f64; L]; NC],
-    /// Commanded u, and the applied u(t - d(t)) that the plant takes.
-    u: [[f64; L]; NU],
-    u_applied: [[f64; L]; NU],
-    /// What the plant takes at the step start: u_applied + g(x).
-    plant_input: [[f64; L]; NU],
-    u_end: [[f64; L]; NU],
-    df: [[f64; L]; NU],
-    w0: [[f64; L]; NW],
-    w1: [[f64; L]; NW],
-    /// [x, z1, z2, u, u_applied, w] at the step start, and at t = 0.
-    sample: [[f64; L]; W],
-    first_sample: [[f64; L]; W],
-    stats: LaneStats<L, W>,
     /// The time of `sample` while its statistics wait for the next sample (`settle_stats`).
     unsettled: Option<f64>,
+    /// Whether the runs take frequency-weighted statistics (a group's runs all do or none):
+    /// asked once, not of every lane's run at every sample.
+    weighted: bool,
     /// The lean exact step's matrices, when the group qualifies (`lean.rs`).
     lean: Option<LeanExact<N, NU, NW>>,
 }
@@ -673,7 +684,7 @@ impl<
             c2: columns_from_dmatrix(&ss.c2),
             d2: columns_from_dmatrix(&ss.d2),
             history: LaneHistory {
-                data: vec![[[0.0; L]; LINE]; first.history.index().capacity],
+                data: avec![[[0.0; L]; LINE]; first.history.index().capacity],
                 index: first.history.index().clone(),
             },
             x,
@@ -689,6 +700,7 @@ impl<
             first_sample: [[0.0; L]; W],
             stats: LaneStats::zero(),
             unsettled: None,
+            weighted: sims.iter().any(|s| s.weighted.is_some()),
             lean: None,
         });
         kernel.lean = kernel.lean_part(first);
@@ -1076,9 +1088,11 @@ impl<
             self.first_sample = self.sample;
         }
         self.unsettled = Some(step_time(j, self.dt));
-        for (l, sim) in sims.iter_mut().enumerate() {
-            if let Some(w) = &mut sim.weighted {
-                w.record(self.sample[w.index][l], j, self.dt);
+        if self.weighted {
+            for (l, sim) in sims.iter_mut().enumerate() {
+                if let Some(w) = &mut sim.weighted {
+                    w.record(self.sample[w.index][l], j, self.dt);
+                }
             }
         }
         if sims[0].records_trace_at(j) {
@@ -1443,6 +1457,50 @@ impl<
             .restore(&self.history.index, self.history.column(l));
         if let Some(noise) = &self.noise {
             noise.restore(l, &mut sim.road);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{Kernel, LaneStats};
+    use std::mem::{align_of, offset_of};
+
+    /// The offsets of a kernel's lane rows (and of its statistics' rows), in bytes.
+    macro_rules! row_offsets {
+        ($k:ty, $stats:ty) => {{
+            let stats = offset_of!($k, stats);
+            [
+                offset_of!($k, x),
+                offset_of!($k, xc),
+                offset_of!($k, u),
+                offset_of!($k, u_applied),
+                offset_of!($k, plant_input),
+                offset_of!($k, u_end),
+                offset_of!($k, df),
+                offset_of!($k, w0),
+                offset_of!($k, w1),
+                offset_of!($k, sample),
+                offset_of!($k, first_sample),
+                stats + offset_of!($stats, integral_sq),
+                stats + offset_of!($stats, integral),
+                stats + offset_of!($stats, peak),
+                stats + offset_of!($stats, peak_time),
+                offset_of!($k, lane_gain),
+                offset_of!($k, effectiveness),
+            ]
+        }};
+    }
+
+    #[test]
+    fn every_lane_row_of_eight_lanes_starts_on_a_cache_line() {
+        type Quarter = Kernel<8, 4, 1, 1, 1, 2, 10, 0, 1>;
+        type Full = Kernel<8, 14, 4, 4, 3, 8, 37, 14, 18>;
+        assert_eq!(align_of::<Quarter>(), 64);
+        let quarter = row_offsets!(Quarter, LaneStats<8, 10>);
+        let full = row_offsets!(Full, LaneStats<8, 37>);
+        for offset in quarter.into_iter().chain(full) {
+            assert_eq!(offset % 64, 0, "a row at byte {offset}");
         }
     }
 }
