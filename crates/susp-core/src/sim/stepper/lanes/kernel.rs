@@ -577,7 +577,9 @@ pub(super) struct Kernel<
     sample: [[f64; L]; W],
     first_sample: [[f64; L]; W],
     stats: LaneStats<L, W>,
+    /// Mode feedback: each lane's current gain (its mode's, from `mode_gains`).
     lane_gain: [[[f64; L]; N]; NU],
+    /// Each lane's actuator effectiveness m_a (1 without faults).
     effectiveness: [f64; L],
     h: f64,
     dt: f64,
@@ -596,7 +598,7 @@ pub(super) struct Kernel<
     /// Markov faults in some lane: each lane's mode and actuator effectiveness, read from its
     /// run's fault process at every stage, as `Simulation::inputs` reads them.
     faulty: bool,
-    /// Mode feedback: the gain of every mode, and each lane's current gain and mode.
+    /// Mode feedback: the gain of every mode, and each lane's current mode.
     mode_gains: Vec<Mat<NU, N>>,
     lane_mode: [usize; L],
     output: Option<Box<OutputPart<N, NU, NC>>>,
