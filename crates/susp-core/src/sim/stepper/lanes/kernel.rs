@@ -612,9 +612,6 @@ pub(super) struct Kernel<
     history: LaneHistory<L, LINE>,
     /// The time of `sample` while its statistics wait for the next sample (`settle_stats`).
     unsettled: Option<f64>,
-    /// Whether the runs take frequency-weighted statistics (a group's runs all do or none):
-    /// asked once, not of every lane's run at every sample.
-    weighted: bool,
     /// The lean exact step's matrices, when the group qualifies (`lean.rs`).
     lean: Option<LeanExact<N, NU, NW>>,
 }
@@ -702,7 +699,6 @@ impl<
             first_sample: [[0.0; L]; W],
             stats: LaneStats::zero(),
             unsettled: None,
-            weighted: sims.iter().any(|s| s.weighted.is_some()),
             lean: None,
         });
         kernel.lean = kernel.lean_part(first);
@@ -1090,7 +1086,9 @@ impl<
             self.first_sample = self.sample;
         }
         self.unsettled = Some(step_time(j, self.dt));
-        if self.weighted {
+        // a group's runs share their settings, so the first run's weighting is every run's:
+        // asked of it alone, not of every lane's run at every sample
+        if sims[0].weighted.is_some() {
             for (l, sim) in sims.iter_mut().enumerate() {
                 if let Some(w) = &mut sim.weighted {
                     w.record(self.sample[w.index][l], j, self.dt);
