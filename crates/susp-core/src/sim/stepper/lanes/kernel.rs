@@ -282,12 +282,23 @@ impl<const L: usize, const W: usize> LaneStats<L, W> {
         for (int, v) in int.iter_mut().zip(values) {
             *int += v * dt;
         }
+        // The scalar `if |v| > peak { peak = |v|; peak_time = t }` as maxima, not as selects
+        // of the stored value: LLVM makes a store of `if c { a } else { *p }` a masked
+        // store, slow on AMD's Zen 3 (there the two selects took 40 % of the quarter car's
+        // lanes). The same bits: a
+        // peak is never NaN nor -0 (zero or a magnitude), so `peak.max(|v|)` is the select;
+        // the samples come in time order, so t >= peak_time, and the larger of peak_time and
+        // (t when |v| > peak, else -inf) is the select too.
         for (peak_time, (peak, v)) in peak_time.iter_mut().zip(peak.iter().zip(values)) {
-            // the scalar `if |v| > peak`, as selects
-            *peak_time = if v.abs() > *peak { t } else { *peak_time };
+            let candidate = if v.abs() > *peak {
+                t
+            } else {
+                f64::NEG_INFINITY
+            };
+            *peak_time = peak_time.max(candidate);
         }
         for (peak, v) in peak.iter_mut().zip(values) {
-            *peak = if v.abs() > *peak { v.abs() } else { *peak };
+            *peak = peak.max(v.abs());
         }
     }
 
