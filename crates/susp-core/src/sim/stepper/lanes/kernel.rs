@@ -272,10 +272,9 @@ impl<const L: usize, const W: usize> LaneStats<L, W> {
         let int = self.integral.as_flattened_mut();
         let peak = self.peak.as_flattened_mut();
         let peak_time = self.peak_time.as_flattened_mut();
-        // one loop per statistic, the peak's time before the peak: each vectorises on its
-        // own (a loop of all four fed the peak's selects and the sums through one scalar
-        // chain per channel; the peak and its time in one loop stayed scalar, a branch per
-        // channel, in the single run)
+        // the two sums one loop each, then the peak with its time: each loop vectorises on
+        // its own (a loop of all four, the peak then written as selects, fed the sums
+        // through one scalar chain per channel)
         for (sq, v) in sq.iter_mut().zip(values) {
             *sq += v * v * dt;
         }
@@ -283,21 +282,18 @@ impl<const L: usize, const W: usize> LaneStats<L, W> {
             *int += v * dt;
         }
         // The scalar `if |v| > peak { peak = |v|; peak_time = t }` as maxima, not as selects
-        // of the stored value: LLVM makes a store of `if c { a } else { *p }` a masked
+        // of the stored values: LLVM makes a store of `if c { a } else { *p }` a masked
         // store, slow on AMD's Zen 3 (there the two selects took 40 % of the quarter car's
-        // lanes). The same bits: a
-        // peak is never NaN nor -0 (zero or a magnitude), so `peak.max(|v|)` is the select;
-        // the samples come in time order, so t >= peak_time, and the larger of peak_time and
-        // (t when |v| > peak, else -inf) is the select too.
-        for (peak_time, (peak, v)) in peak_time.iter_mut().zip(peak.iter().zip(values)) {
+        // lanes). The same bits: a peak is never NaN nor -0 (zero or a magnitude), so
+        // `peak.max(|v|)` is the select; the samples come in time order, so t >= peak_time,
+        // and the larger of peak_time and (t when |v| > peak, else -inf) is the select too.
+        for (peak_time, (peak, v)) in peak_time.iter_mut().zip(peak.iter_mut().zip(values)) {
             let candidate = if v.abs() > *peak {
                 t
             } else {
                 f64::NEG_INFINITY
             };
             *peak_time = peak_time.max(candidate);
-        }
-        for (peak, v) in peak.iter_mut().zip(values) {
             *peak = peak.max(v.abs());
         }
     }
