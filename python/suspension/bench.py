@@ -247,41 +247,71 @@ def _law_cases() -> list[tuple]:
     return cases
 
 
-def law_costs(duration: float) -> list[tuple[str, float, float]]:
+def _fastest(timers: list, rounds: int) -> list[float]:
+    """The least of ``rounds`` alternating calls of each timer (a function returning
+    seconds), so that the machine's drift hits all alike."""
+    best = [math.inf] * len(timers)
+    for _ in range(rounds):
+        for i, timer in enumerate(timers):
+            best[i] = min(best[i], timer())
+    return best
+
+
+def _costs(cases: list, seconds: list[float], per: float) -> list[tuple[str, float, float]]:
+    """(case name, seconds / per, cost against the first case of the same model) rows."""
+    rows, base = [], {}
+    for (model_name, law, *_), s in zip(cases, seconds):
+        base.setdefault(model_name, s)
+        rows.append((f"{model_name}: {law}", s / per, s / base[model_name]))
+    return rows
+
+
+def _law_delay(model_name: str):
+    """The quarter car's runs have the delay 1 + 4|sin t| ms; the half car's none, as
+    Chapter 6 has none."""
+    return delays.Sinusoidal(1e-3, 4e-3, 1, absolute=True) if model_name == "quarter" else None
+
+
+def _law_timer(case: tuple, duration: float, batch_runs: int | None = None):
+    """A function timing one run of the law case (CPU seconds of its thread), or with
+    ``batch_runs`` one batch of that many runs on one thread (wall seconds)."""
+    model_name, _, model, ctrl, extra = case
+    run = dict(dt=DT, delay=_law_delay(model_name), stroke_limit=0.1) | extra
+    if batch_runs is None:
+        call, clock, run["record_every"] = simulate, time.thread_time, 0
+    else:
+        call, clock = simulate_batch, time.perf_counter
+        run |= dict(n_runs=batch_runs, threads=1)
+    call(model, ctrl, _road(model), 0.1, **run)  # warm-up: first-call costs stay out
+
+    def seconds():
+        start = clock()
+        call(model, ctrl, _road(model), duration, **run)
+        return clock() - start
+
+    return seconds
+
+
+def law_costs(duration: float, rounds: int = ROUNDS) -> list[tuple[str, float, float]]:
     """Native steps/s of each controller law on the same random-road run, and its cost
     relative to plain state feedback on the same model (quarter car with the delay
-    1 + 4|sin t| ms; half car without, as Chapter 6 has none)."""
+    1 + 4|sin t| ms; half car without), each the best of ``rounds`` alternating rounds."""
     cases = _law_cases()
+    timers = [_law_timer(case, duration) for case in cases]
+    rows = _costs(cases, _fastest(timers, rounds), 1.0)
     steps = round(duration / DT)
-    rows, base = [], {}
-    for model_name, law, model, ctrl, extra in cases:
-        delay = delays.Sinusoidal(1e-3, 4e-3, 1, absolute=True) if model_name == "quarter" else None
-        run = dict(duration=duration, dt=DT, delay=delay, record_every=0, stroke_limit=0.1, **extra)
-        simulate(model, ctrl, _road(model), **{**run, "duration": 1.0})  # warm-up
-        start = time.thread_time()
-        simulate(model, ctrl, _road(model), **run)
-        rate = steps / (time.thread_time() - start)
-        base.setdefault(model_name, rate)
-        rows.append((f"{model_name}: {law}", rate, base[model_name] / rate))
-    return rows
+    return [(name, steps / seconds, cost) for name, seconds, cost in rows]
 
 
-def lane_law_costs(duration: float, runs: int = 16) -> list[tuple[str, float, float]]:
+def lane_law_costs(
+    duration: float, runs: int = 16, rounds: int = ROUNDS
+) -> list[tuple[str, float, float]]:
     """Nanoseconds per run and step of each controller law in a lane batch (``runs`` runs
     differing by road seed, one thread, wall time), and the cost relative to the same
-    model's constant-mass state feedback."""
-    steps = round(duration / DT)
-    rows, base = [], {}
-    for model_name, law, model, ctrl, extra in _law_cases():
-        delay = delays.Sinusoidal(1e-3, 4e-3, 1, absolute=True) if model_name == "quarter" else None
-        run = dict(dt=DT, delay=delay, stroke_limit=0.1, n_runs=runs, threads=1, **extra)
-        simulate_batch(model, ctrl, _road(model), 0.1, **run)  # warm-up
-        start = time.perf_counter()
-        simulate_batch(model, ctrl, _road(model), duration, **run)
-        ns = (time.perf_counter() - start) / (runs * steps) * 1e9
-        base.setdefault(model_name, ns)
-        rows.append((f"{model_name}: {law}", ns, ns / base[model_name]))
-    return rows
+    model's constant-mass state feedback, each the best of ``rounds`` alternating rounds."""
+    cases = _law_cases()
+    timers = [_law_timer(case, duration, runs) for case in cases]
+    return _costs(cases, _fastest(timers, rounds), runs * round(duration / DT) * 1e-9)
 
 
 def input_costs(duration: float, repeats: int = 5) -> list[tuple[str, float, float]]:
@@ -415,15 +445,16 @@ def main(argv=None) -> int:
     if _numba() is None:
         print("numba is not installed: its columns are nan (pip install numba)\n")
     _print_contenders(args.models, args.duration, steps, args.rounds)
-    print(f"\n{'controller law (native, same run)':<45}{'steps/s':>12}{'cost vs K x':>14}")
-    for name, rate, cost in law_costs(args.duration):
+    laws = f"controller law (native, best of {args.rounds} rounds)"
+    print(f"\n{laws:<45}{'steps/s':>12}{'cost vs K x':>14}")
+    for name, rate, cost in law_costs(args.duration, args.rounds):
         print(f"{name:<45}{rate:>12.3g}{cost:>14.2f}")
     runs = 16
     print(
-        f"\n{f'controller law, lanes ({runs} runs, 1 thread)':<45}"
+        f"\n{f'controller law, lanes ({runs} runs, 1 thread, best of {args.rounds})':<45}"
         f"{'ns/run-step':>12}{'cost vs K x':>14}"
     )
-    for name, ns, cost in lane_law_costs(min(args.duration, 20.0), runs):
+    for name, ns, cost in lane_law_costs(min(args.duration, 20.0), runs, args.rounds):
         print(f"{name:<45}{ns:>12.1f}{cost:>14.2f}")
     print(
         f"\n{'quarter car, exact, inputs (best of 5 rounds)':<45}{'steps/s':>12}"
