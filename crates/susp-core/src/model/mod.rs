@@ -349,11 +349,12 @@ impl Vehicle {
         }
     }
 
-    fn set(&mut self, name: &str, value: f64) -> Result<()> {
+    /// Sets the schedulable masses in place (same order as `mass_names`; as many as given).
+    pub fn set_masses(&mut self, masses: &[f64]) {
         match self {
-            Vehicle::Quarter(m) => m.set(name, value),
-            Vehicle::Half(m) => m.set(name, value),
-            Vehicle::Full(m) => m.set(name, value),
+            Vehicle::Quarter(m) => m.set_masses(masses),
+            Vehicle::Half(m) => m.set_masses(masses),
+            Vehicle::Full(m) => m.set_masses(masses),
         }
     }
 
@@ -390,11 +391,7 @@ impl Vehicle {
     /// A copy with the schedulable masses replaced (same order as `mass_names`).
     pub fn with_masses(&self, masses: &[f64]) -> Vehicle {
         let mut car = *self;
-        let names = self.parameters().iter().filter(|p| p.schedulable);
-        for (name, m) in names.map(|p| p.name).zip(masses) {
-            // every name comes from the car's own table
-            let _ = car.set(name, *m);
-        }
+        car.set_masses(masses);
         car
     }
 

@@ -103,6 +103,20 @@ macro_rules! car_parameters {
                 }
             }
 
+            /// Sets the schedulable parameters (the masses), in the table's order, to the
+            /// first values of `masses` (as many as it has): a mass schedule's step, with
+            /// no name to look up.
+            pub fn set_masses(&mut self, masses: &[f64]) {
+                let mut values = masses.iter();
+                $(
+                    if $schedulable {
+                        if let Some(&m) = values.next() {
+                            self.$field = m;
+                        }
+                    }
+                )*
+            }
+
             /// Sets the parameter with the thesis symbol `name`.
             pub fn set(&mut self, name: &str, value: f64) -> $crate::error::Result<()> {
                 match name {

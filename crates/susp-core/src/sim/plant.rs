@@ -75,7 +75,7 @@ impl Plant {
             *m = s.value(t);
         }
         if let Model::Vehicle(v) = &mut self.model {
-            *v = v.with_masses(&self.masses[..self.mass_count]);
+            v.set_masses(&self.masses[..self.mass_count]);
             v.refill(&self.limits, &mut self.ss);
         }
     }
