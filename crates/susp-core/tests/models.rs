@@ -138,6 +138,33 @@ fn every_parameter_is_declared_once_with_its_default_and_range() {
 }
 
 #[test]
+fn setting_the_masses_sets_the_named_masses_and_nothing_else() {
+    // a mass schedule's step sets the masses in place, by position in `mass_names`
+    for default in [
+        Vehicle::Quarter(QuarterCar::default()),
+        Vehicle::Half(HalfCar::default()),
+        Vehicle::Full(FullCar::default()),
+    ] {
+        let names = default.mass_names();
+        let masses: Vec<f64> = (0..names.len()).map(|i| 500.0 + i as f64).collect();
+        let mut car = default;
+        car.set_masses(&masses);
+        assert_eq!(car.masses(), masses);
+        for p in default.parameters() {
+            let expected = match names.iter().position(|n| *n == p.name) {
+                Some(i) => masses[i],
+                None => p.default,
+            };
+            assert_eq!(car.get(p.name), Some(expected), "{default:?}: {}", p.name);
+        }
+        assert_eq!(default.with_masses(&masses), car);
+        let mut first_only = default;
+        first_only.set_masses(&masses[..1]);
+        assert_eq!(first_only.masses()[1..], default.masses()[1..]);
+    }
+}
+
+#[test]
 fn refilling_a_cars_matrices_at_other_masses_equals_filling_them_afresh() {
     // the simulator re-evaluates a car with `refill` (no clearing) while its masses vary
     for tyre_rows in [TyreRows::Physical, TyreRows::Printed] {
