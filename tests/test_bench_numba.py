@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import suspension as s
-from suspension import analysis, bench, delays
+from suspension import analysis, bench
 
 nb = pytest.importorskip("suspension._bench_numba")
 
@@ -32,7 +32,7 @@ def native(model, gain, x0, method, record_every=0):
         None,
         STEPS * bench.DT,
         bench.DT,
-        delays.Sinusoidal(1e-3, 4e-3, 1, absolute=True),
+        bench.DELAY,
         x0=x0,
         method=method,
         record_every=record_every,

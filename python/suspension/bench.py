@@ -43,6 +43,8 @@ from .sim import simulate, simulate_batch
 
 MODELS = {"quarter": QuarterCar, "half": HalfCar, "full": FullCar}
 DT = 1e-3
+DELAY = delays.Sinusoidal(1e-3, 4e-3, 1, absolute=True)
+"""The bench's time-varying actuator delay, 1 + 4|sin t| ms (``_delay_s`` for the numpy loop)."""
 ROUNDS = 7
 """Alternating rounds per timing by default (each rate is the best of them)."""
 
@@ -60,7 +62,7 @@ def native(model, duration, method="rk4", delay=True, record_every=0):
     the timing, as the numba contenders' arguments are)."""
     n_u, n_x = len(model.input_names), len(model.state_names)
     law, road = StateFeedback(np.zeros((n_u, n_x))), _road(model)
-    delay = delays.Sinusoidal(1e-3, 4e-3, 1, absolute=True) if delay else None
+    delay = DELAY if delay else None
     start = time.thread_time()
     simulate(model, law, road, duration, DT, delay, record_every=record_every, method=method)
     return time.thread_time() - start
@@ -269,7 +271,7 @@ def _costs(cases: list, seconds: list[float], per: float) -> list[tuple[str, flo
 def _law_delay(model_name: str):
     """The quarter car's runs have the delay 1 + 4|sin t| ms; the half car's none, as
     Chapter 6 has none."""
-    return delays.Sinusoidal(1e-3, 4e-3, 1, absolute=True) if model_name == "quarter" else None
+    return DELAY if model_name == "quarter" else None
 
 
 def _law_timer(case: tuple, duration: float, batch_runs: int | None = None):
@@ -328,11 +330,7 @@ def input_costs(duration: float, repeats: int = 5) -> list[tuple[str, float, flo
     t = np.arange(round(duration / DT) + 1) * DT
     table = delays.Sampled(None, 1e-3 + 4e-3 * np.abs(np.sin(t)))
     cases = [
-        (
-            "random road, delay 1 + 4|sin t| ms",
-            _road(model),
-            delays.Sinusoidal(1e-3, 4e-3, 1, True),
-        ),
+        ("random road, delay 1 + 4|sin t| ms", _road(model), DELAY),
         ("random road, the same delay as samples", _road(model), table),
         ("random road, constant delay 3 ms", _road(model), 3e-3),
         ("flat road, constant delay 3 ms", roads.Flat(), 3e-3),
@@ -369,7 +367,7 @@ def batch_rate(
         _road(model),
         duration,
         DT,
-        delays.Sinusoidal(1e-3, 4e-3, 1, absolute=True),
+        DELAY,
         n_runs=runs,
         threads=threads,
         method=method,
