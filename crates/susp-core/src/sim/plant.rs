@@ -48,7 +48,7 @@ impl Plant {
         if let Model::Vehicle(v) = &mut plant.model {
             if !spec.masses.is_empty() {
                 let start: Vec<f64> = spec.masses.iter().map(|s| s.value(0.0)).collect();
-                *v = v.with_masses(&start);
+                v.set_masses(&start);
                 v.fill(&plant.limits, &mut plant.ss);
             }
         }
