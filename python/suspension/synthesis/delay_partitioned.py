@@ -510,10 +510,18 @@ def _rebuilt(design: Design, matrices) -> tuple:
     return originals, s["delay_min"], s["delay_max"], s["partitions"], s["rho"], orig
 
 
+def _gain(design: Design, originals) -> np.ndarray:
+    """The design's state-feedback gain, one row per input of its plant."""
+    _, B, *_ = originals[0]
+    return as_matrix(design.K, "K", shape=(B.shape[1], B.shape[0]))
+
+
 @verifier("Theorem 3.2")
 def _verify_3_2(design: Design) -> Verification:
-    """(3.26)-(3.30) rebuilt from the design's certificate, with X_j at its minimum."""
-    originals, eta_m, eta_M, m, rho, orig = _rebuilt(design, (*SYNTHESIS_POSITIVE, "Kb"))
+    """(3.26)-(3.30) rebuilt for the design's gain K (Kb = K Pb), the certificate's Pb, Q_i,
+    S_i, X_j, Y_j, M_j as the witness."""
+    originals, eta_m, eta_M, m, rho, orig = _rebuilt(design, SYNTHESIS_POSITIVE)
+    orig["Kb"] = _gain(design, originals) @ orig["Pb"]
     parts = _synthesis_parts(originals, orig, eta_m, eta_M, m, rho, np)
     return _verification(orig, SYNTHESIS_POSITIVE, parts)
 
@@ -522,7 +530,7 @@ def _verify_3_2(design: Design) -> Verification:
 def _verify_3_1(design: Design) -> Verification:
     """(3.23)-(3.25) rebuilt from the design's certificate for its gain."""
     originals, eta_m, eta_M, m, rho, orig = _rebuilt(design, ANALYSIS_POSITIVE)
-    parts = _analysis_parts(originals, design.K, orig, eta_m, eta_M, m, rho, np)
+    parts = _analysis_parts(originals, _gain(design, originals), orig, eta_m, eta_M, m, rho, np)
     return _verification(orig, ANALYSIS_POSITIVE, parts)
 
 
@@ -728,9 +736,8 @@ def _synthesis_design(p: _Problem, scaling, solved, what, solver, v, free) -> De
     orig["Kb"] = scaling.force * v["Kb"].value @ T
     _add_jensen_x(orig, full, 2 * orig["Pb"] - orig["S1"], layout, p.eta_m / m, vertices)
     K = orig["Kb"] @ np.linalg.inv(orig["Pb"])
-    certificate = {k: orig[k] for k in (*SYNTHESIS_POSITIVE, "Kb")}
+    certificate = {k: orig[k] for k in SYNTHESIS_POSITIVE}
     certificate.update({k: full[k] for k in ("X", "Y", "M")})
-    certificate["P"] = np.linalg.inv(orig["Pb"])
     certificate["g"] = float(orig["g"])
     return verified_design(
         "Theorem 3.2",

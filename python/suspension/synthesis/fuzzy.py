@@ -326,7 +326,7 @@ def _solve(p: _FuzzyProblem, margin: float, solver: str) -> Design:
         gamma=math.sqrt(orig["g"]),
         plant=p.model,
         settings={**p.settings(margin), "solver": solver},
-        certificate={"P": np.linalg.inv(orig["Pb"]), "M_a0": p.m_a0, **orig},
+        certificate={k: value for k, value in orig.items() if k != "Y"},
         hinf_norm=[state_feedback_hinf_norm(q, p.m_a0 * k) for q, k in zip(p.plants, gains)],
         delayed_hinf_norm=delayed_hinf_norms(
             p.plants, [StateFeedback(p.m_a0 * k) for k in gains], (p.d_bar,)
@@ -506,7 +506,7 @@ def _analyze(p: _FuzzyProblem, gains: list, margin: float, solver: str) -> Desig
         gamma=math.sqrt(orig["g"]),
         plant=p.model,
         settings={**p.settings(margin), "solver": solver},
-        certificate={"M_a0": p.m_a0, **orig},
+        certificate=orig,
         hinf_norm=[state_feedback_hinf_norm(q, k) for q, k in zip(p.plants, applied)],
     )
 
@@ -562,12 +562,33 @@ def _positive_part(orig, keys) -> Verification:
     return verification
 
 
+def _nominal_effectiveness(design: Design) -> float:
+    """M_a0 of the design's fault interval (1 without one), from its settings."""
+    s = design.settings
+    m_a0, _ = _fault(s["fault"], s["fault_ratio"])
+    return m_a0
+
+
+def _gains(design: Design, vertices) -> list:
+    """The design's gains, one per rule, each with a row per input of its plant."""
+    _, B, *_ = vertices[0]
+    gains = design.K if isinstance(design.K, list | tuple) else [design.K]
+    if len(gains) != len(vertices):
+        raise SettingsError(f"K: expected {len(vertices)} gains (one per rule), got {len(gains)}")
+    return [as_matrix(k, f"K[{j}]", shape=(B.shape[1], B.shape[0])) for j, k in enumerate(gains)]
+
+
 @verifier("Corollary 5.2", "Theorem 5.2")
 def _verify_synthesis(design: Design) -> Verification:
-    """(5.26)-(5.28), or (5.16)-(5.18) with a fault, rebuilt from the design's certificate."""
+    """(5.26)-(5.28), or (5.16)-(5.18) with a fault, rebuilt for the design's gains
+    (Y_j = M_a0 K_j Pb, M_a0 from the settings' fault interval), the certificate's Pb, Qb, Sb,
+    Rb, Mb, Nb (and multipliers) as the witness."""
     s, c = design.settings, design.certificate
+    vertices = _vertices(design)
+    m_a0 = _nominal_effectiveness(design)
+    witness = {**c, "Y": [m_a0 * k @ c["Pb"] for k in _gains(design, vertices)]}
     verification = _positive_part(c, ("Pb", "Qb", "Sb", "Rb"))
-    blocks = _blocks(_vertices(design), c, s["delay_max"], s["mu"], s["rho"], np, s["fault_ratio"])
+    blocks = _blocks(vertices, witness, s["delay_max"], s["mu"], s["rho"], np, s["fault_ratio"])
     for name, M in blocks.items():
         verification.add(name, M)
     return verification
@@ -577,10 +598,12 @@ def _verify_synthesis(design: Design) -> Verification:
 def _verify_analysis(design: Design) -> Verification:
     """(5.23)-(5.25), or (5.8)-(5.10) with a fault, rebuilt for the applied gains M_a0 K_j."""
     s, c = design.settings, design.certificate
-    applied = [c["M_a0"] * k for k in design.K]
+    vertices = _vertices(design)
+    m_a0 = _nominal_effectiveness(design)
+    applied = [m_a0 * k for k in _gains(design, vertices)]
     verification = _positive_part(c, ("P", "Q", "S", "R"))
     blocks = _analysis_blocks(
-        _vertices(design), applied, c, s["delay_max"], s["mu"], s["rho"], np, s["fault_ratio"]
+        vertices, applied, c, s["delay_max"], s["mu"], s["rho"], np, s["fault_ratio"]
     )
     for name, M in blocks.items():
         verification.add(name, M)

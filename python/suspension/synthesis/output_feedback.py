@@ -115,14 +115,48 @@ def _split(R, S):
     return U * np.sqrt(sv), Vt.T * np.sqrt(sv)
 
 
+def _partner(R, S, M):
+    """N of (3.72) for the witness's M: N = (M^-1 (I - R S))^T, so that M N^T = I - R S holds
+    to rounding whatever the file says."""
+    return np.linalg.solve(M, np.eye(R.shape[0]) - R @ S).T
+
+
 def _reconstruct(A, B, C, R, S, sA, sB, sC):
-    """Ac, Bc, Cc of Corollary 3.2 from the solved variables and the split of (3.72)."""
+    """Ac, Bc, Cc of Corollary 3.2 from the solved variables and the split of (3.72), and the
+    split's M."""
     M, N = _split(R, S)
     Ni = np.linalg.inv(N)
     Cc = sC @ np.linalg.inv(M).T
     Bc = Ni @ sB
     Ac = Ni @ (sA - S @ B @ Cc @ M.T - N @ Bc @ C @ R - S @ A @ R) @ np.linalg.inv(M).T
-    return Ac, Bc, Cc
+    return Ac, Bc, Cc, M
+
+
+def _law_variables(ss, controller, certificate, delay: bool) -> dict:
+    """The change of variables of Corollary 3.2 and Theorem 3.4 read forwards, from the law
+    that runs: script-A, script-A_d, script-B and script-C of ``controller`` (its Ac, Acd, Bc,
+    Cc and measurement matrix C) in the coordinates of the witness's R, S and M, N of (3.72)::
+
+      script-B = N Bc,  script-C = Cc M^T,
+      script-A = N Ac M^T + N Bc C R + S A R,
+      script-A_d = N Acd M^T + S B Cc M^T   ((3.68)-(3.71) inverted);
+
+    without a ``delay`` (Corollary 3.2) the delayed terms act at once: script-A is the sum of
+    the two. Returns the certificate's entries with these four added: the inequalities built from it
+    are those of the controller, the certificate only their witness."""
+    R, S, M = (np.asarray(certificate[k], dtype=float) for k in ("R", "S", "M"))
+    N = _partner(R, S, M)
+    A, B = ss.A, ss.B
+    k = controller
+    Mt = M.T
+    common = N @ k.Bc @ k.C @ R + S @ A @ R
+    delayed = S @ B @ k.Cc @ Mt
+    v = {**certificate, "sB": N @ k.Bc, "sC": k.Cc @ Mt}
+    v["sA"] = N @ k.Ac @ Mt + common
+    v["sAd"] = N @ k.Acd @ Mt + delayed
+    if not delay:
+        v["sA"] = v["sA"] + v.pop("sAd")
+    return v
 
 
 def _measurement(C, n):
@@ -252,10 +286,11 @@ def _corollary_3_2(ss, C, u_max, rho, s_bound, margin, plant, settings) -> Desig
         "sC": u_max * v["sC"].value @ T,
         "g": v["g"].value,
     }
-    verification = _rebuilt_3_2(ss, C, orig, u_max, rho)
-    check_verified(verification, what, solved.status)
-    Ac, Bc, Cc = _reconstruct(ss.A, ss.B, C, *(orig[k] for k in ("R", "S", "sA", "sB", "sC")))
+    Ac, Bc, Cc, M = _reconstruct(ss.A, ss.B, C, *(orig[k] for k in ("R", "S", "sA", "sB", "sC")))
     controller = OutputFeedback(Ac, None, Bc, Cc, C=C)
+    certificate = {"R": orig["R"], "S": orig["S"], "M": M, "g": orig["g"]}
+    verification = _rebuilt_3_2(ss, controller, certificate, u_max, rho)
+    check_verified(verification, what, solved.status)
     return solved_design(
         "Corollary 3.2",
         solved,
@@ -263,17 +298,19 @@ def _corollary_3_2(ss, C, u_max, rho, s_bound, margin, plant, settings) -> Desig
         gamma=math.sqrt(orig["g"]),
         plant=plant,
         settings=dict(settings),
-        certificate=orig,
+        certificate=certificate,
         verification=verification,
         hinf_norm=output_feedback_hinf_norm(ss, controller),
     )
 
 
-def _rebuilt_3_2(ss, C, orig, u_max, rho) -> Verification:
-    """Corollary 3.2's inequalities rebuilt in numpy from the solved variables."""
+def _rebuilt_3_2(ss, controller, certificate, u_max, rho) -> Verification:
+    """Corollary 3.2's inequalities rebuilt in numpy from the controller that runs, the
+    certificate's R, S, M and gamma^2 as the witness (:func:`_law_variables`)."""
+    v = _law_variables(ss, controller, certificate, delay=False)
     verification = Verification()
     for name, M in _synthesis_blocks(
-        ss.A, ss.B, ss.B1, ss.C1, ss.D1, ss.C2, C, orig, u_max, rho, np
+        ss.A, ss.B, ss.B1, ss.C1, ss.D1, ss.C2, controller.C, v, u_max, rho, np
     ).items():
         verification.add(name, M)
     return verification
@@ -285,24 +322,32 @@ def _plant(design: Design):
     return plant_of(design.plant, s["stroke_limit"], s["tyre_rows"])
 
 
+def _solved_law(design: Design):
+    """The design's plant (the StateSpace it was solved on) and its controller, whose
+    measurement matrix is the one it was solved for."""
+    ss, k = _plant(design), design.K
+    C = _checked_controller(ss, k)
+    if not np.array_equal(C, np.asarray(design.settings["C"], dtype=float)):
+        raise SettingsError(
+            "C: the controller's measurement matrix differs from the one the design was "
+            "solved for (settings['C'])"
+        )
+    return ss, k
+
+
 @verifier("Corollary 3.2")
 def _verify_3_2(design: Design) -> Verification:
     s = design.settings
-    return _rebuilt_3_2(_plant(design), s["C"], design.certificate, s["u_max"], s["rho"])
+    ss, k = _solved_law(design)
+    return _rebuilt_3_2(ss, k, design.certificate, s["u_max"], s["rho"])
 
 
 @verifier("Theorem 3.4")
 def _verify_3_4(design: Design) -> Verification:
     s = design.settings
+    ss, k = _solved_law(design)
     return _rebuilt_3_4(
-        _plant(design),
-        s["C"],
-        design.certificate,
-        s["delay_max"],
-        s["mu"],
-        s["theta_r"],
-        s["u_max"],
-        s["rho"],
+        ss, k, design.certificate, s["delay_max"], s["mu"], s["theta_r"], s["u_max"], s["rho"]
     )
 
 
@@ -752,10 +797,12 @@ def _theorem_3_4(ss, C, u_max, d_bar, mu, theta_r, rho, s_bound, margin, plant, 
     what = "Theorem 3.4 delayed output feedback"
     solved = solve(cp.Problem(cp.Minimize(v["g"]), constraints), what, advice=S_BOUND_ADVICE)
     orig = _original_units_3_4(v, scaling, u_max, d_bar, nw)
-    verification = _rebuilt_3_4(ss, C, orig, d_bar, mu, theta_r, u_max, rho)
-    check_verified(verification, what, solved.status)
-    Ac, Acd, Bc, Cc = _reconstruct_delayed(ss.A, ss.B, C, orig)
+    Ac, Acd, Bc, Cc, M = _reconstruct_delayed(ss.A, ss.B, C, orig)
     controller = OutputFeedback(Ac, Acd, Bc, Cc, C=C)
+    certificate = {k: orig[k] for k in ("R", "S", "g", "Qb", "Sb", "Rb", "Mb", "Nb")}
+    certificate["M"] = M
+    verification = _rebuilt_3_4(ss, controller, certificate, d_bar, mu, theta_r, u_max, rho)
+    check_verified(verification, what, solved.status)
     return solved_design(
         "Theorem 3.4",
         solved,
@@ -763,7 +810,7 @@ def _theorem_3_4(ss, C, u_max, d_bar, mu, theta_r, rho, s_bound, margin, plant, 
         gamma=math.sqrt(orig["g"]),
         plant=plant,
         settings=dict(settings),
-        certificate=orig,
+        certificate=certificate,
         verification=verification,
         hinf_norm=output_feedback_hinf_norm(ss, controller),
         delayed_hinf_norm=delayed_hinf_norms([ss], [controller], (d_bar,)),
@@ -797,18 +844,21 @@ def _original_units_3_4(v, scaling, u_max: float, d_bar: float, nw: int) -> dict
     return orig
 
 
-def _rebuilt_3_4(ss, C, orig, d_bar, mu, theta_r, u_max, rho) -> Verification:
-    """Theorem 3.4's (3.63)-(3.67) rebuilt in numpy from the solved variables."""
+def _rebuilt_3_4(ss, controller, certificate, d_bar, mu, theta_r, u_max, rho) -> Verification:
+    """Theorem 3.4's (3.63)-(3.67) rebuilt in numpy from the controller that runs, the
+    certificate (R, S, M, Qb, Sb, Rb, Mb, Nb, gamma^2) as the witness."""
+    v = _law_variables(ss, controller, certificate, delay=True)
     verification = Verification()
     for name, M in _theorem_3_4_blocks(
-        ss.A, ss.B, ss.B1, ss.C1, ss.D1, ss.C2, C, orig, d_bar, mu, theta_r, u_max, rho, np
+        ss.A, ss.B, ss.B1, ss.C1, ss.D1, ss.C2, controller.C, v, d_bar, mu, theta_r, u_max, rho, np
     ).items():
         verification.add(name, M)
     return verification
 
 
 def _reconstruct_delayed(A, B, C, v):
-    """(3.68)-(3.71), with (3.69) read as S B C_c M^T, and the balanced split of (3.72)."""
+    """(3.68)-(3.71), with (3.69) read as S B C_c M^T, and the balanced split of (3.72); the
+    split's M last."""
     R, S = v["R"], v["S"]
     M, N = _split(R, S)
     Ni, Mti = np.linalg.inv(N), np.linalg.inv(M).T
@@ -816,4 +866,4 @@ def _reconstruct_delayed(A, B, C, v):
     Cc = v["sC"] @ Mti  # (3.71)
     Ac = Ni @ (v["sA"] - N @ Bc @ C @ R - S @ A @ R) @ Mti  # (3.68)
     Acd = Ni @ (v["sAd"] - S @ B @ Cc @ M.T) @ Mti  # (3.69)
-    return Ac, Acd, Bc, Cc
+    return Ac, Acd, Bc, Cc, M
