@@ -127,3 +127,23 @@ def test_no_module_imports_another_modules_private_name():
 )
 def test_the_cycle_finder_finds_cycles(graph, expected):
     assert cycles(graph) == expected
+
+
+REPRODUCTION = ("suspension.experiments", "suspension.report", "suspension.bench")
+"""The thesis's reproduction and the benchmarks: the only modules that read its printed data."""
+
+
+def test_no_library_module_reads_the_thesis_data():
+    """The library designs a user's plant from that plant alone: nothing outside the
+    reproduction imports ``suspension.thesis`` (a half car's sliding surface once came from
+    it)."""
+    readers = [
+        m
+        for m, (targets, _) in GRAPH.items()
+        if "suspension.thesis" in targets and not m.startswith(REPRODUCTION)
+    ]
+    assert readers == []
+
+
+def test_the_thesis_check_sees_the_reproduction_read_it():
+    assert "suspension.thesis" in GRAPH["suspension.experiments.chapter6"][0]

@@ -13,7 +13,9 @@ from suspension import thesis as T
 
 @pytest.fixture(scope="module")
 def theorem_6_1():
-    return syn.sliding_mode_design(s.HalfCar(), T.RANGES_6_4, stroke_limit=0.1, tyre_rows="printed")
+    return syn.sliding_mode_design(
+        s.HalfCar(), T.RANGES_6_4, G=-T.SURFACE_6_18, stroke_limit=0.1, tyre_rows="printed"
+    )
 
 
 def test_theorem_6_1_reproduces_section_6_4(theorem_6_1):
@@ -31,6 +33,24 @@ def test_theorem_6_1_design_hands_the_sliding_law_to_the_simulator(theorem_6_1):
     ctrl = theorem_6_1.controller(lambda_=0.5, eta=0.1)
     assert isinstance(ctrl, s.SlidingMode) and len(ctrl.gains) == 8
     np.testing.assert_array_equal(ctrl.G, -T.SURFACE_6_18)  # the sign that reaches s = 0
+
+
+def test_a_users_half_car_gets_a_surface_of_its_own():
+    """The default surface is computed from the car's vertices, never the thesis's printed
+    (6.18): it meets (6.18)'s conditions and the reaching condition's sign (G B_i with
+    eigenvalues of positive real part) on a half car of other masses and geometry."""
+    from suspension.uncertainty import fuzzy_model
+
+    car = s.HalfCar(m_s=1100.0, I_phi=1500.0, m_uf=55.0, m_ur=60.0, l1=1.1, l2=1.6)
+    ranges = {"m_s": (990.0, 1210.0), "m_uf": (54.0, 56.0), "m_ur": (59.0, 61.0)}
+    design = syn.sliding_mode_design(car, ranges, stroke_limit=0.1)
+    G = design.certificate["G"]
+    assert not np.allclose(np.abs(G), np.abs(T.SURFACE_6_18))
+    plants = fuzzy_model(car, ranges, stroke_limit=0.1)
+    syn.check_surface(G, plants)
+    for ss in plants:
+        assert np.min(np.linalg.eigvals(G @ ss.B).real) > 0
+    np.testing.assert_array_equal(design.controller().G, G)
 
 
 def syn_vertices():

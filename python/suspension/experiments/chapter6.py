@@ -36,6 +36,9 @@ SETTINGS = {
 }
 """The two mass settings of Section 6.4 and the number of their first figure."""
 PRINTED_ROWS = dict(stroke_limit=Z_MAX, tyre_rows="printed")
+SURFACE = dict(G=-T.SURFACE_6_18)
+"""The thesis's surface (6.18), sign reversed to satisfy the reaching condition
+(docs/reproduction.md): the thesis's half car's, given to its designs."""
 """Theorem 6.1's settings as the thesis computed it: |z2| <= 1 at z_max, the printed tyre rows."""
 X0 = np.array([0.0, 0.0, 0.0, 0.0, 1e-3, -5e-4, 0.0, 0.0])
 """A small initial body velocity, so that s(0) != 0 and the reaching phase shows."""
@@ -106,9 +109,13 @@ def _gammas() -> list:
     printed gains, each beside the thesis's gamma."""
     design, printed, physical = designed_all(
         [
-            (sliding_mode_design, (HalfCar(), T.RANGES_6_4), PRINTED_ROWS),
-            (analyze_sliding_mode_design, (HalfCar(), T.K_6_4, T.RANGES_6_4), PRINTED_ROWS),
-            (sliding_mode_design, (HalfCar(), T.RANGES_6_4), dict(stroke_limit=Z_MAX)),
+            (sliding_mode_design, (HalfCar(), T.RANGES_6_4), {**PRINTED_ROWS, **SURFACE}),
+            (
+                analyze_sliding_mode_design,
+                (HalfCar(), T.K_6_4, T.RANGES_6_4),
+                {**PRINTED_ROWS, **SURFACE},
+            ),
+            (sliding_mode_design, (HalfCar(), T.RANGES_6_4), dict(stroke_limit=Z_MAX, **SURFACE)),
         ]
     )
     return [

@@ -20,10 +20,8 @@ import math
 import cvxpy as cp
 import numpy as np
 
-from .. import thesis
 from ..analysis import state_feedback_hinf_norm
 from ..errors import SettingsError
-from ..models import HalfCar
 from ._common import positive, rule_plants, solve_settings
 from .design import Design, verified_design, verifier
 from .lmi import (
@@ -89,12 +87,13 @@ def check_surface(G, vertex_plants, tol=1e-9) -> None:
 
 
 def default_surface(model, vertex_plants) -> np.ndarray:
-    """The sliding surface used when none is given: for the half car, (6.18) with its sign
-    reversed (the sign that satisfies the reaching condition, docs/reproduction.md); for other
-    cars, G = B^T (I - W W^+) with B the vertices' mean input matrix and W every vertex's B1
-    side by side, scaled to a largest entry of one: G B1_i = 0 at every vertex as (6.18)
-    needs, and G B_i near B^T (I - W W^+) B, positive definite (nonsingular, of the half car's
-    sign) wherever the force reaches states the road does not.
+    """The sliding surface used when none is given, computed from the car's own vertices:
+    G = B^T (I - W W^+) with B the vertices' mean input matrix and W every vertex's B1 side by
+    side, scaled to a largest entry of one: G B1_i = 0 at every vertex as (6.18) needs, and
+    G B_i near B^T (I - W W^+) B, positive definite (nonsingular, of the sign that satisfies
+    the reaching condition) wherever the force reaches states the road does not. The thesis's
+    printed surface (6.18) belongs to its own half car; its reproduction passes it, sign
+    reversed, as ``G`` (docs/reproduction.md).
 
     Parameters
     ----------
@@ -103,8 +102,6 @@ def default_surface(model, vertex_plants) -> np.ndarray:
     vertex_plants : sequence of StateSpace
         The rule vertices.
     """
-    if isinstance(model, HalfCar):
-        return -thesis.SURFACE_6_18
     B = np.mean([ss.B for ss in vertex_plants], axis=0)
     W = np.hstack([ss.B1 for ss in vertex_plants])
     G = B.T @ (np.eye(B.shape[0]) - W @ np.linalg.pinv(W))
@@ -117,10 +114,10 @@ _PARAMETERS = """
     mass_ranges : dict
         Each premise mass and its (min, max), kg: the T-S vertices (Table 6.1 for three).
     G : array_like, optional
-        The surface matrix, checked against (6.18). By default :func:`default_surface`: for
-        the half car the thesis's (6.18) with its sign reversed, the sign that satisfies the
-        reaching condition, so that the designed law (``controller()``) reaches the surface
-        (docs/reproduction.md; the LMIs, and so the gains and gamma, do not depend on G).
+        The surface matrix, checked against (6.18). By default :func:`default_surface`,
+        computed from the car's vertices, of the sign that satisfies the reaching condition so
+        that the designed law (``controller()``) reaches the surface (the LMIs, and so the
+        gains and gamma, do not depend on G).
     rho : float
         The level of the ellipsoid on which ``|z2_q| <= 1`` is certified.
     stroke_limit, tyre_rows
