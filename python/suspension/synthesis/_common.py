@@ -61,9 +61,21 @@ def rule_plants(model, mass_ranges, rules, stroke_limit, tyre_rows, force_scale)
     return plants, scaling, scaled
 
 
+ZERO_DELAY_ADVICE = (
+    "Theorems 3.1/3.2 split [0, delay_min] into partitions of positive length, so they need "
+    "0 < delay_min; a delay from 0 (0 <= d(t) <= delay_max) is certified by "
+    "fuzzy_state_feedback (Corollary 5.2) or, with a measurement, output_feedback(delay_max=...) "
+    "(Theorem 3.4)"
+)
+"""What a zero delay_min of a delay-partitioned design is told."""
+
+
 def delay_interval(delay_min, delay_max) -> tuple[float, float]:
     """(delay_min, delay_max): 0 < delay_min <= delay_max, s."""
-    low = positive(delay_min, "delay_min")
+    low = number(delay_min, "delay_min", SettingsError, non_negative=True)
+    if low == 0:
+        raise SettingsError(f"delay_min: expected a positive delay (s), got 0: {ZERO_DELAY_ADVICE}")
+    low = positive(low, "delay_min")
     high = positive(delay_max, "delay_max")
     if high < low:
         raise SettingsError(

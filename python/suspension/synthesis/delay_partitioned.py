@@ -39,6 +39,7 @@ from .lmi import (
     Scaling,
     Verification,
     as_matrix,
+    force_constraint,
     output_constraint,
     solve,
     strictly_negative,
@@ -243,11 +244,12 @@ def _output_parts(vertices, Pb, rho, xp) -> dict:
     return out
 
 
-def _synthesis_parts(vertices, v, eta_m, eta_M, m, rho, xp, eliminate_x=False):
+def _synthesis_parts(vertices, v, eta_m, eta_M, m, rho, xp, eliminate_x=False, u_max=None):
     """(3.29)-(3.31) with the free matrices Y_j, M_j as printed, {name: matrix} (each < 0),
     every Sigma_s,ij assembled as F_i + G_s,j + H; numpy or cvxpy (the solve with
     vertex-dependent free matrices, and every verification). With ``eliminate_x`` the X_j
-    column is replaced by its exact minimum (_jensen_x)."""
+    column is replaced by its exact minimum (_jensen_x); with ``u_max`` the force bound
+    (:func:`_force_part`)."""
     A0, B0, B10, C10 = vertices[0][:4]
     n, nw, nz = A0.shape[0], B10.shape[1], C10.shape[0]
     L = _layout(n, nw, nz, m, with_x=not eliminate_x)
@@ -269,7 +271,19 @@ def _synthesis_parts(vertices, v, eta_m, eta_M, m, rho, xp, eliminate_x=False):
     h = a * a if eliminate_x else None
     out = _pairs(F, G, H, L["sizes"], xp, ("(3.29)", "(3.30)"), difference_h=h)
     out.update(_output_parts(vertices, v["Pb"], rho, xp))
+    out.update(_force_part(v["Pb"], v["Kb"], u_max, rho, xp))
     return out
+
+
+def _force_part(Pb, Kb, u_max, rho, xp) -> dict:
+    """|u(t)| = |K x(t - d)| <= u_max, {} without ``u_max``: [-u_max^2 Pb, sqrt(rho) Kb^T; *,
+    -I] < 0, the form of (3.49)/(4.31). It holds on x^T Pb^-1 x < rho, and the delayed state
+    x(t - d) lies there too, since V (>= x^T Pb^-1 x) does not grow above rho; with P and K for
+    Pb and Kb, Theorem 3.1's form."""
+    if u_max is None:
+        return {}
+    bmat = cp.bmat if xp is cp else np.block
+    return {"force": force_constraint(bmat, Pb, Kb, u_max, rho)}
 
 
 def _reciprocal_part(grid: _Grid, L: dict, R, S, h: float) -> None:
@@ -299,7 +313,7 @@ def _free_from_reciprocal(R, S, L: dict, h: float) -> tuple[list, list]:
     return _split(Y, xi), _split(M, xi)
 
 
-def _reciprocal_synthesis_parts(vertices, v, eta_m, eta_M, m, rho) -> dict:
+def _reciprocal_synthesis_parts(vertices, v, eta_m, eta_M, m, rho, u_max=None) -> dict:
     """(3.29)-(3.31) in cvxpy with one reciprocally convex inequality per vertex in place of
     the pair (3.29), (3.30) and their free matrices (X_j eliminated, one S for all vertices),
     and [[R, S], [S^T, R]] (R = 2 Pb - S2b) as the part named 'reciprocal'."""
@@ -323,6 +337,7 @@ def _reciprocal_synthesis_parts(vertices, v, eta_m, eta_M, m, rho) -> dict:
         grid.merge(coordinates(f))
         out[f"(3.29)-(3.30) reciprocally convex, vertex {i + 1}"] = grid.build()
     out.update(_output_parts(vertices, v["Pb"], rho, cp))
+    out.update(_force_part(v["Pb"], v["Kb"], u_max, rho, cp))
     out["reciprocal"] = cp.bmat([[R, v["S"]], [v["S"].T, R]])
     return out
 
@@ -352,10 +367,10 @@ def _pairs(F, G, H, sizes, xp, names, difference_h=None) -> dict:
     return out
 
 
-def _analysis_parts(vertices, K, v, eta_m, eta_M, m, rho, xp, eliminate_x=False):
+def _analysis_parts(vertices, K, v, eta_m, eta_M, m, rho, xp, eliminate_x=False, u_max=None):
     """Theorem 3.1's (3.8), (3.9), (3.22) for a fixed gain K, linear in P, Q1, Q2, S1, S2,
     X_j, Y_j, M_j; numpy or cvxpy. With ``eliminate_x`` the X_j column is replaced by its
-    exact minimum (_jensen_x)."""
+    exact minimum (_jensen_x); with ``u_max`` the force bound (:func:`_force_part`)."""
     A0, B0, B10, C10 = vertices[0][:4]
     n, nw, nz = A0.shape[0], B10.shape[1], C10.shape[0]
     L = _layout(n, nw, nz, m)
@@ -406,6 +421,7 @@ def _analysis_parts(vertices, K, v, eta_m, eta_M, m, rho, xp, eliminate_x=False)
             out[f"(3.22) vertex {i + 1} constraint {q + 1}"] = bmat(
                 [[-P, math.sqrt(rho) * cq.T], [math.sqrt(rho) * cq, -np.eye(1)]]
             )
+    out.update(_force_part(P, K, u_max, rho, xp))
     return out
 
 
@@ -522,7 +538,8 @@ def _verify_3_2(design: Design) -> Verification:
     S_i, X_j, Y_j, M_j as the witness."""
     originals, eta_m, eta_M, m, rho, orig = _rebuilt(design, SYNTHESIS_POSITIVE)
     orig["Kb"] = _gain(design, originals) @ orig["Pb"]
-    parts = _synthesis_parts(originals, orig, eta_m, eta_M, m, rho, np)
+    u_max = design.settings["u_max"]
+    parts = _synthesis_parts(originals, orig, eta_m, eta_M, m, rho, np, u_max=u_max)
     return _verification(orig, SYNTHESIS_POSITIVE, parts)
 
 
@@ -530,7 +547,8 @@ def _verify_3_2(design: Design) -> Verification:
 def _verify_3_1(design: Design) -> Verification:
     """(3.23)-(3.25) rebuilt from the design's certificate for its gain."""
     originals, eta_m, eta_M, m, rho, orig = _rebuilt(design, ANALYSIS_POSITIVE)
-    parts = _analysis_parts(originals, _gain(design, originals), orig, eta_m, eta_M, m, rho, np)
+    K, u_max = _gain(design, originals), design.settings["u_max"]
+    parts = _analysis_parts(originals, K, orig, eta_m, eta_M, m, rho, np, u_max=u_max)
     return _verification(orig, ANALYSIS_POSITIVE, parts)
 
 
@@ -562,6 +580,7 @@ def _problem(
     force_scale,
     vertex_free_matrices,
     margin,
+    u_max,
 ) -> _Problem:
     """The checked data of a Theorem 3.1/3.2 problem."""
     vertices = _vertices(plant, mass_ranges, stroke_limit, tyre_rows)
@@ -574,7 +593,7 @@ def _problem(
         "delay_max": eta_M,
         "partitions": m,
         "mass_ranges": None if mass_ranges is None else dict(mass_ranges),
-        "u_max": None,
+        "u_max": None if u_max is None else positive(u_max, "u_max"),
         "vertex_free_matrices": vertex_free_matrices,
         **solve_settings(plant, stroke_limit, tyre_rows, rho, margin, force_scale=force_scale),
     }
@@ -588,6 +607,7 @@ def delay_partitioned_state_feedback(
     *,
     delay_min: float,
     delay_max: float,
+    u_max: float | None = None,
     partitions: int = 1,
     rho: float = RHO,
     mass_ranges: dict | None = None,
@@ -610,6 +630,7 @@ def delay_partitioned_state_feedback(
         force_scale,
         vertex_free_matrices,
         margin,
+        u_max,
     )
     return with_solver_fallback(
         lambda name: with_margin_retry(
@@ -623,6 +644,10 @@ _PARAMETERS = """
     delay_min, delay_max : float
         The interval 0 < delay_min <= d(t) <= delay_max of the input delay, s (the thesis's
         eta_m, eta_M); d(t) may vary at any rate.
+    u_max : float, optional
+        The actuator force limit, N: ``|u| <= u_max`` certified with the other limits (an
+        inequality of the form of (3.49)/(4.31), which the thesis's Theorem 3.2 does not
+        have); none when omitted.
     partitions : int
         m, the number of pieces the constant part delay_min is split into (3.10)-(3.13).
     rho : float
@@ -686,6 +711,12 @@ delay_partitioned_state_feedback.__doc__ = (
 )
 
 
+def _scaled_limit(p: _Problem, scaling) -> float | None:
+    """The problem's force limit in the solver's force unit, None without one."""
+    u_max = p.settings["u_max"]
+    return None if u_max is None else u_max / scaling.force
+
+
 def _theorem_3_2(p: _Problem, margin: float, solver: str) -> Design:
     """The solve of Theorem 3.2 at one strictness margin: with one set of free matrices in
     the reciprocally convex form (exact, docs/reproduction.md), with vertex-dependent ones as
@@ -701,11 +732,14 @@ def _theorem_3_2(p: _Problem, margin: float, solver: str) -> Design:
     v, free = _variables("Pb", n, m, xi, sets)
     v["Kb"] = cp.Variable((nu, n))
     constraints = [v[k] >> margin * np.eye(v[k].shape[0]) for k in SYNTHESIS_POSITIVE]
+    u_scaled = _scaled_limit(p, scaling)
     if p.vertex_free_matrices:
-        blocks = _synthesis_parts(scaled, v, eta_m, eta_M, m, p.rho, cp, eliminate_x=True)
+        blocks = _synthesis_parts(
+            scaled, v, eta_m, eta_M, m, p.rho, cp, eliminate_x=True, u_max=u_scaled
+        )
     else:
         v["S"] = cp.Variable((n, n))
-        blocks = _reciprocal_synthesis_parts(scaled, v, eta_m, eta_M, m, p.rho)
+        blocks = _reciprocal_synthesis_parts(scaled, v, eta_m, eta_M, m, p.rho, u_max=u_scaled)
         reciprocal = blocks.pop("reciprocal")
         constraints.append(symmetric(reciprocal) >> margin * np.eye(2 * n))
     # 2 Pb - S1b > 0, the X_j column's diagonal block of (3.29)/(3.30), kept apart
@@ -761,6 +795,7 @@ def analyze_delay_partitioned_state_feedback(
     *,
     delay_min: float,
     delay_max: float,
+    u_max: float | None = None,
     partitions: int = 1,
     rho: float = RHO,
     mass_ranges: dict | None = None,
@@ -783,6 +818,7 @@ def analyze_delay_partitioned_state_feedback(
         force_scale,
         vertex_free_matrices,
         margin,
+        u_max,
     )
     n, nu = problem.vertices[0].B.shape
     K = as_matrix(K, "K", (nu, n))
@@ -839,7 +875,16 @@ def _theorem_3_1(p: _Problem, K, margin: float, solver: str) -> Design:
     positive = ANALYSIS_POSITIVE
     constraints = [v[k] >> margin * np.eye(v[k].shape[0]) for k in positive]
     blocks = _analysis_parts(
-        scaled, scaling.gain_in(K), v, eta_m, eta_M, m, rho, cp, eliminate_x=True
+        scaled,
+        scaling.gain_in(K),
+        v,
+        eta_m,
+        eta_M,
+        m,
+        rho,
+        cp,
+        eliminate_x=True,
+        u_max=_scaled_limit(p, scaling),
     )
     constraints += strictly_negative(blocks.values(), margin)
     what = "Theorem 3.1 analysis"

@@ -36,6 +36,7 @@ from .lmi import (
     Scaling,
     Verification,
     as_matrix,
+    force_constraint,
     output_constraint,
     solve,
     strictly_negative,
@@ -108,6 +109,19 @@ def _blocks(vertices, v, d_bar, mu, rho, xp, fault=None):
     return out
 
 
+def _force_blocks(P, gains, u_max, rho, xp) -> dict:
+    """|u| <= u_max for the PDC law u = sum_j h_j K_j x, {} without ``u_max``: the form of
+    (4.31) for every rule, [-u_max^2 Pb, sqrt(rho) (K_j Pb)^T; *, -I] < 0 (``gains`` the K_j Pb)
+    or, in P-form, [-u_max^2 P, sqrt(rho) K_j^T; *, -I] < 0 (``gains`` the K_j); the command
+    is a convex combination of the rules' and the applied force m_a u, m_a <= 1, smaller."""
+    if u_max is None:
+        return {}
+    bmat = cp.bmat if xp is cp else np.block
+    return {
+        f"force rule {j + 1}": force_constraint(bmat, P, k, u_max, rho) for j, k in enumerate(gains)
+    }
+
+
 def _fault(fault, fault_ratio) -> tuple[float, float | None]:
     """(M_a0, J_a) of an actuator effectiveness interval m_a in [lo, hi]: M_a0 = (lo + hi)/2,
     J_a = (hi - lo)/(hi + lo) (or ``fault_ratio``); J_a None without a fault or when zero."""
@@ -137,6 +151,10 @@ _PARAMETERS = """
         The bound 0 <= d(t) <= delay_max of the actuator delay, s (the thesis's d-bar).
     mu : float
         The bound d'(t) <= mu, in [0, 1).
+    u_max : float, optional
+        The actuator force limit, N: ``|u| <= u_max`` for the command (and so for the applied
+        force m_a u) certified with the other limits, by an inequality of the form of (4.31)
+        for every rule, which the thesis's Chapter 5 does not have; none when omitted.
     rho : float
         The level of the ellipsoid on which the limits are certified.
     stroke_limit, tyre_rows
@@ -166,6 +184,7 @@ def fuzzy_state_feedback(
     *,
     delay_max: float,
     mu: float,
+    u_max: float | None = None,
     rho: float = RHO,
     stroke_limit=None,
     tyre_rows: str | None = None,
@@ -188,6 +207,7 @@ def fuzzy_state_feedback(
         fault,
         fault_ratio,
         force_scale,
+        u_max,
     )
     margin = positive(margin, "margin")
     return with_solver_fallback(
@@ -215,6 +235,7 @@ class _FuzzyProblem:
     rules: object
     fault: object
     force_scale: float
+    u_max: float | None
 
     @classmethod
     def build(
@@ -230,6 +251,7 @@ class _FuzzyProblem:
         fault,
         fault_ratio,
         force_scale,
+        u_max,
     ) -> _FuzzyProblem:
         """The problem of the arguments of :func:`fuzzy_state_feedback`, each checked."""
         plants, scaling, scaled = rule_plants(
@@ -254,6 +276,7 @@ class _FuzzyProblem:
             rules,
             fault,
             force_scale,
+            None if u_max is None else positive(u_max, "u_max"),
         )
 
     def settings(self, margin: float) -> dict:
@@ -265,7 +288,7 @@ class _FuzzyProblem:
             "mu": self.mu,
             "fault": None if self.fault is None else tuple(float(v) for v in self.fault),
             "fault_ratio": self.j_a,
-            "u_max": None,
+            "u_max": self.u_max,
             **solve_settings(
                 self.model,
                 self.stroke_limit,
@@ -275,6 +298,11 @@ class _FuzzyProblem:
                 force_scale=self.force_scale,
             ),
         }
+
+    @property
+    def scaled_limit(self) -> float | None:
+        """The force limit in the solver's force unit, None without one."""
+        return None if self.u_max is None else self.u_max / self.scaling.force
 
     def fault_multipliers(self, v: dict, margin: float) -> list:
         """The multipliers e1, e2 of the fault terms into ``v`` (with a fault), and their
@@ -301,6 +329,8 @@ def _solve(p: _FuzzyProblem, margin: float, solver: str) -> Design:
     constraints = [v[k] >> margin * np.eye(n) for k in ("Pb", "Qb", "Sb", "Rb")]
     constraints += p.fault_multipliers(v, margin)
     blocks = _blocks(p.scaled, v, p.d_bar, p.mu, p.rho, cp, p.j_a)
+    commands = [y / p.m_a0 for y in v["Y"]]  # K_j Pb
+    blocks.update(_force_blocks(v["Pb"], commands, p.scaled_limit, p.rho, cp))
     constraints += strictly_negative(blocks.values(), margin)
     solved = solve(cp.Problem(cp.Minimize(v["g"]), constraints), what, solver)
     # back to original units: Pb, Qb, Sb, Rb = T X_s T; Mb = diag(T, T, T, I) Mb_s T;
@@ -447,6 +477,7 @@ def analyze_fuzzy_state_feedback(
     *,
     delay_max: float,
     mu: float,
+    u_max: float | None = None,
     rho: float = RHO,
     stroke_limit=None,
     tyre_rows: str | None = None,
@@ -469,6 +500,7 @@ def analyze_fuzzy_state_feedback(
         fault,
         fault_ratio,
         force_scale,
+        u_max,
     )
     margin = positive(margin, "margin")
     n, m = p.plants[0].B.shape
@@ -494,6 +526,8 @@ def _analyze(p: _FuzzyProblem, gains: list, margin: float, solver: str) -> Desig
     constraints += p.fault_multipliers(v, margin)
     scaled_gains = [p.scaling.gain_in(k) for k in applied]
     blocks = _analysis_blocks(p.scaled, scaled_gains, v, p.d_bar, p.mu, p.rho, cp, p.j_a)
+    commands = [p.scaling.gain_in(k) for k in gains]
+    blocks.update(_force_blocks(v["P"], commands, p.scaled_limit, p.rho, cp))
     constraints += strictly_negative(blocks.values(), margin)
     what = "Corollary 5.1 analysis" if p.fault is None else "Theorem 5.1 analysis"
     solved = solve(cp.Problem(cp.Minimize(v["g"]), constraints), what, solver)
@@ -586,9 +620,12 @@ def _verify_synthesis(design: Design) -> Verification:
     s, c = design.settings, design.certificate
     vertices = _vertices(design)
     m_a0 = _nominal_effectiveness(design)
-    witness = {**c, "Y": [m_a0 * k @ c["Pb"] for k in _gains(design, vertices)]}
+    gains = _gains(design, vertices)
+    witness = {**c, "Y": [m_a0 * k @ c["Pb"] for k in gains]}
     verification = _positive_part(c, ("Pb", "Qb", "Sb", "Rb"))
     blocks = _blocks(vertices, witness, s["delay_max"], s["mu"], s["rho"], np, s["fault_ratio"])
+    commands = [k @ c["Pb"] for k in gains]
+    blocks.update(_force_blocks(c["Pb"], commands, s["u_max"], s["rho"], np))
     for name, M in blocks.items():
         verification.add(name, M)
     return verification
@@ -600,11 +637,13 @@ def _verify_analysis(design: Design) -> Verification:
     s, c = design.settings, design.certificate
     vertices = _vertices(design)
     m_a0 = _nominal_effectiveness(design)
-    applied = [m_a0 * k for k in _gains(design, vertices)]
+    gains = _gains(design, vertices)
+    applied = [m_a0 * k for k in gains]
     verification = _positive_part(c, ("P", "Q", "S", "R"))
     blocks = _analysis_blocks(
         vertices, applied, c, s["delay_max"], s["mu"], s["rho"], np, s["fault_ratio"]
     )
+    blocks.update(_force_blocks(c["P"], gains, s["u_max"], s["rho"], np))
     for name, M in blocks.items():
         verification.add(name, M)
     return verification

@@ -71,6 +71,39 @@ def symmetric(m):
     return 0.5 * (m + m.T)
 
 
+def force_constraint(bmat, Pb, Kb, u_max: float, rho: float):
+    """``[-u_max^2 Pb, sqrt(rho) Kb^T; *, -I] < 0``: ``|K x| <= u_max`` on the ellipsoid
+    x^T Pb^-1 x < rho with Kb = K Pb ((4.31), and the same form for Theorem 3.2 and the fuzzy
+    designs); with the Lyapunov P for Pb and K for Kb, the analysis form (3.53): rho K^T K <
+    u_max^2 P either way.
+
+    Parameters
+    ----------
+    bmat : callable
+        ``np.block`` or ``cp.bmat``.
+    Pb : numpy.ndarray or cvxpy expression
+        P^-1 (or P in the analysis form), n x n.
+    Kb : numpy.ndarray or cvxpy expression
+        K Pb (or K), inputs x n.
+    u_max : float
+        The force limit, in the units of Kb's rows.
+    rho : float
+        The ellipsoid's level.
+
+    Returns
+    -------
+    numpy.ndarray or cvxpy.Expression
+        The block matrix, negative definite when the limit holds.
+    """
+    nu = Kb.shape[0]
+    return bmat(
+        [
+            [-(u_max**2) * Pb, math.sqrt(rho) * Kb.T],
+            [math.sqrt(rho) * Kb, -np.eye(nu)],
+        ]
+    )
+
+
 def output_constraint(bmat, Pb, cq, rho: float):
     """``[-Pb, sqrt(rho) Pb c_q^T; *, -1] < 0``: ``|z2_q| <= 1`` on the ellipsoid x^T Pb^-1 x < rho
     ((4.32), (4.29), (5.18)/(5.28), (6.10)).

@@ -26,6 +26,7 @@ from .lmi import (
     Scaling,
     Verification,
     as_matrix,
+    force_constraint,
     output_constraint,
     solve,
     strictly_negative,
@@ -48,12 +49,7 @@ def corollary_4_1_blocks(A, B, B1, C1, D1, C2, Pb, Kb, g, u_max, rho, xp):
     )
     blocks = {"(4.30) performance": perf}
     if u_max is not None:
-        blocks["(4.31) force"] = bmat(
-            [
-                [-(u_max**2) * Pb, math.sqrt(rho) * Kb.T],
-                [math.sqrt(rho) * Kb, -eye(m)],
-            ]
-        )
+        blocks["(4.31) force"] = force_constraint(bmat, Pb, Kb, u_max, rho)
     for q in range(C2.shape[0]):
         cq = C2[q : q + 1, :]
         blocks[f"(4.32) constraint {q + 1}"] = output_constraint(bmat, Pb, cq, rho)
