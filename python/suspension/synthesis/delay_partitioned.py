@@ -33,7 +33,7 @@ from ..errors import SettingsError, SynthesisError
 from ..linear import StateSpace
 from ..uncertainty import polytope
 from ._common import delay_interval, plant_of, positive, solve_settings
-from .design import Design, verified_design, verifier
+from .design import Design, analysis_of, verified_design, verifier
 from .lmi import (
     RHO,
     Scaling,
@@ -908,3 +908,6 @@ def _theorem_3_1(p: _Problem, K, margin: float, solver: str) -> Design:
         certificate=certificate,
         hinf_norm=[state_feedback_hinf_norm(p, K) for p in vertices],
     )
+
+
+analysis_of(analyze_delay_partitioned_state_feedback, "Theorem 3.1", "Theorem 3.2")

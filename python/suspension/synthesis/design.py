@@ -4,9 +4,14 @@ certified loop itself, as a controller and as a simulation."""
 
 from __future__ import annotations
 
+import inspect
+import math
 from dataclasses import dataclass, field, fields
 
+import numpy as np
+
 from .._compare import same
+from .._validate import integer, number
 from ..analysis import stable_substeps
 from ..c_export import export_c
 from ..controllers import (
@@ -173,6 +178,98 @@ class Design:
         if self.theorem in MODE_THEOREMS:
             return ModeFeedback(self.K, u_max=limit)
         return StateFeedback(self.K, u_max=limit)
+
+    @property
+    def certified_energy(self) -> float:
+        """w_max = (rho - V(0)) / gamma^2 from the zero initial state (V(0) = 0): the largest
+        disturbance energy ||w||_2^2 (in the units of w squared times s) under which the
+        design certifies its limits (``|z2_q| <= 1``, the force limit); the H-infinity bound
+        ||z1||_2 <= gamma ||w||_2 holds for any energy.
+
+        Returns
+        -------
+        float
+            rho / gamma^2.
+        """
+        return self.settings["rho"] / self.gamma**2
+
+    def road_energy(self, road, duration: float = DURATION, dt: float = DT, *, plant=None):
+        """The energy ||w||_2^2 = int_0^duration |w(t)|^2 dt of the disturbance ``road``
+        applies to the design's plant over a run, by the trapezoidal rule on the grid of step
+        ``dt`` (a random road's white-noise velocity is constant over each of its samples:
+        take ``dt`` no larger than its sample time).
+
+        Parameters
+        ----------
+        road : road of :mod:`suspension.roads`
+            The road.
+        duration, dt : float
+            s, as in :meth:`simulate`.
+        plant : optional
+            The plant whose w it is; the design's own (its first vertex for a list).
+
+        Returns
+        -------
+        float
+            The energy.
+        """
+        if plant is None:
+            plant = self.plant[0] if isinstance(self.plant, list | tuple) else self.plant
+        steps = _grid_steps(duration, dt)
+        t = np.linspace(0.0, steps * dt, steps + 1)
+        w = road.signal(t, plant)
+        return float(np.trapezoid(np.sum(w * w, axis=1), t))
+
+    def covers(self, road, duration: float = DURATION, dt: float = DT, *, plant=None) -> bool:
+        """Whether ``road``'s disturbance energy over the run lies inside
+        :attr:`certified_energy`, so that the certified limits hold on it from rest.
+
+        Parameters
+        ----------
+        road, duration, dt, plant
+            As in :meth:`road_energy`.
+
+        Returns
+        -------
+        bool
+        """
+        return self.road_energy(road, duration, dt, plant=plant) <= self.certified_energy
+
+    def rounded(self, digits: int) -> Design:
+        """The design with every entry of its law rounded to ``digits`` significant digits,
+        analysed again by the theorem's analysis counterpart (Corollary 4.1 for Corollary 4.2,
+        Theorem 3.1 for 3.2, ...) under the same settings: the rounded law's own certificate
+        and gamma, so that printed gains can be published honestly.
+
+        Parameters
+        ----------
+        digits : int
+            Significant digits, 1 to 17.
+
+        Returns
+        -------
+        Design
+            The analysis of the rounded law.
+
+        Raises
+        ------
+        SettingsError
+            ``digits`` out of range, or a theorem without an analysis counterpart.
+        SynthesisError
+            The rounded law cannot be certified.
+        """
+        digits = integer(digits, "digits", SettingsError, low=1, high=17)
+        try:
+            analyse = ANALYSES[self.theorem]
+        except KeyError:
+            raise SettingsError(
+                f"theorem: {self.theorem!r} has no analysis to certify a rounded law"
+            ) from None
+        law = _rounded(self.K, digits)
+        accepted = inspect.signature(analyse).parameters
+        given = {**self.settings, "G": self.certificate.get("G")}
+        options = {k: v for k, v in given.items() if k in accepted and k not in ("plant",)}
+        return analyse(self.plant, law, **options)
 
     def certified_delay(self):
         """A constant delay inside the certified range: ``delay_max`` for the delay designs
@@ -435,6 +532,65 @@ class Design:
             f"Design({self.theorem}: gamma={self.gamma:.4f}{norm_text}, verified={self.verified}, "
             f"status={self.status!r}, solve {self.solve_time:.2f} s)"
         )
+
+
+ENERGY_GRID_MAX = 10**7
+"""The most steps :meth:`Design.road_energy` samples a road at (80 MB of times)."""
+
+
+def _grid_steps(duration: float, dt: float) -> int:
+    """The number of steps of ``dt`` in ``duration``, both checked, at most
+    :data:`ENERGY_GRID_MAX`."""
+    duration = number(duration, "duration", SettingsError, positive=True)
+    dt = number(dt, "dt", SettingsError, positive=True)
+    steps = math.ceil(duration / dt - 1e-9)
+    if not 1 <= steps <= ENERGY_GRID_MAX:
+        raise SettingsError(
+            f"dt: expected at most {ENERGY_GRID_MAX} steps of dt in duration = {duration} s, "
+            f"got dt = {dt} s"
+        )
+    return steps
+
+
+def _rounded(law, digits: int):
+    """``law`` (a gain, a list of gains or an OutputFeedback) with every entry rounded to
+    ``digits`` significant digits."""
+
+    def r(a):
+        a = np.asarray(a, dtype=float)
+        return np.vectorize(lambda x: float(f"{x:.{digits - 1}e}"))(a) if a.size else a
+
+    if isinstance(law, OutputFeedback):
+        return OutputFeedback(r(law.Ac), r(law.Acd), r(law.Bc), r(law.Cc), C=law.C)
+    if isinstance(law, list | tuple):
+        return [r(k) for k in law]
+    return r(law)
+
+
+ANALYSES: dict = {}
+"""theorem -> the analysis function that certifies a given law under the theorem's settings
+(``analysis(plant, law, **settings)``): registered by each theorem module with
+:func:`analysis_of`, used by :meth:`Design.rounded`."""
+
+
+def analysis_of(function, *theorems: str):
+    """Registers ``function`` as the analysis counterpart of ``theorems``.
+
+    Parameters
+    ----------
+    function : callable
+        ``function(plant, law, **settings) -> Design``.
+    *theorems : str
+        The theorems (a synthesis and its own analysis).
+
+    Returns
+    -------
+    callable
+        ``function``, unchanged.
+    """
+    for theorem in theorems:
+        ANALYSES[theorem] = function
+    return function
 
 
 VERIFIERS: dict = {}

@@ -28,7 +28,7 @@ import numpy as np
 from ..analysis import state_feedback_hinf_norm
 from ..errors import SettingsError
 from ._common import plant_of, positive, solve_settings
-from .design import Design, verified_design, verifier
+from .design import Design, analysis_of, verified_design, verifier
 from .lmi import (
     MARGIN,
     RHO,
@@ -438,3 +438,6 @@ def analyze_fault_tolerant_state_feedback(
         "Theorem 4.1",
         (plant, stroke_limit, tyre_rows),
     )
+
+
+analysis_of(analyze_fault_tolerant_state_feedback, "Theorem 4.1", "Theorem 4.2")

@@ -29,7 +29,7 @@ from ..analysis import delayed_hinf_norms, state_feedback_hinf_norm
 from ..controllers import StateFeedback
 from ..errors import SettingsError
 from ._common import delay_rate, positive, rule_plants, solve_settings
-from .design import Design, verified_design, verifier
+from .design import Design, analysis_of, verified_design, verifier
 from .lmi import (
     MARGIN,
     RHO,
@@ -647,3 +647,8 @@ def _verify_analysis(design: Design) -> Verification:
     for name, M in blocks.items():
         verification.add(name, M)
     return verification
+
+
+analysis_of(
+    analyze_fuzzy_state_feedback, "Corollary 5.1", "Corollary 5.2", "Theorem 5.1", "Theorem 5.2"
+)

@@ -37,7 +37,7 @@ from ..analysis import delayed_hinf_norms, hinf_norm, output_feedback_hinf_norm
 from ..controllers import THESIS_MEASUREMENT, OutputFeedback
 from ..errors import SettingsError, SynthesisError
 from ._common import delay_rate, plant_of, positive, solve_settings
-from .design import Design, solved_design, verifier
+from .design import Design, analysis_of, solved_design, verifier
 from .lmi import (
     MARGIN,
     RHO,
@@ -867,3 +867,6 @@ def _reconstruct_delayed(A, B, C, v):
     Ac = Ni @ (v["sA"] - N @ Bc @ C @ R - S @ A @ R) @ Mti  # (3.68)
     Acd = Ni @ (v["sAd"] - S @ B @ Cc @ M.T) @ Mti  # (3.69)
     return Ac, Acd, Bc, Cc, M
+
+
+analysis_of(analyze_output_feedback, "Corollary 3.1", "Corollary 3.2", "Theorem 3.3", "Theorem 3.4")

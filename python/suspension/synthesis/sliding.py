@@ -23,7 +23,7 @@ import numpy as np
 from ..analysis import state_feedback_hinf_norm
 from ..errors import SettingsError
 from ._common import positive, rule_plants, solve_settings
-from .design import Design, verified_design, verifier
+from .design import Design, analysis_of, verified_design, verifier
 from .lmi import (
     MARGIN,
     RHO,
@@ -281,3 +281,6 @@ def _verify(design: Design) -> Verification:
     for name, M in blocks.items():
         verification.add(name, M)
     return verification
+
+
+analysis_of(analyze_sliding_mode_design, "Theorem 6.1")

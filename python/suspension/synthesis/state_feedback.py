@@ -19,7 +19,7 @@ import numpy as np
 
 from ..analysis import state_feedback_hinf_norm
 from ._common import plant_of, positive, solve_settings
-from .design import Design, verified_design, verifier
+from .design import Design, analysis_of, verified_design, verifier
 from .lmi import (
     MARGIN,
     RHO,
@@ -230,3 +230,6 @@ analyze_state_feedback.__doc__ = (
         K cannot be certified (for example an unstable closed loop).
     """
 )
+
+
+analysis_of(analyze_state_feedback, "Corollary 4.1", "Corollary 4.2")
