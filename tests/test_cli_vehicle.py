@@ -24,10 +24,13 @@ m_u = 60.0
 k_s = 35e3
 k_t = 300e3
 c_s = 2.5e3
+"""
 
+RANGES = """
 [mass_ranges]
 m_s = [540.0, 660.0]
 """
+"""The SUV's uncertain sprung mass, for the designs that take mass ranges."""
 
 
 @pytest.fixture
@@ -37,14 +40,21 @@ def suv(tmp_path):
     return path
 
 
+@pytest.fixture
+def suv_ranges(tmp_path):
+    path = tmp_path / "suv_ranges.toml"
+    path.write_text(SUV + RANGES)
+    return path
+
+
 def run(capsys, *argv) -> tuple[int, str, str]:
     code = cli.main([str(a) for a in argv])
     out, err = capsys.readouterr()
     return code, out, err
 
 
-def test_a_vehicle_file_gives_the_car_and_its_settings(suv):
-    car = read_vehicle(suv)
+def test_a_vehicle_file_gives_the_car_and_its_settings(suv_ranges):
+    car = read_vehicle(suv_ranges)
     assert car.model == s.QuarterCar(m_s=600, m_u=60, k_s=35e3, k_t=300e3, c_s=2.5e3)
     assert car.settings() == {"stroke_limit": 0.1, "mass_ranges": {"m_s": (540.0, 660.0)}}
 
@@ -152,14 +162,14 @@ def test_the_table_says_the_design_and_the_medians(suv, tmp_path, capsys):
     assert "|u| <= 1500 N met in: passive 3 of 3 runs" in out
 
 
-def test_every_theorem_takes_its_settings_as_options(suv, tmp_path, capsys):
+def test_every_theorem_takes_its_settings_as_options(suv_ranges, tmp_path, capsys):
     out = tmp_path / "fuzzy.json"
     code, text, err = run(
         capsys,
         "design",
         "fuzzy",
         "--vehicle",
-        suv,
+        suv_ranges,
         "--delay-max",
         0.01,
         "--mu",
@@ -194,7 +204,7 @@ def test_every_theorem_takes_its_settings_as_options(suv, tmp_path, capsys):
         (SUV.replace("stroke_limit", "stroke_limt"), [], "stroke_limt: unknown key"),
         (SUV.replace('"quarter"', '"bus"'), [], "model: expected one of"),
         (SUV.replace("0.1\n", "-0.1\n", 1), [], "stroke_limit: expected a positive"),
-        (SUV.replace("[540.0, 660.0]", "[540.0]"), [], "mass_ranges.m_s: expected [min, max]"),
+        (SUV + RANGES.replace("[540.0, 660.0]", "[540.0]"), [], "mass_ranges.m_s: expected"),
         (SUV + "\n[[", [], "is not a TOML file"),
         (SUV, ["--stroke-limit", "0.08"], "given by the vehicle file too"),
     ],

@@ -44,6 +44,9 @@ MODELS = {"quarter": QuarterCar, "half": HalfCar, "full": FullCar}
 KEYS = ("model", "parameters", "stroke_limit", "tyre_rows", "mass_ranges")
 """The keys of a vehicle file."""
 
+TABLES = ("parameters", "mass_ranges")
+"""The keys of a vehicle file that are tables."""
+
 
 @dataclass(frozen=True)
 class Vehicle:
@@ -167,4 +170,4 @@ def read_vehicle(path) -> Vehicle:
     )
 
 
-__all__ = ["MODELS", "Vehicle", "read_vehicle"]
+__all__ = ["KEYS", "MODELS", "TABLES", "Vehicle", "read_vehicle"]

@@ -39,8 +39,12 @@ def parser() -> argparse.ArgumentParser:
 
 def main(argv=None) -> int:
     """Runs the command line (``argv``, or the process's arguments); returns the exit code:
-    0, or 2 with the error on stderr."""
-    args = parser().parse_args(joined(sys.argv[1:] if argv is None else list(argv)))
+    0, or 2 with the error on stderr (argparse's for a malformed option, the library's
+    typed error for a value it refuses)."""
+    try:
+        args = parser().parse_args(joined(sys.argv[1:] if argv is None else list(argv)))
+    except SystemExit as stop:  # argparse has printed the help (0) or the error (2)
+        return stop.code if isinstance(stop.code, int) else 2
     try:
         return args.func(args)
     except SuspensionError as e:

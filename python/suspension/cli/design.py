@@ -15,7 +15,7 @@ import inspect
 from .. import synthesis
 from ..errors import SettingsError
 from . import inputs
-from .arguments import value
+from .arguments import output_file, value
 
 THEOREMS = {
     "state-feedback": synthesis.state_feedback,
@@ -64,7 +64,13 @@ def add(sub) -> None:
         summary = (inspect.getdoc(function) or "").split("\n\n")[0].replace("\n", " ")
         command = theorems.add_parser(name, help=summary, description=summary)
         inputs.add_vehicle(command)
-        command.add_argument("--out", required=True, metavar="JSON", help="the design file")
+        command.add_argument(
+            "--out",
+            required=True,
+            type=output_file,
+            metavar="JSON",
+            help="the design file (replaced if it exists; its folder must exist)",
+        )
         descriptions = _descriptions(function)
         for p in _settings_of(function):
             required = ""
@@ -84,6 +90,9 @@ def add(sub) -> None:
 def run(args) -> int:
     """Runs ``suspension design THEOREM``: solves, verifies, saves and reports the design."""
     model, file_settings = inputs.vehicle(args)
+    takes = [p.name for p in _settings_of(args.function)]
+    why = f"{args.function.__name__} has no such argument"
+    inputs.refuse_unused(file_settings, takes, f"design {args.theorem}", why)
     kwargs = {}
     for p in _settings_of(args.function):
         option = getattr(args, p.name)

@@ -3,14 +3,19 @@ settings a vehicle file gives, a saved design, the road and the delay."""
 
 from __future__ import annotations
 
+import dataclasses
+
+import numpy as np
+
 from .. import delays, roads
 from ..errors import SettingsError
+from ..linear import StateSpace
 from ..synthesis import load_design
-from ..vehicle_file import MODELS, read_vehicle
+from ..vehicle_file import MODELS, TABLES, read_vehicle
 
-DEFAULT_BUMPS = {"quarter": (0.06, 5.0, 30.0), "half": (0.1, 2.0, 10.0), "full": (0.1, 2.0, 10.0)}
-"""The thesis's bump for each model (Sections 4.4, 3.2.3 and a full-car analogue): height (m),
-length (m), speed (km/h)."""
+BUMP = {f.name: f.default for f in dataclasses.fields(roads.Bump)}
+"""The bump's height (m), length (m) and speed (km/h) where an option does not give them:
+the library's own (``roads.Bump()``)."""
 
 DEFAULT_SPEED_KMH = 25.0
 """The speed of the sine and random roads where none is given."""
@@ -81,13 +86,13 @@ def design(path):
 
 
 def kind_of(model) -> str:
-    """'quarter', 'half' or 'full' for a car; 'quarter' for other plants (whose default bump
-    is the quarter car's)."""
+    """'quarter', 'half' or 'full' for a car; 'quarter' for other plants."""
     return next((k for k, cls in MODELS.items() if isinstance(model, cls)), "quarter")
 
 
 def road(args, kind: str):
-    """The road of the options, for a car of ``kind``.
+    """The road of the options, for a car of ``kind``: a bump's sizes the library's
+    (:data:`BUMP`) where no option gives them.
 
     Parameters
     ----------
@@ -97,12 +102,8 @@ def road(args, kind: str):
         'quarter', 'half' or 'full'.
     """
     if args.road == "bump":
-        height, length, speed = DEFAULT_BUMPS[kind]
-        return roads.Bump(
-            height if args.height is None else args.height,
-            length if args.length is None else args.length,
-            speed if args.speed_kmh is None else args.speed_kmh,
-        )
+        given = {"height": args.height, "length": args.length, "speed_kmh": args.speed_kmh}
+        return roads.Bump(**{k: v for k, v in given.items() if v is not None})
     speed = DEFAULT_SPEED_KMH if args.speed_kmh is None else args.speed_kmh
     if args.road == "sine":
         return roads.SineSum(speed_kmh=None if kind == "quarter" else speed)
@@ -112,6 +113,86 @@ def road(args, kind: str):
             g_q, speed, args.seed, convention=args.convention, independent_tracks=kind == "full"
         )
     return roads.SpatialRandomRoad(g_q, speed, args.seed, independent_tracks=kind == "full")
+
+
+def refuse_unused(file_settings: dict, usable, command: str, why: str) -> None:
+    """A SettingsError naming the first setting of the vehicle file that ``command`` cannot
+    use (one not in ``usable``), so that no table of the file is silently ignored.
+
+    Parameters
+    ----------
+    file_settings : dict
+        What the vehicle file gives (``Vehicle.settings()``).
+    usable : collection of str
+        The settings the command uses.
+    command : str
+        The command, for the message ('simulate', 'design state-feedback').
+    why : str
+        What the command does instead, for the message.
+    """
+    for name in file_settings:
+        if name not in usable:
+            where = f"[{name}]" if name in TABLES else name
+            raise SettingsError(
+                f"--vehicle: the file's {where} cannot be used by {command} ({why}); remove it "
+                "from the file, or use a command that takes it"
+            )
+
+
+def _car_differences(solved, given) -> list[str]:
+    """What differs between the car a design was solved for and the given one."""
+    if isinstance(solved, StateSpace):
+        ss = given.state_space()
+        same = all(np.array_equal(getattr(solved, m), getattr(ss, m)) for m in ("A", "B", "B1"))
+        return [] if same else ["the matrices A, B, B1 of the design's plant"]
+    if type(solved) is not type(given):
+        return [f"a {type(solved).__name__} against a {type(given).__name__}"]
+    ours, theirs = solved.params, given.params
+    return [f"{k} = {ours[k]!r} against {k} = {theirs[k]!r}" for k in ours if ours[k] != theirs[k]]
+
+
+def _setting_differences(design, file_settings: dict) -> list[str]:
+    """The vehicle file's settings that differ from those the design was solved with."""
+    differences = []
+    for name, value in file_settings.items():
+        solved = design.settings.get(name)
+        if name == "mass_ranges" and solved is not None:
+            solved = {k: tuple(map(float, v)) for k, v in solved.items()}
+            value = {k: tuple(map(float, v)) for k, v in value.items()}
+        if solved != value:
+            differences.append(f"{name} {solved!r} against {name} {value!r}")
+    return differences
+
+
+def off_certificate(design, path: str, model, file_settings: dict, option: str) -> str | None:
+    """Why the design saved in ``path`` would run off its certificate on ``model`` (a car
+    it was not solved for, or settings of the vehicle file it was not solved with), or None
+    when it runs on its own car.
+
+    Parameters
+    ----------
+    design : Design
+        The loaded design.
+    path : str
+        Its file, for the message.
+    model : QuarterCar, HalfCar or FullCar
+        The car of ``--vehicle`` or ``--model``.
+    file_settings : dict
+        The vehicle file's settings.
+    option : str
+        ``--vehicle`` or ``--model``, for the message.
+    """
+    if isinstance(design.plant, list | tuple):
+        differences = ["a polytope of vertex plants, which no single car can be checked against"]
+    else:
+        differences = _car_differences(design.plant, model)
+    differences += _setting_differences(design, file_settings)
+    if not differences:
+        return None
+    return (
+        f"{option}: the design in {path} was solved for another car or settings than "
+        f"{option} gives ({'; '.join(differences)}): its certificate does not hold there"
+    )
 
 
 def delay(args):

@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..models import STROKE_LIMIT
 from . import inputs
+from .arguments import positive_number
 
 MATRICES = ("A", "B", "B1", "C1", "D1", "C2", "D2")
 """The matrices of (2.3), in the order printed."""
@@ -14,13 +16,19 @@ def add(sub) -> None:
     """Adds the ``model`` command to the subparsers ``sub``."""
     mod = sub.add_parser("model", help="print a car's state-space matrices and modes")
     inputs.add_vehicle(mod)
-    mod.add_argument("--stroke-limit", type=float, help="m (the vehicle file's, or 0.08)")
+    mod.add_argument(
+        "--stroke-limit",
+        type=positive_number,
+        help=f"m (the vehicle file's, or {STROKE_LIMIT:g})",
+    )
     mod.set_defaults(func=run)
 
 
 def run(args) -> int:
     """Runs ``suspension model``."""
     model, file_settings = inputs.vehicle(args)
+    why = "it prints the car at its nominal masses"
+    inputs.refuse_unused(file_settings, ("stroke_limit", "tyre_rows"), "model", why)
     limits = inputs.given_once("stroke_limit", args.stroke_limit, file_settings)
     if "tyre_rows" in file_settings:
         limits["tyre_rows"] = file_settings["tyre_rows"]

@@ -6,21 +6,26 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 import sys
 
 from ..controllers import Passive, StateFeedback
 from ..errors import SettingsError
 from ..linear import StateSpace
 from ..models import STROKE_LIMIT, TYRE_ROWS
-from ..sim import DT, simulate_batch
+from ..sim import DT, DURATION, simulate_batch
 from . import inputs
-from .arguments import gain
+from .arguments import finite_number, gain, non_negative_number, positive_integer, positive_number
 
 FORMATS = ("table", "csv", "json")
-"""The output formats: a table to read, the runs' statistics as CSV, everything as JSON."""
+"""The output formats: a table to read, the runs' statistics as CSV, everything as JSON (strict:
+a value that is not a finite number, such as the spread of a single run, is null)."""
 
-DEFAULT_DURATION = 5.0
-"""The simulated time (s) of a command-line run where none is given."""
+USES = ("stroke_limit", "tyre_rows")
+"""The vehicle file's settings a run uses (its mass ranges only to check a design's)."""
+
+OFF_CERTIFICATE = "OFF-CERTIFICATE"
+"""The word that marks, in every output, a design run on a car it was not solved for."""
 
 
 def add(sub) -> None:
@@ -28,10 +33,26 @@ def add(sub) -> None:
     sim = sub.add_parser("simulate", help="simulate a car on a road; print RMS and peaks")
     inputs.add_vehicle(sim)
     sim.add_argument("--design", metavar="JSON", help="a saved design: its law, limit and plant")
+    sim.add_argument(
+        "--on-vehicle",
+        action="store_true",
+        help="run the --design on the car of --vehicle or --model even where it was solved for "
+        "another car or settings: off its certificate, and said so in every output",
+    )
     sim.add_argument("--road", choices=["bump", "sine", "random", "spatial"], default="bump")
-    sim.add_argument("--height", type=float, help="bump height, m")
-    sim.add_argument("--length", type=float, help="bump length, m")
-    sim.add_argument("--speed-kmh", type=float, help="vehicle speed, km/h")
+    bump = inputs.BUMP
+    sim.add_argument(
+        "--height", type=finite_number, help=f"bump height, m (default {bump['height']:g})"
+    )
+    sim.add_argument(
+        "--length", type=positive_number, help=f"bump length, m (default {bump['length']:g})"
+    )
+    sim.add_argument(
+        "--speed-kmh",
+        type=positive_number,
+        help=f"vehicle speed, km/h (default {bump['speed_kmh']:g} on a bump, "
+        f"{inputs.DEFAULT_SPEED_KMH:g} on the other roads)",
+    )
     sim.add_argument("--grade", default="C", help="road grade letter (random roads)")
     sim.add_argument(
         "--grades",
@@ -40,18 +61,34 @@ def add(sub) -> None:
         help="grade convention: ISO 8608 classes A-H (default), or the thesis's B-E (one class "
         "rougher than ISO's letters: the thesis's C is 64e-6 m^3, ISO's C 256e-6 m^3)",
     )
-    sim.add_argument("--g-q", type=float, help="road roughness G_q(n0), m^3 (overrides --grade)")
+    sim.add_argument(
+        "--g-q", type=positive_number, help="road roughness G_q(n0), m^3 (overrides --grade)"
+    )
     sim.add_argument("--convention", choices=["psd", "thesis"], default="psd")
     sim.add_argument("--seed", type=int, default=0, help="road seed (run i: batch_seed(seed, i))")
-    sim.add_argument("--runs", type=int, default=1, help="runs, each on its own road seed")
-    sim.add_argument("--threads", type=int, help="worker threads (all cores by default)")
-    sim.add_argument("--duration", type=float, default=DEFAULT_DURATION, help="s")
-    sim.add_argument("--dt", type=float, default=DT, help="output step, s")
-    sim.add_argument("--delay", type=float, help="constant actuator delay, s (0.02 is 20 ms)")
+    sim.add_argument(
+        "--runs", type=positive_integer, default=1, help="runs, each on its own road seed"
+    )
+    sim.add_argument(
+        "--threads", type=positive_integer, help="worker threads (all cores by default)"
+    )
+    sim.add_argument(
+        "--duration", type=positive_number, default=DURATION, help=f"s (default {DURATION:g})"
+    )
+    sim.add_argument(
+        "--dt", type=positive_number, default=DT, help=f"output step, s (default {DT:g})"
+    )
+    sim.add_argument(
+        "--delay", type=non_negative_number, help="constant actuator delay, s (0.02 is 20 ms)"
+    )
     sim.add_argument("--thesis-delay", action="store_true", help="d(t) = 1 + 4|sin t| ms")
     sim.add_argument("--gain", help="state-feedback gain K: 'k1,k2,...' (rows split by ';')")
-    sim.add_argument("--u-max", type=float, help="actuator force limit, N")
-    sim.add_argument("--stroke-limit", type=float, help="m (the vehicle file's, or 0.08)")
+    sim.add_argument("--u-max", type=positive_number, help="actuator force limit, N")
+    sim.add_argument(
+        "--stroke-limit",
+        type=positive_number,
+        help=f"m (the vehicle file's, or {STROKE_LIMIT:g})",
+    )
     sim.add_argument("--format", choices=FORMATS, default="table")
     sim.add_argument("--progress", action="store_true")
     sim.set_defaults(func=run)
@@ -90,6 +127,9 @@ def run(args) -> int:
         raise SettingsError("--gain: a design brings its own law; give --design or --gain")
     design = inputs.design(args.design)
     model, file_settings = inputs.vehicle(args, default=None if design else "quarter")
+    off_certificate = _certificate(args, design, model, file_settings)
+    if off_certificate is not None:
+        print(f"suspension: warning: {OFF_CERTIFICATE}: {off_certificate}", file=sys.stderr)
     plant = model if model is not None else design.plant
     if isinstance(plant, list):
         raise SettingsError(
@@ -105,10 +145,35 @@ def run(args) -> int:
         if len(batch.failed) == len(batch):
             raise batch.failed[0]
     settings = _settings(args, design, plant, road, delay, limits)
+    settings["off_certificate"] = None if design is None else off_certificate is not None
+    if off_certificate is not None and args.format == "table":
+        print(f"{OFF_CERTIFICATE}: {off_certificate}")
     {"table": _print_table, "csv": _write_csv, "json": _write_json}[args.format](
         batches, settings, args
     )
     return 0
+
+
+def _certificate(args, design, model, file_settings: dict) -> str | None:
+    """Why the run's design is off its certificate on the car given (None: it is on it, or
+    there is no design); a SettingsError when it is off and ``--on-vehicle`` is not given,
+    or when a setting of the vehicle file cannot be used."""
+    car_given = args.vehicle is not None or args.model is not None
+    if args.on_vehicle and (design is None or not car_given):
+        raise SettingsError(
+            "--on-vehicle: runs a --design on the car of --vehicle or --model; give both"
+        )
+    if design is None:
+        why = "a run holds the car at its nominal masses; a --design checks them against its own"
+        inputs.refuse_unused(file_settings, USES, "simulate", why)
+        return None
+    if model is None:
+        return None
+    option = "--vehicle" if args.vehicle is not None else "--model"
+    reason = inputs.off_certificate(design, args.design, model, file_settings, option)
+    if reason is not None and not args.on_vehicle:
+        raise SettingsError(f"{reason}; give --on-vehicle to run it there anyway, off-certificate")
+    return reason
 
 
 def _settings(args, design, plant, road, delay, limits) -> dict:
@@ -169,12 +234,25 @@ def _summary(batch) -> dict:
     return out
 
 
+def _json_value(value):
+    """``value`` with every float that is not finite (the spread of a single run, a failed
+    run's statistic) written as None, so that the output is strict JSON."""
+    if isinstance(value, dict):
+        return {k: _json_value(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_json_value(v) for v in value]
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
 def _write_json(batches, settings, args) -> None:
     statistics = {
         label: {"summary": _summary(batch), "runs": _run_statistics(batch)}
         for label, batch in batches.items()
     }
-    json.dump({"settings": settings, "statistics": statistics}, sys.stdout, indent=1)
+    report = _json_value({"settings": settings, "statistics": statistics})
+    json.dump(report, sys.stdout, indent=1, allow_nan=False)
     sys.stdout.write("\n")
 
 
