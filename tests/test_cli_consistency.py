@@ -6,6 +6,10 @@ message, never a traceback."""
 import dataclasses
 import functools
 import json
+import os
+import subprocess
+import sys
+from pathlib import Path
 
 import pytest
 
@@ -232,3 +236,12 @@ def test_json_output_is_strict_json(capsys):
     # one run has no spread: its standard deviation is null, not NaN
     std = report["statistics"]["passive"]["summary"]["rms"]["body_acceleration"]["std"]
     assert std is None
+
+
+def test_a_reader_that_leaves_early_gets_no_traceback():
+    command = [sys.executable, "-m", "suspension.cli", "simulate", "--duration", "1"]
+    env = {**os.environ, "PYTHONPATH": str(Path(cli.__file__).parents[2])}
+    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env)
+    process.stdout.close()  # as `| head -0` does, before the table is printed
+    err = process.stderr.read().decode()
+    assert process.wait(timeout=120) == 1 and "Traceback" not in err, err

@@ -13,6 +13,7 @@ suspension reproduce [--chapter 4|all] [--out DIR] [--quick]
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 
 from ..errors import SuspensionError
@@ -50,6 +51,10 @@ def main(argv=None) -> int:
     except SuspensionError as e:
         print(f"suspension: error: {e}", file=sys.stderr)
         return 2
+    except BrokenPipeError:  # the reader of the output left (| head): no traceback
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())  # so that the exit's flush does not fail again
+        return 1
 
 
 if __name__ == "__main__":
