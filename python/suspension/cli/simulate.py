@@ -9,6 +9,7 @@ import json
 import math
 import sys
 
+from .. import roads
 from ..controllers import Passive, StateFeedback
 from ..errors import SettingsError
 from ..linear import StateSpace
@@ -39,33 +40,7 @@ def add(sub) -> None:
         help="run the --design on the car of --vehicle or --model even where it was solved for "
         "another car or settings: off its certificate, and said so in every output",
     )
-    sim.add_argument("--road", choices=["bump", "sine", "random", "spatial"], default="bump")
-    bump = inputs.BUMP
-    sim.add_argument(
-        "--height", type=finite_number, help=f"bump height, m (default {bump['height']:g})"
-    )
-    sim.add_argument(
-        "--length", type=positive_number, help=f"bump length, m (default {bump['length']:g})"
-    )
-    sim.add_argument(
-        "--speed-kmh",
-        type=positive_number,
-        help=f"vehicle speed, km/h (default {bump['speed_kmh']:g} on a bump, "
-        f"{inputs.DEFAULT_SPEED_KMH:g} on the other roads)",
-    )
-    sim.add_argument("--grade", default="C", help="road grade letter (random roads)")
-    sim.add_argument(
-        "--grades",
-        choices=list(inputs.GRADES),
-        default="iso",
-        help="grade convention: ISO 8608 classes A-H (default), or the thesis's B-E (one class "
-        "rougher than ISO's letters: the thesis's C is 64e-6 m^3, ISO's C 256e-6 m^3)",
-    )
-    sim.add_argument(
-        "--g-q", type=positive_number, help="road roughness G_q(n0), m^3 (overrides --grade)"
-    )
-    sim.add_argument("--convention", choices=["psd", "thesis"], default="psd")
-    sim.add_argument("--seed", type=int, default=0, help="road seed (run i: batch_seed(seed, i))")
+    _add_road(sim)
     sim.add_argument(
         "--runs", type=positive_integer, default=1, help="runs, each on its own road seed"
     )
@@ -92,6 +67,44 @@ def add(sub) -> None:
     sim.add_argument("--format", choices=FORMATS, default="table")
     sim.add_argument("--progress", action="store_true")
     sim.set_defaults(func=run)
+
+
+def _add_road(sim) -> None:
+    """Adds the road's options to the ``simulate`` parser ``sim``: their defaults are the
+    library's roads' own (the sine and random roads' speed aside, which they require)."""
+    sim.add_argument("--road", choices=["bump", "sine", "random", "spatial"], default="bump")
+    bump = inputs.BUMP
+    sim.add_argument(
+        "--height", type=finite_number, help=f"bump height, m (default {bump['height']:g})"
+    )
+    sim.add_argument(
+        "--length", type=positive_number, help=f"bump length, m (default {bump['length']:g})"
+    )
+    sim.add_argument(
+        "--speed-kmh",
+        type=positive_number,
+        help=f"vehicle speed, km/h (default {bump['speed_kmh']:g} on a bump, "
+        f"{inputs.DEFAULT_SPEED_KMH:g} on the other roads)",
+    )
+    sim.add_argument("--grade", default="C", help="road grade letter (random roads)")
+    sim.add_argument(
+        "--grades",
+        choices=list(inputs.GRADES),
+        default="iso",
+        help="grade convention: ISO 8608 classes A-H (default), or the thesis's B-E (one class "
+        "rougher than ISO's letters: the thesis's C is 64e-6 m^3, ISO's C 256e-6 m^3)",
+    )
+    sim.add_argument(
+        "--g-q", type=positive_number, help="road roughness G_q(n0), m^3 (overrides --grade)"
+    )
+    random = {f.name: f.default for f in dataclasses.fields(roads.RandomRoad)}
+    sim.add_argument("--convention", choices=["psd", "thesis"], default=random["convention"])
+    sim.add_argument(
+        "--seed",
+        type=int,
+        default=random["seed"],
+        help=f"road seed (run i: batch_seed(seed, i); default {random['seed']})",
+    )
 
 
 def _batches(args, design, plant, road, delay, limits) -> dict:
