@@ -36,3 +36,24 @@ class SynthesisError(SuspensionError, RuntimeError):
     def __init__(self, message: str, status: str = ""):
         super().__init__(message)
         self.status = status
+
+
+class FileFormatError(SuspensionError, ValueError):
+    """A file that cannot be read or written as its format requires: not a regular file, too
+    large, not UTF-8, not strict JSON, or a folder or symlink where the file should be
+    (attribute ``source``: the file or text)."""
+
+    def __init__(self, message: str, source: str = ""):
+        super().__init__(message)
+        self.source = source
+
+
+class DesignFileError(FileFormatError):
+    """A design file that does not hold a design this library would have written: malformed,
+    or its numbers (gains, gamma, norms, certificate) disagree with what they claim
+    (attributes ``field``: the field at fault, e.g. 'gamma' or 'certificate.P', and
+    ``source``)."""
+
+    def __init__(self, message: str, field: str = "", source: str = ""):
+        super().__init__(message, source)
+        self.field = field

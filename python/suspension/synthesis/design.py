@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import inspect
 import math
+import numbers
 from dataclasses import dataclass, field, fields
 
 import numpy as np
@@ -476,7 +477,8 @@ class Design:
 
     @classmethod
     def from_json(cls, text: str, source: str = "<text>") -> Design:
-        """The design in ``text`` (a design file's content), verified again as by :meth:`load`.
+        """The design in ``text`` (a design file's content), every claim of it checked as by
+        :meth:`load`.
 
         Parameters
         ----------
@@ -492,19 +494,19 @@ class Design:
 
         Raises
         ------
-        SettingsError, SynthesisError
+        DesignFileError
             As in :meth:`load`.
         """
         names = [f.name for f in fields(cls)]
-        design = cls(**design_file.from_json(text, names, source))
-        design.verification = design.verify()
-        check_verified(design.verification, f"{source}: {design.theorem}", design.status)
+        design = cls(**design_file.from_json(text, names, str(source), VERIFIERS))
+        design_file.check_design(design, str(source))
         return design
 
     @classmethod
     def load(cls, path) -> Design:
-        """The design saved in ``path``, its inequalities rebuilt from the file's numbers and
-        checked (:meth:`verify`).
+        """The design saved in ``path``, every claim of the file checked
+        (:func:`suspension.synthesis.design_file.check_design`): its inequalities rebuilt from
+        the file's numbers (:meth:`verify`), gamma, the norms, the sizes, the status.
 
         Parameters
         ----------
@@ -518,20 +520,26 @@ class Design:
 
         Raises
         ------
-        SettingsError
-            The file cannot be read or is not a design file of this format version.
-        SynthesisError
-            The design's inequalities do not hold (status 'unverified').
+        DesignFileError
+            The file cannot be read, is not a design file of this format version, or holds
+            a claim its numbers do not support (attribute ``field``: the field at fault;
+            'certificate' when the rebuilt inequalities fail).
         """
         return cls.from_json(design_file.read(path), str(path))
 
     def __repr__(self) -> str:
         norm = self.hinf_norm
-        norm_text = f", hinf_norm={norm:.4f}" if isinstance(norm, float) else ""
+        norm_text = f", hinf_norm={_number(norm)}" if isinstance(norm, float) else ""
         return (
-            f"Design({self.theorem}: gamma={self.gamma:.4f}{norm_text}, verified={self.verified}, "
-            f"status={self.status!r}, solve {self.solve_time:.2f} s)"
+            f"Design({self.theorem}: gamma={_number(self.gamma)}{norm_text}, "
+            f"verified={self.verified}, status={self.status!r}, "
+            f"solve {_number(self.solve_time, '.2f')} s)"
         )
+
+
+def _number(value, spec: str = ".4f") -> str:
+    """``value`` formatted by ``spec`` when it is a real number, else its repr."""
+    return format(value, spec) if isinstance(value, numbers.Real) else repr(value)
 
 
 ENERGY_GRID_MAX = 10**7
