@@ -193,15 +193,15 @@ def test_an_altered_design_file_does_not_load(tmp_path):
     document["design"]["gamma"] = d.gamma / 2  # a bound the certificate does not support
     document["design"]["certificate"]["g"] = (d.gamma / 2) ** 2
     path.write_text(json.dumps(document))
-    with pytest.raises(s.SynthesisError, match="rebuilt inequalities fail") as e:
+    with pytest.raises(s.errors.DesignFileError, match="rebuilt inequalities fail") as e:
         syn.load_design(path)
-    assert e.value.status == "unverified"
-    with pytest.raises(s.SettingsError, match="not a design file"):
+    assert e.value.field == "certificate"
+    with pytest.raises(s.errors.DesignFileError, match="not a design file"):
         (tmp_path / "x.json").write_text("{}")
         syn.load_design(tmp_path / "x.json")
-    with pytest.raises(s.SettingsError, match="^path: cannot read"):
+    with pytest.raises(s.errors.DesignFileError, match="^path: cannot read"):
         syn.load_design(tmp_path / "missing.json")
     document["format_version"] = 99
     path.write_text(json.dumps(document))
-    with pytest.raises(s.SettingsError, match="format version 99"):
+    with pytest.raises(s.errors.DesignFileError, match="format version 99"):
         syn.load_design(path)

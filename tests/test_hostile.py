@@ -297,7 +297,7 @@ OBJECTS = [
     (lambda: s.batch_seed(-1, 0), s.SettingsError, "seed"),
     (lambda: s.batch_seed(0, 2**64), s.SettingsError, "index"),
     (lambda: roads.Bump(0.06, 5, 0), s.RoadError, "speed_kmh"),
-    (lambda: synthesis.load_design("/no/such/design.json"), s.SettingsError, "path"),
+    (lambda: synthesis.load_design("/no/such/design.json"), s.errors.DesignFileError, "path"),
 ]
 
 
