@@ -90,15 +90,20 @@ FLOATS = {"inf": math.inf, "-inf": -math.inf, "nan": math.nan}
 
 STATE_FEEDBACK_THEOREMS = ("Corollary 4.1", "Corollary 4.2", "Theorem 3.1", "Theorem 3.2")
 OUTPUT_FEEDBACK_THEOREMS = ("Corollary 3.1", "Corollary 3.2", "Theorem 3.3", "Theorem 3.4")
-GAIN_LIST_THEOREMS = (
-    "Theorem 4.1",
-    "Theorem 4.2",
-    "Corollary 5.1",
-    "Corollary 5.2",
-    "Theorem 5.1",
-    "Theorem 5.2",
-    "Theorem 6.1",
+
+NUMERIC_SETTINGS = (
+    "rho",
+    "u_max",
+    "margin",
+    "delay_min",
+    "delay_max",
+    "mu",
+    "force_scale",
+    "theta_r",
+    "s_bound",
+    "fault_ratio",
 )
+"""The settings that are a finite number (or None) wherever a theorem records them."""
 
 
 def encode(value):
@@ -382,6 +387,10 @@ def _check_fields(values: dict, reader: _Reader, theorems) -> None:
     for name in ("settings", "certificate", "verification"):
         if not isinstance(values[name], dict):
             raise reader.fail(name, f"expected an object, got {type(values[name]).__name__}")
+    for name in NUMERIC_SETTINGS:
+        value = values["settings"].get(name)
+        if value is not None and not (_real(value) and math.isfinite(value)):
+            raise reader.fail(f"settings.{name}", f"expected a finite number, got {value!r}")
     if not all(_real(v) for v in values["verification"].values()):
         raise reader.fail("verification", "expected {inequality: largest eigenvalue}")
 
@@ -458,7 +467,7 @@ def check_design(design, source: str) -> None:
 
 def _check_claims(design, reader: _Reader) -> None:
     vertices = _computed(reader, "plant", lambda: _vertex_plants(design))
-    _check_gains(design, vertices[0], reader)
+    _check_gains(design, vertices, reader)
     verification = _computed(reader, "certificate", design.verify)
     _check_proof(verification, reader)
     design.verification = verification
@@ -527,9 +536,9 @@ def _vertex_plants(design) -> list:
     return [plant_of(plant, s["stroke_limit"], s["tyre_rows"])]
 
 
-def _check_gains(design, plant: StateSpace, reader: _Reader) -> None:
-    """Refuses gains whose sizes are not those the plant takes."""
-    n, m = plant.B.shape
+def _check_gains(design, vertices: list, reader: _Reader) -> None:
+    """Refuses gains whose sizes or count are not those the plant and the theorem take."""
+    n, m = vertices[0].B.shape
     if design.theorem in OUTPUT_FEEDBACK_THEOREMS:
         k = design.K
         if not isinstance(k, OutputFeedback):
@@ -538,8 +547,14 @@ def _check_gains(design, plant: StateSpace, reader: _Reader) -> None:
             raise reader.fail("K", f"expected a controller of a plant of {n} states, {m} inputs")
         return
     gains = [design.K] if design.theorem in STATE_FEEDBACK_THEOREMS else design.K
-    if not isinstance(gains, list) or not gains:
-        raise reader.fail("K", "expected a list of gains")
+    if design.theorem in STATE_FEEDBACK_THEOREMS:
+        count = 1
+    elif design.theorem.startswith("Theorem 4"):
+        count = len(design.settings["modes"])  # one gain per fault mode
+    else:
+        count = len(vertices)  # one gain per rule
+    if not isinstance(gains, list) or len(gains) != count:
+        raise reader.fail("K", f"expected a list of {count} gains")
     for i, gain in enumerate(gains):
         if not isinstance(gain, np.ndarray) or gain.shape != (m, n):
             field = "K" if design.theorem in STATE_FEEDBACK_THEOREMS else f"K[{i}]"
