@@ -244,8 +244,6 @@ def HOSTILE_BY_FIELD(field):
 
 
 def test_the_reader_takes_only_small_regular_utf8_files(tmp_path, designs):
-    fifo = tmp_path / "fifo"
-    os.mkfifo(fifo)
     big = tmp_path / "big.json"
     with open(big, "wb") as f:
         f.truncate(design_file.MAX_BYTES + 1)
@@ -253,7 +251,6 @@ def test_the_reader_takes_only_small_regular_utf8_files(tmp_path, designs):
     latin.write_bytes(designs["state"].to_json().replace("tyre", "t\xe9").encode("latin-1"))
     for path, problem in (
         ("/dev/zero", "not a regular file"),
-        (fifo, "not a regular file"),
         (tmp_path, "not a regular file"),
         (big, "more than the limit"),
         (latin, "not UTF-8"),
@@ -264,6 +261,28 @@ def test_the_reader_takes_only_small_regular_utf8_files(tmp_path, designs):
         with pytest.raises(DesignFileError, match=f"^path: .*{problem}") as e:
             syn.load_design(path)
         assert e.value.field == "path"
+
+
+def test_a_fifo_is_refused_at_once_not_waited_on(tmp_path):
+    fifo = tmp_path / "fifo"
+    os.mkfifo(fifo)
+    errors = []
+
+    def load():
+        try:
+            syn.load_design(fifo)
+        except DesignFileError as e:
+            errors.append(e)
+
+    reader = threading.Thread(target=load, daemon=True)
+    reader.start()
+    reader.join(timeout=10)
+    blocked = reader.is_alive()
+    if blocked:  # a writer releases the reader, so that the test ends
+        with open(fifo, "wb"):
+            pass
+    assert not blocked, "load_design waited on a FIFO"
+    assert [e.field for e in errors] == ["path"] and "not a regular file" in str(errors[0])
 
 
 def test_the_depth_of_json_is_counted_outside_strings():

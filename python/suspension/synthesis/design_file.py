@@ -227,7 +227,7 @@ class _Reader:
 
     def number(self, data: dict, field: str) -> float:
         self.keys(data, field, {"__float__"})
-        if data["__float__"] not in FLOATS:
+        if not isinstance(data["__float__"], str) or data["__float__"] not in FLOATS:
             raise self.fail(field, f"expected one of {list(FLOATS)}, got {data['__float__']!r}")
         return FLOATS[data["__float__"]]
 
@@ -245,9 +245,7 @@ class _Reader:
         ):
             raise self.fail(field, "expected a list of [key, value] pairs")
         keys = [self.decode(k, field) for k, _ in pairs]
-        if any(isinstance(k, list | dict | np.ndarray) for k in keys) or len(set(keys)) != len(
-            keys
-        ):
+        if not all(isinstance(k, str) or _real(k) for k in keys) or len(set(keys)) != len(keys):
             raise self.fail(field, "expected distinct keys, each a number or a string")
         return {k: self.decode(v, f"{field}[{k!r}]") for k, (_, v) in zip(keys, pairs)}
 
@@ -370,7 +368,7 @@ def from_json(text: str, names, source: str = "design", theorems=()) -> dict:
 
 def _check_fields(values: dict, reader: _Reader, theorems) -> None:
     """Refuses a field of the wrong type (the checks needing no computation)."""
-    if values["theorem"] not in theorems:
+    if not isinstance(values["theorem"], str) or values["theorem"] not in theorems:
         raise reader.fail(
             "theorem", f"expected one of {sorted(theorems)}, got {values['theorem']!r}"
         )
