@@ -8,6 +8,8 @@ import copy
 import json
 import math
 import os
+import subprocess
+import sys
 import threading
 
 import numpy as np
@@ -293,6 +295,18 @@ def test_the_depth_of_json_is_counted_outside_strings():
     assert _files.loads_json("[" * 64 + "]" * 64) == json.loads("[" * 64 + "]" * 64)
 
 
+def test_counting_the_depth_takes_linear_time_on_unterminated_strings():
+    """A million '"\\' pairs: each quote opens a string that never ends (a search that
+    restarts at each quote takes hours; the regular expression holds the interpreter, so
+    the count runs in a child process with a time limit)."""
+    code = "from suspension import _files; print(_files.json_depth((chr(34) + chr(92)) * 10**6))"
+    child = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, timeout=120, check=True
+    )
+    assert child.stdout.split() == ["0"]
+    assert _files.json_depth('["a\\"[", ["\\\\", [1]]]') == 3
+
+
 def test_repr_of_a_design_built_by_hand_never_raises():
     d = syn.Design("Corollary 4.2", None, gamma="big", solve_time="fast")
     assert "gamma='big'" in repr(d) and "'fast'" in repr(d)
@@ -405,7 +419,7 @@ def _mutated(doc, path, replacement, how):
 )
 @given(data=st.data())
 def test_a_mutated_design_file_loads_verified_or_is_a_design_file_error(designs, data):
-    original = document(designs["state"])
+    original = document(designs[data.draw(st.sampled_from(sorted(BUILD)))])
     paths = list(_paths(original))
     path = data.draw(st.sampled_from(paths))
     how = data.draw(st.sampled_from(["replace", "delete", "nudge"]))

@@ -41,7 +41,9 @@ MAX_INT_DIGITS = 18
 """The most digits of a JSON integer (any int64 of up to 18 digits; a float64 holds every
 integer up to 2**53, 16 digits)."""
 
-_STRING = re.compile(r'"[^"\\]*(?:\\.[^"\\]*)*"', re.DOTALL)
+# a string, or an unterminated one up to the end: every match attempt succeeds at its first
+# quote, so that removing the strings takes time linear in the text
+_STRING = re.compile(r'"[^"\\]*(?:\\.[^"\\]*)*(?:"|\\?\Z)', re.DOTALL)
 _NOT_BRACKET = re.compile(r"[^\[\]{}]+")
 
 

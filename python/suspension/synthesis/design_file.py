@@ -491,6 +491,7 @@ def _computed(reader: _Reader, field: str, compute):
     except (
         SuspensionError,
         ArithmeticError,
+        AttributeError,
         LookupError,
         TypeError,
         ValueError,
