@@ -461,7 +461,14 @@ class Design:
         Returns
         -------
         Path
-            The file written.
+            The file written, through a uniquely named temporary file beside it moved into
+            place (never half written; concurrent saves of one path each leave a whole file).
+
+        Raises
+        ------
+        DesignFileError
+            The folder does not exist, or the path is a symlink or not a regular file
+            (field 'path'): refused before anything is written.
         """
         return design_file.write(self.to_json(), path)
 
@@ -529,7 +536,7 @@ class Design:
 
     def __repr__(self) -> str:
         norm = self.hinf_norm
-        norm_text = f", hinf_norm={_number(norm)}" if isinstance(norm, float) else ""
+        norm_text = f", hinf_norm={norm:.4f}" if isinstance(norm, float) else ""
         return (
             f"Design({self.theorem}: gamma={_number(self.gamma)}{norm_text}, "
             f"verified={self.verified}, status={self.status!r}, "
