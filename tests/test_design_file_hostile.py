@@ -42,6 +42,11 @@ BUILD = {
         QUARTER, s.thesis.RANGES_5_5, delay_max=0.01, mu=0.1, stroke_limit=0.1
     ),
     "space": lambda: syn.state_feedback(QUARTER.state_space(stroke_limit=0.1), u_max=1000.0),
+    "vertices": lambda: syn.delay_partitioned_state_feedback(
+        tuple(s.uncertainty.polytope(s.HalfCar(), {"m_uf": (36, 44)})),
+        delay_min=1e-3,
+        delay_max=3e-3,
+    ),
 }
 
 

@@ -537,8 +537,10 @@ def _vertex_plants(design) -> list:
     if design.theorem in ("Theorem 3.1", "Theorem 3.2"):
         if s["mass_ranges"] is not None:
             return polytope(plant, s["mass_ranges"], s["stroke_limit"], s["tyre_rows"])
-        if isinstance(plant, list) and plant and all(isinstance(p, StateSpace) for p in plant):
-            return plant
+        if isinstance(plant, list | tuple) and plant:
+            if not all(isinstance(p, StateSpace) for p in plant):
+                raise TypeError("expected a list of vertex StateSpaces")
+            return list(plant)
     if not isinstance(plant, QuarterCar | HalfCar | FullCar | StateSpace):
         raise TypeError(f"expected a car or a StateSpace, got {type(plant).__name__}")
     return [plant_of(plant, s["stroke_limit"], s["tyre_rows"])]
