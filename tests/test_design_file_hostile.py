@@ -334,6 +334,13 @@ def test_counting_the_depth_takes_linear_time_on_unterminated_strings():
     assert _files.json_depth('["a\\"[", ["\\\\", [1]]]') == 3
 
 
+def test_an_array_is_bounded_before_it_is_built():
+    entries = design_file.MAX_ELEMENTS + 1
+    with pytest.raises(DesignFileError, match=f"more than {entries - 1} entries") as e:
+        design_file.decode({"K": {"__array__": [0.0] * entries, "shape": [entries]}})
+    assert e.value.field == "design.K"
+
+
 def test_repr_of_a_design_built_by_hand_never_raises():
     d = syn.Design("Corollary 4.2", None, gamma="big", solve_time="fast")
     assert "gamma='big'" in repr(d) and "'fast'" in repr(d)
