@@ -30,8 +30,10 @@ characters; every array's declared shape is checked against its entries (at most
 
 ``Design.load`` then checks every claim of the file against what the synthesis would have
 computed (:func:`check_design`): the theorem is a registered one; the gains have the plant's
-sizes; the theorem's inequalities, rebuilt from the plant, settings, gains and certificate
-(``Design.verify``), all hold; ``gamma`` is the one the certificate proves
+sizes and count; the theorem's inequalities, rebuilt from the plant, settings, gains and
+certificate (``Design.verify``), all hold (a NaN margin is no proof); where a theorem writes
+its inequalities in the certificate's variables, the gains are those the certificate defines
+(to :data:`GAIN_RTOL`); ``gamma`` is the one the certificate proves
 (:func:`certified_gamma`); ``hinf_norm`` and ``delayed_hinf_norm`` are the norms of the
 stored loop, recomputed as the synthesis computes them, to a relative :data:`NORM_RTOL`; the
 status is one the synthesis accepts; the times are finite and non-negative. Anything else is
