@@ -472,6 +472,7 @@ def check_design(design, source: str) -> None:
 
 
 def _check_claims(design, reader: _Reader) -> None:
+    """The checks of :func:`check_design`, in order: sizes, proof, gains, gamma, norms."""
     vertices = _computed(reader, "plant", lambda: _vertex_plants(design))
     _check_gains(design, vertices, reader)
     verification = _computed(reader, "certificate", design.verify)
