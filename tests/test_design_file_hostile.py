@@ -215,7 +215,11 @@ HOSTILE = [
 ]
 
 
-@pytest.mark.parametrize("kind, make, field", HOSTILE)
+@pytest.mark.parametrize(
+    "kind, make, field",
+    HOSTILE,
+    ids=[f"{i}-{kind}-{field}" for i, (kind, _, field) in enumerate(HOSTILE)],
+)
 def test_a_hostile_design_file_is_a_design_file_error_naming_its_field(designs, kind, make, field):
     text = make(designs[kind])
     with pytest.raises(DesignFileError) as e:
