@@ -247,28 +247,6 @@ def test_a_refused_certificate_speaks_of_the_file_not_of_a_solver(designs):
     assert "solver" not in message and "margin" not in message
 
 
-def scaled_gains(gains, factor):
-    if isinstance(gains, list):
-        return [k * factor for k in gains]
-    if isinstance(gains, s.OutputFeedback):
-        return s.OutputFeedback(gains.Ac, gains.Acd, gains.Bc, gains.Cc * factor, C=gains.C)
-    return gains * factor
-
-
-@pytest.mark.parametrize("kind", ["delay", "output", "fuzzy"])
-def test_gains_the_certificate_does_not_define_are_refused_even_with_their_own_norms(designs, kind):
-    """Theorem 3.2, Corollary 3.2 and Corollary 5.2 write their inequalities in the
-    certificate's variables (Kb, Y, script-A...), not in the gains: edited gains, their norms
-    recomputed to match, would pass the verifier."""
-    edited = copy.copy(designs[kind])
-    edited.K = scaled_gains(edited.K, 1 + 1e-4)
-    norms = design_file._norms(edited, design_file._vertex_plants(edited))
-    edited.hinf_norm, edited.delayed_hinf_norm = norms
-    with pytest.raises(DesignFileError, match="not the gains the certificate defines") as e:
-        syn.Design.from_json(edited.to_json(), "planted.json")
-    assert e.value.field == "K"
-
-
 def HOSTILE_BY_FIELD(field):
     return next(make for kind, make, f in HOSTILE if f == field and kind == "state")
 

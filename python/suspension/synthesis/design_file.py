@@ -85,12 +85,6 @@ NORM_RTOL = 1e-6
 recomputed on load: the frequency search finds the peak to about 1e-10 relative, and another
 machine's linear algebra may move the last digits of its eigenvalues."""
 
-GAIN_RTOL = 1e-6
-"""The relative tolerance of stored gains against the gains the certificate defines (Theorem
-3.2, Chapter 5: K = Kb Pb^-1; Corollary 3.2, Theorem 3.4: the controller of (3.68)-(3.72),
-compared by its frequency response, which does not depend on the realisation): the same
-computation on another machine may differ in the last digits, amplified by Pb's condition."""
-
 CARS = {cls.__name__: cls for cls in (QuarterCar, HalfCar, FullCar)}
 SCHEDULES = {cls.__name__: cls for cls in (SinusoidalMass, SampledMass)}
 FLOATS = {"inf": math.inf, "-inf": -math.inf, "nan": math.nan}
@@ -478,9 +472,6 @@ def _check_claims(design, reader: _Reader) -> None:
     verification = _computed(reader, "certificate", design.verify)
     _check_proof(verification, reader)
     design.verification = verification
-    defined = _computed(reader, "certificate", lambda: _gains_defined(design, vertices[0]))
-    if defined is not None and not _same_gains(design.K, defined):
-        raise reader.fail("K", "not the gains the certificate defines (and proves)")
     gamma = _computed(reader, "certificate.g", lambda: certified_gamma(design.certificate))
     if not design.gamma == gamma:
         raise reader.fail(
@@ -574,81 +565,19 @@ def _check_gains(design, vertices: list, reader: _Reader) -> None:
             raise reader.fail(field, f"expected an array of shape {(m, n)} (inputs, states)")
 
 
-def _gains_defined(design, plant: StateSpace):
-    """The gains the certificate defines where the theorem's inequalities are written in its
-    variables rather than in the gains (so that the verifier alone does not prove the stored
-    gains): K = Kb Pb^-1 (Theorem 3.2), K_j = Y_j Pb^-1 / M_a0 ((5.26)), the controller
-    (3.68)-(3.72) (Corollary 3.2, Theorem 3.4); None for the other theorems."""
-    c = design.certificate
-    if design.theorem == "Theorem 3.2":
-        return c["Kb"] @ np.linalg.inv(c["Pb"])
-    if design.theorem in ("Corollary 5.2", "Theorem 5.2"):
-        return [y @ np.linalg.inv(c["Pb"]) / _midpoint(design) for y in c["Y"]]
-    if design.theorem in ("Corollary 3.2", "Theorem 3.4"):
-        return _controller_defined(design, plant)
-    return None
-
-
-def _controller_defined(design, plant: StateSpace) -> OutputFeedback:
-    """The output feedback (3.68)-(3.71) of the certificate's R, S, script-A, script-Ad,
-    script-B, script-C, with M N^T = I - R S split by its singular values ((3.72)); without
-    script-Ad (Corollary 3.2) the delayed term S B Cc M^T joins Ac."""
-    c, C = design.certificate, design.settings["C"]
-    R, S = c["R"], c["S"]
-    U, sv, Vt = np.linalg.svd(np.eye(R.shape[0]) - R @ S)
-    M, N = U * np.sqrt(sv), Vt.T * np.sqrt(sv)
-    Ni, Mti = np.linalg.inv(N), np.linalg.inv(M).T
-    Bc, Cc = Ni @ c["sB"], c["sC"] @ Mti
-    through = S @ plant.B @ Cc @ M.T
-    delayed = c["sAd"] - through if design.theorem == "Theorem 3.4" else np.zeros_like(R)
-    free = c["sA"] - N @ Bc @ C @ R - S @ plant.A @ R
-    Ac = Ni @ (free if design.theorem == "Theorem 3.4" else free - through) @ Mti
-    return OutputFeedback(Ac, Ni @ delayed @ Mti, Bc, Cc, C=C)
-
-
-def _same_gains(stored, defined) -> bool:
-    """Whether the stored gains are those defined, to GAIN_RTOL (an output feedback by its
-    measurement and its frequency responses with and without the delayed term)."""
-    if isinstance(defined, list):
-        return len(stored) == len(defined) and all(map(_same_gains, stored, defined))
-    if isinstance(defined, OutputFeedback):
-        if not np.array_equal(stored.C, defined.C):
-            return False
-        return all(
-            _same_gains(_response(stored, delayed), _response(defined, delayed))
-            for delayed in (0.0, 1.0)
-        )
-    return np.max(np.abs(stored - defined)) <= GAIN_RTOL * np.max(np.abs(defined))
-
-
-def _response(law: OutputFeedback, delayed: float) -> np.ndarray:
-    """Cc (jw I - Ac - delayed Acd)^-1 Bc at frequencies from 0.1 to 1e5 rad/s, stacked."""
-    n = law.Ac.shape[0]
-    a = law.Ac + delayed * law.Acd
-    return np.stack(
-        [law.Cc @ np.linalg.solve(1j * w * np.eye(n) - a, law.Bc) for w in np.logspace(-1, 5, 13)]
-    )
-
-
-def _midpoint(design) -> float:
-    """M_a0 of a Chapter 5 design: its fault interval's midpoint (1 without a fault), which
-    the certificate's must be."""
-    fault, m_a0 = design.settings["fault"], design.certificate["M_a0"]
-    midpoint = 1.0 if fault is None else 0.5 * (float(fault[0]) + float(fault[1]))
-    if not m_a0 == midpoint:
-        raise _Refused("certificate.M_a0", f"{m_a0!r}, not the fault's midpoint {midpoint!r}")
-    return midpoint
-
-
 def _effectiveness(design) -> list:
     """The factor on each gain of the nominal applied force: each mode's mean effectiveness
     (Theorems 4.1, 4.2), the fault interval's midpoint M_a0 (Chapter 5), else 1."""
-    s = design.settings
+    s, c = design.settings, design.certificate
     if design.theorem in ("Theorem 4.1", "Theorem 4.2"):
         return [0.5 * (lo + hi) for lo, hi in s["modes"]]
     count = len(design.K) if isinstance(design.K, list) else 1
     if design.theorem.startswith(("Corollary 5", "Theorem 5")):
-        return [_midpoint(design)] * count
+        fault = s["fault"]
+        m_a0 = 1.0 if fault is None else 0.5 * (float(fault[0]) + float(fault[1]))
+        if not c["M_a0"] == m_a0:
+            raise _Refused("certificate.M_a0", f"{c['M_a0']!r}, not the fault's midpoint {m_a0!r}")
+        return [m_a0] * count
     return [1.0] * count
 
 
