@@ -198,7 +198,7 @@ HOSTILE = [
     ),
     ("state", put_in("certificate", "g", "64"), "certificate"),
     ("state", put_in("certificate", "g", -1.0), "certificate"),
-    ("fuzzy", put_in("certificate", "M_a0", 2.0), "certificate.M_a0"),
+    ("fuzzy", put_in("settings", "fault", {"__tuple__": [0.4, 0.9]}), "certificate"),
     ("state", drop("settings", "rho"), "settings.rho"),
     ("state", put_in("settings", "rho", "1"), "settings.rho"),
     ("state", put_in("settings", "u_max", {"__float__": "nan"}), "settings.u_max"),
@@ -245,6 +245,27 @@ def test_a_refused_certificate_speaks_of_the_file_not_of_a_solver(designs):
     message = str(e.value)
     assert message.startswith("design file planted.json: certificate: the certificate does not")
     assert "solver" not in message and "margin" not in message
+
+
+def scaled_gains(gains, factor):
+    if isinstance(gains, list):
+        return [k * factor for k in gains]
+    if isinstance(gains, s.OutputFeedback):
+        return s.OutputFeedback(gains.Ac, gains.Acd, gains.Bc, gains.Cc * factor, C=gains.C)
+    return gains * factor
+
+
+@pytest.mark.parametrize("kind", ["delay", "output", "fuzzy", "state", "modes"])
+def test_edited_gains_are_refused_even_with_their_own_norms(designs, kind):
+    """The gains edited by 0.01 % and the norms recomputed to match: only the certificate
+    can refuse them (it must prove the law that runs, not its own variables)."""
+    edited = copy.copy(designs[kind])
+    edited.K = scaled_gains(edited.K, 1 + 1e-4)
+    norms = design_file._norms(edited, design_file._vertex_plants(edited))
+    edited.hinf_norm, edited.delayed_hinf_norm = norms
+    with pytest.raises(DesignFileError, match="the certificate does not prove") as e:
+        syn.Design.from_json(edited.to_json(), "planted.json")
+    assert e.value.field == "certificate"
 
 
 def HOSTILE_BY_FIELD(field):

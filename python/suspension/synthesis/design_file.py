@@ -31,9 +31,8 @@ characters; every array's declared shape is checked against its entries (at most
 ``Design.load`` then checks every claim of the file against what the synthesis would have
 computed (:func:`check_design`): the theorem is a registered one; the gains have the plant's
 sizes and count; the theorem's inequalities, rebuilt from the plant, settings, gains and
-certificate (``Design.verify``), all hold (a NaN margin is no proof); where a theorem writes
-its inequalities in the certificate's variables, the gains are those the certificate defines
-(to :data:`GAIN_RTOL`); ``gamma`` is the one the certificate proves
+certificate (``Design.verify``, which rebuilds them from the law that runs), all hold (a NaN
+margin is no proof); ``gamma`` is the one the certificate proves
 (:func:`certified_gamma`); ``hinf_norm`` and ``delayed_hinf_norm`` are the norms of the
 stored loop, recomputed as the synthesis computes them, to a relative :data:`NORM_RTOL`; the
 status is one the synthesis accepts; the times are finite and non-negative. Anything else is
@@ -568,16 +567,13 @@ def _check_gains(design, vertices: list, reader: _Reader) -> None:
 def _effectiveness(design) -> list:
     """The factor on each gain of the nominal applied force: each mode's mean effectiveness
     (Theorems 4.1, 4.2), the fault interval's midpoint M_a0 (Chapter 5), else 1."""
-    s, c = design.settings, design.certificate
+    s = design.settings
     if design.theorem in ("Theorem 4.1", "Theorem 4.2"):
         return [0.5 * (lo + hi) for lo, hi in s["modes"]]
     count = len(design.K) if isinstance(design.K, list) else 1
-    if design.theorem.startswith(("Corollary 5", "Theorem 5")):
-        fault = s["fault"]
-        m_a0 = 1.0 if fault is None else 0.5 * (float(fault[0]) + float(fault[1]))
-        if not c["M_a0"] == m_a0:
-            raise _Refused("certificate.M_a0", f"{c['M_a0']!r}, not the fault's midpoint {m_a0!r}")
-        return [m_a0] * count
+    if design.theorem.startswith(("Corollary 5", "Theorem 5")) and s["fault"] is not None:
+        lo, hi = (float(v) for v in s["fault"])
+        return [0.5 * (lo + hi)] * count
     return [1.0] * count
 
 
