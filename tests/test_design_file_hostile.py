@@ -20,6 +20,7 @@ from hypothesis import strategies as st
 import suspension as s
 from suspension import _files
 from suspension import synthesis as syn
+from suspension import thesis as T
 from suspension.errors import DesignFileError
 from suspension.experiments import store
 from suspension.synthesis import design_file
@@ -35,11 +36,11 @@ BUILD = {
         QUARTER,
         u_max=1000.0,
         stroke_limit=0.1,
-        generator=s.thesis.GENERATOR_4_4,
-        modes=s.thesis.MODES_4_35,
+        generator=T.GENERATOR_4_4,
+        modes=T.MODES_4_35,
     ),
     "fuzzy": lambda: syn.fuzzy_state_feedback(
-        QUARTER, s.thesis.RANGES_5_5, delay_max=0.01, mu=0.1, stroke_limit=0.1
+        QUARTER, T.RANGES_5_5, delay_max=0.01, mu=0.1, stroke_limit=0.1
     ),
     "space": lambda: syn.state_feedback(QUARTER.state_space(stroke_limit=0.1), u_max=1000.0),
     "vertices": lambda: syn.delay_partitioned_state_feedback(
