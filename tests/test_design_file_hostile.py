@@ -136,7 +136,7 @@ HOSTILE = [
     ("state", raw(lambda t: t.replace('"suspension-design"', '"x-design"')), "format"),
     (
         "state",
-        raw(lambda t: t.replace('"format_version": 1', '"format_version": 2')),
+        raw(lambda t: t.replace('"format_version": 2', '"format_version": 1')),
         "format_version",
     ),
     ("state", edit(lambda d: d.pop("status")), "design"),

@@ -24,6 +24,8 @@ from .controllers import (
 from .errors import (
     ControllerError,
     DelayError,
+    DesignFileError,
+    FileFormatError,
     ModelError,
     RoadError,
     SettingsError,
@@ -44,6 +46,8 @@ __all__ = [
     "CarParameter",
     "ControllerError",
     "DelayError",
+    "DesignFileError",
+    "FileFormatError",
     "FullCar",
     "FuzzyStateFeedback",
     "MarkovFaults",

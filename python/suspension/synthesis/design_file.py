@@ -3,7 +3,7 @@ verified again on load.
 
 The file is one JSON object::
 
-    {"format": "suspension-design", "format_version": 1, "library_version": "0.4.0",
+    {"format": "suspension-design", "format_version": 2, "library_version": "0.4.0",
      "design": {"theorem": ..., "K": ..., "gamma": ..., "plant": ..., "settings": {...},
                 "certificate": {...}, "status": ..., "compile_time": ..., "solve_time": ...,
                 "verification": {...}, "hinf_norm": ..., "delayed_hinf_norm": ...}}
@@ -63,7 +63,7 @@ from .lmi import ACCEPTED, Verification
 FORMAT = "suspension-design"
 """The ``format`` of every design file."""
 
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
 """The version of the format this library writes and reads."""
 
 MAX_BYTES = 16 * 2**20

@@ -293,7 +293,9 @@ class Verification:
 
     @property
     def ok(self) -> bool:
-        return self.worst < 0.0
+        """Whether every rebuilt inequality holds: each margin a number below zero (a NaN
+        margin proves nothing)."""
+        return all(v < 0.0 for v in self.margins.values())
 
 
 @dataclass
