@@ -15,6 +15,7 @@ import pytest
 
 import suspension as s
 from suspension import synthesis
+from suspension import thesis as T
 from suspension.errors import SynthesisError
 from suspension.experiments import store
 
@@ -38,7 +39,7 @@ def test_designs_side_by_side_are_the_designs_one_by_one():
     calls = [
         (synthesis.state_feedback, (car,), dict(u_max=1500.0)),
         (synthesis.state_feedback, (car,), dict(u_max=1000.0, stroke_limit=0.08)),
-        (synthesis.analyze_state_feedback, (car, s.thesis.K_4_33), dict(u_max=1500.0)),
+        (synthesis.analyze_state_feedback, (car, T.K_4_33), dict(u_max=1500.0)),
     ]
     together = store.designed_all(calls)
     alone = [function(*args, **kwargs) for function, args, kwargs in calls]
@@ -110,3 +111,29 @@ def test_ctrl_c_ends_the_call_and_its_workers():
     assert word == "interrupted"
     assert float(stamp) - sent < 0.5
     assert children == "0"
+
+
+def test_a_valid_design_of_another_problem_under_a_calls_name_is_solved_again(
+    tmp_path, monkeypatch
+):
+    """A design file that verifies but answers another problem (here u_max = 3000 N, and
+    another car) is not taken for the call's: the call is solved again and the file replaced;
+    the call's own file is reused, its integer settings read back as floats."""
+    from suspension import QuarterCar
+    from suspension.synthesis import load_design, state_feedback
+
+    monkeypatch.setattr(store, "FOLDER", tmp_path)
+    monkeypatch.setattr(store, "COUNTS", {"solved": 0, "reused": 0, "repeated": 0})
+    args, kwargs = (QuarterCar(),), dict(u_max=1000, stroke_limit=0.1)
+    path = tmp_path / store.key(state_feedback, args, kwargs)
+    for other_args, other_kwargs in [
+        (args, dict(u_max=3000, stroke_limit=0.1)),
+        ((QuarterCar(m_s=400.0),), kwargs),
+    ]:
+        state_feedback(*other_args, **other_kwargs).save(path)
+        design = store.designed(state_feedback, *args, **kwargs)
+        assert design.settings["u_max"] == 1000 and design.plant == args[0]
+        assert load_design(path).settings["u_max"] == 1000
+    assert store.COUNTS == {"solved": 2, "reused": 0, "repeated": 0}
+    store.designed(state_feedback, *args, **kwargs)
+    assert store.COUNTS["repeated"] == 1

@@ -66,14 +66,52 @@ def designed(function, *args, **kwargs) -> Design:
         except SuspensionError:
             pass  # a file that does not verify is solved again
         else:
-            COUNTS["repeated" if path in _WRITTEN else "reused"] += 1
-            return design
+            if poses(design, args, kwargs):
+                COUNTS["repeated" if path in _WRITTEN else "reused"] += 1
+                return design
     design = function(*args, **kwargs)
     FOLDER.mkdir(parents=True, exist_ok=True)
     design.save(path)
     _WRITTEN.add(path)
     COUNTS["solved"] += 1
     return design
+
+
+def poses(design: Design, args: tuple, kwargs: dict) -> bool:
+    """Whether ``design`` answers the call ``(args, kwargs)``: its plant is the call's first
+    argument and every keyword argument it records in its settings has the call's value (a
+    valid design of another problem, put under this call's name, is solved again).
+
+    Parameters
+    ----------
+    design : Design
+        A design read from the folder.
+    args, kwargs
+        The call's arguments.
+    """
+
+    if not args or _canonical(design.plant) != _canonical(args[0]):
+        return False
+    recorded = {k: v for k, v in kwargs.items() if k in design.settings}
+    return all(_canonical(design.settings[k]) == _canonical(v) for k, v in recorded.items())
+
+
+def _canonical(value):
+    """``value`` as the design file encodes it, with what a synthesis function normalises
+    taken out: tuples as lists, integers as floats."""
+
+    def plain(v):
+        if isinstance(v, dict) and set(v) == {"__tuple__"}:
+            return plain(v["__tuple__"])
+        if isinstance(v, dict):
+            return {k: plain(x) for k, x in v.items()}
+        if isinstance(v, list):
+            return [plain(x) for x in v]
+        if isinstance(v, int) and not isinstance(v, bool):
+            return float(v)
+        return v
+
+    return plain(encode(value))
 
 
 def designed_all(calls: list) -> list:
