@@ -438,7 +438,8 @@ class Design:
         (Path, Path)
             The header and the source.
         """
-        plant = None if isinstance(self.plant, list | tuple) else self.plant
+        # vertex plants share their sizes and names: the first stands for them all
+        plant = self.plant[0] if isinstance(self.plant, list | tuple) else self.plant
         return export_c(
             self.controller(),
             prefix,
