@@ -47,22 +47,26 @@ def test_an_interrupted_report_leaves_the_previous_one_and_the_rerun_reuses_its_
     tmp_path,
 ):
     out = tmp_path / "report"
-    partial = tmp_path / "report.partial"
+
+    def partials() -> list:
+        return list(tmp_path.glob("report.partial-*"))
+
     first = subprocess.run(command(out), capture_output=True, text=True, timeout=300)
     assert first.returncode == 0, first.stderr
     assert "designs: 3 solved, 0 reused" in first.stdout
     before = digest(out)
     gammas = (out / "gammas.csv").read_text()
-    assert "index.html" in before and not partial.exists()
+    assert "index.html" in before and not partials()
     # a second run, killed while it writes its figures
     run = subprocess.Popen(command(out), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     deadline = time.time() + 300
-    while not list((partial / "figures").glob("*.png")) and time.time() < deadline:
+    while not any(any(p.glob("figures/*.png")) for p in partials()) and time.time() < deadline:
         assert run.poll() is None, "the run ended before its write phase was seen"
         time.sleep(0.005)
     run.send_signal(signal.SIGKILL)
     run.wait()
     assert digest(out) == before  # the previous report, whole
+    (partial,) = partials()
     assert (partial / "INCOMPLETE").exists()  # the new one, marked as not finished
     assert len(list((partial / "designs").glob("*.json"))) == 3
     # the rerun solves nothing again and publishes a complete report
@@ -70,6 +74,6 @@ def test_an_interrupted_report_leaves_the_previous_one_and_the_rerun_reuses_its_
     assert third.returncode == 0, third.stderr
     assert "designs: 0 solved, 3 reused from an interrupted run" in third.stdout
     after = digest(out)
-    assert not partial.exists() and "INCOMPLETE" not in after
+    assert not partials() and "INCOMPLETE" not in after
     assert set(after) == set(before)
     assert (out / "gammas.csv").read_text() == gammas  # the reused designs, the same numbers

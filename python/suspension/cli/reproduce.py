@@ -14,7 +14,12 @@ def add(sub) -> None:
         "reproduce", help="design every controller, run every experiment, write the report"
     )
     rep.add_argument("--chapter", default="all", help="a chapter number or 'all'")
-    rep.add_argument("--out", default="reproduction", help="report directory")
+    rep.add_argument(
+        "--out",
+        default="reproduction",
+        help="report folder: a new or empty one, or a previous report (replaced when the new "
+        "one is complete); any other folder is refused",
+    )
     rep.add_argument("--quick", action="store_true", help="shorter roads, fewer Monte Carlo runs")
     rep.add_argument("--seed", type=int, default=2026, help="seed of every random road and path")
     rep.add_argument(
@@ -47,6 +52,7 @@ def run(args) -> int:
             print(f"suspension: error: --update-docs: {e}", file=sys.stderr)
             return 2
     chapters = selected(args.chapter)
+    report.check_out(args.out)  # before the scheduler is reached or anything written
     client = _client(args.scheduler)
     if client is False:
         return 2

@@ -18,7 +18,7 @@ from pathlib import Path
 from .browser import browser, screenshot
 from .csv_files import GAMMA_COLUMNS, write_gammas, write_table
 from .figures import draw_figure
-from .folder import DESIGNS, INCOMPLETE, begin, finish
+from .folder import DESIGNS, INCOMPLETE, MARKER, begin, check_out, finish
 from .markdown import DOCS_BEGIN, DOCS_END, generated_section, numbers_markdown, update_docs
 from .page import page
 from .summary import summarise
@@ -29,8 +29,10 @@ __all__ = [
     "DOCS_END",
     "GAMMA_COLUMNS",
     "INCOMPLETE",
+    "MARKER",
     "begin",
     "browser",
+    "check_out",
     "draw_figure",
     "finish",
     "generated_section",
