@@ -30,6 +30,7 @@ from .errors import (
     SimulationError,
     SuspensionError,
     SynthesisError,
+    VehicleFileError,
 )
 from .faults import MarkovFaults
 from .linear import StateSpace
@@ -64,6 +65,7 @@ __all__ = [
     "StateSpace",
     "SuspensionError",
     "SynthesisError",
+    "VehicleFileError",
     "batch_seed",
     "controllers",
     "delays",

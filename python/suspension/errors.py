@@ -25,6 +25,11 @@ class SettingsError(SuspensionError, ValueError):
     """Invalid integration settings: duration, step, initial state, threads."""
 
 
+class VehicleFileError(SuspensionError, ValueError):
+    """Invalid vehicle file: not a readable regular UTF-8 TOML file of bounded size and
+    nesting, or a key or value it may not hold (the message names the file and the key)."""
+
+
 class SimulationError(SuspensionError, RuntimeError):
     """The closed loop diverged (attributes ``time``, ``state``, ``state_name``, ``value``)."""
 
