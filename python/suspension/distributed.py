@@ -131,6 +131,48 @@ def _written(run: SimulationResult, path: Path) -> SimulationResult:
     return run.without_traces()
 
 
+CLIENT_FORM = "a distributed.Client (Client(LocalCluster()) or Client('tcp://host:8786'))"
+"""The form of the ``client`` argument, as the errors say it."""
+
+
+def checked_client(client, *, optional: bool = False):
+    """``client`` if it is a Dask ``distributed.Client`` (or None when ``optional``).
+
+    Parameters
+    ----------
+    client : distributed.Client or None
+        The cluster's client.
+    optional : bool
+        Whether None (no cluster: work here) is accepted.
+
+    Returns
+    -------
+    distributed.Client or None
+
+    Raises
+    ------
+    SettingsError
+        ``client`` is not a Client (an address string, None where a cluster is needed, any
+        other object), or the extra ``suspension[distributed]`` is not installed.
+    """
+    if client is None and optional:
+        return None
+    try:
+        from distributed import Client
+    except ImportError:
+        raise SettingsError(
+            f"client: expected {CLIENT_FORM}, which needs suspension[distributed] installed"
+        ) from None
+    if isinstance(client, str):
+        raise SettingsError(
+            f"client: expected {CLIENT_FORM}, got the string {client[:80]!r}; connect first: "
+            "Client(address)"
+        )
+    if not isinstance(client, Client):
+        raise SettingsError(f"client: expected {CLIENT_FORM}, got {type(client).__name__}")
+    return client
+
+
 def _checked_traces(traces, options: dict):
     """``traces`` as a path (or None), refused when it and ``record_every`` disagree: the
     cluster returns statistics only, so stored rows need a directory to go to."""
@@ -210,11 +252,13 @@ def simulate_batch(
     Raises
     ------
     SettingsError
-        A bad ``task_size``, ``errors``, ``retries`` or ``traces``, ``record_every`` without
-        ``traces``, or per-run lists of different lengths, before any task is sent.
+        A ``client`` that is not a ``distributed.Client``, a bad ``task_size``, ``errors``,
+        ``retries`` or ``traces``, ``record_every`` without ``traces``, or per-run lists of
+        different lengths, before any task is sent.
     SuspensionError
         With ``errors="raise"``, the first failed run's error.
     """
+    client = checked_client(client)
     faults = options.pop("faults", None)
     per_run = dict(plant=plant, controller=controller, road=road, delay=delay, faults=faults)
     n_runs = run_count(per_run, n_runs)
@@ -379,9 +423,21 @@ def sweep(client, design_function, grid: dict, *, retries: int = 0, **fixed):
     pandas.DataFrame
         One row per point, in the grid's order (:func:`grid_points`), with the columns of
         :func:`design_point`. An infeasible point has gamma NaN and its error, the others go on.
+
+    Raises
+    ------
+    SettingsError
+        ``client`` is neither None nor a ``distributed.Client``, ``design_function`` is not
+        callable, or a bad ``grid`` or ``retries``, before any point is solved.
     """
     import pandas as pd
 
+    client = checked_client(client, optional=True)
+    if not callable(design_function):
+        raise SettingsError(
+            "design_function: expected a synthesis function (synthesis.state_feedback, ...), "
+            f"got {type(design_function).__name__}"
+        )
     points = grid_points(grid)
     retries = integer(retries, "retries", SettingsError)
     if client is None:
@@ -394,7 +450,9 @@ def sweep(client, design_function, grid: dict, *, retries: int = 0, **fixed):
 
 
 __all__ = [
+    "CLIENT_FORM",
     "TASK_SIZE",
+    "checked_client",
     "design_point",
     "gathered_in_order",
     "grid_points",

@@ -495,8 +495,23 @@ class BatchResult(Sequence):
         -------
         BatchResult
             The whole batch, kept as columns when every part is.
+
+        Raises
+        ------
+        SettingsError
+            ``parts`` is not a sequence of BatchResult (its message names the first part
+            that is not one).
         """
+        if isinstance(parts, str | bytes | dict) or not hasattr(parts, "__iter__"):
+            raise SettingsError(
+                f"parts: expected a sequence of BatchResult, got {type(parts).__name__}"
+            )
         parts = list(parts)
+        for j, part in enumerate(parts):
+            if not isinstance(part, BatchResult):
+                raise SettingsError(
+                    f"parts[{j}]: expected a BatchResult, got {type(part).__name__}"
+                )
         seeds = [s for p in parts for s in p.seeds]
         fault_seeds = [s for p in parts for s in p.fault_seeds]
         columns = [p._columns for p in parts]
