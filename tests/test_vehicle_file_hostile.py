@@ -54,9 +54,13 @@ def test_the_error_class_is_the_librarys():
         ("model = 3\n", "model: expected one of"),
         ("model = [1]\n", "model: expected one of"),
         ('model = "quarter"\nparameters = 3\n', "[parameters] must be a table"),
-        ('model = "quarter"\nstroke_limit = "far"\n', "stroke_limit: "),
-        ('model = "quarter"\nstroke_limit = inf\n', "stroke_limit: "),
-        ('model = "quarter"\ntyre_rows = 7\n', "tyre_rows: "),
+        ('model = "quarter"\nstroke_limit = "far"\n', "stroke_limit: expected a positive"),
+        ('model = "quarter"\nstroke_limit = inf\n', "stroke_limit: expected a positive"),
+        ('model = "quarter"\nstroke_limit = 1e300\n', "stroke_limit: expected a stroke in"),
+        ('model = "quarter"\nstroke_limit = 1e-300\n', "stroke_limit: expected a stroke in"),
+        ('model = "quarter"\ntyre_rows = 7\n', "tyre_rows: expected one of"),
+        ('model = "full"\n[mass_ranges]\nm_uf = [1, 1e308]\n', "mass_ranges.m_uf: expected"),
+        ('model = "half"\n[parameters]\ng = 1e-4\n', "parameters.g: expected gravitational"),
         ('model = "quarter"\n"<script>" = 1\n', "<script>: unknown key"),
         ("not toml [\n", "is not a TOML file"),
     ],
@@ -142,3 +146,11 @@ def test_a_plausible_file_is_read_and_its_bounds_are_the_parameters(tmp_path):
 )
 def test_the_nesting_depth_skips_strings_and_comments(text, depth):
     assert vehicle_file.nesting_depth(text) == depth
+
+
+@pytest.mark.parametrize("car", [s.QuarterCar(m_s=1e308), s.FullCar(m_s=1e308)])
+def test_a_car_whose_derived_quantities_vanish_or_overflow_is_refused(car):
+    # beyond the plausible bounds a file cannot reach this, but the check stands on its own
+    with pytest.raises(VehicleFileError, match="^car.toml: the car's matrices"):
+        vehicle_file._check_derived(car, "car.toml")
+    vehicle_file._check_derived(s.QuarterCar(), "car.toml")  # the thesis's car passes

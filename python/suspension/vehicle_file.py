@@ -20,7 +20,8 @@ the robust designs cover::
 
 Every key is checked: a misspelt one is an error naming it, never a silently kept default.
 Every value too: each parameter, and each end of a mass range, must lie within a factor
-:data:`PLAUSIBLE_FACTOR` of the thesis's value (Tables 2.1-2.3; a damping may be zero), inside
+:data:`PLAUSIBLE_FACTOR` of the thesis's value (Tables 2.1-2.3; a damping may be zero; the
+stroke limit within that factor of the library's 0.08 m), inside
 the core's own range (positive or non-negative, finite), and the car built from them must have
 finite matrices and static tyre loads and no constraint row that vanishes. The file itself must
 be a regular file (a FIFO or a device is refused without being opened for long) of at most
@@ -41,7 +42,7 @@ import numpy as np
 
 from ._validate import choice, optional_number
 from .errors import SuspensionError, VehicleFileError
-from .models import TYRE_ROWS, FullCar, HalfCar, QuarterCar
+from .models import STROKE_LIMIT, TYRE_ROWS, FullCar, HalfCar, QuarterCar
 from .uncertainty import polytope_vertices
 
 if sys.version_info >= (3, 11):
@@ -253,7 +254,7 @@ def read_vehicle(path) -> Vehicle:
     model = _model(data, where)
     return Vehicle(
         model=model,
-        stroke_limit=_setting(optional_number, data, "stroke_limit", where, positive=True),
+        stroke_limit=_stroke_limit(data, where),
         tyre_rows=_setting(choice, data, "tyre_rows", where, TYRE_ROWS),
         mass_ranges=_mass_ranges(data, model, where),
         path=path,
@@ -271,6 +272,19 @@ def _setting(check, data: dict, key: str, where: str, *args, **kwargs):
         if isinstance(e, VehicleFileError):
             raise
         raise VehicleFileError(f"{where}: {key}: {e}") from e
+
+
+def _stroke_limit(data: dict, where: str) -> float | None:
+    """The file's stroke limit, m, within :data:`PLAUSIBLE_FACTOR` of the library's
+    ``STROKE_LIMIT`` (None when left out)."""
+    limit = _setting(optional_number, data, "stroke_limit", where, positive=True)
+    low, high = STROKE_LIMIT / PLAUSIBLE_FACTOR, STROKE_LIMIT * PLAUSIBLE_FACTOR
+    if limit is not None and not low <= limit <= high:
+        raise VehicleFileError(
+            f"{where}: stroke_limit: expected a stroke in [{low:g}, {high:g}] m (within a "
+            f"factor {PLAUSIBLE_FACTOR:g} of the library's {STROKE_LIMIT:g}), got {limit!r}"
+        )
+    return limit
 
 
 def _text(path: Path) -> str:
