@@ -150,6 +150,13 @@ def test_a_previous_folder_without_the_marker_is_never_removed(tmp_path, monkeyp
     assert (out / "index.html").read_text() == "new"
 
 
+class BytesPath:
+    """A path-like object whose path is bytes."""
+
+    def __fspath__(self):
+        return b"report"
+
+
 def refused_outs(tmp_path: Path) -> list:
     """(out, the words the error says) pairs that check_out refuses."""
     afile = tmp_path / "a_file"
@@ -158,6 +165,9 @@ def refused_outs(tmp_path: Path) -> list:
     link.symlink_to(tmp_path / "nowhere")
     return [
         ("", "is empty"),
+        ("report\0x", "holds a NUL character"),
+        (BytesPath(), "got BytesPath"),
+        (b"report", "got bytes"),
         ("/", "the root"),
         (".", "the current folder"),
         ("..", "the current folder"),
@@ -190,7 +200,7 @@ def test_an_unwritable_parent_is_refused(tmp_path):
         folder.check_out(locked / "report")
 
 
-@pytest.mark.parametrize("out", ["", "/", ".", "..", "../..", "/proc"])
+@pytest.mark.parametrize("out", ["", "/", ".", "..", "../..", "/proc", "a\0b"])
 def test_the_command_refuses_each_hostile_out_before_computing(out, capsys):
     start = time.perf_counter()
     assert cli.main([*ARGS, "--out", out]) == 2

@@ -55,10 +55,11 @@ def check_out(out) -> Path:
         parents, is a symbolic link, a file or a folder that is not a report, or its parent
         folder does not exist or cannot be written.
     """
-    if not isinstance(out, str | os.PathLike):
+    text = os.fspath(out) if isinstance(out, str | os.PathLike) else None
+    if not isinstance(text, str):
         raise SettingsError(f"out: got {type(out).__name__}, {EXPECTED} (a str or a Path)")
-    if os.fspath(out) == "":
-        raise SettingsError(f"out: is empty, {EXPECTED}")
+    if text == "" or "\0" in text:
+        raise SettingsError(f"out: {text!r} is empty or holds a NUL character, {EXPECTED}")
     path = Path(os.path.abspath(out))
     if Path(out).name in ("", ".", "..") or path in (Path.cwd(), *Path.cwd().parents):
         raise SettingsError(f"out: {out} is the root, the current folder or a parent of it")
@@ -71,7 +72,11 @@ def check_out(out) -> Path:
         raise SettingsError(f"out: {out} is a symbolic link, {EXPECTED}")
     if not stat.S_ISDIR(mode):
         raise SettingsError(f"out: {out} exists and is not a folder")
-    if not (is_report(path) or _is_empty(path)):
+    try:
+        replaceable = is_report(path) or _is_empty(path)
+    except OSError as e:
+        raise SettingsError(f"out: cannot read the folder {out}: {e.strerror}") from e
+    if not replaceable:
         raise SettingsError(
             f"out: {out} is a folder that is not a report of suspension (no {MARKER} in it): "
             "it is left as it is; choose a new or empty folder"
