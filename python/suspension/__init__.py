@@ -32,6 +32,7 @@ from .errors import (
     SimulationError,
     SuspensionError,
     SynthesisError,
+    VehicleFileError,
 )
 from .faults import MarkovFaults
 from .linear import StateSpace
@@ -68,6 +69,7 @@ __all__ = [
     "StateSpace",
     "SuspensionError",
     "SynthesisError",
+    "VehicleFileError",
     "batch_seed",
     "controllers",
     "delays",
