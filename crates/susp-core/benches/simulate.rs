@@ -38,6 +38,7 @@ fn spec(vehicle: Vehicle, delayed: bool, method: Method) -> RunSpec {
         delay_bound: None,
         faults: None,
         actuator_nonlinearity: None,
+        force_limit: None,
         settings: Settings {
             duration: 10.0,
             record_every: 0,

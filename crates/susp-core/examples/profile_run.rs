@@ -129,6 +129,7 @@ fn spec_of(args: &Args) -> (RunSpec, f64) {
         delay_bound: None,
         faults: None,
         actuator_nonlinearity: None,
+        force_limit: None,
         settings: Settings {
             duration: seconds,
             record_every: 0,

@@ -53,6 +53,7 @@ fn spec(vehicle: Vehicle, controller: Controller, road: RoadProfile) -> RunSpec 
         delay_bound: None,
         faults: None,
         actuator_nonlinearity: None,
+        force_limit: None,
         settings: Settings {
             duration: 1.5,
             dt: 1e-3,
@@ -79,7 +80,7 @@ fn small_gain(inputs: usize, states: usize) -> DMatrix<f64> {
 }
 
 /// How two results must agree: bit for bit, or within a relative tolerance.
-#[derive(Clone, Copy)]
+#[derive(Clone, Copy, PartialEq)]
 enum Agreement {
     Bitwise,
     Within(f64),
@@ -168,6 +169,11 @@ fn assert_agree(
             }
             assert_eq!(ta.mode, tb.mode, "{case}");
             assert_eq!(a.stats.duration.to_bits(), b.stats.duration.to_bits());
+            assert_eq!(a.stats.samples, b.stats.samples, "{case}");
+            if agreement == Agreement::Bitwise {
+                let (la, lb) = (a.stats.limited_samples, b.stats.limited_samples);
+                assert_eq!(la, lb, "{case}: samples at a limit");
+            }
             assert_eq!(a.stats.channels.len(), b.stats.channels.len(), "{case}");
             let floor = largest(&a.stats.channels);
             for (c, (x, y)) in a.stats.channels.iter().zip(&b.stats.channels).enumerate() {
@@ -825,6 +831,135 @@ fn a_run_advanced_in_chunks_is_the_run_advanced_at_once() {
             &general,
             &at_once,
             agreement,
+        );
+    }
+}
+
+/// The run's largest applied force and its samples at a limit.
+fn applied_peak(out: &SimOutput) -> f64 {
+    out.trace
+        .u_applied
+        .iter()
+        .fold(0.0_f64, |m, v| m.max(v.abs()))
+}
+
+#[test]
+fn a_force_limit_saturates_the_applied_force_on_every_path() {
+    // the exact step (lean without faults, general with them) under the thesis's delay, and
+    // RK4 with faults and with an actuator nonlinearity: each saturates what acts on the
+    // plant, bitwise the same alone, in lanes and on the general stepper (lean: 1e-12)
+    for (vehicle, gain) in cars_and_gains() {
+        let d = vehicle.dims();
+        let paths: [(&str, Method, bool, bool); 4] = [
+            ("exact", Method::Exact, false, false),
+            ("exact, faults", Method::Exact, true, false),
+            ("rk4, faults", Method::Rk4, true, false),
+            ("rk4, nonlinearity", Method::Rk4, false, true),
+        ];
+        for (path, method, faulty, nonlinear) in paths {
+            let specs: Vec<RunSpec> = (0..9)
+                .map(|i| {
+                    let mut s = spec(
+                        vehicle,
+                        Controller::state_feedback(gain.clone(), None),
+                        noise(i),
+                    );
+                    s.settings.method = method;
+                    s.settings.record_every = 1;
+                    s.settings.duration = 0.6;
+                    s.faults = faulty.then(|| faults(500 + i));
+                    s.actuator_nonlinearity = nonlinear.then(|| {
+                        DMatrix::from_fn(d.inputs, d.states, |r, c| if c == r { 50.0 } else { 0.0 })
+                    });
+                    s.force_limit = Some((0..d.inputs).map(|k| 3.0 + k as f64).collect());
+                    s
+                })
+                .collect();
+            let case = format!("{vehicle:?}, {path}");
+            let alone = check_batch(&case, &specs);
+            for (i, out) in alone.iter().enumerate() {
+                let out = out.as_ref().unwrap();
+                let per_input = out.trace.u_applied.chunks(d.inputs);
+                for row in per_input {
+                    for (k, f) in row.iter().enumerate() {
+                        assert!(f.abs() <= 3.0 + k as f64, "{case}, run {i}: {f}");
+                    }
+                }
+                assert!(
+                    applied_peak(out) >= 3.0,
+                    "{case}, run {i}: the limit is reached"
+                );
+                let reached = out.stats.limited_samples;
+                assert!(
+                    reached > 0 && reached < out.stats.samples,
+                    "{case}, run {i}: {reached}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn without_a_force_limit_or_with_one_never_reached_the_run_is_unchanged() {
+    for (vehicle, gain) in cars_and_gains() {
+        for method in [Method::Exact, Method::Rk4] {
+            let mut free = spec(
+                vehicle,
+                Controller::state_feedback(gain.clone(), None),
+                noise(7),
+            );
+            free.settings.method = method;
+            free.settings.record_every = 1;
+            free.settings.duration = 0.5;
+            free.faults = Some(faults(9));
+            let mut wide = free.clone();
+            wide.force_limit = Some(vec![1e30]);
+            let case = format!("{vehicle:?}, {method:?}");
+            let (a, b) = (run(&free), run(&wide));
+            assert_bitwise(&case, &a, &b);
+            let (a, b) = (a.unwrap(), b.unwrap());
+            assert_eq!(a.stats, b.stats, "{case}");
+            assert_eq!(a.stats.limited_samples, 0, "{case}");
+        }
+    }
+}
+
+#[test]
+fn the_law_clip_is_counted_as_a_limit_reached() {
+    let mut s = quarter(3);
+    s.controller = Controller::state_feedback(k_s(), Some(40.0));
+    s.settings.record_every = 1;
+    s.settings.method = Method::Rk4;
+    let out = run(&s).unwrap();
+    let at_clip = out.trace.u.iter().filter(|u| u.abs() >= 40.0).count() as u64;
+    assert!(at_clip > 0);
+    assert_eq!(out.stats.limited_samples, at_clip);
+    assert_eq!(out.stats.samples, out.trace.t.len() as u64);
+}
+
+#[test]
+fn the_exact_step_refuses_a_force_limit_it_cannot_honour_and_bad_limits_are_named() {
+    for delay in [DelayProfile::None, DelayProfile::Constant(0.4e-3)] {
+        let mut s = quarter(1);
+        s.delay = delay;
+        s.force_limit = Some(vec![100.0]);
+        let err = run(&s).unwrap_err();
+        assert!(format!("{err}").contains("force_limit"), "{err}");
+        assert!(matches!(err, Error::Invalid { ref argument, .. } if argument == "method"));
+    }
+    for bad in [
+        vec![0.0],
+        vec![-1.0],
+        vec![f64::NAN],
+        vec![f64::INFINITY],
+        vec![1.0, 2.0],
+    ] {
+        let mut s = quarter(1);
+        s.force_limit = Some(bad.clone());
+        let err = Simulation::new(&s).err().expect("refused");
+        assert!(
+            matches!(err, Error::Invalid { ref argument, .. } if argument == "force_limit"),
+            "{bad:?}: {err}"
         );
     }
 }

@@ -46,6 +46,7 @@ fn spec(model: Model, controller: Controller, seed: u64, method: Method) -> RunS
         delay_bound: None,
         faults: None,
         actuator_nonlinearity: None,
+        force_limit: None,
         settings: Settings {
             duration: 0.8,
             record_every: 7,

@@ -31,6 +31,7 @@ fn bump_spec(dt: f64, controller: Controller) -> RunSpec {
         delay_bound: None,
         faults: None,
         actuator_nonlinearity: None,
+        force_limit: None,
         settings: Settings {
             duration: 2.4,
             dt,
@@ -169,6 +170,7 @@ fn random_spec(seed: u64) -> RunSpec {
         delay_bound: None,
         faults: None,
         actuator_nonlinearity: None,
+        force_limit: None,
         settings: Settings {
             duration: 5.0,
             record_every: 10,

@@ -214,6 +214,7 @@ proptest! {
             delay_bound: None,
             faults: None,
             actuator_nonlinearity: None,
+            force_limit: None,
             settings,
         };
         if let Err(e) = Run::new(&spec) {

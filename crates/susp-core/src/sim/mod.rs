@@ -4,7 +4,8 @@
 //! Per internal step h the loop evaluates the road at t, t + h/2, t + h, the commanded force
 //! u = law(x) at every RK4 stage, and the applied force u(t - d(t)) from the history of past
 //! commands (linear interpolation). Without delay the applied force is the stage command, so the
-//! scheme is RK4 of the continuous closed loop.
+//! scheme is RK4 of the continuous closed loop. An actuator with a force limit saturates the
+//! force that acts on the plant, m_a u(t - d(t)) + g(x), at +-force_limit.
 
 mod delay_grid;
 mod exact;
@@ -135,6 +136,10 @@ pub struct RunSpec {
     /// A linear actuator nonlinearity g(x) = Gamma x added to the applied force (Chapter 6's
     /// g(x) = [0.5 x1, 0.5 x2]), shape (inputs, states).
     pub actuator_nonlinearity: Option<DMatrix<f64>>,
+    /// The actuator's force limit, N: the force that acts on the plant (after the fault
+    /// scaling and the actuator nonlinearity) saturates at +-limit, one limit per input (or
+    /// one for all); no saturation when None. Theorem 4.2 certifies |m_a u| <= u_max.
+    pub force_limit: Option<Vec<f64>>,
     /// Integration and recording.
     pub settings: Settings,
 }
@@ -150,9 +155,10 @@ pub struct Trace {
     pub z1: Vec<f64>,
     /// The constraint outputs.
     pub z2: Vec<f64>,
-    /// Commanded force.
+    /// Commanded force (the law's output, after its own clip to u_max).
     pub u: Vec<f64>,
-    /// Force the actuator applies, u(t - d(t)).
+    /// Force the actuator applies to the plant: m_a(t) u(t - d(t)) + g(x), saturated at the
+    /// force limit.
     pub u_applied: Vec<f64>,
     /// Disturbance w as the model takes it (road velocity, or displacement for the full car).
     pub w: Vec<f64>,
@@ -231,12 +237,23 @@ pub struct Stats {
     pub channels: Vec<ChannelStats>,
     /// The run's length, s.
     pub duration: f64,
+    /// Output samples (t = 0, dt, ..., duration) at which a limit was reached: a commanded
+    /// force at the law's clip (|u| >= u_max) or an applied force at the actuator's force
+    /// limit (|f| >= force_limit). Zero when the run has neither limit.
+    pub limited_samples: u64,
+    /// Output samples of the run (duration / dt + 1).
+    pub samples: u64,
 }
 
 impl Stats {
     /// The RMS of `channel` over the run.
     pub fn rms(&self, channel: usize) -> f64 {
         (self.channels[channel].integral_sq / self.duration).sqrt()
+    }
+
+    /// The fraction of the output samples at which a limit was reached.
+    pub fn limited_fraction(&self) -> f64 {
+        self.limited_samples as f64 / self.samples as f64
     }
 }
 

@@ -3,8 +3,9 @@
 //!
 //! At every stage the law commands u from the stage state; the delay line (commands and, for
 //! output feedback, the controller state) is read at t - d(t); the actuator applies
-//! u_f = m_a(t) u(t - d(t)) (+ g(x) when an actuator nonlinearity is given). The exact step
-//! holds u_f and w linearly between the step ends (`exact.rs`).
+//! u_f = m_a(t) u(t - d(t)) (+ g(x) when an actuator nonlinearity is given), saturated at
+//! +-force_limit when the actuator has one. The exact step holds u_f and w linearly between
+//! the step ends (`exact.rs`).
 
 use super::delay_grid::DelayGrid;
 use super::exact::{Discretised, ImplicitEnd};
@@ -35,6 +36,8 @@ pub struct Simulation {
     history: ControlHistory,
     faults: Option<FaultProcess>,
     nonlinearity: Option<DMatrix<f64>>,
+    /// The actuator's force limit, one per input (`force_limit`).
+    pub(super) force_limit: Option<Vec<f64>>,
     settings: Settings,
     state_names: Vec<String>,
     h: f64,
@@ -54,6 +57,7 @@ pub struct Simulation {
     /// [commanded u, delayed controller states] at the stage, and the same read at t - d(t).
     line_now: Vec<f64>,
     line_delayed: Vec<f64>,
+    /// m_a u(t - d(t)), and what acts on the plant: that + g(x), saturated at the force limit.
     u_applied: Vec<f64>,
     plant_input: Vec<f64>,
     mode: usize,
@@ -62,6 +66,8 @@ pub struct Simulation {
     sample: Vec<f64>,
     first_sample: Vec<f64>,
     stats: Vec<ChannelStats>,
+    /// Output samples at which a limit was reached (`Stats::limited_samples`).
+    pub(super) limited_samples: u64,
     /// The weighted output's filter and statistics (`weighting.rs`), when weighted.
     pub(super) weighted: Option<WeightedChannel>,
     trace: Trace,
@@ -205,6 +211,44 @@ fn actuator_nonlinearity(spec: &RunSpec, dims: Dims) -> Result<Option<DMatrix<f6
     Ok(Some(g.clone()))
 }
 
+/// The actuator's force limit, one per input (a single limit given for all), each finite and
+/// positive.
+fn force_limit(spec: &RunSpec, dims: Dims) -> Result<Option<Vec<f64>>> {
+    let Some(limit) = &spec.force_limit else {
+        return Ok(None);
+    };
+    let n = dims.inputs;
+    let limit = match limit.len() {
+        1 => vec![limit[0]; n],
+        len if len == n => limit.clone(),
+        len => {
+            return Err(Error::invalid(
+                Kind::Settings,
+                "force_limit",
+                format!("expected one force limit (N) or one per input ({n}), got {len}"),
+            ))
+        }
+    };
+    for v in &limit {
+        positive(Kind::Settings, "force_limit", *v)?;
+    }
+    Ok(Some(limit))
+}
+
+/// Saturates each force at +-its limit.
+#[inline(always)]
+pub(super) fn saturate(forces: &mut [f64], limit: &[f64]) {
+    for (f, l) in forces.iter_mut().zip(limit) {
+        *f = f.clamp(-l, *l);
+    }
+}
+
+/// Whether a force has reached its limit: |f| >= limit.
+#[inline(always)]
+pub(super) fn at_limit(forces: &[f64], limit: &[f64]) -> bool {
+    forces.iter().zip(limit).any(|(f, l)| f.abs() >= *l)
+}
+
 /// x(0): zero, or the given states.
 fn initial_state(s: &Settings, n: usize) -> Result<Vec<f64>> {
     let Some(x0) = &s.x0 else {
@@ -286,6 +330,7 @@ struct Parts {
     history: ControlHistory,
     faults: Option<FaultProcess>,
     nonlinearity: Option<DMatrix<f64>>,
+    force_limit: Option<Vec<f64>>,
     exact: Option<ExactStep>,
     trace: Trace,
     x: Vec<f64>,
@@ -312,6 +357,7 @@ impl Parts {
         let h = s.dt / s.substeps as f64;
         let faults = fault_process(spec, &controller, h)?;
         let nonlinearity = actuator_nonlinearity(spec, dims)?;
+        let force_limit = force_limit(spec, dims)?;
         let x = initial_state(s, dims.states)?;
         spec.road.check_covers(s.duration, s.dt)?;
         let delay = Delay::new(spec.delay.clone(), spec.delay_bound, s.duration, s.dt)?;
@@ -339,6 +385,7 @@ impl Parts {
             delay,
             faults,
             nonlinearity,
+            force_limit,
             exact,
             x,
             h,
@@ -394,6 +441,7 @@ impl Simulation {
             history: parts.history,
             faults: parts.faults,
             nonlinearity: parts.nonlinearity,
+            force_limit: parts.force_limit,
             settings: spec.settings.clone(),
             state_names: model.state_names().into_iter().map(String::from).collect(),
             h: parts.h,
@@ -416,6 +464,7 @@ impl Simulation {
             sample: vec![0.0; width],
             first_sample: vec![0.0; width],
             stats: vec![ChannelStats::default(); width],
+            limited_samples: 0,
             weighted: spec
                 .settings
                 .weighting
@@ -447,7 +496,8 @@ impl Simulation {
     }
 
     /// The law's command and the applied force at time t, the delay grid's `point`, from the
-    /// current state or the stage state: line_now, line_delayed, u_applied, plant_input.
+    /// current state or the stage state: line_now, line_delayed, u_applied, plant_input (the
+    /// force on the plant, saturated at the force limit).
     fn inputs(&mut self, t: f64, point: u64, use_stage: bool) {
         self.plant.at(t);
         let tau = t - self.delays.at(point);
@@ -475,6 +525,9 @@ impl Simulation {
         self.plant_input.copy_from_slice(&self.u_applied);
         if let Some(g) = &self.nonlinearity {
             mul_add(g, x, &mut self.plant_input);
+        }
+        if let Some(limit) = &self.force_limit {
+            saturate(&mut self.plant_input, limit);
         }
     }
 
@@ -528,8 +581,23 @@ impl Simulation {
         mul_add(&ss.c2, &self.x, z2);
         mul_add(&ss.d2, w, z2);
         u.copy_from_slice(&self.line_now[..nu]);
-        ua.copy_from_slice(&self.u_applied);
+        ua.copy_from_slice(&self.plant_input);
         ws.copy_from_slice(w);
+    }
+
+    /// Whether the current sample has a limit reached: the command at the law's clip or the
+    /// applied force at the actuator's limit.
+    fn limit_reached(&self) -> bool {
+        let nu = self.u_applied.len();
+        let clipped = self
+            .controller
+            .u_max
+            .is_some_and(|m| self.line_now[..nu].iter().any(|u| u.abs() >= m));
+        let saturated = self
+            .force_limit
+            .as_ref()
+            .is_some_and(|l| at_limit(&self.plant_input, l));
+        clipped || saturated
     }
 
     /// Accumulates the current sample into the statistics and the trace (output index j).
@@ -541,6 +609,9 @@ impl Simulation {
         }
         for (c, v) in self.stats.iter_mut().zip(&self.sample) {
             c.accumulate(*v, t, dt);
+        }
+        if self.limit_reached() {
+            self.limited_samples += 1;
         }
         if let Some(w) = &mut self.weighted {
             w.record(self.sample[w.index], j, dt);
@@ -666,14 +737,20 @@ impl Simulation {
             // the end force is already in the history
             self.history
                 .read(tau1, t1, &self.line_now, &mut ex.line_end);
-            for ((df, e), f0) in ex.df.iter_mut().zip(&ex.line_end).zip(&self.plant_input) {
-                *df = m_a1 * e - f0;
+            for (f1, e) in ex.df.iter_mut().zip(&ex.line_end) {
+                *f1 = m_a1 * e;
+            }
+            if let Some(limit) = &self.force_limit {
+                saturate(&mut ex.df, limit);
+            }
+            for (df, f0) in ex.df.iter_mut().zip(&self.plant_input) {
+                *df -= f0;
             }
             d.gamma1.mul_add(&ex.df, &mut ex.next);
         } else {
             // u(tau1) = (1 - s) u(t) + s K x(t + h), s in (0, 1]
             let s = end_share(h, d1);
-            if self.controller.u_max.is_some() {
+            if self.controller.u_max.is_some() || self.force_limit.is_some() {
                 return Err(short_delay_needs_unclipped_law(self.delays.is_zero()));
             }
             for ((df, u), f0) in ex
@@ -768,6 +845,8 @@ impl Simulation {
             stats: Stats {
                 channels,
                 duration: self.settings.duration,
+                limited_samples: self.limited_samples,
+                samples: self.total + 1,
             },
             sizes: self.sizes,
         }
@@ -785,7 +864,8 @@ fn end_share(h: f64, d: f64) -> f64 {
 }
 
 /// The exact step's end force depends on the end state through u = K x when the delay is
-/// shorter than the step (or absent); a clipped law is not linear in it.
+/// shorter than the step (or absent); a clipped law or a saturating actuator is not linear
+/// in it.
 fn short_delay_needs_unclipped_law(no_delay: bool) -> Error {
     let why = if no_delay {
         "without a delay"
@@ -797,8 +877,9 @@ fn short_delay_needs_unclipped_law(no_delay: bool) -> Error {
         "method",
         format!(
             "method='exact' {why}, the force at a step's end depends on the state there, which \
-             a clipped law (u_max) is not linear in; use method='rk4', an unclipped law \
-             (u_max=None), or a step no longer than the delay"
+             a clipped law (u_max) or a saturating actuator (force_limit) is not linear in; use \
+             method='rk4', an unclipped law (u_max=None) without a force_limit, or a step no \
+             longer than the delay"
         ),
     )
 }

@@ -99,6 +99,7 @@ pub fn compatible(a: &RunSpec, b: &RunSpec) -> bool {
         && a.delay == b.delay
         && a.delay_bound == b.delay_bound
         && a.actuator_nonlinearity == b.actuator_nonlinearity
+        && a.force_limit == b.force_limit
         && without_x0(&a.settings) == without_x0(&b.settings)
         && lean(a) == lean(b)
 }
@@ -380,6 +381,7 @@ mod tests {
                     delay_bound: None,
                     faults: None,
                     actuator_nonlinearity: None,
+                    force_limit: None,
                     settings: Settings {
                         duration: 0.5,
                         method: Method::Exact,

@@ -132,6 +132,22 @@ fn cols_row_mul_add<const L: usize, const R: usize, const C: usize>(
     }
 }
 
+/// Forces of every lane saturated at +-their limit, when there is one, as `stepper::saturate`.
+#[inline(always)]
+fn saturated<const L: usize, const NU: usize>(
+    limit: Option<&[f64; NU]>,
+    mut f: [[f64; L]; NU],
+) -> [[f64; L]; NU] {
+    if let Some(limit) = limit {
+        for (row, &m) in f.iter_mut().zip(limit) {
+            for v in row.iter_mut() {
+                *v = v.clamp(-m, m);
+            }
+        }
+    }
+    f
+}
+
 /// A stage state x + a k of every lane (the plant's or the controller's), as `rk4_step`.
 #[inline(always)]
 fn stage_state<const L: usize, const R: usize>(
@@ -571,16 +587,16 @@ pub(super) struct Kernel<
     // on one and a row's wide loads and stores never span two lines.
     x: [[f64; L]; N],
     xc: [[f64; L]; NC],
-    /// Commanded u, and the applied u(t - d(t)) that the plant takes.
+    /// Commanded u, and the applied m_a u(t - d(t)).
     u: [[f64; L]; NU],
     u_applied: [[f64; L]; NU],
-    /// What the plant takes at the step start: u_applied + g(x).
+    /// What the plant takes at the step start: u_applied + g(x), saturated at the force limit.
     plant_input: [[f64; L]; NU],
     u_end: [[f64; L]; NU],
     df: [[f64; L]; NU],
     w0: [[f64; L]; NW],
     w1: [[f64; L]; NW],
-    /// [x, z1, z2, u, u_applied, w] at the step start, and at t = 0.
+    /// [x, z1, z2, u, plant_input, w] at the step start, and at t = 0.
     sample: [[f64; L]; W],
     first_sample: [[f64; L]; W],
     stats: LaneStats<L, W>,
@@ -588,10 +604,14 @@ pub(super) struct Kernel<
     lane_gain: [[[f64; L]; N]; NU],
     /// Each lane's actuator effectiveness m_a (1 without faults).
     effectiveness: [f64; L],
+    /// Each lane's output samples at which a limit was reached (`Stats::limited_samples`).
+    limited_samples: [u64; L],
     h: f64,
     dt: f64,
     divergence_limit: f64,
     u_max: Option<f64>,
+    /// The actuator's force limit, one per input (`RunSpec::force_limit`).
+    force_limit: Option<[f64; NU]>,
     /// The lanes' white-noise roads side by side, when every road is one with the same
     /// parameters; otherwise each lane's road is evaluated on its own.
     noise: Option<NoiseLanes<L>>,
@@ -666,11 +686,14 @@ impl<
         let output = Self::output_part(&first.controller.law);
         let sliding = Self::sliding_part(&first.controller.law);
         let (x, xc) = Self::lane_states(sims);
+        let force_limit = (first.force_limit.as_ref()).map(|l| std::array::from_fn(|k| l[k]));
         let mut kernel = Box::new(Kernel {
             h: first.h,
             dt: first.settings.dt,
             divergence_limit: first.settings.divergence_limit,
             u_max: first.controller.u_max,
+            force_limit,
+            limited_samples: [0; L],
             noise: NoiseLanes::new(sims.iter().map(|s| &s.road)),
             scheme,
             gain,
@@ -748,6 +771,7 @@ impl<
             && self.output.is_none()
             && self.sliding.is_none()
             && self.nonlinearity.is_none()
+            && self.force_limit.is_none()
     }
 
     /// The fixed-size matrices of a dynamic output feedback (3.46), None for another law.
@@ -972,8 +996,8 @@ impl<
         u
     }
 
-    /// What the plant takes: u_applied + g(x) under an actuator nonlinearity, as
-    /// `Simulation::inputs` adds it.
+    /// What the plant takes: u_applied + g(x) under an actuator nonlinearity, saturated at the
+    /// force limit, as `Simulation::inputs` forms it.
     #[inline(always)]
     fn plant_input<const LEAN: bool>(
         &self,
@@ -987,7 +1011,34 @@ impl<
         if let Some(gamma) = &self.nonlinearity {
             cols_mul_add(gamma, x, &mut input);
         }
-        input
+        self.saturated(input)
+    }
+
+    /// Forces saturated at +-the actuator's force limit, when it has one, as
+    /// `stepper::saturate`.
+    #[inline(always)]
+    fn saturated(&self, f: [[f64; L]; NU]) -> [[f64; L]; NU] {
+        saturated(self.force_limit.as_ref(), f)
+    }
+
+    /// Counts, for each lane, whether the current sample has a limit reached: the command at
+    /// the law's clip or the force on the plant at the actuator's limit, as
+    /// `Simulation::limit_reached`.
+    #[inline(always)]
+    fn count_limits(&mut self) {
+        if self.u_max.is_none() && self.force_limit.is_none() {
+            return;
+        }
+        let u_max = self.u_max.unwrap_or(f64::INFINITY);
+        let force_limit = self.force_limit.unwrap_or([f64::INFINITY; NU]);
+        for l in 0..L {
+            let mut reached = false;
+            for k in 0..NU {
+                reached |= self.u[k][l].abs() >= u_max;
+                reached |= self.plant_input[k][l].abs() >= force_limit[k];
+            }
+            self.limited_samples[l] += u64::from(reached);
+        }
     }
 
     /// [u, x_c]: what the delay line holds, as `Simulation::inputs` builds it (x_c for
@@ -1064,7 +1115,7 @@ impl<
         let mut z2 = [[0.0; L]; NZ2];
         cols_mul_add(&self.c2, &self.x, &mut z2);
         cols_mul_add(&self.d2, &self.w0, &mut z2);
-        let parts: [&[[f64; L]]; 6] = [&self.x, &z1, &z2, &self.u, &self.u_applied, &self.w0];
+        let parts: [&[[f64; L]]; 6] = [&self.x, &z1, &z2, &self.u, &self.plant_input, &self.w0];
         let mut k = 0;
         for part in parts {
             self.sample[k..k + part.len()].copy_from_slice(part);
@@ -1092,6 +1143,7 @@ impl<
         if j == 0 {
             self.first_sample = self.sample;
         }
+        self.count_limits();
         self.unsettled = Some(step_time(j, self.dt));
         // a group's runs share their settings, so the first run's weighting is every run's:
         // asked of it alone, not of every lane's run at every sample
@@ -1308,7 +1360,7 @@ impl<
         let line = Self::line(&self.u, &self.xc);
         let (u_delayed, _) = Self::delayed(&self.history, tau, t, &line);
         self.u_applied = self.effective::<false>(u_delayed);
-        self.plant_input = self.u_applied;
+        self.plant_input = self.saturated(self.u_applied);
         if let Some(j) = record_at {
             self.take_sample();
             self.record(sims, failed, j);
@@ -1347,7 +1399,7 @@ impl<
         // accumulation went through a store and a reload on the step's dependent chain)
         let mut next = [[0.0; L]; N];
         cols_row_mul_add(&e.phi, &self.x, &mut next);
-        cols_row_mul_add(&e.gamma0, &self.u_applied, &mut next);
+        cols_row_mul_add(&e.gamma0, &self.plant_input, &mut next);
         cols_row_mul_add(&e.psi0, &self.w0, &mut next);
         cols_row_mul_add(
             &e.psi1,
@@ -1356,20 +1408,27 @@ impl<
         );
         if tau1 <= t {
             (self.u_end, _) = Self::delayed(&self.history, tau1, t1, &line);
+            let mut f1 = [[0.0; L]; NU];
             for k in 0..NU {
                 for l in 0..L {
-                    self.df[k][l] = m_a1[l] * self.u_end[k][l] - self.u_applied[k][l];
+                    f1[k][l] = m_a1[l] * self.u_end[k][l];
+                }
+            }
+            let f1 = saturated(self.force_limit.as_ref(), f1);
+            for k in 0..NU {
+                for l in 0..L {
+                    self.df[k][l] = f1[k][l] - self.plant_input[k][l];
                 }
             }
             cols_row_mul_add(&e.gamma1, &self.df, &mut next);
         } else {
             let s = end_share(h, d1);
-            if self.u_max.is_some() {
+            if self.u_max.is_some() || self.force_limit.is_some() {
                 return Err(short_delay_needs_unclipped_law(sims[0].delays.is_zero()));
             }
             for k in 0..NU {
                 for l in 0..L {
-                    self.df[k][l] = m_a1[l] * (1.0 - s) * self.u[k][l] - self.u_applied[k][l];
+                    self.df[k][l] = m_a1[l] * (1.0 - s) * self.u[k][l] - self.plant_input[k][l];
                 }
             }
             cols_row_mul_add(&e.gamma1, &self.df, &mut next);
@@ -1460,6 +1519,7 @@ impl<
             *v = s[l];
         }
         sim.stats = self.stats.column(l);
+        sim.limited_samples = self.limited_samples[l];
         sim.history
             .restore(&self.history.index, self.history.column(l));
         if let Some(noise) = &self.noise {

@@ -132,12 +132,13 @@ impl<
         let x = self.x;
         let u = self.command::<true>(&x, &self.xc);
         let line = Self::line(&u, &self.xc);
-        let applied = match start.force {
+        let delayed = match start.force {
             Some(force) => force,
             None => Self::delayed(&self.history, start.tau, t, &line).0,
         };
+        let applied = self.saturated(delayed);
         self.u = u;
-        self.u_applied = applied;
+        self.u_applied = delayed;
         self.plant_input = applied;
         if let Some(j) = record_at {
             self.take_sample();
@@ -164,6 +165,7 @@ impl<
             // before t the read takes the history alone, which stands until the next
             // step's start reads the same tau: that read would give these bits
             end.force = (tau1 < t).then_some(end_force);
+            let end_force = self.saturated(end_force);
             let mut df = [[0.0; L]; NU];
             for k in 0..NU {
                 for l in 0..L {
@@ -191,7 +193,7 @@ impl<
         mut next: [[f64; L]; N],
     ) -> Result<[[f64; L]; N]> {
         let s = end_share(self.h, d1);
-        if self.u_max.is_some() {
+        if self.u_max.is_some() || self.force_limit.is_some() {
             return Err(super::short_delay_needs_unclipped_law(
                 sims[0].delays.is_zero(),
             ));
@@ -199,7 +201,7 @@ impl<
         let mut df = [[0.0; L]; NU];
         for k in 0..NU {
             for l in 0..L {
-                df[k][l] = (1.0 - s) * self.u[k][l] - self.u_applied[k][l];
+                df[k][l] = (1.0 - s) * self.u[k][l] - self.plant_input[k][l];
             }
         }
         cols_mul_add(&m.gamma1, &df, &mut next);
