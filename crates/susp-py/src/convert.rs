@@ -436,6 +436,10 @@ pub(crate) fn run_spec(d: &Bound<'_, PyDict>) -> PyResult<RunSpec> {
             Some(g) if !g.is_none() => Some(matrix(d, "actuator_nonlinearity")?),
             _ => None,
         },
+        force_limit: match d.get_item("force_limit")? {
+            Some(f) if !f.is_none() => Some(vector(d, "force_limit")?),
+            _ => None,
+        },
         settings: settings(&dict(d, "settings")?)?,
     })
 }

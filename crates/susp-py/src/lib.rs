@@ -17,7 +17,7 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use susp_core::model::Vehicle;
-use susp_core::sim::{run_batch, Run, SimOutput};
+use susp_core::sim::{run_batch, Run, RunSpec, SimOutput};
 use watch::watched;
 
 fn matrix<'py>(py: Python<'py>, m: &nalgebra::DMatrix<f64>) -> NativeResult<Bound<'py, PyAny>> {
@@ -130,7 +130,15 @@ fn check_limits(spec: &Bound<'_, PyDict>) -> NativeResult<()> {
     limits(spec).map(|_| ())
 }
 
-fn output_dict<'py>(py: Python<'py>, out: SimOutput) -> NativeResult<Bound<'py, PyDict>> {
+/// A run's output as a dict: its traces, and under "stats" the streamed statistics of every
+/// channel, the output samples and those with a limit reached ("limited_samples", "samples")
+/// and the limits the run had ("u_max", the law's clip, and "force_limit", one per input;
+/// infinite where none), each a vector.
+fn output_dict<'py>(
+    py: Python<'py>,
+    out: SimOutput,
+    spec: &RunSpec,
+) -> NativeResult<Bound<'py, PyDict>> {
     let [n, nz1, nz2, nu, nw, nc] = out.sizes;
     let tr = out.trace;
     let rows = tr.t.len();
@@ -167,6 +175,18 @@ fn output_dict<'py>(py: Python<'py>, out: SimOutput) -> NativeResult<Bound<'py, 
         "peak_time",
         PyArray1::from_vec(py, ch.iter().map(|c| c.peak_time).collect()),
     )?;
+    let counts = [out.stats.limited_samples, out.stats.samples];
+    for (name, count) in ["limited_samples", "samples"].into_iter().zip(counts) {
+        stats.set_item(name, PyArray1::from_vec(py, vec![count as f64]))?;
+    }
+    let u_max = spec.controller.u_max.unwrap_or(f64::INFINITY);
+    let force_limit: Vec<f64> = match &spec.force_limit {
+        Some(l) if l.len() == nu => l.clone(),
+        Some(l) => vec![l[0]; nu],
+        None => vec![f64::INFINITY; nu],
+    };
+    stats.set_item("u_max", PyArray1::from_vec(py, vec![u_max]))?;
+    stats.set_item("force_limit", PyArray1::from_vec(py, force_limit))?;
     d.set_item("stats", stats)?;
     d.set_item("duration", out.stats.duration)?;
     d.set_item("sizes", out.sizes.to_vec())?;
@@ -195,7 +215,7 @@ fn simulate<'py>(
         py.check_signals()?;
     }
     let out = guarded(|| sim.finish())?;
-    output_dict(py, out)
+    output_dict(py, out, &spec)
 }
 
 /// Runs independent simulations in parallel (rayon, GIL released). Returns one dict or one
@@ -224,9 +244,9 @@ fn simulate_batch<'py>(
         run_batch(&specs, threads, lanes, &p.finished, &p.cancel)
     })?;
     let out = PyList::empty(py);
-    for r in results {
+    for (r, spec) in results.into_iter().zip(&specs) {
         match r {
-            Ok(o) => out.append(output_dict(py, o)?)?,
+            Ok(o) => out.append(output_dict(py, o, spec)?)?,
             Err(e) => out.append(core_error(py, e).value(py))?,
         }
     }
