@@ -18,7 +18,8 @@ print(design.theorem, "gamma =", round(design.gamma, 3), "verified:", design.ver
 
 bump = roads.Bump(height=0.08, length=4.0, speed_kmh=25.0)
 run = design.simulate(bump, duration=2.0)
-print("constraints met:", run.constraints_ok(u_max=3000.0))
+report = run.constraints_ok(u_max=3000.0)
+print("constraints met:", report.limits_kept, "| in the certified unclipped loop:", bool(report))
 
 fig, ax = plt.subplots(figsize=(6, 3))
 ax.plot(run.t, run.u_applied[:, 0])

@@ -60,8 +60,8 @@ def test_failed_runs_are_rows_with_their_error_and_out_of_the_summary():
     )
     assert list(batch.failed) == [1] and "diverged" in str(batch.failed[1])
     frame = batch.to_frame()
-    assert "diverged" in frame.loc[1, "error"] and np.isnan(frame.loc[1, "rms_force"])
-    assert frame.loc[0, "rms_force"] == 0.0
+    assert "diverged" in frame.loc[1, "error"] and np.isnan(frame.loc[1, "rms_commanded_force"])
+    assert frame.loc[0, "rms_commanded_force"] == 0.0
     assert (batch.summary()["runs"] == 2).all()
 
 
@@ -120,7 +120,7 @@ def test_runs_of_different_plants_stay_objects_in_one_batch():
     plants = [s.QuarterCar(), s.HalfCar()]
     batch = s.simulate_batch(plants, s.Passive(), roads.Bump(), 1.0)
     assert batch._runs is not None
-    assert "front_force" in batch[1].rms() and "force" in batch[0].rms()
+    assert "commanded_front_force" in batch[1].rms() and "commanded_force" in batch[0].rms()
     frame = batch.to_frame()  # the first run's channels; NaN where the second has none
-    assert frame.loc[0, "rms_force"] == batch[0].rms()["force"]
-    assert np.isnan(frame.loc[1, "rms_force"])
+    assert frame.loc[0, "rms_commanded_force"] == batch[0].rms()["commanded_force"]
+    assert np.isnan(frame.loc[1, "rms_commanded_force"])

@@ -114,7 +114,8 @@ def test_results_carry_the_plants_own_names(seat_design):
         "seat_acceleration",
         "stroke_ratio",
         "tyre_load_ratio",
-        "actuator_force",
+        "commanded_actuator_force",
+        "applied_actuator_force",
     }
     assert res.names["x"][0] == "seat_deflection"
     assert res.names["w"] == ("road_velocity",)
@@ -246,7 +247,9 @@ def test_every_linear_law_and_fault_runs_on_a_state_space():
         ss, generator=faults.generator, modes=faults.modes, u_max=1500
     )
     res = d.simulate(BUMP, 2.0)  # the design's own fault process
-    assert set(np.unique(res.mode)) == {0, 1} and res.constraints_ok(u_max=1500)
+    # the law's clip of its command at u_max is reached: the limits are kept, by clipping
+    report = res.constraints_ok(u_max=1500)
+    assert set(np.unique(res.mode)) == {0, 1} and report.limits_kept and report.clipped
     by_hand = s.simulate(ss, s.ModeFeedback(d.K, u_max=1500), BUMP, 2.0, faults=faults)
     assert by_hand.rms() == res.rms()
     # a dynamic output feedback from the stroke and the body velocity

@@ -199,8 +199,10 @@ def test_saturation_limits_the_commanded_force():
     res = s.simulate(
         s.QuarterCar(), s.StateFeedback(K_S * 5, u_max=500), roads.Bump(0.06, 5, 30), 2.0
     )
-    assert res.peak()["force"] == pytest.approx(500)
-    assert res.constraints_ok(u_max=500) == (max(res.peak("z2").values()) <= 1)
+    assert res.peak()["commanded_force"] == pytest.approx(500)
+    report = res.constraints_ok(u_max=500)
+    assert report.limits_kept == (max(res.peak("z2").values()) <= 1)
+    assert report.clipped and not report  # kept by clipping: not the certified linear loop
 
 
 def test_decimation_keeps_full_statistics():

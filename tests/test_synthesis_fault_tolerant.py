@@ -67,7 +67,7 @@ def test_a_fault_tolerant_design_simulates_under_markov_faults():
     )
     faults = s.MarkovFaults(T.GENERATOR_4_4, T.MODES_4_35, seed=1, effectiveness="uniform")
     res = s.simulate(s.QuarterCar(), d.controller(), roads.Bump(0.06, 5, 30), 3.0, faults=faults)
-    assert res.constraints_ok()  # |z2| <= 1
+    assert res.constraints_ok().z2_ok  # |z2| <= 1
     assert res.peak("u_applied")["applied_force"] <= 1500  # the bound is on |m_a u|
 
 

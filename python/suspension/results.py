@@ -3,7 +3,17 @@ a batch's runs, with a table of their statistics and a summary of their spread
 (:class:`BatchResult`).
 
 The statistics are those the core streams over every output step (whatever was recorded): the
-RMS sqrt((1/T) int y^2 dt), the mean, the peak max ``|y|`` and its time.
+RMS sqrt((1/T) int y^2 dt), the mean, the peak max ``|y|`` and its time; and the count of output
+samples at which a force limit was reached (the law's clip ``u_max`` or the actuator's
+``force_limit``), from which :meth:`SimulationResult.constraints_ok` tells whether the run stayed
+in the certified, unclipped linear loop.
+
+The forces are two groups with names that say which is which: ``'u'``, the commanded force (the
+law's output after its own clip), channels ``commanded_<input>`` (``commanded_force`` for the
+quarter car), and ``'u_applied'``, the force the actuator applies to the plant (after the delay,
+the fault scaling m_a, the actuator nonlinearity and the force limit), channels
+``applied_<input>``. Under a delay or a fault they differ: before the first command arrives
+nothing is applied, whatever is commanded.
 """
 
 from __future__ import annotations
@@ -16,6 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ._validate import optional_number
 from .controllers import SlidingMode
 from .errors import SettingsError, SuspensionError
 
@@ -35,6 +46,15 @@ SLIDING_FIELDS = ("s", "delta_hat")
 
 STATISTICS = ("rms", "mean", "peak", "peak_time")
 """The per-channel statistics of a run, by the name of their method."""
+
+DEFAULT_GROUPS = ("z1", "z2", "u", "u_applied")
+"""The groups whose statistics a result reports where none are named: the performance and
+constraint outputs, and the commanded and the applied forces."""
+
+LIMIT_FIELDS = ("limited_samples", "samples", "u_max", "force_limit")
+"""The entries of a result's streamed statistics beyond the channels': the output samples at
+which a limit was reached and the output samples of the run, the law's clip ``u_max`` (N) and
+the actuator's force limit per input (N), infinite where the run had none."""
 
 SUMMARY_STATISTICS = ("rms", "peak")
 """The statistics a batch's summary spreads."""
@@ -80,9 +100,11 @@ class SimulationResult:
     z2 : numpy.ndarray
         The constraint outputs (``|z2| <= 1`` is the limit).
     u : numpy.ndarray
-        The commanded forces, N.
+        The commanded forces (the law's output after its own clip ``u_max``), N; channels
+        ``commanded_<input>``.
     u_applied : numpy.ndarray
-        The forces the actuator applies, m_a(t) u(t - d(t)) (+ g(x)), N.
+        The forces the actuator applies to the plant, m_a(t) u(t - d(t)) + g(x) saturated at
+        the force limit, N; channels ``applied_<input>``.
     w : numpy.ndarray
         The disturbance as the plant takes it (road velocity, or displacement for the full
         car).
@@ -136,7 +158,7 @@ class SimulationResult:
             "x": model.state_names,
             "z1": z1,
             "z2": model.constraint_names,
-            "u": model.input_names,
+            "u": tuple(f"commanded_{n}" for n in model.input_names),
             "u_applied": tuple(f"applied_{n}" for n in model.input_names),
             "w": model.disturbance_names,
             "wk": () if wk_output is None else (f"wk_{z1[wk_output]}",),
@@ -185,14 +207,15 @@ class SimulationResult:
         values = STATISTIC_OF[statistic](self._stats, self.duration)
         return {name: float(values[k]) for name, k in self._positions(groups).items()}
 
-    def rms(self, groups=("z1", "z2", "u")) -> dict[str, float]:
+    def rms(self, groups=DEFAULT_GROUPS) -> dict[str, float]:
         """sqrt((1/T) int_0^T y^2 dt) of every channel of ``groups`` (the trapezoidal rule
         over every output step), keyed by channel name.
 
         Parameters
         ----------
         groups : str or sequence of str
-            Among 'x', 'z1', 'z2', 'u', 'u_applied', 'w'.
+            Among 'x', 'z1', 'z2', 'u' (commanded forces), 'u_applied' (applied forces), 'w'
+            and 'wk'; :data:`DEFAULT_GROUPS` (outputs and both forces) by default.
 
         Returns
         -------
@@ -201,7 +224,7 @@ class SimulationResult:
         """
         return self._statistic("rms", groups)
 
-    def mean(self, groups=("z1", "z2", "u")) -> dict[str, float]:
+    def mean(self, groups=DEFAULT_GROUPS) -> dict[str, float]:
         """(1/T) int_0^T y dt of every channel of ``groups``, keyed by channel name.
 
         Parameters
@@ -216,7 +239,7 @@ class SimulationResult:
         """
         return self._statistic("mean", groups)
 
-    def peak(self, groups=("z1", "z2", "u")) -> dict[str, float]:
+    def peak(self, groups=DEFAULT_GROUPS) -> dict[str, float]:
         """max ``|y(t)|`` over every output step of every channel of ``groups``, keyed by channel
         name.
 
@@ -232,7 +255,7 @@ class SimulationResult:
         """
         return self._statistic("peak", groups)
 
-    def peak_time(self, groups=("z1", "z2", "u")) -> dict[str, float]:
+    def peak_time(self, groups=DEFAULT_GROUPS) -> dict[str, float]:
         """The time (s) of each channel's peak, for the channels of ``groups``.
 
         Parameters
@@ -270,24 +293,32 @@ class SimulationResult:
         }
         return pd.DataFrame(columns, index=pd.Index(self.t, name="t"))
 
-    def constraints_ok(self, u_max: float | None = None) -> bool:
-        """True when every constraint output stayed within ``|z2| <= 1`` and, given ``u_max``,
-        every commanded force within ``|u| <= u_max``.
+    def constraints_ok(self, u_max: float | None = None) -> ConstraintReport:
+        """Whether the run stayed where its design is certified: every constraint output within
+        ``|z2| <= 1``, every applied force within the force limit, and no limit reached by
+        clipping (the certificate covers the unclipped linear loop, not a saturated one).
+
+        The force limit is ``u_max`` when given (Theorem 4.2's bound ``|m_a u| <= u_max`` on
+        the applied force), otherwise the run's ``force_limit``, otherwise the law's own
+        ``u_max``; with none of them the forces are not checked.
 
         Parameters
         ----------
         u_max : float, optional
-            The force limit, N.
+            The bound on the applied force, N.
 
         Returns
         -------
-        bool
-            Whether the run kept its limits.
+        ConstraintReport
+            Truthy only when the run met every limit without reaching one by clipping; its
+            fields say which part held.
+
+        Raises
+        ------
+        SettingsError
+            ``u_max`` is not a positive number.
         """
-        ok = all(v <= 1.0 for v in self.peak("z2").values())
-        if u_max is not None:
-            ok = ok and all(v <= u_max for v in self.peak("u").values())
-        return ok
+        return ConstraintReport.of(self, u_max)
 
     def without_traces(self) -> SimulationResult:
         """This run's statistics with no stored rows (as ``record_every=0`` returns it).
@@ -356,6 +387,77 @@ class SimulationResult:
         names = {g: tuple(v) for g, v in header["names"].items()}
         fields = {f: arrays.get(f) for f in (*TRACE_FIELDS, *SLIDING_FIELDS)}
         return cls(**fields, duration=header["duration"], names=names, _stats=stats)
+
+
+@dataclass(frozen=True)
+class ConstraintReport:
+    """What :meth:`SimulationResult.constraints_ok` found: truthy only when every part held
+    (``z2_ok`` and ``force_ok``, and no limit reached: ``not clipped``), so it reads as a bool
+    in ``if``.
+
+    Attributes
+    ----------
+    z2_ok : bool
+        Every constraint output stayed within ``|z2_q| <= 1``.
+    force_ok : bool
+        Every applied force stayed within ``force_bound`` (True when there is none).
+    force_bound : tuple of float or None
+        The bound on each applied force that was checked (N), None when none was known.
+    clipped : bool or None
+        A limit was reached at some output sample: a commanded force at the law's clip
+        (``|u| >= u_max``) or an applied force at the actuator's ``force_limit``. None for a
+        result saved before these counts were streamed (then the report is falsy: the run
+        cannot be told to have stayed unclipped).
+    saturated_fraction : float
+        The fraction of the run's output samples (t = 0, dt, ..., duration) at which a limit
+        was reached (NaN when unknown).
+    """
+
+    z2_ok: bool
+    force_ok: bool
+    force_bound: tuple | None
+    clipped: bool | None
+    saturated_fraction: float
+
+    def __bool__(self) -> bool:
+        return self.z2_ok and self.force_ok and self.clipped is False
+
+    @property
+    def limits_kept(self) -> bool:
+        """Whether the outputs and the applied forces stayed within their limits, clipped or
+        not (the check of the outputs alone, without the certificate's unclipped loop)."""
+        return self.z2_ok and self.force_ok
+
+    @classmethod
+    def of(cls, run: SimulationResult, u_max: float | None = None) -> ConstraintReport:
+        """The report of ``run`` against the applied-force bound ``u_max`` (N) when given,
+        else the run's own limits (see :meth:`SimulationResult.constraints_ok`)."""
+        u_max = optional_number(u_max, "u_max", SettingsError, positive=True)
+        z2_ok = all(v <= 1.0 for v in run.peak("z2").values())
+        applied = np.array(list(run.peak("u_applied").values()), dtype=float)
+        bound = _force_bound(run._stats, u_max, applied.size)
+        force_ok = bound is None or bool(np.all(applied <= np.array(bound)))
+        counts = [run._stats.get(k) for k in ("limited_samples", "samples")]
+        if None in counts:
+            clipped, fraction = None, float("nan")
+        else:
+            limited, samples = (float(c[0]) for c in counts)
+            clipped, fraction = limited > 0, limited / samples
+        return cls(z2_ok, force_ok, bound, clipped, fraction)
+
+
+def _force_bound(stats: dict, u_max: float | None, inputs: int) -> tuple | None:
+    """The bound on each applied force (N): ``u_max`` when given, else the run's force limit,
+    else the law's clip, else None (a run's limits are infinite where it had none)."""
+    if u_max is not None:
+        return (u_max,) * inputs
+    force_limit = stats.get("force_limit")
+    if force_limit is not None and np.all(np.isfinite(force_limit)):
+        return tuple(float(v) for v in force_limit)
+    law = stats.get("u_max")
+    if law is not None and np.isfinite(law[0]):
+        return (float(law[0]),) * inputs
+    return None
 
 
 def _sliding_traces(out: dict, controller) -> dict:
@@ -542,7 +644,41 @@ class BatchResult(Sequence):
         ]
         return {c: np.array([v.get(c, np.nan) for v in values]) for c in channels}
 
-    def to_frame(self, groups=("z1", "z2", "u")):
+    def saturated_fraction(self) -> np.ndarray:
+        """Every run's fraction of output samples at which a force limit was reached (the
+        law's clip or the actuator's force limit; :class:`ConstraintReport`), streamed by the
+        core whatever ``record_every`` stored.
+
+        Returns
+        -------
+        numpy.ndarray
+            One fraction per run, NaN for a failed run.
+        """
+        return np.array([self._report(i).saturated_fraction for i in range(len(self))])
+
+    def constraints_ok(self, u_max: float | None = None) -> np.ndarray:
+        """Every run's :meth:`SimulationResult.constraints_ok` as a bool: whether it met its
+        limits without reaching one by clipping.
+
+        Parameters
+        ----------
+        u_max : float, optional
+            As in :meth:`SimulationResult.constraints_ok`.
+
+        Returns
+        -------
+        numpy.ndarray
+            One bool per run, False for a failed run.
+        """
+        return np.array([bool(self._report(i, u_max)) for i in range(len(self))], dtype=bool)
+
+    def _report(self, i: int, u_max: float | None = None) -> ConstraintReport:
+        run = self._run(i)
+        if isinstance(run, SuspensionError):
+            return ConstraintReport(False, False, None, None, float("nan"))
+        return run.constraints_ok(u_max)
+
+    def to_frame(self, groups=DEFAULT_GROUPS):
         """One row per run: its index (``run``), its seeds, its error (empty when it
         completed) and every statistic of every channel of ``groups`` (columns
         ``rms_<channel>``, ``mean_<channel>``, ``peak_<channel>``, ``peak_time_<channel>``;
@@ -570,7 +706,7 @@ class BatchResult(Sequence):
         frame.insert(1, "fault_seed", pd.array(self.fault_seeds, dtype="UInt64"))
         return frame
 
-    def summary(self, groups=("z1", "z2", "u")):
+    def summary(self, groups=DEFAULT_GROUPS):
         """The spread of the completed runs: for each channel of ``groups``, the mean, the
         standard deviation (ddof = 1) and the 5, 50 and 95 % quantiles (numpy's linear
         interpolation) of the runs' RMS and of their peaks.

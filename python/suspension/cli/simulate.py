@@ -226,7 +226,11 @@ def _print_table(batches, settings, args) -> None:
 
 def _constraints_line(batches, u_max, runs: int) -> str:
     met = {
-        label: sum(r.constraints_ok(u_max) for i, r in enumerate(batch) if i not in batch.failed)
+        label: sum(
+            r.constraints_ok(u_max).limits_kept
+            for i, r in enumerate(batch)
+            if i not in batch.failed
+        )
         for label, batch in batches.items()
     }
     limits = "constraints |z2| <= 1" + (f", |u| <= {u_max:g} N" if u_max else "")

@@ -240,7 +240,7 @@ def response_summary(
         row[f"wk_rms_{z1[0]}"] = weighted_rms(r.t, r.z1[:, 0])
         row["max_constraint_ratio"] = max(r.peak(("z2",)).values())
         row["peak_force_N"] = float(np.max(np.abs(r.u_applied))) if r.u_applied.size else 0.0
-        row["constraints_met"] = r.constraints_ok(u_max)
+        row["constraints_met"] = r.constraints_ok(u_max).limits_kept
         rows.append(row)
     text = "peak and RMS over the run; wk_rms: ISO 2631-1 W_k weighted (vertical)"
     units = {c: acceleration_unit(c) for c in columns if c.endswith("acceleration")}
