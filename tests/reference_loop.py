@@ -27,12 +27,14 @@ def reference(
     x0=None,
     stroke_limit=0.08,
     u_max=None,
+    force_limit=None,
 ):
     """Fixed-step RK4 of plant + controller state, written independently of the core.
 
     law(t, x, xc, xc_delayed) -> (u, dxc). The applied force is m_a(t) times the command at
     t - d(t) (linear interpolation on the step grid, toward the stage command within the
     step, zero before t = 0); the law's delayed controller states come from the same line.
+    With ``force_limit`` the force on the plant (applied + g(x)) saturates at +-force_limit.
     """
     n = len(model.state_names)
     n_u = len(model.input_names)
@@ -66,6 +68,8 @@ def reference(
         _, dxc = law(t, x, xc, delayed[n_u:])
         applied = effectiveness(t) * delayed[:n_u]
         plant_in = applied + gamma @ x
+        if force_limit is not None:
+            plant_in = np.clip(plant_in, -force_limit, force_limit)
         w = np.array([bump_velocity(bump, t - lg) for lg in lag])
         dx = ss.A @ x + ss.B @ plant_in + ss.B1 @ w
         z1 = ss.C1 @ x + ss.D1 @ plant_in

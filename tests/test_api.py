@@ -55,7 +55,10 @@ SYNONYMS = [
     {"delay_max", "delay_bound", "eta_max", "bound_ms", "max_delay", "d_bar", "bound"},
     {"delay_min", "eta_min", "min_delay", "d_min"},
     {"mass_ranges", "intervals", "ranges", "mass_intervals", "mass_bounds"},
-    {"u_max", "force_limit", "umax", "max_force"},
+    # the law's clip of its command (u_max) and the actuator's limit of the applied force
+    # (force_limit) are two quantities, each with its own name
+    {"u_max", "umax", "u_limit"},
+    {"force_limit", "max_force", "actuator_limit"},
     {"stroke_limit", "z_max", "zmax", "stroke_max", "max_stroke"},
     {"duration", "t_end", "t_final", "horizon"},
     {"threads", "n_threads", "workers", "n_jobs"},

@@ -11,6 +11,8 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 
+import numpy as np
+
 from . import _native
 from ._validate import U64_MAX, boolean, choice, instance, integer, number, real_array
 from ._validate import seed as checked_seed
@@ -82,6 +84,26 @@ def _memory_budget(value) -> int:
     return integer(budget, "memory_budget", SettingsError, low=1, high=U64_MAX)
 
 
+def _force_limit(value, plant) -> np.ndarray | None:
+    """The actuator's force limit (N) as one positive finite value per input of ``plant``, or
+    None."""
+    if value is None:
+        return None
+    if np.ndim(value) == 0:
+        limit = np.array([number(value, "force_limit", SettingsError, positive=True)])
+    else:
+        limit = real_array(value, "force_limit", SettingsError)
+        if not np.all(limit > 0):
+            raise SettingsError(f"force_limit: expected positive forces (N), got {limit.tolist()}")
+    inputs = len(plant.input_names)
+    if limit.size not in (1, inputs):
+        raise SettingsError(
+            f"force_limit: expected one force limit (N) or one per input ({inputs}: "
+            f"{', '.join(plant.input_names)}), got {limit.size}"
+        )
+    return np.full(inputs, limit[0]) if limit.size == 1 else limit
+
+
 def _plant_spec(plant, stroke_limit, tyre_rows) -> tuple[dict, dict | None]:
     """The native plant spec and the limits that normalise a car's z2 (None for a
     StateSpace)."""
@@ -114,6 +136,7 @@ def _run_spec(plant, controller, road, duration, dt, delay, options, memo=None) 
     if faults is not None:
         instance(faults, "faults", SettingsError, MarkovFaults, "a MarkovFaults")
     gamma = options.get("actuator_nonlinearity")
+    force_limit = options.get("force_limit")
     return {
         "model": plant_spec,
         "limits": limits,
@@ -128,6 +151,9 @@ def _run_spec(plant, controller, road, duration, dt, delay, options, memo=None) 
         else once(
             lambda: real_array(gamma, "actuator_nonlinearity", ControllerError, ndim=2), gamma
         ),
+        "force_limit": None
+        if force_limit is None
+        else once(lambda: _force_limit(force_limit, plant), force_limit, plant),
         "settings": settings,
     }
 
@@ -189,6 +215,15 @@ _SHARED_PARAMETERS = """
     actuator_nonlinearity : array_like, optional
         Gamma (inputs x states) of g(x) = Gamma x added to the applied force (Chapter 6's
         g(x) = [0.5 x1, 0.5 x2]).
+    force_limit : float or array_like, optional
+        The actuator's force limit, N (one for every input, or one per input): the force
+        that acts on the plant, m_a(t) u(t - d(t)) + g(x) (after the fault scaling and the
+        actuator nonlinearity), saturates at +-force_limit, as Theorem 4.2 certifies
+        ``|m_a u| <= u_max``; the law's own ``u_max`` clips the command before the delay and
+        the fault. No saturation when None (the results are then those of a run without it,
+        bit for bit). Under ``method='exact'`` a step shorter than the delay is needed (the
+        end force of a shorter step depends on the end state, which a saturation is not
+        linear in).
     method : {'rk4', 'exact'}
         'rk4' integrates the continuous closed loop with classical Runge-Kutta; 'exact'
         advances a time-invariant plant under a linear law (passive, state or mode feedback;
@@ -222,6 +257,7 @@ def simulate(
     divergence_limit: float = DIVERGENCE_LIMIT,
     faults=None,
     actuator_nonlinearity=None,
+    force_limit=None,
     progress: bool | Callable[[int, int], None] = False,
     method: str = "rk4",
     memory_budget: int | None = None,
@@ -239,6 +275,7 @@ def simulate(
         divergence_limit=divergence_limit,
         faults=faults,
         actuator_nonlinearity=actuator_nonlinearity,
+        force_limit=force_limit,
         memory_budget=memory_budget,
     )
     spec = _run_spec(plant, controller, road, duration, dt, delay, options)
@@ -283,7 +320,7 @@ simulate.__doc__ = (
     >>> bump = s.roads.Bump(0.06, 5, 30)
     >>> res = s.simulate(s.QuarterCar(), s.Passive(), bump, duration=3.0, delay=0.02)
     >>> sorted(res.peak())
-    ['body_acceleration', 'force', 'stroke_ratio', 'tyre_load_ratio']
+    ['applied_force', 'body_acceleration', 'commanded_force', 'stroke_ratio', 'tyre_load_ratio']
     """
 )
 
@@ -357,6 +394,7 @@ def simulate_batch(
     divergence_limit: float = DIVERGENCE_LIMIT,
     faults=None,
     actuator_nonlinearity=None,
+    force_limit=None,
     method: str = "rk4",
     lanes: bool = True,
     memory_budget: int | None = None,
@@ -383,6 +421,7 @@ def simulate_batch(
         tyre_rows=tyre_rows,
         divergence_limit=divergence_limit,
         actuator_nonlinearity=actuator_nonlinearity,
+        force_limit=force_limit,
         memory_budget=memory_budget,
     )
     specs, seeds, fault_seeds = _batch_specs(runs, first_run, seed_runs, duration, dt, options)
