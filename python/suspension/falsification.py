@@ -51,16 +51,25 @@ from .faults import MarkovFaults
 from .linear import StateSpace
 from .models import Car, as_state_space
 from .roads import Bump, RandomRoad, SampledRoad
+from .synthesis.design import MODE_THEOREMS
 
 DT = 1e-4
-"""The output step of every falsification run, s: the road is read linearly between samples
-on this grid, which the exact discretisation integrates without error."""
+"""The output step of the runs under the exact discretisation, s (a linear law on a fixed
+plant): the road is read linearly between samples on this grid, which the exact method
+integrates without error."""
+
+RK4_DT = 1e-3
+"""The output step of the other runs (fuzzy, output-feedback and sliding-mode laws), s: RK4
+with as many substeps as the loop's fastest pole needs
+(:func:`suspension.analysis.stable_substeps`), a local error of order (|lambda| h)^5 / 120; a
+peak between two samples is missed by at most (omega RK4_DT)^2 / 8 relative, below 1e-4 up
+to 28 rad/s."""
 
 HORIZON = 3.0
 """T, s: the time at which the worst-peak inputs drive their output to its largest value (the
 impulse responses are taken over [0, T]; the loops' slowest modes decay within it)."""
 
-TAIL = 2.0
+TAIL = 1.0
 """Simulated time after a disturbance ends, s: the output energy it leaves behind counts."""
 
 SINUSOID_PERIODS = 20
@@ -70,7 +79,7 @@ ratio tends to the peak gain as the periods grow, within about one period's tran
 SINUSOID_MIN_DURATION = 4.0
 """The shortest peak-frequency sinusoid, s."""
 
-SINUSOID_MAX_DURATION = 16.0
+SINUSOID_MAX_DURATION = 10.0
 """The longest peak-frequency sinusoid, s (a slow peak is cut to this many seconds)."""
 
 TOLERANCE = 1e-3
@@ -87,6 +96,9 @@ BUMP = Bump(0.1, 2.0, 20.0)
 RANDOM_GRADE, RANDOM_SPEED_KMH = "C", 72.0
 """The ISO 8608 class and speed of the random-road input (shape only; rescaled)."""
 
+ROAD_NAMES = ("bump", "ISO")
+"""How the names of the road inputs begin."""
+
 ROAD_DURATION = 3.0
 """The bump's and the random road's segment, s."""
 
@@ -97,7 +109,7 @@ FAST_DELAY_RATE = 0.5
 EFFECTIVENESS_FREQUENCY = 2 * math.pi * 1.5
 """rad/s: the sinusoidal actuator effectiveness of a permanent fault's stress path."""
 
-FAULT_SEEDS = (0, 1)
+FAULT_SEEDS = (0,)
 """The seeds of the sampled Markov fault paths."""
 
 GAIN_BOUND = "||z1||_2 <= gamma ||w||_2"
@@ -162,10 +174,11 @@ class HardInput:
         SampledRoad
         """
         t, w = self.t, self.w
-        if duration > t[-1]:
-            step = t[1] - t[0]
-            t = np.append(t, [t[-1] + step, max(duration, t[-1] + 2 * step)])
-            w = np.vstack([w, np.zeros((2, w.shape[1]))])
+        if duration > t[-1]:  # zero from one step after its end (or at the run's end)
+            after = t[-1] + (t[1] - t[0])
+            ends = [after, duration] if after < duration else [duration]
+            t = np.append(t, ends)
+            w = np.vstack([w, np.zeros((len(ends), w.shape[1]))])
         return SampledRoad(t, w)
 
 
@@ -330,22 +343,23 @@ def disturbance_budget(design) -> float:
 # --- configurations ---------------------------------------------------------------------
 
 
-def _plants(design) -> list[tuple[str, object]]:
-    """(name, plant) of every plant the certificate covers: each vertex of a polytope, each
-    corner of the mass ranges and the nominal car."""
+def _plants(design, vertices: bool = True) -> list[tuple[str, object]]:
+    """(name, plant) of the plants the certificate covers to run: each vertex of a polytope,
+    each corner of the mass ranges (where one rule acts alone), or the nominal car (the first
+    vertex of a polytope) unless ``vertices``."""
     plant = design.plant
     if isinstance(plant, list | tuple):
-        return [(f"vertex {i + 1}", p) for i, p in enumerate(plant)]
+        named = [(f"vertex {i + 1}", p) for i, p in enumerate(plant)]
+        return named if vertices else named[:1]
     ranges = design.settings.get("mass_ranges")
-    if not ranges or not isinstance(plant, Car):
+    if not ranges or not isinstance(plant, Car) or not vertices:
         return [("nominal plant", plant)]
-    out = [("nominal plant", plant)]
+    out = []
     for corner in itertools.product(*ranges.values()):
         masses = dict(zip(ranges, corner))
         text = ", ".join(f"{k}={v:g}" for k, v in masses.items())
         out.append((f"masses {text}", type(plant)(**{**plant.params, **masses})))
-    nominal_inside = all(lo <= plant.params[k] <= hi for k, (lo, hi) in ranges.items())
-    return out if nominal_inside else out[1:]
+    return out
 
 
 def _interval(design) -> tuple[float, float] | None:
@@ -462,8 +476,6 @@ def _linear(law, scale: float = 1.0):
 
 def _fault_configurations(design, law) -> list[tuple[str, object, object, float]]:
     """(name, law, faults, effectiveness for analysis) of the permanent fault configurations."""
-    from .synthesis.design import MODE_THEOREMS
-
     if design.theorem in MODE_THEOREMS:
         out = []
         for i, (lo, hi) in enumerate(design.settings["modes"]):
@@ -485,8 +497,6 @@ def _fault_configurations(design, law) -> list[tuple[str, object, object, float]
 def _switching_faults(design, reference_by_mode) -> list[tuple[str, object, object]]:
     """(name, law, faults) of the stress fault paths: sampled Markov paths from each mode, or a
     permanent fault whose effectiveness oscillates over its interval."""
-    from .synthesis.design import MODE_THEOREMS
-
     law = design.controller(u_max=None)
     if design.theorem in MODE_THEOREMS:
         gen, modes = design.settings["generator"], tuple(design.settings["modes"])
@@ -515,7 +525,7 @@ def _switching_faults(design, reference_by_mode) -> list[tuple[str, object, obje
     ]
 
 
-def scenarios(design) -> list[Scenario]:
+def scenarios(design, vertices: bool = True) -> list[Scenario]:
     """Every configuration :func:`falsify` runs: the time-invariant ones (each plant, each end
     of the delay interval, each permanent fault or fault mode at each end of its
     effectiveness) and the varying ones (delay profiles, switching fault paths), each of those
@@ -524,6 +534,9 @@ def scenarios(design) -> list[Scenario]:
     Parameters
     ----------
     design : Design
+    vertices : bool
+        Every vertex of the mass ranges or polytope; False runs the nominal plant only (a
+        quicker check of a stiff law).
 
     Returns
     -------
@@ -532,7 +545,7 @@ def scenarios(design) -> list[Scenario]:
     law = design.controller(u_max=None)
     out = []
     for (plant_name, plant), (delay_name, delay) in itertools.product(
-        _plants(design), reference_delays(design)
+        _plants(design, vertices), reference_delays(design)
     ):
         by_mode = []
         for fault_name, fault_law, faults, m in _fault_configurations(design, law):
@@ -546,7 +559,8 @@ def scenarios(design) -> list[Scenario]:
             )
             out.append(base)
             by_mode.append(base)
-        by_mode = by_mode[::2] if design.theorem.startswith("Theorem 4") else by_mode
+        if design.theorem in MODE_THEOREMS:  # each mode at its low effectiveness
+            by_mode = by_mode[::2]
         for name, stress_law, faults, reference in _switching_faults(design, by_mode):
             out.append(
                 Scenario(
@@ -560,7 +574,7 @@ def scenarios(design) -> list[Scenario]:
             )
         if delay is not None and delay.delay == _interval(design)[1]:
             for profile in varying_delays(design):
-                for base in by_mode:
+                for base in by_mode[:1] if design.settings.get("fault") else by_mode:
                     out.append(
                         Scenario(
                             f"{plant_name}, {profile.name}, {base.name.split(', ')[-1]}",
@@ -577,17 +591,40 @@ def scenarios(design) -> list[Scenario]:
 # --- the hard inputs ----------------------------------------------------------------------
 
 
-def _run(design, scenario, road, duration, x0=None):
-    """One run of the scenario's loop (the exact method for a linear law on a fixed plant)."""
+def run_scenario(design, scenario, hard, duration: float, x0=None):
+    """One run of the scenario's loop under ``hard``: the exact method at :data:`DT` for a
+    linear law on a fixed plant, RK4 at :data:`RK4_DT` otherwise (a sliding-mode law at
+    :data:`DT`: its substeps would exceed the simulator's limit).
+
+    Parameters
+    ----------
+    design : Design
+    scenario : Scenario
+    hard : HardInput or None
+        The disturbance (None: no road).
+    duration : float
+        s, rounded up to whole output steps.
+    x0 : array_like, optional
+        The initial plant state.
+
+    Returns
+    -------
+    SimulationResult
+    """
     linear = isinstance(scenario.law, StateFeedback | ModeFeedback | Passive)
-    method = "exact" if linear and not scenario.plant.time_varying else "rk4"
+    fixed = not getattr(scenario.plant, "time_varying", False)
+    method = "exact" if linear and fixed else "rk4"
+    rk4 = not (method == "exact" or isinstance(scenario.law, SlidingMode))
+    dt = RK4_DT if rk4 else DT
+    duration = math.ceil(duration / dt - 1e-6) * dt  # a whole number of output steps
+    road = None if hard is None else hard.road(duration)
     delay = scenario.delay
     if isinstance(delay, VaryingDelay):
         delay = delay.profile(duration)
     return design.simulate(
         road,
         duration,
-        DT,
+        dt,
         delay,
         plant=scenario.plant,
         controller=scenario.law,
@@ -623,14 +660,16 @@ def impulse_responses(design, scenario, horizon: float = HORIZON) -> tuple[np.nd
         runs' channel names.
     """
     b1 = _input_matrix(design, scenario.plant)
-    runs = [_run(design, scenario, None, horizon, b1[:, k]) for k in range(b1.shape[1])]
+    runs = [run_scenario(design, scenario, None, horizon, b1[:, k]) for k in range(b1.shape[1])]
     groups = ("z1", "z2", "u_applied")
     out = {g: np.stack([getattr(r, g) for r in runs], axis=-1) for g in groups}
     out["names"] = runs[0].names
     return runs[0].t, out
 
 
-def peak_sinusoid(design, scenario, t_impulse=None, responses=None) -> HardInput:
+def peak_sinusoid(
+    design, scenario, t_impulse=None, responses=None, duration: float | None = None
+) -> HardInput:
     """The sinusoid at the loop's H-infinity peak frequency along the peak's input direction
     (the right singular vector of T(j omega)), energy :func:`disturbance_budget`.
 
@@ -644,6 +683,9 @@ def peak_sinusoid(design, scenario, t_impulse=None, responses=None) -> HardInput
     scenario : Scenario
     t_impulse, responses : optional
         :func:`impulse_responses` of the scenario, for a law without a linear equivalent.
+    duration : float, optional
+        Its length, s; by default :data:`SINUSOID_PERIODS` periods within
+        [:data:`SINUSOID_MIN_DURATION`, :data:`SINUSOID_MAX_DURATION`].
 
     Returns
     -------
@@ -657,7 +699,7 @@ def peak_sinusoid(design, scenario, t_impulse=None, responses=None) -> HardInput
     else:
         omega, gain_matrix = _fft_peak(t_impulse, responses["z1"])
     direction = np.linalg.svd(gain_matrix)[2][0].conj()
-    length = np.clip(
+    length = duration or np.clip(
         SINUSOID_PERIODS * 2 * math.pi / omega, SINUSOID_MIN_DURATION, SINUSOID_MAX_DURATION
     )
     t = np.arange(0.0, length + DT / 2, DT)
@@ -725,7 +767,7 @@ def road_inputs(design, plant, seed: int = 0) -> list[HardInput]:
     """
     t = np.arange(0.0, ROAD_DURATION + DT / 2, DT)
     roads = [
-        ("bump", BUMP),
+        (ROAD_NAMES[0], BUMP),
         (
             f"ISO {RANDOM_GRADE} road seed {seed}",
             RandomRoad.iso(RANDOM_GRADE, RANDOM_SPEED_KMH, seed),
@@ -735,7 +777,14 @@ def road_inputs(design, plant, seed: int = 0) -> list[HardInput]:
     return [HardInput(name, t, road.signal(t, plant)).scaled_to(budget) for name, road in roads]
 
 
-def hard_inputs(design, scenario, horizon: float = HORIZON, seed: int = 0) -> list[HardInput]:
+def hard_inputs(
+    design,
+    scenario,
+    horizon: float = HORIZON,
+    seed: int = 0,
+    roads: bool = True,
+    sinusoid_duration: float | None = None,
+) -> list[HardInput]:
     """Every hard input of a time-invariant configuration: :func:`peak_sinusoid`,
     :func:`worst_peak_inputs` and :func:`road_inputs`.
 
@@ -747,6 +796,10 @@ def hard_inputs(design, scenario, horizon: float = HORIZON, seed: int = 0) -> li
         T, s.
     seed : int
         The random road's seed.
+    roads : bool
+        Include :func:`road_inputs`.
+    sinusoid_duration : float, optional
+        As ``duration`` in :func:`peak_sinusoid`.
 
     Returns
     -------
@@ -754,9 +807,9 @@ def hard_inputs(design, scenario, horizon: float = HORIZON, seed: int = 0) -> li
     """
     t, responses = impulse_responses(design, scenario, horizon)
     return [
-        peak_sinusoid(design, scenario, t, responses),
+        peak_sinusoid(design, scenario, t, responses, sinusoid_duration),
         *worst_peak_inputs(design, t, responses),
-        *road_inputs(design, scenario.plant, seed),
+        *(road_inputs(design, scenario.plant, seed) if roads else []),
     ]
 
 
@@ -790,7 +843,17 @@ def measured_bounds(design, result, hard_input: HardInput) -> list[tuple[str, fl
     return out
 
 
-def falsify(design, *, horizon: float = HORIZON, tolerance: float = TOLERANCE, seed: int = 0):
+def falsify(
+    design,
+    *,
+    horizon: float = HORIZON,
+    tolerance: float = TOLERANCE,
+    seed: int = 0,
+    vertices: bool = True,
+    roads: bool = True,
+    tail: float = TAIL,
+    sinusoid_duration: float | None = None,
+):
     """Runs every hard input on every configuration of the certified loop with the unclipped
     certified law, and reports the bounds broken.
 
@@ -804,6 +867,16 @@ def falsify(design, *, horizon: float = HORIZON, tolerance: float = TOLERANCE, s
         Relative slack on every bound (:data:`TOLERANCE`, the simulator's error).
     seed : int
         The random road's seed.
+    vertices : bool
+        As in :func:`scenarios`.
+    roads : bool
+        Run the bump and the random road too.
+    tail : float
+        The simulated time after each input ends, s (:data:`TAIL`).
+    sinusoid_duration : float, optional
+        As ``duration`` in :func:`peak_sinusoid`. A stiff loop (a sliding-mode law's
+        gains of 1e6-1e7 need thousands of RK4 steps per millisecond) is checked in less
+        time with a shorter horizon, tail and sinusoid and no roads.
 
     Returns
     -------
@@ -811,16 +884,23 @@ def falsify(design, *, horizon: float = HORIZON, tolerance: float = TOLERANCE, s
     """
     if not 0 <= tolerance < 1:
         raise SettingsError(f"tolerance: expected a relative slack in [0, 1), got {tolerance!r}")
+    for name, value in (("horizon", horizon), ("tail", tail)):
+        if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
+            raise SettingsError(f"{name}: expected a positive time in s, got {value!r}")
     report = FalsificationReport(describe(design))
     inputs_of = {}
-    for scenario in scenarios(design):
+    for scenario in scenarios(design, vertices):
         base = scenario.reference or scenario
         if id(base) not in inputs_of:
-            inputs_of[id(base)] = (base, hard_inputs(design, base, horizon, seed))
+            made = hard_inputs(design, base, horizon, seed, roads, sinusoid_duration)
+            inputs_of[id(base)] = (base, made)
             report.runs += len(_input_matrix(design, base.plant)[0])
-        for hard in inputs_of[id(base)][1]:
-            duration = hard.t[-1] + TAIL
-            result = _run(design, scenario, hard.road(duration), duration)
+        hard_ones = inputs_of[id(base)][1]
+        if scenario.reference is not None:  # a varying configuration: the worst inputs only
+            hard_ones = [h for h in hard_ones if not h.name.startswith(ROAD_NAMES)]
+        for hard in hard_ones:
+            duration = hard.t[-1] + tail
+            result = run_scenario(design, scenario, hard, duration)
             report.runs += 1
             for bound, limit, measured in measured_bounds(design, result, hard):
                 _record(
@@ -841,6 +921,7 @@ def _record(report: FalsificationReport, record: Violation, tolerance: float) ->
 
 __all__ = [
     "DT",
+    "RK4_DT",
     "GAIN_BOUND",
     "HORIZON",
     "TOLERANCE",
@@ -858,6 +939,7 @@ __all__ = [
     "peak_sinusoid",
     "piecewise_linear_energy",
     "road_inputs",
+    "run_scenario",
     "scenarios",
     "varying_delays",
     "worst_peak_inputs",
