@@ -89,10 +89,22 @@ def design(request):
     return d
 
 
+MODES = ("Theorem 4.1", "Theorem 4.2")
+"""The designs whose certificate bounds the applied force m_a u, not the command ((4.28))."""
+
+
+def command_limit(design):
+    """The law's own clip: none for the designs that bound the applied force."""
+    return None if design.theorem in MODES else design.settings["u_max"]
+
+
 def test_the_controller_is_the_certified_law(design):
     law = design.controller()
     assert type(law) is LAWS[design.theorem]
-    assert law.u_max == design.settings["u_max"]
+    assert law.u_max == command_limit(design)
+    assert design.actuator_limit() == (
+        design.settings["u_max"] if design.theorem in MODES else None
+    )
     assert design.controller(u_max=None).u_max is None
     assert design.controller(u_max=500).u_max == 500.0
 
@@ -108,6 +120,7 @@ def test_simulate_runs_the_certified_loop_without_repeating_a_setting(design):
         tyre_rows=design.settings["tyre_rows"],
         delay=design.settings.get("delay_max"),
         faults=design.certified_faults(),
+        force_limit=design.actuator_limit(),
     )
     ref = s.simulate(plant, law, BIG_BUMP, 0.6, stroke_limit=Z_MAX, **by_hand)
     assert res.rms() == ref.rms() and res.peak() == ref.peak()
@@ -115,8 +128,12 @@ def test_simulate_runs_the_certified_loop_without_repeating_a_setting(design):
     default = s.simulate(plant, law, BIG_BUMP, 0.6, **by_hand)
     stroke = [n for n in res.names["z2"] if "stroke" in n][0]
     assert default.peak()[stroke] == pytest.approx(res.peak()[stroke] * Z_MAX / 0.08, rel=1e-12)
-    # the force limit is the design's: the big bump drives the law into it
-    if design.settings["u_max"] is not None:
+    # the force limit is the design's: the big bump drives the law (or, for the designs that
+    # bound the applied force, the actuator) into it
+    if design.theorem in MODES:  # the actuator saturates the applied force, where it must
+        assert max(res.peak("u_applied").values()) <= design.settings["u_max"]
+        assert res.constraints_ok().force_bound == (design.settings["u_max"],)
+    elif design.settings["u_max"] is not None:
         assert max(res.peak("u").values()) == design.settings["u_max"]
     # the delay is inside the certified range: no force reaches the plant before it
     delay = design.settings.get("delay_max")
@@ -127,7 +144,7 @@ def test_simulate_runs_the_certified_loop_without_repeating_a_setting(design):
 
 def _law_arguments(design):
     """The law's arguments, written out from the design's fields and settings."""
-    limit = design.settings["u_max"]
+    limit = command_limit(design)
     if design.theorem.startswith(("Corollary 5", "Theorem 5")):
         return design.K, design.settings["mass_ranges"], None, False, limit
     if design.theorem == "Theorem 6.1":
@@ -136,6 +153,19 @@ def _law_arguments(design):
         k = design.K
         return k.Ac, k.Acd, k.Bc, k.Cc, k.C, limit
     return design.K, limit
+
+
+def test_a_fault_tolerant_loop_applies_its_full_force_in_a_weak_mode():
+    """Theorem 4.2 certifies |m_a u| <= u_max: in a mode of 20-80 % effectiveness the actuator
+    may apply the whole u_max (its command not clipped at u_max, which would cap the applied
+    force at m_a u_max), and never more."""
+    design = solved("Theorem 4.2")
+    weak = s.MarkovFaults.fixed(0.2, 0.8)  # mode 2's interval, held, at its low end
+    law = s.StateFeedback(design.K[1])  # mode 2's gain
+    res = design.simulate(roads.Bump(0.1, 2, 20), 1.0, controller=law, faults=weak)
+    applied, commanded = res.peak("u_applied"), res.peak("u")
+    assert 0.2 * U_MAX < max(applied.values()) <= U_MAX  # a clipped command gave 0.2 u_max
+    assert max(commanded.values()) > U_MAX
 
 
 def test_the_design_records_every_setting():

@@ -37,12 +37,13 @@ from .errors import (
 from .faults import MarkovFaults
 from .linear import StateSpace
 from .models import Car, CarParameter, FullCar, HalfCar, QuarterCar, SampledMass, SinusoidalMass
-from .results import BatchResult, SimulationResult
+from .results import BatchResult, ConstraintReport, SimulationResult
 from .sim import batch_seed, simulate, simulate_batch
 
 __all__ = [
     "__version__",
     "BatchResult",
+    "ConstraintReport",
     "Car",
     "CarParameter",
     "ControllerError",

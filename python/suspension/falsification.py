@@ -114,6 +114,9 @@ FAULT_SEEDS = (0,)
 
 GAIN_BOUND = "||z1||_2 <= gamma ||w||_2"
 
+HELD = " held, m_a = "
+"""What the name of a configuration with one fault mode held throughout holds."""
+
 
 @dataclass(frozen=True, eq=False)
 class HardInput:
@@ -481,7 +484,7 @@ def _fault_configurations(design, law) -> list[tuple[str, object, object, float]
         for i, (lo, hi) in enumerate(design.settings["modes"]):
             gain = StateFeedback(design.K[i])
             for which, m in (("low", lo), ("high", hi)):
-                name = f"mode {i + 1} held, m_a = {m:g}"
+                name = f"mode {i + 1}{HELD}{m:g}"
                 out.append((name, gain, MarkovFaults.fixed(lo, hi, which), m))
         return out
     fault = design.settings.get("fault")
@@ -631,6 +634,7 @@ def run_scenario(design, scenario, hard, duration: float, x0=None):
         faults=scenario.faults,
         method=method,
         x0=x0,
+        force_limit=None,  # the certified loop is unsaturated: its applied force is checked
     )
 
 
@@ -903,10 +907,21 @@ def falsify(
             result = run_scenario(design, scenario, hard, duration)
             report.runs += 1
             for bound, limit, measured in measured_bounds(design, result, hard):
+                if bound == GAIN_BOUND and not _gain_certified(design, scenario):
+                    continue
                 _record(
                     report, Violation(bound, limit, measured, hard.name, scenario.name), tolerance
                 )
     return report
+
+
+def _gain_certified(design, scenario) -> bool:
+    """Whether the certificate bounds ||z1||_2 on this configuration's every path. Theorems
+    4.1/4.2 bound it in expectation over the Markov chain's paths (J of (4.15) is an
+    expectation and Theta_i holds sum_j pi_ij P_j): not with one mode held throughout (mode 1
+    of the thesis's case held at m_a = 0.1 has a norm of 31.8 against gamma = 23.8), so the
+    held modes are checked for their limits only, and the sampled paths for the gain too."""
+    return not (design.theorem in MODE_THEOREMS and HELD in scenario.name)
 
 
 def _record(report: FalsificationReport, record: Violation, tolerance: float) -> None:

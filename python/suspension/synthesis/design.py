@@ -142,8 +142,10 @@ class Design:
         Parameters
         ----------
         u_max : float or None
-            The force limit (N); the design's own (``settings["u_max"]``, None where the
-            theorem has no force constraint) unless given; None removes it.
+            The command's clip (N); the design's own unless given (``settings["u_max"]``;
+            None where the theorem has no force constraint, and for Theorems 4.1/4.2, whose
+            certificate bounds the applied force instead: :meth:`actuator_limit`); None
+            removes it.
         **law_options
             For a sliding-mode design (Theorem 6.1), the options of
             :class:`~suspension.SlidingMode` (``lambda_``, ``eta``, ...).
@@ -156,7 +158,7 @@ class Design:
             sliding-mode law over its rules and surface (Theorem 6.1) or the dynamic output
             feedback (Section 3.3).
         """
-        limit = self.settings.get("u_max") if u_max is FROM_DESIGN else u_max
+        limit = self._command_limit() if u_max is FROM_DESIGN else u_max
         if law_options and self.theorem not in SLIDING_THEOREMS:
             raise SettingsError(
                 f"law_options: only a sliding-mode design takes them, got {sorted(law_options)}"
@@ -272,6 +274,24 @@ class Design:
         options = {k: v for k, v in given.items() if k in accepted and k not in ("plant",)}
         return analyse(self.plant, law, **options)
 
+    def _command_limit(self):
+        """The law's own clip: ``u_max``, except where the certificate bounds the applied
+        force (Theorems 4.1/4.2: |m_a u| <= u_max), whose command is not clipped (the actuator
+        saturates its force instead, :meth:`actuator_limit`)."""
+        return None if self.theorem in MODE_THEOREMS else self.settings.get("u_max")
+
+    def actuator_limit(self):
+        """The force limit of the actuator in the certified loop: ``u_max`` on the applied force
+        m_a u for the fault-tolerant designs (Theorems 4.1/4.2, whose (4.28) bounds it), None
+        for the others (their law clips its command at ``u_max``, :meth:`controller`).
+
+        Returns
+        -------
+        float or None
+            N, the ``force_limit`` :meth:`simulate` runs with.
+        """
+        return self.settings.get("u_max") if self.theorem in MODE_THEOREMS else None
+
     def certified_delay(self):
         """A constant delay inside the certified range: ``delay_max`` for the delay designs
         (Theorems 3.1-3.4, Chapter 5), None for the delay-free ones.
@@ -315,6 +335,7 @@ class Design:
             "controller": self.controller() if controller is None else controller,
             "delay": self.certified_delay() if delay is FROM_DESIGN else delay,
             "faults": self.certified_faults() if faults is FROM_DESIGN else faults,
+            "force_limit": self.actuator_limit(),
         }
         if isinstance(plant, StateSpace):
             return {**run, **options}  # its z2 is normalised already
@@ -347,7 +368,8 @@ class Design:
         **options,
     ):
         """Simulates the certified loop: the design's plant under its law, its force limit
-        and its constraint normalisation.
+        (the law's clip, or for Theorems 4.1/4.2 the actuator's limit on the applied force,
+        :meth:`actuator_limit`, as ``force_limit``) and its constraint normalisation.
 
         Parameters
         ----------
@@ -447,7 +469,19 @@ class Design:
             sample_time=sample_time,
             delay_samples=delay_samples,
             name=name,
-            title=f"the law of {self.theorem} (gamma = {self.gamma:.6g})",
+            title=self._export_title(),
+        )
+
+    def _export_title(self) -> str:
+        """What the exported C says of the law: its theorem, gamma and, where the certificate
+        bounds the applied force rather than the command, that bound."""
+        title = f"the law of {self.theorem} (gamma = {self.gamma:.6g})"
+        limit = self.actuator_limit()
+        if limit is None:
+            return title
+        return (
+            f"{title}; its command is not clipped: the certificate bounds the applied force "
+            f"|m_a u| <= {limit:.6g} N, the actuator's own limit"
         )
 
     def save(self, path):
