@@ -16,6 +16,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from .browser import browser, screenshot
+from .cells import check_id
 from .csv_files import GAMMA_COLUMNS, write_gammas, write_table
 from .figures import draw_figure
 from .folder import DESIGNS, INCOMPLETE, MARKER, begin, check_out, finish
@@ -32,6 +33,7 @@ __all__ = [
     "MARKER",
     "begin",
     "browser",
+    "check_ids",
     "check_out",
     "draw_figure",
     "finish",
@@ -64,6 +66,7 @@ def write(results, out: Path, wall_seconds: float, quick: bool) -> Path:
     Path
         The index.html written.
     """
+    check_ids(results)
     out = Path(out)
     (out / "figures").mkdir(parents=True, exist_ok=True)
     (out / "tables").mkdir(parents=True, exist_ok=True)
@@ -78,3 +81,14 @@ def write(results, out: Path, wall_seconds: float, quick: bool) -> Path:
     index.write_text(page(results, summary, out))
     (out / "numbers.md").write_text(numbers_markdown(results, wall_seconds, quick, summary))
     return index
+
+
+def check_ids(results) -> None:
+    """Checks, before any file is written, that every table's and figure's id has the form
+    :data:`~suspension.report.cells.ID` (it names a file of the report and an anchor of its
+    page); raises FileFormatError naming the first that has not."""
+    for res in results:
+        for table in res.tables:
+            check_id("table.id", table.id)
+        for fig in res.figures:
+            check_id("figure.id", fig.id)

@@ -5,27 +5,57 @@ files keep every digit)."""
 from __future__ import annotations
 
 import math
+import re
+
+from ..errors import FileFormatError
+
+ID = re.compile(r"[a-z0-9_]{1,64}")
+"""The form of a table's or a figure's id ('table_4_1', 'fig_4_mc'): it names the report's
+files (``tables/<id>.csv``, ``figures/<id>.png``) and the page's anchors."""
+
+
+def check_id(kind: str, ident) -> str:
+    """``ident`` when it has the form :data:`ID`; raises FileFormatError naming ``kind``
+    ('table.id', 'figure.id') otherwise, before any file is written."""
+    if not isinstance(ident, str) or not ID.fullmatch(ident):
+        raise FileFormatError(
+            f"{kind}: got {ident!r}, expected 1 to 64 lowercase letters, digits or '_'",
+            source=repr(ident),
+        )
+    return ident
+
+
+def non_finite(v: float) -> str:
+    """A non-finite number as the text a reader sees: 'nan', 'inf' or '-inf' (never a
+    number)."""
+    return "nan" if math.isnan(v) else ("inf" if v > 0 else "-inf")
 
 
 def value(v) -> str:
-    """A cell: a float to 5 significant digits, a bool as 'yes' / 'NO', None empty."""
+    """A cell: a float to 5 significant digits, a bool as 'yes' / 'NO', None empty, a
+    non-finite float as the text 'nan' / 'inf' / '-inf'."""
     if v is None:
         return ""
     if isinstance(v, bool):
         return "yes" if v else "NO"
     if isinstance(v, float):
-        return f"{v:.5g}" if math.isfinite(v) else str(v)
+        return f"{v:.5g}" if math.isfinite(v) else non_finite(v)
     return str(v)
 
 
 def gamma(v: float | None) -> str:
-    """A gamma or a norm to 4 decimals, as the thesis prints them."""
-    return "" if v is None else f"{v:.4f}"
+    """A gamma or a norm to 4 decimals, as the thesis prints them ('nan' / 'inf' as text)."""
+    if v is None:
+        return ""
+    return f"{v:.4f}" if math.isfinite(v) else non_finite(v)
 
 
 def percent(v: float | None) -> str:
-    """A relative difference in percent with two decimals and its sign ('+2.08 %')."""
-    return "" if v is None else f"{100 * v:+.2f} %"
+    """A relative difference in percent with two decimals and its sign ('+2.08 %'; 'nan' /
+    'inf' as text)."""
+    if v is None:
+        return ""
+    return f"{100 * v:+.2f} %" if math.isfinite(v) else non_finite(v)
 
 
 def is_difference(column: str) -> bool:

@@ -8,9 +8,20 @@ import os
 from html import escape
 from pathlib import Path
 
-from .cells import beyond, cell, gamma, header, percent, reason, reason_header, slug
+from .cells import beyond, cell, check_id, gamma, header, percent, reason, reason_header, slug
 from .markdown import chapter_heading
 from .summary import Summary, gamma_anchor
+
+CONTROLS = {c: "\ufffd" for c in [*range(0x09), 0x0B, 0x0C, *range(0x0E, 0x20), 0x7F]}
+"""The control characters a page may not hold (NUL and the C0 controls but tab and line
+breaks), each shown as U+FFFD."""
+
+
+def _text(v) -> str:
+    """``v`` as page text or an attribute value: ``html.escape`` (quotes too), the control
+    characters :data:`CONTROLS` replaced. Every name or value the page prints passes here."""
+    return escape(str(v)).translate(CONTROLS)
+
 
 STYLE = (
     "body{font-family:sans-serif;max-width:1100px;margin:auto;padding:1em;color:#222}"
@@ -31,12 +42,12 @@ tolerance is orange (``tr.outside``), an unverified one red and bold (``tr.unver
 def _docs_link(out: Path, heading: str) -> str:
     """A link to ``heading`` of docs/reproduction.md when the report lies inside a checkout
     that has it (the README's command writes it there), else the heading's name."""
-    text = f"docs/reproduction.md § {escape(heading)}"
+    text = f"docs/reproduction.md § {_text(heading)}"
     for folder in [out.resolve(), *out.resolve().parents]:
         doc = folder / "docs" / "reproduction.md"
         if doc.is_file():
             href = f"{os.path.relpath(doc, out.resolve())}#{slug(heading)}"
-            return f"<a href='{escape(href)}'>{text}</a>"
+            return f"<a href='{_text(href)}'>{text}</a>"
     return text
 
 
@@ -62,16 +73,17 @@ def summary_html(s: Summary, out: Path) -> str:
             status = "NOT VERIFIED" if m.status == "unverified" else percent(m.rel_diff) or m.status
             doc = f" ({_docs_link(out, m.doc)})" if m.doc else ""
             parts.append(
-                f"<li class='{escape(m.status)}'><a href='#{m.anchor}'>Chapter {escape(m.chapter)}"
-                f", {escape(m.case)}</a>: <span class='status'>{escape(status)}</span> "
-                f"{escape(m.reason or 'no reason recorded')}{doc}</li>"
+                f"<li class='{_text(m.status)}'><a href='#{_text(m.anchor)}'>"
+                f"Chapter {_text(m.chapter)}, {_text(m.case)}</a>: "
+                f"<span class='status'>{_text(status)}</span> "
+                f"{_text(m.reason or 'no reason recorded')}{doc}</li>"
             )
         parts.append("</ul>")
-    solvers = ", ".join(f"{escape(k)} ({n} designs)" for k, n in s.solvers.items())
+    solvers = ", ".join(f"{_text(k)} ({n} designs)" for k, n in s.solvers.items())
     mode = "quick (shorter random roads, fewer Monte Carlo seeds)" if s.quick else "full"
     parts.append(
-        f"<p>Wall time <b>{s.wall_seconds:.1f} s</b>; suspension {escape(s.version)}; "
-        f"solvers {solvers or 'none'}; {escape(s.date)}; {escape(s.machine)}; mode {mode}.</p>"
+        f"<p>Wall time <b>{s.wall_seconds:.1f} s</b>; suspension {_text(s.version)}; "
+        f"solvers {solvers or 'none'}; {_text(s.date)}; {_text(s.machine)}; mode {mode}.</p>"
         "</section>"
     )
     return "".join(parts)
@@ -81,23 +93,23 @@ def contents_html(results) -> str:
     """The table of contents: the gammas, then each chapter with its tables and figures."""
     items = ["<li><a href='#gammas'>Gamma values</a></li>"]
     for res in results:
-        inner = [f"<li><a href='#{t.id}'>{escape(t.title)}</a></li>" for t in res.tables]
-        inner += [f"<li><a href='#{f.id}'>{escape(f.title)}</a></li>" for f in res.figures]
+        inner = [f"<li><a href='#{_text(t.id)}'>{_text(t.title)}</a></li>" for t in res.tables]
+        inner += [f"<li><a href='#{_text(f.id)}'>{_text(f.title)}</a></li>" for f in res.figures]
         items.append(
-            f"<li><a href='#chapter-{escape(res.chapter)}'>Chapter {escape(res.chapter)}: "
-            f"{escape(res.title)}</a><ul>{''.join(inner)}</ul></li>"
+            f"<li><a href='#chapter-{_text(res.chapter)}'>Chapter {_text(res.chapter)}: "
+            f"{_text(res.title)}</a><ul>{''.join(inner)}</ul></li>"
         )
     return f"<nav id='contents'><h2>Contents</h2><ol>{''.join(items)}</ol></nav>"
 
 
 def _row(cells: list[str], css: str = "", anchor: str = "", note: str | None = None) -> str:
-    attrs = (f" class='{css}'" if css else "") + (f" id='{anchor}'" if anchor else "")
-    tail = "" if note is None else f"<td class='note'>{escape(note)}</td>"
+    attrs = (f" class='{_text(css)}'" if css else "") + (f" id='{_text(anchor)}'" if anchor else "")
+    tail = "" if note is None else f"<td class='note'>{_text(note)}</td>"
     return f"<tr{attrs}>{''.join(cells)}{tail}</tr>"
 
 
 def _boxed(headers: list[str], rows: list[str]) -> str:
-    head = "".join(f"<th>{escape(h)}</th>" for h in headers)
+    head = "".join(f"<th>{_text(h)}</th>" for h in headers)
     return (
         f"<div class='scroll'><table><thead><tr>{head}</tr></thead>"
         f"<tbody>{''.join(rows)}</tbody></table></div>"
@@ -113,7 +125,7 @@ def gammas_html(results) -> str:
             index += 1
             values = [g.case, gamma(g.thesis), gamma(g.ours), percent(g.rel_diff)]
             values += [cell("", g.verified), gamma(g.hinf_norm)]
-            cells = [f"<td>{escape(v)}</td>" for v in values]
+            cells = [f"<td>{_text(v)}</td>" for v in values]
             status = {"outside": "outside the tolerance: ", "unverified": "NOT VERIFIED: "}
             note = status.get(g.status, "") + g.note
             css = g.status if g.status in status else ""
@@ -130,9 +142,9 @@ def table_html(table) -> str:
     rows = []
     for r, bad in zip(table.rows, marked):
         cells = [
-            f"<td class='beyond'>{escape(cell(c, r.get(c)))}</td>"
+            f"<td class='beyond'>{_text(cell(c, r.get(c)))}</td>"
             if c in bad
-            else f"<td>{escape(cell(c, r.get(c)))}</td>"
+            else f"<td>{_text(cell(c, r.get(c)))}</td>"
             for c in table.columns
         ]
         css = ("unverified" if "verified" in bad else "outside") if bad else ""
@@ -141,25 +153,26 @@ def table_html(table) -> str:
     headers = [header(c, table.units) for c in table.columns]
     if extra:
         headers.append(reason_header(table))
-    parts = [f"<h3 id='{table.id}'>{escape(table.title)}</h3>", _boxed(headers, rows)]
+    parts = [f"<h3 id='{_text(table.id)}'>{_text(table.title)}</h3>", _boxed(headers, rows)]
     if table.note:
-        parts.append(f"<p><small>{escape(table.note)}</small></p>")
+        parts.append(f"<p><small>{_text(table.note)}</small></p>")
     return "".join(parts)
 
 
 def figure_html(fig) -> str:
     """One figure with its caption (the thesis's figure number and title, and its note)."""
-    note = f" {escape(fig.note)}" if fig.note else ""
+    note = f" {_text(fig.note)}" if fig.note else ""
+    name = check_id("figure.id", fig.id)
     return (
-        f"<figure id='{fig.id}'><img src='figures/{fig.id}.png' alt='{escape(fig.title)}'>"
-        f"<figcaption><b>{escape(fig.title)}</b>{note}</figcaption></figure>"
+        f"<figure id='{name}'><img src='figures/{name}.png' alt='{_text(fig.title)}'>"
+        f"<figcaption><b>{_text(fig.title)}</b>{note}</figcaption></figure>"
     )
 
 
 def chapter_html(res) -> str:
     """A chapter: its heading, notes, tables and figures."""
-    parts = [f"<section id='chapter-{escape(res.chapter)}'><h2>{escape(chapter_heading(res))}</h2>"]
-    parts += [f"<p>{escape(note)}</p>" for note in res.notes]
+    parts = [f"<section id='chapter-{_text(res.chapter)}'><h2>{_text(chapter_heading(res))}</h2>"]
+    parts += [f"<p>{_text(note)}</p>" for note in res.notes]
     parts += [table_html(t) for t in res.tables]
     parts += [figure_html(f) for f in res.figures]
     return "".join(parts) + "</section>"
