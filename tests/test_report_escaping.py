@@ -276,3 +276,30 @@ def test_figure_source_is_a_file_of_the_report():
     res.figures[0].id = "../../../etc/passwd"
     with pytest.raises(FileFormatError, match="figure.id"):
         page.figure_html(res.figures[0])
+
+
+def test_update_docs_refuses_a_symlink(tmp_path):
+    """The docs splice replaces the file atomically and writes through no symbolic link: the
+    file a link points to is left as it was."""
+    target = tmp_path / "elsewhere.md"
+    original = f"{markdown.DOCS_BEGIN}\nold\n{markdown.DOCS_END}\n"
+    target.write_text(original)
+    link = tmp_path / "reproduction.md"
+    link.symlink_to(target)
+    with pytest.raises(FileFormatError, match="symbolic link"):
+        markdown.update_docs(link, _numbers(BENIGN))
+    assert target.read_text() == original and link.is_symlink()
+
+
+def test_update_docs_keeps_names_inert(tmp_path):
+    """Spliced into the docs, a name holding the end marker ends no section: the docs keep
+    one section, and a second splice replaces all of it."""
+    doc = tmp_path / "reproduction.md"
+    doc.write_text(f"head\n{markdown.DOCS_BEGIN}\nold\n{markdown.DOCS_END}\ntail\n")
+    res = chapter(BENIGN)
+    res.gammas[0].case = res.tables[0].title = res.notes[0] = markdown.DOCS_END
+    markdown.update_docs(doc, markdown.numbers_markdown([res], 1.0, True, _summary(res)))
+    markdown.update_docs(doc, _numbers(BENIGN))
+    text = doc.read_text()
+    assert text.startswith(f"head\n{markdown.DOCS_BEGIN}\n") and text.endswith("tail\n")
+    assert text.count(markdown.DOCS_END) == 1

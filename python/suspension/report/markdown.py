@@ -7,6 +7,8 @@ from __future__ import annotations
 import platform
 from pathlib import Path
 
+from .. import _files
+from ..errors import FileFormatError
 from .cells import beyond, cell, check_id, gamma, header, percent, reason, reason_header, slug
 from .summary import Summary, summarise
 
@@ -16,8 +18,9 @@ DOCS_END = "<!-- END generated numbers -->"
 
 MARKUP = "\\|*_`[]<>#"
 """The characters that make Markdown markup (the backslash among them, as it escapes the
-others), each printed with a backslash before it wherever a name or value reaches
-numbers.md."""
+others), each printed with a backslash before it wherever a name or value reaches numbers.md;
+but a ``_`` between two letters or digits, which CommonMark never reads as emphasis
+('K_s', 'd_bar')."""
 
 LINE_BREAKS = {c: " " for c in (0x0A, 0x0B, 0x0C, 0x0D, 0x85, 0x2028, 0x2029)}
 """The line breaks a name or value may hold, each printed as a space (a table row, a heading,
@@ -33,7 +36,15 @@ def md(v) -> str:
     with a backslash, line breaks as spaces, control characters as U+FFFD. Every name or value
     numbers.md prints passes here."""
     text = str(v).translate(LINE_BREAKS).translate(CONTROLS)
-    return "".join(f"\\{c}" if c in MARKUP else c for c in text)
+    return "".join(
+        f"\\{c}" if c in MARKUP and not _intraword(text, k) else c for k, c in enumerate(text)
+    )
+
+
+def _intraword(text: str, k: int) -> bool:
+    """Whether ``text[k]`` is a ``_`` between two letters or digits (no emphasis in
+    CommonMark: it neither opens nor closes)."""
+    return text[k] == "_" and 0 < k < len(text) - 1 and (text[k - 1] + text[k + 1]).isalnum()
 
 
 def bold(markdown: str) -> str:
@@ -164,23 +175,31 @@ def numbers_markdown(results, wall_seconds: float, quick: bool, summary=None) ->
 
 
 def generated_section(path: Path) -> tuple[str, int, int]:
-    """The text of ``path`` and the span of its generated section (markers included); raises
-    ValueError when the markers are missing.
+    """The text of ``path`` and the span of its generated section (markers included).
 
     Returns
     -------
     tuple of (str, int, int)
         The text, the index of the first marker and the index just past the second.
+
+    Raises
+    ------
+    FileFormatError
+        ``path`` is not a regular UTF-8 file of at most ``_files.MAX_BYTES`` (a FIFO or a
+        device is refused, never waited on), or it lacks the markers.
     """
-    text = Path(path).read_text()
+    text = _files.read_text(path)
     begin, end = text.find(DOCS_BEGIN), text.find(DOCS_END)
     if begin < 0 or end < begin:
-        raise ValueError(f"{path}: no generated section (lines {DOCS_BEGIN!r} ... {DOCS_END!r})")
+        raise FileFormatError(
+            f"{path}: no generated section (lines {DOCS_BEGIN!r} ... {DOCS_END!r})", str(path)
+        )
     return text, begin, end + len(DOCS_END)
 
 
 def update_docs(path: Path, markdown: str) -> None:
     """Replaces the generated section of ``path`` (between DOCS_BEGIN and DOCS_END) by
-    ``markdown``."""
+    ``markdown``, atomically (a uniquely named file beside it, moved into place; a symbolic
+    link is refused, not followed)."""
     text, begin, end = generated_section(path)
-    Path(path).write_text(text[:begin] + markdown.rstrip("\n") + text[end:])
+    _files.write_text(text[:begin] + markdown.rstrip("\n") + text[end:], path)
