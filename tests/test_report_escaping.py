@@ -303,3 +303,18 @@ def test_update_docs_keeps_names_inert(tmp_path):
     text = doc.read_text()
     assert text.startswith(f"head\n{markdown.DOCS_BEGIN}\n") and text.endswith("tail\n")
     assert text.count(markdown.DOCS_END) == 1
+
+
+def test_figure_names_are_drawn_literally(tmp_path):
+    """A figure whose title, axis and legend labels hold mathtext ('$'), a lone '$' or a
+    leading '_' is drawn (names are drawn as written, never parsed as mathtext)."""
+    from suspension.report import figures
+
+    fig = chapter(BENIGN).figures[0]
+    fig.title = "$\\frac{$ " + HOSTILE[0]
+    fig.panels[0].ylabel, fig.panels[0].xlabel = "cost in $", "$^$"
+    fig.panels[0].series[0].label = "$\\undefinedmacro$"
+    fig.panels[0].series[1].label = "_hidden"
+    figures.draw_figure(fig, tmp_path / "fig_9_1.png")
+    assert (tmp_path / "fig_9_1.png").stat().st_size > 0
+    assert figures.plain("_hidden") == " _hidden" and figures.plain("a $ b") == "a \\$ b"
