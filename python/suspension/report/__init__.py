@@ -15,6 +15,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from .._files import write_text
 from .browser import browser, screenshot
 from .cells import check_id
 from .csv_files import GAMMA_COLUMNS, write_gammas, write_table
@@ -78,8 +79,8 @@ def write(results, out: Path, wall_seconds: float, quick: bool) -> Path:
             draw_figure(fig, out / "figures" / f"{fig.id}.png")
     summary = summarise(results, wall_seconds, quick)
     index = out / "index.html"
-    index.write_text(page(results, summary, out))
-    (out / "numbers.md").write_text(numbers_markdown(results, wall_seconds, quick, summary))
+    write_text(page(results, summary, out), index)
+    write_text(numbers_markdown(results, wall_seconds, quick, summary), out / "numbers.md")
     return index
 
 
