@@ -112,3 +112,34 @@ def test_a_fuzzy_design_is_verified_for_its_fault_interval():
     doc["design"]["settings"]["fault"] = [0.4, 0.9]
     with pytest.raises(SuspensionError, match="inequalit"):
         loaded(doc)
+
+
+def test_a_reliable_fuzzy_file_cannot_drop_its_fault():
+    """A Theorem 5.2 file whose fault ratio J_a is removed would be checked by the fault-free
+    conditions while it claims the interval: J_a is taken from the interval as the synthesis
+    takes it, and refused when below it."""
+    doc = document("Theorem 5.2")
+    doc["design"]["settings"]["fault_ratio"] = None  # J_a recomputed: the same conditions
+    assert loaded(doc).verified
+    doc["design"]["settings"]["fault_ratio"] = 0.2  # below (0.5 - 0.1) / (0.5 + 0.1)
+    with pytest.raises(SuspensionError, match="fault_ratio"):
+        loaded(doc)
+
+
+def test_a_fuzzy_file_must_match_its_theorem_to_its_fault():
+    doc = document("Corollary 5.2")
+    doc["design"]["theorem"] = "Theorem 5.2"
+    with pytest.raises(SuspensionError, match="fault"):
+        loaded(doc)
+
+
+def test_a_delay_free_output_feedback_has_no_delayed_term():
+    """Corollary 3.2's controller (3.58) has no Acd: a file that splits Ac into Ac - X and
+    Acd = X keeps the delay-free loop but diverges under a delay, and is refused."""
+    doc = document("Corollary 3.2")
+    law = doc["design"]["K"]
+    ac = np.array(law["Ac"]["__array__"])
+    law["Ac"] = mapped(law["Ac"], lambda a: 0.5 * a)
+    law["Acd"] = mapped(law["Acd"], lambda a: 0.5 * ac)
+    with pytest.raises(SuspensionError, match="Acd"):
+        loaded(doc)

@@ -96,3 +96,10 @@ def test_a_bad_limit_is_refused_before_solving(u_max):
 def test_a_zero_delay_min_is_refused_with_the_designs_that_allow_it():
     with pytest.raises(SettingsError, match="delay_min.*fuzzy_state_feedback.*output_feedback"):
         syn.delay_partitioned_state_feedback(QUARTER, delay_min=0, delay_max=6e-3)
+
+
+def test_a_fault_ratio_below_the_interval_is_refused():
+    """M_a0 (1 +- J_a) must cover the fault interval: J_a = 0.2 certifies m_a in [0.24, 0.36]
+    only, not the (0.1, 0.5) the design would claim."""
+    with pytest.raises(SettingsError, match="fault_ratio"):
+        syn.fuzzy_state_feedback(QUARTER, T.RANGES_5_5, fault=(0.1, 0.5), fault_ratio=0.2, **FUZZY)

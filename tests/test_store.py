@@ -137,3 +137,22 @@ def test_a_valid_design_of_another_problem_under_a_calls_name_is_solved_again(
     assert store.COUNTS == {"solved": 2, "reused": 0, "repeated": 0}
     store.designed(state_feedback, *args, **kwargs)
     assert store.COUNTS["repeated"] == 1
+
+
+def test_a_design_answers_only_the_call_of_its_own_problem():
+    """``poses`` refuses a design for a call of another theorem, another analysed law, or a
+    keyword the design does not record (a delay bound on a delay-free design)."""
+    from suspension import QuarterCar
+    from suspension.synthesis import analyze_state_feedback, output_feedback, state_feedback
+
+    car = QuarterCar()
+    sf = state_feedback(car, u_max=1000, stroke_limit=0.1)
+    assert store.poses(sf, state_feedback, (car,), dict(u_max=1000.0, stroke_limit=0.1))
+    assert not store.poses(sf, analyze_state_feedback, (car, sf.K), dict(u_max=1000))
+    analysis = analyze_state_feedback(car, T.K_4_33, u_max=1500)
+    assert store.poses(analysis, analyze_state_feedback, (car, T.K_4_33), dict(u_max=1500))
+    assert not store.poses(analysis, analyze_state_feedback, (car, 3 * T.K_4_33), dict(u_max=1500))
+    of = output_feedback(car, u_max=1000, stroke_limit=0.1)
+    call = dict(u_max=1000, stroke_limit=0.1)
+    assert store.poses(of, output_feedback, (car,), call)
+    assert not store.poses(of, output_feedback, (car,), {**call, "delay_max": 0.02})

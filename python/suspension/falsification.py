@@ -660,12 +660,12 @@ def impulse_responses(design, scenario, horizon: float = HORIZON) -> tuple[np.nd
     t : numpy.ndarray
         The times, s.
     responses : dict
-        'z1', 'z2', 'u_applied' -> array (len(t), outputs, disturbances); 'names' -> the
+        'z1', 'z2', 'u', 'u_applied' -> array (len(t), outputs, disturbances); 'names' -> the
         runs' channel names.
     """
     b1 = _input_matrix(design, scenario.plant)
     runs = [run_scenario(design, scenario, None, horizon, b1[:, k]) for k in range(b1.shape[1])]
-    groups = ("z1", "z2", "u_applied")
+    groups = ("z1", "z2", "u", "u_applied")
     out = {g: np.stack([getattr(r, g) for r in runs], axis=-1) for g in groups}
     out["names"] = runs[0].names
     return runs[0].t, out
@@ -739,7 +739,7 @@ def worst_peak_inputs(design, t, responses) -> list[HardInput]:
     -------
     list of HardInput
     """
-    groups = ["z2"] + (["u_applied"] if design.settings.get("u_max") is not None else [])
+    groups = ["z2"] + ([force_group(design)] if design.settings.get("u_max") is not None else [])
     inputs = []
     for group in groups:
         for q, name in enumerate(responses["names"][group]):
@@ -820,6 +820,13 @@ def hard_inputs(
 # --- the checker --------------------------------------------------------------------------
 
 
+def force_group(design) -> str:
+    """The forces the design's u_max bounds: the applied ones m_a u for Theorems 4.1/4.2
+    ((4.28)), the commanded ones for the others (|u| <= u_max, and m_a <= 1 only makes the
+    applied force smaller)."""
+    return "u_applied" if design.theorem in MODE_THEOREMS else "u"
+
+
 def measured_bounds(design, result, hard_input: HardInput) -> list[tuple[str, float, float]]:
     """(bound, limit, measured) of every bound of the certificate on one run.
 
@@ -841,8 +848,10 @@ def measured_bounds(design, result, hard_input: HardInput) -> list[tuple[str, fl
         out.append((f"|{name}| <= 1", 1.0, float(np.max(np.abs(result.z2[:, q])))))
     u_max = design.settings.get("u_max")
     if u_max is not None:
-        for j, name in enumerate(result.names["u_applied"]):
-            peak = float(np.max(np.abs(result.u_applied[:, j])))
+        group = force_group(design)
+        forces = getattr(result, group)
+        for j, name in enumerate(result.names[group]):
+            peak = float(np.max(np.abs(forces[:, j])))
             out.append((f"|{name}| <= u_max", float(u_max), peak))
     return out
 

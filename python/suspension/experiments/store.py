@@ -9,6 +9,7 @@ version, so that a design is reused only for exactly the problem that produced i
 from __future__ import annotations
 
 import hashlib
+import inspect
 import json
 import multiprocessing
 import os
@@ -66,7 +67,7 @@ def designed(function, *args, **kwargs) -> Design:
         except SuspensionError:
             pass  # a file that does not verify is solved again
         else:
-            if poses(design, args, kwargs):
+            if poses(design, function, args, kwargs):
                 COUNTS["repeated" if path in _WRITTEN else "reused"] += 1
                 return design
     design = function(*args, **kwargs)
@@ -77,23 +78,58 @@ def designed(function, *args, **kwargs) -> Design:
     return design
 
 
-def poses(design: Design, args: tuple, kwargs: dict) -> bool:
-    """Whether ``design`` answers the call ``(args, kwargs)``: its plant is the call's first
-    argument and every keyword argument it records in its settings has the call's value (a
-    valid design of another problem, put under this call's name, is solved again).
+THEOREMS = {
+    "state_feedback": ("Corollary 4.2",),
+    "analyze_state_feedback": ("Corollary 4.1",),
+    "delay_partitioned_state_feedback": ("Theorem 3.2",),
+    "analyze_delay_partitioned_state_feedback": ("Theorem 3.1",),
+    "output_feedback": ("Corollary 3.2", "Theorem 3.4"),
+    "analyze_output_feedback": ("Corollary 3.1", "Theorem 3.3"),
+    "fault_tolerant_state_feedback": ("Theorem 4.2",),
+    "analyze_fault_tolerant_state_feedback": ("Theorem 4.1",),
+    "fuzzy_state_feedback": ("Corollary 5.2", "Theorem 5.2"),
+    "analyze_fuzzy_state_feedback": ("Corollary 5.1", "Theorem 5.1"),
+    "sliding_mode_design": ("Theorem 6.1",),
+    "analyze_sliding_mode_design": ("Theorem 6.1",),
+}
+"""The theorems each synthesis or analysis function of the reproduction answers with."""
+
+
+def poses(design: Design, function, args: tuple, kwargs: dict) -> bool:
+    """Whether ``design`` answers the call ``function(*args, **kwargs)``: a theorem the
+    function answers with, the call's plant, an analysis's law as its ``K``, a surface ``G`` as
+    its certificate's, and every keyword the call gives recorded in its settings with that value
+    (a keyword it does not record given only as None). A valid design of another problem, put
+    under this call's name, is solved again. Arguments left at their defaults are taken as the
+    design records them.
 
     Parameters
     ----------
     design : Design
         A design read from the folder.
+    function : callable
+        The synthesis or analysis function called.
     args, kwargs
         The call's arguments.
     """
-
-    if not args or _canonical(design.plant) != _canonical(args[0]):
+    if design.theorem not in THEOREMS.get(function.__name__, ()):
         return False
-    recorded = {k: v for k, v in kwargs.items() if k in design.settings}
-    return all(_canonical(design.settings[k]) == _canonical(v) for k, v in recorded.items())
+    try:
+        bound = inspect.signature(function).bind(*args, **kwargs)
+    except TypeError:
+        return False
+    given = dict(bound.arguments)
+    names = list(inspect.signature(function).parameters)
+    recorded = {names[0]: design.plant, **design.settings, "G": design.certificate.get("G")}
+    if names[1] in ("K", "gains", "controller"):
+        recorded[names[1]] = design.K
+    for name, value in given.items():
+        if name not in recorded:
+            if value is not None:
+                return False
+        elif _canonical(recorded[name]) != _canonical(value):
+            return False
+    return True
 
 
 def _canonical(value):

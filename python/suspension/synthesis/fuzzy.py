@@ -134,9 +134,15 @@ def _fault(fault, fault_ratio) -> tuple[float, float | None]:
     if not (0 < lo <= hi <= 1):
         raise SettingsError(f"fault: expected 0 < lo <= hi <= 1, got ({lo}, {hi})")
     m_a0 = 0.5 * (lo + hi)
-    j_a = (hi - lo) / (hi + lo) if fault_ratio is None else positive(fault_ratio, "fault_ratio")
+    spread = (hi - lo) / (hi + lo)
+    j_a = spread if fault_ratio is None else positive(fault_ratio, "fault_ratio")
     if not j_a < 1:
         raise SettingsError(f"fault_ratio: expected J_a < 1, got {j_a}")
+    if j_a < spread * (1 - 1e-12):
+        raise SettingsError(
+            f"fault_ratio: expected J_a >= (hi - lo)/(hi + lo) = {spread:.6g} (M_a0 (1 +- J_a) "
+            f"must cover the fault interval ({lo}, {hi})), got {j_a}"
+        )
     if j_a == 0:
         j_a = None  # no uncertainty left: the nominal condition with m_a = M_a0
     return m_a0, j_a
@@ -596,11 +602,17 @@ def _positive_part(orig, keys) -> Verification:
     return verification
 
 
-def _nominal_effectiveness(design: Design) -> float:
-    """M_a0 of the design's fault interval (1 without one), from its settings."""
+def _effectiveness(design: Design) -> tuple[float, float | None]:
+    """(M_a0, J_a) of the design's fault interval, from its settings as the synthesis takes
+    them (:func:`_fault`); a reliable theorem (5.1/5.2) must have a fault, the others none."""
     s = design.settings
-    m_a0, _ = _fault(s["fault"], s["fault_ratio"])
-    return m_a0
+    reliable = design.theorem in ("Theorem 5.1", "Theorem 5.2")
+    if reliable != (s["fault"] is not None):
+        raise SettingsError(
+            f"fault: {design.theorem} is certified {'with' if reliable else 'without'} an "
+            f"actuator fault, got fault = {s['fault']!r}"
+        )
+    return _fault(s["fault"], s["fault_ratio"])
 
 
 def _gains(design: Design, vertices) -> list:
@@ -619,11 +631,11 @@ def _verify_synthesis(design: Design) -> Verification:
     Rb, Mb, Nb (and multipliers) as the witness."""
     s, c = design.settings, design.certificate
     vertices = _vertices(design)
-    m_a0 = _nominal_effectiveness(design)
+    m_a0, j_a = _effectiveness(design)
     gains = _gains(design, vertices)
     witness = {**c, "Y": [m_a0 * k @ c["Pb"] for k in gains]}
     verification = _positive_part(c, ("Pb", "Qb", "Sb", "Rb"))
-    blocks = _blocks(vertices, witness, s["delay_max"], s["mu"], s["rho"], np, s["fault_ratio"])
+    blocks = _blocks(vertices, witness, s["delay_max"], s["mu"], s["rho"], np, j_a)
     commands = [k @ c["Pb"] for k in gains]
     blocks.update(_force_blocks(c["Pb"], commands, s["u_max"], s["rho"], np))
     for name, M in blocks.items():
@@ -636,13 +648,11 @@ def _verify_analysis(design: Design) -> Verification:
     """(5.23)-(5.25), or (5.8)-(5.10) with a fault, rebuilt for the applied gains M_a0 K_j."""
     s, c = design.settings, design.certificate
     vertices = _vertices(design)
-    m_a0 = _nominal_effectiveness(design)
+    m_a0, j_a = _effectiveness(design)
     gains = _gains(design, vertices)
     applied = [m_a0 * k for k in gains]
     verification = _positive_part(c, ("P", "Q", "S", "R"))
-    blocks = _analysis_blocks(
-        vertices, applied, c, s["delay_max"], s["mu"], s["rho"], np, s["fault_ratio"]
-    )
+    blocks = _analysis_blocks(vertices, applied, c, s["delay_max"], s["mu"], s["rho"], np, j_a)
     blocks.update(_force_blocks(c["P"], gains, s["u_max"], s["rho"], np))
     for name, M in blocks.items():
         verification.add(name, M)

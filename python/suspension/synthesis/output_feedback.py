@@ -327,6 +327,10 @@ def _solved_law(design: Design):
     measurement matrix is the one it was solved for."""
     ss, k = _plant(design), design.K
     C = _checked_controller(ss, k)
+    if design.theorem == "Corollary 3.2" and np.any(k.Acd != 0):
+        raise SettingsError(
+            "Acd: Corollary 3.2's controller (3.58) has no delayed term, expected Acd = 0"
+        )
     if not np.array_equal(C, np.asarray(design.settings["C"], dtype=float)):
         raise SettingsError(
             "C: the controller's measurement matrix differs from the one the design was "
