@@ -60,9 +60,12 @@ def as_path(path, error=FileFormatError) -> Path:
     if not isinstance(path, str | os.PathLike):
         raise error(f"path: expected a str or os.PathLike, got {type(path).__name__}")
     try:
-        return Path(os.fsdecode(os.fspath(path)))
+        name = os.fsdecode(os.fspath(path))
     except (TypeError, ValueError) as e:
         raise error(f"path: not a file name ({e})") from e
+    if "\x00" in name:
+        raise error(f"path: not a file name (a NUL character in {name!r})")
+    return Path(name)
 
 
 def read_bytes(path, error=FileFormatError, limit: int = MAX_BYTES) -> bytes:
@@ -232,7 +235,7 @@ def loads_json(text: str, error=FileFormatError, max_depth: int = MAX_DEPTH):
 
 def write_text(text: str, path, error=FileFormatError) -> Path:
     """Writes ``text`` (UTF-8) to ``path`` through a uniquely named temporary file in its
-    folder, moved into place.
+    folder, moved into place (:func:`write_with`).
 
     Parameters
     ----------
@@ -251,16 +254,42 @@ def write_text(text: str, path, error=FileFormatError) -> Path:
     Raises
     ------
     error
+        As :func:`write_with`.
+    """
+    data = text.encode("utf-8")
+    return write_with(lambda f: f.write(data), path, error)
+
+
+def write_with(dump, path, error=FileFormatError) -> Path:
+    """Writes to ``path`` what ``dump`` writes to a binary file, through a uniquely named
+    temporary file in its folder, moved into place.
+
+    Parameters
+    ----------
+    dump : callable
+        Called with the open binary file; writes the content to it.
+    path : str or os.PathLike
+        The file; replaced if it is a regular file.
+    error : callable
+        Builds the exception from a message.
+
+    Returns
+    -------
+    Path
+        The file written.
+
+    Raises
+    ------
+    error
         The folder does not exist, the target is a symlink or not a regular file, or the
         file cannot be written (then nothing is left behind).
     """
     path = as_path(path, error)
-    data = text.encode("utf-8")
     _check_target(path, error)
     fd, partial = _create_partial(path, error)
     try:
         with open(fd, "wb") as f:
-            f.write(data)
+            dump(f)
             f.flush()
             os.fsync(f.fileno())
         os.replace(partial, path)
