@@ -1,11 +1,10 @@
 """The file readers on mutated files (hypothesis): a vehicle file with random TOML or byte
 mutations is read or refused with a VehicleFileError, a saved run with random byte mutations,
-truncations or a rewritten header is loaded or refused with a SuspensionError; no other
+truncations or a rewritten header is loaded or refused with a ResultFileError; no other
 exception escapes."""
 
 import io
 import json
-import zipfile
 
 import numpy as np
 import pytest
@@ -13,7 +12,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import suspension as s
-from suspension.errors import SuspensionError, VehicleFileError
+from suspension.errors import ResultFileError, VehicleFileError
 from suspension.vehicle_file import Vehicle, read_vehicle
 
 pytestmark = pytest.mark.filterwarnings("ignore:Generating overly large repr")  # the archives
@@ -24,10 +23,6 @@ FUZZ = settings(
     suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow],
 )
 """Few examples (the suite runs on two shared cores), no deadline (a first read imports)."""
-
-ONE_BUG = settings(FUZZ, report_multiple_bugs=False)
-"""As :data:`FUZZ`, raising the first escaping exception itself (not a group of them), for
-the strict xfails that name the exceptions they expect."""
 
 VEHICLE = """# a quarter car with every key a vehicle file may hold
 model = "quarter"
@@ -170,32 +165,21 @@ def test_the_saved_run_loads(saved_run, tmp_path):
     assert isinstance(s.SimulationResult.load(path), s.SimulationResult)
 
 
-ESCAPING_BYTES = (zipfile.BadZipFile, EOFError)
-"""The exceptions SimulationResult.load lets escape from a corrupted archive (found by
-fuzzing; results.py is to turn them into SettingsError): the strict xfail below fails once
-none does, and fails on any other exception."""
-
-
 def _loads_or_refuses(path) -> None:
-    """``SimulationResult.load(path)`` returns a run or raises a SuspensionError: any other
+    """``SimulationResult.load(path)`` returns a run or raises a ResultFileError: any other
     exception fails the test."""
     try:
         run = s.SimulationResult.load(path)
-    except SuspensionError:
+    except ResultFileError:
         return
     assert isinstance(run, s.SimulationResult)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    raises=ESCAPING_BYTES,
-    reason="SimulationResult.load lets escape BadZipFile, EOFError",
-)
-@ONE_BUG
+@FUZZ
 @given(data=st.data())
 def test_saved_run_byte_mutations(saved_run, tmp_path, data):
     """A saved run truncated or with random bytes replaced, inserted or deleted is loaded, or
-    refused with a SuspensionError."""
+    refused with a ResultFileError."""
     path = tmp_path / "run.npz"
     path.write_bytes(_byte_mutant(saved_run, data))
     _loads_or_refuses(path)
@@ -217,21 +201,12 @@ HEADERS = st.one_of(
 )
 """A run's header rewritten: any JSON, or the header's keys holding any JSON."""
 
-ESCAPING_HEADER = (KeyError, TypeError, AttributeError)
-"""The exceptions SimulationResult.load lets escape from a well-formed archive whose header
-is not a run's (found by fuzzing; results.py is to turn them into SettingsError)."""
 
-
-@pytest.mark.xfail(
-    strict=True,
-    raises=ESCAPING_HEADER,
-    reason="SimulationResult.load lets escape KeyError, TypeError, AttributeError",
-)
-@ONE_BUG
+@FUZZ
 @given(header=HEADERS, drop=st.sets(st.sampled_from(["t", "x", "z1", "z2", "u"])))
 def test_saved_run_rewritten_header(saved_run, tmp_path, header, drop):
     """A well-formed archive whose header is any JSON, or which lacks some traces, is loaded,
-    or refused with a SuspensionError."""
+    or refused with a ResultFileError."""
     with np.load(io.BytesIO(saved_run), allow_pickle=False) as archive:
         arrays = {k: archive[k] for k in archive.files if k != "header" and k not in drop}
     path = tmp_path / "run.npz"

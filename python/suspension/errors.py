@@ -62,3 +62,16 @@ class DesignFileError(FileFormatError):
     def __init__(self, message: str, field: str = "", source: str = ""):
         super().__init__(message, source)
         self.field = field
+
+
+class ResultFileError(FileFormatError):
+    """A result file that does not hold a run this library would have written: not a
+    readable NumPy archive within the size and memory limits, a member of the wrong type,
+    shape or meaning (times not increasing, a trace of another length, statistics of other
+    channels, a duration not positive), a missing or an unknown member (attributes
+    ``field``: the member or header field at fault, e.g. 't' or 'stats_peak', and
+    ``source``)."""
+
+    def __init__(self, message: str, field: str = "", source: str = ""):
+        super().__init__(message, source)
+        self.field = field

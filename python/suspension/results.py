@@ -18,17 +18,24 @@ nothing is applied, whatever is commanded.
 
 from __future__ import annotations
 
+import io
 import json
+import math
 import os
+import struct
+import zipfile
+import zlib
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
+from numpy.lib import format as npy_format
 
+from . import _files
 from ._validate import optional_number
 from .controllers import SlidingMode
-from .errors import SettingsError, SuspensionError
+from .errors import ResultFileError, SettingsError, SuspensionError
 
 GROUPS = ("x", "z1", "z2", "u", "u_applied", "w", "wk")
 """The signal groups of a result: states, performance and constraint outputs, commanded and
@@ -334,38 +341,50 @@ class SimulationResult:
 
     def save(self, path) -> Path:
         """Writes this run (traces, statistics, channel names) to ``path``, a NumPy ``.npz``
-        archive, atomically: a file at ``path`` is always a whole run.
+        archive, through a uniquely named temporary file in its folder moved into place: a
+        file at ``path`` is always a whole run, and concurrent writers do not collide.
 
         Parameters
         ----------
         path : str or os.PathLike
-            The file; ``.npz`` is appended when it has no suffix.
+            The file; ``.npz`` is appended when it has no suffix. A regular file there is
+            replaced.
 
         Returns
         -------
         pathlib.Path
             The file written.
+
+        Raises
+        ------
+        ResultFileError
+            The folder does not exist, ``path`` is a symbolic link or not a regular file, or
+            the file cannot be written (field 'path'); nothing is left behind.
         """
-        path = Path(path)
+        error = _path_error(path)
+        path = _files.as_path(path, error)
+        if path.name in ("", ".", ".."):
+            raise error(f"path: expected a file name, got the folder {str(path)!r}")
         path = path if path.suffix else path.with_suffix(".npz")
         arrays = {f: getattr(self, f) for f in (*TRACE_FIELDS, *SLIDING_FIELDS)}
         arrays = {f: v for f, v in arrays.items() if v is not None}
-        arrays.update({f"stats_{k}": v for k, v in self._stats.items()})
+        arrays.update({f"{STATS_PREFIX}{k}": v for k, v in self._stats.items()})
         header = json.dumps({"duration": self.duration, "names": self.names})
-        partial = path.with_name(f".{path.name}.partial")
-        with open(partial, "wb") as f:
-            np.savez(f, header=np.array(header), **arrays)
-        os.replace(partial, path)
-        return path
+        return _files.write_with(
+            lambda f: np.savez(f, header=np.array(header), **arrays), path, error
+        )
 
     @classmethod
     def load(cls, path) -> SimulationResult:
-        """A run written by :meth:`save`.
+        """A run written by :meth:`save`, every member checked before it is inflated (its
+        declared size against :data:`RESULT_MEMORY_BUDGET`, its dtype and shape from its
+        ``.npy`` header; never a pickled object) and every value after (see
+        :data:`RESULT_FILE_MAX_BYTES` for the file's own size).
 
         Parameters
         ----------
         path : str or os.PathLike
-            The ``.npz`` file.
+            The ``.npz`` file, a regular file.
 
         Returns
         -------
@@ -374,19 +393,20 @@ class SimulationResult:
 
         Raises
         ------
-        SettingsError
-            ``path`` is not a run written by :meth:`save`.
+        ResultFileError
+            ``path`` is not a readable regular file within the size limit (field 'path'), or
+            does not hold a run written by :meth:`save`: a member missing, unknown, too large,
+            of another dtype or shape; times not finite and strictly increasing; a trace with
+            other rows than times or other columns than its channel names; statistics not
+            those of the channels; a duration not positive (field: the member, e.g. 't',
+            'stats_peak', 'header.duration').
         """
-        try:
-            with np.load(path, allow_pickle=False) as archive:
-                header = json.loads(str(archive["header"]))
-                arrays = {k: archive[k] for k in archive.files if k != "header"}
-        except (OSError, ValueError, KeyError) as e:
-            raise SettingsError(f"path: expected a run saved by SimulationResult.save: {e}") from e
-        stats = {k.removeprefix("stats_"): v for k, v in arrays.items() if k.startswith("stats_")}
-        names = {g: tuple(v) for g, v in header["names"].items()}
-        fields = {f: arrays.get(f) for f in (*TRACE_FIELDS, *SLIDING_FIELDS)}
-        return cls(**fields, duration=header["duration"], names=names, _stats=stats)
+        source = _source(path)
+        data = _files.read_bytes(path, _path_error(path), RESULT_FILE_MAX_BYTES)
+        reader = _ResultReader(source)
+        arrays = reader.members(data)
+        header = reader.header(arrays.pop("header"))
+        return reader.run(cls, header, arrays)
 
 
 @dataclass(frozen=True)
@@ -759,3 +779,269 @@ def _spread(values: np.ndarray) -> list[float]:
     """Count, mean, standard deviation (ddof = 1) and :data:`QUANTILES` of ``values``."""
     std = float(np.std(values, ddof=1)) if len(values) > 1 else np.nan
     return [len(values), float(np.mean(values)), std, *np.quantile(values, QUANTILES)]
+
+
+# The result file: a NumPy .npz archive (uncompressed, as numpy.savez writes it) of the run's
+# JSON header, its traces and its statistics, read back checked member by member.
+
+RESULT_FILE_MAX_BYTES = 2**30
+"""The largest result file :meth:`SimulationResult.load` reads, bytes (1 GiB), checked
+before reading (an uncompressed archive is about the size of its traces: a quarter car's
+100 s at dt = 1 ms recorded every step takes some 10 MB)."""
+
+RESULT_MEMORY_BUDGET = 2**30
+"""The most bytes a result file's members may inflate to, all together (1 GiB): their
+declared sizes and their ``.npy`` headers' shapes are checked against it before any member
+is inflated. Loading holds the file and its arrays, at most about twice this."""
+
+STATS_PREFIX = "stats_"
+"""The prefix of the statistics' members in a result file."""
+
+CHANNEL_STATS = ("integral_sq", "integral", "peak", "peak_time")
+"""The core's streamed sums, one entry per channel of :data:`GROUPS`."""
+
+HEADER = "header"
+"""The member holding the run's JSON header (``duration``, ``names``)."""
+
+HEADER_KEYS = ("duration", "names")
+"""The keys of a result file's header."""
+
+RESULT_MEMBERS = {
+    HEADER: ("U", 0),
+    "t": ("f", 1),
+    "x": ("f", 2),
+    "z1": ("f", 2),
+    "z2": ("f", 2),
+    "u": ("f", 2),
+    "u_applied": ("f", 2),
+    "w": ("f", 2),
+    "xc": ("f", 2),
+    "mode": ("i", 1),
+    "effectiveness": ("f", 1),
+    "s": ("f", 2),
+    "delta_hat": ("f", 1),
+    **{f"{STATS_PREFIX}{k}": ("f", 1) for k in (*CHANNEL_STATS, *LIMIT_FIELDS)},
+}
+"""Every member a result file may hold: its dtype kind (float64, int64, or a unicode string
+for the header) and its number of dimensions."""
+
+ARCHIVE_ERRORS = (
+    zipfile.BadZipFile,
+    zipfile.LargeZipFile,
+    zlib.error,
+    struct.error,
+    EOFError,
+    OSError,
+    ValueError,
+    NotImplementedError,
+    RuntimeError,
+)
+"""What zipfile and numpy.lib.format raise on a malformed archive or member."""
+
+NPY_HEADER_READERS = {
+    (1, 0): npy_format.read_array_header_1_0,
+    (2, 0): npy_format.read_array_header_2_0,
+}
+"""The ``.npy`` header versions numpy.savez writes, and their readers."""
+
+
+def _source(path) -> str:
+    """The file's name as errors give it (the repr of what is not a file name)."""
+    if isinstance(path, str | os.PathLike):
+        try:
+            return os.fsdecode(os.fspath(path))
+        except (TypeError, ValueError):
+            pass
+    return repr(path)
+
+
+def _path_error(path):
+    """Builds the ResultFileError of ``path`` itself (field 'path') from a message."""
+    source = _source(path)
+    return lambda message: ResultFileError(message, field="path", source=source)
+
+
+class _ResultReader:
+    """Reads the members of the result file ``source`` and checks them against what
+    :meth:`SimulationResult.save` writes; a problem is a ResultFileError naming its field."""
+
+    def __init__(self, source: str):
+        self.source = source
+
+    def fail(self, field: str, problem: str) -> ResultFileError:
+        """The error of ``field``."""
+        return ResultFileError(
+            f"result file {self.source}: {field}: {problem}", field=field, source=self.source
+        )
+
+    def members(self, data: bytes) -> dict[str, np.ndarray]:
+        """The archive's arrays by member name, each checked (name, dtype, shape, size)
+        before it is inflated."""
+        try:
+            archive = zipfile.ZipFile(io.BytesIO(data))
+        except ARCHIVE_ERRORS as e:
+            raise self.fail("archive", f"not a NumPy .npz archive ({e})") from e
+        with archive:
+            infos = self._checked_infos(archive)
+            return {name: self._member(archive, info) for name, info in infos.items()}
+
+    def _checked_infos(self, archive: zipfile.ZipFile) -> dict[str, zipfile.ZipInfo]:
+        infos: dict[str, zipfile.ZipInfo] = {}
+        for info in archive.infolist():
+            name = info.filename.removesuffix(".npy")
+            if not info.filename.endswith(".npy") or name not in RESULT_MEMBERS:
+                raise self.fail(info.filename, f"unknown member; expected {list(RESULT_MEMBERS)}")
+            if name in infos:
+                raise self.fail(name, "the member is stored more than once")
+            if info.flag_bits & 0x1:
+                raise self.fail(name, "the member is encrypted")
+            infos[name] = info
+        if HEADER not in infos:
+            raise self.fail(HEADER, "missing member")
+        total = sum(info.file_size for info in infos.values())
+        if total > RESULT_MEMORY_BUDGET:
+            raise self.fail(
+                "archive",
+                f"the members inflate to {total} bytes, more than the budget "
+                f"{RESULT_MEMORY_BUDGET} (RESULT_MEMORY_BUDGET)",
+            )
+        return infos
+
+    def _member(self, archive: zipfile.ZipFile, info: zipfile.ZipInfo) -> np.ndarray:
+        """The array of the member ``info``, its .npy header checked against the member's
+        declared size and the member's expected dtype and dimensions before its data is
+        read."""
+        name = info.filename.removesuffix(".npy")
+        try:
+            with archive.open(info) as stream:
+                return self._array(name, info, stream)
+        except ResultFileError:
+            raise
+        except ARCHIVE_ERRORS as e:
+            raise self.fail(name, f"not a readable .npy member ({e})") from e
+
+    def _array(self, name: str, info: zipfile.ZipInfo, stream) -> np.ndarray:
+        kind, ndim = RESULT_MEMBERS[name]
+        version = npy_format.read_magic(stream)
+        if version not in NPY_HEADER_READERS:
+            raise self.fail(name, f"a .npy version {version}, expected 1.0 or 2.0")
+        shape, fortran_order, dtype = NPY_HEADER_READERS[version](stream)
+        expected = "a unicode string" if kind == "U" else f"{kind}8 numbers"
+        if dtype.kind != kind or (kind != "U" and dtype.itemsize != 8):
+            raise self.fail(name, f"expected {expected}, got dtype {dtype}")
+        if len(shape) != ndim:
+            raise self.fail(name, f"expected {ndim} dimensions, got the shape {shape}")
+        nbytes = math.prod(shape) * dtype.itemsize
+        held = info.file_size - stream.tell()
+        if nbytes != held:
+            raise self.fail(
+                name, f"its header claims {nbytes} bytes of data, the member holds {held}"
+            )
+        raw = stream.read(nbytes)
+        if len(raw) != nbytes:
+            raise self.fail(name, f"truncated: {len(raw)} of {nbytes} bytes")
+        if stream.read(1):  # reaching the end checks the member's CRC
+            raise self.fail(name, f"more data than its declared {info.file_size} bytes")
+        order = "F" if fortran_order else "C"
+        array = np.frombuffer(raw, dtype=dtype).reshape(shape, order=order)
+        return array.astype(dtype.newbyteorder("="))
+
+    def header(self, member: np.ndarray) -> dict:
+        """The header's duration (s, positive) and channel names (a tuple of str per group
+        of :data:`GROUPS`; 'wk' absent from a file written before 0.4.0)."""
+        header = _files.loads_json(str(member[()]), lambda m: self.fail(HEADER, m))
+        if not isinstance(header, dict) or sorted(header) != sorted(HEADER_KEYS):
+            raise self.fail(HEADER, f"expected an object with the keys {list(HEADER_KEYS)}")
+        duration = header["duration"]
+        if isinstance(duration, bool) or not isinstance(duration, int | float):
+            raise self.fail("header.duration", f"expected a number, got {duration!r}")
+        if not duration > 0:
+            raise self.fail("header.duration", f"expected a positive time, got {duration!r}")
+        return {"duration": float(duration), "names": self._names(header["names"])}
+
+    def _names(self, names) -> dict[str, tuple[str, ...]]:
+        groups = set(GROUPS)
+        if not isinstance(names, dict) or set(names) not in (groups, groups - {"wk"}):
+            raise self.fail("header.names", f"expected an object of the groups {list(GROUPS)}")
+        for group, channels in names.items():
+            if not isinstance(channels, list) or not all(isinstance(c, str) for c in channels):
+                raise self.fail(f"header.names.{group}", "expected a list of channel names")
+        if len(names.get("wk", ())) > 1:
+            raise self.fail("header.names.wk", "expected at most one weighted output")
+        if len(names["u"]) != len(names["u_applied"]):
+            raise self.fail("header.names.u_applied", "expected one applied force per input")
+        return {g: tuple(names[g]) for g in GROUPS if g in names}
+
+    def run(self, cls, header: dict, arrays: dict) -> SimulationResult:
+        """The run of the checked ``header`` and ``arrays``, their shapes and values checked
+        against each other."""
+        names, duration = header["names"], header["duration"]
+        fields = self._traces(arrays, names)
+        stats = self._stats(arrays, names)
+        return cls(**fields, duration=duration, names=names, _stats=stats)
+
+    def _traces(self, arrays: dict, names: dict) -> dict:
+        for field in TRACE_FIELDS:
+            if field not in arrays:
+                raise self.fail(field, "missing member")
+        if ("s" in arrays) != ("delta_hat" in arrays):
+            raise self.fail("delta_hat" if "s" in arrays else "s", "missing member")
+        t = arrays["t"]
+        if not (np.all(np.isfinite(t)) and np.all(np.diff(t) > 0)):
+            raise self.fail("t", "expected finite, strictly increasing times")
+        widths = {g: len(names[g]) for g in TRACED_GROUPS} | {"s": len(names["u"])}
+        for field in (*TRACE_FIELDS, *SLIDING_FIELDS):
+            value = arrays.get(field)
+            if value is None:
+                continue
+            if value.ndim == 1:
+                expected = (len(t),)
+            elif field == "xc":  # the controller's states: as many as the law has
+                expected = (len(t), value.shape[1])
+            else:
+                expected = (len(t), widths[field])
+            if value.shape != expected:
+                raise self.fail(field, f"expected the shape {expected}, got {value.shape}")
+            if value.dtype.kind == "f" and not np.all(np.isfinite(value)):
+                raise self.fail(field, "expected finite values")
+        if np.any(arrays["mode"] < 0):
+            raise self.fail("mode", "expected fault modes >= 0")
+        return {f: arrays.get(f) for f in (*TRACE_FIELDS, *SLIDING_FIELDS)}
+
+    def _stats(self, arrays: dict, names: dict) -> dict:
+        channels = sum(len(names[g]) for g in GROUPS if g in names)
+        stats = {
+            k.removeprefix(STATS_PREFIX): v for k, v in arrays.items() if k.startswith(STATS_PREFIX)
+        }
+        present = [k for k in LIMIT_FIELDS if k in stats]
+        for key in (*CHANNEL_STATS, *(LIMIT_FIELDS if present else ())):
+            if key not in stats:
+                raise self.fail(f"{STATS_PREFIX}{key}", "missing member")
+        widths = dict.fromkeys(CHANNEL_STATS, channels)
+        widths.update(limited_samples=1, samples=1, u_max=1, force_limit=len(names["u"]))
+        for key, value in stats.items():
+            if value.shape != (widths[key],):
+                expected = (widths[key],)
+                raise self.fail(
+                    f"{STATS_PREFIX}{key}", f"expected the shape {expected}, got {value.shape}"
+                )
+        for key in CHANNEL_STATS:
+            if not np.all(np.isfinite(stats[key])):
+                raise self.fail(f"{STATS_PREFIX}{key}", "expected finite values")
+        for key in ("integral_sq", "peak"):
+            if np.any(stats[key] < 0):
+                raise self.fail(f"{STATS_PREFIX}{key}", "expected values >= 0")
+        if present:
+            self._limits(stats)
+        return stats
+
+    def _limits(self, stats: dict) -> None:
+        limited, samples = stats["limited_samples"][0], stats["samples"][0]
+        for key, count in (("limited_samples", limited), ("samples", samples)):
+            if not (np.isfinite(count) and count >= 0 and count == np.floor(count)):
+                raise self.fail(f"{STATS_PREFIX}{key}", f"expected a count, got {count}")
+        if limited > samples:
+            raise self.fail(f"{STATS_PREFIX}limited_samples", "expected at most 'samples'")
+        for key in ("u_max", "force_limit"):
+            if not np.all(stats[key] > 0):
+                raise self.fail(f"{STATS_PREFIX}{key}", "expected positive limits (inf: none)")
