@@ -246,11 +246,13 @@ def test_every_linear_law_and_fault_runs_on_a_state_space():
     d = synthesis.fault_tolerant_state_feedback(
         ss, generator=faults.generator, modes=faults.modes, u_max=1500
     )
-    res = d.simulate(BUMP, 2.0)  # the design's own fault process
-    # the law's clip of its command at u_max is reached: the limits are kept, by clipping
-    report = res.constraints_ok(u_max=1500)
-    assert set(np.unique(res.mode)) == {0, 1} and report.limits_kept and report.clipped
-    by_hand = s.simulate(ss, s.ModeFeedback(d.K, u_max=1500), BUMP, 2.0, faults=faults)
+    res = d.simulate(BUMP, 2.0)  # the design's own fault process and actuator limit
+    # Theorem 4.2 bounds the applied force: the command is not clipped, the actuator's
+    # limit on the applied force is u_max
+    report = res.constraints_ok()
+    assert set(np.unique(res.mode)) == {0, 1} and report.limits_kept
+    assert report.force_bound == (1500.0,)
+    by_hand = s.simulate(ss, s.ModeFeedback(d.K), BUMP, 2.0, faults=faults, force_limit=1500.0)
     assert by_hand.rms() == res.rms()
     # a dynamic output feedback from the stroke and the body velocity
     C = np.zeros((2, 6))
