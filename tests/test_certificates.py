@@ -244,8 +244,8 @@ def c_loop(design, lib, hard, duration):
         if k < len(t) - 1:
             x[:] = phi @ x + force @ u + road[k]
     z1 = xs @ ss.C1.T + us @ ss.D1.T
-    names = {"z2": ss.constraint_names, "u_applied": ("applied_force",)}
-    return SimpleNamespace(t=t, z1=z1, z2=xs @ ss.C2.T, u_applied=us, names=names)
+    names = {"z2": ss.constraint_names, "u": ("force",), "u_applied": ("applied_force",)}
+    return SimpleNamespace(t=t, z1=z1, z2=xs @ ss.C2.T, u=us, u_applied=us, names=names)
 
 
 @pytest.mark.skipif(CC is None, reason="no C compiler")
