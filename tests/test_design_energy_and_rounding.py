@@ -50,22 +50,35 @@ def test_a_bad_grid_is_refused(design, dt):
         design.road_energy(roads.Flat(), 1.0, dt)
 
 
-def test_rounded_gains_get_their_own_certificate(design):
+def test_rounded_gains_keep_the_certificate_that_still_proves_them(design):
+    """At 6 digits the design's own certificate still proves the rounded gain: the same
+    theorem and gamma, the norm that of the rounded gain."""
+    printed = design.rounded(6)
+    K = np.asarray(printed.K)
+    assert np.array_equal(K, np.array([[float(f"{x:.5e}") for x in design.K.ravel()]]))
+    assert not np.array_equal(K, design.K)
+    assert printed.theorem == design.theorem and printed.gamma == design.gamma
+    assert printed.verified and printed.certificate.keys() == design.certificate.keys()
+    assert printed.hinf_norm == s.analysis.state_feedback_hinf_norm(design.plant, K)
+
+
+def test_rounded_gains_the_certificate_no_longer_proves_are_analysed_again(design):
+    """At 3 digits the solver's tight certificate fails for the rounded gain: Corollary 4.1
+    certifies it afresh, with its own gamma."""
     printed = design.rounded(3)
     assert printed.theorem == "Corollary 4.1" and printed.verified
     K = np.asarray(printed.K)
     assert np.array_equal(K, np.array([[float(f"{x:.2e}") for x in design.K.ravel()]]))
-    assert not np.array_equal(K, design.K)
     assert printed.settings["u_max"] == design.settings["u_max"]
     assert printed.gamma == pytest.approx(design.gamma, rel=0.05)
 
 
 def test_rounded_output_feedback_keeps_its_measurement():
     design = syn.output_feedback(QUARTER, u_max=1000, stroke_limit=0.1)
-    printed = design.rounded(6)
+    printed = design.rounded(3)
     assert printed.theorem == "Corollary 3.1" and printed.verified
     np.testing.assert_array_equal(printed.K.C, design.K.C)
-    assert printed.K.Ac[0, 0] == float(f"{design.K.Ac[0, 0]:.5e}")
+    assert printed.K.Ac[0, 0] == float(f"{design.K.Ac[0, 0]:.2e}")
 
 
 @pytest.mark.parametrize("digits", [0, 18, 2.5, "3"])

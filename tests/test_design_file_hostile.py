@@ -262,7 +262,7 @@ def test_edited_gains_are_refused_even_with_their_own_norms(designs, kind):
     can refuse them (it must prove the law that runs, not its own variables)."""
     edited = copy.copy(designs[kind])
     edited.K = scaled_gains(edited.K, 1 + 1e-4)
-    norms = design_file._norms(edited, design_file._vertex_plants(edited))
+    norms = design_file.loop_norms(edited, design_file.vertex_plants(edited))
     edited.hinf_norm, edited.delayed_hinf_norm = norms
     with pytest.raises(DesignFileError, match="the certificate does not prove") as e:
         syn.Design.from_json(edited.to_json(), "planted.json")

@@ -7,7 +7,7 @@ from __future__ import annotations
 import inspect
 import math
 import numbers
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field, fields, replace
 
 import numpy as np
 
@@ -239,10 +239,12 @@ class Design:
         return self.road_energy(road, duration, dt, plant=plant) <= self.certified_energy
 
     def rounded(self, digits: int) -> Design:
-        """The design with every entry of its law rounded to ``digits`` significant digits,
-        analysed again by the theorem's analysis counterpart (Corollary 4.1 for Corollary 4.2,
-        Theorem 3.1 for 3.2, ...) under the same settings: the rounded law's own certificate
-        and gamma, so that printed gains can be published honestly.
+        """The design with every entry of its law rounded to ``digits`` significant digits and
+        certified again: by this design's own certificate when the theorem's inequalities,
+        rebuilt for the rounded law, still hold with it (the same theorem and gamma), else by
+        the theorem's analysis counterpart (Corollary 4.1 for Corollary 4.2, Theorem 3.1 for
+        3.2, ...) under the same settings, the rounded law's own certificate and gamma; so that
+        printed gains can be published honestly.
 
         Parameters
         ----------
@@ -269,6 +271,9 @@ class Design:
                 f"theorem: {self.theorem!r} has no analysis to certify a rounded law"
             ) from None
         law = _rounded(self.K, digits)
+        kept = self._with_law(law)
+        if kept is not None:
+            return kept
         accepted = inspect.signature(analyse).parameters
         given = {**self.settings, "G": self.certificate.get("G")}
         options = {k: v for k, v in given.items() if k in accepted and k not in ("plant",)}
@@ -291,6 +296,20 @@ class Design:
             N, the ``force_limit`` :meth:`simulate` runs with.
         """
         return self.settings.get("u_max") if self.theorem in MODE_THEOREMS else None
+
+    def _with_law(self, law):
+        """This design with ``law`` in place of its own, when the theorem's inequalities
+        rebuilt for ``law`` still hold with this certificate as the witness (the same gamma,
+        the norms computed for ``law``); None otherwise."""
+        candidate = replace(
+            self, K=law, certificate=dict(self.certificate), compile_time=0.0, solve_time=0.0
+        )
+        candidate.verification = candidate.verify()
+        if not candidate.verification.ok:
+            return None
+        norms = design_file.loop_norms(candidate, design_file.vertex_plants(candidate))
+        candidate.hinf_norm, candidate.delayed_hinf_norm = norms
+        return candidate
 
     def certified_delay(self):
         """A constant delay inside the certified range: ``delay_max`` for the delay designs

@@ -466,7 +466,7 @@ def check_design(design, source: str) -> None:
 
 def _check_claims(design, reader: _Reader) -> None:
     """The checks of :func:`check_design`, in order: sizes, proof, gains, gamma, norms."""
-    vertices = _computed(reader, "plant", lambda: _vertex_plants(design))
+    vertices = _computed(reader, "plant", lambda: vertex_plants(design))
     _check_gains(design, vertices, reader)
     verification = _computed(reader, "certificate", design.verify)
     _check_proof(verification, reader)
@@ -476,7 +476,7 @@ def _check_claims(design, reader: _Reader) -> None:
         raise reader.fail(
             "gamma", f"{design.gamma!r}, but the certificate proves sqrt(g) = {gamma!r}"
         )
-    norms = _computed(reader, "K", lambda: _norms(design, vertices))
+    norms = _computed(reader, "K", lambda: loop_norms(design, vertices))
     for name, value in zip(("hinf_norm", "delayed_hinf_norm"), norms):
         if not _same_norms(getattr(design, name), value):
             raise reader.fail(
@@ -519,7 +519,7 @@ def _check_proof(verification: Verification, reader: _Reader) -> None:
         )
 
 
-def _vertex_plants(design) -> list:
+def vertex_plants(design) -> list:
     """The StateSpaces the theorem was posed on, in original units, as the synthesis builds
     them: the T-S rule vertices (Chapters 5, 6), the mass polytope or the given vertices
     (Theorems 3.1, 3.2), or the plant."""
@@ -577,7 +577,7 @@ def _effectiveness(design) -> list:
     return [1.0] * count
 
 
-def _norms(design, vertices: list) -> tuple:
+def loop_norms(design, vertices: list) -> tuple:
     """(hinf_norm, delayed_hinf_norm) of the stored loop, as the theorem's synthesis computes
     them (one value, or one per vertex, mode or rule; the delayed norms at the certified
     delays of the delay designs)."""
