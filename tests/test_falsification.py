@@ -43,14 +43,15 @@ def test_the_worst_peak_input_reaches_the_gramian_bound(design):
     inputs = F.worst_peak_inputs(design, t, responses)
     wc = gramian(a, ss.B1, F.HORIZON)
     budget = F.disturbance_budget(design)
-    rows = {"stroke_ratio": ss.C2[0], "tyre_load_ratio": ss.C2[1], "applied_force": design.K[0]}
+    # Corollary 4.2 bounds the command u = K x (the applied force of a fault design)
+    rows = {"stroke_ratio": ss.C2[0], "tyre_load_ratio": ss.C2[1], "commanded_force": design.K[0]}
     assert [h.name for h in inputs] == [f"worst {n} at T = 3 s" for n in rows]
     for hard, c in zip(inputs, rows.values()):
         bound = math.sqrt(budget * c @ wc @ c)
         assert hard.energy == pytest.approx(budget, rel=1e-12)
         run = F.run_scenario(design, scenario, hard, F.HORIZON + 0.5)
         name = hard.name.split()[1]
-        group = "u_applied" if name == "applied_force" else "z2"
+        group = "u" if name == "commanded_force" else "z2"
         trace = getattr(run, group)[:, run.names[group].index(name)]
         assert abs(trace[np.searchsorted(run.t, F.HORIZON)]) == pytest.approx(bound, rel=1e-5)
         assert np.max(np.abs(trace)) <= bound * (1 + 1e-5)  # no time does better

@@ -91,31 +91,31 @@ def test_theorem_5_2_printed_gamma_is_the_value_at_j_a_0_8():
 
 
 @pytest.mark.parametrize(
-    "ratio, expected",
-    [(None, 16.13), (0.2, 5.79)],
-    ids=["J_a by its definition (0.667)", "J_a as printed (0.2)"],
+    "fault, expected",
+    [((0.1, 0.5), 16.13), ((0.24, 0.36), 5.79)],
+    ids=["J_a by its definition (0.667)", "J_a as printed (0.2): m_a in [0.24, 0.36]"],
 )
-def test_theorem_5_2_at_the_stated_fault_interval(ratio, expected):
+def test_theorem_5_2_at_the_stated_fault_interval(fault, expected):
     """Section 5.5's fault m_a in [0.1, 0.5]. The thesis's printed 28.6991 belongs to
     J_a = 0.8, not to its stated interval (docs/reproduction.md); these are the values at
-    the definition J_a = (hi - lo)/(hi + lo) = 0.667 and at the printed J_a = 0.2, against
-    the values re-derived with Clarabel in ../shared/thesis-notes.md."""
+    the definition J_a = (hi - lo)/(hi + lo) = 0.667 and at the printed J_a = 0.2, which with
+    M_a0 = 0.3 certifies m_a in [0.24, 0.36] only, against the values re-derived with Clarabel
+    in the thesis notes. The printed J_a for the stated interval is refused: it would claim
+    effectivenesses it does not certify."""
     d = syn.fuzzy_state_feedback(
-        s.QuarterCar(),
-        T.RANGES_5_5,
-        delay_max=0.01,
-        mu=0.1,
-        stroke_limit=0.1,
-        fault=(0.1, 0.5),
-        fault_ratio=ratio,
+        s.QuarterCar(), T.RANGES_5_5, delay_max=0.01, mu=0.1, stroke_limit=0.1, fault=fault
     )
     assert d.verified and d.theorem == "Theorem 5.2"
     assert d.gamma == pytest.approx(expected, rel=0.01)
     from suspension.uncertainty import fuzzy_model
 
     for ss, k in zip(fuzzy_model(s.QuarterCar(), T.RANGES_5_5, stroke_limit=0.1), d.K):
-        for m_a in (0.1, 0.5):
+        for m_a in fault:
             assert np.max(np.linalg.eigvals(ss.A + m_a * ss.B @ k).real) < 0
+    with pytest.raises(s.SettingsError, match="fault_ratio"):
+        syn.fuzzy_state_feedback(
+            s.QuarterCar(), T.RANGES_5_5, delay_max=0.01, mu=0.1, fault=(0.1, 0.5), fault_ratio=0.2
+        )
 
 
 def test_corollary_5_1_certifies_the_printed_gains():
