@@ -83,7 +83,7 @@ def test_a_file_beyond_the_size_limit_is_refused_before_it_is_read(tmp_path):
     path = tmp_path / "big.toml"
     with path.open("wb") as fh:
         fh.truncate(vehicle_file.MAX_BYTES + 1)  # sparse: no byte of it is ever read
-    with pytest.raises(VehicleFileError, match="more than the 1048576"):
+    with pytest.raises(VehicleFileError, match="more than the limit 1048576"):
         read_vehicle(path)
 
 

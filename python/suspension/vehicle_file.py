@@ -33,13 +33,13 @@ from __future__ import annotations
 
 import inspect
 import os
-import stat
 import sys
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from ._files import read_text
 from ._validate import choice, optional_number
 from .errors import SuspensionError, VehicleFileError
 from .models import STROKE_LIMIT, TYRE_ROWS, FullCar, HalfCar, QuarterCar
@@ -289,43 +289,14 @@ def _stroke_limit(data: dict, where: str) -> float | None:
 
 def _text(path: Path) -> str:
     """The text of the regular file ``path``, read without blocking and at most
-    :data:`MAX_BYTES` long; VehicleFileError otherwise."""
-    where = str(path)
-    try:
-        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
-    except OSError as e:
-        raise VehicleFileError(f"vehicle: cannot read {where}: {e.strerror or e}") from e
-    try:
-        info = os.fstat(fd)
-        if not stat.S_ISREG(info.st_mode):
-            raise VehicleFileError(f"vehicle: {where} is not a regular file")
-        if info.st_size > MAX_BYTES:
-            raise VehicleFileError(
-                f"vehicle: {where} is {info.st_size} bytes, more than the {MAX_BYTES} a "
-                "vehicle file may have"
-            )
-        raw = _read_at_most(fd, MAX_BYTES + 1)
-    except OSError as e:
-        raise VehicleFileError(f"vehicle: cannot read {where}: {e.strerror or e}") from e
-    finally:
-        os.close(fd)
-    if len(raw) > MAX_BYTES:
-        raise VehicleFileError(f"vehicle: {where} grew beyond {MAX_BYTES} bytes while read")
-    try:
-        return raw.decode("utf-8")
-    except UnicodeDecodeError as e:
-        raise VehicleFileError(
-            f"vehicle: {where} is not UTF-8 text (byte {e.start}: {e.reason})"
-        ) from e
+    :data:`MAX_BYTES` long (:func:`suspension._files.read_text`); VehicleFileError
+    otherwise."""
+    return read_text(path, _file_error, MAX_BYTES)
 
 
-def _read_at_most(fd: int, size: int) -> bytes:
-    """The bytes of the open file ``fd``, up to ``size`` of them."""
-    chunks = []
-    while size > 0 and (chunk := os.read(fd, min(size, 1 << 16))):
-        chunks.append(chunk)
-        size -= len(chunk)
-    return b"".join(chunks)
+def _file_error(message: str) -> VehicleFileError:
+    """The reader's message about the file, as a vehicle file's error."""
+    return VehicleFileError(f"vehicle: {message.removeprefix('path: ')}")
 
 
 def _parsed(text: str, where: str) -> dict:
