@@ -352,3 +352,10 @@ def test_inputs_that_once_killed_or_hung_the_interpreter_are_typed_errors(name):
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=30)
     assert done.returncode == 0, done.stderr[-500:]
     assert done.stdout.strip().endswith("Error"), (name, done.stdout)
+
+
+@pytest.mark.parametrize("dt", [0, -1e-3, float("nan")])
+def test_a_batch_with_a_bad_step_is_a_typed_error(dt):
+    """simulate_batch(dt=0) was a ZeroDivisionError in its memory check."""
+    with pytest.raises(s.SettingsError, match="^dt: expected a positive"):
+        s.simulate_batch(s.QuarterCar(), None, s.roads.Bump(), 1.0, dt=dt, n_runs=2)

@@ -333,7 +333,8 @@ def _check_batch_memory(plant, n_runs, duration, dt, record_every, memory_budget
         getattr(first, "input_names", ())
     )
     every = integer(record_every, "record_every", SettingsError)
-    steps = number(duration, "duration", SettingsError) / number(dt, "dt", SettingsError)
+    duration = number(duration, "duration", SettingsError, positive=True)
+    steps = duration / number(dt, "dt", SettingsError, positive=True)
     rows = 0.0 if every == 0 else steps / every + 1
     need = n_runs * (RESULT_OVERHEAD + 8.0 * rows * (width + 2))
     budget = _memory_budget(memory_budget)
