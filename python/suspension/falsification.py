@@ -61,7 +61,7 @@ integrates without error."""
 RK4_DT = 1e-3
 """The output step of the other runs (fuzzy, output-feedback and sliding-mode laws), s: RK4
 with as many substeps as the loop's fastest pole needs
-(:func:`suspension.analysis.stable_substeps`), a local error of order (|lambda| h)^5 / 120; a
+(:func:`suspension.analysis.stable_substeps`), a local error of order ``(|lambda| h)^5 / 120``; a
 peak between two samples is missed by at most (omega RK4_DT)^2 / 8 relative, below 1e-4 up
 to 28 rad/s."""
 
@@ -103,7 +103,7 @@ ROAD_DURATION = 3.0
 """The bump's and the random road's segment, s."""
 
 FAST_DELAY_RATE = 0.5
-"""The slope |d'(t)| of the fastest delay profile where the theorem bounds no rate (Theorems
+"""The slope ``|d'(t)|`` of the fastest delay profile where the theorem bounds no rate (Theorems
 3.1, 3.2): any slope below 1 keeps the delayed time t - d(t) increasing."""
 
 EFFECTIVENESS_FREQUENCY = 2 * math.pi * 1.5
@@ -414,7 +414,7 @@ class VaryingDelay:
     lo, hi : float
         The interval, s.
     rate : float
-        The largest |d'(t)|.
+        The largest ``|d'(t)|``.
     """
 
     shape: str

@@ -197,7 +197,7 @@ class Design:
         return self.settings["rho"] / self.gamma**2
 
     def road_energy(self, road, duration: float = DURATION, dt: float = DT, *, plant=None):
-        """The energy ||w||_2^2 = int_0^duration |w(t)|^2 dt of the disturbance ``road``
+        """The energy ``||w||_2^2 = int_0^duration |w(t)|^2 dt`` of the disturbance ``road``
         applies to the design's plant over a run, by the trapezoidal rule on the grid of step
         ``dt`` (a random road's white-noise velocity is constant over each of its samples:
         take ``dt`` no larger than its sample time).
