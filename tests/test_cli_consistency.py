@@ -94,6 +94,24 @@ def test_on_vehicle_runs_off_certificate_and_says_so(design_file, other_car, cap
     assert code == 0 and json.loads(out)["settings"]["off_certificate"] is True
 
 
+@pytest.mark.parametrize(
+    "option, says",
+    [(("--u-max", 900), "--u-max 900 N replaces"), (("--stroke-limit", 0.05), "--stroke-limit")],
+)
+def test_an_option_that_changes_the_certified_loop_marks_it_off_certificate(
+    design_file, option, says, capsys
+):
+    """--u-max or --stroke-limit beside a --design changes the law's limit or its
+    normalisation: the run is no longer the certified one, and says so."""
+    code, out, err = run(capsys, "simulate", "--design", design_file, *option)
+    assert code == 0, err
+    assert "OFF-CERTIFICATE" in err and says in err
+    code, out, err = run(capsys, "simulate", "--design", design_file, *option, "--format", "json")
+    assert code == 0 and json.loads(out)["settings"]["off_certificate"] is True
+    code, out, err = run(capsys, "simulate", "--design", design_file, "--u-max", 1500)
+    assert code == 0 and "OFF-CERTIFICATE" not in err  # the design's own limit
+
+
 def test_on_vehicle_needs_a_design_and_a_vehicle(capsys):
     code, out, err = run(capsys, "simulate", "--on-vehicle")
     assert code == 2 and "--on-vehicle: runs a --design on the car of --vehicle or --model" in err

@@ -180,13 +180,28 @@ def _certificate(args, design, model, file_settings: dict) -> str | None:
         why = "a run holds the car at its nominal masses; a --design checks them against its own"
         inputs.refuse_unused(file_settings, USES, "simulate", why)
         return None
+    overridden = _overridden(args, design)
     if model is None:
-        return None
+        return overridden
     option = "--vehicle" if args.vehicle is not None else "--model"
     reason = inputs.off_certificate(design, args.design, model, file_settings, option)
     if reason is not None and not args.on_vehicle:
         raise SettingsError(f"{reason}; give --on-vehicle to run it there anyway, off-certificate")
-    return reason
+    return "; ".join(r for r in (reason, overridden) if r is not None) or None
+
+
+def _overridden(args, design) -> str | None:
+    """What an option changes of the design's certified loop (its law's force limit, its
+    stroke normalisation), None when nothing: the run is then off its certificate."""
+    changes = []
+    if args.u_max is not None and args.u_max != design.controller().u_max:
+        changes.append(
+            f"--u-max {args.u_max:g} N replaces the design's {design.controller().u_max}"
+        )
+    limit = design.settings.get("stroke_limit")
+    if args.stroke_limit is not None and args.stroke_limit != limit:
+        changes.append(f"--stroke-limit {args.stroke_limit:g} m replaces the design's {limit}")
+    return "; ".join(changes) or None
 
 
 def _settings(args, design, plant, road, delay, limits) -> dict:
