@@ -285,7 +285,7 @@ def write_with(dump, path, error=FileFormatError) -> Path:
         file cannot be written (then nothing is left behind).
     """
     path = as_path(path, error)
-    _check_target(path, error)
+    check_target(path, error)
     fd, partial = _create_partial(path, error)
     try:
         with open(fd, "wb") as f:
@@ -302,8 +302,17 @@ def write_with(dump, path, error=FileFormatError) -> Path:
     return path
 
 
-def _check_target(path: Path, error) -> None:
-    """Refuses a missing folder and anything but a regular file at ``path``."""
+def check_target(path: Path, error=FileFormatError) -> None:
+    """Refuses a missing folder and anything but a regular file at ``path``, the target of a
+    writer (a symbolic link is never written through).
+
+    Parameters
+    ----------
+    path : Path
+        The file to be written.
+    error : callable
+        Builds the exception from a message.
+    """
     folder = path.parent
     if not folder.is_dir():
         raise error(f"path: cannot write {path}: the folder {folder} does not exist")
@@ -316,7 +325,7 @@ def _check_target(path: Path, error) -> None:
     if stat.S_ISLNK(info.st_mode):
         raise error(f"path: {path} is a symbolic link; refusing to write through it")
     if not stat.S_ISREG(info.st_mode):
-        raise error(f"path: {path} exists and is not a regular file")
+        raise error(f"path: {path} is not a regular file")
 
 
 def _create_partial(path: Path, error) -> tuple[int, Path]:

@@ -28,13 +28,13 @@ from __future__ import annotations
 
 import os
 import re
-import stat
 import tempfile
 from pathlib import Path
 
 import numpy as np
 import scipy.signal
 
+from ._files import check_target
 from ._validate import integer, matrix, number
 from ._version import __version__
 from .controllers import (
@@ -751,22 +751,10 @@ def _targets(prefix) -> tuple[Path, Path]:
     return path.parent / f"{stem}.h", path.parent / f"{stem}.c"
 
 
-def _check_target(path: Path) -> None:
-    """Nothing at ``path``, or a regular file the export may replace; SettingsError for a
-    symbolic link (never written through) or anything else."""
-    try:
-        mode = os.lstat(path).st_mode
-    except FileNotFoundError:
-        return
-    except OSError as e:
-        raise SettingsError(f"prefix: cannot inspect {path}: {e.strerror or e}") from e
-    if stat.S_ISLNK(mode):
-        raise SettingsError(
-            f"prefix: {path} is a symbolic link; the export does not write through one "
-            "(remove it or choose another prefix)"
-        )
-    if not stat.S_ISREG(mode):
-        raise SettingsError(f"prefix: {path} is not a regular file; choose another prefix")
+def _target_error(message: str) -> SettingsError:
+    """A target the writers refuse (:func:`suspension._files.check_target`), as the
+    ``prefix``'s error."""
+    return SettingsError(f"prefix: {message.removeprefix('path: ')}")
 
 
 def _file_mode(path: Path) -> int:
@@ -781,12 +769,13 @@ def _file_mode(path: Path) -> int:
 
 
 def _write_files(texts: dict[Path, str]) -> None:
-    """Each text written to its file: every target checked first (:func:`_check_target`),
+    """Each text written to its file: every target checked first
+    (:func:`suspension._files.check_target`),
     then each text written to a uniquely named temporary file beside its target and, when
     all are written, each moved into place (``os.replace``, which replaces a file and never
     follows a link). Nothing is left behind on an error."""
     for path in texts:
-        _check_target(path)
+        check_target(path, _target_error)
     partials: dict[Path, str] = {}
     try:
         for path, text in texts.items():

@@ -329,7 +329,8 @@ def describe(design) -> str:
 
 
 def disturbance_budget(design) -> float:
-    """w_max = (rho - V(0)) / gamma^2 with V(0) = 0: the energy the certificate covers.
+    """w_max = (rho - V(0)) / gamma^2 with V(0) = 0: the energy the certificate covers
+    (:attr:`Design.certified_energy`).
 
     Parameters
     ----------
@@ -340,7 +341,7 @@ def disturbance_budget(design) -> float:
     float
         ||w||_2^2 bound.
     """
-    return float(design.settings["rho"]) / design.gamma**2
+    return design.certified_energy
 
 
 # --- configurations ---------------------------------------------------------------------
