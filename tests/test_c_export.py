@@ -168,7 +168,7 @@ def discrete_reference(law, sample_time, k, y):
 @pytest.mark.parametrize("delay", [None, 0.02])
 def test_output_feedback_discretised(tmp_path, delay):
     design = synthesis.output_feedback(
-        s.QuarterCar(), u_max=2000.0, stroke_limit=0.035, delay_max=delay
+        s.QuarterCar(), C=T.MEASUREMENT_3_77, u_max=2000.0, stroke_limit=0.035, delay_max=delay
     )
     law = design.controller()
     sample_time, k = 1e-3, (0 if delay is None else 20)

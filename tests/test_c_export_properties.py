@@ -95,7 +95,12 @@ def test_an_output_feedback_compiles_and_defines_only_its_functions(
 ):
     folder = tmp_path_factory.mktemp("of")
     law = s.OutputFeedback(
-        -np.diag(poles) + coupling, 0.1 * coupling, np.ones((2, 1)), np.ones((1, 2)), u_max=u_max
+        -np.diag(poles) + coupling,
+        0.1 * coupling,
+        np.ones((2, 1)),
+        np.ones((1, 2)),
+        C=[[1.0, 1.0, 1.0, 0.0]],
+        u_max=u_max,
     )
     delayed = bool(np.any(law.Acd))
     _, source = export_c(

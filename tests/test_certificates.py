@@ -32,7 +32,8 @@ from suspension import thesis as T
 
 Z_MAX = 0.1
 U_MAX = 1000.0
-OF_SETTINGS = dict(u_max=U_MAX, stroke_limit=Z_MAX)
+LIMITS = dict(u_max=U_MAX, stroke_limit=Z_MAX)
+OF_SETTINGS = dict(C=T.MEASUREMENT_3_77, **LIMITS)
 FUZZY_SETTINGS = dict(delay_max=0.01, mu=0.1, stroke_limit=Z_MAX)
 FAULTS = dict(generator=T.GENERATOR_4_4, modes=T.MODES_4_35)
 DELAYS = dict(delay_min=2e-3, delay_max=6e-3, stroke_limit=Z_MAX)
@@ -117,7 +118,7 @@ def _designs(case: str) -> dict:
         "Corollary 3.2": lambda: syn.output_feedback(q, **OF_SETTINGS),
         "Theorem 3.4": lambda: syn.output_feedback(q, delay_max=5e-3, **OF_SETTINGS),
         "Corollary 3.1": lambda: syn.analyze_output_feedback(
-            q, solved("Corollary 3.2", case).K, **OF_SETTINGS
+            q, solved("Corollary 3.2", case).K, **LIMITS
         ),
         "Theorem 4.2": lambda: syn.fault_tolerant_state_feedback(
             q, u_max=U_MAX, stroke_limit=Z_MAX, **FAULTS

@@ -219,6 +219,10 @@ def test_a_bad_or_doubly_given_setting_is_an_error_naming_it(tmp_path, capsys, t
 def test_a_missing_setting_and_a_missing_file_are_errors(tmp_path, capsys):
     code, out, err = run(capsys, "design", "state-feedback", "--out", tmp_path / "d.json")
     assert code == 2 and "--u-max: required by state-feedback" in err
+    # the measurement is the car's own sensors: no default is taken from the thesis
+    out_file = tmp_path / "of.json"
+    code, out, err = run(capsys, "design", "output-feedback", "--u-max", "2000", "--out", out_file)
+    assert code == 2 and "--C: required by output-feedback" in err and not out_file.exists()
     code, out, err = run(capsys, "model", "--vehicle", tmp_path / "none.toml")
     assert code == 2 and "vehicle: cannot read" in err
 

@@ -18,7 +18,8 @@ U_MAX = 1000.0
 BIG_BUMP = roads.Bump(0.1, 2, 20)
 QUARTER = s.QuarterCar()
 
-OF_SETTINGS = dict(u_max=U_MAX, stroke_limit=Z_MAX)
+LIMITS = dict(u_max=U_MAX, stroke_limit=Z_MAX)
+OF_SETTINGS = dict(C=T.MEASUREMENT_3_77, **LIMITS)
 FUZZY_SETTINGS = dict(delay_max=0.01, mu=0.1, stroke_limit=Z_MAX)
 FAULTS = dict(generator=T.GENERATOR_4_4, modes=T.MODES_4_35)
 DELAYS = dict(delay_min=2e-3, delay_max=6e-3, stroke_limit=Z_MAX)
@@ -35,7 +36,7 @@ DESIGNS = {
     "Corollary 3.2": lambda: syn.output_feedback(QUARTER, **OF_SETTINGS),
     "Theorem 3.4": lambda: syn.output_feedback(QUARTER, delay_max=5e-3, **OF_SETTINGS),
     "Corollary 3.1": lambda: syn.analyze_output_feedback(
-        QUARTER, syn.output_feedback(QUARTER, **OF_SETTINGS).K, **OF_SETTINGS
+        QUARTER, syn.output_feedback(QUARTER, **OF_SETTINGS).K, **LIMITS
     ),
     "Theorem 4.2": lambda: syn.fault_tolerant_state_feedback(
         QUARTER, u_max=U_MAX, stroke_limit=Z_MAX, **FAULTS

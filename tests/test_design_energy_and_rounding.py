@@ -74,7 +74,7 @@ def test_rounded_gains_the_certificate_no_longer_proves_are_analysed_again(desig
 
 
 def test_rounded_output_feedback_keeps_its_measurement():
-    design = syn.output_feedback(QUARTER, u_max=1000, stroke_limit=0.1)
+    design = syn.output_feedback(QUARTER, C=[[1, 1, 1, 0]], u_max=1000, stroke_limit=0.1)
     printed = design.rounded(3)
     assert printed.theorem == "Corollary 3.1" and printed.verified
     np.testing.assert_array_equal(printed.K.C, design.K.C)

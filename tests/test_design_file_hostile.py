@@ -28,7 +28,9 @@ from suspension.synthesis import design_file
 QUARTER = s.QuarterCar()
 BUILD = {
     "state": lambda: syn.state_feedback(QUARTER, u_max=1000.0, stroke_limit=0.1),
-    "output": lambda: syn.output_feedback(QUARTER, u_max=1000.0, stroke_limit=0.1),
+    "output": lambda: syn.output_feedback(
+        QUARTER, C=T.MEASUREMENT_3_77, u_max=1000.0, stroke_limit=0.1
+    ),
     "delay": lambda: syn.delay_partitioned_state_feedback(
         QUARTER, delay_min=2e-3, delay_max=6e-3, stroke_limit=0.1
     ),

@@ -16,12 +16,11 @@ from suspension.errors import SuspensionError
 QUARTER = s.QuarterCar()
 FUZZY = dict(delay_max=0.01, mu=0.1, stroke_limit=0.1)
 
+OF = dict(C=T.MEASUREMENT_3_77, u_max=1000, stroke_limit=0.1)
 DESIGNS = {
     "Corollary 4.2": lambda: syn.state_feedback(QUARTER, u_max=1000, stroke_limit=0.1),
-    "Corollary 3.2": lambda: syn.output_feedback(QUARTER, u_max=1000, stroke_limit=0.1),
-    "Theorem 3.4": lambda: syn.output_feedback(
-        QUARTER, u_max=1000, stroke_limit=0.1, delay_max=5e-3
-    ),
+    "Corollary 3.2": lambda: syn.output_feedback(QUARTER, **OF),
+    "Theorem 3.4": lambda: syn.output_feedback(QUARTER, delay_max=5e-3, **OF),
     "Theorem 3.2": lambda: syn.delay_partitioned_state_feedback(
         QUARTER, delay_min=2e-3, delay_max=6e-3, stroke_limit=0.1
     ),

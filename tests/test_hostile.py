@@ -160,7 +160,7 @@ QUARTER = s.QuarterCar()
 SF = dict(plant=QUARTER, u_max=1500)
 for name in ("u_max", "rho", "margin"):
     argument("synthesis", syn_sf := synthesis.state_feedback, SF, name, "positive", s.SettingsError)
-OF = dict(plant=QUARTER, u_max=2000, delay_max=0.01)
+OF = dict(plant=QUARTER, C=T.MEASUREMENT_3_77, u_max=2000, delay_max=0.01)
 for name in ("u_max", "delay_max", "theta_r", "s_bound", "rho", "margin"):
     argument(
         "synthesis",

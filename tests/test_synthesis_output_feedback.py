@@ -14,7 +14,10 @@ from suspension.analysis import frequency_response_peak
 
 # ----------------------------------------------------- Corollary 3.2 / 3.1, Chapter 3.3
 
-OF = dict(u_max=2000, stroke_limit=0.035)
+LIMITS = dict(u_max=2000, stroke_limit=0.035)
+OF = dict(C=T.MEASUREMENT_3_77, **LIMITS)
+STROKE_AND_BODY_VELOCITY = [[1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0]]
+"""A user's sensors: a stroke sensor and the body's velocity (an integrated accelerometer)."""
 
 
 @pytest.fixture(scope="module")
@@ -45,26 +48,26 @@ def test_corollary_3_2_controller_meets_its_limits_on_the_bump(corollary_3_2):
 
 def test_corollary_3_1_certifies_a_design_and_rejects_the_printed_controller():
     d = syn.output_feedback(s.QuarterCar(), s_bound=1e2, **OF)
-    a = syn.analyze_output_feedback(s.QuarterCar(), d.K, **OF)
+    a = syn.analyze_output_feedback(s.QuarterCar(), d.K, **LIMITS)
     assert a.verified and a.gamma <= d.gamma * (1 + 1e-3)
     # the printed (3.77), rounded to 4 digits, closes an unstable loop
-    printed = s.OutputFeedback(Acd=None, **T.CONTROLLER_3_77)
+    printed = s.OutputFeedback(Acd=None, C=T.MEASUREMENT_3_77, **T.CONTROLLER_3_77)
     with pytest.raises(s.synthesis.SynthesisError, match="unstable"):
-        syn.analyze_output_feedback(s.QuarterCar(), printed, **OF)
+        syn.analyze_output_feedback(s.QuarterCar(), printed, **LIMITS)
 
 
 def test_output_feedback_other_car_infeasible_and_bad_input():
     car = s.QuarterCar(m_s=320, m_u=40, k_s=18000, k_t=200000, c_s=1000, c_t=10)
-    d = syn.output_feedback(car, u_max=1000, stroke_limit=0.1)
+    d = syn.output_feedback(car, C=STROKE_AND_BODY_VELOCITY, u_max=1000, stroke_limit=0.1)
     assert d.verified and d.hinf_norm <= d.gamma
     ss = s.QuarterCar().state_space(0.035)
     unstable = dataclasses.replace(ss, A=ss.A + 5.0 * np.eye(4), B=np.zeros((4, 1)))
     with pytest.raises(s.synthesis.SynthesisError):
-        syn.output_feedback(unstable, u_max=2000)
+        syn.output_feedback(unstable, C=T.MEASUREMENT_3_77, u_max=2000)
     with pytest.raises(s.SettingsError, match="^C: expected 4 columns"):
         syn.output_feedback(s.QuarterCar(), u_max=2000, C=[[1, 1, 1]])
     with pytest.raises(s.SettingsError, match="^s_bound"):
-        syn.output_feedback(s.QuarterCar(), u_max=2000, s_bound=-1)
+        syn.output_feedback(s.QuarterCar(), C=T.MEASUREMENT_3_77, u_max=2000, s_bound=-1)
     with pytest.raises(s.SettingsError, match="^controller"):
         syn.analyze_output_feedback(s.QuarterCar(), np.zeros((1, 4)))
 
@@ -92,7 +95,7 @@ def test_theorem_3_4_reproduces_table_3_1_at_5_ms(theorem_3_4):
 
 
 def test_theorem_3_3_certifies_the_delayed_design(theorem_3_4):
-    a = syn.analyze_output_feedback(s.QuarterCar(), theorem_3_4.K, delay_max=5e-3, **OF)
+    a = syn.analyze_output_feedback(s.QuarterCar(), theorem_3_4.K, delay_max=5e-3, **LIMITS)
     assert a.theorem == "Theorem 3.3" and a.verified
     # Theorem 3.4's certificate maps onto one of Theorem 3.3 at its gamma; the analysis
     # solve is less accurate on this stiff loop (poles to -1e4 rad/s), see docs
@@ -120,15 +123,21 @@ def test_theorem_3_4_steep_end_of_table_3_1_within_3_percent():
 
 def test_theorem_3_4_on_another_car():
     car = s.QuarterCar(m_s=320, m_u=40, k_s=18000, k_t=200000, c_s=1000, c_t=10)
-    d = syn.output_feedback(car, u_max=1000, stroke_limit=0.1, delay_max=10e-3)
+    d = syn.output_feedback(
+        car, C=STROKE_AND_BODY_VELOCITY, u_max=1000, stroke_limit=0.1, delay_max=10e-3
+    )
     assert d.verified and d.hinf_norm <= d.gamma
     assert d.delayed_hinf_norm[10e-3][0] <= d.gamma
 
 
 def test_delayed_output_feedback_bad_input():
     with pytest.raises(s.SettingsError, match="^mu"):
-        syn.output_feedback(s.QuarterCar(), u_max=2000, delay_max=5e-3, mu=1.5)
+        syn.output_feedback(
+            s.QuarterCar(), u_max=2000, delay_max=5e-3, mu=1.5, C=T.MEASUREMENT_3_77
+        )
     with pytest.raises(s.SettingsError, match="^theta_r"):
-        syn.output_feedback(s.QuarterCar(), u_max=2000, delay_max=5e-3, theta_r=0)
+        syn.output_feedback(
+            s.QuarterCar(), u_max=2000, delay_max=5e-3, theta_r=0, C=T.MEASUREMENT_3_77
+        )
     with pytest.raises(s.SettingsError, match="^delay_max"):
-        syn.output_feedback(s.QuarterCar(), u_max=2000, delay_max=-5e-3)
+        syn.output_feedback(s.QuarterCar(), u_max=2000, delay_max=-5e-3, C=T.MEASUREMENT_3_77)

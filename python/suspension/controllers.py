@@ -12,9 +12,6 @@ from ._compare import same
 from ._validate import boolean, integer, matrix, number, optional_number
 from .errors import ControllerError
 
-THESIS_MEASUREMENT = np.array([[1.0, 1.0, 1.0, 0.0]])
-"""y = C x of Section 3.3 (quarter car): C = [1 1 1 0]."""
-
 TABLE_5_1 = ((0, 0), (0, 1), (1, 0), (1, 1))
 """Rules of Table 5.1 over (1/m_s, 1/m_u): membership 0 is M1/N1 (the vertex at the smallest
 mass, the largest 1/m), 1 is M2/N2."""
@@ -314,12 +311,13 @@ class OutputFeedback(ControlLaw):
         The controller's matrices, shapes (n_c, n_c), (n_c, n_c), (n_c, n_y), (inputs, n_c);
         ``Acd=None`` (or zeros) is the delay-free controller (3.58); a 1-D Bc is a column.
     C : array_like
-        The measurement y = C x, shape (n_y, states); the thesis's [1 1 1 0] by default.
+        The measurement y = C x, shape (n_y, states): which combinations of the plant's states
+        the controller sees (Section 3.3.3 measures the sum [1 1 1 0] of the quarter car's).
     u_max : float, optional
         Actuator force limit, N.
     """
 
-    def __init__(self, Ac, Acd, Bc, Cc, C=THESIS_MEASUREMENT, u_max: float | None = None):
+    def __init__(self, Ac, Acd, Bc, Cc, C, u_max: float | None = None):
         self.Ac = _matrix(Ac, "Ac")
         self.Acd = np.zeros_like(self.Ac) if Acd is None else _matrix(Acd, "Acd")
         self.Bc = _matrix(Bc, "Bc")

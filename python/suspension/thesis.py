@@ -80,6 +80,9 @@ K_3_43 = _wrapped(
 )
 
 # ---- Chapter 3.3: quarter car, dynamic output feedback, (3.77) and (3.78)
+MEASUREMENT_3_77 = np.array([[1.0, 1.0, 1.0, 0.0]])
+"""Section 3.3.3's measurement y = C x of the quarter car: the sum of the stroke, the tyre
+deflection and the body velocity."""
 GAMMA_3_77 = 9.6468
 CONTROLLER_3_77 = dict(
     Ac=1e6

@@ -52,8 +52,8 @@ from .store import designed_all
 DELAY_3_2 = Sinusoidal(1e-3, 4e-3, 1, absolute=True)
 """Section 3.2.3: d(t) = 1 + 4 ``|sin t|`` ms, in [eta_m, eta_M] = [1, 5] ms."""
 BUMP_3_2 = Bump(0.1, 2.0, 10.0)
-OF = dict(u_max=2000.0, stroke_limit=0.035)
-"""Section 3.3.3's limits: |u| <= 2000 N, |z_s - z_u| <= 35 mm."""
+OF = dict(C=T.MEASUREMENT_3_77, u_max=2000.0, stroke_limit=0.035)
+"""Section 3.3.3's measurement y = [1 1 1 0] x and limits: |u| <= 2000 N, |z_s - z_u| <= 35 mm."""
 TABLE_3_1_S_BOUND = 1e5
 """S <= 1e5 I (scaled units) for Theorem 3.4's designs (Table 3.1, controller II): at the
 default 1e4 the bound binds at the steep 25 ms end (+5.3 % on the thesis); 1e5 is the first

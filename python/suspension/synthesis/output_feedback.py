@@ -34,7 +34,7 @@ import numpy as np
 import scipy.linalg
 
 from ..analysis import delayed_hinf_norms, hinf_norm, output_feedback_hinf_norm
-from ..controllers import THESIS_MEASUREMENT, OutputFeedback
+from ..controllers import OutputFeedback
 from ..errors import SettingsError, SynthesisError
 from ._common import delay_rate, plant_of, positive, solve_settings
 from .design import Design, analysis_of, solved_design, verifier
@@ -160,7 +160,7 @@ def _law_variables(ss, controller, certificate, delay: bool) -> dict:
 
 
 def _measurement(C, n):
-    C = as_matrix(THESIS_MEASUREMENT if C is None else C, "C")
+    C = as_matrix(C, "C")
     if C.shape[1] != n:
         raise SettingsError(f"C: expected {n} columns (one per state), got shape {C.shape}")
     return C
@@ -169,12 +169,12 @@ def _measurement(C, n):
 def output_feedback(
     plant,
     *,
+    C,
     u_max: float,
     delay_max: float | None = None,
     mu: float = 0.0,
     theta_r: float = 1.0,
     rho: float = RHO,
-    C=None,
     stroke_limit=None,
     tyre_rows: str | None = None,
     s_bound: float | None = 1e4,
@@ -188,6 +188,9 @@ def output_feedback(
     ----------
     plant : QuarterCar, HalfCar, FullCar or StateSpace
         The plant; a car's z2 is normalised by ``stroke_limit`` and ``tyre_rows``.
+    C : array_like
+        The measurement y = C x, shape (n_y, states): what the car's sensors give the
+        controller (Section 3.3.3 measures the quarter car's [1 1 1 0] x).
     u_max : float
         The actuator force limit, N.
     delay_max : float, optional
@@ -199,8 +202,6 @@ def output_feedback(
         uses 1).
     rho : float
         The level of the ellipsoid on which the limits are certified.
-    C : array_like, optional
-        The measurement y = C x; the thesis's [1 1 1 0] by default.
     stroke_limit, tyre_rows
         Normalise a car's z2, as in ``QuarterCar.state_space``.
     s_bound : float or None
@@ -226,8 +227,9 @@ def output_feedback(
     --------
     Section 3.3.3 (thesis gamma 9.6468, and 12.6120 for a 20 ms delay)::
 
-        output_feedback(QuarterCar(), u_max=2000, stroke_limit=0.035)
-        output_feedback(QuarterCar(), u_max=2000, stroke_limit=0.035, delay_max=0.02)
+        C = [[1, 1, 1, 0]]
+        output_feedback(QuarterCar(), C=C, u_max=2000, stroke_limit=0.035)
+        output_feedback(QuarterCar(), C=C, u_max=2000, stroke_limit=0.035, delay_max=0.02)
     """
     ss = plant_of(plant, stroke_limit, tyre_rows)
     n = ss.B.shape[0]
