@@ -104,3 +104,74 @@ def test_solves_off_the_main_thread_and_in_daemonic_workers_run_in_place():
     found.append(queue.get(timeout=60))
     worker.join(60)
     assert found == [here, here]
+
+
+THREADED = {
+    "a batch in lanes": CALLS["a batch in lanes"],
+    "a batch of the general stepper": CALLS["a batch of the general stepper"],
+    "a long single run": CALLS["a long single run"],
+}
+
+
+def threaded_child(name: str) -> str:
+    """The call in a worker thread; the main thread waits for KeyboardInterrupt."""
+    return PRELUDE + textwrap.dedent(
+        f"""
+        import threading
+        {SETUP.get(name, "")}
+        outcome = []
+        def work():
+            try:
+                {THREADED[name]}
+                outcome.append(("finished", time.time()))
+            except KeyboardInterrupt:
+                outcome.append(("interrupted", time.time()))
+        worker = threading.Thread(target=work)
+        worker.start()
+        print("started", flush=True)
+        try:
+            while worker.is_alive():
+                time.sleep(0.01)
+        except KeyboardInterrupt:
+            worker.join(60)
+        word, when = outcome[0]
+        print(word, repr(when), flush=True)
+        """
+    )
+
+
+@pytest.mark.parametrize("name", list(THREADED))
+def test_ctrl_c_stops_a_long_call_in_a_worker_thread_within_a_tenth_of_a_second(name):
+    process = subprocess.Popen(
+        [sys.executable, "-c", threaded_child(name)], stdout=subprocess.PIPE, text=True
+    )
+    assert process.stdout.readline().strip() == "started"
+    time.sleep(1.5)  # well into the call
+    sent = time.time()
+    process.send_signal(signal.SIGINT)
+    out, _ = process.communicate(timeout=60)
+    word, *stamp = out.split()
+    assert word == "interrupted", f"{name}: {out!r}"
+    assert float(stamp[0]) - sent < 0.1, f"{name}: {float(stamp[0]) - sent:.3f} s"
+
+
+def test_a_handler_of_the_program_still_runs_and_later_calls_are_not_interrupted():
+    """The library chains its handler before the program's; a call begun after an interrupt
+    runs to its end."""
+    code = textwrap.dedent(
+        """
+        import signal, threading
+        seen = []
+        signal.signal(signal.SIGINT, lambda signum, frame: seen.append(signum))
+        import suspension as s
+        from suspension import roads
+        signal.raise_signal(signal.SIGINT)
+        res = s.simulate(s.QuarterCar(), None, roads.Bump(), 1.0)
+        thread = threading.Thread(target=s.interrupt)
+        thread.start(); thread.join()
+        res = s.simulate(s.QuarterCar(), None, roads.Bump(), 1.0)
+        print(seen == [signal.SIGINT], res.duration)
+        """
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.split() == ["True", "1.0"], out

@@ -11,7 +11,7 @@ Rust (``suspension._native``) and everything else in Python.
     3.11
 """
 
-from . import controllers, delays, faults, roads
+from . import controllers, delays, faults, interrupts, roads
 from ._version import __version__
 from .controllers import (
     FuzzyStateFeedback,
@@ -36,6 +36,7 @@ from .errors import (
     VehicleFileError,
 )
 from .faults import MarkovFaults
+from .interrupts import interrupt
 from .linear import StateSpace
 from .models import Car, CarParameter, FullCar, HalfCar, QuarterCar, SampledMass, SinusoidalMass
 from .results import BatchResult, ConstraintReport, SimulationResult
@@ -77,7 +78,11 @@ __all__ = [
     "controllers",
     "delays",
     "faults",
+    "interrupt",
+    "interrupts",
     "roads",
     "simulate",
     "simulate_batch",
 ]
+
+interrupts.install()

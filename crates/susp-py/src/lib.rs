@@ -18,7 +18,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use susp_core::model::Vehicle;
 use susp_core::sim::{run_batch, Run, RunSpec, SimOutput};
-use watch::watched;
+use watch::{watched, Interrupts};
 
 fn matrix<'py>(py: Python<'py>, m: &nalgebra::DMatrix<f64>) -> NativeResult<Bound<'py, PyAny>> {
     // nalgebra is column-major; numpy rows are the matrix rows
@@ -201,6 +201,7 @@ fn simulate<'py>(
     spec: &Bound<'py, PyDict>,
     progress: Option<Bound<'py, PyAny>>,
 ) -> NativeResult<Bound<'py, PyDict>> {
+    let interrupts = Interrupts::now();
     let spec = run_spec(spec)?;
     let mut sim = guarded(|| Run::new(&spec))??;
     let total = sim.total_steps();
@@ -213,6 +214,7 @@ fn simulate<'py>(
             cb.call1((sim.steps_done(), total))?;
         }
         py.check_signals()?;
+        interrupts.check()?;
     }
     let out = guarded(|| sim.finish())?;
     output_dict(py, out, &spec)
@@ -350,6 +352,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(check_limits, m)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(simulate_batch, m)?)?;
+    m.add_function(wrap_pyfunction!(watch::interrupt, m)?)?;
     m.add_function(wrap_pyfunction!(derive_seed, m)?)?;
     m.add_function(wrap_pyfunction!(sample_markov_path, m)?)?;
     m.add_function(wrap_pyfunction!(iso8608_roughness, m)?)?;

@@ -1,9 +1,11 @@
 //! Long native work watched from Python: run on a worker thread with the GIL released, while
-//! the calling thread looks at Ctrl-C and reports progress every 20 ms.
+//! the calling thread looks at Ctrl-C, at interrupts asked for from any thread, and reports
+//! progress every 20 ms.
 
+use pyo3::exceptions::PyKeyboardInterrupt;
 use pyo3::prelude::*;
 use std::panic::{catch_unwind, AssertUnwindSafe};
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 use std::sync::mpsc::{channel, RecvTimeoutError};
 use std::time::Duration;
 
@@ -11,6 +13,42 @@ use crate::errors::SuspensionError;
 
 /// How often the calling thread looks at signals and progress.
 const LOOK_EVERY: Duration = Duration::from_millis(20);
+
+/// How many interrupts were asked for (`interrupt()`, called by the library's SIGINT handler
+/// in the main thread): a call that began before the count moved stops at its next look,
+/// whichever thread it runs in.
+static INTERRUPTS: AtomicU64 = AtomicU64::new(0);
+
+/// Stops every long native call under way in any thread at its next look (within 20 ms):
+/// it raises KeyboardInterrupt. Calls that begin afterwards run.
+#[pyfunction]
+pub(crate) fn interrupt() {
+    INTERRUPTS.fetch_add(1, Ordering::SeqCst);
+}
+
+/// The interrupt count when a call began: the call is interrupted once it moves.
+pub(crate) struct Interrupts {
+    seen: u64,
+}
+
+impl Interrupts {
+    /// The count now.
+    pub(crate) fn now() -> Self {
+        Interrupts {
+            seen: INTERRUPTS.load(Ordering::SeqCst),
+        }
+    }
+
+    /// KeyboardInterrupt if an interrupt was asked for since [`Interrupts::now`].
+    pub(crate) fn check(&self) -> PyResult<()> {
+        if INTERRUPTS.load(Ordering::SeqCst) == self.seen {
+            return Ok(());
+        }
+        Err(PyKeyboardInterrupt::new_err(
+            "interrupted: KeyboardInterrupt in the main thread (or suspension.interrupt())",
+        ))
+    }
+}
 
 /// The counters a watched job shares with its watcher.
 pub(crate) struct Progress {
@@ -31,8 +69,9 @@ impl Progress {
 
 /// Runs `work(&progress)` on a worker thread with the GIL released, calling
 /// `callback(done, total)` when the finished count moves and `total, total` at the end. A
-/// signal (KeyboardInterrupt) or a callback's exception cancels the work and is raised; a
-/// panic in the work is a SuspensionError.
+/// signal (KeyboardInterrupt), an interrupt asked for from any thread (`interrupt()`) or a
+/// callback's exception cancels the work and is raised; a panic in the work is a
+/// SuspensionError.
 pub(crate) fn watched<T: Send>(
     py: Python<'_>,
     total: usize,
@@ -40,6 +79,7 @@ pub(crate) fn watched<T: Send>(
     work: impl FnOnce(&Progress) -> T + Send,
 ) -> PyResult<T> {
     let progress = Progress::new();
+    let interrupts = Interrupts::now();
     let callback = callback.map(|c| c.clone().unbind());
     let mut raised: Option<PyErr> = None;
     let outcome = py.detach(|| {
@@ -56,7 +96,7 @@ pub(crate) fn watched<T: Send>(
             while end.recv_timeout(LOOK_EVERY) == Err(RecvTimeoutError::Timeout) {
                 let done = progress.finished.load(Ordering::Relaxed);
                 let report = (done != reported).then_some(done);
-                if let Err(e) = look(callback.as_ref(), report, total) {
+                if let Err(e) = look(&interrupts, callback.as_ref(), report, total) {
                     progress.cancel.store(true, Ordering::Relaxed);
                     raised.get_or_insert(e);
                 }
@@ -79,10 +119,17 @@ pub(crate) fn watched<T: Send>(
     Ok(out)
 }
 
-/// One look from the watcher: pending signals, then the progress callback if `done` moved.
-fn look(callback: Option<&Py<PyAny>>, done: Option<usize>, total: usize) -> PyResult<()> {
+/// One look from the watcher: pending signals and interrupts, then the progress callback if
+/// `done` moved.
+fn look(
+    interrupts: &Interrupts,
+    callback: Option<&Py<PyAny>>,
+    done: Option<usize>,
+    total: usize,
+) -> PyResult<()> {
     Python::attach(|py| {
         py.check_signals()?;
+        interrupts.check()?;
         if let (Some(cb), Some(done)) = (callback, done) {
             cb.call1(py, (done, total))?;
         }
