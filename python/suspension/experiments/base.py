@@ -160,7 +160,9 @@ def monte_carlo(
 ) -> list:
     """Per-run statistics of ``n`` runs on ``road`` re-seeded as run i: batch_seed(seed, i)
     (and ``faults`` likewise), in chunks: a list of dicts with the plain RMS of every output
-    and ``wk_body_acceleration``, the ISO 2631-1 W_k weighted RMS of the first performance
+    and of every force, ``peak_applied_force`` (N, the largest force acting on the plant,
+    after faults and limits) and ``wk_body_acceleration``, the ISO 2631-1 W_k weighted RMS of
+    the first performance
     output (a body or heave acceleration) at the rate of every ``record_every``-th output
     step: streamed by the core without a trace when that is every step, else weighed from
     the trace stored at that rate. On a cluster (:data:`ON_CLUSTER`) the chunks are tasks;
@@ -210,7 +212,7 @@ def _chunk_statistics(chunk: tuple) -> list:
     )
     out = []
     for r in runs:
-        stats = {**r.rms(), "peak_force": max(r.peak(("u",)).values(), default=0.0)}
+        stats = {**r.rms(), "peak_applied_force": max(r.peak(("u_applied",)).values(), default=0.0)}
         if streamed:
             (stats["wk_body_acceleration"],) = r.rms("wk").values()
         else:

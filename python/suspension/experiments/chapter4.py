@@ -326,14 +326,14 @@ def _mass_uncertainty(standard, lqr, quick: bool, seed: int) -> Table:
 MC_COLUMNS = [
     "case",
     *(f"{w}rms_acc_{k}" for w in ("", "wk_") for k in ("mean", "p5", "p95")),
-    "max_force_N",
+    "max_applied_force_N",
     "runs",
     "duration_s",
 ]
 """The columns of the Monte Carlo table (table_4_mc)."""
 MC_UNITS = {
     **dict.fromkeys(MC_COLUMNS[1:7], RMS_UNITS["acc"]),
-    "max_force_N": "N",
+    "max_applied_force_N": "N",
     "duration_s": "s",
 }
 
@@ -372,7 +372,7 @@ def _monte_carlo(standard, faulty, lqr, quick: bool, seed: int) -> Table:
                 "case": label,
                 **{f"rms_acc_{k}": round(v, 5) for k, v in acc.items()},
                 **{f"wk_rms_acc_{k}": round(v, 5) for k, v in wk.items()},
-                "max_force_N": round(max(r["peak_force"] for r in stats), 1),
+                "max_applied_force_N": round(max(r["peak_applied_force"] for r in stats), 1),
                 "runs": n,
                 "duration_s": duration,
             }
