@@ -18,8 +18,30 @@ def positive(value, name: str) -> float:
 
 def plant_of(plant, stroke_limit=None, tyre_rows=None) -> StateSpace:
     """The StateSpace of a car (z2 normalised by ``stroke_limit``, ``tyre_rows``) or a
-    StateSpace itself."""
-    return as_state_space(plant, stroke_limit, tyre_rows)
+    StateSpace itself, whose z2 the LMIs can bound (:func:`constrained_states`)."""
+    ss = as_state_space(plant, stroke_limit, tyre_rows)
+    constrained_states([ss])
+    return ss
+
+
+def constrained_states(plants, name: str = "plant") -> None:
+    """A SettingsError unless every plant's constrained outputs are z2 = C2 x (D2 = 0).
+
+    The LMIs bound each |z2_q| <= 1 through the ellipsoid x^T P x <= rho that an
+    energy-bounded w cannot leave (Section 3.2.3); a term D2 w has no such bound (w is bounded
+    in energy, not in value), so no design certifies it. The full car's tyre rows read the
+    road displacement directly: it is simulated, but not designed for.
+    """
+    for k, ss in enumerate(plants):
+        if ss.D2 is not None and ss.D2.size and (ss.D2 != 0).any():
+            where = name if len(plants) == 1 else f"{name}[{k}]"
+            raise SettingsError(
+                f"{where}: its constrained outputs read the disturbance directly (D2 != 0, as "
+                "the full car's tyre rows read the road displacement); the LMIs bound "
+                "|z2_q| <= 1 for z2 = C2 x only, and an energy-bounded w has no peak bound: "
+                "write the plant with the tyre deflections as states and the road velocity "
+                "as w, as QuarterCar and HalfCar are"
+            )
 
 
 def normalisation(plant, stroke_limit=None, tyre_rows=None) -> dict:
@@ -56,6 +78,7 @@ def rule_plants(model, mass_ranges, rules, stroke_limit, tyre_rows, force_scale)
         for v in fuzzy_vertices(model, mass_ranges, rules)
     ]
     nominal = model.state_space(stroke_limit, tyre_rows=tyre_rows)
+    constrained_states([nominal], "model")
     scaling = Scaling.for_constraints(nominal.C2, force_scale)
     scaled = [scaling.plant(p.A, p.B, p.B1, p.C1, p.D1, p.C2) for p in plants]
     return plants, scaling, scaled

@@ -32,7 +32,7 @@ from ..controllers import StateFeedback
 from ..errors import SettingsError, SynthesisError
 from ..linear import StateSpace
 from ..uncertainty import polytope
-from ._common import delay_interval, plant_of, positive, solve_settings
+from ._common import constrained_states, delay_interval, plant_of, positive, solve_settings
 from .design import Design, analysis_of, verified_design, verifier
 from .lmi import (
     RHO,
@@ -434,7 +434,9 @@ def _vertices(plant, mass_ranges, stroke_limit, tyre_rows) -> list[StateSpace]:
                 "mass_ranges: a polytope of masses needs a car (QuarterCar, HalfCar, FullCar) "
                 f"as plant, got {type(plant).__name__}"
             )
-        return polytope(plant, mass_ranges, stroke_limit, tyre_rows)
+        vertices = polytope(plant, mass_ranges, stroke_limit, tyre_rows)
+        constrained_states(vertices[:1])
+        return vertices
     if isinstance(plant, list | tuple):
         if not plant:
             raise SettingsError("plant: expected at least one vertex StateSpace, got []")
@@ -443,6 +445,7 @@ def _vertices(plant, mass_ranges, stroke_limit, tyre_rows) -> list[StateSpace]:
                 raise SettingsError(f"plant[{k}]: expected a StateSpace, got {p!r}")
             if p.B.shape != plant[0].B.shape or p.B1.shape != plant[0].B1.shape:
                 raise SettingsError(f"plant[{k}]: dimensions differ from plant[0]")
+        constrained_states(plant)
         return list(plant)
     return [plant_of(plant, stroke_limit, tyre_rows)]
 
@@ -679,7 +682,7 @@ delay_partitioned_state_feedback.__doc__ = (
 
     Parameters
     ----------
-    plant : QuarterCar, HalfCar, FullCar, StateSpace or list of StateSpace
+    plant : QuarterCar, HalfCar, StateSpace or list of StateSpace
         The plant: a car (with ``mass_ranges``, its polytope), a StateSpace, or the vertex
         StateSpaces of a polytope."""
     + _PARAMETERS
@@ -836,7 +839,7 @@ analyze_delay_partitioned_state_feedback.__doc__ = (
 
     Parameters
     ----------
-    plant : QuarterCar, HalfCar, FullCar, StateSpace or list of StateSpace
+    plant : QuarterCar, HalfCar, StateSpace or list of StateSpace
         As in :func:`delay_partitioned_state_feedback`.
     K : array_like
         The gain, shape (inputs, states)."""

@@ -346,7 +346,7 @@ def fault_tolerant_state_feedback(
 
     Parameters
     ----------
-    plant : QuarterCar, HalfCar, FullCar or StateSpace
+    plant : QuarterCar, HalfCar or StateSpace
         The plant; a car's z2 is normalised by ``stroke_limit`` and ``tyre_rows``.
     generator : array_like
         The transition-rate matrix Xi of the fault modes (off-diagonal rates >= 0, rows

@@ -149,7 +149,7 @@ def _fault(fault, fault_ratio) -> tuple[float, float | None]:
 
 
 _PARAMETERS = """
-    model : QuarterCar, HalfCar or FullCar
+    model : QuarterCar or HalfCar
         The nominal car (its z2 normalised by ``stroke_limit`` and ``tyre_rows``).
     mass_ranges : dict
         Each premise mass and its (min, max), kg: the T-S sector model's vertices.

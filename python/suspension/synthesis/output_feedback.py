@@ -186,7 +186,7 @@ def output_feedback(
 
     Parameters
     ----------
-    plant : QuarterCar, HalfCar, FullCar or StateSpace
+    plant : QuarterCar, HalfCar or StateSpace
         The plant; a car's z2 is normalised by ``stroke_limit`` and ``tyre_rows``.
     C : array_like
         The measurement y = C x, shape (n_y, states): what the car's sensors give the
@@ -426,7 +426,7 @@ def analyze_output_feedback(
 
     Parameters
     ----------
-    plant : QuarterCar, HalfCar, FullCar or StateSpace
+    plant : QuarterCar, HalfCar or StateSpace
         As in :func:`output_feedback`.
     controller : OutputFeedback
         The controller to certify.

@@ -109,7 +109,7 @@ def default_surface(model, vertex_plants) -> np.ndarray:
 
 
 _PARAMETERS = """
-    model : QuarterCar, HalfCar or FullCar
+    model : QuarterCar or HalfCar
         The nominal car.
     mass_ranges : dict
         Each premise mass and its (min, max), kg: the T-S vertices (Table 6.1 for three).

@@ -110,7 +110,7 @@ def _verify(design: Design) -> Verification:
 
 
 _PLANT_PARAMETERS = """
-    plant : QuarterCar, HalfCar, FullCar or StateSpace
+    plant : QuarterCar, HalfCar or StateSpace
         The plant; a car's z2 is normalised by ``stroke_limit`` and ``tyre_rows``.
     rho : float
         The level of the invariant ellipsoid x^T P x < rho: disturbances of energy up to
