@@ -189,6 +189,16 @@ def test_no_hard_input_breaks_a_design_of_a_user_car(theorem, case):
     check(solved(theorem, case), **(STIFF if theorem in SLIDING_THEOREMS else {}))
 
 
+def test_no_hard_input_breaks_the_sliding_mode_design_at_its_mass_vertices():
+    """Theorem 6.1 certifies the T-S model of its mass ranges: the thesis's design at each of
+    its eight vertex cars, on the shorter horizon of :data:`STIFF` (on the users' cars, whose
+    laws are stiffer, the vertices would take minutes: those run the nominal car)."""
+    design = solved("Theorem 6.1", "thesis")
+    plants = {repr(scenario.plant) for scenario in F.scenarios(design, vertices=True)}
+    assert len(plants) == 8
+    check(design, **{**STIFF, "vertices": True})
+
+
 @pytest.mark.parametrize("case", CASES)
 def test_no_hard_input_breaks_the_certified_bound_samples(case):
     """certified_bound_samples: each sampled plant's Corollary 4.1 bound for one gain."""
