@@ -8,6 +8,7 @@ import pytest
 import suspension as s
 from suspension import roads
 from suspension import synthesis as syn
+from suspension import thesis as T
 from suspension.errors import SettingsError
 
 QUARTER = s.QuarterCar()
@@ -91,3 +92,21 @@ def test_every_theorem_has_an_analysis_to_round_with():
     from suspension.synthesis.design import ANALYSES, VERIFIERS
 
     assert set(VERIFIERS) <= set(ANALYSES)
+
+
+def test_a_stiff_delayed_output_feedback_rounded_too_far_is_refused_not_misreported():
+    """Theorem 3.4's law keeps its certificate at 7 digits; at 3 its own certificate fails and
+    Theorem 3.3's analysis (at the solver's accuracy limit, Design.rounded's Notes) either
+    refuses it or certifies it afresh, never the old gamma taken over."""
+    design = syn.output_feedback(
+        QUARTER, C=T.MEASUREMENT_3_77, u_max=1000, stroke_limit=0.1, delay_max=5e-3
+    )
+    kept = design.rounded(7)
+    assert kept.theorem == "Theorem 3.4" and kept.verified and kept.gamma == design.gamma
+    try:
+        printed = design.rounded(3)
+    except syn.SynthesisError as e:
+        assert str(e).startswith("Theorem 3.3 analysis")
+    else:
+        assert printed.theorem == "Theorem 3.3" and printed.verified
+        assert syn.Design.from_json(printed.to_json()).verified

@@ -262,6 +262,16 @@ class Design:
             ``digits`` out of range, or a theorem without an analysis counterpart.
         SynthesisError
             The rounded law cannot be certified.
+
+        Notes
+        -----
+        Theorem 3.4's delayed output feedback is stiff (controller poles to -5e4 rad/s,
+        entries spanning five decades): rounded to fewer than about 7 digits its own
+        certificate no longer holds, and Theorem 3.3's analysis of the rounded law sits at the
+        solver's accuracy limit (docs/reproduction.md, "Output feedback"): it raises
+        SynthesisError, or certifies a much larger gamma. Publish such a law with its full
+        digits (its design file). Corollary 3.2's delay-free laws round to 3 digits at about
+        the same gamma.
         """
         digits = integer(digits, "digits", SettingsError, low=1, high=17)
         try:
