@@ -147,3 +147,58 @@ def test_no_library_module_reads_the_thesis_data():
 
 def test_the_thesis_check_sees_the_reproduction_read_it():
     assert "suspension.thesis" in GRAPH["suspension.experiments.chapter6"][0]
+
+
+def _arrays(value) -> list:
+    """The numeric arrays a value is or holds (an ndarray, a matrix-like list or tuple, a dict's
+    values)."""
+    import numpy as np
+
+    if isinstance(value, dict):
+        return [a for v in value.values() for a in _arrays(v)]
+    if isinstance(value, np.ndarray) and value.dtype.kind in "fiu" and value.size > 1:
+        return [value.astype(float)]
+    if isinstance(value, list | tuple) and len(value) > 1:
+        try:
+            array = np.asarray(value, dtype=float)
+        except (TypeError, ValueError):
+            return []
+        return [array] if array.ndim in (1, 2) else []
+    return []
+
+
+def test_no_library_module_holds_the_thesis_data_under_another_name():
+    """A copy of a thesis matrix (as the quarter car's measurement [1 1 1 0] once was, the
+    default of every output-feedback design) is thesis data too: no module outside the
+    reproduction holds one, as a constant or as a default argument."""
+    import importlib
+    import inspect
+
+    import numpy as np
+
+    from suspension import thesis
+
+    printed = [(n, a) for n, v in vars(thesis).items() if not n.startswith("_") for a in _arrays(v)]
+    assert len(printed) > 20
+    found = []
+    for name in MODULES:
+        if (
+            name.startswith(REPRODUCTION)
+            or name.endswith("__main__")
+            or name == "suspension.thesis"
+        ):
+            continue
+        module = importlib.import_module(name)
+        values = [(k, v) for k, v in vars(module).items() if not inspect.ismodule(v)]
+        for k, f in list(values):
+            if inspect.isfunction(f) or inspect.isclass(f):
+                for fn in [f, *vars(f).values()] if inspect.isclass(f) else [f]:
+                    if inspect.isfunction(fn):
+                        defaults = inspect.signature(fn).parameters.values()
+                        values += [(f"{k}.{p.name}", p.default) for p in defaults]
+        for k, value in values:
+            for array in _arrays(value):
+                for thesis_name, a in printed:
+                    if a.shape == array.shape and np.array_equal(a, array):
+                        found.append(f"{name}.{k} = thesis.{thesis_name}")
+    assert found == []

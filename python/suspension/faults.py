@@ -16,12 +16,6 @@ from ._validate import integer, matrix, number
 from ._validate import seed as checked_seed
 from .errors import ControllerError, SettingsError
 
-THESIS_GENERATOR = np.array([[-2.0, 1.0, 1.0], [2.0, -4.0, 2.0], [1.0, 2.0, -3.0]])
-"""The transition-rate matrix of Section 4.4."""
-
-THESIS_MODES = ((0.1, 0.9), (0.2, 0.8), (0.3, 0.7))
-"""Faulty models I-III of Section 4.4: m_a in [0.1, 0.9], [0.2, 0.8], [0.3, 0.7]."""
-
 
 def _realisation(effectiveness) -> dict:
     named = {"low": 0.0, "mid": 0.5, "high": 1.0}
