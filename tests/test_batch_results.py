@@ -1,6 +1,8 @@
 """A batch's table and summary: one row per run with its seeds and statistics, the summary
 equal to numpy's statistics of the runs' own RMS and peaks; a run's traces as a table."""
 
+import pickle
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -82,7 +84,7 @@ def test_statistics_only_runs_are_kept_as_columns_equal_to_the_recorded_runs(bat
         s.QuarterCar(), s.StateFeedback(T.K_4_33), ROAD, 2.0, n_runs=40, record_every=500
     )
     assert recorded[0].t.size > 0 and batch[0].t.size == 0
-    assert recorded._runs is not None and batch._columns is not None  # objects, columns
+    assert compact(batch) and not compact(recorded)  # columns of statistics, runs with traces
     pd.testing.assert_frame_equal(batch.to_frame("x"), recorded.to_frame("x"))
     pd.testing.assert_frame_equal(batch.summary(), recorded.summary())
     for i in (0, 39, -1):
@@ -92,12 +94,16 @@ def test_statistics_only_runs_are_kept_as_columns_equal_to_the_recorded_runs(bat
         batch[40]
 
 
-def test_a_statistics_only_batch_takes_well_under_a_kilobyte_per_run(batch):
-    import pickle
+def compact(batch, width: int = 10) -> bool:
+    """Whether ``batch`` pickles to well under a kilobyte a run: four sums of each of the
+    ``width`` channels (quarter car: 4 states, 1 + 2 outputs, force, applied force, road),
+    seeds and a share of the rest, as statistics-only runs are kept."""
+    return len(pickle.dumps(batch)) / len(batch) < 32 * width + 200
 
+
+def test_a_statistics_only_batch_takes_well_under_a_kilobyte_per_run(batch):
     per_run = len(pickle.dumps(batch)) / len(batch)
-    width = 10  # quarter car: 4 states, 1 + 2 outputs, force, applied force, road
-    assert per_run < 32 * width + 200, per_run  # four sums of every channel, seeds, a share
+    assert compact(batch), per_run
     assert len(pickle.dumps(batch[0])) > 3 * per_run  # one run as an object
 
 
@@ -111,7 +117,7 @@ def test_parts_of_a_batch_concatenate_to_the_whole():
         for a, b in ((0, 2), (2, 3), (3, 5), (5, 6))  # (3, 5): every run of the part fails
     ]
     joined = s.BatchResult.concatenate(parts)
-    assert joined._columns is not None and list(joined.failed) == [1, 3, 4]
+    assert list(joined.failed) == [1, 3, 4]
     pd.testing.assert_frame_equal(joined.to_frame(), whole.to_frame())
     assert joined[5].rms() == whole[5].rms() and joined.seeds == whole.seeds
 
@@ -119,7 +125,6 @@ def test_parts_of_a_batch_concatenate_to_the_whole():
 def test_runs_of_different_plants_stay_objects_in_one_batch():
     plants = [s.QuarterCar(), s.HalfCar()]
     batch = s.simulate_batch(plants, s.Passive(), roads.Bump(), 1.0)
-    assert batch._runs is not None
     assert "commanded_front_force" in batch[1].rms() and "commanded_force" in batch[0].rms()
     frame = batch.to_frame()  # the first run's channels; NaN where the second has none
     assert frame.loc[0, "rms_commanded_force"] == batch[0].rms()["commanded_force"]

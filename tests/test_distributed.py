@@ -99,7 +99,7 @@ def test_workers_write_the_traces_and_send_statistics(client, tmp_path):
         task_size=5,
         traces=tmp_path / "traces",
     )
-    assert remote._columns is not None and remote[0].t.size == 0  # statistics only
+    assert remote[0].t.size == 0  # statistics only
     assert same(local, remote)
     files = sorted((tmp_path / "traces").iterdir())
     assert [f.name for f in files] == [f"run_{i:09d}.npz" for i in range(12)]

@@ -350,3 +350,98 @@ def test_simulate_batch_gives_results_or_a_typed_error(n_runs, threads, errors):
         assert str(e)
         return
     assert len(results) == (1 if n_runs is None else n_runs)
+
+
+# ----------------------------------------------------------------------- valid inputs accepted
+# The draws above accept a constructor that refuses everything; these draw only valid inputs
+# and assert each is accepted and usable.
+
+
+def scaled(value: float) -> st.SearchStrategy:
+    """A valid value of a positive parameter: within a factor of two of ``value``."""
+    return st.floats(min_value=0.5 * value, max_value=2.0 * value)
+
+
+def valid_car(car) -> st.SearchStrategy:
+    """A car's every parameter within a factor of two of the thesis's value (zero where the
+    thesis has zero)."""
+    return st.fixed_dictionaries(
+        {p.name: scaled(p.default) if p.default else st.just(0.0) for p in car.PARAMETERS}
+    )
+
+
+@pytest.mark.parametrize("car", [s.QuarterCar, s.HalfCar, s.FullCar])
+@given(data=st.data())
+def test_every_plausible_car_is_accepted(car, data):
+    model = car(**data.draw(valid_car(car)))
+    ss = model.state_space()
+    assert all(np.all(np.isfinite(getattr(ss, m))) for m in ("A", "B", "B1", "C1", "C2"))
+    one = getattr(model, "static_tyre_load", None)
+    loads = np.atleast_1d(one() if one else model.static_tyre_loads())
+    assert np.all(np.isfinite(loads)) and np.all(loads > 0)
+
+
+@st.composite
+def increasing_samples(draw, low: float, high: float):
+    """(t, values): 2-6 strictly increasing times from 0 spanning at least 1 s and values in
+    [low, high]."""
+    steps = draw(st.lists(st.floats(0.05, 2.0), min_size=1, max_size=5))
+    t = np.concatenate([[0.0], np.cumsum(steps)])
+    t[-1] = max(t[-1], 1.0)
+    values = draw(st.lists(st.floats(low, high), min_size=t.size, max_size=t.size))
+    return t, np.array(values)
+
+
+@given(
+    bump=st.tuples(st.floats(1e-3, 0.3), st.floats(0.1, 20.0), st.floats(1.0, 150.0)),
+    random=st.tuples(st.floats(1e-6, 1e-3), st.floats(1.0, 150.0), st.integers(0, 2**63 - 1)),
+    sampled=increasing_samples(-0.5, 0.5),
+)
+def test_every_valid_road_is_accepted_and_drives_a_car(bump, random, sampled):
+    for road in (
+        roads.Bump(*bump),
+        roads.RandomRoad(*random),
+        roads.SpatialRandomRoad(*random),
+        roads.SampledRoad(*sampled),
+    ):
+        w = road.signal(np.linspace(0.0, 1.0, 11), s.QuarterCar())
+        assert w.shape == (11, 1) and np.all(np.isfinite(w))
+
+
+@given(
+    constant=st.floats(0.0, 0.05),
+    sinusoid=st.tuples(st.floats(0.0, 0.02), st.floats(0.0, 1.0), st.floats(0.1, 10.0)),
+    sampled=increasing_samples(0.0, 0.02),
+    mass=st.tuples(st.floats(500.0, 1500.0), st.floats(0.0, 0.9), st.floats(0.1, 10.0)),
+    masses=increasing_samples(500.0, 1500.0),
+)
+def test_every_valid_delay_and_mass_schedule_is_accepted(constant, sinusoid, sampled, mass, masses):
+    offset, fraction, omega = sinusoid
+    delays.Constant(constant)
+    delays.Sinusoidal(offset, fraction * offset, omega)
+    delays.Sampled(*sampled)
+    offset, fraction, omega = mass
+    car = s.QuarterCar(
+        m_s=s.SinusoidalMass(offset, fraction * offset, omega), m_u=s.SampledMass(*masses)
+    )
+    assert np.all(np.isfinite(car.state_space(t=0.5).A))
+
+
+@given(
+    K=hnp.arrays(np.float64, (1, 4), elements=st.floats(-1e5, 1e5)),
+    u_max=st.one_of(st.none(), st.floats(1.0, 1e5)),
+    rates=st.lists(st.floats(0.01, 10.0), min_size=6, max_size=6),
+    modes=st.lists(st.tuples(st.floats(0.0, 0.5), st.floats(0.5, 1.0)), min_size=3, max_size=3),
+    seed=st.integers(0, 2**63 - 1),
+)
+def test_every_valid_law_and_fault_chain_is_accepted(K, u_max, rates, modes, seed):
+    law = s.StateFeedback(K, u_max)
+    np.testing.assert_array_equal(law.K, K)
+    generator = np.zeros((3, 3))
+    generator[~np.eye(3, dtype=bool)] = rates
+    np.fill_diagonal(generator, -generator.sum(axis=1))
+    faults = s.MarkovFaults(generator, tuple(modes), seed=seed)
+    # a gain of at most 100 N/m (N s/m) cannot destabilise the car within the 0.05 s run
+    gentle = s.StateFeedback(1e-3 * K, u_max)
+    res = s.simulate(s.QuarterCar(), gentle, roads.Bump(), 0.05, faults=faults)
+    assert np.isfinite(res.rms()["body_acceleration"])
