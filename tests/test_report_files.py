@@ -31,16 +31,14 @@ def digest(folder: Path) -> dict:
     }
 
 
-def test_a_bad_out_is_refused_before_any_computing(tmp_path, capsys):
+def test_a_bad_out_is_refused_before_any_computing(tmp_path, capsys, nothing_computed):
     existing = tmp_path / "a_file"
     existing.write_text("not a folder")
-    start = time.perf_counter()
     assert cli.main([*ARGS, "--out", str(existing)]) == 2
     err = capsys.readouterr().err
     assert f"out: {existing} exists and is not a folder" in err
     assert cli.main([*ARGS, "--out", "/proc/no/such/report"]) == 2
     assert "out: cannot write beside" in capsys.readouterr().err
-    assert time.perf_counter() - start < 5  # nothing was designed or simulated
 
 
 def test_an_interrupted_report_leaves_the_previous_one_and_the_rerun_reuses_its_designs(

@@ -3,7 +3,6 @@ folder carrying the library's marker, refuses any other before computing, never 
 symbolic link it did not make, and its swap of old and new report leaves one or the other."""
 
 import os
-import time
 from pathlib import Path
 
 import pytest
@@ -37,12 +36,12 @@ def published(tmp_path: Path, text: str) -> Path:
     return folder.finish(partial, out)
 
 
-def test_a_folder_that_is_not_a_report_is_refused_before_computing(tmp_path, capsys):
+def test_a_folder_that_is_not_a_report_is_refused_before_computing(
+    tmp_path, capsys, nothing_computed
+):
     docs = documents(tmp_path)
     before = tree(docs)
-    start = time.perf_counter()
     assert cli.main([*ARGS, "--out", str(docs)]) == 2
-    assert time.perf_counter() - start < 5  # nothing was designed or simulated
     err = capsys.readouterr().err
     assert f"out: {docs} is a folder that is not a report" in err
     assert tree(docs) == before
@@ -201,8 +200,6 @@ def test_an_unwritable_parent_is_refused(tmp_path):
 
 
 @pytest.mark.parametrize("out", ["", "/", ".", "..", "../..", "/proc", "a\0b"])
-def test_the_command_refuses_each_hostile_out_before_computing(out, capsys):
-    start = time.perf_counter()
+def test_the_command_refuses_each_hostile_out_before_computing(out, capsys, nothing_computed):
     assert cli.main([*ARGS, "--out", out]) == 2
-    assert time.perf_counter() - start < 5
     assert "suspension: error: out: " in capsys.readouterr().err
