@@ -36,6 +36,7 @@ from ._common import constrained_states, delay_interval, plant_of, positive, sol
 from .design import Design, analysis_of, verified_design, verifier
 from .lmi import (
     RHO,
+    WIDE_MARGIN,
     Scaling,
     Verification,
     as_matrix,
@@ -618,7 +619,7 @@ def delay_partitioned_state_feedback(
     tyre_rows: str | None = None,
     force_scale: float = 1e2,
     vertex_free_matrices: bool = False,
-    margin: float = 1e-5,
+    margin: float = WIDE_MARGIN,
     solver: str = "auto",
 ) -> Design:
     problem = _problem(
@@ -668,9 +669,9 @@ _PARAMETERS = """
         vertices, a restriction that is much cheaper (docs/reproduction.md says what it
         costs in gamma). X_j is eliminated exactly either way.
     margin : float
-        The strictness margin, 1e-5 here: Clarabel ends these problems with 'almost solved'
-        points, which at 1e-6 fail the rebuilt check (retried with a ten times larger margin
-        when the check fails).
+        The strictness margin (:data:`~suspension.synthesis.lmi.WIDE_MARGIN`): Clarabel ends
+        these problems with 'almost solved' points, which at 1e-6 fail the rebuilt check
+        (retried with a ten times larger margin when the check fails).
     solver : {'auto', 'clarabel', 'sdpa'}
         'sdpa' needs the optional extra ``suspension[sdpa]``; 'auto' takes SDPA when installed
         and Clarabel if SDPA fails in any way (docs/performance.md)."""
@@ -806,7 +807,7 @@ def analyze_delay_partitioned_state_feedback(
     tyre_rows: str | None = None,
     force_scale: float = 1e2,
     vertex_free_matrices: bool = False,
-    margin: float = 1e-5,
+    margin: float = WIDE_MARGIN,
     solver: str = "clarabel",
 ) -> Design:
     problem = _problem(

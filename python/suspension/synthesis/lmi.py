@@ -31,6 +31,12 @@ from ..errors import SettingsError, SynthesisError
 MARGIN = 1e-6
 """Strictness margin of every LMI in scaled units: M <= -MARGIN I."""
 
+WIDE_MARGIN = 1e-5
+"""The strictness margin of the problems whose solutions at :data:`MARGIN` fail their rebuilt
+check by rounding: the delay-partitioned Theorems 3.1/3.2 (Clarabel ends them 'almost
+solved') and the analyses of dynamic output feedback, Corollary 3.1 and Theorem 3.3 (loops
+with poles from -1 to -1e5 rad/s)."""
+
 RHO = 1.0
 """The level rho of the ellipsoid x^T P x < rho on which the constraints are certified, where
 none is given: the thesis's case studies take rho = 1."""

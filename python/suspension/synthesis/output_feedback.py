@@ -41,6 +41,7 @@ from .design import Design, analysis_of, solved_design, verifier
 from .lmi import (
     MARGIN,
     RHO,
+    WIDE_MARGIN,
     Scaling,
     Verification,
     as_matrix,
@@ -418,7 +419,7 @@ def analyze_output_feedback(
     rho: float = RHO,
     stroke_limit=None,
     tyre_rows: str | None = None,
-    margin: float = 1e-5,
+    margin: float = WIDE_MARGIN,
 ) -> Design:
     """Corollary 3.1: the smallest gamma that (3.60)-(3.62) certify for a given delay-free
     dynamic output feedback; with ``delay_max``, Theorem 3.3's (3.50)-(3.53) for the
@@ -442,9 +443,9 @@ def analyze_output_feedback(
         Normalise a car's z2, as in ``QuarterCar.state_space``.
     margin : float
         The strictness margin, in the coordinates where the delay-free closed loop's Lyapunov
-        solution is the identity (1e-5: the designs of Corollary 3.2 have poles from -1 to
-        -1e5 rad/s, on which a smaller margin leaves certificates that fail the rebuilt check
-        by rounding).
+        solution is the identity (:data:`~suspension.synthesis.lmi.WIDE_MARGIN`: the designs of
+        Corollary 3.2 have poles from -1 to -1e5 rad/s, on which a smaller margin leaves
+        certificates that fail the rebuilt check by rounding).
 
     Returns
     -------
