@@ -11,6 +11,19 @@ from ..uncertainty import fuzzy_vertices
 from .lmi import Scaling
 
 
+def effectiveness_midpoint(interval) -> float:
+    """M_a0 = (lo + hi) / 2 of an actuator effectiveness interval m_a in [lo, hi]: the nominal
+    factor on the force in Chapter 4's modes (4.5) and Chapter 5's fault (5.8)."""
+    lo, hi = interval
+    return 0.5 * (lo + hi)
+
+
+def effectiveness_half_width(interval) -> float:
+    """(hi - lo) / 2 of an actuator effectiveness interval m_a in [lo, hi]."""
+    lo, hi = interval
+    return 0.5 * (hi - lo)
+
+
 def positive(value, name: str) -> float:
     """``value`` as a finite positive float, or a SettingsError naming ``name``."""
     return number(value, name, SettingsError, positive=True)

@@ -57,7 +57,7 @@ from ..errors import DesignFileError, SettingsError, SuspensionError
 from ..linear import StateSpace
 from ..models import FullCar, HalfCar, QuarterCar, SampledMass, SinusoidalMass
 from ..uncertainty import polytope
-from ._common import plant_of, rule_plants
+from ._common import effectiveness_midpoint, plant_of, rule_plants
 from .lmi import ACCEPTED, Verification
 
 FORMAT = "suspension-design"
@@ -569,11 +569,10 @@ def _effectiveness(design) -> list:
     (Theorems 4.1, 4.2), the fault interval's midpoint M_a0 (Chapter 5), else 1."""
     s = design.settings
     if design.theorem in ("Theorem 4.1", "Theorem 4.2"):
-        return [0.5 * (lo + hi) for lo, hi in s["modes"]]
+        return [effectiveness_midpoint(m) for m in s["modes"]]
     count = len(design.K) if isinstance(design.K, list) else 1
     if design.theorem.startswith(("Corollary 5", "Theorem 5")) and s["fault"] is not None:
-        lo, hi = (float(v) for v in s["fault"])
-        return [0.5 * (lo + hi)] * count
+        return [effectiveness_midpoint([float(v) for v in s["fault"]])] * count
     return [1.0] * count
 
 

@@ -27,7 +27,13 @@ import numpy as np
 
 from ..analysis import state_feedback_hinf_norm
 from ..errors import SettingsError
-from ._common import plant_of, positive, solve_settings
+from ._common import (
+    effectiveness_half_width,
+    effectiveness_midpoint,
+    plant_of,
+    positive,
+    solve_settings,
+)
 from .design import Design, analysis_of, verified_design, verifier
 from .lmi import (
     MARGIN,
@@ -230,8 +236,8 @@ def _solve_modes(ss, generator, modes, u_max, rho, fixed_gains, margin, what, th
     rho = positive(rho, "rho")
     margin = positive(margin, "margin")
     u = None if u_max is None else positive(u_max, "u_max")
-    mid = [0.5 * (lo + hi) for lo, hi in modes]
-    half = [0.5 * (hi - lo) for lo, hi in modes]
+    mid = [effectiveness_midpoint(m) for m in modes]
+    half = [effectiveness_half_width(m) for m in modes]
     structure = _structure(gen, half)
     scaling = Scaling.for_constraints(ss.C2, u or 1.0)
     plant_s = scaling.plant(ss.A, ss.B, ss.B1, ss.C1, ss.D1, ss.C2)
@@ -299,8 +305,8 @@ def _verify(design: Design) -> Verification:
     st, c = design.settings, design.certificate
     ss = plant_of(design.plant, st["stroke_limit"], st["tyre_rows"])
     gen, modes = st["generator"], st["modes"]
-    mid = [0.5 * (lo + hi) for lo, hi in modes]
-    half = [0.5 * (hi - lo) for lo, hi in modes]
+    mid = [effectiveness_midpoint(m) for m in modes]
+    half = [effectiveness_half_width(m) for m in modes]
     structure = _structure(gen, half)
     pb = c["Pbar"]
     kb = [k @ p for k, p in zip(design.K, pb)]

@@ -28,7 +28,7 @@ import numpy as np
 from ..analysis import delayed_hinf_norms, state_feedback_hinf_norm
 from ..controllers import StateFeedback
 from ..errors import SettingsError
-from ._common import delay_rate, positive, rule_plants, solve_settings
+from ._common import delay_rate, effectiveness_midpoint, positive, rule_plants, solve_settings
 from .design import Design, analysis_of, verified_design, verifier
 from .lmi import (
     MARGIN,
@@ -133,7 +133,7 @@ def _fault(fault, fault_ratio) -> tuple[float, float | None]:
         raise SettingsError(f"fault: expected (lo, hi), got {fault!r}") from e
     if not (0 < lo <= hi <= 1):
         raise SettingsError(f"fault: expected 0 < lo <= hi <= 1, got ({lo}, {hi})")
-    m_a0 = 0.5 * (lo + hi)
+    m_a0 = effectiveness_midpoint((lo, hi))
     spread = (hi - lo) / (hi + lo)
     j_a = spread if fault_ratio is None else positive(fault_ratio, "fault_ratio")
     if not j_a < 1:
