@@ -8,6 +8,7 @@ import copy
 import json
 import math
 import os
+import re
 import subprocess
 import sys
 import threading
@@ -53,10 +54,22 @@ BUILD = {
 }
 
 
+class _Designs(dict):
+    """The designs of :data:`BUILD` by name, each solved on first use (0.1-2 s each), so
+    that a test of one kind does not wait for the others."""
+
+    def __missing__(self, name):
+        self[name] = BUILD[name]()
+        return self[name]
+
+    def values(self):
+        return [self[name] for name in BUILD]
+
+
 @pytest.fixture(scope="module")
 def designs():
-    """Each design solved once for the module (0.1-2 s each)."""
-    return {name: build() for name, build in BUILD.items()}
+    """Each design solved once for the module, when a test first asks for it."""
+    return _Designs()
 
 
 def document(design) -> dict:
@@ -318,6 +331,24 @@ def test_a_fifo_is_refused_at_once_not_waited_on(tmp_path):
             pass
     assert not blocked, "load_design waited on a FIFO"
     assert [e.field for e in errors] == ["path"] and "not a regular file" in str(errors[0])
+
+
+@pytest.mark.parametrize(
+    "text, problem",
+    [
+        ('{"gamma": 1.0, "gamma": 1.0}', "the key 'gamma' is given more than once"),
+        ('{"gamma": NaN}', "NaN is not a JSON number"),
+        ('{"gamma": Infinity}', "Infinity is not a JSON number"),
+        ('{"gamma": -Infinity}', "-Infinity is not a JSON number"),
+        ('{"gamma": 1e400}', "the number 1e400 overflows a float64"),
+    ],
+    ids=["twice", "NaN", "Infinity", "-Infinity", "1e400"],
+)
+def test_strict_json_refuses_what_a_design_file_cannot_mean(text, problem):
+    """What Python's json module reads but a design file cannot mean: a field given twice
+    (which one holds?), and numbers that are not finite floats."""
+    with pytest.raises(s.errors.FileFormatError, match=f"^not strict JSON: {re.escape(problem)}$"):
+        _files.loads_json(text)
 
 
 def test_the_depth_of_json_is_counted_outside_strings():
