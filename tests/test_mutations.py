@@ -1,6 +1,6 @@
-"""The mutation check of the certified-loop promise: each bug the library once had in keeping
-its certified loop, limits and files honest, put back into a copy of the package by a minimal
-source edit, makes the test suite fail.
+"""The mutation check of the certified-loop promise: each bug that would break it (that the
+loop a design certifies is the loop that runs, its limits and its file honest), put back into a
+copy of the package by a minimal source edit, makes the test suite fail.
 
 A mutation check tests the tests. Each entry of :data:`MUTATIONS` names one bug, the source
 edits that put it back (an exact snippet of a module, which must occur exactly once, and its
