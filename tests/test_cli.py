@@ -96,6 +96,31 @@ def test_the_benchmark_refuses_rounds_below_one(rounds, capsys):
     assert f"--rounds: expected a positive integer, got {rounds}" in capsys.readouterr().err
 
 
+def test_the_benchmark_prints_markdown_tables(monkeypatch, capsys):
+    from suspension import bench
+
+    monkeypatch.setattr(bench, "_numba", lambda: None)  # its contenders: test_bench_numba.py
+    argv = ["--markdown", "--duration", "0.05", "--models", "quarter", "--batch-runs", "2"]
+    assert bench.main([*argv, "--rounds", "1"]) == 0
+    out = capsys.readouterr().out
+    header = out.splitlines()[0]
+    assert header.startswith("Measured by `python -m suspension.bench --markdown --duration 0.05")
+    assert f"vector width {bench.vector_width()}," in header and " at commit " in header
+    assert "| model | native rk4 | native exact |" in out and "\n|---|---:|---:|" in out
+    assert "| random road, delay 1 + 4\\|sin t\\| ms |" in out  # a cell's bar escaped
+    assert "**batches of 2 runs of 0.05 s" in out and "| quarter rk4 |" in out
+
+
+def test_a_markdown_table_is_its_title_header_rule_and_rows():
+    from suspension import bench
+
+    table = bench.Table("rates", ("model", "steps/s"), (("a|b", "3.4e6"),))
+    assert (
+        bench.markdown(table) == "**rates**\n\n| model | steps/s |\n|---|---:|\n| a\\|b | 3.4e6 |"
+    )
+    assert bench.text(table) == "rates\nmodel  steps/s\na|b      3.4e6"
+
+
 def test_console_script_and_benchmark_run():
     out = subprocess.run(
         ["suspension", "simulate", "--road", "sine"], capture_output=True, text=True, check=True

@@ -4,6 +4,7 @@ and ``scipy.integrate.solve_ivp``, on the same random-road run, as ratios measur
 
     python -m suspension.bench                 # 100 s at 1 kHz, quarter, half and full car
     python -m suspension.bench --duration 20 --models quarter
+    python -m suspension.bench --duration 20 --markdown   # the tables of docs/performance.md
 
 The run: white-noise ground velocity (thesis grade C at 25 km/h), state feedback u = K x with a
 zero gain (the law is evaluated, the loop stays passive), and for the native simulator, numba
@@ -28,15 +29,21 @@ fast phases.
 from __future__ import annotations
 
 import argparse
+import datetime
 import functools
 import math
 import os
 import platform
+import subprocess
+import sys
 import time
+from collections.abc import Iterator
+from dataclasses import dataclass
 
 import numpy as np
 
 from . import delays, roads
+from ._version import __version__
 from .controllers import StateFeedback
 from .models import FullCar, HalfCar, QuarterCar
 from .sim import simulate, simulate_batch
@@ -409,7 +416,7 @@ def lane_rates(
 
 
 def main(argv=None) -> int:
-    """The benchmark's command line: every table, printed.
+    """The benchmark's command line: every table, printed as text or as Markdown.
 
     Parameters
     ----------
@@ -428,40 +435,55 @@ def main(argv=None) -> int:
     p.add_argument(
         "--rounds", type=int, default=ROUNDS, help="alternating rounds; each rate is the best"
     )
+    p.add_argument(
+        "--markdown",
+        action="store_true",
+        help="print the tables as Markdown, under a line naming the machine, its vector "
+        "width, the date and the commit",
+    )
     args = p.parse_args(argv)
     if args.rounds < 1:
         p.error(f"--rounds: expected a positive integer, got {args.rounds}")
-    steps = round(args.duration / DT)
+    render = markdown if args.markdown else text
+    command = " ".join(["python -m suspension.bench", *(sys.argv[1:] if argv is None else argv)])
+    print(machine_line(command, args.markdown) + "\n")
     print(
-        f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
-        f"Python {platform.python_version()}, numpy {np.__version__}"
-    )
-    print(
-        f"run: {args.duration:g} s at {1 / DT:g} Hz ({steps} steps), random road, "
-        "state feedback, delay 1 + 4|sin t| ms (solve_ivp without delay)\n"
+        f"The run: {args.duration:g} s at {1 / DT:g} Hz ({round(args.duration / DT)} steps), "
+        "random road, state feedback, delay 1 + 4|sin t| ms (solve_ivp without delay).\n"
     )
     if _numba() is None:
         print("numba is not installed: its columns are nan (pip install numba)\n")
-    _print_contenders(args.models, args.duration, steps, args.rounds)
-    laws = f"controller law (native, best of {args.rounds} rounds)"
-    print(f"\n{laws:<45}{'steps/s':>12}{'cost vs K x':>14}")
-    for name, rate, cost in law_costs(args.duration, args.rounds):
-        print(f"{name:<45}{rate:>12.3g}{cost:>14.2f}")
-    runs = 16
-    print(
-        f"\n{f'controller law, lanes ({runs} runs, 1 thread, best of {args.rounds})':<45}"
-        f"{'ns/run-step':>12}{'cost vs K x':>14}"
-    )
-    for name, ns, cost in lane_law_costs(min(args.duration, 20.0), runs, args.rounds):
-        print(f"{name:<45}{ns:>12.1f}{cost:>14.2f}")
-    print(
-        f"\n{'quarter car, exact, inputs (best of 5 rounds)':<45}{'steps/s':>12}"
-        f"{'rms change':>12}   (tabulated against the sine)"
-    )
-    for name, rate, change in input_costs(args.duration):
-        print(f"{name:<45}{rate:>12.3g}{change:>12.1e}")
-    _print_batches(args.models, args.batch_runs, min(args.duration, 20.0), args.rounds)
+    for table in _tables(args):
+        print(render(table) + "\n", flush=True)
     return 0
+
+
+def _tables(args) -> Iterator[Table]:
+    """Every table of the benchmark, each yielded as soon as it is measured."""
+    yield from _contender_tables(args.models, args.duration, args.rounds)
+    rows = [
+        (name, _g(rate), f"{cost:.2f}")
+        for name, rate, cost in law_costs(args.duration, args.rounds)
+    ]
+    yield Table(
+        f"controller laws, single runs (native, best of {args.rounds} rounds)",
+        ("law", "steps/s", "cost vs K x"),
+        tuple(rows),
+    )
+    runs = 16
+    costs = lane_law_costs(min(args.duration, 20.0), runs, args.rounds)
+    yield Table(
+        f"controller laws in lanes ({runs} runs, 1 thread, best of {args.rounds} rounds)",
+        ("law", "ns/run-step", "cost vs K x"),
+        tuple((name, f"{ns:.1f}", f"{cost:.2f}") for name, ns, cost in costs),
+    )
+    yield Table(
+        "quarter car, exact step, as its inputs get cheaper (best of 5 rounds; rms change: "
+        "the tabulated delay against the sine)",
+        ("inputs", "steps/s", "rms change"),
+        tuple((name, _g(rate), f"{c:.1e}") for name, rate, c in input_costs(args.duration)),
+    )
+    yield from _batch_tables(args.models, args.batch_runs, min(args.duration, 20.0), args.rounds)
 
 
 CONTENDERS = {
@@ -516,68 +538,227 @@ def _rates(contenders, model, steps: int, duration: float, rounds: int = ROUNDS)
     return {c: steps / seconds for c, seconds in best.items()}
 
 
-def _print_contenders(
-    models, duration: float, steps: int, rounds: int = ROUNDS
-) -> dict[str, dict[str, float]]:
+@dataclass(frozen=True)
+class Table:
+    """One table of the benchmark: a title, the column names (the first names the rows) and
+    the rows of formatted cells."""
+
+    title: str
+    columns: tuple[str, ...]
+    rows: tuple[tuple[str, ...], ...]
+
+
+def text(table: Table) -> str:
+    """``table`` as aligned plain text under its title.
+
+    Parameters
+    ----------
+    table : Table
+        The table.
+
+    Returns
+    -------
+    str
+        The title line, then the header and one line per row (the first column left-aligned,
+        the others right-aligned).
+    """
+    lines = [table.columns, *table.rows]
+    widths = [max(len(line[i]) for line in lines) for i in range(len(table.columns))]
+    body = [
+        line[0].ljust(widths[0]) + "".join(c.rjust(w + 2) for c, w in zip(line[1:], widths[1:]))
+        for line in lines
+    ]
+    return "\n".join([table.title, *body])
+
+
+def markdown(table: Table) -> str:
+    """``table`` as a Markdown table under its title in bold.
+
+    Parameters
+    ----------
+    table : Table
+        The table.
+
+    Returns
+    -------
+    str
+        The title, a blank line, the header, the rule (numbers right-aligned) and the rows;
+        a ``|`` inside a cell is escaped.
+    """
+
+    def line(cells) -> str:
+        return "| " + " | ".join(c.replace("|", "\\|") for c in cells) + " |"
+
+    rule = "|" + "|".join(["---", *["---:"] * (len(table.columns) - 1)]) + "|"
+    return "\n".join([f"**{table.title}**", "", line(table.columns), rule, *map(line, table.rows)])
+
+
+def _g(x: float) -> str:
+    """``x`` to three significant digits, an exponent written as in 3.4e6."""
+    mantissa, e, exponent = f"{x:.3g}".partition("e")
+    return f"{mantissa}e{int(exponent)}" if e else mantissa
+
+
+def _cpuinfo() -> dict[str, str]:
+    """The first processor's fields of ``/proc/cpuinfo`` (empty where there is none)."""
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as f:
+            block = f.read().split("\n\n", 1)[0]
+    except OSError:
+        return {}
+    return {k.strip(): v.strip() for k, _, v in (x.partition(":") for x in block.splitlines())}
+
+
+def vector_width() -> str:
+    """The instruction set the lane kernels run on this processor.
+
+    The core picks at run time the widest of AVX-512F (eight doubles a register), AVX2 (four)
+    and its portable copy; this reads the same flags from ``/proc/cpuinfo``.
+
+    Returns
+    -------
+    str
+        'AVX-512', 'AVX2', 'portable' (a processor without them) or 'unknown' (an x86
+        machine whose flags cannot be read here).
+    """
+    flags = _cpuinfo().get("flags")
+    if flags is None:
+        x86 = platform.machine().lower() in ("x86_64", "amd64")
+        return "unknown" if x86 else "portable"
+    flags = set(flags.split())
+    return "AVX-512" if "avx512f" in flags else "AVX2" if "avx2" in flags else "portable"
+
+
+def _commit() -> str:
+    """The short commit of the checkout the package runs from, '+' marking local changes;
+    the package version where it is not a git checkout."""
+    here = os.path.dirname(os.path.abspath(__file__))
+    try:
+        git = functools.partial(
+            subprocess.run, cwd=here, capture_output=True, text=True, check=True, timeout=10
+        )
+        commit = git(["git", "rev-parse", "--short", "HEAD"]).stdout.strip()
+        changed = git(["git", "status", "--porcelain", "--untracked-files=no"]).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        return f"suspension {__version__} (not a git checkout)"
+    return f"{commit}{'+' if changed else ''} (suspension {__version__})"
+
+
+def machine_line(command: str, markdown: bool = False) -> str:
+    """The line the tables stand under: the command, date, commit, processor, vector width,
+    cores, load and the versions that matter.
+
+    Parameters
+    ----------
+    command : str
+        The command line that measures the tables.
+    markdown : bool, optional
+        Write the command as code (Markdown).
+
+    Returns
+    -------
+    str
+        One line.
+    """
+    info = _cpuinfo()
+    cpu = info.get("model name") or platform.processor() or platform.machine()
+    load = f", load average {os.getloadavg()[0]:.1f}" if hasattr(os, "getloadavg") else ""
+    numba = _numba()
+    versions = f"Python {platform.python_version()}, numpy {np.__version__}"
+    if numba is not None:
+        import numba as nb
+
+        versions += f", numba {nb.__version__}"
+    quoted = f"`{command}`" if markdown else command
+    return (
+        f"Measured by {quoted} on {datetime.date.today().isoformat()} at commit {_commit()}: "
+        f"{cpu}, vector width {vector_width()}, {os.cpu_count()} cores{load}; {versions}."
+    )
+
+
+def _rates(contenders, model, steps: int, duration: float, rounds: int = ROUNDS) -> dict:
+    """Steps/s of each contender: the best of ``rounds`` rounds that alternate them (so the
+    machine's drift hits all alike)."""
+    best = {c: f(model, duration) for c, f in contenders.items()}
+    for _ in range(rounds - 1):
+        for c, f in contenders.items():
+            if c not in ONCE:
+                best[c] = min(best[c], f(model, duration))  # nan (no numba) stays nan
+    return {c: steps / seconds for c, seconds in best.items()}
+
+
+def _contender_tables(models, duration: float, rounds: int = ROUNDS) -> Iterator[Table]:
     """Steps per second of every contender on each model, recording off and on, then the
-    native ratios; returns the rates (recording off) by model."""
+    native ratios."""
+    steps = round(duration / DT)
     tables = {"recording off": CONTENDERS, "recording on (every step)": RECORDING}
     rates = {title: {} for title in tables}
     for title, contenders in tables.items():
-        print(f"{title + ', steps/s':<26}" + "".join(f"{c:>16}" for c in contenders))
+        rows = []
         for name in models:
             model = MODELS[name]()
             native(model, 1.0)  # warm-up: first-call costs stay out of the timing
             rates[title][name] = _rates(contenders, model, steps, duration, rounds)
-            print(f"{name:<26}" + "".join(f"{r:>16.3g}" for r in rates[title][name].values()))
-        print()
-    print(f"{'native / numba':<26}" + "".join(f"{c:>14}" for c in RATIOS))
-    for title, by_model in rates.items():
-        for name, r in by_model.items():
-            cells = "".join(f"{r[a] / r[b]:>14.2f}" for a, b in RATIOS.values())
-            print(f"{name + ', ' + title.split(' (')[0]:<26}{cells}")
-    off = rates["recording off"]
-    print(f"\n{'native, recording off':<26}{'rk4/numpy':>14}{'rk4/ivp':>14}{'exact/rk4':>14}")
-    for name, r in off.items():
-        print(
-            f"{name:<26}{r['native rk4'] / r['numpy rk4']:>14.1f}"
-            f"{r['native rk4'] / r['solve_ivp']:>14.0f}{r['native exact'] / r['native rk4']:>14.2f}"
+            rows.append((name, *map(_g, rates[title][name].values())))
+        yield Table(
+            f"single runs, {title}, steps/s (best of {rounds} rounds; numpy and solve_ivp once)",
+            ("model", *contenders),
+            tuple(rows),
         )
-    return off
+    rows = [
+        (f"{name}, {title.split(' (')[0]}", *(f"{r[a] / r[b]:.2f}" for a, b in RATIOS.values()))
+        for title, by_model in rates.items()
+        for name, r in by_model.items()
+    ]
+    yield Table("native / numba, the tables above", ("model", *RATIOS), tuple(rows))
+    rows = [
+        (
+            name,
+            f"{r['native rk4'] / r['numpy rk4']:.1f}",
+            f"{r['native rk4'] / r['solve_ivp']:.0f}",
+            f"{r['native exact'] / r['native rk4']:.2f}",
+        )
+        for name, r in rates["recording off"].items()
+    ]
+    yield Table(
+        "native against the numpy loop and solve_ivp, recording off",
+        ("model", "rk4/numpy", "rk4/ivp", "exact/rk4"),
+        tuple(rows),
+    )
 
 
-def _print_batches(models, runs: int, dur: float, rounds: int = ROUNDS) -> None:
+def _batch_tables(models, runs: int, dur: float, rounds: int = ROUNDS) -> Iterator[Table]:
     """Batch throughput: on one and two threads, run by run against lanes, and a lane step
     on one core against the lean numba zero-order hold's single run, timed in the same
-    rounds as the batches (this VM's speed drifts by 2 x between a script's parts); every
-    rate the best of ``rounds`` alternating rounds."""
+    rounds as the batches (a shared machine's speed drifts by 2 x between a script's parts);
+    every rate of the second table the best of ``rounds`` alternating rounds."""
     one = batch_rate(1, runs, dur, lanes=False)
     two = batch_rate(2, runs, dur, lanes=False)
-    print(
-        f"\nbatch of {runs} quarter-car RK4 runs of {dur:g} s, each on its own: {one:.3g} runs/s "
-        f"on 1 thread, {two:.3g} runs/s on 2 threads ({two / one:.2f} x)"
-    )
-    print(
-        f"\nbatches of {runs} runs of {dur:g} s (road seeds differ), runs/s, best of {rounds} "
-        "alternating rounds; runs: each on its own; lanes: eight runs per SIMD group; "
-        "lanes/zoh: the lanes' steps/s on one thread against numba's ZOH single run, timed "
-        "in the same rounds"
+    yield Table(
+        f"a batch of {runs} quarter-car RK4 runs of {dur:g} s, each on its own",
+        ("threads", "runs/s", "against 1 thread"),
+        (("1", _g(one), "1.00"), ("2", _g(two), f"{two / one:.2f}")),
     )
     zoh = {c: CONTENDERS[c] for c in ("numba zoh", "numba zoh fm")}
-    header = None
-    steps = round(dur / DT)
+    header, rows, steps = None, [], round(dur / DT)
     for name in models:
         for method in ("exact", "rk4"):
             rates = lane_rates(MODELS[name](), runs, dur, method, rounds, zoh)
             single = {c: rates.pop(c) for c in zoh}
-            if header is None:
-                header = [*rates, "lanes/runs", "lanes/zoh", "lanes/zoh fm"]
-                print(f"{'model':<15}" + "".join(f"{c:>19}" for c in header))
+            header = header or ("model", *rates, "lanes/runs", "lanes/zoh", "lanes/zoh fm")
             r = list(rates.values())
             per_core = r[1] * steps
-            cells = [*r, r[1] / r[0], per_core / single["numba zoh"]]
-            cells.append(per_core / single["numba zoh fm"])
-            print(f"{name + ' ' + method:<15}" + "".join(f"{v:>19.3g}" for v in cells))
+            cells = [*map(_g, r), f"{r[1] / r[0]:.2f}", f"{per_core / single['numba zoh']:.2f}"]
+            cells.append(f"{per_core / single['numba zoh fm']:.2f}")
+            rows.append((f"{name} {method}", *cells))
+    yield Table(
+        f"batches of {runs} runs of {dur:g} s (road seeds differ), runs/s, best of {rounds} "
+        "alternating rounds; runs: each on its own; lanes: eight runs per SIMD group; "
+        "lanes/zoh: the lanes' steps/s on one thread against numba's ZOH single run, timed "
+        "in the same rounds",
+        header,
+        tuple(rows),
+    )
 
 
 if __name__ == "__main__":
