@@ -181,7 +181,8 @@ _PARAMETERS = """
     solver : {'auto', 'clarabel', 'sdpa'}
         'sdpa' needs the optional extra ``suspension[sdpa]``; 'auto' takes SDPA when installed
         and Clarabel if SDPA fails in any way (these problems have few variables and many
-        inequalities, which SDPA's Schur complement solves 4-8 x faster: docs/performance.md)."""
+        inequalities, which SDPA's Schur complement solves about ten times faster:
+        docs/performance.md)."""
 
 
 def fuzzy_state_feedback(
