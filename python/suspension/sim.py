@@ -36,7 +36,7 @@ DIVERGENCE_LIMIT = 1e6
 
 MEMORY_BUDGET = int(_native.MEMORY_BUDGET)
 """The bytes one call of :func:`simulate` or :func:`simulate_batch` may allocate where no
-``memory_budget`` is given (4 GiB); assign another value here to change it for the session.
+``memory_budget`` is given (4 GiB); assign another value here to change it for the process.
 A run or batch that would need more is refused, naming the setting that needs the most."""
 
 MAX_THREADS = 4096

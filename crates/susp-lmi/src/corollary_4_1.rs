@@ -196,7 +196,7 @@ pub fn analyze_batch(
     limits: Limits,
 ) -> Vec<Result<Analysis, LmiError>> {
     // Clarabel's BLAS calls here are on matrices of a few rows: OpenBLAS's threads only
-    // contend with rayon's (2 threads ran 4 x slower than 1 before this)
+    // contend with rayon's (with them, 2 rayon threads ran 4 x slower than 1)
     // SAFETY: a plain setter of the linked OpenBLAS, with no pointer arguments
     unsafe { openblas_set_num_threads(1) };
     samples

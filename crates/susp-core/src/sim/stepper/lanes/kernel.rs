@@ -1126,9 +1126,9 @@ impl<
     /// The statistics of the last sample, when they wait: a sample's statistics are taken
     /// when the next sample is (or when `advance` returns), so that their loads follow its
     /// stores by a step. Taken at once, the sample's wide loads (channels side by side) read
-    /// stores of single channels still in flight, which the processor cannot forward
-    /// (docs/performance.md, session 18: the quarter car's exact step ran 1.27 x faster
-    /// without its statistics, about 1.05 x faster with them taken a step later).
+    /// stores of single channels still in flight, which the processor cannot forward (the
+    /// quarter car's exact step ran 1.27 x faster without its statistics, about 1.05 x
+    /// faster with them taken a step later).
     #[inline(always)]
     fn settle_stats(&mut self) {
         if let Some(t) = self.unsettled.take() {
