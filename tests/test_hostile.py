@@ -193,7 +193,7 @@ argument(
 argument(
     "synthesis", synthesis.delay_partitioned_state_feedback, DP, "solver", "choice", s.SettingsError
 )
-FZ = dict(model=QUARTER, mass_ranges=T.RANGES_5_5, delay_max=0.01, mu=0.1)
+FZ = dict(plant=QUARTER, mass_ranges=T.RANGES_5_5, delay_max=0.01, mu=0.1)
 for name in ("delay_max", "rho", "margin", "force_scale"):
     argument("synthesis", synthesis.fuzzy_state_feedback, FZ, name, "positive", s.SettingsError)
 argument("synthesis", synthesis.fuzzy_state_feedback, FZ, "mu", "fraction", s.SettingsError)

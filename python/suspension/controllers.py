@@ -212,8 +212,8 @@ def rule_table(rules, premises: int) -> list[list[int]]:
     return table
 
 
-def rule_base(mass_ranges, rules, clamp, model) -> dict:
-    """The premises (mass index, min, max) of ``mass_ranges`` in the model's mass order, and
+def rule_base(mass_ranges, rules, clamp, plant) -> dict:
+    """The premises (mass index, min, max) of ``mass_ranges`` in the plant's mass order, and
     the rule table (:func:`rule_table`).
 
     Parameters
@@ -224,7 +224,7 @@ def rule_base(mass_ranges, rules, clamp, model) -> dict:
         The rule table, as in :class:`FuzzyStateFeedback`; None for the default.
     clamp : bool
         Clamp a mass outside its range to the range.
-    model : QuarterCar, HalfCar or FullCar
+    plant : QuarterCar, HalfCar or FullCar
         The car whose masses the premises are.
 
     Returns
@@ -235,20 +235,20 @@ def rule_base(mass_ranges, rules, clamp, model) -> dict:
     Raises
     ------
     ControllerError
-        A model without masses (a StateSpace), a range of a mass the model does not have, or
+        A plant without masses (a StateSpace), a range of a mass the plant does not have, or
         a range or table :func:`premise_ranges` or :func:`rule_table` refuses.
     """
-    names = list(getattr(model, "mass_names", ()))
+    names = list(getattr(plant, "mass_names", ()))
     if not names:
         raise ControllerError(
             "mass_ranges: the rule premises are masses, and this plant "
-            f"({type(model).__name__}) has none; use a QuarterCar, HalfCar or FullCar"
+            f"({type(plant).__name__}) has none; use a QuarterCar, HalfCar or FullCar"
         )
     premises = []
     for name, (lo, hi) in premise_ranges(mass_ranges).items():
         if name not in names:
             raise ControllerError(
-                f"mass_ranges: {name!r} is not a mass of {type(model).__name__} "
+                f"mass_ranges: {name!r} is not a mass of {type(plant).__name__} "
                 f"({', '.join(names)})"
             )
         premises.append((names.index(name), lo, hi))
@@ -409,7 +409,7 @@ class SlidingMode(ControlLaw):
         self.clamp = boolean(clamp, "clamp", ControllerError)
         self.u_max = _u_max(u_max)
 
-    def reaching_margin(self, model) -> float:
+    def reaching_margin(self, plant) -> float:
         """Smallest eigenvalue of the symmetric part of G B_i over the rule vertices.
 
         The reaching proofs of Theorems 6.2-6.3 take V = s^T (sum_i h_i G B_i)^-1 s / 2 as a
@@ -419,7 +419,7 @@ class SlidingMode(ControlLaw):
 
         Parameters
         ----------
-        model : QuarterCar, HalfCar or FullCar
+        plant : QuarterCar, HalfCar or FullCar
             The car whose rule vertices give B_i.
 
         Returns
@@ -427,14 +427,14 @@ class SlidingMode(ControlLaw):
         float
             Positive when the law (6.17) drives s toward zero at every vertex.
         """
-        spec = rule_base(self.mass_ranges, self.rules, self.clamp, model)
-        names = model.mass_names
+        spec = rule_base(self.mass_ranges, self.rules, self.clamp, plant)
+        names = plant.mass_names
         margin = np.inf
         for rule in spec["rules"]:
-            masses = dict(model.params)
+            masses = dict(plant.params)
             for (index, lo, hi), which in zip(spec["premises"], rule):
                 masses[names[index]] = lo if which == 0 else hi
-            b = type(model)(**masses).state_space().B
+            b = type(plant)(**masses).state_space().B
             gb = self.G @ b
             margin = min(margin, float(np.min(np.linalg.eigvalsh(0.5 * (gb + gb.T)))))
         return margin

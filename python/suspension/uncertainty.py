@@ -18,17 +18,17 @@ from .errors import ModelError
 from .models import Car, StateSpace
 
 
-def _vertex_model(model: Car, masses: dict) -> Car:
-    params = model.params
+def _vertex_model(plant: Car, masses: dict) -> Car:
+    params = plant.params
     params.update(masses)
-    return type(model)(**params)
+    return type(plant)(**params)
 
 
-def _mass_ranges(model, mass_ranges: dict) -> list[tuple[str, float, float]]:
-    if not isinstance(model, Car):
+def _mass_ranges(plant, mass_ranges: dict) -> list[tuple[str, float, float]]:
+    if not isinstance(plant, Car):
         raise ModelError(
-            "model: mass ranges need a car with masses (QuarterCar, HalfCar, FullCar), got "
-            f"{type(model).__name__}"
+            "plant: mass ranges need a car with masses (QuarterCar, HalfCar, FullCar), got "
+            f"{type(plant).__name__}"
         )
     if not isinstance(mass_ranges, dict) or not mass_ranges:
         raise ModelError(
@@ -36,10 +36,10 @@ def _mass_ranges(model, mass_ranges: dict) -> list[tuple[str, float, float]]:
         )
     out = []
     for name, rng in mass_ranges.items():
-        if name not in model.mass_names:
+        if name not in plant.mass_names:
             raise ModelError(
-                f"mass_ranges: {name!r} is not a mass of {type(model).__name__} "
-                f"({', '.join(model.mass_names)})"
+                f"mass_ranges: {name!r} is not a mass of {type(plant).__name__} "
+                f"({', '.join(plant.mass_names)})"
             )
         try:
             lo, hi = (float(v) for v in rng)
@@ -51,12 +51,12 @@ def _mass_ranges(model, mass_ranges: dict) -> list[tuple[str, float, float]]:
     return out
 
 
-def polytope_vertices(model: Car, mass_ranges: dict) -> list[Car]:
+def polytope_vertices(plant: Car, mass_ranges: dict) -> list[Car]:
     """The 2^k vertex cars of the k mass ranges (each combination of range ends).
 
     Parameters
     ----------
-    model : QuarterCar, HalfCar or FullCar
+    plant : QuarterCar, HalfCar or FullCar
         The nominal car; the masses not in ``mass_ranges`` keep its values.
     mass_ranges : dict
         Each uncertain mass and its (min, max), kg.
@@ -66,21 +66,21 @@ def polytope_vertices(model: Car, mass_ranges: dict) -> list[Car]:
     list of Car
         The vertex cars, in the order of the ranges' product.
     """
-    ranges = _mass_ranges(model, mass_ranges)
+    ranges = _mass_ranges(plant, mass_ranges)
     return [
-        _vertex_model(model, {name: (lo, hi)[which] for (name, lo, hi), which in zip(ranges, ends)})
+        _vertex_model(plant, {name: (lo, hi)[which] for (name, lo, hi), which in zip(ranges, ends)})
         for ends in itertools.product((0, 1), repeat=len(ranges))
     ]
 
 
 def polytope(
-    model: Car, mass_ranges: dict, stroke_limit=None, tyre_rows: str | None = None
+    plant: Car, mass_ranges: dict, stroke_limit=None, tyre_rows: str | None = None
 ) -> list[StateSpace]:
     """The vertex StateSpaces of the polytope of mass ranges.
 
     Parameters
     ----------
-    model, mass_ranges
+    plant, mass_ranges
         As in :func:`polytope_vertices`.
     stroke_limit, tyre_rows
         Normalise each vertex's z2, as in ``QuarterCar.state_space``.
@@ -92,16 +92,16 @@ def polytope(
     """
     return [
         v.state_space(stroke_limit, tyre_rows=tyre_rows)
-        for v in polytope_vertices(model, mass_ranges)
+        for v in polytope_vertices(plant, mass_ranges)
     ]
 
 
-def fuzzy_vertices(model: Car, mass_ranges: dict, rules=None) -> list[Car]:
+def fuzzy_vertices(plant: Car, mass_ranges: dict, rules=None) -> list[Car]:
     """One local car per T-S rule, at the rule's vertex of the premise mass ranges.
 
     Parameters
     ----------
-    model : QuarterCar, HalfCar or FullCar
+    plant : QuarterCar, HalfCar or FullCar
         The nominal car.
     mass_ranges : dict
         Each premise mass and its (min, max), kg.
@@ -114,11 +114,11 @@ def fuzzy_vertices(model: Car, mass_ranges: dict, rules=None) -> list[Car]:
     list of Car
         One car per rule.
     """
-    spec = rule_base(mass_ranges, rules, False, model)
-    names = model.mass_names
+    spec = rule_base(mass_ranges, rules, False, plant)
+    names = plant.mass_names
     return [
         _vertex_model(
-            model,
+            plant,
             {
                 names[index]: (lo, hi)[which]
                 for (index, lo, hi), which in zip(spec["premises"], rule)
@@ -129,7 +129,7 @@ def fuzzy_vertices(model: Car, mass_ranges: dict, rules=None) -> list[Car]:
 
 
 def fuzzy_model(
-    model: Car,
+    plant: Car,
     mass_ranges: dict,
     rules=None,
     stroke_limit=None,
@@ -139,7 +139,7 @@ def fuzzy_model(
 
     Parameters
     ----------
-    model, mass_ranges, rules
+    plant, mass_ranges, rules
         As in :func:`fuzzy_vertices`.
     stroke_limit, tyre_rows
         Normalise each local model's z2, as in ``QuarterCar.state_space``.
@@ -151,12 +151,12 @@ def fuzzy_model(
     """
     return [
         v.state_space(stroke_limit, tyre_rows=tyre_rows)
-        for v in fuzzy_vertices(model, mass_ranges, rules)
+        for v in fuzzy_vertices(plant, mass_ranges, rules)
     ]
 
 
 def sampled_plants(
-    model: Car,
+    plant: Car,
     mass_ranges: dict,
     count: int,
     seed: int = 0,
@@ -168,7 +168,7 @@ def sampled_plants(
 
     Parameters
     ----------
-    model, mass_ranges
+    plant, mass_ranges
         As in :func:`polytope_vertices`.
     count : int
         How many plants.
@@ -182,7 +182,7 @@ def sampled_plants(
     list of StateSpace
         The sampled plants.
     """
-    ranges = _mass_ranges(model, mass_ranges)
+    ranges = _mass_ranges(plant, mass_ranges)
     if not isinstance(count, int) or count < 1:
         raise ModelError(f"count: expected a positive integer, got {count!r}")
     rng = np.random.default_rng(seed)
@@ -190,7 +190,7 @@ def sampled_plants(
         [lo for _, lo, _ in ranges], [hi for _, _, hi in ranges], (count, len(ranges))
     )
     return [
-        _vertex_model(model, {name: float(v) for (name, _, _), v in zip(ranges, row)}).state_space(
+        _vertex_model(plant, {name: float(v) for (name, _, _), v in zip(ranges, row)}).state_space(
             stroke_limit, tyre_rows=tyre_rows
         )
         for row in draws

@@ -149,7 +149,7 @@ def _fault(fault, fault_ratio) -> tuple[float, float | None]:
 
 
 _PARAMETERS = """
-    model : QuarterCar or HalfCar
+    plant : QuarterCar or HalfCar
         The nominal car (its z2 normalised by ``stroke_limit`` and ``tyre_rows``).
     mass_ranges : dict
         Each premise mass and its (min, max), kg: the T-S sector model's vertices.
@@ -186,7 +186,7 @@ _PARAMETERS = """
 
 
 def fuzzy_state_feedback(
-    model,
+    plant,
     mass_ranges: dict,
     *,
     delay_max: float,
@@ -203,7 +203,7 @@ def fuzzy_state_feedback(
     solver: str = "auto",
 ) -> Design:
     problem = _FuzzyProblem.build(
-        model,
+        plant,
         mass_ranges,
         delay_max,
         mu,
@@ -478,7 +478,7 @@ def _constraint_blocks(label: str, P, C2, rho: float, bmat) -> dict:
 
 
 def analyze_fuzzy_state_feedback(
-    model,
+    plant,
     gains,
     mass_ranges: dict,
     *,
@@ -496,7 +496,7 @@ def analyze_fuzzy_state_feedback(
     solver: str = "auto",
 ) -> Design:
     p = _FuzzyProblem.build(
-        model,
+        plant,
         mass_ranges,
         delay_max,
         mu,

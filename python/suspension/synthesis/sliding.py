@@ -109,7 +109,7 @@ def default_surface(model, vertex_plants) -> np.ndarray:
 
 
 _PARAMETERS = """
-    model : QuarterCar or HalfCar
+    plant : QuarterCar or HalfCar
         The nominal car.
     mass_ranges : dict
         Each premise mass and its (min, max), kg: the T-S vertices (Table 6.1 for three).
@@ -132,7 +132,7 @@ _PARAMETERS = """
 
 
 def sliding_mode_design(
-    model,
+    plant,
     mass_ranges: dict,
     *,
     G=None,
@@ -144,7 +144,7 @@ def sliding_mode_design(
     margin: float = MARGIN,
 ) -> Design:
     return _theorem_6_1(
-        model, None, mass_ranges, G, rho, stroke_limit, tyre_rows, rules, force_scale, margin
+        plant, None, mass_ranges, G, rho, stroke_limit, tyre_rows, rules, force_scale, margin
     )
 
 
@@ -174,7 +174,7 @@ sliding_mode_design.__doc__ = (
 
 
 def analyze_sliding_mode_design(
-    model,
+    plant,
     gains,
     mass_ranges: dict,
     *,
@@ -187,7 +187,7 @@ def analyze_sliding_mode_design(
     margin: float = MARGIN,
 ) -> Design:
     return _theorem_6_1(
-        model, gains, mass_ranges, G, rho, stroke_limit, tyre_rows, rules, force_scale, margin
+        plant, gains, mass_ranges, G, rho, stroke_limit, tyre_rows, rules, force_scale, margin
     )
 
 
