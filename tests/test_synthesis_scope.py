@@ -69,3 +69,64 @@ def test_a_plant_whose_constraints_read_the_road_is_refused_before_solving(plant
 def test_the_full_car_still_simulates():
     res = s.simulate(FULL, s.Passive(), s.roads.Bump(), 1.0)
     assert np.isfinite(res.rms()["heave_acceleration"])
+
+
+def _design_on(plant) -> syn.Design:
+    """A Design carrying ``plant`` and a verification that claims every inequality holds,
+    assembled by hand as a user could, without any solve."""
+    first = plant[0] if isinstance(plant, list) else plant
+    n, m = first.B.shape if isinstance(first, s.StateSpace) else first.state_space().B.shape
+    return syn.Design(
+        theorem="Corollary 4.2",
+        K=np.zeros((m, n)),
+        gamma=1.0,
+        plant=plant,
+        status="optimal",
+        settings={"u_max": 1500.0, "rho": 1.0, "stroke_limit": None, "tyre_rows": None},
+        certificate={"P": np.eye(n), "Pbar": np.eye(n), "g": 1.0},
+        verification=syn.Verification({"claimed": -1.0}),
+    )
+
+
+QUARTER_SS = s.QuarterCar().state_space()
+
+
+@pytest.mark.parametrize(
+    ("plant", "where"),
+    [
+        (FULL, "plant"),
+        (TYRE_ROWS_READ_THE_ROAD, "plant"),
+        ([QUARTER_SS, TYRE_ROWS_READ_THE_ROAD], r"plant\[1\]"),
+    ],
+    ids=["full car", "a StateSpace with D2", "a vertex list with D2 at one vertex"],
+)
+def test_a_design_cannot_be_built_on_a_plant_whose_constraints_read_the_road(
+    plant, where, nothing_computed
+):
+    """No Design claiming verified=True exists for such a plant, however it is assembled
+    (falsify, export_c and simulate would otherwise take it at its word)."""
+    with pytest.raises(s.SettingsError, match=rf"^{where}: .*D2 != 0"):
+        _design_on(plant)
+
+
+def test_a_design_cannot_be_moved_onto_a_plant_whose_constraints_read_the_road():
+    design = _design_on(QUARTER_SS)
+    assert design.verified  # the claim a hand-built design makes for itself
+    with pytest.raises(s.SettingsError, match=r"^plant: .*D2 != 0"):
+        dataclasses.replace(design, plant=TYRE_ROWS_READ_THE_ROAD)
+
+
+@pytest.mark.parametrize(
+    "plant", [FULL, TYRE_ROWS_READ_THE_ROAD], ids=["full car", "a StateSpace with D2"]
+)
+def test_a_design_file_whose_plant_reads_the_road_is_refused(plant):
+    """A hand-written file: a quarter car's design with its plant replaced."""
+    import json
+
+    from suspension.synthesis import design_file
+
+    document = json.loads(syn.state_feedback(s.QuarterCar(), u_max=1500).to_json())
+    document["design"]["plant"] = design_file.encode(plant)
+    with pytest.raises(s.DesignFileError, match=r"plant: .*D2 != 0") as caught:
+        syn.Design.from_json(json.dumps(document))
+    assert caught.value.field == "plant"

@@ -6,7 +6,7 @@ from __future__ import annotations
 from .._validate import number
 from ..errors import SettingsError
 from ..linear import StateSpace
-from ..models import STROKE_LIMIT, TYRE_ROWS, as_state_space
+from ..models import STROKE_LIMIT, TYRE_ROWS, Car, as_state_space
 from ..uncertainty import fuzzy_vertices
 from .lmi import Scaling
 
@@ -55,6 +55,24 @@ def constrained_states(plants, name: str = "plant") -> None:
                 "write the plant with the tyre deflections as states and the road velocity "
                 "as w, as QuarterCar and HalfCar are"
             )
+
+
+def designable(plant) -> None:
+    """A SettingsError unless a design may carry ``plant`` (:func:`constrained_states`).
+
+    Parameters
+    ----------
+    plant : QuarterCar, HalfCar, FullCar, StateSpace, list of StateSpace or None
+        A design's plant: its constrained outputs must be z2 = C2 x. A plant of any other
+        form (None included) is left to the design's verification.
+    """
+    if isinstance(plant, list | tuple):
+        if all(isinstance(p, StateSpace) for p in plant):
+            constrained_states(list(plant))
+    elif isinstance(plant, StateSpace):
+        constrained_states([plant])
+    elif isinstance(plant, Car):
+        constrained_states([plant.state_space()])
 
 
 def normalisation(plant, stroke_limit=None, tyre_rows=None) -> dict:

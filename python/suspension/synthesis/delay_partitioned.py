@@ -436,7 +436,7 @@ def _vertices(plant, mass_ranges, stroke_limit, tyre_rows) -> list[StateSpace]:
                 f"as plant, got {type(plant).__name__}"
             )
         vertices = polytope(plant, mass_ranges, stroke_limit, tyre_rows)
-        constrained_states(vertices[:1])
+        constrained_states(vertices)
         return vertices
     if isinstance(plant, list | tuple):
         if not plant:

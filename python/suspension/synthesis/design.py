@@ -23,11 +23,12 @@ from ..controllers import (
     StateFeedback,
 )
 from ..delays import Constant
-from ..errors import SettingsError
+from ..errors import DesignFileError, SettingsError
 from ..faults import MarkovFaults
 from ..linear import StateSpace
 from ..sim import DT, DURATION, simulate, simulate_batch
 from . import design_file
+from ._common import designable
 from .lmi import Verification, check_verified
 
 
@@ -112,6 +113,12 @@ class Design:
     verification: Verification = field(default_factory=Verification)
     hinf_norm: object = None
     delayed_hinf_norm: dict | None = None
+
+    def __post_init__(self):
+        """Refuses a plant no theorem certifies (constrained outputs reading the disturbance,
+        D2 != 0: :func:`~suspension.synthesis._common.constrained_states`), however the design
+        is built."""
+        designable(self.plant)
 
     @property
     def verified(self) -> bool:
@@ -569,7 +576,15 @@ class Design:
             As in :meth:`load`.
         """
         names = [f.name for f in fields(cls)]
-        design = cls(**design_file.from_json(text, names, str(source), VERIFIERS))
+        decoded = design_file.from_json(text, names, str(source), VERIFIERS)
+        try:
+            design = cls(**decoded)
+        except SettingsError as e:
+            raise DesignFileError(
+                f"design file {source}: plant: cannot be used (SettingsError: {e})",
+                field="plant",
+                source=str(source),
+            ) from e
         design_file.check_design(design, str(source))
         return design
 
