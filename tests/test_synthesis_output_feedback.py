@@ -72,6 +72,41 @@ def test_output_feedback_other_car_infeasible_and_bad_input():
         syn.analyze_output_feedback(s.QuarterCar(), np.zeros((1, 4)))
 
 
+BAD_MEASUREMENTS = {
+    "no rows": np.zeros((0, 4)),
+    "ragged rows": [[1.0, 1.0], [1.0, 1.0, 1.0, 0.0]],
+    "a 3-D array": np.ones((1, 1, 4)),
+    "a NaN": [[1.0, np.nan, 1.0, 0.0]],
+    "an infinity": [[1.0, np.inf, 1.0, 0.0]],
+    "complex entries": np.array([[1.0, 1j, 1.0, 0.0]]),
+    "None": None,
+}
+
+
+@pytest.mark.parametrize("C", list(BAD_MEASUREMENTS.values()), ids=list(BAD_MEASUREMENTS))
+def test_a_bad_measurement_is_refused_naming_C_before_any_solve(C, nothing_computed):
+    with pytest.raises(s.SettingsError, match="^C: "):
+        syn.output_feedback(s.QuarterCar(), C=C, **LIMITS)
+    with pytest.raises(s.ControllerError, match="^C: "):
+        s.OutputFeedback(-np.eye(4), None, np.zeros((4, 1)), np.zeros((1, 4)), C=C)
+
+
+def test_a_design_file_whose_controller_measures_nothing_is_refused(corollary_3_2):
+    """A controller with no measurement (C of no rows) would be an open-loop law that only
+    the core refuses, when simulated; its file is refused on reading."""
+    import json
+
+    from suspension.synthesis import design_file
+
+    document = json.loads(corollary_3_2.to_json())
+    law = document["design"]["K"]
+    n_c = corollary_3_2.K.Ac.shape[0]
+    law["C"] = design_file.encode(np.zeros((0, 4)))
+    law["Bc"] = design_file.encode(np.zeros((n_c, 0)))
+    with pytest.raises(s.DesignFileError, match="C: expected a measurement of at least one row"):
+        syn.Design.from_json(json.dumps(document))
+
+
 # ----------------------------------------------------- Theorem 3.4 / 3.3, Chapter 3.3
 
 

@@ -213,6 +213,15 @@ def real_array(value, name: str, error, *, ndim: int = 1, finite: bool = True) -
     return a
 
 
+def _ndim(value) -> int | None:
+    """The number of dimensions of ``value``, None for a ragged or unreadable one (left to
+    :func:`real_array` to refuse with a typed error)."""
+    try:
+        return np.ndim(value)
+    except (TypeError, ValueError):
+        return None
+
+
 def matrix(value, name: str, error, shape=None, *, row: bool = True) -> np.ndarray:
     """``value`` as a read-only, finite, real 2-D float64 matrix, or ``error``.
 
@@ -232,7 +241,7 @@ def matrix(value, name: str, error, shape=None, *, row: bool = True) -> np.ndarr
     numpy.ndarray
         A read-only copy.
     """
-    if row and np.ndim(value) == 1:
+    if row and _ndim(value) == 1:
         value = np.asarray(value)[np.newaxis, :]
     m = real_array(value, name, error, ndim=2).copy()
     if shape is not None and m.shape != tuple(shape):

@@ -326,6 +326,11 @@ class OutputFeedback(ControlLaw):
             self.Bc.setflags(write=False)
         self.Cc = _matrix(Cc, "Cc")
         self.C = _matrix(C, "C")
+        if 0 in self.C.shape:
+            raise ControllerError(
+                "C: expected a measurement of at least one row and one column (n_y, states), "
+                f"got shape {self.C.shape}"
+            )
         self.u_max = _u_max(u_max)
 
     def _spec(self, model=None) -> dict:

@@ -162,6 +162,10 @@ def _law_variables(ss, controller, certificate, delay: bool) -> dict:
 
 def _measurement(C, n):
     C = as_matrix(C, "C")
+    if C.shape[0] == 0:
+        raise SettingsError(
+            f"C: expected at least one measurement (a row of shape ({n},)), got shape {C.shape}"
+        )
     if C.shape[1] != n:
         raise SettingsError(f"C: expected {n} columns (one per state), got shape {C.shape}")
     return C
