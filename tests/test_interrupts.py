@@ -175,3 +175,83 @@ def test_a_handler_of_the_program_still_runs_and_later_calls_are_not_interrupted
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.split() == ["True", "1.0"], out
+
+
+def _run_child(code: str, timeout: float = 120) -> list[str]:
+    out = subprocess.run(
+        [sys.executable, "-c", textwrap.dedent(code)],
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        check=True,
+    )
+    return out.stdout.split()
+
+
+def test_an_interrupt_during_a_batchs_preparation_stops_it():
+    """The call begins when it is entered: an interrupt while Python still builds the runs'
+    specs stops the batch at its first look."""
+    words = _run_child(
+        """
+        import threading, time
+        import suspension as s
+        from suspension import roads, thesis as T
+        outcome = []
+        def work():
+            try:
+                s.simulate_batch(s.QuarterCar(), s.StateFeedback(T.K_4_33),
+                                 roads.RandomRoad(64e-6, 20), 200.0, n_runs=20000)
+                outcome.append("finished")
+            except KeyboardInterrupt:
+                outcome.append("interrupted")
+        worker = threading.Thread(target=work)
+        worker.start()
+        time.sleep(0.05)  # the batch is still building its 20000 specs
+        s.interrupt()
+        worker.join(120)
+        print(outcome[0])
+        """
+    )
+    assert words == ["interrupted"]
+
+
+def test_a_library_imported_first_in_a_worker_thread_still_hears_ctrl_c():
+    words = _run_child(
+        """
+        import signal, threading, time
+        def load():
+            import suspension
+        loader = threading.Thread(target=load)
+        loader.start(); loader.join()
+        time.sleep(0.05)  # the main thread runs Python: the pending installation runs
+        print(getattr(signal.getsignal(signal.SIGINT), "chained_by_suspension", False))
+        """
+    )
+    assert words == ["True"]
+
+
+def test_a_monte_carlo_of_certified_bounds_in_a_worker_thread_stops_on_an_interrupt():
+    words = _run_child(
+        """
+        import threading, time
+        import suspension as s
+        from suspension import synthesis, thesis as T
+        plants = s.uncertainty.sampled_plants(s.QuarterCar(), {"m_s": (900, 1050)}, 20000)
+        outcome = []
+        def work():
+            try:
+                synthesis.certified_bound_samples(plants, T.K_4_33, u_max=1500)
+                outcome.append("finished")
+            except KeyboardInterrupt:
+                outcome.append(("interrupted", time.time()))
+        worker = threading.Thread(target=work)
+        worker.start()
+        time.sleep(1.0)
+        sent = time.time()
+        s.interrupt()
+        worker.join(120)
+        word, when = outcome[0]
+        print(word, when - sent < 1.0)
+        """
+    )
+    assert words == ["interrupted", "True"]

@@ -36,7 +36,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import analysis
+from . import analysis, interrupts
 from .controllers import (
     FuzzyStateFeedback,
     ModeFeedback,
@@ -857,6 +857,7 @@ def measured_bounds(design, result, hard_input: HardInput) -> list[tuple[str, fl
     return out
 
 
+@interrupts.watched
 def falsify(
     design,
     *,

@@ -5,9 +5,12 @@ worker thread (a GUI's, a web server's, a ``concurrent.futures`` pool's) would n
 KeyboardInterrupt that stops the program. At import, the library therefore chains its own
 handler before the SIGINT handler it finds (Python's default, which raises KeyboardInterrupt,
 or any handler of the program's): the handler calls :func:`interrupt`, then the handler it
-found, so the main thread behaves exactly as before. Every native call that began before the
-interrupt, in any thread, stops within 20 ms and raises KeyboardInterrupt; calls that begin
-afterwards run.
+found, so the main thread behaves exactly as before. Every library call that began before the
+interrupt, in any thread, stops at its next look (within 20 ms in a native run or batch, between
+chunks of a Monte Carlo) and raises KeyboardInterrupt; calls that begin afterwards run. A call
+begins when it is entered (:func:`watched`), so an interrupt during its Python preparation
+counts too. A library imported first from another thread has its handler installed by the main
+thread as soon as that thread runs Python again.
 
 A program that installs its own SIGINT handler after importing the library replaces the
 chain: call :func:`interrupt` from that handler (or from anywhere) to stop the calls.
@@ -15,6 +18,7 @@ chain: call :func:`interrupt` from that handler (or from anywhere) to stop the c
 
 from __future__ import annotations
 
+import functools
 import signal
 import threading
 
@@ -29,6 +33,47 @@ def interrupt() -> None:
     handler.
     """
     _native.interrupt()
+
+
+def watched(function):
+    """Decorate a long library call: interrupts from its entry on stop the native calls it
+    makes (and :func:`check` raises), whichever thread it runs in.
+
+    Parameters
+    ----------
+    function : callable
+        The library function.
+
+    Returns
+    -------
+    callable
+        The function, watched.
+    """
+
+    @functools.wraps(function)
+    def call(*args, **kwargs):
+        _native.begin_call()
+        try:
+            return function(*args, **kwargs)
+        finally:
+            _native.end_call()
+
+    return call
+
+
+def check() -> None:
+    """KeyboardInterrupt if an interrupt came since the watched call under way in this thread
+    began: for a long call's own loop between native calls.
+
+    Raises
+    ------
+    KeyboardInterrupt
+        An interrupt came.
+    """
+    if _native.interrupted():
+        raise KeyboardInterrupt(
+            "interrupted: KeyboardInterrupt in the main thread (or suspension.interrupt())"
+        )
 
 
 def _chained(previous):
@@ -48,10 +93,12 @@ def install() -> bool:
     Returns
     -------
     bool
-        Whether the handler is chained now: not when called outside the main thread, nor when
-        SIGINT is ignored, left to the operating system or handled outside Python.
+        Whether the handler is chained now: not when called outside the main thread (the main
+        thread installs it at its next look at pending calls), nor when SIGINT is ignored,
+        left to the operating system or handled outside Python.
     """
     if threading.current_thread() is not threading.main_thread():
+        _native.install_in_main_thread()
         return False
     previous = signal.getsignal(signal.SIGINT)
     if getattr(previous, "chained_by_suspension", False):

@@ -13,7 +13,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from . import _native
+from . import _native, interrupts
 from ._validate import U64_MAX, boolean, choice, instance, integer, number, real_array
 from ._validate import seed as checked_seed
 from .comfort import discrete_wk
@@ -241,6 +241,7 @@ _SHARED_PARAMETERS = """
         result's group 'wk' holds it (``result.rms('wk')``); none when None."""
 
 
+@interrupts.watched
 def simulate(
     plant,
     controller=None,
@@ -374,6 +375,7 @@ def _per_run(value, n: int, name: str):
     return [value] * n
 
 
+@interrupts.watched
 def simulate_batch(
     plant,
     controller=None,

@@ -353,6 +353,10 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(simulate_batch, m)?)?;
     m.add_function(wrap_pyfunction!(watch::interrupt, m)?)?;
+    m.add_function(wrap_pyfunction!(watch::begin_call, m)?)?;
+    m.add_function(wrap_pyfunction!(watch::end_call, m)?)?;
+    m.add_function(wrap_pyfunction!(watch::interrupted, m)?)?;
+    m.add_function(wrap_pyfunction!(watch::install_in_main_thread, m)?)?;
     m.add_function(wrap_pyfunction!(derive_seed, m)?)?;
     m.add_function(wrap_pyfunction!(sample_markov_path, m)?)?;
     m.add_function(wrap_pyfunction!(iso8608_roughness, m)?)?;

@@ -4,6 +4,8 @@
 
 use pyo3::exceptions::PyKeyboardInterrupt;
 use pyo3::prelude::*;
+use std::cell::Cell;
+use std::ffi::{c_int, c_void};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 use std::sync::mpsc::{channel, RecvTimeoutError};
@@ -26,22 +28,99 @@ pub(crate) fn interrupt() {
     INTERRUPTS.fetch_add(1, Ordering::SeqCst);
 }
 
+thread_local! {
+    /// (depth, interrupt count at the outermost `begin_call`) of the library calls under way
+    /// in this thread: a native call inside one is interrupted by any interrupt since the
+    /// library call began, not only since the native call did.
+    static CALL: Cell<(u64, u64)> = const { Cell::new((0, 0)) };
+}
+
+/// A library call begins in this thread (its Python preparation included): interrupts from
+/// now on stop the native calls it makes. Calls nest; the outermost one counts.
+#[pyfunction]
+pub(crate) fn begin_call() {
+    CALL.with(|call| {
+        let (depth, since) = call.get();
+        let since = if depth == 0 {
+            INTERRUPTS.load(Ordering::SeqCst)
+        } else {
+            since
+        };
+        call.set((depth + 1, since));
+    });
+}
+
+/// The library call begun by the matching `begin_call` ends.
+#[pyfunction]
+pub(crate) fn end_call() {
+    CALL.with(|call| {
+        let (depth, since) = call.get();
+        call.set((depth.saturating_sub(1), since));
+    });
+}
+
+/// Whether an interrupt was asked for since the library call under way in this thread began.
+#[pyfunction]
+pub(crate) fn interrupted() -> bool {
+    Interrupts::now().moved()
+}
+
+/// Installs the library's SIGINT handler (`suspension.interrupts.install`) from the main
+/// thread at its next look at pending calls: for a library imported first from another thread,
+/// where no signal handler can be set.
+#[pyfunction]
+pub(crate) fn install_in_main_thread() -> PyResult<()> {
+    // SAFETY: Py_AddPendingCall may be called from any thread, with or without the GIL; the
+    // function is 'static and its argument unused.
+    let status =
+        unsafe { pyo3::ffi::Py_AddPendingCall(Some(install_handler), std::ptr::null_mut()) };
+    if status != 0 {
+        return Err(SuspensionError::new_err(
+            "could not schedule the SIGINT handler's installation in the main thread",
+        ));
+    }
+    Ok(())
+}
+
+/// The pending call of [`install_in_main_thread`], run by the main thread with the GIL held.
+extern "C" fn install_handler(_: *mut c_void) -> c_int {
+    Python::attach(|py| {
+        let installed = py
+            .import("suspension.interrupts")
+            .and_then(|m| m.call_method0("install"));
+        if let Err(e) = installed {
+            e.print(py);
+        }
+    });
+    0
+}
+
 /// The interrupt count when a call began: the call is interrupted once it moves.
 pub(crate) struct Interrupts {
     seen: u64,
 }
 
 impl Interrupts {
-    /// The count now.
+    /// The count when the library call under way in this thread began, else the count now.
     pub(crate) fn now() -> Self {
+        let (depth, since) = CALL.with(Cell::get);
         Interrupts {
-            seen: INTERRUPTS.load(Ordering::SeqCst),
+            seen: if depth > 0 {
+                since
+            } else {
+                INTERRUPTS.load(Ordering::SeqCst)
+            },
         }
+    }
+
+    /// Whether the count moved since [`Interrupts::now`].
+    pub(crate) fn moved(&self) -> bool {
+        INTERRUPTS.load(Ordering::SeqCst) != self.seen
     }
 
     /// KeyboardInterrupt if an interrupt was asked for since [`Interrupts::now`].
     pub(crate) fn check(&self) -> PyResult<()> {
-        if INTERRUPTS.load(Ordering::SeqCst) == self.seen {
+        if !self.moved() {
             return Ok(());
         }
         Err(PyKeyboardInterrupt::new_err(

@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 import cvxpy as cp
 import numpy as np
 
+from .. import interrupts
 from ..errors import SettingsError
 from ._common import plant_of, positive
 from .lmi import MARGIN, RHO, Scaling, Verification, as_matrix, strictly_negative
@@ -103,13 +104,19 @@ def _native(scaled, K, u_max, rho, margin, threads):
         for _, scaling, data in scaled
     ]
     u = None if u_max is None else 1.0
-    # in chunks, so that Ctrl-C (looked at between native calls) stops a long Monte Carlo
-    chunks = (specs[i : i + NATIVE_CHUNK] for i in range(0, len(specs), NATIVE_CHUNK))
-    return [
-        (r.get("gamma_squared"), r.get("pbar"), r["status"], r.get("solve_time", 0.0))
-        for chunk in chunks
-        for r in native.analyze_state_feedback_samples(chunk, u, rho, margin, threads)
-    ]
+    # in chunks, so that Ctrl-C (looked at between native calls) and interrupts from any
+    # thread stop a long Monte Carlo
+    out = []
+    for i in range(0, len(specs), NATIVE_CHUNK):
+        interrupts.check()
+        chunk = native.analyze_state_feedback_samples(
+            specs[i : i + NATIVE_CHUNK], u, rho, margin, threads
+        )
+        out += [
+            (r.get("gamma_squared"), r.get("pbar"), r["status"], r.get("solve_time", 0.0))
+            for r in chunk
+        ]
+    return out
 
 
 NATIVE_CHUNK = 32
@@ -204,6 +211,7 @@ def _verified(scaled, solved, K, u, rho) -> tuple:
     return gamma, verified, certificates
 
 
+@interrupts.watched
 def certified_bound_samples(
     plants,
     K,
