@@ -148,9 +148,10 @@ def test_the_nesting_depth_skips_strings_and_comments(text, depth):
     assert vehicle_file.nesting_depth(text) == depth
 
 
-@pytest.mark.parametrize("car", [s.QuarterCar(m_s=1e308), s.FullCar(m_s=1e308)])
-def test_a_car_whose_derived_quantities_vanish_or_overflow_is_refused(car):
-    # beyond the plausible bounds a file cannot reach this, but the check stands on its own
-    with pytest.raises(VehicleFileError, match="^car.toml: the car's matrices"):
-        vehicle_file._check_derived(car, "car.toml")
+@pytest.mark.parametrize("kind", [s.QuarterCar, s.FullCar])
+def test_a_car_whose_derived_quantities_overflow_is_refused(kind):
+    # beyond the plausible bounds a file cannot reach this: the core refuses such a car
+    # wherever it is built, naming the parameter
+    with pytest.raises(s.ModelError, match="^m_s: the static tyre load"):
+        kind(m_s=1e308)
     vehicle_file._check_derived(s.QuarterCar(), "car.toml")  # the thesis's car passes

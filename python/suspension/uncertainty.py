@@ -19,9 +19,15 @@ from .models import Car, StateSpace
 
 
 def _vertex_model(model: Car, masses: dict) -> Car:
+    """``model`` with the vertex ``masses``; ModelError naming ``mass_ranges`` when the core
+    refuses the vertex car (its derived quantities out of any physical scale)."""
     params = model.params
     params.update(masses)
-    return type(model)(**params)
+    try:
+        return type(model)(**params)
+    except ModelError as e:
+        shown = ", ".join(f"{name} = {m:g} kg" for name, m in masses.items())
+        raise ModelError(f"mass_ranges: the vertex {shown} gives no usable car: {e}") from None
 
 
 def _mass_ranges(model, mass_ranges: dict) -> list[tuple[str, float, float]]:

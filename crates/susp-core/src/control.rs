@@ -353,7 +353,13 @@ impl Controller {
             sm.vertices.clear();
             for r in 0..sm.rules.rule_count() {
                 let v = vehicle.with_masses(&sm.rules.vertex_masses(r, &nominal));
-                let ss = v.state_space(limits)?;
+                let ss = v.state_space(limits).map_err(|e| {
+                    Error::invalid(
+                        Kind::Controller,
+                        "mass_ranges",
+                        format!("the vertex plant of rule {} is unusable: {e}", r + 1),
+                    )
+                })?;
                 let ga = &sm.surface * &ss.a;
                 let gb = &sm.surface * &ss.b;
                 let det = gb.determinant();

@@ -60,6 +60,24 @@ impl Schedule {
         matches!(self, Schedule::Constant(_))
     }
 
+    /// Checks that a sampled schedule is read at `t` (s) within its samples, not
+    /// extrapolated (any other schedule is defined at every time).
+    pub fn check_spans(&self, name: &str, t: f64) -> Result<()> {
+        match self {
+            Schedule::Samples(s) if !(s.start() <= t && t <= s.end()) => Err(Error::invalid(
+                Kind::Model,
+                name,
+                format!(
+                    "t = {t} s lies outside the mass samples, which span [{}, {}] s; a \
+                     sampled mass is not extrapolated",
+                    s.start(),
+                    s.end()
+                ),
+            )),
+            _ => Ok(()),
+        }
+    }
+
     /// Checks the schedule stays a positive mass over [0, duration].
     pub fn validate(&self, name: &str, duration: f64, tolerance: f64) -> Result<()> {
         match self {

@@ -2,6 +2,10 @@
 
 use nalgebra::DMatrix;
 use susp_core::model::{ConstraintLimits, FullCar, HalfCar, QuarterCar, TyreRows, Vehicle};
+use susp_core::schedule::Schedule;
+use susp_core::sim::PlantSpec;
+use susp_core::tabulated::Tabulated;
+use susp_core::Kind;
 
 fn eigen_frequencies_hz(a: &DMatrix<f64>) -> Vec<(f64, f64)> {
     // (real part, damped frequency in Hz) of each eigenvalue
@@ -197,4 +201,88 @@ fn refilling_a_cars_matrices_at_other_masses_equals_filling_them_afresh() {
             );
         }
     }
+}
+
+#[test]
+fn parameters_whose_static_tyre_load_overflows_are_refused_naming_the_parameter() {
+    // a finite sprung mass of 1e308 kg gives an infinite static tyre load, and k_t / inf = 0
+    // would silently drop the tyre-load row of z2
+    let cars = [
+        Vehicle::Quarter(QuarterCar {
+            m_s: 1e308,
+            ..Default::default()
+        }),
+        Vehicle::Half(HalfCar {
+            m_s: 1e308,
+            ..Default::default()
+        }),
+        Vehicle::Full(FullCar {
+            m_s: 1e308,
+            ..Default::default()
+        }),
+    ];
+    for car in cars {
+        let e = car.validate().unwrap_err().to_string();
+        assert!(e.starts_with("m_s: the static tyre load"), "{e}");
+        assert!(car.state_space(&ConstraintLimits::default()).is_err());
+    }
+    let e = Vehicle::Quarter(QuarterCar {
+        g: 1e308,
+        ..Default::default()
+    })
+    .validate()
+    .unwrap_err();
+    assert!(e.to_string().starts_with("g: the static tyre load"), "{e}");
+}
+
+#[test]
+fn non_finite_matrices_name_the_parameter_that_overflows() {
+    let e = Vehicle::Quarter(QuarterCar {
+        m_u: 1e-320,
+        ..Default::default()
+    })
+    .validate()
+    .unwrap_err();
+    assert!(
+        e.to_string().starts_with("m_u: the model's A matrix"),
+        "{e}"
+    );
+}
+
+fn quarter_with(schedule: Schedule) -> PlantSpec {
+    let mut spec = PlantSpec::new(Vehicle::Quarter(QuarterCar::default()), Default::default());
+    spec.masses = vec![schedule, Schedule::Constant(114.0)];
+    spec
+}
+
+#[test]
+fn a_schedule_whose_range_gives_unusable_matrices_is_refused() {
+    let samples = Tabulated::new(Kind::Model, "m_s", vec![0.0, 1.0], vec![1.0, 1e308]).unwrap();
+    let spec = quarter_with(Schedule::Samples(samples));
+    let e = spec.check_masses().unwrap_err().to_string();
+    assert!(e.starts_with("m_s: at the masses m_s = 1e308 kg"), "{e}");
+    // at t = 0 the mass is 1 kg, but the schedule reaches 1e308 kg
+    assert!(spec.state_space_at(0.0).is_err());
+    let sine = Schedule::Sinusoid {
+        offset: 1e308,
+        amplitude: 1.0,
+        omega: 1.0,
+        phase: 0.0,
+    };
+    assert!(quarter_with(sine).check_masses().is_err());
+    let fine = Tabulated::new(Kind::Model, "m_s", vec![0.0, 1.0], vec![900.0, 1000.0]).unwrap();
+    assert!(quarter_with(Schedule::Samples(fine)).check_masses().is_ok());
+}
+
+#[test]
+fn a_sampled_mass_is_not_extrapolated() {
+    let samples = Tabulated::new(Kind::Model, "m_s", vec![0.0, 1.0], vec![900.0, 1000.0]).unwrap();
+    let spec = quarter_with(Schedule::Samples(samples));
+    assert!(spec.state_space_at(0.5).is_ok());
+    assert!(spec.state_space_at(1.0).is_ok());
+    let e = spec.state_space_at(5.0).unwrap_err().to_string();
+    assert!(
+        e.starts_with("m_s: t = 5 s lies outside the mass samples"),
+        "{e}"
+    );
 }

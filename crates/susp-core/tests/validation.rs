@@ -156,7 +156,14 @@ proptest! {
     #[test]
     fn models_are_finite_or_refused(car in quarter_car()) {
         match Vehicle::Quarter(car).state_space(&ConstraintLimits::default()) {
-            Ok(ss) => prop_assert!(ss.a.iter().chain(ss.b1.iter()).all(|v| v.is_finite())),
+            Ok(ss) => {
+                let all = [&ss.a, &ss.b, &ss.b1, &ss.c1, &ss.d1, &ss.c2, &ss.d2];
+                prop_assert!(all.iter().all(|m| m.iter().all(|v| v.is_finite())));
+                // the tyre-load row divides k_t by the static tyre load: an accepted car's
+                // is finite and positive (an overflow to inf would silently zero the row)
+                let load = car.static_tyre_load();
+                prop_assert!(load.is_finite() && load > 0.0, "{car:?}");
+            }
             Err(e) => prop_assert!(is_invalid(&e), "{e:?}"),
         }
     }

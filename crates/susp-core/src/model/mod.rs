@@ -187,30 +187,108 @@ pub enum Vehicle {
 }
 
 impl Vehicle {
-    /// Checks each parameter's range, then that together they give finite matrices (a mass
-    /// of 1e-320 is positive, but k / m overflows).
+    /// Checks each parameter's range, then the quantities the core derives from them (a mass
+    /// of 1e-320 is positive, but k / m overflows; a mass of 1e308 is finite, but its static
+    /// tyre load is not, and the tyre row of C2 divided by it would silently be 0).
     pub fn validate(&self) -> Result<()> {
         match self {
             Vehicle::Quarter(m) => m.validate(),
             Vehicle::Half(m) => m.validate(),
             Vehicle::Full(m) => m.validate(),
         }?;
-        self.finite_matrices(&ConstraintLimits::default())
+        self.check_derived(&ConstraintLimits::default())
     }
 
-    fn finite_matrices(&self, limits: &ConstraintLimits) -> Result<()> {
-        let mut ss = StateSpace::zeros(self.dims());
-        self.fill(limits, &mut ss);
-        match ss.non_finite() {
+    /// Refuses parameters whose derived quantities are unusable: a static tyre load (the
+    /// tyre rows of z2 divide by it) that is not positive and finite, or a matrix entry that
+    /// is not finite. The error names the parameter that, set back to the thesis's value,
+    /// makes the quantity usable (`parameters` when no single one does).
+    fn check_derived(&self, limits: &ConstraintLimits) -> Result<()> {
+        let bad_load = |car: &Vehicle| {
+            car.static_tyre_loads()
+                .into_iter()
+                .position(|f| !(f.is_finite() && f > 0.0))
+        };
+        if let Some(i) = bad_load(self) {
+            let which = &self.wheels()[i].name;
+            return Err(Error::invalid(
+                Kind::Model,
+                self.culprit(|car| bad_load(car).is_none()),
+                format!(
+                    "the static tyre load ({which}) is {} N; expected a positive \
+                     finite load (the tyre-load row of z2 divides by it): the parameters are \
+                     out of any physical scale",
+                    self.static_tyre_loads()[i]
+                ),
+            ));
+        }
+        let bad_matrix = |car: &Vehicle| {
+            let mut ss = StateSpace::zeros(car.dims());
+            car.fill(limits, &mut ss);
+            ss.non_finite()
+        };
+        match bad_matrix(self) {
             None => Ok(()),
             Some(name) => Err(Error::invalid(
                 Kind::Model,
-                "parameters",
+                self.culprit(|car| bad_matrix(car).is_none()),
                 format!(
                     "the model's {name} matrix has non-finite entries: the parameters are \
                      out of any physical scale"
                 ),
             )),
+        }
+    }
+
+    /// The first parameter that, set back to the thesis's value, makes `usable` hold;
+    /// `parameters` when none does alone.
+    fn culprit(&self, usable: impl Fn(&Vehicle) -> bool) -> &'static str {
+        self.parameters()
+            .iter()
+            .find(|p| {
+                let mut car = *self;
+                car.set(p.name, p.default).is_ok() && usable(&car)
+            })
+            .map_or("parameters", |p| p.name)
+    }
+
+    /// Checks the car over the box of its masses `ranges` ((min, max) per `mass_names`, kg,
+    /// as a schedule or a polytope spans them): every corner must give usable derived
+    /// quantities (`validate`). Each matrix entry and tyre load is monotone in each mass, so
+    /// the corners bound them over the whole box. The error names the mass and the corner.
+    pub fn check_mass_ranges(&self, ranges: &[(f64, f64)]) -> Result<()> {
+        let names = self.mass_names();
+        for corner in 0..1usize << ranges.len() {
+            let masses: Vec<f64> = ranges
+                .iter()
+                .enumerate()
+                .map(|(i, (lo, hi))| if corner >> i & 1 == 0 { *lo } else { *hi })
+                .collect();
+            if let Err(Error::Invalid {
+                argument, message, ..
+            }) = self.with_masses(&masses).validate()
+            {
+                let at: Vec<String> = names
+                    .iter()
+                    .zip(&masses)
+                    .map(|(n, m)| format!("{n} = {m:e} kg"))
+                    .collect();
+                return Err(Error::invalid(
+                    Kind::Model,
+                    argument,
+                    format!("at the masses {} that it reaches: {message}", at.join(", ")),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Sets the parameter with the thesis symbol `name`.
+    pub fn set(&mut self, name: &str, value: f64) -> Result<()> {
+        match self {
+            Vehicle::Quarter(m) => m.set(name, value),
+            Vehicle::Half(m) => m.set(name, value),
+            Vehicle::Full(m) => m.set(name, value),
         }
     }
 
@@ -245,7 +323,7 @@ impl Vehicle {
     /// The model's state space, after validating its parameters.
     pub fn state_space(&self, limits: &ConstraintLimits) -> Result<StateSpace> {
         self.validate()?;
-        self.finite_matrices(limits)?;
+        self.check_derived(limits)?;
         let mut ss = StateSpace::zeros(self.dims());
         self.fill(limits, &mut ss);
         Ok(ss)

@@ -51,19 +51,35 @@ impl PlantSpec {
     }
 
     /// The plant's matrices at time `t` (s): a car's with its mass schedules evaluated there
-    /// (each checked to stay a positive mass up to `t`), a linear plant's as given.
+    /// (each checked to stay a positive mass up to `t`, to give usable matrices over its
+    /// whole range, and, when sampled, to have a sample at or after `t`: a schedule is not
+    /// extrapolated), a linear plant's as given.
     pub fn state_space_at(&self, t: f64) -> Result<StateSpace> {
         let model = match &self.model {
             Model::Vehicle(v) if !self.masses.is_empty() => {
                 for (s, name) in self.masses.iter().zip(v.mass_names()) {
                     s.validate(name, t.max(0.0), f64::INFINITY)?;
+                    s.check_spans(name, t)?;
                 }
+                self.check_masses()?;
                 let masses: Vec<f64> = self.masses.iter().map(|s| s.value(t)).collect();
                 Model::Vehicle(v.with_masses(&masses))
             }
             other => other.clone(),
         };
         model.state_space(&self.limits)
+    }
+
+    /// Checks that a car's mass schedules give usable matrices over their whole range
+    /// (`Vehicle::check_mass_ranges`); nothing to check without schedules.
+    pub fn check_masses(&self) -> Result<()> {
+        match &self.model {
+            Model::Vehicle(v) if !self.masses.is_empty() => {
+                let ranges: Vec<(f64, f64)> = self.masses.iter().map(Schedule::range).collect();
+                v.check_mass_ranges(&ranges)
+            }
+            _ => Ok(()),
+        }
     }
 }
 

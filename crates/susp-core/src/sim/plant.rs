@@ -31,6 +31,7 @@ impl Plant {
             for (s, name) in spec.masses.iter().zip(&names) {
                 s.validate(name, settings.duration, 0.5 * settings.dt)?;
             }
+            spec.check_masses()?;
             if spec.masses.iter().any(|s| !s.is_constant()) {
                 schedules = spec.masses.clone();
             }
