@@ -78,8 +78,10 @@ def test_bad_delays():
         run(delay=delays.Sampled(None, np.ones(500)))
     with pytest.raises(s.DelayError, match="^values: expected one sample per output step"):
         run(delay=delays.Sampled(None, np.ones(1002)))
-    with pytest.raises(s.DelayError, match=r"span \[0, 2\] s but the run spans \[0, 1\] s"):
-        run(delay=delays.Sampled(np.linspace(0, 2, 11), np.ones(11)))
+    with pytest.raises(s.DelayError, match=r"span \[0, 0.5\] s but the run spans \[0, 1\] s"):
+        run(delay=delays.Sampled(np.linspace(0, 0.5, 11), np.ones(11)))
+    # samples beyond the run are legitimate (a measured delay longer than the run)
+    assert run(delay=delays.Sampled(np.linspace(0, 2, 11), np.full(11, 2e-3))).duration == 1.0
     with pytest.raises(s.DelayError, match="strictly increasing"):
         run(delay=delays.Sampled([0.0, 0.5, 0.5, 1.0], [1, 1, 1, 1]))
     with pytest.raises(s.DelayError, match="^delay"):

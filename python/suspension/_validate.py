@@ -213,6 +213,37 @@ def real_array(value, name: str, error, *, ndim: int = 1, finite: bool = True) -
     return a
 
 
+def kept_array(value, name: str, error, budget: int, *, ndim: int = 1) -> np.ndarray:
+    """``value`` as a read-only float64 copy that an object keeps, its size checked against
+    ``budget`` before anything is copied, or ``error``.
+
+    Parameters
+    ----------
+    value : array_like
+        The input, as :func:`real_array` takes it (finite real numbers).
+    name, error
+        As in :func:`number`.
+    budget : int
+        The bytes the copy may take (the core's memory budget).
+    ndim : int
+        The number of dimensions it must have.
+
+    Returns
+    -------
+    numpy.ndarray
+        A C-contiguous, read-only copy: changing the caller's array afterwards does not
+        change the object that keeps it.
+    """
+    if isinstance(value, np.ndarray) and value.size * 8.0 > budget:
+        raise error(
+            f"{name}: {value.size} samples would need {value.size * 8} bytes, more than the "
+            f"memory budget of {budget} bytes"
+        )
+    kept = real_array(value, name, error, ndim=ndim).copy()
+    kept.setflags(write=False)
+    return kept
+
+
 def matrix(value, name: str, error, shape=None, *, row: bool = True) -> np.ndarray:
     """``value`` as a read-only, finite, real 2-D float64 matrix, or ``error``.
 

@@ -321,7 +321,7 @@ class OutputFeedback(ControlLaw):
 
     def __init__(self, Ac, Acd, Bc, Cc, C=THESIS_MEASUREMENT, u_max: float | None = None):
         self.Ac = _matrix(Ac, "Ac")
-        self.Acd = np.zeros_like(self.Ac) if Acd is None else _matrix(Acd, "Acd")
+        self.Acd = _matrix(np.zeros_like(self.Ac) if Acd is None else Acd, "Acd")
         self.Bc = _matrix(Bc, "Bc")
         if self.Bc.shape[0] == 1 and self.Ac.shape[0] > 1:
             self.Bc = self.Bc.T.copy()  # a 1-D Bc is a column

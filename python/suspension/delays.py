@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import _native
-from ._validate import boolean, number, optional_number, real_array
+from ._validate import boolean, kept_array, number, optional_number, real_array
 from .errors import DelayError
 
 
@@ -116,15 +116,14 @@ class Sampled:
     delay_max: float | None = None
 
     def __post_init__(self):
-        values = real_array(self.values, "values", DelayError)
+        budget = _native.MEMORY_BUDGET
+        values = kept_array(self.values, "values", DelayError, budget)
+        object.__setattr__(self, "values", values)
+        if self.t is not None:
+            object.__setattr__(self, "t", kept_array(self.t, "t", DelayError, budget))
         t = np.arange(len(values), dtype=float) if self.t is None else self.t
         _native.check_delay(
-            {
-                "kind": "samples",
-                "t": real_array(t, "t", DelayError),
-                "values": values,
-                "bound": _bound(self.delay_max),
-            }
+            {"kind": "samples", "t": t, "values": values, "bound": _bound(self.delay_max)}
         )
 
     def _spec(self, duration: float, dt: float) -> dict:

@@ -17,7 +17,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from . import _native
-from ._validate import boolean, choice, integer, number, real_array
+from ._validate import boolean, choice, integer, kept_array, number, real_array
 from ._validate import seed as checked_seed
 from .errors import RoadError
 from .linear import StateSpace
@@ -389,11 +389,12 @@ class SampledRoad(Road):
     w: np.ndarray
 
     def __post_init__(self):
-        object.__setattr__(self, "t", real_array(self.t, "t", RoadError))
+        budget = _native.MEMORY_BUDGET
+        object.__setattr__(self, "t", kept_array(self.t, "t", RoadError, budget))
         shape = np.shape(self.w)
-        w = real_array(self.w, "w", RoadError, ndim=2 if len(shape) == 2 else 1)
+        w = kept_array(self.w, "w", RoadError, budget, ndim=2 if len(shape) == 2 else 1)
         if w.ndim == 1:
-            w = w[:, np.newaxis]
+            w = w[:, np.newaxis]  # a view of the read-only copy, read-only too
         if w.shape[0] != len(self.t):
             raise RoadError(
                 f"w: expected shape ({len(self.t)}, disturbances), one row per time, got "

@@ -259,7 +259,7 @@ impl RoadProfile {
                     return Err(Error::invalid(k, "w", "expected at least one channel"));
                 }
                 for v in values {
-                    Tabulated::new(k, "w", t.clone(), v.clone())?;
+                    Tabulated::check(k, "w", t, v)?;
                 }
             }
         }
@@ -322,8 +322,8 @@ impl RoadProfile {
     /// Checks that a sampled road spans the run [0, duration] (to half a step `dt`).
     pub fn check_covers(&self, duration: f64, dt: f64) -> Result<()> {
         if let RoadProfile::Samples { t, values } = self {
-            let first = Tabulated::new(Kind::Road, "w", t.clone(), values[0].clone())?;
-            first.check_covers(Kind::Road, "road samples", duration, 0.5 * dt)?;
+            Tabulated::check(Kind::Road, "w", t, &values[0])?;
+            crate::tabulated::covers(Kind::Road, "road samples", t, duration, 0.5 * dt)?;
         }
         Ok(())
     }

@@ -14,6 +14,13 @@ pub struct Tabulated {
 impl Tabulated {
     /// `t` strictly increasing, same length as `y`, at least two samples, all finite.
     pub fn new(kind: Kind, argument: &str, t: Vec<f64>, y: Vec<f64>) -> Result<Self> {
+        Self::check(kind, argument, &t, &y)?;
+        let rate = (t.len() - 1) as f64 / (t[t.len() - 1] - t[0]);
+        Ok(Tabulated { t, y, rate })
+    }
+
+    /// Checks samples as `new` does, without copying them.
+    pub fn check(kind: Kind, argument: &str, t: &[f64], y: &[f64]) -> Result<()> {
         if t.len() != y.len() {
             return Err(Error::invalid(
                 kind,
@@ -32,8 +39,8 @@ impl Tabulated {
                 "expected at least two samples",
             ));
         }
-        all_finite(kind, &format!("{argument} times"), &t)?;
-        all_finite(kind, &format!("{argument} values"), &y)?;
+        all_finite(kind, &format!("{argument} times"), t)?;
+        all_finite(kind, &format!("{argument} values"), y)?;
         if let Some(i) = t.windows(2).position(|w| w[1] <= w[0]) {
             return Err(Error::invalid(
                 kind,
@@ -45,8 +52,7 @@ impl Tabulated {
                 ),
             ));
         }
-        let rate = (t.len() - 1) as f64 / (t[t.len() - 1] - t[0]);
-        Ok(Tabulated { t, y, rate })
+        Ok(())
     }
 
     /// The first sample time, s.
@@ -99,7 +105,9 @@ impl Tabulated {
         self.t.partition_point(|&s| s <= t) - 1
     }
 
-    /// Checks that the samples span exactly the run [0, duration] (to half a step).
+    /// Checks that the samples span the run [0, duration]: the first at 0, the last at or
+    /// after the duration (to `tolerance`, half a step); samples beyond the run are legitimate
+    /// (a measured signal longer than the run) and not read.
     pub fn check_covers(
         &self,
         kind: Kind,
@@ -107,19 +115,25 @@ impl Tabulated {
         duration: f64,
         tolerance: f64,
     ) -> Result<()> {
-        let (a, b) = (self.start(), self.end());
-        if (a - 0.0).abs() > tolerance || (b - duration).abs() > tolerance {
-            return Err(Error::invalid(
-                kind,
-                argument,
-                format!(
-                    "samples span [{a}, {b}] s but the run spans [0, {duration}] s; \
-                     give samples from 0 to the duration"
-                ),
-            ));
-        }
-        Ok(())
+        covers(kind, argument, &self.t, duration, tolerance)
     }
+}
+
+/// Checks that the sample times `t` (strictly increasing) span [0, duration] to `tolerance`:
+/// see `Tabulated::check_covers`.
+pub fn covers(kind: Kind, argument: &str, t: &[f64], duration: f64, tolerance: f64) -> Result<()> {
+    let (a, b) = (t[0], t[t.len() - 1]);
+    if a.abs() > tolerance || b < duration - tolerance {
+        return Err(Error::invalid(
+            kind,
+            argument,
+            format!(
+                "samples span [{a}, {b}] s but the run spans [0, {duration}] s; \
+                 give samples from 0 to at least the duration"
+            ),
+        ));
+    }
+    Ok(())
 }
 
 #[cfg(test)]

@@ -64,9 +64,18 @@ fn optional_dict<'py>(d: &Bound<'py, PyDict>, key: &str) -> PyResult<Option<Boun
     }
 }
 
-fn vector<'py>(d: &Bound<'py, PyDict>, key: &str) -> PyResult<Vec<f64>> {
+fn vector<'py>(d: &Bound<'py, PyDict>, key: &str) -> NativeResult<Vec<f64>> {
     let a: PyReadonlyArray1<'py, f64> = get(d, key)?;
-    Ok(a.as_array().to_vec())
+    copied(a.as_array().iter(), key)
+}
+
+/// The values of `items` in a vector allocated fallibly: a typed error naming `key` when the
+/// memory is not there, not an abort of the interpreter.
+fn copied<'a>(items: impl ExactSizeIterator<Item = &'a f64>, key: &str) -> NativeResult<Vec<f64>> {
+    let mut v = Vec::new();
+    susp_core::budget::reserve(&mut v, items.len(), key)?;
+    v.extend(items);
+    Ok(v)
 }
 
 pub(crate) fn matrix<'py>(d: &Bound<'py, PyDict>, key: &str) -> PyResult<DMatrix<f64>> {
@@ -348,7 +357,11 @@ pub(crate) fn road(d: &Bound<'_, PyDict>) -> PyResult<RoadProfile> {
             let view = values.as_array();
             RoadProfile::Samples {
                 t: vector(d, "t")?,
-                values: view.columns().into_iter().map(|c| c.to_vec()).collect(),
+                values: view
+                    .columns()
+                    .into_iter()
+                    .map(|c| copied(c.iter(), "w"))
+                    .collect::<NativeResult<_>>()?,
             }
         }
         other => return Err(PyTypeError::new_err(format!("unknown road kind '{other}'"))),
