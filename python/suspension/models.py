@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import _native
-from ._validate import choice, number, real_array
+from ._validate import choice, kept_array, number
 from .errors import ModelError, SettingsError
 from .linear import StateSpace
 
@@ -106,8 +106,9 @@ class SampledMass:
     values: np.ndarray
 
     def __post_init__(self):
-        object.__setattr__(self, "t", real_array(self.t, "t", ModelError))
-        object.__setattr__(self, "values", real_array(self.values, "values", ModelError))
+        budget = _native.MEMORY_BUDGET
+        object.__setattr__(self, "t", kept_array(self.t, "t", ModelError, budget))
+        object.__setattr__(self, "values", kept_array(self.values, "values", ModelError, budget))
         _native.check_schedule(self._spec(), "SampledMass")
 
     def _spec(self) -> dict:
@@ -339,10 +340,12 @@ class Car:
         Raises
         ------
         ModelError
-            A non-positive stroke limit or an unknown ``tyre_rows``.
+            A non-positive stroke limit, a (front, rear) pair for the quarter car (one axle),
+            an unknown ``tyre_rows``, or a sampled mass schedule read at a ``t`` outside its
+            samples.
         """
         t = number(t, "t", ModelError)
-        m = _native.state_space(self._spec(), _limits_spec(stroke_limit, tyre_rows), t)
+        m = _native.state_space(self._spec(), _limits_spec(stroke_limit, tyre_rows, self), t)
         return StateSpace(
             **m,
             state_names=self.state_names,
@@ -366,15 +369,21 @@ class Car:
         return f"{type(self).__name__}({args})"
 
 
-def _limits_spec(stroke_limit, tyre_rows) -> dict:
-    """The native limits of a car's z2: ``stroke_limit`` (None: :data:`STROKE_LIMIT`) and
-    ``tyre_rows`` (None: 'physical')."""
+def _limits_spec(stroke_limit, tyre_rows, car: Car | None = None) -> dict:
+    """The native limits of ``car``'s z2: ``stroke_limit`` (None: :data:`STROKE_LIMIT`) and
+    ``tyre_rows`` (None: 'physical'); a (front, rear) pair is refused for a car of one axle
+    (the quarter car), which would read only its first value."""
     stroke_limit = STROKE_LIMIT if stroke_limit is None else stroke_limit
     tyre_rows = TYRE_ROWS[0] if tyre_rows is None else tyre_rows
     if isinstance(stroke_limit, tuple | list | np.ndarray):
-        if len(stroke_limit) != 2:
+        if np.ndim(stroke_limit) != 1 or len(stroke_limit) != 2:
             raise ModelError(
                 f"stroke_limit: expected a number or a (front, rear) pair, got {stroke_limit!r}"
+            )
+        if car is not None and len(car.wheels) == 1:
+            raise ModelError(
+                f"stroke_limit: the {type(car).__name__} has one axle; expected one stroke "
+                f"limit (m), got the (front, rear) pair {tuple(stroke_limit)!r}"
             )
         front, rear = (number(v, "stroke_limit", ModelError, positive=True) for v in stroke_limit)
     else:
@@ -476,7 +485,7 @@ def limits_of(plant, stroke_limit=None, tyre_rows: str | None = None) -> dict | 
         A car's limits are invalid.
     """
     if isinstance(plant, Car):
-        return _limits_spec(stroke_limit, tyre_rows)
+        return _limits_spec(stroke_limit, tyre_rows, plant)
     if not isinstance(plant, StateSpace):
         raise SettingsError(
             "plant: expected a QuarterCar, HalfCar, FullCar or StateSpace, got "
