@@ -65,7 +65,7 @@ SYNONYMS = [
     {"n_runs", "runs", "n_samples"},
     {"speed_kmh", "speed", "velocity"},
     {"dt", "step", "time_step", "h"},
-    {"plant", "ss", "system", "sys"},
+    {"plant", "ss", "system", "sys", "model"},
 ]
 """Names one quantity has had, or might get: the API may use one name of each group."""
 

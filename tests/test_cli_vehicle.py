@@ -55,7 +55,7 @@ def run(capsys, *argv) -> tuple[int, str, str]:
 
 def test_a_vehicle_file_gives_the_car_and_its_settings(suv_ranges):
     car = read_vehicle(suv_ranges)
-    assert car.model == s.QuarterCar(m_s=600, m_u=60, k_s=35e3, k_t=300e3, c_s=2.5e3)
+    assert car.plant == s.QuarterCar(m_s=600, m_u=60, k_s=35e3, k_t=300e3, c_s=2.5e3)
     assert car.settings() == {"stroke_limit": 0.1, "mass_ranges": {"m_s": (540.0, 660.0)}}
 
 
@@ -67,7 +67,7 @@ def test_design_then_a_monte_carlo_in_json_equal_to_the_python_api(suv, tmp_path
     assert code == 0, err
     assert "Corollary 4.2" in out and "verified: True" in out
     design = synthesis.load_design(design_file)
-    assert design.plant == read_vehicle(suv).model
+    assert design.plant == read_vehicle(suv).plant
     assert design.settings["stroke_limit"] == 0.1 and design.settings["u_max"] == 1500
 
     argv = ["simulate", "--design", design_file, "--road", "random", "--speed-kmh", 72]
@@ -115,7 +115,7 @@ def test_csv_is_the_runs_table(suv, capsys):
     assert code == 0, err
     frame = pd.read_csv(io.StringIO(out))
     assert list(frame["law"]) == ["passive"] * 4 and list(frame["run"]) == [0, 1, 2, 3]
-    car = read_vehicle(suv).model
+    car = read_vehicle(suv).plant
     batch = s.simulate_batch(
         car,
         None,

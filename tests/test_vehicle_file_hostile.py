@@ -131,7 +131,7 @@ def test_a_plausible_file_is_read_and_its_bounds_are_the_parameters(tmp_path):
     path = written(tmp_path, QUARTER + f"\n[mass_ranges]\nm_s = [{low}, 2000.0]\n")
     vehicle = read_vehicle(path)
     assert vehicle.mass_ranges == {"m_s": (low, 2000.0)}
-    assert vehicle.model.static_tyre_load() > 0
+    assert vehicle.plant.static_tyre_load() > 0
 
 
 @pytest.mark.parametrize(

@@ -79,7 +79,7 @@ class Vehicle:
 
     Attributes
     ----------
-    model : QuarterCar, HalfCar or FullCar
+    plant : QuarterCar, HalfCar or FullCar
         The car.
     stroke_limit : float or None
         The maximum suspension stroke, m (None: the library's default).
@@ -91,7 +91,7 @@ class Vehicle:
         The file.
     """
 
-    model: object
+    plant: object
     stroke_limit: float | None
     tyre_rows: str | None
     mass_ranges: dict | None
@@ -253,7 +253,7 @@ def read_vehicle(path) -> Vehicle:
         )
     model = _model(data, where)
     return Vehicle(
-        model=model,
+        plant=model,
         stroke_limit=_stroke_limit(data, where),
         tyre_rows=_setting(choice, data, "tyre_rows", where, TYRE_ROWS),
         mass_ranges=_mass_ranges(data, model, where),

@@ -46,7 +46,7 @@ def vehicle(args, default: str | None = "quarter"):
     """
     if args.vehicle is not None:
         car = read_vehicle(args.vehicle)
-        return car.model, car.settings()
+        return car.plant, car.settings()
     kind = args.model or default
     return (None if kind is None else MODELS[kind]()), {}
 
