@@ -212,6 +212,47 @@ def test_an_array_claiming_a_billion_samples_is_refused_before_it_is_copied(buil
         build()
 
 
+HUGE_MATRICES = [
+    pytest.param(
+        lambda: s.StateFeedback(np.broadcast_to(0.0, (1, BILLION))),
+        s.ControllerError,
+        "K",
+        id="gain",
+    ),
+    pytest.param(
+        lambda: s.OutputFeedback(
+            np.broadcast_to(0.0, (10**5, 10**5)),
+            None,
+            np.zeros((10**5, 1)),
+            np.zeros((1, 10**5)),
+            [[1.0, 1.0, 1.0, 0.0]],
+        ),
+        s.ControllerError,
+        "Ac",
+        id="controller",
+    ),
+    pytest.param(
+        lambda: s.StateSpace(
+            np.broadcast_to(0.0, (10**5, 10**5)),
+            np.zeros((10**5, 1)),
+            np.zeros((10**5, 1)),
+            np.zeros((1, 10**5)),
+            np.zeros((1, 1)),
+            np.zeros((1, 10**5)),
+        ),
+        s.ModelError,
+        "A",
+        id="plant",
+    ),
+]
+
+
+@pytest.mark.parametrize("build, error, named", HUGE_MATRICES)
+def test_a_matrix_of_a_billion_entries_is_refused_before_it_is_copied(build, error, named):
+    with pytest.raises(error, match=rf"^{named}: \d+ entries, more than the \d+ a matrix"):
+        build()
+
+
 def test_a_measured_road_longer_than_the_run_is_accepted():
     t = np.linspace(0.0, 2.0, 2001)
     w = 0.01 * np.sin(2 * np.pi * t)

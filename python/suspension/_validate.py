@@ -20,6 +20,10 @@ U64_MAX = 2**64 - 1
 INDEX_MAX = 2**63 - 1
 """The largest size or index the native core takes (usize, on 64-bit machines)."""
 
+MATRIX_ENTRIES_MAX = 2**24
+"""The most entries a matrix argument (a plant's or a law's) may have: 128 MiB of float64, a
+plant of 4096 states; a larger one is refused before it is copied."""
+
 
 def _describe(value) -> str:
     text = repr(value)
@@ -272,6 +276,12 @@ def matrix(value, name: str, error, shape=None, *, row: bool = True) -> np.ndarr
     numpy.ndarray
         A read-only copy.
     """
+    size = getattr(value, "size", None)
+    if isinstance(size, int) and size > MATRIX_ENTRIES_MAX:
+        raise error(
+            f"{name}: {size} entries, more than the {MATRIX_ENTRIES_MAX} a matrix argument may "
+            "have"
+        )
     if row and _ndim(value) == 1:
         value = np.asarray(value)[np.newaxis, :]
     m = real_array(value, name, error, ndim=2).copy()
