@@ -279,8 +279,7 @@ def matrix(value, name: str, error, shape=None, *, row: bool = True) -> np.ndarr
     size = getattr(value, "size", None)
     if isinstance(size, int) and size > MATRIX_ENTRIES_MAX:
         raise error(
-            f"{name}: {size} entries, more than the {MATRIX_ENTRIES_MAX} a matrix argument may "
-            "have"
+            f"{name}: {size} entries, more than the {MATRIX_ENTRIES_MAX} a matrix argument may have"
         )
     if row and _ndim(value) == 1:
         value = np.asarray(value)[np.newaxis, :]
