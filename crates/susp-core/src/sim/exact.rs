@@ -11,6 +11,8 @@
 
 use crate::model::StateSpace;
 use nalgebra::DMatrix;
+use std::collections::HashMap;
+use std::sync::{Arc, Mutex};
 
 /// A dense row-major matrix for the step's small products.
 #[derive(Debug, Clone, PartialEq)]
@@ -98,6 +100,46 @@ impl Discretised {
             psi0: RowMajor::from_block(&e, 0, n + 2 * nu, n, nw),
             psi1: RowMajor::from_block(&e, 0, n + 2 * nu + nw, n, nw).scaled(1.0 / h),
         }
+    }
+}
+
+/// The discretisations of one batch, shared by its runs (and lanes) whose plants have the same
+/// A, B, B1 at the same step h: one matrix exponential for all of them. The key is the bits
+/// of h and of the three matrices, so a run gets exactly the matrices it would compute alone.
+#[derive(Debug, Default)]
+pub(super) struct Discretisations {
+    cache: Mutex<HashMap<Vec<u64>, Arc<Discretised>>>,
+}
+
+impl Discretisations {
+    /// Distinct plants kept: beyond them (a batch of sampled plants, each its own), a run
+    /// computes its own discretisation, as it would alone.
+    const CAPACITY: usize = 64;
+
+    /// The discretisation of `ss` at step `h`: the one computed for the same matrices and
+    /// step before, or a new one (kept while there is room).
+    pub(super) fn get(&self, ss: &StateSpace, h: f64) -> Arc<Discretised> {
+        let key: Vec<u64> = std::iter::once(h)
+            .chain([ss.a.nrows(), ss.b.ncols(), ss.b1.ncols()].map(|n| n as f64))
+            .chain(ss.a.iter().chain(ss.b.iter()).chain(ss.b1.iter()).copied())
+            .map(f64::to_bits)
+            .collect();
+        if let Some(d) = self.lock().get(&key) {
+            return Arc::clone(d);
+        }
+        let d = Arc::new(Discretised::new(ss, h));
+        let mut cache = self.lock();
+        if cache.len() < Self::CAPACITY {
+            cache.entry(key).or_insert_with(|| Arc::clone(&d));
+        }
+        d
+    }
+
+    fn lock(&self) -> std::sync::MutexGuard<'_, HashMap<Vec<u64>, Arc<Discretised>>> {
+        // a panic while holding the lock leaves a map that is still consistent
+        self.cache
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner)
     }
 }
 
@@ -194,6 +236,22 @@ mod tests {
         assert!((d.gamma1.data[0] - g1).abs() < 1e-14);
         assert!((d.psi0.data[0] - 2.0 * g0).abs() < 1e-14);
         assert!((d.psi1.data[0] - 2.0 * g1).abs() < 1e-14);
+    }
+
+    #[test]
+    fn equal_plants_and_steps_share_one_discretisation() {
+        let v = Vehicle::Quarter(QuarterCar::default());
+        let ss = v.state_space(&ConstraintLimits::default()).unwrap();
+        let cache = Discretisations::default();
+        let (a, b) = (cache.get(&ss, 1e-3), cache.get(&ss.clone(), 1e-3));
+        assert!(Arc::ptr_eq(&a, &b));
+        assert_eq!(*a, Discretised::new(&ss, 1e-3));
+        assert!(!Arc::ptr_eq(&a, &cache.get(&ss, 5e-4)));
+        let mut other = ss.clone();
+        other.a[(0, 0)] += 1e-12;
+        let c = cache.get(&other, 1e-3);
+        assert!(!Arc::ptr_eq(&a, &c));
+        assert_eq!(*c, Discretised::new(&other, 1e-3));
     }
 
     #[test]

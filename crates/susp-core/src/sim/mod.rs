@@ -14,6 +14,7 @@ mod plant;
 mod stepper;
 mod weighting;
 
+use exact::Discretisations;
 pub use stepper::Simulation;
 pub use weighting::{Weighting, MAX_SECTIONS};
 
@@ -297,12 +298,15 @@ enum Stepper {
 impl Run {
     /// A run of `spec`, checked and ready to step.
     pub fn new(spec: &RunSpec) -> Result<Self> {
-        let sim = Simulation::new(spec)?;
-        Ok(Run(if stepper::eligible(spec) {
+        Ok(Self::of(Simulation::new(spec)?, spec))
+    }
+
+    fn of(sim: Simulation, spec: &RunSpec) -> Self {
+        Run(if stepper::eligible(spec) {
             Stepper::Kernel(stepper::LaneGroup::new(vec![sim]))
         } else {
             Stepper::General(Box::new(sim))
-        }))
+        })
     }
 
     /// Whether the run takes a fixed-size kernel (`stepper/lanes.rs`), not the general
@@ -391,6 +395,8 @@ pub fn run_batch(
     finished: &AtomicUsize,
     cancel: &AtomicBool,
 ) -> Vec<Result<SimOutput>> {
+    // one exact discretisation per distinct plant and step, whatever the runs' order
+    let shared = Discretisations::default();
     let work = if lanes {
         lane_groups(specs)
     } else {
@@ -399,8 +405,8 @@ pub fn run_batch(
     let job = || {
         work.par_iter()
             .map(|group| match group.as_slice() {
-                [i] => vec![run_one(&specs[*i], finished, cancel)],
-                _ => run_lanes(group.iter().map(|&i| &specs[i]), finished, cancel),
+                [i] => vec![run_one(&specs[*i], &shared, finished, cancel)],
+                _ => run_lanes(group.iter().map(|&i| &specs[i]), &shared, finished, cancel),
             })
             .collect::<Vec<_>>()
     };
@@ -459,8 +465,13 @@ fn lane_groups(specs: &[RunSpec]) -> Vec<Vec<usize>> {
     groups
 }
 
-fn run_one(spec: &RunSpec, finished: &AtomicUsize, cancel: &AtomicBool) -> Result<SimOutput> {
-    let mut sim = Run::new(spec)?;
+fn run_one(
+    spec: &RunSpec,
+    shared: &Discretisations,
+    finished: &AtomicUsize,
+    cancel: &AtomicBool,
+) -> Result<SimOutput> {
+    let mut sim = Run::of(Simulation::sharing(spec, shared)?, spec);
     while !sim.is_finished() {
         if cancel.load(Ordering::Relaxed) {
             return Err(Error::Cancelled);
@@ -475,10 +486,11 @@ fn run_one(spec: &RunSpec, finished: &AtomicUsize, cancel: &AtomicBool) -> Resul
 /// Runs a group in lanes; a run that fails its validation is left out with its error.
 fn run_lanes<'a>(
     specs: impl Iterator<Item = &'a RunSpec>,
+    shared: &Discretisations,
     finished: &AtomicUsize,
     cancel: &AtomicBool,
 ) -> Vec<Result<SimOutput>> {
-    let built: Vec<Result<Simulation>> = specs.map(Simulation::new).collect();
+    let built: Vec<Result<Simulation>> = specs.map(|s| Simulation::sharing(s, shared)).collect();
     let mut results: Vec<Option<Result<SimOutput>>> = Vec::with_capacity(built.len());
     let mut sims = Vec::new();
     for b in built {

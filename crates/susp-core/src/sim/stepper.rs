@@ -8,7 +8,7 @@
 //! the step ends (`exact.rs`).
 
 use super::delay_grid::DelayGrid;
-use super::exact::{Discretised, ImplicitEnd};
+use super::exact::{Discretisations, Discretised, ImplicitEnd};
 use super::grid::{step_end, step_time};
 use super::plant::Plant;
 use super::weighting::WeightedChannel;
@@ -21,6 +21,7 @@ use crate::fault::FaultProcess;
 use crate::model::Dims;
 use crate::road::RoadState;
 use nalgebra::DMatrix;
+use std::sync::Arc;
 
 mod lanes;
 pub(super) use lanes::{compatible, eligible, LaneGroup, LANES};
@@ -77,7 +78,8 @@ pub struct Simulation {
 /// The exact step's matrices and buffers (`Method::Exact`).
 #[derive(Debug)]
 struct ExactStep {
-    d: Discretised,
+    /// Shared by the runs of a batch whose plants and steps are equal (`Discretisations`).
+    d: Arc<Discretised>,
     implicit: ImplicitEnd,
     next: Vec<f64>,
     line_end: Vec<f64>,
@@ -86,9 +88,12 @@ struct ExactStep {
 }
 
 impl ExactStep {
-    fn new(plant: &Plant, dims: Dims, h: f64) -> Self {
+    fn new(plant: &Plant, dims: Dims, h: f64, shared: Option<&Discretisations>) -> Self {
         ExactStep {
-            d: Discretised::new(&plant.ss, h),
+            d: match shared {
+                Some(cache) => cache.get(&plant.ss, h),
+                None => Arc::new(Discretised::new(&plant.ss, h)),
+            },
             implicit: ImplicitEnd::default(),
             next: vec![0.0; dims.states],
             line_end: vec![0.0; dims.inputs],
@@ -340,8 +345,9 @@ struct Parts {
 }
 
 impl Parts {
-    /// Checks `spec` (settings, plant, law, faults, road, delay, memory) and builds the parts.
-    fn new(spec: &RunSpec) -> Result<Self> {
+    /// Checks `spec` (settings, plant, law, faults, road, delay, memory) and builds the parts,
+    /// the exact step's discretisation taken from `shared` when given.
+    fn new(spec: &RunSpec, shared: Option<&Discretisations>) -> Result<Self> {
         let s = &spec.settings;
         let total = check_settings(s)?;
         let plant = Plant::new(&spec.plant, s)?;
@@ -372,7 +378,7 @@ impl Parts {
             Method::Rk4 => None,
             Method::Exact => {
                 check_exact(&plant, &controller, spec)?;
-                Some(ExactStep::new(&plant, dims, h))
+                Some(ExactStep::new(&plant, dims, h, shared))
             }
         };
         let sizes = run_sizes(spec, nc);
@@ -420,7 +426,13 @@ fn run_sizes(spec: &RunSpec, nc: usize) -> [usize; 6] {
 impl Simulation {
     /// A run of `spec`, checked and ready to step.
     pub fn new(spec: &RunSpec) -> Result<Self> {
-        Ok(Self::with_buffers(Parts::new(spec)?, spec))
+        Ok(Self::with_buffers(Parts::new(spec, None)?, spec))
+    }
+
+    /// A run of `spec` as [`Simulation::new`] builds it, its exact discretisation shared
+    /// with the other runs of `shared` on the same plant and step (the same bits).
+    pub(super) fn sharing(spec: &RunSpec, shared: &Discretisations) -> Result<Self> {
+        Ok(Self::with_buffers(Parts::new(spec, Some(shared))?, spec))
     }
 
     /// The run of checked `parts`, with its work buffers sized for them.

@@ -335,7 +335,7 @@ struct ExactPart<const N: usize, const NU: usize, const NW: usize> {
     psi1: Cols<N, NW>,
     /// The implicit end's inverse, computed by the scalar step's own code for the last
     /// (gain, m_a s).
-    discretised: Discretised,
+    discretised: std::sync::Arc<Discretised>,
     implicit: ImplicitEnd,
     inverse: Option<((usize, u64), Mat<N, N>)>,
 }
