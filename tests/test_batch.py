@@ -162,3 +162,42 @@ def test_lanes_give_the_bits_of_each_run_alone(model, method):
 def test_lanes_argument_is_checked():
     with pytest.raises(s.SettingsError, match="^lanes"):
         s.simulate_batch(s.QuarterCar(), s.Passive(), roads.Bump(), 1.0, lanes="yes")
+
+
+def test_roads_are_reseeded_without_building_a_road_per_run(monkeypatch):
+    road = roads.RandomRoad(256e-6, 25, seed=7)
+    specs = []
+    spec = roads.RandomRoad._spec
+    monkeypatch.setattr(roads.RandomRoad, "_spec", lambda self: specs.append(1) or spec(self))
+    monkeypatch.setattr(
+        roads.RandomRoad, "with_seed", lambda self, seed: pytest.fail("a road built per run")
+    )
+    batch = s.simulate_batch(s.QuarterCar(), s.StateFeedback(K_S), road, 1.0, n_runs=20)
+    assert len(specs) == 1
+    assert batch.seeds == tuple(s.batch_seed(7, i) for i in range(20))
+
+
+def test_per_run_roads_of_mixed_kinds_draw_their_own_seeds():
+    per_run = [
+        roads.RandomRoad(256e-6, 25, seed=7),
+        roads.Bump(0.06, 5, 30),
+        roads.SpatialRandomRoad(256e-6, 25, seed=5),
+        roads.RandomRoad(256e-6, 25, seed=7),
+    ]
+    batch = s.simulate_batch(s.QuarterCar(), s.StateFeedback(K_S), per_run, 2.0, first_run=3)
+    expected = (s.batch_seed(7, 3), None, s.batch_seed(5, 5), s.batch_seed(7, 6))
+    assert batch.seeds == expected
+    for i, road in enumerate(per_run):
+        seeded = road if expected[i] is None else road.with_seed(expected[i])
+        single = s.simulate(s.QuarterCar(), s.StateFeedback(K_S), seeded, 2.0)
+        assert batch[i].rms("x") == single.rms("x")
+    unseeded = s.simulate_batch(s.QuarterCar(), None, per_run, 2.0, seed_runs=False)
+    assert unseeded.seeds == (7, None, 5, 7)
+    assert unseeded[0].rms() == unseeded[3].rms()
+
+
+def test_run_indices_beyond_two_to_the_64_are_refused():
+    with pytest.raises(s.SettingsError, match="^first_run: expected run indices below 2"):
+        s.simulate_batch(
+            s.QuarterCar(), None, roads.RandomRoad(256e-6, 25), 1.0, n_runs=2, first_run=2**64 - 1
+        )

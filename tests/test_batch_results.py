@@ -129,3 +129,35 @@ def test_runs_of_different_plants_stay_objects_in_one_batch():
     frame = batch.to_frame()  # the first run's channels; NaN where the second has none
     assert frame.loc[0, "rms_commanded_force"] == batch[0].rms()["commanded_force"]
     assert np.isnan(frame.loc[1, "rms_commanded_force"])
+
+
+def test_a_statistics_only_batch_builds_no_result_per_run(monkeypatch):
+    built = []
+    from_native = s.SimulationResult.from_native.__func__
+    monkeypatch.setattr(
+        s.SimulationResult,
+        "from_native",
+        classmethod(lambda cls, *a, **kw: built.append(1) or from_native(cls, *a, **kw)),
+    )
+    batch = s.simulate_batch(s.QuarterCar(), s.StateFeedback(T.K_4_33), ROAD, 0.5, n_runs=50)
+    assert len(built) == 1  # the columns' template: each run is built when asked for
+    single = s.simulate(
+        s.QuarterCar(),
+        s.StateFeedback(T.K_4_33),
+        roads.RandomRoad(256e-6, 72.0, seed=s.batch_seed(11, 37)),
+        0.5,
+        record_every=0,
+    )
+    assert batch[37].rms() == single.rms() and batch[37].peak_time() == single.peak_time()
+    assert batch[37].constraints_ok() == single.constraints_ok()
+
+
+def test_a_batch_of_sampled_plants_of_one_layout_is_kept_as_columns():
+    plants = [s.QuarterCar(m_s=m) for m in np.linspace(900.0, 1050.0, 40)]
+    batch = s.simulate_batch(plants, s.StateFeedback(T.K_4_33), ROAD, 1.0, method="exact")
+    assert compact(batch)
+    for i in (0, 17, 39):
+        plant = plants[i]
+        road = roads.RandomRoad(256e-6, 72.0, seed=s.batch_seed(11, i))
+        single = s.simulate(plant, s.StateFeedback(T.K_4_33), road, 1.0, method="exact")
+        assert batch[i].rms("x") == single.rms("x")

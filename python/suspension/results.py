@@ -597,6 +597,46 @@ class BatchResult(Sequence):
         self._runs = None if self._columns is not None else runs
         self._set_seeds(len(runs), seeds, fault_seeds)
 
+    @classmethod
+    def from_native(
+        cls, out: dict, model, controller, seeds, fault_seeds, wk_output=None
+    ) -> BatchResult:
+        """The batch of the native core's columns of statistics-only runs (the simulator's
+        constructor; no SimulationResult is built until a run is asked for).
+
+        Parameters
+        ----------
+        out : dict
+            The core's columns: the first completed run's output (``template``, None when
+            none completed), each run's duration (``durations``, NaN for a failed run), each
+            streamed sum as a table with one row per run (``stats``, NaN rows for failed
+            runs) and the failed runs' ``(index, exception)`` pairs (``errors``).
+        model : plant
+            The plant of the runs (its channel names label the results).
+        controller : law, optional
+            Their law.
+        seeds, fault_seeds : sequence of int or None
+            As in :class:`BatchResult`.
+        wk_output : int, optional
+            As in :meth:`SimulationResult.from_native`.
+
+        Returns
+        -------
+        BatchResult
+            The runs, kept as columns.
+        """
+        template = out["template"]
+        stats = {}  # no completed run: no channels to hold
+        if template is not None:
+            template = SimulationResult.from_native(template, model, controller, wk_output)
+            stats = dict(out["stats"])
+        errors = {int(i): e for i, e in out["errors"]}
+        batch = cls.__new__(cls)
+        batch._columns = _Columns(template, out["durations"], stats, errors)
+        batch._runs = None
+        batch._set_seeds(len(out["durations"]), seeds, fault_seeds)
+        return batch
+
     def _set_seeds(self, n_runs: int, seeds, fault_seeds) -> None:
         self.seeds = tuple(seeds)
         self.fault_seeds = tuple(fault_seeds)

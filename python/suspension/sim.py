@@ -17,7 +17,7 @@ from . import _native, interrupts
 from ._validate import U64_MAX, boolean, choice, instance, integer, number, real_array
 from ._validate import seed as checked_seed
 from .comfort import discrete_wk
-from .controllers import ControlLaw, Passive
+from .controllers import ControlLaw, Passive, SlidingMode
 from .delays import as_delay
 from .errors import ControllerError, SettingsError, SuspensionError
 from .faults import MarkovFaults
@@ -128,7 +128,7 @@ def _run_spec(plant, controller, road, duration, dt, delay, options, memo=None) 
         lambda: _plant_spec(plant, options["stroke_limit"], options["tyre_rows"]), plant
     )
     law = Passive() if controller is None else controller
-    road = Flat() if road is None else road
+    given_road, road = road, Flat() if road is None else road
     instance(law, "controller", SettingsError, ControlLaw, "a law of suspension.controllers")
     instance(road, "road", SettingsError, Road, "a road of suspension.roads")
     settings = once(lambda: _settings(options, duration, dt), _settings)
@@ -141,11 +141,11 @@ def _run_spec(plant, controller, road, duration, dt, delay, options, memo=None) 
         "model": plant_spec,
         "limits": limits,
         "controller": once(lambda: law._spec(plant), controller, plant),  # None: one Passive
-        "road": road._spec(),
+        "road": once(road._spec, Road, given_road),
         "delay": once(
             lambda: as_delay(delay)._spec(settings["duration"], settings["dt"]), as_delay, delay
         ),
-        "faults": None if faults is None else faults._spec(),
+        "faults": None if faults is None else once(faults._spec, MarkovFaults, faults),
         "actuator_nonlinearity": None
         if gamma is None
         else once(
@@ -427,40 +427,146 @@ def simulate_batch(
         force_limit=force_limit,
         memory_budget=memory_budget,
     )
-    specs, seeds, fault_seeds = _batch_specs(runs, first_run, seed_runs, duration, dt, options)
+    batch = _batch_specs(runs, first_run, seed_runs, duration, dt, options)
+    return _run_batch(batch, runs, threads, lanes, progress, errors, wk_output)
+
+
+def _run_batch(batch: dict, runs: dict, threads, lanes, progress, errors, wk_output):
+    """Runs the batch of :func:`_batch_specs` natively and returns its BatchResult: columns
+    of statistics where the core gives them, else one SimulationResult per run."""
+    n_runs = len(runs["plant"])
+    if n_runs == 0:
+        return BatchResult([], [], [])
     callback, close = _progress_callback(progress, "simulate_batch", "run", n_runs)
     try:
-        outs = _native.simulate_batch(specs, threads, callback, lanes)
+        outs = _native.simulate_batch(
+            batch["shared"],
+            n_runs,
+            batch["varying"],
+            batch["road_seeds"],
+            batch["fault_seeds"],
+            threads,
+            callback,
+            lanes,
+            columns=batch["columns"],
+        )
     finally:
         close()
+    seeds, fault_seeds = batch["seeds"], batch["fault_seeds_of_runs"]
+    if isinstance(outs, dict):
+        if errors == "raise" and outs["errors"]:
+            i, error = outs["errors"][0]
+            raise type(error)(f"run {i}: {error}") from error
+        return BatchResult.from_native(
+            outs, runs["plant"][0], runs["controller"][0], seeds, fault_seeds, wk_output
+        )
     results = [_batch_result(i, out, runs, errors, wk_output) for i, out in enumerate(outs)]
     return BatchResult(results, seeds, fault_seeds)
 
 
-def _batch_specs(runs: dict, first_run: int, seed_runs: bool, duration, dt, options) -> tuple:
-    """(native specs, road seeds, fault seeds) of the batch's runs: run i reseeded as run
-    ``first_run + i`` when ``seed_runs``."""
+_PARTS = {
+    "plant": ("model", "limits", "controller", "force_limit"),
+    "controller": ("controller",),
+    "road": ("road",),
+    "delay": ("delay",),
+    "faults": ("faults",),
+}
+"""The keys of a run's native spec that each per-run argument of a batch decides."""
+
+
+def _batch_specs(runs: dict, first_run: int, seed_runs: bool, duration, dt, options) -> dict:
+    """A batch's native specs: the spec its runs share (``shared``), the spec keys that differ
+    between runs as one value per run (``varying``, None when none does: the per-run
+    arguments given as lists of different objects), each run's road and fault seed for the
+    core (``road_seeds``, ``fault_seeds``, None where the spec's stays), the seeds each run
+    draws (``seeds``, ``fault_seeds_of_runs``) and whether the results may come back as
+    columns (``columns``). Run i is seeded as run ``first_run + i`` when ``seed_runs``.
+    Each distinct object is checked and converted once."""
     n_runs = len(runs["plant"])
-    seeded = [
-        _seeded(runs["road"][i], runs["faults"][i], first_run + i, seed_runs) for i in range(n_runs)
-    ]
+    if n_runs and first_run + n_runs - 1 > U64_MAX:
+        raise SettingsError(f"first_run: expected run indices below 2**64, got {first_run}")
     memo = {}
-    specs = [
-        _run_spec(
+
+    def spec_of(i: int) -> dict:
+        faults = runs["faults"][i]
+        return _run_spec(
             runs["plant"][i],
             runs["controller"][i],
-            r,
+            runs["road"][i],
             duration,
             dt,
             runs["delay"][i],
-            {**options, "faults": f},
+            {**options, "faults": faults},
             memo,
         )
-        for i, (r, f) in enumerate(seeded)
+
+    shared = spec_of(0) if n_runs else None
+    differ = [name for name, values in runs.items() if _differ(values)]
+    keys = sorted({key for name in differ for key in _PARTS[name]})
+    varying = None
+    if keys:
+        specs = [spec_of(i) for i in range(n_runs)]
+        varying = {key: [spec[key] for spec in specs] for key in keys}
+    seeds, road_seeds = _run_seeds(runs["road"], first_run, seed_runs)
+    fault_seeds, fault_overrides = _run_seeds(runs["faults"], first_run, seed_runs)
+    every = 0 if shared is None else shared["settings"]["record_every"]
+    return {
+        "shared": shared,
+        "varying": varying,
+        "road_seeds": road_seeds,
+        "fault_seeds": fault_overrides,
+        "seeds": seeds,
+        "fault_seeds_of_runs": fault_seeds,
+        "columns": every == 0 and _one_layout(runs["plant"], runs["controller"]),
+    }
+
+
+def _differ(values: list) -> bool:
+    """Whether a per-run list holds another object than its first."""
+    return len(set(map(id, values))) > 1
+
+
+def _distinct(values: list) -> list:
+    """The distinct objects of ``values`` (by identity), in order of appearance."""
+    return list(dict(zip(map(id, values), values)).values())
+
+
+def _run_seeds(objects: list, first_run: int, seed_runs: bool) -> tuple:
+    """(the seed each run draws, None for an object without one; the seeds the core sets,
+    None when it keeps the specs') of a batch's roads or fault processes: with ``seed_runs``,
+    run i of a seeded object draws :func:`batch_seed` (its seed, ``first_run + i``)."""
+    seeded = [o for o in _distinct(objects) if _has_seed(o)]
+    if not seeded:
+        return [None] * len(objects), None
+    if not seed_runs:
+        return [getattr(o, "seed", None) for o in objects], None
+    if len(seeded) == 1 and not _differ(objects):
+        derived = _native.derive_seeds([seeded[0].seed] * len(objects), first_run)
+        return derived, derived
+    derived = [
+        batch_seed(o.seed, first_run + i) if _has_seed(o) else None for i, o in enumerate(objects)
     ]
-    seeds = [getattr(r, "seed", None) for r, _ in seeded]
-    fault_seeds = [None if f is None else f.seed for _, f in seeded]
-    return specs, seeds, fault_seeds
+    return derived, derived
+
+
+def _has_seed(obj) -> bool:
+    """Whether a road or fault process draws from a seed a batch derives per run."""
+    return isinstance(obj, MarkovFaults) or hasattr(obj, "with_seed")
+
+
+def _one_layout(plants: list, controllers: list) -> bool:
+    """Whether every run of a batch labels its statistics alike: the same channel names and
+    the same law family for the sliding-mode traces (so that the results can be columns)."""
+    names = (
+        "state_names",
+        "performance_names",
+        "constraint_names",
+        "input_names",
+        "disturbance_names",
+    )
+    layouts = {tuple(getattr(p, n, ()) for n in names) for p in _distinct(plants)}
+    sliding = {isinstance(c, SlidingMode) for c in _distinct(controllers)}
+    return len(layouts) == 1 and len(sliding) == 1
 
 
 def run_count(per_run: dict, n_runs) -> int:
@@ -493,15 +599,6 @@ def run_count(per_run: dict, n_runs) -> int:
             )
         n_runs = lengths.pop() if lengths else 1
     return integer(n_runs, "n_runs", SettingsError)
-
-
-def _seeded(road, faults, i: int, seed_runs: bool) -> tuple:
-    """Run ``i``'s road and fault path, reseeded with :func:`batch_seed` when ``seed_runs``."""
-    if seed_runs and hasattr(road, "with_seed"):
-        road = road.with_seed(batch_seed(road.seed, i))
-    if seed_runs and faults is not None:
-        faults = faults.with_seed(batch_seed(faults.seed, i))
-    return road, faults
 
 
 def _batch_result(i: int, out, runs: dict, errors: str, wk_output=None):

@@ -241,7 +241,7 @@ fn rule_base(d: &Bound<'_, PyDict>) -> PyResult<RuleBase> {
     })
 }
 
-fn controller(d: &Bound<'_, PyDict>) -> PyResult<Controller> {
+pub(crate) fn controller(d: &Bound<'_, PyDict>) -> PyResult<Controller> {
     let kind: String = get(d, "kind")?;
     let law = match kind.as_str() {
         "passive" => Law::Passive,

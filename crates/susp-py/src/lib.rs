@@ -3,6 +3,7 @@
 
 #![warn(missing_docs)]
 
+mod batch;
 mod convert;
 mod errors;
 #[cfg(feature = "native-lmi")]
@@ -134,7 +135,7 @@ fn check_limits(spec: &Bound<'_, PyDict>) -> NativeResult<()> {
 /// channel, the output samples and those with a limit reached ("limited_samples", "samples")
 /// and the limits the run had ("u_max", the law's clip, and "force_limit", one per input;
 /// infinite where none), each a vector.
-fn output_dict<'py>(
+pub(crate) fn output_dict<'py>(
     py: Python<'py>,
     out: SimOutput,
     spec: &RunSpec,
@@ -220,31 +221,46 @@ fn simulate<'py>(
     output_dict(py, out, &spec)
 }
 
-/// Runs independent simulations in parallel (rayon, GIL released). Returns one dict or one
-/// exception instance per run, in order. `progress(done, total)` is called as runs finish.
-/// With `lanes`, compatible exact-method runs advance together (bitwise the same results).
+/// Runs `n_runs` independent simulations in parallel (rayon, GIL released): each the run
+/// spec `shared` but for its entries of `varying` (spec key -> one value per run) and its
+/// road and fault seeds (`road_seeds`, `fault_seeds`: one int or None per run; None keeps
+/// the spec's), the shared parts converted once. Returns one dict or one exception instance
+/// per run, in order, or with `columns` the statistics of statistics-only runs as columns
+/// (`batch::columns`) when they can be. `progress(done, total)` is called as runs finish.
+/// With `lanes`, compatible runs advance together (bitwise the same results).
 #[pyfunction]
-#[pyo3(signature = (specs, threads = 0, progress = None, lanes = true))]
+#[pyo3(signature = (
+    shared, n_runs, varying = None, road_seeds = None, fault_seeds = None, threads = 0,
+    progress = None, lanes = true, columns = false
+))]
+#[allow(clippy::too_many_arguments)]
 fn simulate_batch<'py>(
     py: Python<'py>,
-    specs: &Bound<'py, PyList>,
+    shared: &Bound<'py, PyDict>,
+    n_runs: usize,
+    varying: Option<Bound<'py, PyDict>>,
+    road_seeds: Option<Bound<'py, PyAny>>,
+    fault_seeds: Option<Bound<'py, PyAny>>,
     threads: usize,
     progress: Option<Bound<'py, PyAny>>,
     lanes: bool,
-) -> NativeResult<Bound<'py, PyList>> {
-    let specs = specs
-        .iter()
-        .enumerate()
-        .map(|(i, s)| {
-            let d = s.cast::<PyDict>().map_err(|_| {
-                PyValueError::new_err(format!("specs[{i}]: expected a dict run spec"))
-            })?;
-            run_spec(d)
-        })
-        .collect::<PyResult<Vec<_>>>()?;
-    let results = watched(py, specs.len(), progress.as_ref(), |p| {
+    columns: bool,
+) -> NativeResult<Bound<'py, PyAny>> {
+    let specs = batch::batch_specs(
+        shared,
+        n_runs,
+        varying.as_ref(),
+        road_seeds.as_ref(),
+        fault_seeds.as_ref(),
+    )?;
+    let mut results = watched(py, specs.len(), progress.as_ref(), |p| {
         run_batch(&specs, threads, lanes, &p.finished, &p.cancel)
     })?;
+    if columns {
+        if let Some(table) = batch::columns(py, &mut results, &specs)? {
+            return Ok(table.into_any());
+        }
+    }
     let out = PyList::empty(py);
     for (r, spec) in results.into_iter().zip(&specs) {
         match r {
@@ -252,7 +268,7 @@ fn simulate_batch<'py>(
             Err(e) => out.append(core_error(py, e).value(py))?,
         }
     }
-    Ok(out)
+    Ok(out.into_any())
 }
 
 /// Jump times and modes of a Markov fault path over [0, duration] (first entry: t = 0).
@@ -332,6 +348,22 @@ fn check_faults(spec: &Bound<'_, PyDict>) -> NativeResult<()> {
     Ok(())
 }
 
+/// The seeds of runs `first`, `first + 1`, ... of a batch whose road has seed `seed`, one
+/// per entry of `seeds` (each run's own road seed).
+#[pyfunction]
+fn derive_seeds(seeds: Vec<u64>, first: u64) -> NativeResult<Vec<u64>> {
+    seeds
+        .into_iter()
+        .enumerate()
+        .map(|(i, seed)| {
+            let index = first
+                .checked_add(i as u64)
+                .ok_or_else(|| PyValueError::new_err("first: run indices beyond 2**64 - 1"))?;
+            Ok(susp_core::road::derive_seed(seed, index))
+        })
+        .collect()
+}
+
 /// The seed of run `index` of a batch whose road has seed `seed`.
 #[pyfunction]
 fn derive_seed(seed: u64, index: u64) -> u64 {
@@ -358,6 +390,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(watch::interrupted, m)?)?;
     m.add_function(wrap_pyfunction!(watch::install_in_main_thread, m)?)?;
     m.add_function(wrap_pyfunction!(derive_seed, m)?)?;
+    m.add_function(wrap_pyfunction!(derive_seeds, m)?)?;
     m.add_function(wrap_pyfunction!(sample_markov_path, m)?)?;
     m.add_function(wrap_pyfunction!(iso8608_roughness, m)?)?;
     m.add_function(wrap_pyfunction!(road_signal, m)?)?;
