@@ -109,6 +109,8 @@ def test_the_benchmark_prints_markdown_tables(monkeypatch, capsys):
     assert "| model | native rk4 | native exact |" in out and "\n|---|---:|---:|" in out
     assert "| random road, delay 1 + 4\\|sin t\\| ms |" in out  # a cell's bar escaped
     assert "**batches of 2 runs of 0.05 s" in out and "| quarter rk4 |" in out
+    assert "**per-run overhead: 2000 runs of 0.5 s against 16 runs of 62.5 s" in out
+    assert "| quarter exact |" in out and "| us a run above the stepping |" in out
 
 
 def test_a_markdown_table_is_its_title_header_rule_and_rows():

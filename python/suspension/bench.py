@@ -415,6 +415,50 @@ def lane_rates(
     return rates | {name: steps / seconds for name, seconds in fastest.items()}
 
 
+OVERHEAD_RUNS = (2000, 0.5, 16, 62.5)
+"""The per-run overhead's batches: 2000 runs of 0.5 s against 16 runs of 62.5 s, the same
+steps in all."""
+
+
+def per_run_overhead(method: str, rounds: int = ROUNDS, batches=OVERHEAD_RUNS) -> tuple:
+    """What a batch costs a run beyond its stepping: the CPU seconds (process time, one
+    thread, statistics only, best of ``rounds`` alternating rounds) of many short runs and of
+    few long ones of the same total steps (quarter car, state feedback (4.33), a random road
+    whose seed differs by run), and their difference per short run in us.
+
+    Parameters
+    ----------
+    method : {'rk4', 'exact'}
+        The step.
+    rounds : int
+        Alternating rounds; each time is the best.
+    batches : (int, float, int, float)
+        Short runs, their duration (s), long runs, theirs (s): :data:`OVERHEAD_RUNS`.
+
+    Returns
+    -------
+    tuple of float
+        (short batch s, long batch s, us a short run above its stepping).
+    """
+    from . import thesis as T
+
+    car, law = QuarterCar(), StateFeedback(T.K_4_33)
+    road = roads.RandomRoad(64e-6, 72.0)
+    n_short, short, n_long, long = batches
+
+    def timer(n_runs: int, duration: float):
+        def seconds() -> float:
+            start = time.process_time()
+            simulate_batch(car, law, road, duration, n_runs=n_runs, threads=1, method=method)
+            return time.process_time() - start
+
+        return seconds
+
+    timer(8, 0.1)()  # warm-up
+    best_short, best_long = _fastest([timer(n_short, short), timer(n_long, long)], rounds)
+    return best_short, best_long, (best_short - best_long) / n_short * 1e6
+
+
 def main(argv=None) -> int:
     """The benchmark's command line: every table, printed as text or as Markdown.
 
@@ -484,6 +528,22 @@ def _tables(args) -> Iterator[Table]:
         tuple((name, _g(rate), f"{c:.1e}") for name, rate, c in input_costs(args.duration)),
     )
     yield from _batch_tables(args.models, args.batch_runs, min(args.duration, 20.0), args.rounds)
+    yield _overhead_table(args.rounds)
+
+
+def _overhead_table(rounds: int) -> Table:
+    """The per-run overhead of short runs (:func:`per_run_overhead`) for both steps."""
+    n_short, short, n_long, long = OVERHEAD_RUNS
+    rows = []
+    for method in ("rk4", "exact"):
+        s, lng, us = per_run_overhead(method, rounds)
+        rows.append((f"quarter {method}", f"{s:.3f}", f"{lng:.3f}", f"{s / lng:.2f}", f"{us:.1f}"))
+    return Table(
+        f"per-run overhead: {n_short} runs of {short:g} s against {n_long} runs of {long:g} s "
+        f"(the same steps), 1 thread, CPU time, best of {rounds} rounds",
+        ("batch", "short runs, s", "long runs, s", "ratio", "us a run above the stepping"),
+        tuple(rows),
+    )
 
 
 CONTENDERS = {
