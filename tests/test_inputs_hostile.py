@@ -260,3 +260,69 @@ def test_a_measured_road_longer_than_the_run_is_accepted():
     assert result.duration == 1.0
     with pytest.raises(s.RoadError, match="^road samples: samples span"):
         s.simulate(QUARTER, None, roads.SampledRoad(t[:500], w[:500]), 1.0)  # ends too early
+
+
+# --- the rest of the core API's list: each refused, naming its argument -------------------
+
+REFUSED = [
+    pytest.param(
+        lambda: s.simulate(s.QuarterCar(), None, None, 0.1, progress="yes"),
+        s.SettingsError,
+        "progress",
+        id="progress yes",
+    ),
+    pytest.param(
+        lambda: s.simulate_batch(s.QuarterCar(), None, None, 0.1, n_runs=2, progress=2),
+        s.SettingsError,
+        "progress",
+        id="progress 2",
+    ),
+    pytest.param(
+        lambda: s.norms.hinf_norm(np.eye(2), [[1.0]], [[1.0]]), s.SettingsError, "B", id="norm B"
+    ),
+    pytest.param(
+        lambda: s.norms.hinf_norm(-np.eye(2), [[1.0], [1.0]], [[1.0]]),
+        s.SettingsError,
+        "C",
+        id="norm C",
+    ),
+    pytest.param(
+        lambda: s.analysis.frequency_response(
+            s.QuarterCar(), s.StateFeedback(np.zeros((1, 4))), [1.0], output=np.ones((1, 3))
+        ),
+        s.SettingsError,
+        "output",
+        id="response output",
+    ),
+    pytest.param(
+        lambda: s.analysis.frequency_response(
+            s.QuarterCar(), s.StateFeedback(np.zeros((1, 4))), [np.nan]
+        ),
+        s.SettingsError,
+        "omega",
+        id="response omega",
+    ),
+    pytest.param(
+        lambda: s.uncertainty.sampled_plants(s.QuarterCar(), {"m_s": (900, 1000)}, 3, seed=-1),
+        s.ModelError,
+        "seed",
+        id="samples seed",
+    ),
+    pytest.param(
+        lambda: s.uncertainty.sampled_plants(s.QuarterCar(), {"m_s": (900, 1000)}, 10**9),
+        s.ModelError,
+        "count",
+        id="samples count",
+    ),
+]
+
+
+@pytest.mark.parametrize("call, error, named", REFUSED)
+def test_a_bad_argument_of_the_core_api_is_refused_naming_it(call, error, named):
+    with pytest.raises(error, match=rf"^{named}: "):
+        call()
+
+
+def test_a_numpy_integer_count_of_sampled_plants_is_accepted():
+    plants = s.uncertainty.sampled_plants(s.QuarterCar(), {"m_s": (900, 1000)}, np.int64(3))
+    assert len(plants) == 3

@@ -8,12 +8,14 @@ from __future__ import annotations
 
 import numpy as np
 
+from ._validate import matrix, real_array
+
 # the ISO 2631-1 weighting lives in comfort.py; its functions stay importable from here
 from .comfort import iso2631_wk as iso2631_wk
 from .comfort import iso2631_wk_filter as iso2631_wk_filter
 from .comfort import weighted_rms as weighted_rms
 from .controllers import OutputFeedback, Passive, StateFeedback
-from .errors import ControllerError
+from .errors import ControllerError, SettingsError
 from .models import as_state_space
 from .norms import hinf_norm  # the loops' norm, here beside the analyses that use it
 
@@ -252,6 +254,15 @@ def frequency_response(plant, controller, omega, delay: float = 0.0, output=None
     numpy.ndarray
         Complex, shape (len(omega), outputs, disturbances).
     """
+    omega = real_array(omega, "omega", SettingsError, ndim=1) if np.ndim(omega) else omega
+    if output is not None:
+        states = as_state_space(plant).A.shape[0]
+        output = matrix(output, "output", SettingsError)
+        if output.shape[1] != states:
+            raise SettingsError(
+                f"output: expected {states} columns (one per state of the plant), got shape "
+                f"{output.shape}"
+            )
     return _loop_response(delayed_closed_loop(plant, controller), omega, delay, output)
 
 

@@ -38,6 +38,8 @@ from __future__ import annotations
 import numpy as np
 import scipy.linalg
 
+from .errors import SettingsError
+
 TOLERANCE = 1e-10
 """The relative width of the final bracket [gamma_lb, (1 + 2 tol) gamma_lb]."""
 
@@ -200,9 +202,20 @@ def _gramian_factor(A, Q) -> np.ndarray:
 
 
 def _as_system(A, B, C, D) -> tuple:
-    """(A, B, C, D) as 2-D float arrays, D zero when None."""
+    """(A, B, C, D) as 2-D float arrays, D zero when None; a SettingsError (a ValueError)
+    naming the matrix whose shape does not fit A's."""
     A, B, C = (np.atleast_2d(np.asarray(m, float)) for m in (A, B, C))
     D = np.zeros((C.shape[0], B.shape[1])) if D is None else np.atleast_2d(np.asarray(D, float))
+    n = A.shape[0]
+    expected = {
+        "A": (n, n),
+        "B": (n, B.shape[1]),
+        "C": (C.shape[0], n),
+        "D": (C.shape[0], B.shape[1]),
+    }
+    for name, m in zip("ABCD", (A, B, C, D)):
+        if m.ndim != 2 or m.shape != expected[name]:
+            raise SettingsError(f"{name}: expected shape {expected[name]} to fit A, got {m.shape}")
     return A, B, C, D
 
 

@@ -168,10 +168,14 @@ def _expected_steps(settings: dict) -> int | None:
 
 def _progress_callback(progress, label: str, unit: str, total: int | None):
     """None, or (callback, close) for progress=True (a tqdm bar) or a callable."""
-    if not progress:
+    if progress is None or progress is False:
         return None, lambda: None
     if callable(progress):
         return progress, lambda: None
+    if progress is not True:
+        raise SettingsError(
+            f"progress: expected True, False or a callable(done, total), got {progress!r}"
+        )
     from tqdm.auto import tqdm
 
     bar = tqdm(desc=label, unit=unit, total=total)

@@ -13,6 +13,8 @@ import itertools
 
 import numpy as np
 
+from ._validate import integer
+from ._validate import seed as checked_seed
 from .controllers import rule_base
 from .errors import ModelError
 from .models import Car, StateSpace
@@ -161,6 +163,10 @@ def fuzzy_model(
     ]
 
 
+SAMPLED_PLANTS_MAX = 10**6
+"""The most plants :func:`sampled_plants` draws in one call (each a StateSpace of a few KiB)."""
+
+
 def sampled_plants(
     plant: Car,
     mass_ranges: dict,
@@ -177,9 +183,10 @@ def sampled_plants(
     plant, mass_ranges
         As in :func:`polytope_vertices`.
     count : int
-        How many plants.
+        How many plants, 1 to :data:`SAMPLED_PLANTS_MAX`.
     seed : int
-        The seed of numpy's default generator: the same seed gives the same plants.
+        The seed of numpy's default generator (0 to 2^64 - 1): the same seed gives the same
+        plants.
     stroke_limit, tyre_rows
         Normalise each plant's z2, as in ``QuarterCar.state_space``.
 
@@ -189,9 +196,8 @@ def sampled_plants(
         The sampled plants.
     """
     ranges = _mass_ranges(plant, mass_ranges)
-    if not isinstance(count, int) or count < 1:
-        raise ModelError(f"count: expected a positive integer, got {count!r}")
-    rng = np.random.default_rng(seed)
+    count = integer(count, "count", ModelError, low=1, high=SAMPLED_PLANTS_MAX)
+    rng = np.random.default_rng(checked_seed(seed, "seed", ModelError))
     draws = rng.uniform(
         [lo for _, lo, _ in ranges], [hi for _, _, hi in ranges], (count, len(ranges))
     )
