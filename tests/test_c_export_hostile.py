@@ -127,7 +127,13 @@ HOSTILE_NAMES = [
 @needs_cc
 @pytest.mark.parametrize("hostile", HOSTILE_NAMES)
 def test_a_name_in_a_comment_cannot_inject_code(tmp_path, hostile):
-    plant = plant_named(states=("x1", hostile, "x3", "x4"), inputs=(hostile + "u",))
+    if not hostile.isprintable():  # a plant refuses it; it can still reach the title
+        with pytest.raises(s.ModelError, match="^state_names: .*printable"):
+            plant_named(states=("x1", hostile, "x3", "x4"))
+        hostile_name = "".join(c if c.isprintable() else "?" for c in hostile)
+    else:
+        hostile_name = hostile
+    plant = plant_named(states=("x1", hostile_name, "x3", "x4"), inputs=(hostile_name + "u",))
     h, c = export_c(s.StateFeedback(T.K_4_33), tmp_path / "law", plant=plant, title=hostile)
     obj = tmp_path / "law.o"
     subprocess.run([CC, *FLAGS, "-c", "-o", str(obj), str(c)], check=True, cwd=tmp_path)

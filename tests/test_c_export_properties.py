@@ -30,8 +30,13 @@ PIECES = ["*/", "/*", "??/", "??=", "\\", "\n", "\r", '#include "x.h"', "int f(v
 TEXT = st.text(min_size=1, max_size=12) | st.lists(
     st.sampled_from(PIECES) | st.text(max_size=3), min_size=1, max_size=6
 ).map("".join).filter(bool)
-"""Any signal name or title: unicode, control characters, comment delimiters, trigraphs,
-line splices, preprocessor lines, declarations."""
+"""Any title: unicode, control characters, comment delimiters, trigraphs, line splices,
+preprocessor lines, declarations."""
+
+NAMES = TEXT.map(lambda t: "".join(c if c.isprintable() else "?" for c in t))
+"""Any signal name a plant accepts: TEXT with its unprintable characters (newlines, controls)
+replaced, since a StateSpace refuses those; comment delimiters, trigraphs, backslashes and
+preprocessor words stay."""
 
 FINITE = st.floats(allow_nan=False, allow_infinity=False)
 LIMITS = st.none() | st.floats(min_value=5e-324, max_value=1.7976931348623157e308)
@@ -62,8 +67,8 @@ def plant_with(states, inputs):
 @EXAMPLES
 @given(
     name=C_NAMES,
-    states=st.lists(TEXT, min_size=4, max_size=4, unique=True),
-    inputs=st.lists(TEXT, min_size=1, max_size=1),
+    states=st.lists(NAMES, min_size=4, max_size=4, unique=True),
+    inputs=st.lists(NAMES, min_size=1, max_size=1),
     title=TEXT,
     K=hnp.arrays(np.float64, (1, 4), elements=FINITE),
     u_max=LIMITS,

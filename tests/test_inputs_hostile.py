@@ -326,3 +326,18 @@ def test_a_bad_argument_of_the_core_api_is_refused_naming_it(call, error, named)
 def test_a_numpy_integer_count_of_sampled_plants_is_accepted():
     plants = s.uncertainty.sampled_plants(s.QuarterCar(), {"m_s": (900, 1000)}, np.int64(3))
     assert len(plants) == 3
+
+
+@pytest.mark.parametrize("name", ["x" * 201, "a\nb", "tab\there", ""])
+def test_a_channel_name_a_design_file_could_not_hold_is_refused_by_the_plant(name):
+    ss = s.QuarterCar().state_space()
+    with pytest.raises(s.ModelError, match="^state_names: expected 4 non-empty printable"):
+        s.StateSpace(ss.A, ss.B, ss.B1, ss.C1, ss.D1, ss.C2, state_names=(name, "b", "c", "d"))
+
+
+def test_a_design_of_a_plant_with_long_printable_names_reads_back(tmp_path):
+    ss = s.QuarterCar().state_space(0.1)
+    names = ("x" * 200, "stroke */ tyre", "v_body", "v_wheel")
+    plant = s.StateSpace(ss.A, ss.B, ss.B1, ss.C1, ss.D1, ss.C2, state_names=names)
+    design = synthesis.state_feedback(plant, u_max=1500)
+    assert synthesis.load_design(design.save(tmp_path / "d.json")).plant.state_names == names

@@ -26,6 +26,10 @@ TRACKS = ("left", "right")
 
 MATRICES = ("A", "B", "B1", "C1", "D1", "C2", "D2")
 
+NAME_LENGTH_MAX = 200
+"""The longest channel name, in characters; names are printable (no newline or control
+character), so that a plant saved in a design file reads back."""
+
 
 def _matrix(value, name: str) -> np.ndarray:
     """A read-only, finite, real 2-D float64 copy of ``value``, or a ModelError."""
@@ -36,8 +40,13 @@ def _names(value, count: int, name: str, default: str) -> tuple[str, ...]:
     if value is None or len(value) == 0:
         return tuple(f"{default}{i + 1}" for i in range(count))
     names = tuple(value)
-    if len(names) != count or not all(isinstance(n, str) and n for n in names):
-        raise ModelError(f"{name}: expected {count} non-empty strings, got {value!r}")
+    if len(names) != count or not all(
+        isinstance(n, str) and n and n.isprintable() and len(n) <= NAME_LENGTH_MAX for n in names
+    ):
+        raise ModelError(
+            f"{name}: expected {count} non-empty printable strings of at most "
+            f"{NAME_LENGTH_MAX} characters, got {value!r:.200}"
+        )
     return names
 
 

@@ -54,7 +54,7 @@ from .._version import __version__
 from ..analysis import delayed_hinf_norms, output_feedback_hinf_norm, state_feedback_hinf_norm
 from ..controllers import OutputFeedback, StateFeedback
 from ..errors import DesignFileError, SettingsError, SuspensionError
-from ..linear import StateSpace
+from ..linear import NAME_LENGTH_MAX, StateSpace
 from ..models import FullCar, HalfCar, QuarterCar, SampledMass, SinusoidalMass
 from ..uncertainty import polytope
 from ._common import effectiveness_midpoint, plant_of, rule_plants
@@ -73,8 +73,8 @@ MAX_DEPTH = 32
 """The deepest nesting of JSON arrays and objects in a design file (the library's own
 designs nest at most 7 deep)."""
 
-MAX_NAME = 200
-"""The longest string in a design file (names, settings), characters."""
+MAX_NAME = NAME_LENGTH_MAX
+"""The longest string in a design file (names, settings), characters: a channel's longest name."""
 
 MAX_ELEMENTS = 2**20
 """The most entries of one array in a design file."""
