@@ -14,7 +14,7 @@ from suspension import synthesis as syn
 from suspension import thesis as T
 
 FULL = s.FullCar()
-MASSES = {"m_s": (1000.0, 1200.0)}
+MASSES = {"m_s": (1300.0, 1500.0)}  # around the full car's 1400 kg
 TYRE_ROWS_READ_THE_ROAD = dataclasses.replace(
     s.QuarterCar().state_space(), D2=np.array([[0.0], [1e-3]])
 )
@@ -130,3 +130,21 @@ def test_a_design_file_whose_plant_reads_the_road_is_refused(plant):
     with pytest.raises(s.DesignFileError, match=r"plant: .*D2 != 0") as caught:
         syn.Design.from_json(json.dumps(document))
     assert caught.value.field == "plant"
+
+
+@pytest.mark.parametrize(
+    "design",
+    [
+        lambda r: syn.fuzzy_state_feedback(s.QuarterCar(), r, delay_max=0.01, mu=0.1),
+        lambda r: syn.sliding_mode_design(s.HalfCar(), r),
+        lambda r: syn.delay_partitioned_state_feedback(
+            s.QuarterCar(), delay_min=1e-3, delay_max=5e-3, mass_ranges=r
+        ),
+    ],
+    ids=["fuzzy", "sliding mode", "delay partitioned"],
+)
+def test_mass_ranges_that_leave_out_the_car_it_runs_on_are_refused_before_solving(design):
+    """The design runs on its car (design.simulate): ranges certifying other masses only
+    would certify a loop that never runs."""
+    with pytest.raises(s.SettingsError, match=r"^mass_ranges: m_s's range \[2000, 2100\] kg"):
+        design({"m_s": (2000.0, 2100.0)})

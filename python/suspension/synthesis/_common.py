@@ -24,6 +24,25 @@ def effectiveness_half_width(interval) -> float:
     return 0.5 * (hi - lo)
 
 
+def around_the_car(plant, mass_ranges) -> None:
+    """A SettingsError unless each range of ``mass_ranges`` contains the car's own mass (its
+    value at t = 0 for a schedule): the design runs on that car, so the certified set of
+    masses must hold it. Ranges of masses the car lacks are left to the vertex builders."""
+    params = getattr(plant, "params", None)
+    if not isinstance(params, dict) or not isinstance(mass_ranges, dict):
+        return
+    for name, bounds in mass_ranges.items():
+        try:
+            lo, hi = (float(b) for b in bounds)
+        except (TypeError, ValueError):
+            continue  # not a (min, max) pair: the vertex builders say so
+        if name in params and not lo <= params[name] <= hi:
+            raise SettingsError(
+                f"mass_ranges: {name}'s range [{lo:g}, {hi:g}] kg does not contain the car's "
+                f"{name} = {params[name]:g} kg, the car the design runs on"
+            )
+
+
 def positive(value, name: str) -> float:
     """``value`` as a finite positive float, or a SettingsError naming ``name``."""
     return number(value, name, SettingsError, positive=True)
@@ -104,6 +123,7 @@ def rule_plants(model, mass_ranges, rules, stroke_limit, tyre_rows, force_scale)
     """The T-S vertex plants of ``mass_ranges`` and their common scaling (the nominal model's
     constraint ranges, the force by ``force_scale``): (plants, scaling, scaled plants)."""
     force_scale = positive(force_scale, "force_scale")
+    around_the_car(model, mass_ranges)
     plants = [
         v.state_space(stroke_limit, tyre_rows=tyre_rows)
         for v in fuzzy_vertices(model, mass_ranges, rules)

@@ -32,7 +32,14 @@ from ..controllers import StateFeedback
 from ..errors import SettingsError, SynthesisError
 from ..linear import StateSpace
 from ..uncertainty import polytope
-from ._common import constrained_states, delay_interval, plant_of, positive, solve_settings
+from ._common import (
+    around_the_car,
+    constrained_states,
+    delay_interval,
+    plant_of,
+    positive,
+    solve_settings,
+)
 from .design import Design, analysis_of, verified_design, verifier
 from .lmi import (
     RHO,
@@ -435,6 +442,7 @@ def _vertices(plant, mass_ranges, stroke_limit, tyre_rows) -> list[StateSpace]:
                 "mass_ranges: a polytope of masses needs a car (QuarterCar, HalfCar, FullCar) "
                 f"as plant, got {type(plant).__name__}"
             )
+        around_the_car(plant, mass_ranges)
         vertices = polytope(plant, mass_ranges, stroke_limit, tyre_rows)
         constrained_states(vertices)
         return vertices
