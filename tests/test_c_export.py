@@ -208,3 +208,13 @@ def test_what_cannot_be_exported_is_refused(tmp_path):
         export_c(s.StateFeedback(T.K_4_33), tmp_path / "sf", sample_time=1e-3)
     with pytest.raises(s.SettingsError, match="^plant"):
         export_c(s.FuzzyStateFeedback(T.K_5_29, T.RANGES_5_5), tmp_path / "fz")
+
+
+def test_a_delay_line_longer_than_the_certified_delay_is_refused(tmp_path):
+    design = synthesis.output_feedback(
+        s.QuarterCar(), C=T.MEASUREMENT_3_77, u_max=2000.0, stroke_limit=0.035, delay_max=0.02
+    )
+    with pytest.raises(s.SettingsError, match=r"^delay_samples: 21 samples .* outside \[0, 0.02\]"):
+        design.export_c(tmp_path / "of", sample_time=1e-3, delay_samples=21)
+    header, _ = design.export_c(tmp_path / "of", sample_time=1e-3, delay_samples=20)
+    assert header.exists()

@@ -498,6 +498,7 @@ class Design:
         """
         # vertex plants share their sizes and names: the first stands for them all
         plant = self.plant[0] if isinstance(self.plant, list | tuple) else self.plant
+        self._check_exported_delay(sample_time, delay_samples)
         return export_c(
             self.controller(),
             prefix,
@@ -507,6 +508,22 @@ class Design:
             name=name,
             title=self._export_title(),
         )
+
+    def _check_exported_delay(self, sample_time, delay_samples) -> None:
+        """A SettingsError when the exported delay line's delay, ``delay_samples`` samples of
+        ``sample_time``, lies outside the interval [0, delay_max] the certificate covers."""
+        bound = self.settings.get("delay_max")
+        if bound is None or delay_samples is None or sample_time is None:
+            return  # no certified delay, or export_c itself refuses what is missing
+        try:
+            delay = float(delay_samples) * float(sample_time)
+        except (TypeError, ValueError):
+            return  # export_c names the bad argument
+        if not 0 <= delay <= bound * (1 + 1e-12):
+            raise SettingsError(
+                f"delay_samples: {delay_samples} samples of {sample_time:g} s are a delay of "
+                f"{delay:g} s, outside [0, {bound:g}] s, the delays {self.theorem} certifies"
+            )
 
     def _export_title(self) -> str:
         """What the exported C says of the law: its theorem, gamma and, where the certificate
