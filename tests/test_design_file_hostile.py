@@ -519,3 +519,17 @@ def test_the_store_solves_again_a_planted_file_whose_gamma_was_edited(tmp_path, 
     assert store.COUNTS["solved"] == 1 and store.COUNTS["reused"] == 0
     assert design.gamma == honest.gamma and np.array_equal(design.K, honest.K)
     assert syn.load_design(path).gamma == honest.gamma  # the planted file replaced
+
+
+def test_a_design_files_solver_is_one_the_library_has():
+    design = syn.state_feedback(QUARTER, u_max=1500.0)
+    text = design.to_json()
+    assert text.count('"clarabel"') == 1
+    with pytest.raises(DesignFileError, match="settings.solver: expected one of") as e:
+        syn.Design.from_json(text.replace('"clarabel"', '"rm -rf /"'))
+    assert e.value.field == "settings.solver"
+
+
+def test_a_design_file_that_is_not_text_is_named_once():
+    with pytest.raises(DesignFileError, match=r"^design file <text>: text: expected the doc"):
+        syn.Design.from_json(None)

@@ -215,7 +215,7 @@ def loads_json(text: str, error=FileFormatError, max_depth: int = MAX_DEPTH):
         Infinity, a number overflowing a float64 or an integer of too many digits.
     """
     if not isinstance(text, str):
-        raise error(f"text: expected the document as a str, got {type(text).__name__}")
+        raise error(f"expected the document as a str, got {type(text).__name__}")
     depth = json_depth(text)
     if depth > max_depth:
         raise error(f"not strict JSON: nested {depth} deep, more than the limit {max_depth}")

@@ -58,7 +58,7 @@ from ..linear import NAME_LENGTH_MAX, StateSpace
 from ..models import FullCar, HalfCar, QuarterCar, SampledMass, SinusoidalMass
 from ..uncertainty import polytope
 from ._common import effectiveness_midpoint, plant_of, rule_plants
-from .lmi import ACCEPTED, Verification
+from .lmi import ACCEPTED, SOLVERS, Verification
 
 FORMAT = "suspension-design"
 """The ``format`` of every design file."""
@@ -465,7 +465,11 @@ def check_design(design, source: str) -> None:
 
 
 def _check_claims(design, reader: _Reader) -> None:
-    """The checks of :func:`check_design`, in order: sizes, proof, gains, gamma, norms."""
+    """The checks of :func:`check_design`, in order: settings named, sizes, proof, gains,
+    gamma, norms."""
+    solver = design.settings.get("solver")
+    if solver is not None and solver not in SOLVERS:
+        raise reader.fail("settings.solver", f"expected one of {SOLVERS}, got {solver!r:.60}")
     vertices = _computed(reader, "plant", lambda: vertex_plants(design))
     _check_gains(design, vertices, reader)
     verification = _computed(reader, "certificate", design.verify)
