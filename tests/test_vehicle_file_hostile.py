@@ -155,3 +155,16 @@ def test_a_car_whose_derived_quantities_overflow_is_refused(kind):
     with pytest.raises(s.ModelError, match="^m_s: the static tyre load"):
         kind(m_s=1e308)
     vehicle_file._check_derived(s.QuarterCar(), "car.toml")  # the thesis's car passes
+
+
+def test_a_car_of_two_axles_may_give_a_stroke_limit_for_each(tmp_path):
+    path = tmp_path / "half.toml"
+    path.write_text('model = "half"\nstroke_limit = [0.08, 0.1]\n')
+    vehicle = read_vehicle(path)
+    assert vehicle.stroke_limit == (0.08, 0.1)
+    C2 = vehicle.plant.state_space(vehicle.stroke_limit).C2
+    assert C2[0, 0] == pytest.approx(1 / 0.08) and C2[1, 1] == pytest.approx(1 / 0.1)
+    quarter = tmp_path / "quarter.toml"
+    quarter.write_text('model = "quarter"\nstroke_limit = [0.08, 0.1]\n')
+    with pytest.raises(s.VehicleFileError, match="stroke_limit: expected"):
+        read_vehicle(quarter)

@@ -6,7 +6,7 @@ optionally the stroke limit, the tyre-row convention and the ranges of the uncer
 the robust designs cover::
 
     model = "quarter"
-    stroke_limit = 0.1           # m
+    stroke_limit = 0.1           # m (a half or full car may give [front, rear])
 
     [parameters]
     m_s = 1850.0                 # kg
@@ -81,8 +81,9 @@ class Vehicle:
     ----------
     plant : QuarterCar, HalfCar or FullCar
         The car.
-    stroke_limit : float or None
-        The maximum suspension stroke, m (None: the library's default).
+    stroke_limit : float, (float, float) or None
+        The maximum suspension stroke, m, or (front, rear) for a car of two axles (None: the
+        library's default).
     tyre_rows : str or None
         'physical' or 'printed' (None: the default).
     mass_ranges : dict or None
@@ -92,7 +93,7 @@ class Vehicle:
     """
 
     plant: object
-    stroke_limit: float | None
+    stroke_limit: float | tuple[float, float] | None
     tyre_rows: str | None
     mass_ranges: dict | None
     path: Path
@@ -254,7 +255,7 @@ def read_vehicle(path) -> Vehicle:
     model = _model(data, where)
     return Vehicle(
         plant=model,
-        stroke_limit=_stroke_limit(data, where),
+        stroke_limit=_stroke_limit(data, model, where),
         tyre_rows=_setting(choice, data, "tyre_rows", where, TYRE_ROWS),
         mass_ranges=_mass_ranges(data, model, where),
         path=path,
@@ -274,9 +275,18 @@ def _setting(check, data: dict, key: str, where: str, *args, **kwargs):
         raise VehicleFileError(f"{where}: {key}: {e}") from e
 
 
-def _stroke_limit(data: dict, where: str) -> float | None:
-    """The file's stroke limit, m, within :data:`PLAUSIBLE_FACTOR` of the library's
-    ``STROKE_LIMIT`` (None when left out)."""
+def _stroke_limit(data: dict, model, where: str):
+    """The file's stroke limit, m: one number, or a [front, rear] pair for a car of two axles,
+    each within :data:`PLAUSIBLE_FACTOR` of the library's ``STROKE_LIMIT`` (None when left
+    out)."""
+    given = data.get("stroke_limit")
+    if isinstance(given, list) and len(given) == 2 and not isinstance(model, QuarterCar):
+        return tuple(_one_stroke_limit({"stroke_limit": v}, where) for v in given)
+    return _one_stroke_limit(data, where)
+
+
+def _one_stroke_limit(data: dict, where: str) -> float | None:
+    """``data["stroke_limit"]`` as one plausible stroke limit, m (None when left out)."""
     limit = _setting(optional_number, data, "stroke_limit", where, positive=True)
     low, high = STROKE_LIMIT / PLAUSIBLE_FACTOR, STROKE_LIMIT * PLAUSIBLE_FACTOR
     if limit is not None and not low <= limit <= high:
