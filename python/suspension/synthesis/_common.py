@@ -3,6 +3,8 @@ how its z2 was normalised, the T-S vertex plants."""
 
 from __future__ import annotations
 
+import math
+
 from .._validate import number
 from ..errors import SettingsError
 from ..linear import StateSpace
@@ -36,6 +38,8 @@ def around_the_car(plant, mass_ranges) -> None:
             lo, hi = (float(b) for b in bounds)
         except (TypeError, ValueError):
             continue  # not a (min, max) pair: the vertex builders say so
+        if lo > hi or not (math.isfinite(lo) and math.isfinite(hi)):
+            continue  # not a range: the vertex builders say so
         if name in params and not lo <= params[name] <= hi:
             raise SettingsError(
                 f"mass_ranges: {name}'s range [{lo:g}, {hi:g}] kg does not contain the car's "
