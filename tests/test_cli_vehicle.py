@@ -223,6 +223,9 @@ def test_a_missing_setting_and_a_missing_file_are_errors(tmp_path, capsys):
     out_file = tmp_path / "of.json"
     code, out, err = run(capsys, "design", "output-feedback", "--u-max", "2000", "--out", out_file)
     assert code == 2 and "--C: required by output-feedback" in err and not out_file.exists()
+    # no theorem designs for the full car (its tyre rows read the road)
+    code, out, err = run(capsys, "design", "state-feedback", "--model", "full", "--out", out_file)
+    assert code == 2 and "invalid choice: 'full'" in err and not out_file.exists()
     code, out, err = run(capsys, "model", "--vehicle", tmp_path / "none.toml")
     assert code == 2 and "vehicle: cannot read" in err
 

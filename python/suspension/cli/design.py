@@ -63,7 +63,8 @@ def add(sub) -> None:
     for name, function in THEOREMS.items():
         summary = (inspect.getdoc(function) or "").split("\n\n")[0].replace("\n", " ")
         command = theorems.add_parser(name, help=summary, description=summary)
-        inputs.add_vehicle(command)
+        # the full car's tyre rows read the road (D2 != 0): no theorem designs for it
+        inputs.add_vehicle(command, ("quarter", "half"), "Tables 2.1-2.2")
         command.add_argument(
             "--out",
             required=True,

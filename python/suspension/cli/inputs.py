@@ -25,10 +25,11 @@ GRADES = {"iso": roads.iso8608, "thesis": roads.thesis_grade}
 class rougher: the thesis's C is ISO's B, 64e-6 m^3)."""
 
 
-def add_vehicle(parser) -> None:
-    """Adds ``--model`` and ``--vehicle`` (one or the other) to ``parser``."""
+def add_vehicle(parser, models=tuple(MODELS), tables: str = "Tables 2.1-2.3") -> None:
+    """Adds ``--model`` (one of ``models``, the thesis's ``tables``) and ``--vehicle`` (one or
+    the other) to ``parser``."""
     group = parser.add_mutually_exclusive_group()
-    group.add_argument("--model", choices=list(MODELS), help="a car of the thesis (Tables 2.1-2.3)")
+    group.add_argument("--model", choices=list(models), help=f"a car of the thesis ({tables})")
     group.add_argument("--vehicle", metavar="TOML", help="one's own car: a vehicle file")
 
 
