@@ -61,11 +61,10 @@ def child(name: str) -> str:
     )
 
 
-@pytest.mark.parametrize("name", list(CALLS))
-def test_ctrl_c_stops_a_long_call_within_a_tenth_of_a_second(name):
-    process = subprocess.Popen(
-        [sys.executable, "-c", child(name)], stdout=subprocess.PIPE, text=True
-    )
+def assert_stopped_within_a_tenth_of_a_second(name: str, code: str) -> None:
+    """Runs ``code`` in a child process, sends it SIGINT once it printed "started" and the
+    call is well under way, and asserts the call was interrupted within 0.1 s."""
+    process = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
     assert process.stdout.readline().strip() == "started"
     time.sleep(1.5)  # well into the call
     sent = time.time()
@@ -74,6 +73,11 @@ def test_ctrl_c_stops_a_long_call_within_a_tenth_of_a_second(name):
     word, *stamp = out.split()
     assert word == "interrupted", f"{name}: {out!r}"
     assert float(stamp[0]) - sent < 0.1, f"{name}: {float(stamp[0]) - sent:.3f} s"
+
+
+@pytest.mark.parametrize("name", list(CALLS))
+def test_ctrl_c_stops_a_long_call_within_a_tenth_of_a_second(name):
+    assert_stopped_within_a_tenth_of_a_second(name, child(name))
 
 
 def _solve_state_feedback(queue=None):
@@ -142,17 +146,7 @@ def threaded_child(name: str) -> str:
 
 @pytest.mark.parametrize("name", list(THREADED))
 def test_ctrl_c_stops_a_long_call_in_a_worker_thread_within_a_tenth_of_a_second(name):
-    process = subprocess.Popen(
-        [sys.executable, "-c", threaded_child(name)], stdout=subprocess.PIPE, text=True
-    )
-    assert process.stdout.readline().strip() == "started"
-    time.sleep(1.5)  # well into the call
-    sent = time.time()
-    process.send_signal(signal.SIGINT)
-    out, _ = process.communicate(timeout=60)
-    word, *stamp = out.split()
-    assert word == "interrupted", f"{name}: {out!r}"
-    assert float(stamp[0]) - sent < 0.1, f"{name}: {float(stamp[0]) - sent:.3f} s"
+    assert_stopped_within_a_tenth_of_a_second(name, threaded_child(name))
 
 
 def test_a_handler_of_the_program_still_runs_and_later_calls_are_not_interrupted():
