@@ -254,7 +254,7 @@ def frequency_response(plant, controller, omega, delay: float = 0.0, output=None
     numpy.ndarray
         Complex, shape (len(omega), outputs, disturbances).
     """
-    omega = real_array(omega, "omega", SettingsError, ndim=1) if np.ndim(omega) else omega
+    omega = real_array(np.atleast_1d(omega), "omega", SettingsError, ndim=1)
     if output is not None:
         states = as_state_space(plant).A.shape[0]
         output = matrix(output, "output", SettingsError)
