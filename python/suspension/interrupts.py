@@ -70,10 +70,7 @@ def check() -> None:
     KeyboardInterrupt
         An interrupt came.
     """
-    if _native.interrupted():
-        raise KeyboardInterrupt(
-            "interrupted: KeyboardInterrupt in the main thread (or suspension.interrupt())"
-        )
+    _native.check_interrupted()
 
 
 def _chained(previous):

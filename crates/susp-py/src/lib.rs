@@ -387,7 +387,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(watch::interrupt, m)?)?;
     m.add_function(wrap_pyfunction!(watch::begin_call, m)?)?;
     m.add_function(wrap_pyfunction!(watch::end_call, m)?)?;
-    m.add_function(wrap_pyfunction!(watch::interrupted, m)?)?;
+    m.add_function(wrap_pyfunction!(watch::check_interrupted, m)?)?;
     m.add_function(wrap_pyfunction!(watch::install_in_main_thread, m)?)?;
     m.add_function(wrap_pyfunction!(derive_seed, m)?)?;
     m.add_function(wrap_pyfunction!(derive_seeds, m)?)?;

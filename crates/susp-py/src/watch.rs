@@ -59,10 +59,11 @@ pub(crate) fn end_call() {
     });
 }
 
-/// Whether an interrupt was asked for since the library call under way in this thread began.
+/// KeyboardInterrupt if an interrupt was asked for since the library call under way in this
+/// thread began: for a long call's own loop between native calls.
 #[pyfunction]
-pub(crate) fn interrupted() -> bool {
-    Interrupts::now().moved()
+pub(crate) fn check_interrupted() -> PyResult<()> {
+    Interrupts::now().check()
 }
 
 /// Installs the library's SIGINT handler (`suspension.interrupts.install`) from the main
